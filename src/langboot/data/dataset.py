@@ -1,0 +1,121 @@
+"""Datasets: an integer matrix of value indices plus the schema that encodes it."""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from langboot.data.schema import Schema
+from langboot.data.vocabulary import tokenize
+
+
+@dataclass(frozen=True, eq=False)
+class Dataset:
+    """Examples of a schema.
+
+    Parameters
+    ----------
+    schema : Schema
+        The variables, one per column.
+    data : ndarray of shape (n_examples, n_variables), integer
+        ``data[i, j]`` is the index of example ``i``'s value of variable ``j``.
+        Stored read-only.
+    """
+
+    schema: Schema
+    data: np.ndarray
+
+    def __post_init__(self) -> None:
+        data = np.array(self.data, dtype=np.int64, copy=True)
+        if data.ndim != 2 or data.shape[1] != len(self.schema):
+            raise ValueError(
+                f"the parameter data of Dataset must have shape (n_examples, {len(self.schema)}); "
+                f"got {data.shape}"
+            )
+        card = np.asarray(self.schema.cardinalities)
+        bad = (data < 0) | (data >= card[None, :])
+        if bad.any():
+            i, j = map(int, np.argwhere(bad)[0])
+            raise ValueError(
+                f"value index {data[i, j]} of node {self.schema.names[j]!r} in example {i} "
+                f"is outside 0..{card[j] - 1}"
+            )
+        data.flags.writeable = False
+        object.__setattr__(self, "data", data)
+
+    @classmethod
+    def from_records(cls, schema: Schema, records: Iterable[Sequence[str]]) -> Dataset:
+        """Encode rows of value names (one per schema variable, in order)."""
+        rows = [[v.encode(x) for v, x in zip(schema.variables, rec, strict=True)] for rec in records]
+        return cls(schema, np.asarray(rows, dtype=np.int64).reshape(-1, len(schema)))
+
+    @classmethod
+    def from_experiences(
+        cls,
+        schema: Schema,
+        affordances: Sequence[dict[str, str]],
+        descriptions: Sequence[str | Iterable[str]],
+    ) -> Dataset:
+        """Build a bag-of-words dataset from affordance values and descriptions.
+
+        Words outside the schema's vocabulary are ignored (the bag layout cannot hold them).
+        """
+        if len(affordances) != len(descriptions):
+            raise ValueError(
+                f"got {len(affordances)} affordance records but {len(descriptions)} descriptions"
+            )
+        data = np.zeros((len(affordances), len(schema)), dtype=np.int64)
+        word_cols = {w: schema.index(w) for w in schema.word_names}
+        for i, (aff, desc) in enumerate(zip(affordances, descriptions, strict=True)):
+            for name in schema.affordance_names:
+                data[i, schema.index(name)] = schema.encode(name, aff[name])
+            words = tokenize(desc) if isinstance(desc, str) else list(desc)
+            for w in words:
+                if w in word_cols:
+                    data[i, word_cols[w]] = 1
+        return cls(schema, data)
+
+    def __len__(self) -> int:
+        return self.data.shape[0]
+
+    @property
+    def n_examples(self) -> int:
+        return self.data.shape[0]
+
+    def column(self, name: str) -> np.ndarray:
+        return self.data[:, self.schema.index(name)]
+
+    def columns(self, names: Iterable[str]) -> np.ndarray:
+        return self.data[:, list(self.schema.indices(names))]
+
+    @property
+    def word_matrix(self) -> np.ndarray:
+        """Presence matrix of shape (n_examples, n_words) of the word nodes, 0/1."""
+        return self.columns(self.schema.word_names)
+
+    def subset(self, rows: Sequence[int] | np.ndarray) -> Dataset:
+        return Dataset(self.schema, self.data[np.asarray(rows, dtype=np.int64)])
+
+    def records(self) -> list[list[str]]:
+        """Rows as value names."""
+        values = [v.values for v in self.schema.variables]
+        return [[values[j][x] for j, x in enumerate(row)] for row in self.data.tolist()]
+
+    def bags(self) -> list[frozenset[str]]:
+        """The bag of words of each example."""
+        words = np.asarray(self.schema.word_names, dtype=object)
+        wm = self.word_matrix.astype(bool)
+        return [frozenset(words[r].tolist()) for r in wm]
+
+    def word_counts(self) -> dict[str, int]:
+        """How many examples contain each word (the paper's word occurrence histogram)."""
+        return dict(zip(self.schema.word_names, self.word_matrix.sum(axis=0).tolist(), strict=True))
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Dataset):
+            return NotImplemented
+        return self.schema == other.schema and np.array_equal(self.data, other.data)
+
+    __hash__ = None  # type: ignore[assignment]

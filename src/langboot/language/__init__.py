@@ -1,0 +1,1 @@
+"""Language: the description grammar (METHOD section 9), sentences and bags of words."""
