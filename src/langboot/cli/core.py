@@ -1,3 +1,263 @@
 """Core commands: reproduce, learn, structure, instruct, rescore."""
 
-from langboot.cli import app  # noqa: F401
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.table import Table
+
+from langboot.bn import Prior, WordAffordanceModel
+from langboot.cli import app
+from langboot.cli._common import console, handle_errors, print_json
+from langboot.data import read_corpus
+
+DataOpt = Annotated[
+    Path, typer.Option("--data", help="A bayesian_net/ folder in the authors' layout (config/, data/).")
+]
+ModelOpt = Annotated[Path, typer.Option("--model", "-m", help="A model file written by 'langboot learn'.")]
+ObjectOpt = Annotated[
+    list[str],
+    typer.Option("--object", "-O", help="An object on the table, e.g. 'green2 small box' (repeatable)."),
+]
+
+
+def model_from_options(with_affordances: bool, score: str, word_prior: str) -> WordAffordanceModel:
+    return WordAffordanceModel(
+        with_affordances=with_affordances, score=score, word_prior=Prior.parse(word_prior)
+    )
+
+
+def accuracy_table(result: dict, title: str = "Prediction accuracy on the judged instructions") -> Table:
+    table = Table(title=title)
+    table.add_column("")
+    sets = list(result["table6"])
+    for s in sets:
+        table.add_column(f"{s} soft", justify="right")
+        table.add_column(f"{s} hard", justify="right")
+    for cond, label in (("with_affordances", "with affordances"), ("without_affordances", "without affordances")):
+        row = [label]
+        for s in sets:
+            row += [f"{result['table6'][s][cond]['soft']:.2f}", f"{result['table6'][s][cond]['hard']:.2f}"]
+        table.add_row(*row)
+    return table
+
+
+@app.command()
+@handle_errors
+def reproduce(
+    data: DataOpt,
+    json_out: Annotated[bool, typer.Option("--json", help="Print one JSON object instead of a table.")] = False,
+    score: Annotated[str, typer.Option(help="Structure score: bic, bdeu or k2.")] = "bic",
+    word_prior: Annotated[str, typer.Option(help="Word CPT prior: ml (paper), dirichlet:A or bdeu:ESS.")] = "ml",
+    extra: Annotated[
+        list[Path] | None,
+        typer.Option("--extra", help="Another *_aff_bag.txt (e.g. your own recognized corpus) to add as a column."),
+    ] = None,
+) -> None:
+    """Reproduce the paper's accuracy table on the authors' (or your own) data."""
+    from langboot.data import read_bag_dataset
+    from langboot.evaluation import reproduce as run
+
+    corpus = read_corpus(data)
+    extras = {}
+    for p in extra or []:
+        name = p.name.removesuffix("_aff_bag.txt")
+        extras[name] = read_bag_dataset(p, corpus.schema)
+    result = run(corpus, extra=extras, score=score, word_prior=Prior.parse(word_prior))
+    if json_out:
+        print_json(result)
+        return
+    console.print(accuracy_table(result))
+    console.print(
+        f"[dim]{len(corpus.instructions or ())} instructions; learned with K2/{score.upper()}, "
+        f"word CPTs {word_prior}; data: {corpus.root}[/]"
+    )
+
+
+@app.command()
+@handle_errors
+def learn(
+    data: DataOpt,
+    output: Annotated[Path, typer.Option("--output", "-o", help="Model file to write (JSON).")],
+    descriptions: Annotated[
+        str, typer.Option(help="labeled, recognized, or the name of a *_aff_bag.txt file in data/.")
+    ] = "labeled",
+    without_affordances: Annotated[bool, typer.Option(help="The paper's baseline topology.")] = False,
+    score: Annotated[str, typer.Option(help="Structure score: bic, bdeu or k2.")] = "bic",
+    word_prior: Annotated[str, typer.Option(help="Word CPT prior: ml (paper), dirichlet:A or bdeu:ESS.")] = "ml",
+    bif: Annotated[Path | None, typer.Option(help="Also export the network as BIF (pgmpy, pyAgrum).")] = None,
+) -> None:
+    """Learn structure and parameters and save the model as JSON."""
+    corpus = read_corpus(data)
+    dataset = corpus.get(descriptions)
+    model = model_from_options(not without_affordances, score, word_prior).fit(dataset)
+    model.save(output)
+    if bif is not None:
+        from langboot.bn.bif import write_bif
+
+        write_bif(model.network_, bif)
+    n_arcs = len(model.structure_.arcs)
+    console.print(f"learned from {len(dataset)} examples ({descriptions}): {n_arcs} arcs -> {output}")
+
+
+def structure_groups(model: WordAffordanceModel) -> dict[tuple[str, ...], list[str]]:
+    """Words grouped by their parent set, in schema order."""
+    groups: dict[tuple[str, ...], list[str]] = {}
+    for w in model.schema_.word_names:
+        groups.setdefault(model.structure_.parents_of(w), []).append(w)
+    return groups
+
+
+@app.command()
+@handle_errors
+def structure(
+    model: ModelOpt,
+    json_out: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
+) -> None:
+    """Show the learned structure: each word and its parents, the groups, the affordance arcs."""
+    m = WordAffordanceModel.load(model)
+    schema = m.schema_
+    aff_arcs = [(p, c) for p, c in m.structure_.arcs if schema[c].kind == "affordance"]
+    groups = structure_groups(m)
+    if json_out:
+        print_json(
+            {
+                "words": {w: list(m.structure_.parents_of(w)) for w in schema.word_names},
+                "groups": [{"parents": list(k), "words": v} for k, v in groups.items()],
+                "affordance_arcs": [list(a) for a in aff_arcs],
+            }
+        )
+        return
+    t = Table(title="Words and their parents")
+    t.add_column("word")
+    t.add_column("parents")
+    for w in schema.word_names:
+        ps = m.structure_.parents_of(w)
+        t.add_row(w, ", ".join(ps) if ps else "[dim](none)[/]")
+    console.print(t)
+    g = Table(title="Words grouped by parent set")
+    g.add_column("parents")
+    g.add_column("words")
+    for ps, ws in sorted(groups.items(), key=lambda kv: (len(kv[0]), kv[0])):
+        g.add_row("{" + ", ".join(ps) + "}", " ".join(ws))
+    console.print(g)
+    console.print("[bold]Affordance arcs[/]")
+    for p, c in aff_arcs:
+        console.print(f"  {p} -> {c}")
+    if not aff_arcs:
+        console.print("  (none)")
+
+
+def _objects(model: WordAffordanceModel, objects: list[str]):
+    from langboot.tasks import TableObject
+
+    if not objects:
+        raise ValueError("put at least one object on the table with --object 'green2 small box'")
+    return [TableObject.parse(o, model.schema_) for o in objects]
+
+
+@app.command()
+@handle_errors
+def instruct(
+    model: ModelOpt,
+    objects: ObjectOpt,
+    instruction: Annotated[str | None, typer.Argument(help="The instruction, e.g. 'rises yellow'.")] = None,
+    audio: Annotated[
+        Path | None, typer.Option("--audio", help="A spoken instruction (WAV/FLAC) instead of typed words.")
+    ] = None,
+    k: Annotated[int, typer.Option("--k", "-k", help="How many (action, object) pairs to show.")] = 5,
+    json_out: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
+) -> None:
+    """Follow an instruction with the objects on the table (paper eq. 2)."""
+    from langboot.tasks import follow_instruction
+
+    m = WordAffordanceModel.load(model)
+    objs = _objects(m, objects)
+    if k < 1:
+        raise ValueError(f"--k must be at least 1; got {k}")
+    if audio is not None and instruction is not None:
+        raise ValueError("give either a typed instruction or --audio, not both")
+    extra: dict = {}
+    if audio is not None:
+        from langboot.cli._audio import interpret_audio
+
+        instruction, extra = interpret_audio(m, objs, audio)
+    if instruction is None or not instruction.strip():
+        raise ValueError("the instruction is empty: say what to do, e.g. 'grasp the ball'")
+    result = follow_instruction(m, objs, instruction)
+    if json_out:
+        print_json({**extra, **result.to_dict()})
+        return
+    if extra.get("nbest"):
+        console.print("[bold]heard[/] (N-best, rescored with the objects on the table):")
+        for h in extra["rescored"]["hypotheses"]:
+            console.print(f"  {h['asr_p']:.3f} -> {h['score']:.3g}  {h['words']}")
+        console.print(f"[bold]using[/] {instruction!r}")
+    if result.out_of_vocabulary:
+        console.print(f"[yellow]not in the vocabulary (ignored):[/] {' '.join(result.out_of_vocabulary)}")
+    if not result.words:
+        console.print("[bold red]impossible in this context:[/] no word of the instruction is known")
+        return
+    if result.impossible:
+        why = (
+            "these words contradict what the robot has learned"
+            if result.inconsistent
+            else "no action on these objects fits the words"
+        )
+        console.print(f"[bold red]impossible in this context:[/] {why}")
+        return
+    t = Table(title=f"p(action, object | {' '.join(result.words)!r})")
+    t.add_column("#", justify="right")
+    t.add_column("action")
+    t.add_column("object")
+    t.add_column("p", justify="right")
+    for i, c in enumerate(result.k_best(k), 1):
+        t.add_row(str(i), c.action, str(c.object), f"{c.probability:.4f}")
+    console.print(t)
+
+
+@app.command()
+@handle_errors
+def rescore(
+    model: ModelOpt,
+    objects: ObjectOpt,
+    hypotheses: Annotated[
+        list[str],
+        typer.Option("--hypothesis", "-H", help="'words:probability' from the recognizer (repeatable)."),
+    ],
+    json_out: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
+) -> None:
+    """Rescore a recognizer's N-best list with the objects in context (paper eq. 3)."""
+    from langboot.tasks import rescore as run
+
+    m = WordAffordanceModel.load(model)
+    objs = _objects(m, objects)
+    result = run(m, objs, hypotheses)
+    if json_out:
+        print_json(result.to_dict())
+        return
+    t = Table(title="N-best rescoring with context")
+    t.add_column("hypothesis")
+    t.add_column("p(W)", justify="right")
+    for o in objs:
+        t.add_column(str(o), justify="right")
+    t.add_column("score", justify="right")
+    best = result.best
+    for h in result.hypotheses:
+        mark = " *" if best is not None and h is best else ""
+        t.add_row(
+            h.hypothesis.text + mark,
+            f"{h.hypothesis.probability:.3f}",
+            *[f"{p:.3g}" for p in h.per_object],
+            f"{h.score:.3g}",
+        )
+    console.print(t)
+    for h in result.hypotheses:
+        if h.out_of_vocabulary:
+            console.print(f"[yellow]{h.hypothesis.text!r}: not in the vocabulary:[/] {' '.join(h.out_of_vocabulary)}")
+    if best is None:
+        console.print("[bold red]impossible in this context:[/] no hypothesis fits the objects on the table")
+    else:
+        console.print(f"best: [bold]{best.hypothesis.text}[/]")

@@ -1,0 +1,93 @@
+"""Sufficient statistics: vectorised counts of node values per parent configuration."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+
+def parent_configurations(data: np.ndarray, parent_cols: Sequence[int], cards: Sequence[int]) -> tuple[np.ndarray, int]:
+    """Index of each example's parent configuration (row-major over ``parent_cols``).
+
+    Returns
+    -------
+    config : ndarray of shape (n_examples,)
+    q : int
+        Number of parent configurations.
+    """
+    config = np.zeros(data.shape[0], dtype=np.int64)
+    q = 1
+    for c in parent_cols:
+        config = config * cards[c] + data[:, c]
+        q *= cards[c]
+    return config, q
+
+
+def family_counts(
+    data: np.ndarray,
+    child_cols: Sequence[int],
+    parent_cols: Sequence[int],
+    cards: Sequence[int],
+    r: int,
+    soft: np.ndarray | None = None,
+) -> np.ndarray:
+    """Counts ``N_ijk`` for several children sharing one parent set.
+
+    Parameters
+    ----------
+    data : ndarray of shape (n_examples, n_variables), int
+    child_cols : sequence of int, length m
+        Children, all with ``r`` values.
+    parent_cols : sequence of int
+        The common parent set.
+    cards : sequence of int
+        Cardinality of every column of ``data``.
+    r : int
+        Number of values of each child.
+    soft : ndarray of shape (n_examples, m, r), optional
+        Expected value indicators of the children (soft evidence, e.g. recognizer
+        confidences); when given, counts are expected counts and ``data`` is used only
+        for the parents.
+
+    Returns
+    -------
+    ndarray of shape (m, q, r)
+        Float counts (integers unless ``soft`` is given).
+    """
+    config, q = parent_configurations(data, parent_cols, cards)
+    m = len(child_cols)
+    if soft is None and m > 1:
+        return ChildBlock(data, child_cols, r).counts(config, q)
+    if soft is None:
+        flat = (config[:, None] * m + np.arange(m)[None, :]) * r + data[:, list(child_cols)]
+        counts = np.bincount(flat.ravel(), minlength=q * m * r).astype(np.float64)
+        return counts.reshape(q, m, r).transpose(1, 0, 2)
+    out = np.zeros((q, m * r))
+    np.add.at(out, config, soft.reshape(len(config), m * r))
+    return out.reshape(q, m, r).transpose(1, 0, 2)
+
+
+class ChildBlock:
+    """Children with ``r`` values counted together against many parent sets.
+
+    Word nodes are sparse (most examples say few words), so only non-zero values are
+    counted; value-0 counts follow from the parent configuration totals.
+    """
+
+    def __init__(self, data: np.ndarray, child_cols: Sequence[int], r: int) -> None:
+        block = data[:, list(child_cols)]
+        self.m = block.shape[1]
+        self.r = r
+        rows, cols = np.nonzero(block)
+        self.rows = rows
+        self.code = cols * r + block[rows, cols]  # (child, value) index, value >= 1
+
+    def counts(self, config: np.ndarray, q: int) -> np.ndarray:
+        """Counts of shape (m, q, r) for parent configurations ``config`` (one per example)."""
+        m, r = self.m, self.r
+        nz = np.bincount(config[self.rows] * (m * r) + self.code, minlength=q * m * r)
+        counts = nz.reshape(q, m, r).astype(np.float64)
+        totals = np.bincount(config, minlength=q).astype(np.float64)
+        counts[:, :, 0] = totals[:, None] - counts[:, :, 1:].sum(axis=2)
+        return counts.transpose(1, 0, 2)

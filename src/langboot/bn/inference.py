@@ -1,0 +1,207 @@
+"""Exact inference by tensor contraction (variable elimination) of the CPTs.
+
+The engine never prunes unobserved leaves: with maximum-likelihood word CPTs a parent
+configuration never seen in training has an all-zero row, and summing such a leaf out
+gives a factor that is 0 there, not 1 (METHOD section 4). Pruning barren nodes, as
+pgmpy and pyAgrum do by default, would silently change the answers.
+
+Leaves that are not queried are summed out first (each against its evidence, all batch
+queries at once); leaves with the same parent set are multiplied into one factor; the
+rest is one ``opt_einsum`` contraction with an optimised, cached path. The result is
+exact for any network; its cost grows with the treewidth, not with the number of joint
+configurations.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import opt_einsum as oe
+
+from langboot.bn.network import BayesNet
+from langboot.errors import UnknownValueError
+
+
+@dataclass(frozen=True, eq=False)
+class Posterior:
+    """Posterior over ``targets`` for a batch of queries.
+
+    Attributes
+    ----------
+    targets : tuple of str
+    probabilities : ndarray of shape (n_queries, card(target_1), ..., card(target_k))
+        Normalised posterior; all zeros where the evidence is impossible.
+    evidence_probability : ndarray of shape (n_queries,)
+        Probability of each query's evidence under the model (0 = impossible).
+    """
+
+    targets: tuple[str, ...]
+    probabilities: np.ndarray
+    evidence_probability: np.ndarray
+
+    @property
+    def impossible(self) -> np.ndarray:
+        """Boolean per query: the evidence has probability zero (posterior undefined)."""
+        return self.evidence_probability == 0
+
+    def __len__(self) -> int:
+        return self.probabilities.shape[0]
+
+
+class InferenceEngine:
+    """Exact posterior queries on a :class:`BayesNet`, batched.
+
+    Examples
+    --------
+    >>> engine = InferenceEngine(net)                               # doctest: +SKIP
+    >>> engine.query(["Action"], {"rises": "rises"}).probabilities  # doctest: +SKIP
+    """
+
+    def __init__(self, net: BayesNet) -> None:
+        self.net = net
+        self.schema = net.schema
+        self._parents = net.structure.parents
+        children: dict[str, list[str]] = {n: [] for n in net.structure.nodes}
+        for n, ps in net.structure:
+            for p in ps:
+                children[p].append(n)
+        self._leaves = frozenset(n for n, c in children.items() if not c)
+        self._ids = {n: i for i, n in enumerate(self.schema.names)}
+        self._batch_id = len(self._ids)
+        self._exprs: dict[tuple, object] = {}
+        # Summed-out leaves without evidence do not depend on the query: cache them.
+        self._rowsums = {n: net.cpts[n].sum(axis=-1) for n in self._leaves}
+
+    # -- evidence ---------------------------------------------------------------------
+    def _likelihoods(
+        self,
+        evidence: Mapping[str, Sequence[int] | np.ndarray] | None,
+        soft_evidence: Mapping[str, np.ndarray] | None,
+        n_queries: int | None,
+    ) -> tuple[dict[str, np.ndarray], int]:
+        evidence = dict(evidence or {})
+        soft_evidence = dict(soft_evidence or {})
+        sizes = {len(np.atleast_1d(v)) for v in evidence.values()}
+        sizes |= {np.atleast_2d(v).shape[0] for v in soft_evidence.values()}
+        if n_queries is None:
+            if len(sizes) > 1:
+                raise ValueError(f"evidence arrays disagree on the number of queries: {sorted(sizes)}")
+            n_queries = sizes.pop() if sizes else 1
+        lik: dict[str, np.ndarray] = {}
+        for name, values in evidence.items():
+            var = self.schema[name]
+            idx = np.asarray(values)
+            if idx.dtype.kind in "US" or idx.dtype == object:
+                idx = np.array([-1 if v is None else var.encode(str(v)) for v in np.atleast_1d(idx)])
+            idx = np.broadcast_to(np.atleast_1d(idx).astype(np.int64), (n_queries,))
+            if ((idx < -1) | (idx >= var.cardinality)).any():
+                bad = int(idx[(idx < -1) | (idx >= var.cardinality)][0])
+                raise UnknownValueError(
+                    "value index", str(bad), map(str, range(var.cardinality)), context=f"of node {name!r}"
+                )
+            L = np.zeros((n_queries, var.cardinality))
+            has = idx >= 0
+            L[np.nonzero(has)[0], idx[has]] = 1.0
+            L[~has] = 1.0
+            lik[name] = L
+        for name, vec in soft_evidence.items():
+            var = self.schema[name]
+            L = np.broadcast_to(np.atleast_2d(np.asarray(vec, dtype=np.float64)), (n_queries, var.cardinality))
+            if (L < 0).any() or not np.isfinite(L).all():
+                raise ValueError(f"soft evidence on {name!r} must be finite and non-negative")
+            lik[name] = lik[name] * L if name in lik else np.array(L)
+        return lik, n_queries
+
+    # -- queries ----------------------------------------------------------------------
+    def query_batch(
+        self,
+        targets: Sequence[str],
+        evidence: Mapping[str, Sequence[int] | np.ndarray] | None = None,
+        soft_evidence: Mapping[str, np.ndarray] | None = None,
+        *,
+        n_queries: int | None = None,
+    ) -> Posterior:
+        """Posterior over ``targets`` for a batch of queries.
+
+        Parameters
+        ----------
+        targets : sequence of str
+            Query nodes; may be empty (then only the evidence probability is computed).
+        evidence : mapping node -> int array of shape (n_queries,)
+            Hard evidence as value indices (or value names); ``-1`` = no evidence on
+            that node in that query.
+        soft_evidence : mapping node -> array of shape (n_queries, card) or (card,)
+            Likelihood vectors (virtual evidence), multiplied into the node's factor.
+        """
+        targets = tuple(targets)
+        for t in targets:
+            self.schema.index(t)
+        if len(set(targets)) != len(targets):
+            raise ValueError(f"targets repeat a node: {targets}")
+        lik, B = self._likelihoods(evidence, soft_evidence, n_queries)
+        b = self._batch_id
+        operands: list[np.ndarray] = []
+        subscripts: list[tuple[int, ...]] = []
+        grouped: dict[tuple[int, ...], np.ndarray] = {}
+        cpts = self.net.cpts
+        tset = set(targets)
+        for node in self.schema.names:
+            ps = self._parents[node]
+            pids = tuple(self._ids[p] for p in ps)
+            if node in self._leaves and node not in tset:
+                # Sum the leaf out against its evidence: factor over (parents[, batch]).
+                if node in lik:
+                    f = np.tensordot(cpts[node], lik[node].T, axes=([-1], [0]))
+                    key = pids + (b,)
+                else:
+                    f = self._rowsums[node]
+                    if f.size and (f == 1.0).all():
+                        continue  # exactly the identity
+                    key = pids
+                if key in grouped:
+                    grouped[key] = grouped[key] * f
+                else:
+                    grouped[key] = f
+                continue
+            operands.append(cpts[node])
+            subscripts.append(pids + (self._ids[node],))
+            if node in lik:
+                operands.append(lik[node])
+                subscripts.append((b, self._ids[node]))
+        for key, f in grouped.items():
+            operands.append(f)
+            subscripts.append(key)
+        if not any(b in s for s in subscripts):
+            operands.append(np.ones(B))
+            subscripts.append((b,))
+        out = (b,) + tuple(self._ids[t] for t in targets)
+        unnorm = self._contract(operands, subscripts, out)
+        z = unnorm.reshape(B, -1).sum(axis=1)
+        shape = (B,) + tuple(1 for _ in targets)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            probs = np.where(z.reshape(shape) > 0, unnorm / np.where(z > 0, z, 1.0).reshape(shape), 0.0)
+        return Posterior(targets, probs, z)
+
+    def query(
+        self,
+        targets: Sequence[str],
+        evidence: Mapping[str, int | str] | None = None,
+        soft_evidence: Mapping[str, Sequence[float] | np.ndarray] | None = None,
+    ) -> Posterior:
+        """One query; ``evidence`` maps node -> value name or index."""
+        ev = {k: np.array([v]) if isinstance(v, str) else np.array([int(v)]) for k, v in (evidence or {}).items()}
+        soft = {k: np.asarray(v, dtype=np.float64)[None, :] for k, v in (soft_evidence or {}).items()}
+        return self.query_batch(targets, ev, soft, n_queries=1)
+
+    def _contract(self, operands, subscripts, out) -> np.ndarray:
+        letters = {i: oe.get_symbol(k) for k, i in enumerate(sorted({i for s in subscripts for i in s} | set(out)))}
+        eq = ",".join("".join(letters[i] for i in s) for s in subscripts) + "->" + "".join(letters[i] for i in out)
+        shapes = tuple(np.shape(o) for o in operands)
+        key = (eq, shapes)
+        expr = self._exprs.get(key)
+        if expr is None:
+            expr = oe.contract_expression(eq, *shapes, optimize="auto")
+            self._exprs[key] = expr
+        return np.asarray(expr(*operands))  # type: ignore[operator]

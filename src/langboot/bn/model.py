@@ -1,0 +1,353 @@
+"""The word-affordance model of the paper: K2/BIC structure, CPTs, inference (eq. 1)."""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+import langboot
+from langboot._io import write_text_atomic
+from langboot.bn.cpt import fit_cpts
+from langboot.bn.inference import InferenceEngine, Posterior
+from langboot.bn.k2 import k2_search
+from langboot.bn.network import BayesNet
+from langboot.bn.priors import Prior
+from langboot.bn.scores import SCORES
+from langboot.bn.structure import Structure
+from langboot.data.dataset import Dataset
+from langboot.data.schema import NON_STOCHASTIC_NODES, Schema
+from langboot.data.vocabulary import tokenize
+from langboot.errors import ModelFormatError, NotFittedError
+
+FORMAT_VERSION = 1
+
+
+@dataclass(frozen=True)
+class WordEvidence:
+    """The words of an utterance split into vocabulary words (evidence) and others."""
+
+    words: tuple[str, ...]
+    out_of_vocabulary: tuple[str, ...]
+
+    @classmethod
+    def from_text(cls, text: str | Sequence[str], vocabulary: Sequence[str]) -> WordEvidence:
+        tokens = tokenize(text) if isinstance(text, str) else [t.lower() for t in text]
+        vocab = set(vocabulary)
+        words = tuple(dict.fromkeys(t for t in tokens if t in vocab))
+        oov = tuple(dict.fromkeys(t for t in tokens if t not in vocab))
+        return cls(words, oov)
+
+
+class WordAffordanceModel:
+    """Words linked to actions, object features and effects in one Bayesian network.
+
+    Structure by K2 (METHOD section 3) in the schema's node order: the non-stochastic
+    nodes (Action, Color, Shape, Size) get no parents; the other affordance nodes pick
+    parents among earlier affordance nodes; each word picks parents among the affordance
+    nodes only. Parameters by METHOD section 4.
+
+    Parameters
+    ----------
+    with_affordances : bool
+        ``False`` is the paper's baseline: no arcs among affordance nodes and at most one
+        affordance parent per word.
+    score : {"bic", "bdeu", "k2"}
+        Family score of the structure search (the paper: BIC).
+    affordance_prior : Prior
+        CPT prior of affordance nodes (the paper: BDeu, ESS 1).
+    word_prior : Prior
+        CPT prior of word nodes (the paper: maximum likelihood with all-zero rows for
+        unseen parent configurations; ``Prior.dirichlet(a)`` or ``Prior.bdeu(ess)``
+        smooth them).
+    max_fan_in : int
+        Fan-in limit of the affordance nodes and, with affordances, of the words.
+    ess : float
+        Equivalent sample size of the BDeu structure score.
+    non_stochastic : sequence of str
+        Affordance nodes that never get parents.
+
+    Attributes
+    ----------
+    structure_ : Structure
+    network_ : BayesNet
+    n_examples_ : int
+
+    Examples
+    --------
+    >>> model = WordAffordanceModel().fit(corpus.labeled)           # doctest: +SKIP
+    >>> model.posterior(["Action"], words="rises yellow")            # doctest: +SKIP
+    """
+
+    def __init__(
+        self,
+        *,
+        with_affordances: bool = True,
+        score: str = "bic",
+        affordance_prior: Prior = Prior.bdeu(1.0),
+        word_prior: Prior = Prior.ml(),
+        max_fan_in: int = 10,
+        ess: float = 1.0,
+        non_stochastic: Sequence[str] = NON_STOCHASTIC_NODES,
+    ) -> None:
+        self.with_affordances = with_affordances
+        self.score = score
+        self.affordance_prior = affordance_prior
+        self.word_prior = word_prior
+        self.max_fan_in = max_fan_in
+        self.ess = ess
+        self.non_stochastic = tuple(non_stochastic)
+
+    # -- settings ---------------------------------------------------------------------
+    def _validate(self) -> None:
+        if self.score not in SCORES:
+            raise ValueError(
+                f"the parameter score of WordAffordanceModel must be one of {', '.join(SCORES)}; "
+                f"got {self.score!r} instead"
+            )
+        if not isinstance(self.max_fan_in, int) or self.max_fan_in < 0:
+            raise ValueError(
+                "the parameter max_fan_in of WordAffordanceModel must be a non-negative int; "
+                f"got {self.max_fan_in!r} instead"
+            )
+        for name in ("affordance_prior", "word_prior"):
+            if not isinstance(getattr(self, name), Prior):
+                raise ValueError(
+                    f"the parameter {name} of WordAffordanceModel must be a Prior; "
+                    f"got {getattr(self, name)!r} instead"
+                )
+
+    def get_params(self) -> dict:
+        return {
+            "with_affordances": self.with_affordances,
+            "score": self.score,
+            "affordance_prior": self.affordance_prior.to_dict(),
+            "word_prior": self.word_prior.to_dict(),
+            "max_fan_in": self.max_fan_in,
+            "ess": self.ess,
+            "non_stochastic": list(self.non_stochastic),
+        }
+
+    @classmethod
+    def from_params(cls, params: Mapping) -> WordAffordanceModel:
+        return cls(
+            with_affordances=bool(params["with_affordances"]),
+            score=params["score"],
+            affordance_prior=Prior.from_dict(params["affordance_prior"]),
+            word_prior=Prior.from_dict(params["word_prior"]),
+            max_fan_in=int(params["max_fan_in"]),
+            ess=float(params.get("ess", 1.0)),
+            non_stochastic=tuple(params.get("non_stochastic", NON_STOCHASTIC_NODES)),
+        )
+
+    def priors(self, schema: Schema) -> dict[str, Prior]:
+        return {
+            v.name: self.affordance_prior if v.kind == "affordance" else self.word_prior
+            for v in schema
+        }
+
+    def candidates(self, schema: Schema) -> tuple[dict[str, tuple[str, ...]], dict[str, int]]:
+        """Candidate parents and fan-in limits of every node (METHOD section 3)."""
+        aff = schema.affordance_names
+        cands: dict[str, tuple[str, ...]] = {}
+        fan: dict[str, int] = {}
+        for i, name in enumerate(aff):
+            if self.with_affordances and name not in self.non_stochastic:
+                cands[name] = tuple(a for a in aff[:i] if a != name)
+                fan[name] = self.max_fan_in
+        for w in schema.word_names:
+            cands[w] = aff
+            fan[w] = self.max_fan_in if self.with_affordances else 1
+        return cands, fan
+
+    # -- fitting ----------------------------------------------------------------------
+    def fit(self, dataset: Dataset, *, word_confidences: np.ndarray | None = None) -> WordAffordanceModel:
+        """Learn structure and parameters.
+
+        Parameters
+        ----------
+        dataset : Dataset
+        word_confidences : ndarray of shape (n_examples, n_words), optional
+            Probability that each word was said (e.g. recognizer posteriors) used as soft
+            observations of the word nodes instead of the dataset's 0/1 presence: counts
+            become expected counts.
+        """
+        self._validate()
+        schema = dataset.schema
+        if not schema.affordance_names:
+            raise ValueError("the dataset has no affordance nodes")
+        if len(dataset) == 0:
+            raise ValueError("cannot fit on an empty dataset")
+        soft = None
+        if word_confidences is not None:
+            conf = np.asarray(word_confidences, dtype=np.float64)
+            if conf.shape != (len(dataset), len(schema.word_names)):
+                raise ValueError(
+                    f"word_confidences must have shape {(len(dataset), len(schema.word_names))}; "
+                    f"got {conf.shape}"
+                )
+            if ((conf < 0) | (conf > 1)).any():
+                raise ValueError("word_confidences must lie in [0, 1]")
+            soft = {w: np.stack([1 - conf[:, k], conf[:, k]], axis=1) for k, w in enumerate(schema.word_names)}
+        cands, fan = self.candidates(schema)
+        priors = self.priors(schema)
+        structure = k2_search(
+            dataset.data, schema, candidates=cands, max_fan_in=fan, priors=priors,
+            score=self.score, ess=self.ess, soft=soft,
+        )
+        assert isinstance(structure, Structure)
+        cpts = fit_cpts(dataset.data, schema, structure, priors, soft=soft)
+        self._set_network(BayesNet(schema, structure, cpts), len(dataset))
+        self.trained_on_confidences_ = soft is not None
+        return self
+
+    def fit_structure(self, dataset: Dataset, structure: Structure) -> WordAffordanceModel:
+        """Fit only the parameters, on a given structure."""
+        cpts = fit_cpts(dataset.data, dataset.schema, structure, self.priors(dataset.schema))
+        self._set_network(BayesNet(dataset.schema, structure, cpts), len(dataset))
+        self.trained_on_confidences_ = False
+        return self
+
+    def _set_network(self, net: BayesNet, n: int) -> None:
+        self.network_ = net
+        self.structure_ = net.structure
+        self.schema_ = net.schema
+        self.n_examples_ = n
+        self._engine = InferenceEngine(net)
+
+    def _check_fitted(self) -> None:
+        if not hasattr(self, "network_"):
+            raise NotFittedError(
+                "this WordAffordanceModel is not fitted yet; call fit(dataset) or load a model file"
+            )
+
+    @property
+    def engine(self) -> InferenceEngine:
+        self._check_fitted()
+        return self._engine
+
+    @property
+    def vocabulary(self) -> tuple[str, ...]:
+        self._check_fitted()
+        return self.schema_.word_names
+
+    # -- inference --------------------------------------------------------------------
+    def words(self, text: str | Sequence[str]) -> WordEvidence:
+        """Split an utterance into vocabulary words and out-of-vocabulary words."""
+        return WordEvidence.from_text(text, self.vocabulary)
+
+    def posterior(
+        self,
+        targets: Sequence[str],
+        *,
+        words: str | Sequence[str] = (),
+        evidence: Mapping[str, str | int] | None = None,
+        soft_evidence: Mapping[str, Sequence[float]] | None = None,
+    ) -> Posterior:
+        """Posterior over ``targets`` given words said (hard evidence w = 1, METHOD §5)."""
+        self._check_fitted()
+        ev: dict[str, str | int] = dict(evidence or {})
+        for w in self.words(words).words:
+            ev[w] = 1
+        return self.engine.query(targets, ev, soft_evidence)
+
+    def posterior_batch(
+        self,
+        targets: Sequence[str],
+        utterances: Sequence[str | Sequence[str]],
+        *,
+        evidence: Mapping[str, np.ndarray] | None = None,
+        word_likelihoods: np.ndarray | None = None,
+    ) -> Posterior:
+        """Posteriors for many utterances in one contraction.
+
+        Parameters
+        ----------
+        utterances : sequence of str or word lists, length B
+            Words said; vocabulary words become hard evidence w = 1, others are ignored
+            (report them with :meth:`words`).
+        evidence : mapping node -> int array of shape (B,), optional
+            Extra hard evidence (-1 = none).
+        word_likelihoods : ndarray of shape (B, n_words), optional
+            Instead of hard presence, soft evidence on each word node: likelihood
+            ``[1 - c, c]`` for confidence ``c`` (NaN = no evidence on that word).
+        """
+        self._check_fitted()
+        B = len(utterances)
+        ev = {k: np.asarray(v) for k, v in (evidence or {}).items()}
+        soft: dict[str, np.ndarray] = {}
+        vocab = self.vocabulary
+        if word_likelihoods is not None:
+            c = np.asarray(word_likelihoods, dtype=np.float64)
+            for k, w in enumerate(vocab):
+                col = c[:, k]
+                if np.isnan(col).all():
+                    continue
+                lik = np.stack([1 - col, col], axis=1)
+                lik[np.isnan(col)] = 1.0
+                soft[w] = lik
+        else:
+            pos = {w: k for k, w in enumerate(vocab)}
+            present = np.zeros((B, len(vocab)), dtype=bool)
+            for i, u in enumerate(utterances):
+                for w in self.words(u).words:
+                    present[i, pos[w]] = True
+            for k, w in enumerate(vocab):
+                if present[:, k].any():
+                    ev[w] = np.where(present[:, k], 1, -1)
+        return self.engine.query_batch(targets, ev, soft, n_queries=B)
+
+    # -- persistence ------------------------------------------------------------------
+    def to_dict(self) -> dict:
+        self._check_fitted()
+        d = {
+            "format": "langboot-model",
+            "format_version": FORMAT_VERSION,
+            "langboot_version": langboot.__version__,
+            "settings": self.get_params(),
+            "training": {
+                "n_examples": self.n_examples_,
+                "word_confidences": bool(getattr(self, "trained_on_confidences_", False)),
+            },
+        }
+        d.update(self.network_.to_dict())
+        return d
+
+    @classmethod
+    def from_dict(cls, d: Mapping) -> WordAffordanceModel:
+        if not isinstance(d, Mapping) or d.get("format") != "langboot-model":
+            raise ModelFormatError("not a langboot model (missing \"format\": \"langboot-model\")")
+        version = d.get("format_version")
+        if version != FORMAT_VERSION:
+            raise ModelFormatError(
+                f"unsupported model format_version {version!r} (this langboot reads {FORMAT_VERSION})"
+            )
+        try:
+            model = cls.from_params(d["settings"])
+            net = BayesNet.from_dict(d)
+            model._set_network(net, int(d["training"]["n_examples"]))
+            model.trained_on_confidences_ = bool(d["training"].get("word_confidences", False))
+        except (KeyError, TypeError, ValueError) as exc:
+            raise ModelFormatError(f"invalid model file: {exc}") from exc
+        return model
+
+    def save(self, path: str | Path) -> None:
+        """Write the model as JSON (atomically)."""
+        write_text_atomic(path, json.dumps(self.to_dict(), indent=1) + "\n")
+
+    @classmethod
+    def load(cls, path: str | Path) -> WordAffordanceModel:
+        path = Path(path)
+        try:
+            d = json.loads(path.read_text(encoding="utf-8"))
+        except FileNotFoundError:
+            raise ModelFormatError(f"{path}: model file not found") from None
+        except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+            raise ModelFormatError(f"{path}: not valid JSON ({exc})") from None
+        try:
+            return cls.from_dict(d)
+        except ModelFormatError as exc:
+            raise ModelFormatError(f"{path}: {exc}") from None

@@ -1,0 +1,66 @@
+"""A fitted discrete Bayesian network: schema, structure and CPTs (immutable)."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+
+from langboot.bn.structure import Structure
+from langboot.data.schema import Schema
+
+
+@dataclass(frozen=True, eq=False)
+class BayesNet:
+    """A discrete Bayesian network.
+
+    Parameters
+    ----------
+    schema : Schema
+    structure : Structure
+        Over exactly the schema's nodes.
+    cpts : mapping node -> ndarray
+        Shape ``(card(parent_1), ..., card(parent_k), card(node))``; rows sum to 1, or
+        to 0 for parent configurations never seen (maximum likelihood word CPTs).
+    """
+
+    schema: Schema
+    structure: Structure
+    cpts: Mapping[str, np.ndarray]
+
+    def __post_init__(self) -> None:
+        if set(self.structure.nodes) != set(self.schema.names):
+            missing = set(self.schema.names) ^ set(self.structure.nodes)
+            raise ValueError(f"structure and schema disagree on nodes: {sorted(missing)[:5]}")
+        cpts = {}
+        for node, ps in self.structure:
+            cpt = np.array(self.cpts[node], dtype=np.float64, copy=True)
+            want = tuple(self.schema[p].cardinality for p in ps) + (self.schema[node].cardinality,)
+            if cpt.shape != want:
+                raise ValueError(f"CPT of {node!r} has shape {cpt.shape}, expected {want}")
+            if (cpt < 0).any():
+                raise ValueError(f"CPT of {node!r} has negative entries")
+            sums = cpt.sum(axis=-1)
+            if not np.all((np.abs(sums - 1) < 1e-9) | (sums == 0)):
+                raise ValueError(f"rows of the CPT of {node!r} must sum to 1 (or 0 if unseen)")
+            cpt.flags.writeable = False
+            cpts[node] = cpt
+        object.__setattr__(self, "cpts", cpts)
+
+    def cpt(self, node: str) -> np.ndarray:
+        return self.cpts[node]
+
+    def to_dict(self) -> dict:
+        return {
+            "schema": self.schema.to_dict(),
+            "structure": self.structure.to_dict(),
+            "cpts": {n: self.cpts[n].tolist() for n in self.structure.nodes},
+        }
+
+    @classmethod
+    def from_dict(cls, d: Mapping) -> BayesNet:
+        schema = Schema.from_dict(d["schema"])
+        structure = Structure.from_dict(d["structure"])
+        cpts = {n: np.asarray(v, dtype=np.float64) for n, v in d["cpts"].items()}
+        return cls(schema, structure, cpts)

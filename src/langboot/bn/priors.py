@@ -1,0 +1,74 @@
+"""Parameter priors of a node's CPT (METHOD section 4)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+
+@dataclass(frozen=True)
+class Prior:
+    """A Dirichlet prior on each row of a CPT.
+
+    Parameters
+    ----------
+    kind : {"ml", "bdeu", "dirichlet"}
+        ``"ml"``: no prior (maximum likelihood; a parent configuration never seen in
+        training gets an all-zero row, as in the paper's reference implementation).
+        ``"bdeu"``: pseudo count ``strength / (q * r)`` in every cell (BDeu with
+        equivalent sample size ``strength``). ``"dirichlet"``: pseudo count
+        ``strength`` in every cell.
+    strength : float
+        Equivalent sample size (``bdeu``) or per-cell pseudo count (``dirichlet``).
+    """
+
+    kind: Literal["ml", "bdeu", "dirichlet"] = "ml"
+    strength: float = 1.0
+
+    def __post_init__(self) -> None:
+        if self.kind not in ("ml", "bdeu", "dirichlet"):
+            raise ValueError(
+                f"the parameter kind of Prior must be 'ml', 'bdeu' or 'dirichlet'; got {self.kind!r}"
+            )
+        if self.kind != "ml" and not self.strength > 0:
+            raise ValueError(f"the parameter strength of Prior must be > 0; got {self.strength!r}")
+
+    @classmethod
+    def ml(cls) -> Prior:
+        return cls("ml", 0.0)
+
+    @classmethod
+    def bdeu(cls, ess: float = 1.0) -> Prior:
+        return cls("bdeu", float(ess))
+
+    @classmethod
+    def dirichlet(cls, alpha: float = 1.0) -> Prior:
+        return cls("dirichlet", float(alpha))
+
+    def pseudo_count(self, q: int, r: int) -> float:
+        """Pseudo count added to every cell of a CPT with ``q`` rows and ``r`` columns."""
+        if self.kind == "ml":
+            return 0.0
+        if self.kind == "bdeu":
+            return self.strength / (q * r)
+        return self.strength
+
+    def to_dict(self) -> dict:
+        return {"kind": self.kind, "strength": self.strength}
+
+    @classmethod
+    def from_dict(cls, d: dict) -> Prior:
+        return cls(d["kind"], float(d.get("strength", 0.0)))
+
+    @classmethod
+    def parse(cls, text: str) -> Prior:
+        """Parse ``"ml"``, ``"bdeu"``, ``"bdeu:2"``, ``"dirichlet:0.5"``."""
+        kind, _, value = text.partition(":")
+        kind = kind.strip().lower()
+        if kind == "ml":
+            return cls.ml()
+        try:
+            strength = float(value) if value else 1.0
+        except ValueError:
+            raise ValueError(f"prior strength must be a number; got {value!r} in {text!r}") from None
+        return cls(kind, strength)  # type: ignore[arg-type]

@@ -1,0 +1,86 @@
+"""Decomposable family scores (METHOD section 3).
+
+Every function takes counts of shape ``(..., q, r)`` (leading axes = several children
+scored at once) and returns one score per leading index.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import numpy as np
+from scipy.special import gammaln, xlogy
+
+from langboot.bn.priors import Prior
+
+ScoreName = Literal["bic", "bdeu", "k2"]
+SCORES: tuple[str, ...] = ("bic", "bdeu", "k2")
+
+
+def log_likelihood(counts: np.ndarray, prior: Prior) -> np.ndarray:
+    """Log-likelihood of the data under the CPT estimated with ``prior``.
+
+    ``sum_jk N_ijk log theta_jk`` with ``theta_jk = (N_jk + a) / (N_j + r a)`` and
+    ``a`` the prior's pseudo count (0 for maximum likelihood, where ``0 log 0 = 0``).
+    """
+    q, r = counts.shape[-2:]
+    a = prior.pseudo_count(q, r)
+    nj = counts.sum(axis=-1, keepdims=True)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        theta = (counts + a) / (nj + r * a)
+    return xlogy(counts, np.where(counts > 0, theta, 1.0)).sum(axis=(-2, -1))
+
+
+def bic_score(counts: np.ndarray, n_examples: int, prior: Prior) -> np.ndarray:
+    """BIC family score: log-likelihood minus ``0.5 * q * (r - 1) * log(N)``."""
+    q, r = counts.shape[-2:]
+    return log_likelihood(counts, prior) - 0.5 * q * (r - 1) * np.log(n_examples)
+
+
+def bdeu_score(counts: np.ndarray, ess: float = 1.0) -> np.ndarray:
+    """Bayesian Dirichlet equivalent uniform score (Heckerman et al. 1995)."""
+    q, r = counts.shape[-2:]
+    aj, ajk = ess / q, ess / (q * r)
+    nj = counts.sum(axis=-1)
+    return (gammaln(aj) - gammaln(aj + nj)).sum(axis=-1) + (
+        gammaln(ajk + counts) - gammaln(ajk)
+    ).sum(axis=(-2, -1))
+
+
+def k2_score(counts: np.ndarray) -> np.ndarray:
+    """Cooper-Herskovits (K2) score: uniform Dirichlet with all pseudo counts 1."""
+    r = counts.shape[-1]
+    nj = counts.sum(axis=-1)
+    return (gammaln(r) - gammaln(nj + r)).sum(axis=-1) + gammaln(counts + 1).sum(axis=(-2, -1))
+
+
+def family_score(
+    counts: np.ndarray,
+    score: str = "bic",
+    *,
+    n_examples: int | None = None,
+    prior: Prior | None = None,
+    ess: float = 1.0,
+) -> np.ndarray:
+    """Score of a family (or of several children with one parent set) from its counts.
+
+    Parameters
+    ----------
+    counts : ndarray of shape (..., q, r)
+    score : {"bic", "bdeu", "k2"}
+    n_examples : int
+        Training examples N (BIC penalty); defaults to the total of the counts.
+    prior : Prior
+        The node's own CPT prior, for the BIC log-likelihood (METHOD section 3).
+    ess : float
+        Equivalent sample size of the BDeu score.
+    """
+    if score == "bic":
+        if n_examples is None:
+            n_examples = int(round(float(counts.reshape(-1, counts.shape[-2] * counts.shape[-1])[0].sum())))
+        return bic_score(counts, n_examples, prior or Prior.ml())
+    if score == "bdeu":
+        return bdeu_score(counts, ess)
+    if score == "k2":
+        return k2_score(counts)
+    raise ValueError(f"the parameter score must be one of {', '.join(SCORES)}; got {score!r}")

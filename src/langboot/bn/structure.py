@@ -1,0 +1,99 @@
+"""Network structures: an immutable mapping from each node to its parents."""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Iterator, Mapping
+from dataclasses import dataclass
+
+from langboot.data.schema import Schema
+
+
+@dataclass(frozen=True)
+class Structure:
+    """A DAG over named nodes, as a tuple of ``(node, parents)`` pairs.
+
+    Parents are kept in the node order given at construction (the schema order), so two
+    structures with the same arcs compare and hash equal. Acyclicity is checked on
+    construction.
+    """
+
+    families: tuple[tuple[str, tuple[str, ...]], ...]
+
+    def __post_init__(self) -> None:
+        fam = tuple((str(n), tuple(p)) for n, p in self.families)
+        object.__setattr__(self, "families", fam)
+        names = [n for n, _ in fam]
+        if len(set(names)) != len(names):
+            raise ValueError("structure lists a node twice")
+        known = set(names)
+        for n, ps in fam:
+            for p in ps:
+                if p not in known:
+                    raise ValueError(f"parent {p!r} of {n!r} is not a node of the structure")
+                if p == n:
+                    raise ValueError(f"node {n!r} cannot be its own parent")
+        self.topological_order()  # raises on cycles
+
+    @classmethod
+    def from_parents(cls, parents: Mapping[str, Iterable[str]], schema: Schema | None = None) -> Structure:
+        """Build from ``{node: parents}``; parents are sorted by ``schema`` order when given."""
+        if schema is not None:
+            rank = {n: i for i, n in enumerate(schema.names)}
+            nodes = sorted(parents, key=rank.__getitem__)
+            return cls(tuple((n, tuple(sorted(set(parents[n]), key=rank.__getitem__))) for n in nodes))
+        return cls(tuple((n, tuple(ps)) for n, ps in parents.items()))
+
+    @classmethod
+    def empty(cls, names: Iterable[str]) -> Structure:
+        return cls(tuple((n, ()) for n in names))
+
+    @property
+    def nodes(self) -> tuple[str, ...]:
+        return tuple(n for n, _ in self.families)
+
+    @property
+    def parents(self) -> dict[str, tuple[str, ...]]:
+        return dict(self.families)
+
+    def parents_of(self, node: str) -> tuple[str, ...]:
+        return self.parents[node]
+
+    def children_of(self, node: str) -> tuple[str, ...]:
+        return tuple(n for n, ps in self.families if node in ps)
+
+    @property
+    def arcs(self) -> tuple[tuple[str, str], ...]:
+        """All arcs ``(parent, child)``."""
+        return tuple((p, n) for n, ps in self.families for p in ps)
+
+    def __iter__(self) -> Iterator[tuple[str, tuple[str, ...]]]:
+        return iter(self.families)
+
+    def topological_order(self) -> tuple[str, ...]:
+        parents = dict(self.families)
+        order: list[str] = []
+        state: dict[str, int] = {}
+
+        def visit(n: str, path: tuple[str, ...]) -> None:
+            s = state.get(n, 0)
+            if s == 2:
+                return
+            if s == 1:
+                cycle = " -> ".join(path[path.index(n):] + (n,))
+                raise ValueError(f"structure has a directed cycle: {cycle}")
+            state[n] = 1
+            for p in parents[n]:
+                visit(p, path + (n,))
+            state[n] = 2
+            order.append(n)
+
+        for n in parents:
+            visit(n, ())
+        return tuple(order)
+
+    def to_dict(self) -> dict[str, list[str]]:
+        return {n: list(ps) for n, ps in self.families}
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Iterable[str]]) -> Structure:
+        return cls(tuple((n, tuple(ps)) for n, ps in data.items()))

@@ -1,0 +1,30 @@
+"""Spoken instructions: recognize, rescore the N-best list in context (eq. 3)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from langboot.bn.model import WordAffordanceModel
+from langboot.errors import ExternalToolError
+
+
+def interpret_audio(model: WordAffordanceModel, objects, path: Path) -> tuple[str, dict]:
+    """Recognize ``path`` and pick the N-best hypothesis that best fits the table."""
+    try:
+        from langboot.speech import recognize_file
+    except ImportError as exc:  # pragma: no cover - depends on the install
+        raise ExternalToolError(
+            f"speech recognition is not available ({exc}); install it with: pip install 'langboot[speech]'"
+        ) from None
+    from langboot.tasks import rescore
+
+    rec = recognize_file(path)
+    nbest = [(" ".join(words), float(p)) for words, p in rec.nbest if words] or [(" ".join(rec.words), 1.0)]
+    result = rescore(model, objects, nbest)
+    best = result.best
+    text = best.hypothesis.text if best is not None else nbest[0][0]
+    return text, {
+        "heard": " ".join(rec.words),
+        "nbest": [{"words": w, "p": p} for w, p in nbest],
+        "rescored": result.to_dict(),
+    }

@@ -1,0 +1,111 @@
+"""Soft and hard prediction accuracy on judged instructions (METHOD section 7)."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+
+from langboot.bn.model import WordAffordanceModel
+from langboot.data.dataset import Dataset
+from langboot.data.instructions import Instructions
+from langboot.data.io import Corpus
+from langboot.data.schema import QUERY_NODES
+
+
+@dataclass(frozen=True, eq=False)
+class Evaluation:
+    """Scores of one model on a set of instructions.
+
+    Attributes
+    ----------
+    soft_scores : ndarray of shape (n_instructions,)
+        Posterior mass on the compatible set C.
+    hard_scores : ndarray of shape (n_instructions,)
+        1 if the most probable cell is in C.
+    impossible : ndarray of shape (n_instructions,), bool
+        Evidence of probability zero (all-zero posterior, METHOD section 5).
+    posteriors : ndarray of shape (n_instructions, 3, 4, 2, 3)
+    """
+
+    soft_scores: np.ndarray
+    hard_scores: np.ndarray
+    impossible: np.ndarray
+    posteriors: np.ndarray
+
+    @property
+    def soft(self) -> float:
+        return float(self.soft_scores.mean())
+
+    @property
+    def hard(self) -> float:
+        return float(self.hard_scores.mean())
+
+    def to_dict(self) -> dict:
+        return {"soft": self.soft, "hard": self.hard}
+
+
+def score_posteriors(posteriors: np.ndarray, compatible: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Soft and hard scores of posteriors of shape (B, ...) against masks of that shape.
+
+    The hard prediction is the first maximum in row-major order over
+    (Action, Color, Shape, Size); an all-zero posterior therefore predicts the first cell
+    (grasp, green1, circle, small), as the reference implementation did.
+    """
+    B = posteriors.shape[0]
+    flat_p = posteriors.reshape(B, -1)
+    flat_c = compatible.reshape(B, -1)
+    soft = (flat_p * flat_c).sum(axis=1)
+    best = flat_p.argmax(axis=1)
+    hard = flat_c[np.arange(B), best].astype(np.float64)
+    return soft, hard
+
+
+def evaluate(model: WordAffordanceModel, instructions: Instructions) -> Evaluation:
+    """Score ``model`` on judged instructions, all in one batched query."""
+    schema = model.schema_
+    post = model.posterior_batch(QUERY_NODES, list(instructions.texts))
+    compatible = instructions.compatible_masks(schema, QUERY_NODES)
+    soft, hard = score_posteriors(post.probabilities, compatible)
+    return Evaluation(soft, hard, post.impossible, post.probabilities)
+
+
+CONDITIONS = (("with_affordances", True), ("without_affordances", False))
+
+
+def reproduce(
+    corpus: Corpus,
+    *,
+    extra: Mapping[str, Dataset] | None = None,
+    model_factory=WordAffordanceModel,
+    **model_params,
+) -> dict:
+    """The paper's accuracy table: {labeled, recognized} x {with, without} affordances.
+
+    Parameters
+    ----------
+    corpus : Corpus
+        Needs instructions and labeled descriptions; recognized ones when present.
+    extra : mapping name -> Dataset, optional
+        More description sets to add as columns (e.g. the project's own recognized
+        corpus).
+
+    Returns
+    -------
+    dict
+        ``{"table6": {data: {condition: {"soft": s, "hard": h}}}}``.
+    """
+    if corpus.instructions is None:
+        raise ValueError(f"{corpus.root}: no instructions (data/instructions_judgement.txt)")
+    sets: dict[str, Dataset] = {"labeled": corpus.labeled}
+    if corpus.recognized_name is not None:
+        sets["recognized"] = corpus.recognized
+    sets.update(extra or {})
+    table: dict[str, dict[str, dict[str, float]]] = {}
+    for name, ds in sets.items():
+        table[name] = {}
+        for cond, with_aff in CONDITIONS:
+            model = model_factory(with_affordances=with_aff, **model_params).fit(ds)
+            table[name][cond] = evaluate(model, corpus.instructions).to_dict()
+    return {"table6": table}

@@ -1,0 +1,158 @@
+"""Audio: loading any WAV/FLAC as 16 kHz mono, resampling, pink noise at an SNR, writing.
+
+Samples are float64 arrays in [-1, 1], shape (n_samples,), at :data:`SAMPLE_RATE`
+unless a function says otherwise.
+"""
+
+from __future__ import annotations
+
+import io
+from math import gcd
+from pathlib import Path
+
+import numpy as np
+
+from langboot._io import write_bytes_atomic
+from langboot.errors import DataFormatError
+
+#: The recognizer's sample rate (the pocketsphinx en-us model is trained at 16 kHz).
+SAMPLE_RATE = 16000
+#: Shortest audio accepted, in seconds: less than a few frames cannot hold a word.
+MIN_DURATION = 0.1
+#: Peak amplitude below which audio is taken as silent (about -80 dBFS, i.e. < 4 LSB of
+#: 16-bit PCM: dithering noise, no speech).
+SILENCE_PEAK = 1e-4
+
+
+class AudioError(DataFormatError):
+    """Audio that cannot be recognized: unreadable, corrupt, empty, too short or silent."""
+
+
+def resample(samples: np.ndarray, rate: int, target: int = SAMPLE_RATE) -> np.ndarray:
+    """Resample ``samples`` from ``rate`` to ``target`` Hz (polyphase, anti-aliased).
+
+    Parameters
+    ----------
+    samples : ndarray of shape (n,)
+    rate, target : int
+        Sample rates in Hz.
+    """
+    if rate <= 0:
+        raise ValueError(f"the parameter rate of resample must be a positive integer; got {rate}")
+    if rate == target:
+        return np.asarray(samples, dtype=np.float64)
+    from scipy.signal import resample_poly
+
+    g = gcd(int(rate), int(target))
+    return resample_poly(np.asarray(samples, dtype=np.float64), target // g, rate // g)
+
+
+def to_mono(samples: np.ndarray) -> np.ndarray:
+    """Average the channels of an array of shape (n,) or (n, channels)."""
+    x = np.asarray(samples, dtype=np.float64)
+    return x.mean(axis=1) if x.ndim == 2 else x
+
+
+def check_audio(samples: np.ndarray, *, source: str | Path | None = None) -> np.ndarray:
+    """Raise :class:`AudioError` for empty, too short, non-finite or silent audio."""
+    x = np.asarray(samples, dtype=np.float64)
+    where = {"path": source} if source is not None else {}
+    if x.size == 0:
+        raise AudioError("the audio is empty (no samples)", **where)
+    if not np.all(np.isfinite(x)):
+        raise AudioError("the audio has NaN or infinite samples", **where)
+    if x.size < MIN_DURATION * SAMPLE_RATE:
+        raise AudioError(
+            f"the audio is {x.size / SAMPLE_RATE:.3f} s long; at least {MIN_DURATION} s is needed",
+            **where,
+        )
+    peak = float(np.max(np.abs(x)))
+    if peak < SILENCE_PEAK:
+        raise AudioError(
+            f"the audio is silent (peak amplitude {peak:.2g}, below {SILENCE_PEAK:g})", **where
+        )
+    return x
+
+
+def load_audio(path: str | Path) -> np.ndarray:
+    """Read a WAV or FLAC file (any sample rate, any channel count) as 16 kHz mono.
+
+    Raises
+    ------
+    AudioError
+        If the file is missing, not audio, corrupt, empty or silent.
+    """
+    import soundfile as sf
+
+    path = Path(path)
+    if not path.exists():
+        raise AudioError("audio file not found", path=path)
+    if path.is_dir():
+        raise AudioError("expected an audio file, found a directory", path=path)
+    if path.stat().st_size == 0:
+        raise AudioError("the audio file is empty (0 bytes)", path=path)
+    try:
+        samples, rate = sf.read(str(path), dtype="float64", always_2d=True)
+    except (sf.LibsndfileError, RuntimeError, TypeError) as exc:
+        raise AudioError(f"not a readable WAV/FLAC file ({exc})", path=path) from None
+    return check_audio(resample(to_mono(samples), rate), source=path)
+
+
+def decode_audio_bytes(data: bytes, *, source: str = "<bytes>") -> np.ndarray:
+    """Like :func:`load_audio`, for the bytes of a WAV/FLAC file."""
+    import soundfile as sf
+
+    if not data:
+        raise AudioError("the audio data is empty (0 bytes)", path=source)
+    try:
+        samples, rate = sf.read(io.BytesIO(data), dtype="float64", always_2d=True)
+    except (sf.LibsndfileError, RuntimeError, TypeError) as exc:
+        raise AudioError(f"not readable WAV/FLAC data ({exc})", path=source) from None
+    return check_audio(resample(to_mono(samples), rate), source=source)
+
+
+def to_pcm16(samples: np.ndarray) -> bytes:
+    """Little-endian signed 16-bit PCM bytes (clipped to [-1, 1])."""
+    x = np.clip(np.asarray(samples, dtype=np.float64), -1.0, 1.0)
+    return np.round(x * 32767.0).astype("<i2").tobytes()
+
+
+def write_wav(path: str | Path, samples: np.ndarray, rate: int = SAMPLE_RATE) -> None:
+    """Write 16-bit PCM WAV (atomically), e.g. to listen to a synthesized utterance."""
+    import soundfile as sf
+
+    buf = io.BytesIO()
+    sf.write(buf, np.clip(np.asarray(samples, dtype=np.float64), -1, 1), rate,
+             subtype="PCM_16", format="WAV")
+    write_bytes_atomic(path, buf.getvalue())
+
+
+def pink_noise(n: int, rng: np.random.Generator) -> np.ndarray:
+    """Pink (1/f power) noise of unit RMS, shape (n,).
+
+    White Gaussian noise shaped in the frequency domain by 1/sqrt(f) (power 1/f); the
+    DC bin is zeroed.
+    """
+    if n <= 0:
+        raise ValueError(f"the parameter n of pink_noise must be positive; got {n}")
+    spectrum = np.fft.rfft(rng.standard_normal(n))
+    f = np.arange(spectrum.size, dtype=np.float64)
+    scale = np.zeros_like(f)
+    scale[1:] = 1.0 / np.sqrt(f[1:])
+    x = np.fft.irfft(spectrum * scale, n)
+    rms = np.sqrt(np.mean(x**2))
+    return x / rms if rms > 0 else x
+
+
+def add_noise(samples: np.ndarray, snr_db: float, rng: np.random.Generator) -> np.ndarray:
+    """Add pink noise at a signal-to-noise ratio of ``snr_db`` dB.
+
+    The SNR is the ratio of the mean power of ``samples`` over the whole utterance
+    (pauses included) to the noise power.
+    """
+    x = np.asarray(samples, dtype=np.float64)
+    power = float(np.mean(x**2))
+    if power <= 0:
+        raise AudioError("cannot add noise at an SNR to silent audio")
+    noise = pink_noise(x.size, rng) * np.sqrt(power / 10 ** (snr_db / 10))
+    return x + noise

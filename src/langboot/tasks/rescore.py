@@ -1,0 +1,138 @@
+"""Rescoring a recognizer's N-best list with the objects in context (paper eq. 3)."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from langboot.bn.model import WordAffordanceModel
+from langboot.tasks.objects import TableObject
+
+
+@dataclass(frozen=True)
+class Hypothesis:
+    """One recognizer hypothesis and its probability p(W_s^j)."""
+
+    text: str
+    probability: float
+
+    @classmethod
+    def parse(cls, text: str) -> Hypothesis:
+        """Parse ``"tapping small sliding:0.1"``."""
+        words, sep, p = text.rpartition(":")
+        if not sep:
+            raise ValueError(f"a hypothesis must be 'words:probability'; got {text!r}")
+        try:
+            prob = float(p)
+        except ValueError:
+            raise ValueError(f"probability {p!r} of hypothesis {text!r} is not a number") from None
+        if not 0 <= prob <= 1:
+            raise ValueError(f"probability of hypothesis {text!r} must be in [0, 1]; got {prob}")
+        if not words.strip():
+            raise ValueError(f"hypothesis {text!r} has no words")
+        return cls(words.strip(), prob)
+
+
+@dataclass(frozen=True)
+class ScoredHypothesis:
+    hypothesis: Hypothesis
+    words: tuple[str, ...]
+    out_of_vocabulary: tuple[str, ...]
+    per_object: tuple[float, ...]
+    score: float
+
+
+@dataclass(frozen=True)
+class RescoreResult:
+    objects: tuple[TableObject, ...]
+    hypotheses: tuple[ScoredHypothesis, ...]
+
+    @property
+    def best(self) -> ScoredHypothesis | None:
+        """Highest score; ``None`` when every score is 0 (nothing fits the context)."""
+        if not self.hypotheses:
+            return None
+        best = max(self.hypotheses, key=lambda h: h.score)  # first wins ties
+        return best if best.score > 0 else None
+
+    def to_dict(self) -> dict:
+        b = self.best
+        return {
+            "hypotheses": [
+                {
+                    "words": h.hypothesis.text,
+                    "asr_p": h.hypothesis.probability,
+                    "out_of_vocabulary": list(h.out_of_vocabulary),
+                    "per_object": [{"object": str(o), "p": p} for o, p in zip(self.objects, h.per_object, strict=True)],
+                    "score": h.score,
+                }
+                for h in self.hypotheses
+            ],
+            "best": None if b is None else b.hypothesis.text,
+        }
+
+
+def word_probabilities(
+    model: WordAffordanceModel, objects: Sequence[TableObject], words: Sequence[str]
+) -> np.ndarray:
+    """p(w = 1 | X_o) for each object and word, action and effects marginalised.
+
+    Returns
+    -------
+    ndarray of shape (n_objects, n_words)
+        0 where the object's features themselves are impossible under the model.
+    """
+    schema = model.schema_
+    feats = [n for n, _ in objects[0].features]
+    n_o, n_w = len(objects), len(words)
+    fidx = {n: np.array([schema.encode(n, o.value(n)) for o in objects]) for n in feats}
+    # Batch: first the objects alone (denominators), then every (object, word) pair.
+    ev = {n: np.concatenate([fidx[n], np.repeat(fidx[n], n_w)]) for n in feats}
+    B = n_o * (1 + n_w)
+    for k, w in enumerate(words):
+        col = -np.ones(B, dtype=np.int64)
+        col[n_o:][np.tile(np.arange(n_w), n_o) == k] = 1
+        ev[w] = col
+    z = model.engine.query_batch((), ev, n_queries=B).evidence_probability
+    denom = z[:n_o][:, None]
+    num = z[n_o:].reshape(n_o, n_w)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(denom > 0, num / np.where(denom > 0, denom, 1.0), 0.0)
+
+
+def rescore(
+    model: WordAffordanceModel,
+    objects: Sequence[TableObject | str],
+    hypotheses: Sequence[Hypothesis | str | tuple[str, float]],
+) -> RescoreResult:
+    """Score each hypothesis by sum_o [prod_{w in W^j} p(w | X_o)] * p(W^j) (eq. 3).
+
+    Out-of-vocabulary words cannot be evidence: they are reported per hypothesis and
+    left out of the product.
+    """
+    objs = tuple(o if isinstance(o, TableObject) else TableObject.parse(o, model.schema_) for o in objects)
+    if not objs:
+        raise ValueError("there are no objects on the table: give at least one object")
+    hyps = []
+    for h in hypotheses:
+        if isinstance(h, Hypothesis):
+            hyps.append(h)
+        elif isinstance(h, str):
+            hyps.append(Hypothesis.parse(h))
+        else:
+            hyps.append(Hypothesis(str(h[0]), float(h[1])))
+    if not hyps:
+        raise ValueError("no hypotheses to rescore")
+    evs = [model.words(h.text) for h in hyps]
+    vocab = sorted({w for e in evs for w in e.words}, key=model.vocabulary.index)
+    pw = word_probabilities(model, objs, vocab) if vocab else np.ones((len(objs), 0))
+    col = {w: k for k, w in enumerate(vocab)}
+    scored = []
+    for h, e in zip(hyps, evs, strict=True):
+        prod = np.prod(pw[:, [col[w] for w in e.words]], axis=1) if e.words else np.ones(len(objs))
+        scored.append(
+            ScoredHypothesis(h, e.words, e.out_of_vocabulary, tuple(map(float, prod)), float(prod.sum() * h.probability))
+        )
+    return RescoreResult(objs, tuple(scored))
