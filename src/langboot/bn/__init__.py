@@ -10,7 +10,19 @@ from langboot.bn.scores import bdeu_score, bic_score, family_score, k2_score, lo
 from langboot.bn.structure import Structure
 
 __all__ = [
-    "BayesNet", "InferenceEngine", "Posterior", "Prior", "Structure", "WordAffordanceModel",
-    "WordEvidence", "bdeu_score", "bic_score", "estimate_cpt", "family_score", "fit_cpts",
-    "k2_score", "k2_search", "log_likelihood",
+    "BayesNet",
+    "InferenceEngine",
+    "Posterior",
+    "Prior",
+    "Structure",
+    "WordAffordanceModel",
+    "WordEvidence",
+    "bdeu_score",
+    "bic_score",
+    "estimate_cpt",
+    "family_score",
+    "fit_cpts",
+    "k2_score",
+    "k2_search",
+    "log_likelihood",
 ]

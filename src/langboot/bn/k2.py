@@ -76,22 +76,7 @@ def k2_search(
     for (cands, r, prior, limit, is_soft), members in groups.items():
         child_cols = [schema.index(m) for m in members]
         soft_block = np.stack([soft[m] for m in members], axis=1) if is_soft else None
-        cache: dict[frozenset[str], np.ndarray] = {}
-        block = ChildBlock(data, child_cols, r) if soft_block is None and len(members) > 1 else None
-
-        def scores_for(
-            ps: frozenset[str], _cols=child_cols, _r=r, _prior=prior, _soft=soft_block, _block=block
-        ) -> np.ndarray:
-            got = cache.get(ps)
-            if got is None:
-                pcols = sorted(schema.index(p) for p in ps)
-                if _block is not None:
-                    counts = _block.counts(*parent_configurations(data, pcols, cards))
-                else:
-                    counts = family_counts(data, _cols, pcols, cards, _r, soft=_soft)
-                got = family_score(counts, score, n_examples=n, prior=_prior, ess=ess)
-                cache[ps] = got
-            return got
+        scores_for = _GroupScorer(data, schema, child_cols, r, prior, soft_block, score, ess)
 
         for k, node in enumerate(members):
             current: frozenset[str] = frozenset()
@@ -114,3 +99,27 @@ def k2_search(
             trace[node] = tuple(steps)
     structure = Structure.from_parents(parents, schema)
     return (structure, K2Trace(trace)) if return_trace else structure
+
+
+class _GroupScorer:
+    """Family scores of a group of children for one parent set, cached by parent set."""
+
+    def __init__(self, data, schema, child_cols, r, prior, soft_block, score, ess) -> None:
+        self.data, self.schema, self.cols, self.r = data, schema, child_cols, r
+        self.prior, self.soft, self.score, self.ess = prior, soft_block, score, ess
+        self.cards = schema.cardinalities
+        self.block = ChildBlock(data, child_cols, r) if soft_block is None and len(child_cols) > 1 else None
+        self.cache: dict[frozenset[str], np.ndarray] = {}
+
+    def __call__(self, ps: frozenset[str]) -> np.ndarray:
+        got = self.cache.get(ps)
+        if got is None:
+            pcols = sorted(self.schema.index(p) for p in ps)
+            if self.block is not None:
+                counts = self.block.counts(*parent_configurations(self.data, pcols, self.cards))
+            else:
+                counts = family_counts(self.data, self.cols, pcols, self.cards, self.r, soft=self.soft)
+            n = self.data.shape[0]
+            got = family_score(counts, self.score, n_examples=n, prior=self.prior, ess=self.ess)
+            self.cache[ps] = got
+        return got

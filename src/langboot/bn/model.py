@@ -24,6 +24,9 @@ from langboot.data.vocabulary import tokenize
 from langboot.errors import ModelFormatError, NotFittedError
 
 FORMAT_VERSION = 1
+#: The paper's priors (METHOD section 4). Priors are frozen, so sharing them is safe.
+PAPER_AFFORDANCE_PRIOR = Prior.bdeu(1.0)
+PAPER_WORD_PRIOR = Prior.ml()
 
 
 @dataclass(frozen=True)
@@ -87,8 +90,8 @@ class WordAffordanceModel:
         *,
         with_affordances: bool = True,
         score: str = "bic",
-        affordance_prior: Prior = Prior.bdeu(1.0),
-        word_prior: Prior = Prior.ml(),
+        affordance_prior: Prior = PAPER_AFFORDANCE_PRIOR,
+        word_prior: Prior = PAPER_WORD_PRIOR,
         max_fan_in: int = 10,
         ess: float = 1.0,
         non_stochastic: Sequence[str] = NON_STOCHASTIC_NODES,
@@ -116,8 +119,7 @@ class WordAffordanceModel:
         for name in ("affordance_prior", "word_prior"):
             if not isinstance(getattr(self, name), Prior):
                 raise ValueError(
-                    f"the parameter {name} of WordAffordanceModel must be a Prior; "
-                    f"got {getattr(self, name)!r} instead"
+                    f"the parameter {name} of WordAffordanceModel must be a Prior; got {getattr(self, name)!r} instead"
                 )
 
     def get_params(self) -> dict:
@@ -144,10 +146,7 @@ class WordAffordanceModel:
         )
 
     def priors(self, schema: Schema) -> dict[str, Prior]:
-        return {
-            v.name: self.affordance_prior if v.kind == "affordance" else self.word_prior
-            for v in schema
-        }
+        return {v.name: self.affordance_prior if v.kind == "affordance" else self.word_prior for v in schema}
 
     def candidates(self, schema: Schema) -> tuple[dict[str, tuple[str, ...]], dict[str, int]]:
         """Candidate parents and fan-in limits of every node (METHOD section 3)."""
@@ -186,8 +185,7 @@ class WordAffordanceModel:
             conf = np.asarray(word_confidences, dtype=np.float64)
             if conf.shape != (len(dataset), len(schema.word_names)):
                 raise ValueError(
-                    f"word_confidences must have shape {(len(dataset), len(schema.word_names))}; "
-                    f"got {conf.shape}"
+                    f"word_confidences must have shape {(len(dataset), len(schema.word_names))}; got {conf.shape}"
                 )
             if ((conf < 0) | (conf > 1)).any():
                 raise ValueError("word_confidences must lie in [0, 1]")
@@ -195,8 +193,14 @@ class WordAffordanceModel:
         cands, fan = self.candidates(schema)
         priors = self.priors(schema)
         structure = k2_search(
-            dataset.data, schema, candidates=cands, max_fan_in=fan, priors=priors,
-            score=self.score, ess=self.ess, soft=soft,
+            dataset.data,
+            schema,
+            candidates=cands,
+            max_fan_in=fan,
+            priors=priors,
+            score=self.score,
+            ess=self.ess,
+            soft=soft,
         )
         assert isinstance(structure, Structure)
         cpts = fit_cpts(dataset.data, schema, structure, priors, soft=soft)
@@ -220,9 +224,7 @@ class WordAffordanceModel:
 
     def _check_fitted(self) -> None:
         if not hasattr(self, "network_"):
-            raise NotFittedError(
-                "this WordAffordanceModel is not fitted yet; call fit(dataset) or load a model file"
-            )
+            raise NotFittedError("this WordAffordanceModel is not fitted yet; call fit(dataset) or load a model file")
 
     @property
     def engine(self) -> InferenceEngine:
@@ -319,7 +321,7 @@ class WordAffordanceModel:
     @classmethod
     def from_dict(cls, d: Mapping) -> WordAffordanceModel:
         if not isinstance(d, Mapping) or d.get("format") != "langboot-model":
-            raise ModelFormatError("not a langboot model (missing \"format\": \"langboot-model\")")
+            raise ModelFormatError('not a langboot model (missing "format": "langboot-model")')
         version = d.get("format_version")
         if version != FORMAT_VERSION:
             raise ModelFormatError(

@@ -27,9 +27,7 @@ class Prior:
 
     def __post_init__(self) -> None:
         if self.kind not in ("ml", "bdeu", "dirichlet"):
-            raise ValueError(
-                f"the parameter kind of Prior must be 'ml', 'bdeu' or 'dirichlet'; got {self.kind!r}"
-            )
+            raise ValueError(f"the parameter kind of Prior must be 'ml', 'bdeu' or 'dirichlet'; got {self.kind!r}")
         if self.kind != "ml" and not self.strength > 0:
             raise ValueError(f"the parameter strength of Prior must be > 0; got {self.strength!r}")
 

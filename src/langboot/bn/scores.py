@@ -42,9 +42,7 @@ def bdeu_score(counts: np.ndarray, ess: float = 1.0) -> np.ndarray:
     q, r = counts.shape[-2:]
     aj, ajk = ess / q, ess / (q * r)
     nj = counts.sum(axis=-1)
-    return (gammaln(aj) - gammaln(aj + nj)).sum(axis=-1) + (
-        gammaln(ajk + counts) - gammaln(ajk)
-    ).sum(axis=(-2, -1))
+    return (gammaln(aj) - gammaln(aj + nj)).sum(axis=-1) + (gammaln(ajk + counts) - gammaln(ajk)).sum(axis=(-2, -1))
 
 
 def k2_score(counts: np.ndarray) -> np.ndarray:

@@ -79,7 +79,7 @@ class Structure:
             if s == 2:
                 return
             if s == 1:
-                cycle = " -> ".join(path[path.index(n):] + (n,))
+                cycle = " -> ".join(path[path.index(n) :] + (n,))
                 raise ValueError(f"structure has a directed cycle: {cycle}")
             state[n] = 1
             for p in parents[n]:

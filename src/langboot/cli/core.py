@@ -24,18 +24,16 @@ ObjectOpt = Annotated[
 
 
 def model_from_options(with_affordances: bool, score: str, word_prior: str) -> WordAffordanceModel:
-    return WordAffordanceModel(
-        with_affordances=with_affordances, score=score, word_prior=Prior.parse(word_prior)
-    )
+    return WordAffordanceModel(with_affordances=with_affordances, score=score, word_prior=Prior.parse(word_prior))
 
 
 def accuracy_table(result: dict, title: str = "Prediction accuracy on the judged instructions") -> Table:
     table = Table(title=title)
-    table.add_column("")
+    table.add_column("", no_wrap=True)
     sets = list(result["table6"])
     for s in sets:
-        table.add_column(f"{s} soft", justify="right")
-        table.add_column(f"{s} hard", justify="right")
+        table.add_column(f"{s}\nsoft", justify="right")
+        table.add_column(f"{s}\nhard", justify="right")
     for cond, label in (("with_affordances", "with affordances"), ("without_affordances", "without affordances")):
         row = [label]
         for s in sets:

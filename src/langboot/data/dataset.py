@@ -31,16 +31,14 @@ class Dataset:
         data = np.array(self.data, dtype=np.int64, copy=True)
         if data.ndim != 2 or data.shape[1] != len(self.schema):
             raise ValueError(
-                f"the parameter data of Dataset must have shape (n_examples, {len(self.schema)}); "
-                f"got {data.shape}"
+                f"the parameter data of Dataset must have shape (n_examples, {len(self.schema)}); got {data.shape}"
             )
         card = np.asarray(self.schema.cardinalities)
         bad = (data < 0) | (data >= card[None, :])
         if bad.any():
             i, j = map(int, np.argwhere(bad)[0])
             raise ValueError(
-                f"value index {data[i, j]} of node {self.schema.names[j]!r} in example {i} "
-                f"is outside 0..{card[j] - 1}"
+                f"value index {data[i, j]} of node {self.schema.names[j]!r} in example {i} is outside 0..{card[j] - 1}"
             )
         data.flags.writeable = False
         object.__setattr__(self, "data", data)
@@ -63,9 +61,7 @@ class Dataset:
         Words outside the schema's vocabulary are ignored (the bag layout cannot hold them).
         """
         if len(affordances) != len(descriptions):
-            raise ValueError(
-                f"got {len(affordances)} affordance records but {len(descriptions)} descriptions"
-            )
+            raise ValueError(f"got {len(affordances)} affordance records but {len(descriptions)} descriptions")
         data = np.zeros((len(affordances), len(schema)), dtype=np.int64)
         word_cols = {w: schema.index(w) for w in schema.word_names}
         for i, (aff, desc) in enumerate(zip(affordances, descriptions, strict=True)):

@@ -111,14 +111,10 @@ def _read_table(path: Path, schema: Schema, names: Sequence[str], lead: int) -> 
     header = [x.strip() for x in _fields(lines[0])]
     expected = len(names) + lead
     if len(header) != expected:
-        raise DataFormatError(
-            f"header has {len(header)} columns, the schema needs {expected}", path=path, line=1
-        )
+        raise DataFormatError(f"header has {len(header)} columns, the schema needs {expected}", path=path, line=1)
     for j, (got, want) in enumerate(zip(header[lead:], names, strict=True), start=lead + 1):
         if got != want:
-            raise DataFormatError(
-                f"header names {got!r} where the schema has {want!r}", path=path, line=1, column=j
-            )
+            raise DataFormatError(f"header names {got!r} where the schema has {want!r}", path=path, line=1, column=j)
     variables = [schema[n] for n in names]
     lookup = [{value: i for i, value in enumerate(v.values)} for v in variables]
     data = np.empty((len(lines) - 1, len(names)), dtype=np.int64)
@@ -129,7 +125,9 @@ def _read_table(path: Path, schema: Schema, names: Sequence[str], lead: int) -> 
         if len(f) != expected:
             what = "truncated row" if len(f) < expected else "too many columns"
             raise DataFormatError(
-                f"{what}: {len(f)} columns, expected {expected}", path=path, line=n,
+                f"{what}: {len(f)} columns, expected {expected}",
+                path=path,
+                line=n,
                 column=min(len(f), expected) + 1 if len(f) < expected else expected + 1,
             )
         leads.append("\t".join(f[:lead]))
@@ -140,7 +138,9 @@ def _read_table(path: Path, schema: Schema, names: Sequence[str], lead: int) -> 
                 v = variables[j]
                 raise DataFormatError(
                     f"unknown value {value!r} of node {v.name!r} (known: {', '.join(v.values)})",
-                    path=path, line=n, column=lead + j + 1,
+                    path=path,
+                    line=n,
+                    column=lead + j + 1,
                 ) from None
     return leads, data
 
@@ -216,7 +216,9 @@ def read_instructions(path: str | Path, schema: Schema, n_judges: int = 5) -> In
         f = [x.strip() for x in line.split("\t")]
         if len(f) != len(header):
             raise DataFormatError(
-                f"{len(f)} columns, expected {len(header)}", path=path, line=i,
+                f"{len(f)} columns, expected {len(header)}",
+                path=path,
+                line=i,
                 column=min(len(f), len(header)) + 1,
             )
         if not f[0]:
@@ -228,9 +230,7 @@ def read_instructions(path: str | Path, schema: Schema, n_judges: int = 5) -> In
             except ValueError:
                 raise DataFormatError(f"vote count {x!r} is not an integer", path=path, line=i, column=j) from None
             if not 0 <= k <= n_judges:
-                raise DataFormatError(
-                    f"vote count {k} is outside 0..{n_judges}", path=path, line=i, column=j
-                )
+                raise DataFormatError(f"vote count {k} is outside 0..{n_judges}", path=path, line=i, column=j)
             row.append(k)
         texts.append(f[0])
         votes.append(row)
@@ -282,9 +282,7 @@ class Corpus:
         name = {"labeled": self.labeled_name, "recognized": self.recognized_name}.get(which, which)
         if name is None or name not in self.descriptions:
             have = ", ".join(sorted(self.descriptions)) or "none"
-            raise DataFormatError(
-                f"no {which!r} descriptions (bag files found: {have})", path=self.root / DATA_DIR
-            )
+            raise DataFormatError(f"no {which!r} descriptions (bag files found: {have})", path=self.root / DATA_DIR)
         return self.descriptions[name]
 
 

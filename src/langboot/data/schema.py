@@ -15,7 +15,14 @@ ABSENT = "-"
 
 #: The affordance nodes of the paper, in K2 order (METHOD section 1).
 AFFORDANCE_NODES: tuple[str, ...] = (
-    "Action", "Color", "Shape", "Size", "ObjVel", "ObjHandVel", "HandVel", "Contact",
+    "Action",
+    "Color",
+    "Shape",
+    "Size",
+    "ObjVel",
+    "ObjHandVel",
+    "HandVel",
+    "Contact",
 )
 #: The nodes chosen by the robot or the experimenter (no parents, METHOD section 3).
 NON_STOCHASTIC_NODES: tuple[str, ...] = ("Action", "Color", "Shape", "Size")
@@ -48,13 +55,10 @@ class Variable:
         if not self.name:
             raise ValueError("the parameter name of Variable must be a non-empty string; got ''")
         if self.kind not in ("affordance", "word"):
-            raise ValueError(
-                f"the parameter kind of Variable must be 'affordance' or 'word'; got {self.kind!r}"
-            )
+            raise ValueError(f"the parameter kind of Variable must be 'affordance' or 'word'; got {self.kind!r}")
         if len(self.values) < 2:
             raise ValueError(
-                f"the parameter values of Variable {self.name!r} must hold at least 2 values; "
-                f"got {self.values!r}"
+                f"the parameter values of Variable {self.name!r} must hold at least 2 values; got {self.values!r}"
             )
         if len(set(self.values)) != len(self.values):
             raise ValueError(f"variable {self.name!r} has repeated values: {self.values!r}")
@@ -74,9 +78,7 @@ class Variable:
         try:
             return self.values.index(value)
         except ValueError:
-            raise UnknownValueError(
-                "value", value, self.values, context=f"of node {self.name!r}"
-            ) from None
+            raise UnknownValueError("value", value, self.values, context=f"of node {self.name!r}") from None
 
 
 @dataclass(frozen=True)

@@ -10,6 +10,13 @@ from langboot.tasks.objects import TableObject
 from langboot.tasks.rescore import Hypothesis, RescoreResult, rescore, word_probabilities
 
 __all__ = [
-    "ActionChoice", "Hypothesis", "InstructionResult", "RescoreResult", "TableObject",
-    "action_object_table", "follow_instruction", "rescore", "word_probabilities",
+    "ActionChoice",
+    "Hypothesis",
+    "InstructionResult",
+    "RescoreResult",
+    "TableObject",
+    "action_object_table",
+    "follow_instruction",
+    "rescore",
+    "word_probabilities",
 ]

@@ -84,9 +84,7 @@ def action_object_table(
     feats = [n for n, _ in objects[0].features] if objects else []
     post = model.posterior_batch(("Action",) + tuple(feats), utterances)
     P = post.probabilities
-    idx = tuple(
-        np.array([schema.encode(n, o.value(n)) for o in objects], dtype=np.int64) for n in feats
-    )
+    idx = tuple(np.array([schema.encode(n, o.value(n)) for o in objects], dtype=np.int64) for n in feats)
     # P[:, :, f1, f2, f3] gathered per object -> (B, n_actions, n_objects)
     sel = P[(slice(None), slice(None)) + idx]
     return np.moveaxis(sel, -1, 1), post.evidence_probability

@@ -43,9 +43,7 @@ class TableObject:
             elif t in owner:
                 n = owner[t]
             else:
-                raise UnknownValueError(
-                    "object feature", t, list(owner), context=f"in object {text!r}"
-                )
+                raise UnknownValueError("object feature", t, list(owner), context=f"in object {text!r}")
             if n in got:
                 raise ValueError(f"object {text!r} gives {n} twice ({got[n]!r} and {t!r})")
             got[n] = t
@@ -64,5 +62,7 @@ class TableObject:
     def __str__(self) -> str:
         """``"color size shape"``, the paper's way of naming an object."""
         d = dict(self.features)
-        order = [n for n in ("Color", "Size", "Shape") if n in d] + [n for n in d if n not in ("Color", "Size", "Shape")]
+        order = [n for n in ("Color", "Size", "Shape") if n in d] + [
+            n for n in d if n not in ("Color", "Size", "Shape")
+        ]
         return " ".join(d[n] for n in order)

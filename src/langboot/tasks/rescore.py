@@ -74,9 +74,7 @@ class RescoreResult:
         }
 
 
-def word_probabilities(
-    model: WordAffordanceModel, objects: Sequence[TableObject], words: Sequence[str]
-) -> np.ndarray:
+def word_probabilities(model: WordAffordanceModel, objects: Sequence[TableObject], words: Sequence[str]) -> np.ndarray:
     """p(w = 1 | X_o) for each object and word, action and effects marginalised.
 
     Returns
@@ -133,6 +131,8 @@ def rescore(
     for h, e in zip(hyps, evs, strict=True):
         prod = np.prod(pw[:, [col[w] for w in e.words]], axis=1) if e.words else np.ones(len(objs))
         scored.append(
-            ScoredHypothesis(h, e.words, e.out_of_vocabulary, tuple(map(float, prod)), float(prod.sum() * h.probability))
+            ScoredHypothesis(
+                h, e.words, e.out_of_vocabulary, tuple(map(float, prod)), float(prod.sum() * h.probability)
+            )
         )
     return RescoreResult(objs, tuple(scored))

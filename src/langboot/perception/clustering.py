@@ -1,0 +1,194 @@
+"""From continuous descriptors to the symbols of the network (the paper's section IV-A).
+
+Each group of descriptors (one per perceived node: colour, shape, size, the three
+velocities, contact) is clustered on its own with :class:`~langboot.perception.xmeans.XMeans`.
+Before clustering, positive magnitudes whose noise grows with their value (bounding-box
+axes, speeds) are taken on a log scale, so that X-means' model of clusters with one
+shared spherical variance fits them; the hue histogram, the shape descriptors and the
+contact duration are used as they are.
+
+Discovered clusters are then *named* with the schema's value names, so that the rest of
+the pipeline runs on them unchanged: the centres are matched one to one with the
+expected descriptor of each value (:meth:`~langboot.world.sensors.SensorModel.prototypes`)
+by minimum total distance; clusters beyond the number of values take the name of the
+nearest value (fewer clusters leave values unused). This is the step the paper's
+authors did by hand when they called their clusters "sphere" or "fast" (their Table I);
+the clustering itself never sees the names nor the true categories.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from types import MappingProxyType
+
+import numpy as np
+from scipy.optimize import linear_sum_assignment
+from sklearn.metrics import adjusted_rand_score
+
+from langboot.data.vocabulary import PAPER_AFFORDANCE_VALUES
+from langboot.perception.xmeans import XMeans
+from langboot.world.sensors import PERCEIVED_NODES, Descriptors, SensorModel
+
+_LOG_SCALE = {"Size": 0.0, "ObjVel": 0.05, "ObjHandVel": 0.05, "HandVel": 0.05}
+
+
+def transform(node: str, X: np.ndarray) -> np.ndarray:
+    """The descriptors of ``node`` as clustered (log scale for magnitudes)."""
+    X = np.asarray(X, dtype=float)
+    if node in _LOG_SCALE:
+        return np.log(np.abs(X) + _LOG_SCALE[node] + 1e-9)
+    return X
+
+
+def name_clusters(centers: np.ndarray, prototypes: np.ndarray) -> np.ndarray:
+    """Value index of each cluster: one-to-one nearest matching, then nearest value.
+
+    Parameters
+    ----------
+    centers : ndarray of shape (k, d)
+    prototypes : ndarray of shape (n_values, d)
+
+    Returns
+    -------
+    ndarray of shape (k,), integer
+    """
+    cost = ((centers[:, None, :] - prototypes[None, :, :]) ** 2).sum(axis=2)
+    names = cost.argmin(axis=1)
+    rows, cols = linear_sum_assignment(cost)
+    names[rows] = cols
+    return names
+
+
+@dataclass(frozen=True, eq=False)
+class Perception:
+    """Symbols the robot perceived.
+
+    Attributes
+    ----------
+    records : tuple of dict
+        Per experiment, the value of each affordance node (Action from the motor
+        command, the others from the named clusters).
+    labels : mapping of node -> ndarray of shape (n_experiments,)
+        The raw cluster of each experiment.
+    n_clusters : mapping of node -> int
+        Number of clusters X-means chose.
+    cluster_names : mapping of node -> tuple of str
+        The value name given to each cluster.
+    """
+
+    records: tuple[Mapping[str, str], ...]
+    labels: Mapping[str, np.ndarray]
+    n_clusters: Mapping[str, int]
+    cluster_names: Mapping[str, tuple[str, ...]]
+
+    def __len__(self) -> int:
+        return len(self.records)
+
+    def report(self, truth: Sequence[Mapping[str, str]]) -> ClusterReport:
+        """How well the clusters match the true categories (see :class:`ClusterReport`)."""
+        if len(truth) != len(self.records):
+            raise ValueError(f"got {len(truth)} true records for {len(self.records)} experiments")
+        rows = []
+        for node in PERCEIVED_NODES:
+            true = np.array([r[node] for r in truth])
+            named = np.array([r[node] for r in self.records])
+            rows.append(ClusterScore(
+                node=node,
+                n_true=len(np.unique(true)),
+                n_found=int(self.n_clusters[node]),
+                ari=float(adjusted_rand_score(true, self.labels[node])),
+                agreement=float((true == named).mean()),
+            ))
+        return ClusterReport(tuple(rows))
+
+
+@dataclass(frozen=True)
+class ClusterScore:
+    """One node's clustering against the truth.
+
+    ``ari`` is the adjusted Rand index of the raw clusters (1 = the same partition,
+    about 0 = chance; independent of the names); ``agreement`` the share of
+    experiments whose named value is the true one.
+    """
+
+    node: str
+    n_true: int
+    n_found: int
+    ari: float
+    agreement: float
+
+
+@dataclass(frozen=True)
+class ClusterReport:
+    """Per perceived node, a :class:`ClusterScore`."""
+
+    scores: tuple[ClusterScore, ...]
+
+    def __getitem__(self, node: str) -> ClusterScore:
+        for s in self.scores:
+            if s.node == node:
+                return s
+        raise KeyError(node)
+
+    @property
+    def ari(self) -> dict[str, float]:
+        return {s.node: s.ari for s in self.scores}
+
+    def to_dict(self) -> dict[str, dict[str, float | int]]:
+        return {s.node: {"n_true": s.n_true, "n_found": s.n_found, "ari": s.ari, "agreement": s.agreement}
+                for s in self.scores}
+
+
+def perceive(
+    descriptors: Descriptors,
+    actions: Sequence[str],
+    *,
+    sensors: SensorModel | None = None,
+    k_max: int = 8,
+    n_init: int = 4,
+    random_state: int | np.random.Generator | None = 0,
+) -> Perception:
+    """Cluster each descriptor group with X-means and name the clusters.
+
+    Parameters
+    ----------
+    descriptors : Descriptors
+        One row per experiment.
+    actions : sequence of str
+        The action of each experiment (a motor command: known, not perceived).
+    sensors : SensorModel, optional
+        Gives the expected descriptor of each value, used to name the clusters.
+    k_max : int
+        Largest number of clusters tried per group.
+    n_init : int
+        k-means restarts per number of clusters.
+    random_state : int or numpy.random.Generator
+
+    Returns
+    -------
+    Perception
+    """
+    if len(actions) != len(descriptors):
+        raise ValueError(f"got {len(actions)} actions for {len(descriptors)} experiments")
+    unknown = set(actions) - set(PAPER_AFFORDANCE_VALUES["Action"])
+    if unknown:
+        raise ValueError(f"unknown actions {sorted(unknown)} (known: {', '.join(PAPER_AFFORDANCE_VALUES['Action'])})")
+    sensors = SensorModel() if sensors is None else sensors
+    rng = random_state if isinstance(random_state, np.random.Generator) else np.random.default_rng(random_state)
+    labels, n_clusters, names, values = {}, {}, {}, {}
+    for node in PERCEIVED_NODES:
+        X = transform(node, descriptors[node])
+        xm = XMeans(k_max=k_max, n_init=n_init, random_state=rng).fit(X)
+        idx = name_clusters(xm.cluster_centers_, transform(node, sensors.prototypes(node)))
+        node_values = PAPER_AFFORDANCE_VALUES[node]
+        lab = np.asarray(xm.labels_, dtype=np.int64)
+        lab.flags.writeable = False
+        labels[node] = lab
+        n_clusters[node] = int(xm.n_clusters_)
+        names[node] = tuple(node_values[i] for i in idx)
+        values[node] = [names[node][k] for k in lab]
+    records = tuple(
+        {"Action": a, **{node: values[node][i] for node in PERCEIVED_NODES}} for i, a in enumerate(actions)
+    )
+    return Perception(records, MappingProxyType(labels), MappingProxyType(n_clusters), MappingProxyType(names))

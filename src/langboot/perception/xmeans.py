@@ -1,0 +1,154 @@
+"""X-means: k-means with the number of clusters chosen by the BIC (Pelleg & Moore 2000).
+
+The paper's robot clustered each group of continuous descriptors with X-means (its
+section IV-A). Here the k-means runs are scikit-learn's; only the model selection is
+ours: for every k in ``k_min..k_max`` the best of ``n_init`` k-means runs is scored
+by the BIC of the identical spherical Gaussian mixture that k-means implies, and the k
+with the highest score wins.
+
+The BIC (Pelleg & Moore, "X-means: extending K-means with efficient estimation of the
+number of clusters", ICML 2000, section 3.2, with the variance estimated per
+dimension, which corrects a slip of the original formula): for R points in d
+dimensions in K clusters of sizes R_n, with SSE the k-means objective,
+
+    sigma^2  = SSE / (d (R - K))                                  (pooled variance)
+    log L    = sum_n R_n log(R_n / R) - R d / 2 log(2 pi sigma^2) - d (R - K) / 2
+    p        = (K - 1) + K d + 1                        (weights, centres, variance)
+    BIC      = log L - p / 2 log R
+
+Pelleg & Moore grow k by splitting centres; with the few hundred points per group of
+this problem an exhaustive scan over k is cheap and finds the same optimum of the same
+score without the splitting heuristic.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+
+import numpy as np
+from sklearn.cluster import KMeans
+from sklearn.exceptions import ConvergenceWarning
+
+from langboot.errors import NotFittedError
+
+
+def bic_score(X: np.ndarray, labels: np.ndarray, centers: np.ndarray) -> float:
+    """BIC of a k-means partition under the spherical Gaussian model (module docstring).
+
+    Parameters
+    ----------
+    X : ndarray of shape (n_samples, n_features)
+    labels : ndarray of shape (n_samples,)
+        Cluster of each point, in ``0..k-1``.
+    centers : ndarray of shape (k, n_features)
+
+    Returns
+    -------
+    float
+        Higher is better; ``-inf`` when the model is degenerate (zero variance or
+        as many clusters as points).
+    """
+    X = np.asarray(X, dtype=float)
+    if X.ndim == 1:
+        X = X[:, None]
+    R, d = X.shape
+    K = centers.shape[0]
+    if R <= K:
+        return -math.inf
+    sse = float(((X - centers[labels]) ** 2).sum())
+    var = sse / (d * (R - K))
+    if var <= 0:
+        return -math.inf
+    sizes = np.bincount(labels, minlength=K).astype(float)
+    sizes = sizes[sizes > 0]
+    loglik = float((sizes * np.log(sizes / R)).sum()) - R * d / 2 * math.log(2 * math.pi * var) - d * (R - K) / 2
+    n_params = (K - 1) + K * d + 1
+    return loglik - n_params / 2 * math.log(R)
+
+
+class XMeans:
+    """k-means with k chosen by the BIC.
+
+    Parameters
+    ----------
+    k_min, k_max : int
+        Range of numbers of clusters tried (``1 <= k_min <= k_max``).
+    n_init : int
+        k-means restarts per k (the best objective is kept).
+    random_state : int or numpy.random.Generator, optional
+        Seeds the k-means runs.
+
+    Attributes
+    ----------
+    n_clusters_ : int
+    labels_ : ndarray of shape (n_samples,)
+    cluster_centers_ : ndarray of shape (n_clusters_, n_features)
+    bic_ : dict of int -> float
+        BIC of each k tried.
+
+    Examples
+    --------
+    >>> rng = np.random.default_rng(0)
+    >>> X = np.concatenate([rng.normal(m, 0.1, (50, 2)) for m in (0, 3, 6)])
+    >>> XMeans(k_max=6, random_state=0).fit(X).n_clusters_
+    3
+    """
+
+    def __init__(self, *, k_min: int = 1, k_max: int = 8, n_init: int = 4,
+                 random_state: int | np.random.Generator | None = None) -> None:
+        self.k_min = k_min
+        self.k_max = k_max
+        self.n_init = n_init
+        self.random_state = random_state
+
+    def _check(self) -> None:
+        for name in ("k_min", "k_max", "n_init"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int | np.integer) or v < 1:
+                raise ValueError(f"the parameter {name} of XMeans must be a positive integer; got {v!r} instead")
+        if self.k_min > self.k_max:
+            raise ValueError(
+                f"the parameter k_min of XMeans must be <= k_max ({self.k_max}); got {self.k_min!r} instead"
+            )
+
+    def fit(self, X: np.ndarray) -> XMeans:
+        """Cluster ``X`` of shape (n_samples, n_features) (or (n_samples,))."""
+        self._check()
+        X = np.asarray(X, dtype=float)
+        if X.ndim == 1:
+            X = X[:, None]
+        if X.ndim != 2 or X.shape[0] < 1:
+            raise ValueError(f"the parameter X of XMeans.fit must be a non-empty 2-D array; got shape {X.shape}")
+        if not np.isfinite(X).all():
+            raise ValueError("the parameter X of XMeans.fit must be finite; got NaN or infinity")
+        rs = self.random_state
+        seed_rng = rs if isinstance(rs, np.random.Generator) else np.random.default_rng(rs)
+        n_distinct = len(np.unique(X, axis=0))
+        best = None
+        self.bic_ = {}
+        for k in range(self.k_min, min(self.k_max, n_distinct) + 1):
+            km = KMeans(n_clusters=k, n_init=self.n_init, random_state=int(seed_rng.integers(2**31 - 1)))
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", ConvergenceWarning)
+                km.fit(X)
+            labels = km.labels_.astype(np.int64)
+            score = bic_score(X, labels, km.cluster_centers_) if k > 1 or X.shape[0] > 1 else 0.0
+            self.bic_[k] = score
+            if best is None or score > best[0]:
+                best = (score, k, labels, km.cluster_centers_)
+        if best is None:  # fewer distinct points than k_min
+            best = (-math.inf, 1, np.zeros(X.shape[0], dtype=np.int64), X.mean(axis=0, keepdims=True))
+        _, self.n_clusters_, self.labels_, self.cluster_centers_ = best
+        self._fitted = True
+        return self
+
+    def predict(self, X: np.ndarray) -> np.ndarray:
+        """Nearest centre of each point of ``X``."""
+        if not getattr(self, "_fitted", False):
+            raise NotFittedError("this XMeans instance is not fitted yet; call fit(X) first")
+        X = np.asarray(X, dtype=float)
+        if X.ndim == 1:
+            X = X[:, None]
+        d = ((X[:, None, :] - self.cluster_centers_[None]) ** 2).sum(axis=2)
+        return d.argmin(axis=1)

@@ -1,0 +1,374 @@
+"""Building a recognized corpus: speak every labeled description, recognize it, bag it.
+
+:func:`build_corpus` takes a labeled dataset (the authors' 1270 descriptions or the
+project's own), rebuilds each description's sentence (METHOD section 9, see
+:mod:`langboot.language.sentences`), has it said by one of the speakers (row ``i`` by
+voice ``i mod n_voices``, so with two voices every experiment is heard from both),
+recognizes it and flattens the 1-best to a bag of words. Work runs in parallel
+processes; every utterance's result is cached under a content hash of (text, speaker
+and noise settings, recognizer settings, package versions), written atomically as soon
+as it is known, so a rerun is instant and an interrupted run resumes.
+
+Output folder (the authors' layout, so that ``--data OUT`` works everywhere)::
+
+    OUT/config/networkDefinition.txt, OUT/config/affdata.txt
+    OUT/data/<labeled name>_aff_bag.txt        the labeled bags (copied)
+    OUT/data/sent-all_langboot_aff_bag.txt      the recognized bags
+    OUT/data/instructions_judgement.txt         (copied when the input has it)
+    OUT/speech/utterances.jsonl                 per row: text, voice, 1-best, N-best, confidences
+    OUT/speech/settings.json                    what produced it
+    OUT/cache/                                  one JSON file per utterance (content hash)
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import time
+from collections.abc import Callable, Sequence
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import langboot
+from langboot._io import write_text_atomic
+from langboot.data.dataset import Dataset
+from langboot.data.io import Corpus, write_corpus
+from langboot.language.sentences import sentence_from_bag
+from langboot.speech.recognizer import PocketsphinxRecognizer, Recognition, Recognizer
+from langboot.speech.synthesis import (
+    DEFAULT_VOICES,
+    DEFAULT_WPM,
+    EspeakSynthesizer,
+    Synthesizer,
+    espeak_version,
+)
+
+CACHE_FORMAT = 1
+RECOGNIZED_NAME = "sent-all_langboot"
+DEFAULT_SNR_DB = 25.0
+
+ProgressCallback = Callable[[int, int], None]
+
+
+@dataclass(frozen=True)
+class BuildSettings:
+    """Speakers and recognizer of a corpus build.
+
+    Parameters
+    ----------
+    voices : tuple of str
+        espeak-ng voices; row ``i`` is said by ``voices[i % len(voices)]``.
+    wpm : int
+        Speaking rate.
+    snr_db : float or None
+        Pink noise SNR in dB (None: clean speech).
+    seed : int
+        Noise seed.
+    n_best : int
+        N-best list length.
+    lattice : bool
+        Compute N-best lists and word confidences from lattices (about 6x slower).
+    mllr : dict of str to str, optional
+        voice -> MLLR transform file.
+    """
+
+    voices: tuple[str, ...] = DEFAULT_VOICES
+    wpm: int = DEFAULT_WPM
+    snr_db: float | None = DEFAULT_SNR_DB
+    seed: int = 0
+    n_best: int = 10
+    lattice: bool = False
+    mllr: dict[str, str] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if not self.voices:
+            raise ValueError("the parameter voices of BuildSettings must name at least one voice")
+
+    def synthesizer(self, voice: str) -> EspeakSynthesizer:
+        return EspeakSynthesizer(voice=voice, wpm=self.wpm, snr_db=self.snr_db, seed=self.seed)
+
+    def recognizer(self, voice: str) -> PocketsphinxRecognizer:
+        return PocketsphinxRecognizer(n_best=self.n_best, lattice=self.lattice, mllr=self.mllr.get(voice))
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "voices": list(self.voices), "wpm": self.wpm, "snr_db": self.snr_db, "seed": self.seed,
+            "n_best": self.n_best, "lattice": self.lattice, "mllr": dict(self.mllr),
+        }
+
+
+def cache_key(text: str, synthesizer: Synthesizer, recognizer: Recognizer) -> str:
+    """Content hash of everything that decides an utterance's recognition."""
+    payload = {
+        "format": CACHE_FORMAT,
+        "langboot": langboot.__version__,
+        "text": text,
+        "synthesizer": synthesizer.name,
+        "espeak": espeak_version() if isinstance(synthesizer, EspeakSynthesizer) else None,
+        "recognizer": recognizer.settings,
+    }
+    blob = json.dumps(payload, sort_keys=True, separators=(",", ":")).encode()
+    return hashlib.sha256(blob).hexdigest()
+
+
+class Cache:
+    """One JSON file per key under ``root/ab/abcdef....json`` (written atomically)."""
+
+    def __init__(self, root: str | Path) -> None:
+        self.root = Path(root)
+
+    def _path(self, key: str) -> Path:
+        return self.root / key[:2] / f"{key}.json"
+
+    def get(self, key: str) -> dict[str, Any] | None:
+        path = self._path(key)
+        try:
+            return json.loads(path.read_text(encoding="utf-8"))
+        except FileNotFoundError:
+            return None
+        except (json.JSONDecodeError, UnicodeDecodeError):
+            return None  # a damaged entry is recomputed (and overwritten)
+
+    def put(self, key: str, value: dict[str, Any]) -> None:
+        write_text_atomic(self._path(key), json.dumps(value, sort_keys=True))
+
+
+# -- worker side ---------------------------------------------------------------------
+
+_WORKER: dict[tuple[Any, ...], tuple[Synthesizer, Recognizer]] = {}
+
+
+def _components(settings: BuildSettings, voice: str) -> tuple[Synthesizer, Recognizer]:
+    k = (json.dumps(settings.to_dict(), sort_keys=True), voice)
+    if k not in _WORKER:
+        _WORKER[k] = (settings.synthesizer(voice), settings.recognizer(voice))
+    return _WORKER[k]
+
+
+def speak_and_recognize(synthesizer: Synthesizer, recognizer: Recognizer, text: str) -> Recognition:
+    """Synthesize ``text`` and recognize it."""
+    return recognizer.recognize(synthesizer.synthesize(text))
+
+
+def _work(job: tuple[int, str, str, BuildSettings]) -> tuple[int, dict[str, Any], float]:
+    index, text, voice, settings = job
+    syn, rec = _components(settings, voice)
+    t0 = time.perf_counter()
+    result = speak_and_recognize(syn, rec, text)
+    return index, result.to_dict(), time.perf_counter() - t0
+
+
+# -- the builder ---------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Utterance:
+    """One spoken and recognized description."""
+
+    index: int
+    voice: str
+    text: str
+    recognition: Recognition
+    key: str
+
+    @property
+    def reference(self) -> tuple[str, ...]:
+        return tuple(self.text.split())
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"index": self.index, "voice": self.voice, "text": self.text, "key": self.key,
+                **self.recognition.to_dict()}
+
+
+@dataclass(frozen=True)
+class BuildResult:
+    """What :func:`build_corpus` made."""
+
+    recognized: Dataset
+    utterances: list[Utterance]
+    seconds: float
+    n_computed: int
+    n_cached: int
+
+
+def build_corpus(
+    labeled: Dataset,
+    out: str | Path | None = None,
+    *,
+    settings: BuildSettings | None = None,
+    n_jobs: int = 2,
+    cache_dir: str | Path | None = None,
+    corpus: Corpus | None = None,
+    progress: ProgressCallback | None = None,
+) -> BuildResult:
+    """Speak and recognize every description of ``labeled``.
+
+    Parameters
+    ----------
+    labeled : Dataset
+        Labeled bags of words (each must follow the description pattern).
+    out : path-like, optional
+        Output folder (see the module docstring); nothing is written when None and
+        ``cache_dir`` is None.
+    settings : BuildSettings, optional
+    n_jobs : int
+        Worker processes (1: in this process).
+    cache_dir : path-like, optional
+        Utterance cache (default ``OUT/cache``).
+    corpus : Corpus, optional
+        The corpus ``labeled`` came from: its experiments and instructions are copied to
+        ``out`` and its labeled file name is kept.
+    progress : callable(done, total), optional
+        Called after each utterance.
+
+    Returns
+    -------
+    BuildResult
+    """
+    settings = settings or BuildSettings()
+    if n_jobs < 1:
+        raise ValueError(f"the parameter n_jobs of build_corpus must be >= 1; got {n_jobs}")
+    out = None if out is None else Path(out)
+    if cache_dir is None and out is not None:
+        cache_dir = out / "cache"
+    cache = None if cache_dir is None else Cache(cache_dir)
+
+    t0 = time.perf_counter()
+    texts = [sentence_from_bag(b) for b in labeled.bags()]
+    voices = [settings.voices[i % len(settings.voices)] for i in range(len(texts))]
+    keys = []
+    for voice in dict.fromkeys(voices):
+        syn, rec = settings.synthesizer(voice), settings.recognizer(voice)
+        keys.append((voice, syn, rec))
+    key_parts = {v: (s, r) for v, s, r in keys}
+    utt_keys = [cache_key(t, *key_parts[v]) for t, v in zip(texts, voices, strict=True)]
+
+    results: dict[int, dict[str, Any]] = {}
+    if cache is not None:
+        for i, k in enumerate(utt_keys):
+            hit = cache.get(k)
+            if hit is not None:
+                results[i] = hit
+    n_cached = len(results)
+    todo = [i for i in range(len(texts)) if i not in results]
+    total = len(texts)
+    done = n_cached
+    if progress:
+        progress(done, total)
+
+    def store(i: int, rec: dict[str, Any]) -> None:
+        nonlocal done
+        results[i] = rec
+        if cache is not None:
+            cache.put(utt_keys[i], rec)
+        done += 1
+        if progress:
+            progress(done, total)
+
+    if todo and n_jobs == 1:
+        for i in todo:
+            _, rec, _ = _work((i, texts[i], voices[i], settings))
+            store(i, rec)
+    elif todo:
+        with ProcessPoolExecutor(max_workers=n_jobs) as pool:
+            # Keep a bounded number of jobs in flight so an interrupt loses little work.
+            pending: set[Any] = set()
+            queue = iter(todo)
+            for i in queue:
+                pending.add(pool.submit(_work, (i, texts[i], voices[i], settings)))
+                if len(pending) >= 4 * n_jobs:
+                    break
+            while pending:
+                finished, pending = wait(pending, return_when=FIRST_COMPLETED)
+                for fut in finished:
+                    i, rec, _ = fut.result()
+                    store(i, rec)
+                    nxt = next(queue, None)
+                    if nxt is not None:
+                        pending.add(pool.submit(_work, (nxt, texts[nxt], voices[nxt], settings)))
+
+    utterances = [
+        Utterance(i, voices[i], texts[i], Recognition.from_dict(results[i]), utt_keys[i])
+        for i in range(total)
+    ]
+    schema = labeled.schema
+    aff_names = schema.affordance_names
+    aff_idx = list(schema.indices(aff_names))
+    values = [schema[n].values for n in aff_names]
+    affordances = [
+        {n: values[j][x] for j, (n, x) in enumerate(zip(aff_names, row, strict=True))}
+        for row in labeled.data[:, aff_idx].tolist()
+    ]
+    recognized = Dataset.from_experiences(schema, affordances, [u.recognition.words for u in utterances])
+    seconds = time.perf_counter() - t0
+    result = BuildResult(recognized, utterances, seconds, len(todo), n_cached)
+    if out is not None:
+        write_build(result, out, labeled=labeled, settings=settings, corpus=corpus)
+    return result
+
+
+def write_build(
+    result: BuildResult,
+    out: str | Path,
+    *,
+    labeled: Dataset,
+    settings: BuildSettings,
+    corpus: Corpus | None = None,
+) -> None:
+    """Write a build's outputs to ``out`` (each file atomically)."""
+    out = Path(out)
+    labeled_name = (corpus.labeled_name if corpus is not None else None) or "sent-1-5_lab"
+    write_corpus(
+        Corpus(
+            root=out,
+            schema=labeled.schema,
+            descriptions={labeled_name: labeled, RECOGNIZED_NAME: result.recognized},
+            experiments=None if corpus is None else corpus.experiments,
+            instructions=None if corpus is None else corpus.instructions,
+        ),
+        out,
+    )
+    lines = "".join(json.dumps(u.to_dict(), sort_keys=True) + "\n" for u in result.utterances)
+    write_text_atomic(out / "speech" / "utterances.jsonl", lines)
+    meta = {
+        "langboot": langboot.__version__,
+        "settings": settings.to_dict(),
+        "source": None if corpus is None else str(corpus.root),
+        "labeled": labeled_name,
+        "recognized": RECOGNIZED_NAME,
+        "n_utterances": len(result.utterances),
+        "seconds": result.seconds,
+        "computed": result.n_computed,
+        "cached": result.n_cached,
+        "cpu_count": os.cpu_count(),
+    }
+    write_text_atomic(out / "speech" / "settings.json", json.dumps(meta, indent=2, sort_keys=True) + "\n")
+
+
+def read_utterances(path: str | Path) -> list[Utterance]:
+    """Read ``speech/utterances.jsonl`` (a build folder or the file itself)."""
+    from langboot.errors import DataFormatError
+
+    path = Path(path)
+    if path.is_dir():
+        path = path / "speech" / "utterances.jsonl"
+    if not path.exists():
+        raise DataFormatError("no utterances file (run `langboot speech build` first)", path=path)
+    out = []
+    for n, line in enumerate(path.read_text(encoding="utf-8").splitlines(), start=1):
+        if not line.strip():
+            continue
+        try:
+            d = json.loads(line)
+            out.append(Utterance(int(d["index"]), d["voice"], d["text"], Recognition.from_dict(d), d["key"]))
+        except (json.JSONDecodeError, KeyError, TypeError, ValueError) as exc:
+            raise DataFormatError(f"bad utterance record ({exc})", path=path, line=n) from None
+    return out
+
+
+def transcripts(utterances: Sequence[Utterance]) -> tuple[list[tuple[str, ...]], list[tuple[str, ...]]]:
+    """(references, 1-best hypotheses) of a build, for :func:`~langboot.speech.scoring.word_accuracy`."""
+    return [u.reference for u in utterances], [u.recognition.words for u in utterances]

@@ -1,0 +1,373 @@
+"""The recognizer: pocketsphinx with a plain word-loop grammar over the vocabulary.
+
+As in the paper (METHOD section 8): HMM phone models (the en-us acoustic model that
+the pocketsphinx wheel ships), a dictionary of the vocabulary only (pronunciations
+taken from the shipped CMU dictionary, plus one for "baltazar" as espeak-ng says it),
+and a JSGF grammar that is a plain loop of the vocabulary words, any number of times
+in any order; the FSG search adds the silence and noise fillers between words.
+
+Outputs (:class:`Recognition`): the 1-best word sequence; an N-best list of distinct
+hypotheses with probabilities normalised over the list; and, from a forward pass over
+the word lattice, the posterior probability that each vocabulary word occurs in the
+utterance (:mod:`langboot.speech.lattice`).
+"""
+
+from __future__ import annotations
+
+import functools
+import importlib.metadata
+import os
+import tempfile
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Protocol, runtime_checkable
+
+import numpy as np
+
+from langboot.data.vocabulary import PAPER_VOCABULARY
+from langboot.errors import ExternalToolError, UnknownValueError
+from langboot.speech import lattice as _lattice
+from langboot.speech.audio import SAMPLE_RATE, check_audio, load_audio, to_pcm16
+
+POCKETSPHINX_INSTALL = "pip install 'langboot[speech]'  (or: pip install pocketsphinx)"
+
+#: Pronunciations added to those of the CMU dictionary. The shipped dictionary has
+#: "baltazar" as B AA L T AA Z AA R; espeak-ng's en-us voices say /b'Olt@z,A@/, whence
+#: a second variant.
+EXTRA_PRONUNCIATIONS: dict[str, tuple[str, ...]] = {
+    "baltazar": ("B AA L T AA Z AA R", "B AO L T AH Z AA R"),
+}
+
+
+def _pocketsphinx() -> Any:
+    try:
+        import pocketsphinx
+    except ImportError:
+        raise ExternalToolError(
+            f"pocketsphinx is not installed; install it with `{POCKETSPHINX_INSTALL}`"
+        ) from None
+    return pocketsphinx
+
+
+def pocketsphinx_version() -> str:
+    _pocketsphinx()
+    return importlib.metadata.version("pocketsphinx")
+
+
+def model_dir() -> Path:
+    """The folder of the en-us model shipped in the pocketsphinx wheel."""
+    return Path(_pocketsphinx().get_model_path()) / "en-us"
+
+
+@functools.lru_cache(maxsize=4)
+def _cmu_dictionary(path: str) -> dict[str, tuple[str, ...]]:
+    prons: dict[str, list[str]] = {}
+    with open(path, encoding="utf-8") as fh:
+        for line in fh:
+            parts = line.split()
+            if len(parts) < 2:
+                continue
+            base = parts[0].split("(", 1)[0]
+            prons.setdefault(base, []).append(" ".join(parts[1:]))
+    return {w: tuple(p) for w, p in prons.items()}
+
+
+def build_dictionary(
+    vocabulary: Sequence[str] = PAPER_VOCABULARY,
+    extra: Mapping[str, Sequence[str]] | None = None,
+) -> str:
+    """The pronunciation dictionary of ``vocabulary`` (pocketsphinx ``.dict`` text).
+
+    Pronunciations come from the shipped CMU dictionary, then ``EXTRA_PRONUNCIATIONS``
+    and ``extra``; duplicates are dropped, variants numbered ``word(2)``, ...
+
+    Raises
+    ------
+    UnknownValueError
+        If a word has no pronunciation anywhere.
+    """
+    cmu = _cmu_dictionary(str(model_dir() / "cmudict-en-us.dict"))
+    extras = {**EXTRA_PRONUNCIATIONS, **(extra or {})}
+    lines = []
+    for word in vocabulary:
+        prons = list(dict.fromkeys(list(cmu.get(word, ())) + list(extras.get(word, ()))))
+        if not prons:
+            raise UnknownValueError(
+                "word", word, sorted(cmu),
+                context="(no pronunciation in the CMU dictionary; pass one in `extra`)",
+            )
+        for i, p in enumerate(prons):
+            lines.append(f"{word if i == 0 else f'{word}({i + 1})'} {p}")
+    return "\n".join(lines) + "\n"
+
+
+def loop_grammar(vocabulary: Sequence[str] = PAPER_VOCABULARY, name: str = "loop") -> str:
+    """JSGF text of a plain loop of the vocabulary words (no sentence grammar)."""
+    alternatives = " | ".join(vocabulary)
+    return f"#JSGF V1.0;\ngrammar {name};\npublic <utterance> = ( {alternatives} )* ;\n"
+
+
+@dataclass(frozen=True)
+class Recognition:
+    """What the recognizer heard in one utterance.
+
+    Attributes
+    ----------
+    words : tuple of str
+        The 1-best word sequence of the search (fillers removed).
+    nbest : list of (tuple of str, float)
+        Distinct hypotheses, best first, with probabilities normalised over the list
+        (they sum to 1). ``[(words, 1.0)]`` when the lattice was not used.
+    confidences : dict of str to float, or None
+        Posterior probability that each vocabulary word occurs in the utterance, or
+        None when the lattice was not used.
+    duration : float
+        Length of the audio in seconds.
+    """
+
+    words: tuple[str, ...]
+    nbest: list[tuple[tuple[str, ...], float]] = field(default_factory=list)
+    confidences: dict[str, float] | None = None
+    duration: float = 0.0
+
+    @property
+    def text(self) -> str:
+        return " ".join(self.words)
+
+    @property
+    def bag(self) -> frozenset[str]:
+        return frozenset(self.words)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "words": list(self.words),
+            "nbest": [{"words": list(w), "prob": p} for w, p in self.nbest],
+            "confidences": self.confidences,
+            "duration": self.duration,
+        }
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any]) -> Recognition:
+        return cls(
+            words=tuple(d["words"]),
+            nbest=[(tuple(h["words"]), float(h["prob"])) for h in d["nbest"]],
+            confidences=None if d.get("confidences") is None else dict(d["confidences"]),
+            duration=float(d.get("duration", 0.0)),
+        )
+
+
+@runtime_checkable
+class Recognizer(Protocol):
+    """Anything that recognizes 16 kHz mono samples."""
+
+    @property
+    def settings(self) -> dict[str, Any]:
+        """Everything that changes the output (part of cache keys)."""
+        ...
+
+    def recognize(self, samples: np.ndarray) -> Recognition: ...
+
+
+class PocketsphinxRecognizer:
+    """pocketsphinx with a word-loop grammar over ``vocabulary``.
+
+    Parameters
+    ----------
+    vocabulary : sequence of str
+        The words of the loop (default: the paper's 49).
+    n_best : int
+        Number of distinct hypotheses in :attr:`Recognition.nbest` (from the lattice).
+    lattice : bool
+        Use the word lattice for the N-best list and the word confidences. Without it,
+        only the 1-best is returned (``nbest = [(words, 1.0)]``, no confidences).
+    acoustic_scale : float
+        Scale of the acoustic log-likelihoods in lattice posteriors.
+    confidence_floor : float
+        Smallest word confidence (for words pruned from the lattice).
+    mllr : path or None
+        An MLLR transform file for pocketsphinx's ``mllr`` setting.
+    extra_pronunciations : mapping, optional
+        More pronunciations, word -> list of phone strings.
+    config : mapping, optional
+        Other pocketsphinx settings (e.g. ``{"beam": 1e-60}``).
+    """
+
+    def __init__(
+        self,
+        *,
+        vocabulary: Sequence[str] = PAPER_VOCABULARY,
+        n_best: int = 10,
+        lattice: bool = True,
+        acoustic_scale: float = _lattice.DEFAULT_ACOUSTIC_SCALE,
+        confidence_floor: float = 1e-3,
+        mllr: str | Path | None = None,
+        extra_pronunciations: Mapping[str, Sequence[str]] | None = None,
+        config: Mapping[str, Any] | None = None,
+    ) -> None:
+        if n_best < 1:
+            raise ValueError(
+                f"the parameter n_best of PocketsphinxRecognizer must be >= 1; got {n_best}"
+            )
+        if not acoustic_scale > 0:
+            raise ValueError(
+                "the parameter acoustic_scale of PocketsphinxRecognizer must be > 0; "
+                f"got {acoustic_scale}"
+            )
+        if len(set(vocabulary)) != len(vocabulary) or not vocabulary:
+            raise ValueError(
+                "the parameter vocabulary of PocketsphinxRecognizer must be a non-empty "
+                "sequence of distinct words"
+            )
+        self.vocabulary = tuple(vocabulary)
+        self.n_best = n_best
+        self.lattice = lattice
+        self.acoustic_scale = acoustic_scale
+        self.confidence_floor = confidence_floor
+        self.mllr = None if mllr is None else Path(mllr)
+        if self.mllr is not None and not self.mllr.is_file():
+            raise FileNotFoundError(f"the MLLR transform {self.mllr} does not exist")
+        self.extra_pronunciations = dict(extra_pronunciations or {})
+        self.config = dict(config or {})
+        self._dictionary = build_dictionary(self.vocabulary, self.extra_pronunciations)
+        self._grammar = loop_grammar(self.vocabulary)
+        self._decoder: Any = None
+
+    @property
+    def settings(self) -> dict[str, Any]:
+        mllr_digest = None
+        if self.mllr is not None:
+            import hashlib
+
+            mllr_digest = hashlib.sha256(self.mllr.read_bytes()).hexdigest()
+        return {
+            "engine": "pocketsphinx",
+            "pocketsphinx": pocketsphinx_version(),
+            "vocabulary": list(self.vocabulary),
+            "dictionary": self._dictionary,
+            "grammar": self._grammar,
+            "n_best": self.n_best,
+            "lattice": self.lattice,
+            "acoustic_scale": self.acoustic_scale,
+            "confidence_floor": self.confidence_floor,
+            "mllr": mllr_digest,
+            "config": {k: repr(v) for k, v in sorted(self.config.items())},
+        }
+
+    def _get_decoder(self) -> Any:
+        if self._decoder is None:
+            ps = _pocketsphinx()
+            with tempfile.TemporaryDirectory(prefix="langboot-asr-") as tmp:
+                dic = Path(tmp, "vocabulary.dict")
+                gram = Path(tmp, "loop.gram")
+                dic.write_text(self._dictionary, encoding="utf-8")
+                gram.write_text(self._grammar, encoding="utf-8")
+                kwargs: dict[str, Any] = {
+                    "hmm": str(model_dir() / "en-us"),
+                    "dict": str(dic),
+                    "jsgf": str(gram),
+                    "loglevel": "FATAL",
+                    "samprate": SAMPLE_RATE,
+                    # The forward (Viterbi) pass gives the 1-best; the lattice, when asked
+                    # for, is read separately. bestpath=True would build the lattice for
+                    # every utterance (about 0.7 s against 0.12 s for the forward pass).
+                    "bestpath": False,
+                }
+                if self.mllr is not None:
+                    kwargs["mllr"] = str(self.mllr)
+                kwargs.update(self.config)
+                try:
+                    self._decoder = ps.Decoder(**kwargs)
+                except (RuntimeError, ValueError, KeyError) as exc:
+                    raise ExternalToolError(f"pocketsphinx could not start: {exc}") from None
+        return self._decoder
+
+    def __getstate__(self) -> dict[str, Any]:
+        # The decoder is a C object: each process builds its own.
+        state = self.__dict__.copy()
+        state["_decoder"] = None
+        return state
+
+    def recognize(self, samples: np.ndarray) -> Recognition:
+        """Recognize 16 kHz mono samples (float in [-1, 1], shape (n,))."""
+        x = check_audio(samples)
+        d = self._get_decoder()
+        d.start_utt()
+        d.process_raw(to_pcm16(x), no_search=False, full_utt=True)
+        d.end_utt()
+        hyp = d.hyp()
+        words = tuple(hyp.hypstr.split()) if hyp is not None and hyp.hypstr else ()
+        duration = x.size / SAMPLE_RATE
+        if not self.lattice or hyp is None:
+            return Recognition(words, [(words, 1.0)], None, duration)
+        lat = self._read_lattice(d)
+        if lat is None:
+            return Recognition(words, [(words, 1.0)], None, duration)
+        nb = _lattice.nbest(lat, self.vocabulary, self.n_best, acoustic_scale=self.acoustic_scale)
+        conf = _lattice.word_posteriors(
+            lat, self.vocabulary, acoustic_scale=self.acoustic_scale, floor=self.confidence_floor
+        )
+        return Recognition(words, nb or [(words, 1.0)], conf, duration)
+
+    @staticmethod
+    def _read_lattice(decoder: Any) -> _lattice.Lattice | None:
+        try:
+            lat = decoder.get_lattice()
+        except (RuntimeError, ValueError):
+            return None
+        if lat is None:
+            return None
+        fd, tmp = tempfile.mkstemp(prefix="langboot-lat-", suffix=".htk")
+        os.close(fd)
+        try:
+            lat.write_htk(tmp)
+            text = Path(tmp).read_text(encoding="utf-8", errors="replace")
+        finally:
+            os.unlink(tmp)
+        return _lattice.parse_htk(text)
+
+    def recognize_file(self, path: str | Path) -> Recognition:
+        """Recognize a WAV/FLAC file (any rate, any channels)."""
+        return self.recognize(load_audio(path))
+
+
+@functools.lru_cache(maxsize=4)
+def _default_recognizer(n_best: int, lattice: bool, mllr: str | None) -> PocketsphinxRecognizer:
+    return PocketsphinxRecognizer(n_best=n_best, lattice=lattice, mllr=mllr)
+
+
+def recognize_file(
+    path: str | Path,
+    *,
+    n_best: int = 10,
+    lattice: bool = True,
+    mllr: str | Path | None = None,
+    recognizer: Recognizer | None = None,
+) -> Recognition:
+    """Recognize a spoken description or instruction in a WAV/FLAC file.
+
+    Parameters
+    ----------
+    path : path-like
+        WAV or FLAC, any sample rate and channel count (converted to 16 kHz mono).
+    n_best : int
+        Number of distinct hypotheses in the N-best list.
+    lattice : bool
+        Compute the N-best list and word confidences from the lattice.
+    mllr : path-like, optional
+        A speaker's MLLR transform.
+    recognizer : Recognizer, optional
+        Use this recognizer instead of the default pocketsphinx one (then ``n_best``,
+        ``lattice`` and ``mllr`` are not used).
+
+    Raises
+    ------
+    AudioError
+        For a missing, corrupt, empty or silent file.
+    ExternalToolError
+        If pocketsphinx is missing or fails.
+    """
+    samples = load_audio(path)
+    if recognizer is None:
+        recognizer = _default_recognizer(n_best, lattice, None if mllr is None else str(mllr))
+    return recognizer.recognize(samples)

@@ -1,0 +1,184 @@
+"""Scoring the recognizer as in the paper (METHOD section 8).
+
+* Word accuracy A = (N - D - S - I) / N, after a dynamic-programming alignment of the
+  reference and the recognized word sequences (``jiwer``).
+* Bag-of-words rates per utterance: false rejections (reference words missing from the
+  recognized bag) and false acceptances (recognized words not in the reference bag),
+  normalised by the number of unique words in the union of the two bags (this is the
+  normalisation that reproduces the authors' own files best, METHOD section 8). The
+  headline rates are *pooled*: counts summed over utterances divided by the summed
+  union sizes (this gives 82.3% / 9.2% / 8.5% on the authors' paired files, as METHOD
+  reports); the means of the per-utterance ratios are given too. Over the vocabulary,
+  the counts are normalised by the vocabulary size (49).
+* The authors' labeled and recognized files list the descriptions in different row
+  orders: :func:`pair_rows` pairs them (within each affordance configuration, the
+  assignment of rows that minimises the bag differences).
+"""
+
+from __future__ import annotations
+
+from collections import defaultdict
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from langboot.data.dataset import Dataset
+
+#: The paper's numbers (Salvi et al. 2012, section on the speech recognizer).
+PAPER_WORD_ACCURACY = 0.839
+PAPER_BAG_CORRECT = 0.827
+PAPER_BAG_FALSE_REJECTION = 0.089
+PAPER_BAG_FALSE_ACCEPTANCE = 0.083
+PAPER_VOCABULARY_ACCURACY = 0.968
+
+
+@dataclass(frozen=True)
+class WordAccuracy:
+    """Alignment counts and the paper's word accuracy."""
+
+    n_reference: int
+    hits: int
+    substitutions: int
+    deletions: int
+    insertions: int
+
+    @property
+    def accuracy(self) -> float:
+        """(N - D - S - I) / N."""
+        n = self.n_reference
+        return (n - self.deletions - self.substitutions - self.insertions) / n if n else float("nan")
+
+    @property
+    def correct(self) -> float:
+        """(N - D - S) / N (ignores insertions)."""
+        n = self.n_reference
+        return (n - self.deletions - self.substitutions) / n if n else float("nan")
+
+
+def word_accuracy(references: Sequence[Sequence[str]], hypotheses: Sequence[Sequence[str]]) -> WordAccuracy:
+    """Word accuracy of word sequences (each a sequence of words), pooled over utterances."""
+    import jiwer
+
+    if len(references) != len(hypotheses):
+        raise ValueError(f"got {len(references)} references but {len(hypotheses)} hypotheses")
+    n = h = s = d = i = 0
+    for ref, hyp in zip(references, hypotheses, strict=True):
+        ref, hyp = list(ref), list(hyp)
+        if not ref:
+            i += len(hyp)
+            continue
+        if not hyp:
+            n += len(ref)
+            d += len(ref)
+            continue
+        out = jiwer.process_words(" ".join(ref), " ".join(hyp))
+        n += len(ref)
+        h += out.hits
+        s += out.substitutions
+        d += out.deletions
+        i += out.insertions
+    return WordAccuracy(n, h, s, d, i)
+
+
+@dataclass(frozen=True)
+class BagScores:
+    """Bag-of-words rates.
+
+    ``correct``, ``false_rejection``, ``false_acceptance``: pooled over utterances
+    (summed counts / summed sizes of the union of the reference and recognized bags);
+    they add up to 1. ``mean_*``: the same ratios per utterance, averaged.
+    ``vocabulary_*``: counts per utterance over the vocabulary size, averaged.
+    """
+
+    n_utterances: int
+    correct: float
+    false_rejection: float
+    false_acceptance: float
+    mean_correct: float
+    mean_false_rejection: float
+    mean_false_acceptance: float
+    vocabulary_accuracy: float
+    vocabulary_false_rejection: float
+    vocabulary_false_acceptance: float
+    vocabulary_size: int
+
+
+def bag_scores(
+    references: Sequence[frozenset[str]], hypotheses: Sequence[frozenset[str]], vocabulary_size: int = 49
+) -> BagScores:
+    """Bag-of-words rates (METHOD section 8) of paired reference and recognized bags."""
+    if len(references) != len(hypotheses):
+        raise ValueError(f"got {len(references)} reference bags but {len(hypotheses)} recognized bags")
+    if not references:
+        raise ValueError("no utterances to score")
+    c, fr, fa = [], [], []
+    for ref, hyp in zip(references, hypotheses, strict=True):
+        ref, hyp = frozenset(ref), frozenset(hyp)
+        union = len(ref | hyp)
+        if union == 0:
+            c.append(1.0)
+            fr.append(0.0)
+            fa.append(0.0)
+            continue
+        c.append(len(ref & hyp) / union)
+        fr.append(len(ref - hyp) / union)
+        fa.append(len(hyp - ref) / union)
+    n_fr = np.array([len(frozenset(r) - frozenset(h)) for r, h in zip(references, hypotheses, strict=True)])
+    n_fa = np.array([len(frozenset(h) - frozenset(r)) for r, h in zip(references, hypotheses, strict=True)])
+    n_hit = np.array([len(frozenset(r) & frozenset(h)) for r, h in zip(references, hypotheses, strict=True)])
+    union = max(int((n_hit + n_fr + n_fa).sum()), 1)
+    v = float(vocabulary_size)
+    return BagScores(
+        n_utterances=len(references),
+        correct=float(n_hit.sum() / union) if (n_hit + n_fr + n_fa).sum() else 1.0,
+        false_rejection=float(n_fr.sum() / union),
+        false_acceptance=float(n_fa.sum() / union),
+        mean_correct=float(np.mean(c)),
+        mean_false_rejection=float(np.mean(fr)),
+        mean_false_acceptance=float(np.mean(fa)),
+        vocabulary_accuracy=float(np.mean(1 - (n_fr + n_fa) / v)),
+        vocabulary_false_rejection=float(np.mean(n_fr / v)),
+        vocabulary_false_acceptance=float(np.mean(n_fa / v)),
+        vocabulary_size=vocabulary_size,
+    )
+
+
+def pair_rows(labeled: Dataset, recognized: Dataset) -> np.ndarray:
+    """Pair the rows of two datasets that hold the same descriptions in other orders.
+
+    Rows can only pair when their affordance values are equal; within each affordance
+    configuration the pairing minimises the total number of differing words (a linear
+    assignment). Use it to score the authors' recognized file against their labels.
+
+    Returns
+    -------
+    ndarray of shape (n,), int
+        ``recognized`` row paired with each ``labeled`` row.
+    """
+    from scipy.optimize import linear_sum_assignment
+
+    if labeled.schema != recognized.schema:
+        raise ValueError("the two datasets have different schemas")
+    if len(labeled) != len(recognized):
+        raise ValueError(f"cannot pair {len(labeled)} labeled rows with {len(recognized)} recognized rows")
+    aff = list(labeled.schema.indices(labeled.schema.affordance_names))
+    groups_l: dict[tuple[int, ...], list[int]] = defaultdict(list)
+    groups_r: dict[tuple[int, ...], list[int]] = defaultdict(list)
+    for i, row in enumerate(labeled.data[:, aff].tolist()):
+        groups_l[tuple(row)].append(i)
+    for i, row in enumerate(recognized.data[:, aff].tolist()):
+        groups_r[tuple(row)].append(i)
+    wl, wr = labeled.word_matrix, recognized.word_matrix
+    out = np.full(len(labeled), -1, dtype=np.int64)
+    for key, rows_l in groups_l.items():
+        rows_r = groups_r.get(key, [])
+        if len(rows_r) != len(rows_l):
+            raise ValueError(
+                f"affordance configuration {key} has {len(rows_l)} labeled rows but "
+                f"{len(rows_r)} recognized rows: the files do not hold the same descriptions"
+            )
+        cost = np.abs(wl[rows_l][:, None, :] - wr[rows_r][None, :, :]).sum(axis=2)
+        li, ri = linear_sum_assignment(cost)
+        out[np.asarray(rows_l)[li]] = np.asarray(rows_r)[ri]
+    return out

@@ -1,0 +1,135 @@
+"""Exact inference: hand-computed answers, brute-force enumeration, invariants."""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from langboot.bn import BayesNet, InferenceEngine, Structure
+from langboot.data import Schema, Variable
+
+
+def chain_net() -> BayesNet:
+    """A -> B -> W, with W a word whose row for B = 2 was never seen (all zero)."""
+    schema = Schema(
+        (
+            Variable("A", "affordance", ("a0", "a1")),
+            Variable("B", "affordance", ("b0", "b1", "b2")),
+            Variable.word("w"),
+        )
+    )
+    s = Structure((("A", ()), ("B", ("A",)), ("w", ("B",))))
+    cpts = {
+        "A": np.array([0.3, 0.7]),
+        "B": np.array([[0.5, 0.25, 0.25], [0.1, 0.6, 0.3]]),
+        "w": np.array([[0.8, 0.2], [0.4, 0.6], [0.0, 0.0]]),
+    }
+    return BayesNet(schema, s, cpts)
+
+
+def joint(net: BayesNet) -> np.ndarray:
+    """Brute-force joint table over all nodes in schema order (the oracle)."""
+    names = net.schema.names
+    cards = net.schema.cardinalities
+    J = np.zeros(cards)
+    for combo in itertools.product(*(range(c) for c in cards)):
+        p = 1.0
+        val = dict(zip(names, combo, strict=True))
+        for n, ps in net.structure:
+            p *= net.cpts[n][tuple(val[q] for q in ps) + (val[n],)]
+        J[combo] = p
+    return J
+
+
+def test_hand_computed_posterior():
+    e = InferenceEngine(chain_net())
+    # With no evidence the all-zero row of w removes B = b2 (it is not summed to 1).
+    post = e.query(["A"])
+    pa = np.array([0.3 * 0.75, 0.7 * 0.7])
+    np.testing.assert_allclose(post.probabilities[0], pa / pa.sum(), rtol=1e-12)
+    assert post.evidence_probability[0] == pytest.approx(pa.sum())
+    # p(A | w = 1): a0: .3*(.5*.2 + .25*.6) = .075; a1: .7*(.1*.2 + .6*.6) = .266
+    post = e.query(["A"], {"w": "w"})
+    np.testing.assert_allclose(post.probabilities[0], np.array([0.075, 0.266]) / 0.341, rtol=1e-12)
+    # Impossible evidence: a zero posterior and probability 0, never NaN.
+    post = e.query(["A"], {"B": "b2"})
+    assert post.impossible[0]
+    np.testing.assert_array_equal(post.probabilities[0], [0.0, 0.0])
+
+
+def test_soft_evidence_equals_weighted_hard():
+    e = InferenceEngine(chain_net())
+    soft = e.query(["A"], soft_evidence={"B": [0.2, 1.0, 0.0]})
+    J = joint(chain_net()).sum(axis=2)  # sum w out (rows sum to 0 or 1)
+    want = (J * np.array([0.2, 1.0, 0.0])[None, :]).sum(axis=1)
+    np.testing.assert_allclose(soft.probabilities[0], want / want.sum(), rtol=1e-12)
+
+
+def test_unknown_node_and_value():
+    e = InferenceEngine(chain_net())
+    with pytest.raises(ValueError, match="unknown node 'C'"):
+        e.query(["C"])
+    with pytest.raises(ValueError, match="unknown value 'b7' of node 'B'"):
+        e.query(["A"], {"B": "b7"})
+
+
+@st.composite
+def random_nets(draw):
+    n_aff = draw(st.integers(1, 4))
+    n_words = draw(st.integers(0, 3))
+    rng = np.random.default_rng(draw(st.integers(0, 2**32 - 1)))
+    cards = [draw(st.integers(2, 3)) for _ in range(n_aff)]
+    variables = [Variable(f"X{i}", "affordance", tuple(f"v{j}" for j in range(c))) for i, c in enumerate(cards)]
+    variables += [Variable.word(f"w{i}") for i in range(n_words)]
+    schema = Schema(tuple(variables))
+    fam, cpts = [], {}
+    for i, v in enumerate(variables):
+        pool = [u.name for u in variables[:i] if u.kind == "affordance"]
+        ps = tuple(p for p in pool if rng.random() < 0.5)
+        fam.append((v.name, ps))
+        shape = tuple(schema[p].cardinality for p in ps) + (v.cardinality,)
+        t = rng.dirichlet(np.ones(v.cardinality), size=shape[:-1]).reshape(shape)
+        if v.kind == "word" and ps and rng.random() < 0.5:
+            t.reshape(-1, 2)[0] = 0.0  # an unseen parent configuration
+        cpts[v.name] = t
+    return BayesNet(schema, Structure(tuple(fam)), cpts), rng
+
+
+@settings(max_examples=60, deadline=None)
+@given(random_nets())
+def test_matches_brute_force_and_batch_equals_single(case):
+    net, rng = case
+    names = net.schema.names
+    e = InferenceEngine(net)
+    J = joint(net)
+    k = int(rng.integers(1, min(2, len(names)) + 1))
+    targets = tuple(rng.choice(names, size=k, replace=False).tolist())
+    B = 6
+    evidence = {}
+    for n in names:
+        if n not in targets and rng.random() < 0.5:
+            evidence[n] = rng.integers(-1, net.schema[n].cardinality, size=B)
+    post = e.query_batch(targets, evidence, n_queries=B)
+    tax = [names.index(t) for t in targets]
+    for b in range(B):
+        M = J.copy()
+        for i, n in enumerate(names):
+            if n in evidence and evidence[n][b] >= 0:
+                mask = np.zeros(net.schema[n].cardinality)
+                mask[int(evidence[n][b])] = 1.0
+                M = M * mask.reshape([-1 if j == i else 1 for j in range(len(names))])
+        other = tuple(i for i in range(len(names)) if i not in tax)
+        marg = M.sum(axis=other).transpose([sorted(tax).index(i) for i in tax])
+        z = marg.sum()
+        assert post.evidence_probability[b] == pytest.approx(z, abs=1e-12)
+        if z > 0:
+            np.testing.assert_allclose(post.probabilities[b], marg / z, atol=1e-12)
+            assert post.probabilities[b].sum() == pytest.approx(1.0)
+        else:
+            assert not post.probabilities[b].any()
+        single = e.query(targets, {n: int(v[b]) for n, v in evidence.items() if v[b] >= 0})
+        np.testing.assert_allclose(single.probabilities[0], post.probabilities[b], atol=1e-14)
