@@ -68,6 +68,32 @@ def family_counts(
     return out.reshape(q, m, r).transpose(1, 0, 2)
 
 
+def extension_counts(
+    children: np.ndarray, r: int, config: np.ndarray, q: int, extra: np.ndarray, extra_cards: np.ndarray
+) -> np.ndarray:
+    """Dense counts of ``children`` for the parent set extended by each candidate column.
+
+    Parameters
+    ----------
+    children : ndarray of shape (n_examples, m)
+    config : ndarray of shape (n_examples,)
+        Configuration of the current parent set (``q`` values).
+    extra : ndarray of shape (n_examples, n_cand)
+    extra_cards : ndarray of shape (n_cand,)
+
+    Returns
+    -------
+    ndarray of shape (n_cand, m, q * max(extra_cards), r), zero-padded.
+    """
+    n, m = children.shape
+    n_cand = extra.shape[1]
+    qmax = q * int(extra_cards.max())
+    cfg = config[:, None] * extra_cards[None, :] + extra + (np.arange(n_cand) * qmax)[None, :]  # (n, n_cand)
+    flat = (cfg[:, :, None] * m + np.arange(m)[None, None, :]) * r + children[:, None, :]
+    counts = np.bincount(flat.ravel(), minlength=n_cand * qmax * m * r).astype(np.float64)
+    return counts.reshape(n_cand, qmax, m, r).transpose(0, 2, 1, 3)
+
+
 class ChildBlock:
     """Children with ``r`` values counted together against many parent sets.
 
@@ -82,6 +108,30 @@ class ChildBlock:
         rows, cols = np.nonzero(block)
         self.rows = rows
         self.code = cols * r + block[rows, cols]  # (child, value) index, value >= 1
+
+    def extension_counts(self, config: np.ndarray, q: int, extra: np.ndarray, extra_cards: np.ndarray) -> np.ndarray:
+        """Counts for the parent set extended by each of several candidate columns.
+
+        Parameters
+        ----------
+        config : ndarray of shape (n_examples,)
+            Configuration of the current parent set (``q`` values).
+        extra : ndarray of shape (n_examples, n_cand)
+            Values of each candidate parent.
+        extra_cards : ndarray of shape (n_cand,)
+
+        Returns
+        -------
+        ndarray of shape (n_cand, m, q * max(extra_cards), r)
+            Candidates with fewer values are padded with all-zero configurations.
+        """
+        # One sparse count per candidate is faster than one count over all of them
+        # (measured: the joint index array no longer fits the cache).
+        qmax = q * int(extra_cards.max())
+        out = np.zeros((extra.shape[1], self.m, qmax, self.r))
+        for i, card in enumerate(extra_cards.tolist()):
+            out[i, :, : q * card] = self.counts(config * card + extra[:, i], q * card)
+        return out
 
     def counts(self, config: np.ndarray, q: int) -> np.ndarray:
         """Counts of shape (m, q, r) for parent configurations ``config`` (one per example)."""

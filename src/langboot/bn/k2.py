@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from langboot.bn.counting import ChildBlock, family_counts, parent_configurations
+from langboot.bn.counting import ChildBlock, extension_counts, family_counts, parent_configurations
 from langboot.bn.priors import Prior
 from langboot.bn.scores import family_score
 from langboot.bn.structure import Structure
@@ -58,7 +58,6 @@ def k2_search(
     soft : mapping node -> ndarray of shape (n_examples, r), optional
         Expected value indicators for nodes observed softly.
     """
-    n = data.shape[0]
     cards = schema.cardinalities
     priors = dict(priors or {})
     soft = dict(soft or {})
@@ -78,25 +77,39 @@ def k2_search(
         soft_block = np.stack([soft[m] for m in members], axis=1) if is_soft else None
         scores_for = _GroupScorer(data, schema, child_cols, r, prior, soft_block, score, ess)
 
-        for k, node in enumerate(members):
-            current: frozenset[str] = frozenset()
-            best = float(scores_for(current)[k])
-            steps: list[tuple[str | None, float]] = [(None, best)]
-            chosen: list[str] = []
-            while len(chosen) < limit:
-                pool = [c for c in cands if c not in current]
+        # Level-synchronous greedy search: members that share their current parent set
+        # are extended together (one count and one score array for all of them). Each
+        # member still follows exactly its own greedy K2 path.
+        current = [frozenset()] * len(members)
+        chosen: list[list[str]] = [[] for _ in members]
+        best = scores_for(frozenset()).astype(np.float64).copy()
+        steps: list[list[tuple[str | None, float]]] = [[(None, float(b))] for b in best]
+        active = np.ones(len(members), dtype=bool) if limit > 0 else np.zeros(len(members), dtype=bool)
+        while active.any():
+            by_set: dict[frozenset[str], list[int]] = {}
+            for k in np.nonzero(active)[0].tolist():
+                by_set.setdefault(current[k], []).append(k)
+            for cur, ks in by_set.items():
+                pool = [c for c in cands if c not in cur]
                 if not pool:
-                    break
-                vals = np.array([scores_for(current | {c})[k] for c in pool])
-                j = int(np.argmax(vals))  # first maximum wins ties
-                if not vals[j] > best:
-                    break
-                best = float(vals[j])
-                chosen.append(pool[j])
-                current = current | {pool[j]}
-                steps.append((pool[j], best))
-            parents[node] = tuple(chosen)
-            trace[node] = tuple(steps)
+                    active[ks] = False
+                    continue
+                vals = scores_for.extensions(cur, pool)[:, ks]  # (n_pool, len(ks))
+                j = np.argmax(vals, axis=0)  # first maximum wins ties
+                top = vals[j, np.arange(len(ks))]
+                for k, jj, v in zip(ks, j.tolist(), top.tolist(), strict=True):
+                    if not v > best[k]:
+                        active[k] = False
+                        continue
+                    best[k] = v
+                    chosen[k].append(pool[jj])
+                    current[k] = cur | {pool[jj]}
+                    steps[k].append((pool[jj], v))
+                    if len(chosen[k]) >= limit:
+                        active[k] = False
+        for k, node in enumerate(members):
+            parents[node] = tuple(chosen[k])
+            trace[node] = tuple(steps[k])
     structure = Structure.from_parents(parents, schema)
     return (structure, K2Trace(trace)) if return_trace else structure
 
@@ -110,6 +123,25 @@ class _GroupScorer:
         self.cards = schema.cardinalities
         self.block = ChildBlock(data, child_cols, r) if soft_block is None and len(child_cols) > 1 else None
         self.cache: dict[frozenset[str], np.ndarray] = {}
+
+    def extensions(self, current: frozenset[str], pool: list[str]) -> np.ndarray:
+        """Scores of ``current | {c}`` for each candidate ``c`` in ``pool``: (len(pool), m)."""
+        todo = [c for c in pool if current | {c} not in self.cache]
+        if todo and self.soft is None:
+            pcols = sorted(self.schema.index(p) for p in current)
+            config, q = parent_configurations(self.data, pcols, self.cards)
+            ccols = [self.schema.index(c) for c in todo]
+            ecards = np.array([self.cards[c] for c in ccols])
+            if self.block is not None:
+                counts = self.block.extension_counts(config, q, self.data[:, ccols], ecards)
+            else:
+                counts = extension_counts(self.data[:, self.cols], self.r, config, q, self.data[:, ccols], ecards)
+            qs = (q * ecards)[:, None]
+            n = self.data.shape[0]
+            got = family_score(counts, self.score, n_examples=n, prior=self.prior, ess=self.ess, q=qs)
+            for c, row in zip(todo, got, strict=True):
+                self.cache[current | {c}] = row
+        return np.stack([self(current | {c}) for c in pool])
 
     def __call__(self, ps: frozenset[str]) -> np.ndarray:
         got = self.cache.get(ps)

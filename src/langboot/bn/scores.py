@@ -1,7 +1,10 @@
 """Decomposable family scores (METHOD section 3).
 
 Every function takes counts of shape ``(..., q, r)`` (leading axes = several children
-scored at once) and returns one score per leading index.
+or several candidate parent sets scored at once) and returns one score per leading
+index. ``q`` may be given explicitly (broadcast over the leading axes) when candidate
+parent sets with fewer configurations are padded with all-zero rows: such rows add
+nothing to any of the scores, but the priors and the BIC penalty depend on the true q.
 """
 
 from __future__ import annotations
@@ -17,30 +20,35 @@ ScoreName = Literal["bic", "bdeu", "k2"]
 SCORES: tuple[str, ...] = ("bic", "bdeu", "k2")
 
 
-def log_likelihood(counts: np.ndarray, prior: Prior) -> np.ndarray:
+def _q(counts: np.ndarray, q) -> np.ndarray:
+    return np.asarray(counts.shape[-2] if q is None else q, dtype=np.float64)
+
+
+def log_likelihood(counts: np.ndarray, prior: Prior, q=None) -> np.ndarray:
     """Log-likelihood of the data under the CPT estimated with ``prior``.
 
     ``sum_jk N_ijk log theta_jk`` with ``theta_jk = (N_jk + a) / (N_j + r a)`` and
     ``a`` the prior's pseudo count (0 for maximum likelihood, where ``0 log 0 = 0``).
     """
-    q, r = counts.shape[-2:]
-    a = prior.pseudo_count(q, r)
+    r = counts.shape[-1]
+    a = np.asarray(prior.pseudo_count(_q(counts, q), r))[..., None, None]
     nj = counts.sum(axis=-1, keepdims=True)
     with np.errstate(divide="ignore", invalid="ignore"):
         theta = (counts + a) / (nj + r * a)
     return xlogy(counts, np.where(counts > 0, theta, 1.0)).sum(axis=(-2, -1))
 
 
-def bic_score(counts: np.ndarray, n_examples: int, prior: Prior) -> np.ndarray:
+def bic_score(counts: np.ndarray, n_examples: int, prior: Prior, q=None) -> np.ndarray:
     """BIC family score: log-likelihood minus ``0.5 * q * (r - 1) * log(N)``."""
-    q, r = counts.shape[-2:]
-    return log_likelihood(counts, prior) - 0.5 * q * (r - 1) * np.log(n_examples)
+    r = counts.shape[-1]
+    return log_likelihood(counts, prior, q) - 0.5 * _q(counts, q) * (r - 1) * np.log(n_examples)
 
 
-def bdeu_score(counts: np.ndarray, ess: float = 1.0) -> np.ndarray:
+def bdeu_score(counts: np.ndarray, ess: float = 1.0, q=None) -> np.ndarray:
     """Bayesian Dirichlet equivalent uniform score (Heckerman et al. 1995)."""
-    q, r = counts.shape[-2:]
-    aj, ajk = ess / q, ess / (q * r)
+    r = counts.shape[-1]
+    qq = _q(counts, q)
+    aj, ajk = (ess / qq)[..., None], (ess / (qq * r))[..., None, None]
     nj = counts.sum(axis=-1)
     return (gammaln(aj) - gammaln(aj + nj)).sum(axis=-1) + (gammaln(ajk + counts) - gammaln(ajk)).sum(axis=(-2, -1))
 
@@ -59,6 +67,7 @@ def family_score(
     n_examples: int | None = None,
     prior: Prior | None = None,
     ess: float = 1.0,
+    q=None,
 ) -> np.ndarray:
     """Score of a family (or of several children with one parent set) from its counts.
 
@@ -72,13 +81,15 @@ def family_score(
         The node's own CPT prior, for the BIC log-likelihood (METHOD section 3).
     ess : float
         Equivalent sample size of the BDeu score.
+    q : int or ndarray, optional
+        True number of parent configurations per leading index (see module docs).
     """
     if score == "bic":
         if n_examples is None:
             n_examples = int(round(float(counts.reshape(-1, counts.shape[-2] * counts.shape[-1])[0].sum())))
-        return bic_score(counts, n_examples, prior or Prior.ml())
+        return bic_score(counts, n_examples, prior or Prior.ml(), q)
     if score == "bdeu":
-        return bdeu_score(counts, ess)
+        return bdeu_score(counts, ess, q)
     if score == "k2":
         return k2_score(counts)
     raise ValueError(f"the parameter score must be one of {', '.join(SCORES)}; got {score!r}")

@@ -1,3 +1,170 @@
-"""CLI commands of the speech part (registered on import)."""
+"""CLI commands of the speech part (registered on import): ``speech build``, ``speech score``, ``listen``."""
 
-from langboot.cli import app  # noqa: F401
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+from rich.console import Console
+from rich.table import Table
+
+from langboot.cli import app
+from langboot.errors import LangbootError
+
+speech_app = typer.Typer(
+    name="speech",
+    help="Spoken descriptions: synthesize and recognize a corpus, score the recognizer.",
+    no_args_is_help=True,
+)
+app.add_typer(speech_app, name="speech")
+
+_console = Console()
+_err = Console(stderr=True)
+
+
+def _fail(exc: Exception) -> typer.Exit:
+    _err.print(f"[bold red]error:[/] {exc}")
+    return typer.Exit(2)
+
+
+def _pct(x: float) -> str:
+    return f"{100 * x:.1f}%"
+
+
+@speech_app.command("build")
+def build(
+    data: Path = typer.Option(..., "--data", help="Folder in the authors' layout (bayesian_net/)."),
+    out: Path = typer.Option(..., "-o", "--out", help="Output folder (authors' layout + speech/)."),
+    voices: str = typer.Option("en-us+m3,en-us+f3", help="espeak-ng voices, comma separated; row i is said by voice i mod n."),
+    wpm: int = typer.Option(150, help="Speaking rate, words per minute."),
+    snr: float = typer.Option(25.0, help="Pink noise SNR in dB."),
+    clean: bool = typer.Option(False, "--clean", help="No added noise (ignores --snr)."),
+    seed: int = typer.Option(0, help="Noise seed."),
+    jobs: int = typer.Option(2, "-j", "--jobs", help="Worker processes."),
+    lattice: bool = typer.Option(False, "--lattice/--no-lattice", help="N-best lists and word confidences from lattices (about 6x slower)."),
+    n_best: int = typer.Option(10, "--n-best", help="Distinct hypotheses per utterance (with --lattice)."),
+    limit: int = typer.Option(0, help="Only the first N labeled rows (0: all)."),
+    cache: Path = typer.Option(None, help="Utterance cache folder (default OUT/cache)."),
+) -> None:
+    """Speak and recognize every labeled description; write a recognized corpus."""
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+
+    from langboot.data import read_corpus
+    from langboot.speech.corpus import BuildSettings, build_corpus, transcripts
+    from langboot.speech.scoring import bag_scores, word_accuracy
+
+    try:
+        corpus = read_corpus(data)
+        labeled = corpus.labeled
+        if limit:
+            labeled = labeled.subset(range(min(limit, len(labeled))))
+        settings = BuildSettings(
+            voices=tuple(v.strip() for v in voices.split(",") if v.strip()),
+            wpm=wpm, snr_db=None if clean else snr, seed=seed, n_best=n_best, lattice=lattice,
+        )
+        with Progress(
+            TextColumn("[bold]speaking and recognizing"), BarColumn(), MofNCompleteColumn(),
+            TimeRemainingColumn(), console=_err, transient=False,
+        ) as bar:
+            task = bar.add_task("build", total=len(labeled))
+            result = build_corpus(
+                labeled, out, settings=settings, n_jobs=jobs, cache_dir=cache, corpus=corpus,
+                progress=lambda done, total: bar.update(task, completed=done, total=total),
+            )
+    except (LangbootError, ValueError, FileNotFoundError) as exc:
+        raise _fail(exc) from None
+    refs, hyps = transcripts(result.utterances)
+    acc = word_accuracy(refs, hyps)
+    bags = bag_scores([frozenset(r) for r in refs], result.recognized.bags())
+    _console.print(
+        f"{len(result.utterances)} utterances ({result.n_computed} computed, {result.n_cached} from cache) "
+        f"in {result.seconds:.1f} s with {jobs} process(es)"
+    )
+    _console.print(
+        f"word accuracy {_pct(acc.accuracy)}; bags: {_pct(bags.correct)} correct, "
+        f"{_pct(bags.false_rejection)} FR, {_pct(bags.false_acceptance)} FA "
+        f"(paper: 83.9% / 82.7%, 8.9% FR, 8.3% FA)"
+    )
+    _console.print(f"recognized corpus written to {out}")
+
+
+@speech_app.command("score")
+def score(
+    data: Path = typer.Option(..., "--data", help="Folder in the authors' layout (labels, and their recognized file)."),
+    build_dir: Path = typer.Option(None, "--build", help="Output folder of `langboot speech build` to score."),
+) -> None:
+    """Word accuracy and bag-of-words rates (METHOD section 8), next to the paper's."""
+    from langboot.data import read_corpus
+    from langboot.speech import scoring as sc
+    from langboot.speech.corpus import read_utterances, transcripts
+
+    table = Table(title="Recognizer scores (bags: pooled, normalised by the union of unique words)")
+    for col in ("source", "n", "word acc", "bag ok", "FR", "FA", "vocab ok", "vFR", "vFA"):
+        table.add_column(col, justify="right" if col != "source" else "left")
+    table.add_row("paper", "1270", _pct(sc.PAPER_WORD_ACCURACY), _pct(sc.PAPER_BAG_CORRECT),
+                  _pct(sc.PAPER_BAG_FALSE_REJECTION), _pct(sc.PAPER_BAG_FALSE_ACCEPTANCE),
+                  _pct(sc.PAPER_VOCABULARY_ACCURACY), "", "")
+
+    def row(name: str, n: int, acc: str, b: sc.BagScores) -> None:
+        table.add_row(name, str(n), acc, _pct(b.correct), _pct(b.false_rejection), _pct(b.false_acceptance),
+                      _pct(b.vocabulary_accuracy), _pct(b.vocabulary_false_rejection),
+                      _pct(b.vocabulary_false_acceptance))
+
+    try:
+        corpus = read_corpus(data)
+        vsize = len(corpus.schema.word_names)
+        if corpus.recognized_name is not None and corpus.labeled_name is not None:
+            lab, rec = corpus.labeled, corpus.recognized
+            pairing = sc.pair_rows(lab, rec)
+            recb = rec.bags()
+            row("authors (paired)", len(lab), "n/a",
+                sc.bag_scores(lab.bags(), [recb[j] for j in pairing], vsize))
+        if build_dir is not None:
+            utts = read_utterances(build_dir)
+            refs, hyps = transcripts(utts)
+            vocab = set(corpus.schema.word_names)
+            acc = sc.word_accuracy(refs, hyps)
+            ref_bags = [frozenset(r) & vocab for r in refs]
+            hyp_bags = [frozenset(h) & vocab for h in hyps]
+            row("langboot", len(utts), _pct(acc.accuracy),
+                sc.bag_scores(ref_bags, hyp_bags, vsize))
+            for voice in dict.fromkeys(u.voice for u in utts):
+                idx = [i for i, u in enumerate(utts) if u.voice == voice]
+                a = sc.word_accuracy([refs[i] for i in idx], [hyps[i] for i in idx])
+                row(f"  {voice}", len(idx), _pct(a.accuracy),
+                    sc.bag_scores([ref_bags[i] for i in idx], [hyp_bags[i] for i in idx], vsize))
+    except (LangbootError, ValueError) as exc:
+        raise _fail(exc) from None
+    _console.print(table)
+    if build_dir is not None:
+        _console.print(f"langboot = {build_dir}; authors = {data} (recognized rows paired to labels)")
+
+
+@app.command("listen")
+def listen(
+    audio: Path = typer.Argument(..., help="A WAV or FLAC file (any rate, any channels)."),
+    n_best: int = typer.Option(5, "--n-best", help="Distinct hypotheses to show."),
+    lattice: bool = typer.Option(True, "--lattice/--no-lattice", help="N-best list and word confidences from the lattice."),
+    mllr: Path = typer.Option(None, help="A speaker's MLLR transform for pocketsphinx."),
+    min_confidence: float = typer.Option(0.01, help="Show word confidences at least this large."),
+) -> None:
+    """Recognize a spoken description or instruction: words, N-best list, confidences."""
+    from langboot.speech.recognizer import recognize_file
+
+    try:
+        r = recognize_file(audio, n_best=n_best, lattice=lattice, mllr=mllr)
+    except (LangbootError, FileNotFoundError) as exc:
+        raise _fail(exc) from None
+    _console.print(f"[bold]heard:[/] {r.text or '(nothing)'}   ({r.duration:.2f} s of audio)")
+    if lattice:
+        t = Table(title="N-best (distinct hypotheses, probabilities normalised over the list)")
+        t.add_column("#", justify="right")
+        t.add_column("p", justify="right")
+        t.add_column("hypothesis")
+        for i, (words, p) in enumerate(r.nbest, start=1):
+            t.add_row(str(i), f"{p:.3f}", " ".join(words))
+        _console.print(t)
+    if r.confidences is not None:
+        shown = sorted(((p, w) for w, p in r.confidences.items() if p >= min_confidence), reverse=True)
+        _console.print("[bold]word confidences[/] (p that the word was said): " +
+                       ", ".join(f"{w} {p:.2f}" for p, w in shown))

@@ -145,21 +145,29 @@ def read_staged_csv(path) -> list[StagedRun]:
 
 
 class _Scorer:
-    """Scores models on fixed instructions; the tokens and masks are computed once.
+    """Scores models on fixed instructions; evidence and masks are built once.
 
-    The same computation as :func:`langboot.evaluation.evaluate` (one batched posterior
-    query, then :func:`score_posteriors`) without re-tokenising the instructions and
-    rebuilding the compatible sets for each of the hundreds of models.
+    The same computation as :func:`langboot.evaluation.evaluate` (hard evidence w = 1
+    for each vocabulary word said, one batched posterior query, then
+    :func:`score_posteriors`) without re-tokenising the instructions and rebuilding the
+    compatible sets for each of the hundreds of models.
     """
 
     def __init__(self, instructions: Instructions, schema) -> None:
         from langboot.bn.model import WordEvidence
 
-        self.words = [list(WordEvidence.from_text(t, schema.word_names).words) for t in instructions.texts]
+        vocab = schema.word_names
+        said = [WordEvidence.from_text(t, vocab).words for t in instructions.texts]
+        self.n = len(said)
+        self.evidence = {}
+        for w in vocab:
+            present = np.array([w in ws for ws in said])
+            if present.any():
+                self.evidence[w] = np.where(present, 1, -1)
         self.masks = instructions.compatible_masks(schema, QUERY_NODES)
 
     def __call__(self, model: WordAffordanceModel) -> tuple[float, float, int]:
-        post = model.posterior_batch(QUERY_NODES, self.words)
+        post = model.engine.query_batch(QUERY_NODES, self.evidence, n_queries=self.n)
         soft, hard = score_posteriors(post.probabilities, self.masks)
         return float(soft.mean()), float(hard.mean()), int(post.impossible.sum())
 

@@ -3,9 +3,10 @@
 Each group of descriptors (one per perceived node: colour, shape, size, the three
 velocities, contact) is clustered on its own with :class:`~langboot.perception.xmeans.XMeans`.
 Before clustering, positive magnitudes whose noise grows with their value (bounding-box
-axes, speeds) are taken on a log scale, so that X-means' model of clusters with one
-shared spherical variance fits them; the hue histogram, the shape descriptors and the
-contact duration are used as they are.
+axes, speeds, contact duration) are taken on a log scale, closer to Gaussian clusters;
+groups of more than ``max_dims`` descriptors (the 16-bin hue histogram, the 5 shape
+descriptors) are projected on their ``max_dims`` principal components, so that the
+per-cluster covariances of X-means' score can be estimated from a few hundred points.
 
 Discovered clusters are then *named* with the schema's value names, so that the rest of
 the pipeline runs on them unchanged: the centres are matched one to one with the
@@ -24,13 +25,15 @@ from types import MappingProxyType
 
 import numpy as np
 from scipy.optimize import linear_sum_assignment
+from sklearn.decomposition import PCA
 from sklearn.metrics import adjusted_rand_score
 
 from langboot.data.vocabulary import PAPER_AFFORDANCE_VALUES
 from langboot.perception.xmeans import XMeans
 from langboot.world.sensors import PERCEIVED_NODES, Descriptors, SensorModel
 
-_LOG_SCALE = {"Size": 0.0, "ObjVel": 0.05, "ObjHandVel": 0.05, "HandVel": 0.05}
+# Offsets of the log scale: speeds can be about 0, a contact can last 0 s.
+_LOG_SCALE = {"Size": 0.0, "ObjVel": 0.05, "ObjHandVel": 0.05, "HandVel": 0.05, "Contact": 0.1}
 
 
 def transform(node: str, X: np.ndarray) -> np.ndarray:
@@ -147,6 +150,7 @@ def perceive(
     sensors: SensorModel | None = None,
     k_max: int = 8,
     n_init: int = 4,
+    max_dims: int = 3,
     random_state: int | np.random.Generator | None = 0,
 ) -> Perception:
     """Cluster each descriptor group with X-means and name the clusters.
@@ -163,12 +167,16 @@ def perceive(
         Largest number of clusters tried per group.
     n_init : int
         k-means restarts per number of clusters.
+    max_dims : int
+        Groups with more descriptors are projected on this many principal components.
     random_state : int or numpy.random.Generator
 
     Returns
     -------
     Perception
     """
+    if isinstance(max_dims, bool) or not isinstance(max_dims, int) or max_dims < 1:
+        raise ValueError(f"the parameter max_dims of perceive must be a positive integer; got {max_dims!r} instead")
     if len(actions) != len(descriptors):
         raise ValueError(f"got {len(actions)} actions for {len(descriptors)} experiments")
     unknown = set(actions) - set(PAPER_AFFORDANCE_VALUES["Action"])
@@ -179,8 +187,12 @@ def perceive(
     labels, n_clusters, names, values = {}, {}, {}, {}
     for node in PERCEIVED_NODES:
         X = transform(node, descriptors[node])
+        protos = transform(node, sensors.prototypes(node))
+        if X.shape[1] > max_dims:
+            pca = PCA(n_components=max_dims, random_state=0).fit(X)
+            X, protos = pca.transform(X), pca.transform(protos)
         xm = XMeans(k_max=k_max, n_init=n_init, random_state=rng).fit(X)
-        idx = name_clusters(xm.cluster_centers_, transform(node, sensors.prototypes(node)))
+        idx = name_clusters(xm.cluster_centers_, protos)
         node_values = PAPER_AFFORDANCE_VALUES[node]
         lab = np.asarray(xm.labels_, dtype=np.int64)
         lab.flags.writeable = False

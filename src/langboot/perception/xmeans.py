@@ -16,6 +16,20 @@ dimensions in K clusters of sizes R_n, with SSE the k-means objective,
     p        = (K - 1) + K d + 1                        (weights, centres, variance)
     BIC      = log L - p / 2 log R
 
+That score assumes every cluster is a round Gaussian of the same spread. The robot's
+descriptors are not like that (a hue histogram varies mostly along one or two
+directions: light shifts mass between neighbouring bins), and the spherical score then
+splits every colour in two. The default score (``covariance="full"``) is therefore the
+BIC of a Gaussian mixture whose components each have their own full covariance,
+evaluated at the k-means partition (hard assignments)::
+
+    log L    = sum_n [ R_n log(R_n / R) - R_n / 2 log det(2 pi S_n) - R_n d / 2 ]
+    p        = (K - 1) + K d + K d (d + 1) / 2
+
+with S_n the maximum-likelihood covariance of cluster n (plus a tiny ridge). It needs
+a few points per parameter: use it on low-dimensional groups (the perception stage
+projects larger groups on their principal components first).
+
 Pelleg & Moore grow k by splitting centres; with the few hundred points per group of
 this problem an exhaustive scan over k is cheap and finds the same optimum of the same
 score without the splitting heuristic.
@@ -33,8 +47,8 @@ from sklearn.exceptions import ConvergenceWarning
 from langboot.errors import NotFittedError
 
 
-def bic_score(X: np.ndarray, labels: np.ndarray, centers: np.ndarray) -> float:
-    """BIC of a k-means partition under the spherical Gaussian model (module docstring).
+def bic_score(X: np.ndarray, labels: np.ndarray, centers: np.ndarray, covariance: str = "full") -> float:
+    """BIC of a k-means partition (module docstring).
 
     Parameters
     ----------
@@ -42,6 +56,8 @@ def bic_score(X: np.ndarray, labels: np.ndarray, centers: np.ndarray) -> float:
     labels : ndarray of shape (n_samples,)
         Cluster of each point, in ``0..k-1``.
     centers : ndarray of shape (k, n_features)
+    covariance : {"full", "spherical"}
+        Per-cluster full covariances, or Pelleg & Moore's one shared spherical variance.
 
     Returns
     -------
@@ -56,6 +72,10 @@ def bic_score(X: np.ndarray, labels: np.ndarray, centers: np.ndarray) -> float:
     K = centers.shape[0]
     if R <= K:
         return -math.inf
+    if covariance == "full":
+        return _bic_full(X, labels, K)
+    if covariance != "spherical":
+        raise ValueError(f"the parameter covariance must be 'full' or 'spherical'; got {covariance!r} instead")
     sse = float(((X - centers[labels]) ** 2).sum())
     var = sse / (d * (R - K))
     if var <= 0:
@@ -64,6 +84,25 @@ def bic_score(X: np.ndarray, labels: np.ndarray, centers: np.ndarray) -> float:
     sizes = sizes[sizes > 0]
     loglik = float((sizes * np.log(sizes / R)).sum()) - R * d / 2 * math.log(2 * math.pi * var) - d * (R - K) / 2
     n_params = (K - 1) + K * d + 1
+    return loglik - n_params / 2 * math.log(R)
+
+
+def _bic_full(X: np.ndarray, labels: np.ndarray, K: int, ridge: float = 1e-9) -> float:
+    R, d = X.shape
+    # The ridge keeps the determinant finite for clusters that are flat in some
+    # direction; scaled to the data so the score does not depend on units.
+    ridge = ridge * max(float(X.var(axis=0).mean()), 1e-300)
+    loglik = 0.0
+    for k in range(K):
+        Xk = X[labels == k]
+        n = Xk.shape[0]
+        if n <= d:  # too few points to estimate a covariance: not a usable model
+            return -math.inf
+        diff = Xk - Xk.mean(axis=0)
+        cov = diff.T @ diff / n + ridge * np.eye(d)
+        _, logdet = np.linalg.slogdet(2 * math.pi * cov)
+        loglik += n * math.log(n / R) - n / 2 * logdet - n * d / 2
+    n_params = (K - 1) + K * d + K * d * (d + 1) / 2
     return loglik - n_params / 2 * math.log(R)
 
 
@@ -78,6 +117,8 @@ class XMeans:
         k-means restarts per k (the best objective is kept).
     random_state : int or numpy.random.Generator, optional
         Seeds the k-means runs.
+    covariance : {"full", "spherical"}
+        The cluster model of the BIC (see :func:`bic_score`).
 
     Attributes
     ----------
@@ -96,7 +137,9 @@ class XMeans:
     """
 
     def __init__(self, *, k_min: int = 1, k_max: int = 8, n_init: int = 4,
-                 random_state: int | np.random.Generator | None = None) -> None:
+                 random_state: int | np.random.Generator | None = None,
+                 covariance: str = "full") -> None:
+        self.covariance = covariance
         self.k_min = k_min
         self.k_max = k_max
         self.n_init = n_init
@@ -110,6 +153,10 @@ class XMeans:
         if self.k_min > self.k_max:
             raise ValueError(
                 f"the parameter k_min of XMeans must be <= k_max ({self.k_max}); got {self.k_min!r} instead"
+            )
+        if self.covariance not in ("full", "spherical"):
+            raise ValueError(
+                f"the parameter covariance of XMeans must be 'full' or 'spherical'; got {self.covariance!r} instead"
             )
 
     def fit(self, X: np.ndarray) -> XMeans:
@@ -133,7 +180,7 @@ class XMeans:
                 warnings.simplefilter("ignore", ConvergenceWarning)
                 km.fit(X)
             labels = km.labels_.astype(np.int64)
-            score = bic_score(X, labels, km.cluster_centers_) if k > 1 or X.shape[0] > 1 else 0.0
+            score = bic_score(X, labels, km.cluster_centers_, self.covariance)
             self.bic_[k] = score
             if best is None or score > best[0]:
                 best = (score, k, labels, km.cluster_centers_)

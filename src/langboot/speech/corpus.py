@@ -2,8 +2,9 @@
 
 :func:`build_corpus` takes a labeled dataset (the authors' 1270 descriptions or the
 project's own), rebuilds each description's sentence (METHOD section 9, see
-:mod:`langboot.language.sentences`), has it said by one of the speakers (row ``i`` by
-voice ``i mod n_voices``, so with two voices every experiment is heard from both),
+:mod:`langboot.language.sentences`), has it said by one of the speakers (see
+:func:`assign_voices`: the speakers take turns over the descriptions of each
+experiment, so that both describe every experiment),
 recognizes it and flattens the 1-best to a bag of words. Work runs in parallel
 processes; every utterance's result is cached under a content hash of (text, speaker
 and noise settings, recognizer settings, package versions), written atomically as soon
@@ -60,7 +61,7 @@ class BuildSettings:
     Parameters
     ----------
     voices : tuple of str
-        espeak-ng voices; row ``i`` is said by ``voices[i % len(voices)]``.
+        espeak-ng voices (see :func:`assign_voices`).
     wpm : int
         Speaking rate.
     snr_db : float or None
@@ -164,6 +165,23 @@ def _work(job: tuple[int, str, str, BuildSettings]) -> tuple[int, dict[str, Any]
 # -- the builder ---------------------------------------------------------------------
 
 
+def assign_voices(n_rows: int, voices: Sequence[str], n_experiments: int | None = None) -> list[str]:
+    """The speaker of each row.
+
+    The authors' labeled file is description-major: row ``i`` is description
+    ``i // n_experiments`` of experiment ``i % n_experiments`` (METHOD section 8). Row
+    ``i`` is said by ``voices[(i % n_experiments + i // n_experiments) % len(voices)]``:
+    the speakers take turns over the descriptions of each experiment (with two voices
+    and five descriptions, every experiment is described by both, 3 + 2) and split the
+    rows evenly. Without ``n_experiments`` (or when it does not divide ``n_rows``) the
+    speakers simply alternate by row.
+    """
+    if not voices:
+        raise ValueError("the parameter voices of assign_voices must name at least one voice")
+    period = n_experiments if n_experiments and n_rows % n_experiments == 0 else n_rows or 1
+    return [voices[(i % period + i // period) % len(voices)] for i in range(n_rows)]
+
+
 @dataclass(frozen=True)
 class Utterance:
     """One spoken and recognized description."""
@@ -238,7 +256,8 @@ def build_corpus(
 
     t0 = time.perf_counter()
     texts = [sentence_from_bag(b) for b in labeled.bags()]
-    voices = [settings.voices[i % len(settings.voices)] for i in range(len(texts))]
+    n_exp = None if corpus is None or corpus.experiments is None else len(corpus.experiments.ids)
+    voices = assign_voices(len(texts), settings.voices, n_exp)
     keys = []
     for voice in dict.fromkeys(voices):
         syn, rec = settings.synthesizer(voice), settings.recognizer(voice)

@@ -1,0 +1,285 @@
+"""The paper's two example tables (METHOD §6), computed with the core inference.
+
+Table IV (action-object selection): for each verbal input and each object on the
+table, the best action and p(a, F_o | W_s), normalised over every action and feature
+configuration (not over the objects on the table); the global best pair is marked.
+Table V (ASR rescoring): per object and hypothesis, the product of word probabilities
+p(w | X_o), then the score of each hypothesis; the winner is marked.
+
+:func:`example_tables` returns plain data (the JSON of ``langboot tables --json``); the
+``render_*`` functions turn it into text, Markdown, HTML and LaTeX.
+"""
+
+from __future__ import annotations
+
+import html
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+
+from langboot.bn.model import WordAffordanceModel
+from langboot.tasks import TableObject, action_object_table, rescore
+
+#: Objects of Tables IV and V, as "color size shape" (METHOD §6).
+PAPER_OBJECTS: tuple[str, ...] = (
+    "green1 big circle", "yellow medium circle", "green2 small box",
+    "blue medium box", "blue big box", "green2 small circle",
+)
+#: Verbal inputs of Table IV.
+PAPER_INPUTS: tuple[str, ...] = (
+    "small grasped", "moving green", "ball sliding", "big rolling",
+    "has rising", "sliding small", "rises yellow",
+)
+#: N-best list of Table V: (words, recognizer probability).
+PAPER_NBEST: tuple[tuple[str, float], ...] = (
+    ("tapping small sliding", 0.100), ("tapping box slides", 0.070), ("tapped ball rolls", 0.010),
+)
+#: Probabilities below this are shown as a dash (as in the paper's Table IV).
+DASH_BELOW = 0.01
+
+
+def table4(
+    model: WordAffordanceModel,
+    objects: Sequence[str | TableObject] = PAPER_OBJECTS,
+    inputs: Sequence[str] = PAPER_INPUTS,
+) -> list[dict]:
+    """Action-object selection for each verbal input (paper Table IV, eq. 2).
+
+    Returns
+    -------
+    list of dict
+        Per input: ``{"input", "rows": [{"object", "action", "p"}], "best"}``, where
+        ``rows`` has one entry per object (its most probable action; ties go to the
+        first action in schema order) and ``best`` is the most probable (object, action)
+        pair over the table, or ``None`` when every pair has probability 0.
+    """
+    objs = [o if isinstance(o, TableObject) else TableObject.parse(o, model.schema_) for o in objects]
+    if not objs:
+        raise ValueError("Table IV needs at least one object")
+    probs, _ = action_object_table(model, objs, list(inputs))  # (n_inputs, n_objects, n_actions)
+    actions = model.schema_["Action"].values
+    out = []
+    for i, text in enumerate(inputs):
+        P = probs[i]
+        rows = []
+        for o, obj in enumerate(objs):
+            a = int(np.argmax(P[o]))
+            rows.append({"object": str(obj), "action": actions[a], "p": float(P[o, a])})
+        flat = int(np.argmax(P))  # first maximum in (object, action) order
+        o, a = divmod(flat, P.shape[1])
+        best = {"object": str(objs[o]), "action": actions[a], "p": float(P[o, a])} if P[o, a] > 0 else None
+        out.append({"input": text, "rows": rows, "best": best})
+    return out
+
+
+def table5(
+    model: WordAffordanceModel,
+    objects: Sequence[str | TableObject] = PAPER_OBJECTS,
+    nbest: Sequence[tuple[str, float]] = PAPER_NBEST,
+) -> dict:
+    """N-best rescoring with the objects in context (paper Table V, eq. 3).
+
+    Returns
+    -------
+    dict
+        ``{"hypotheses": [{"words", "asr_p", "per_object": [{"object", "p"}], "score"}],
+        "best"}`` with ``best`` the winning hypothesis' words, or ``None`` when every
+        score is 0.
+    """
+    result = rescore(model, list(objects), list(nbest)).to_dict()
+    return {
+        "hypotheses": [
+            {"words": h["words"], "asr_p": h["asr_p"], "per_object": h["per_object"], "score": h["score"]}
+            for h in result["hypotheses"]
+        ],
+        "best": result["best"],
+    }
+
+
+def example_tables(
+    models: Mapping[str, WordAffordanceModel],
+    *,
+    objects: Sequence[str] = PAPER_OBJECTS,
+    inputs: Sequence[str] = PAPER_INPUTS,
+    nbest: Sequence[tuple[str, float]] = PAPER_NBEST,
+) -> dict:
+    """Both tables for each model (e.g. ``{"labeled": m1, "recognized": m2}``).
+
+    Returns
+    -------
+    dict
+        ``{"table4": {name: [...]}, "table5": {name: {...}}}``: the JSON printed by
+        ``langboot tables --json``.
+    """
+    return {
+        "table4": {name: table4(m, objects, inputs) for name, m in models.items()},
+        "table5": {name: table5(m, objects, nbest) for name, m in models.items()},
+    }
+
+
+# -- renderings -----------------------------------------------------------------------
+
+def _p(p: float, digits: int = 2) -> str:
+    return "-" if p < DASH_BELOW else f"{p:.{digits}f}"
+
+
+def _sci(p: float) -> str:
+    return "0" if p == 0 else f"{p:.3g}"
+
+
+def _is_best(row: dict, best: dict | None) -> bool:
+    return best is not None and row["object"] == best["object"] and row["action"] == best["action"]
+
+
+def _table4_grid(entries: list[dict]) -> tuple[list[str], list[list[tuple[str, bool]]]]:
+    """Objects as rows, inputs as columns; cells ``("tap 0.35", is_best)``."""
+    objects = [r["object"] for r in entries[0]["rows"]] if entries else []
+    grid = []
+    for k, obj in enumerate(objects):
+        cells = []
+        for e in entries:
+            row = e["rows"][k]
+            text = "-" if row["p"] < DASH_BELOW else f"{row['action']} {row['p']:.2f}"
+            cells.append((text, _is_best(row, e["best"])))
+        grid.append(cells)
+    return objects, grid
+
+
+def render_text(tables: dict) -> str:
+    """Plain-text rendering (``*`` marks the global best of each input and the winner)."""
+    lines = []
+    for name, entries in tables["table4"].items():
+        lines.append(f"Table IV ({name}): best action and p(a, F_o | W_s); '-' below {DASH_BELOW}; * = best")
+        objects, grid = _table4_grid(entries)
+        heads = [e["input"] for e in entries]
+        w0 = max([len(o) for o in objects] + [6])
+        ws = [max(len(h), 11) for h in heads]
+        lines.append("object".ljust(w0) + "  " + "  ".join(h.rjust(w) for h, w in zip(heads, ws, strict=True)))
+        for obj, cells in zip(objects, grid, strict=True):
+            cols = [(t + ("*" if b else " ")).rjust(w) for (t, b), w in zip(cells, ws, strict=True)]
+            lines.append(obj.ljust(w0) + "  " + "  ".join(cols))
+        for e in entries:
+            if e["best"] is None:
+                lines.append(f"  {e['input']!r}: impossible in this context (every pair has probability 0)")
+        lines.append("")
+    for name, t in tables["table5"].items():
+        lines.append(f"Table V ({name}): prod_w p(w | X_o) per object, score = p(W) * sum over objects; * = winner")
+        objects = [p["object"] for p in t["hypotheses"][0]["per_object"]] if t["hypotheses"] else []
+        w0 = max([len(h["words"]) for h in t["hypotheses"]] + [10])
+        lines.append("hypothesis".ljust(w0) + "  p(W)   " + "  ".join(o.rjust(max(len(o), 9)) for o in objects)
+                     + "      score")
+        for h in t["hypotheses"]:
+            mark = "*" if h["words"] == t["best"] else " "
+            cells = "  ".join(_sci(p["p"]).rjust(max(len(o), 9)) for p, o in zip(h["per_object"], objects, strict=True))
+            lines.append(f"{h['words'].ljust(w0)}  {h['asr_p']:.3f}  {cells}  {_sci(h['score']).rjust(9)}{mark}")
+        if t["best"] is None:
+            lines.append("  no hypothesis fits the objects on the table")
+        lines.append("")
+    return "\n".join(lines).rstrip() + "\n"
+
+
+def render_markdown(tables: dict) -> str:
+    """Markdown rendering (the best cells in bold)."""
+    out = []
+    for name, entries in tables["table4"].items():
+        objects, grid = _table4_grid(entries)
+        out.append(f"**Table IV ({name})**: best action and p(a, F_o | W_s); `-` below {DASH_BELOW}; "
+                   "bold = best pair for the input\n")
+        out.append("| object | " + " | ".join(e["input"] for e in entries) + " |")
+        out.append("|---|" + "---:|" * len(entries))
+        for obj, cells in zip(objects, grid, strict=True):
+            out.append(f"| {obj} | " + " | ".join(f"**{t}**" if b else t for t, b in cells) + " |")
+        out.append("")
+    for name, t in tables["table5"].items():
+        objects = [p["object"] for p in t["hypotheses"][0]["per_object"]] if t["hypotheses"] else []
+        out.append(f"**Table V ({name})**: prod p(w | X_o) per object; score = p(W) x sum; bold = winner\n")
+        out.append("| hypothesis | p(W) | " + " | ".join(objects) + " | score |")
+        out.append("|---|---:|" + "---:|" * len(objects) + "---:|")
+        for h in t["hypotheses"]:
+            win = h["words"] == t["best"]
+            words = f"**{h['words']}**" if win else h["words"]
+            score = f"**{_sci(h['score'])}**" if win else _sci(h["score"])
+            out.append(f"| {words} | {h['asr_p']:.3f} | " + " | ".join(_sci(p["p"]) for p in h["per_object"])
+                       + f" | {score} |")
+        out.append("")
+    return "\n".join(out)
+
+
+def render_html(tables: dict, which: str | None = None) -> str:
+    """HTML tables (class ``best`` on the marked cells). ``which``: "table4", "table5" or both."""
+    e = html.escape
+    out = []
+    if which in (None, "table4"):
+        for name, entries in tables["table4"].items():
+            objects, grid = _table4_grid(entries)
+            out.append(f'<table class="example table4" data-network="{e(name)}">')
+            out.append(f"<caption>Table IV, network learned on {e(name)} data: best action and "
+                       f"p(a, F<sub>o</sub> | W<sub>s</sub>); &ndash; below {DASH_BELOW}; "
+                       "<span class=\"best\">marked</span> = best pair for the input</caption>")
+            out.append("<thead><tr><th>object</th>" + "".join(f"<th>{e(x['input'])}</th>" for x in entries)
+                       + "</tr></thead><tbody>")
+            for obj, cells in zip(objects, grid, strict=True):
+                tds = "".join(
+                    f'<td class="best">{e(t)}</td>' if b else f"<td>{e(t)}</td>" for t, b in cells
+                )
+                out.append(f"<tr><th>{e(obj)}</th>{tds}</tr>")
+            out.append("</tbody></table>")
+    if which in (None, "table5"):
+        for name, t in tables["table5"].items():
+            objects = [p["object"] for p in t["hypotheses"][0]["per_object"]] if t["hypotheses"] else []
+            out.append(f'<table class="example table5" data-network="{e(name)}">')
+            out.append(f"<caption>Table V, network learned on {e(name)} data: "
+                       "&prod;<sub>w</sub> p(w | X<sub>o</sub>) per object; score = p(W) &times; sum over "
+                       "objects; <span class=\"best\">marked</span> = winner</caption>")
+            out.append("<thead><tr><th>hypothesis</th><th>p(W)</th>" + "".join(f"<th>{e(o)}</th>" for o in objects)
+                       + "<th>score</th></tr></thead><tbody>")
+            for h in t["hypotheses"]:
+                cls = ' class="best"' if h["words"] == t["best"] else ""
+                tds = "".join(f"<td>{_sci(p['p'])}</td>" for p in h["per_object"])
+                out.append(f"<tr{cls}><th>{e(h['words'])}</th><td>{h['asr_p']:.3f}</td>{tds}"
+                           f"<td>{_sci(h['score'])}</td></tr>")
+            out.append("</tbody></table>")
+            if t["best"] is None:
+                out.append("<p>No hypothesis fits the objects on the table.</p>")
+    return "\n".join(out)
+
+
+def _tex(s: str) -> str:
+    return s.replace("\\", r"\textbackslash{}").replace("_", r"\_").replace("&", r"\&").replace("%", r"\%")
+
+
+def render_latex(tables: dict) -> str:
+    """LaTeX tabulars (booktabs), the best cells in bold."""
+    out = []
+    for name, entries in tables["table4"].items():
+        objects, grid = _table4_grid(entries)
+        out.append("% Table IV, network learned on " + _tex(name) + " data")
+        out.append(r"\begin{tabular}{l" + "r" * len(entries) + "}")
+        out.append(r"\toprule")
+        out.append("object & " + " & ".join(_tex(x["input"]) for x in entries) + r" \\")
+        out.append(r"\midrule")
+        for obj, cells in zip(objects, grid, strict=True):
+            tex_cells = [("--" if t == "-" else _tex(t)) for t, _ in cells]
+            tex_cells = [rf"\textbf{{{c}}}" if b else c for c, (_, b) in zip(tex_cells, cells, strict=True)]
+            out.append(_tex(obj) + " & " + " & ".join(tex_cells) + r" \\")
+        out.append(r"\bottomrule")
+        out.append(r"\end{tabular}")
+        out.append("")
+    for name, t in tables["table5"].items():
+        objects = [p["object"] for p in t["hypotheses"][0]["per_object"]] if t["hypotheses"] else []
+        out.append("% Table V, network learned on " + _tex(name) + " data")
+        out.append(r"\begin{tabular}{lr" + "r" * len(objects) + "r}")
+        out.append(r"\toprule")
+        out.append(r"hypothesis & $p(W)$ & " + " & ".join(_tex(o) for o in objects) + r" & score \\")
+        out.append(r"\midrule")
+        for h in t["hypotheses"]:
+            win = h["words"] == t["best"]
+            cells = [_tex(h["words"]), f"{h['asr_p']:.3f}"] + [_sci(p["p"]) for p in h["per_object"]]
+            cells.append(_sci(h["score"]))
+            if win:
+                cells = [rf"\textbf{{{c}}}" for c in cells]
+            out.append(" & ".join(cells) + r" \\")
+        out.append(r"\bottomrule")
+        out.append(r"\end{tabular}")
+        out.append("")
+    return "\n".join(out)
