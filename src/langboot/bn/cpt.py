@@ -6,7 +6,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from langboot.bn.counting import family_counts
+from langboot.bn.counting import ChildBlock, family_counts, parent_configurations
 from langboot.bn.priors import Prior
 from langboot.bn.structure import Structure
 from langboot.data.schema import Schema
@@ -43,15 +43,24 @@ def fit_cpts(
     """
     cards = schema.cardinalities
     soft = dict(soft or {})
-    # Group nodes with one parent set and cardinality so each group is one count.
+    # Group nodes with one parent set and cardinality so each group is one count; all
+    # hard-observed nodes of one cardinality share one sparse count block.
     groups: dict[tuple, list[str]] = {}
     for node, ps in structure:
         groups.setdefault((ps, cards[schema.index(node)], node in soft), []).append(node)
+    blocks: dict[int, tuple[ChildBlock, dict[str, int]]] = {}
+    for r in {k[1] for k, members in groups.items() if not k[2] and len(members) > 1}:
+        names = [n for (ps, rr, sf), ms in groups.items() if rr == r and not sf for n in ms]
+        blocks[r] = (ChildBlock(data, [schema.index(n) for n in names], r), {n: i for i, n in enumerate(names)})
     cpts: dict[str, np.ndarray] = {}
     for (ps, r, is_soft), members in groups.items():
         pcols = [schema.index(p) for p in ps]
-        block = np.stack([soft[m] for m in members], axis=1) if is_soft else None
-        counts = family_counts(data, [schema.index(m) for m in members], pcols, cards, r, soft=block)
+        if not is_soft and len(members) > 1:
+            block, pos = blocks[r]
+            counts = block.counts(*parent_configurations(data, pcols, cards))[[pos[m] for m in members]]
+        else:
+            sblock = np.stack([soft[m] for m in members], axis=1) if is_soft else None
+            counts = family_counts(data, [schema.index(m) for m in members], pcols, cards, r, soft=sblock)
         shape = tuple(cards[c] for c in pcols) + (r,)
         for k, node in enumerate(members):
             cpt = estimate_cpt(counts[k], priors.get(node, Prior.ml())).reshape(shape)

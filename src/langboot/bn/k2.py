@@ -80,7 +80,7 @@ def k2_search(
         # Level-synchronous greedy search: members that share their current parent set
         # are extended together (one count and one score array for all of them). Each
         # member still follows exactly its own greedy K2 path.
-        current = [frozenset()] * len(members)
+        current: list[frozenset[str]] = [frozenset()] * len(members)
         chosen: list[list[str]] = [[] for _ in members]
         best = scores_for(frozenset()).astype(np.float64).copy()
         steps: list[list[tuple[str | None, float]]] = [[(None, float(b))] for b in best]

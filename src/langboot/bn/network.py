@@ -35,7 +35,9 @@ class BayesNet:
             raise ValueError(f"structure and schema disagree on nodes: {sorted(missing)[:5]}")
         cpts = {}
         for node, ps in self.structure:
-            cpt = np.array(self.cpts[node], dtype=np.float64, copy=True)
+            cpt = np.asarray(self.cpts[node], dtype=np.float64)
+            if cpt.flags.writeable or not cpt.flags.c_contiguous:
+                cpt = np.array(cpt, copy=True)  # never share a caller's mutable array
             want = tuple(self.schema[p].cardinality for p in ps) + (self.schema[node].cardinality,)
             if cpt.shape != want:
                 raise ValueError(f"CPT of {node!r} has shape {cpt.shape}, expected {want}")

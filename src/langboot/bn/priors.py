@@ -43,8 +43,11 @@ class Prior:
     def dirichlet(cls, alpha: float = 1.0) -> Prior:
         return cls("dirichlet", float(alpha))
 
-    def pseudo_count(self, q: int, r: int) -> float:
-        """Pseudo count added to every cell of a CPT with ``q`` rows and ``r`` columns."""
+    def pseudo_count(self, q, r: int):
+        """Pseudo count added to every cell of a CPT with ``q`` rows and ``r`` columns.
+
+        ``q`` may be an array (several parent sets at once).
+        """
         if self.kind == "ml":
             return 0.0
         if self.kind == "bdeu":

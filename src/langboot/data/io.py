@@ -22,7 +22,7 @@ import numpy as np
 from langboot._io import atomic_write
 from langboot.data.dataset import Dataset
 from langboot.data.instructions import Instructions
-from langboot.data.schema import ABSENT, Schema, Variable
+from langboot.data.schema import ABSENT, Kind, Schema, Variable
 from langboot.errors import DataFormatError
 
 NETWORK_DEFINITION = Path("config/networkDefinition.txt")
@@ -82,7 +82,7 @@ def read_schema(path: str | Path) -> Schema:
         seen[name] = n
         if len(set(values)) != len(values):
             raise DataFormatError(f"node {name!r} repeats a value: {values}", path=path, line=n)
-        kind = "word" if values == (ABSENT, name) else "affordance"
+        kind: Kind = "word" if values == (ABSENT, name) else "affordance"
         variables.append(Variable(name, kind, values))
     words_seen = False
     for v in variables:
