@@ -28,6 +28,9 @@ What it takes to make pgmpy follow METHOD exactly (see METHOD §10):
   observed: the word is then an ancestor of evidence and is not pruned, and the factor
   it contributes is exactly its row sum. Words whose rows all sum to 1 sum out to 1, so
   pruning those is exact.
+* pgmpy drops a factor whose variables are all observed: a word without parents that was
+  never said in training (possible on small samples) is silently ignored as evidence
+  instead of making it impossible. Such words are detected before the query.
 """
 
 from __future__ import annotations
@@ -37,9 +40,8 @@ import warnings
 
 import numpy as np
 import pandas as pd
-from scipy.special import xlogy
-
 from _common import QUERY, Inputs, Result, Stopwatch, accuracies, canonical
+from scipy.special import xlogy
 
 with warnings.catch_warnings():
     warnings.simplefilter("ignore")
@@ -172,8 +174,18 @@ def fit_model(inputs: Inputs, structure: dict[str, tuple[str, ...]]) -> tuple[Di
 def posteriors(inputs: Inputs, model, needs_virtual) -> np.ndarray:
     """Posterior over (Action, Color, Shape, Size) for each instruction, shape (53, 3, 4, 2, 3)."""
     engine = UncheckedVariableElimination(model)
+    # pgmpy drops factors whose variables are all observed, so a word without parents
+    # that has probability 0 of being said (never said in training) is silently ignored
+    # as evidence (METHOD §10): detect it here.
+    never = {
+        w for w in inputs.words
+        if not model.get_parents(w)
+        if model.get_cpds(w).get_values()[inputs.values[w].index(w)].sum() == 0
+    }
     out = np.zeros((len(inputs.instruction_words),) + tuple(len(inputs.values[q]) for q in QUERY))
     for i, words in enumerate(inputs.instruction_words):
+        if never.intersection(words):
+            continue  # evidence of probability zero: all-zero posterior
         evidence = {VIRTUAL + w: "observed" for w in needs_virtual}
         evidence.update({w: w for w in words})  # hard evidence w = present (METHOD §5)
         with warnings.catch_warnings(), np.errstate(invalid="ignore", divide="ignore"):

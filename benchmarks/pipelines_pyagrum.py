@@ -5,7 +5,8 @@ What it takes to make pyAgrum follow METHOD (see METHOD §10):
 * ``BNLearner.useK2`` with the order given as node *ids* (a list of names is silently
   ignored). The learner gets a template network so that every value of the schema is
   known, in schema order, even when unseen. One thread (``setNumberOfThreads(1)``): the
-  default of 2 stalls on this machine.
+  default of 2 stalls on this machine; ``BNLearner.pseudoCount`` ignores the learner's
+  setting, so the global one (``pyagrum.setNumberOfThreads(1)``) is set too.
 * METHOD §3 constraints: Action, Color, Shape, Size (and, for the baseline, every
   affordance node) get ``addNoParentNode``; words get ``addNoChildrenNode`` (no word is
   another word's parent); the fan-in limit is ``setMaxIndegree`` (1 for the baseline).
@@ -22,18 +23,24 @@ What it takes to make pyAgrum follow METHOD (see METHOD §10):
   counts (``pseudoCount`` without prior), keeping the all-zero rows.
 * ``LazyPropagation`` with barren-node pruning off (``setFindBarrenNodesType(0)``) and
   all tensors kept (``setRelevantTensorsFinderType(0)``); one thread. Impossible
-  evidence is reported as an all-zero posterior.
+  evidence is reported as an all-zero posterior; pyAgrum raises ``IncompatibleEvidence``
+  for it, except when it sits on a word without parents (never said in training, as in
+  small samples), which it silently ignores: such words are detected before the query.
 """
 
 from __future__ import annotations
 
 import numpy as np
 import pyagrum as gum
-
 from _common import NON_STOCHASTIC, QUERY, Inputs, Result, Stopwatch, accuracies, canonical
 
 FIND_NO_BARREN_NODES = 0
 FIND_ALL = 0
+
+# The learner's and the engine's setNumberOfThreads(1) are not enough: pseudoCount
+# ignores the learner's setting and uses the global default (2 threads), which stalls
+# here (~15 ms per call instead of ~0.05 ms). Set it globally too.
+gum.setNumberOfThreads(1)
 
 
 def template(inputs: Inputs) -> gum.BayesNet:
@@ -96,8 +103,17 @@ def posteriors(inputs: Inputs, bn: gum.BayesNet) -> np.ndarray:
     ie.setFindBarrenNodesType(FIND_NO_BARREN_NODES)
     ie.setRelevantTensorsFinderType(FIND_ALL)
     ie.addJointTarget(set(QUERY))
+    # Evidence of probability 0 on a word without parents (never said in training, e.g.
+    # in a small sample) sits in a separate part of the network, and pyAgrum silently
+    # ignores it (METHOD §10): detect it here.
+    never = {
+        w for w in inputs.words
+        if not bn.parents(w) and bn.cpt(w)[{w: w}] == 0
+    }
     out = np.zeros((len(inputs.instruction_words),) + tuple(len(inputs.values[q]) for q in QUERY))
     for i, words in enumerate(inputs.instruction_words):
+        if never.intersection(words):
+            continue  # evidence of probability zero: all-zero posterior
         ie.eraseAllEvidence()
         ie.setEvidence({w: w for w in words})  # hard evidence w = present (METHOD §5)
         try:

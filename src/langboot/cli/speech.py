@@ -19,7 +19,7 @@ speech_app = typer.Typer(
 app.add_typer(speech_app, name="speech")
 
 _console = Console()
-_err = Console(stderr=True)
+_err = Console(stderr=True, soft_wrap=True)
 
 
 def _fail(exc: Exception) -> typer.Exit:
@@ -77,38 +77,51 @@ def build(
     acc = word_accuracy(refs, hyps)
     bags = bag_scores([frozenset(r) for r in refs], result.recognized.bags())
     _console.print(
-        f"{len(result.utterances)} utterances ({result.n_computed} computed, {result.n_cached} from cache) "
-        f"in {result.seconds:.1f} s with {jobs} process(es)"
+        soft_wrap=True,
+        *[f"{len(result.utterances)} utterances ({result.n_computed} computed, {result.n_cached} from cache) "
+        f"in {result.seconds:.1f} s with {jobs} process(es)"],
     )
     _console.print(
-        f"word accuracy {_pct(acc.accuracy)}; bags: {_pct(bags.correct)} correct, "
+        soft_wrap=True,
+        *[f"word accuracy {_pct(acc.accuracy)}; bags: {_pct(bags.correct)} correct, "
         f"{_pct(bags.false_rejection)} FR, {_pct(bags.false_acceptance)} FA "
-        f"(paper: 83.9% / 82.7%, 8.9% FR, 8.3% FA)"
+        f"(paper: 83.9% / 82.7%, 8.9% FR, 8.3% FA)"],
     )
-    _console.print(f"recognized corpus written to {out}")
+    _console.print(f"recognized corpus written to {out}", soft_wrap=True)
 
 
 @speech_app.command("score")
 def score(
     data: Path = typer.Option(..., "--data", help="Folder in the authors' layout (labels, and their recognized file)."),
     build_dir: Path = typer.Option(None, "--build", help="Output folder of `langboot speech build` to score."),
+    as_json: bool = typer.Option(False, "--json", help="Print the scores as one JSON object."),
 ) -> None:
     """Word accuracy and bag-of-words rates (METHOD section 8), next to the paper's."""
+    import json
+
     from langboot.data import read_corpus
     from langboot.speech import scoring as sc
     from langboot.speech.corpus import read_utterances, transcripts
 
-    table = Table(title="Recognizer scores (bags: pooled, normalised by the union of unique words)")
-    for col in ("source", "n", "word acc", "bag ok", "FR", "FA", "vocab ok", "vFR", "vFA"):
-        table.add_column(col, justify="right" if col != "source" else "left")
-    table.add_row("paper", "1270", _pct(sc.PAPER_WORD_ACCURACY), _pct(sc.PAPER_BAG_CORRECT),
-                  _pct(sc.PAPER_BAG_FALSE_REJECTION), _pct(sc.PAPER_BAG_FALSE_ACCEPTANCE),
-                  _pct(sc.PAPER_VOCABULARY_ACCURACY), "", "")
+    rows: dict[str, dict[str, float | int | None]] = {
+        "paper": {
+            "n": 1270, "word_accuracy": sc.PAPER_WORD_ACCURACY, "bag_correct": sc.PAPER_BAG_CORRECT,
+            "false_rejection": sc.PAPER_BAG_FALSE_REJECTION,
+            "false_acceptance": sc.PAPER_BAG_FALSE_ACCEPTANCE,
+            "vocabulary_accuracy": sc.PAPER_VOCABULARY_ACCURACY,
+        }
+    }
 
-    def row(name: str, n: int, acc: str, b: sc.BagScores) -> None:
-        table.add_row(name, str(n), acc, _pct(b.correct), _pct(b.false_rejection), _pct(b.false_acceptance),
-                      _pct(b.vocabulary_accuracy), _pct(b.vocabulary_false_rejection),
-                      _pct(b.vocabulary_false_acceptance))
+    def add(name: str, n: int, acc: float | None, b: sc.BagScores) -> None:
+        rows[name] = {
+            "n": n, "word_accuracy": acc, "bag_correct": b.correct,
+            "false_rejection": b.false_rejection, "false_acceptance": b.false_acceptance,
+            "vocabulary_accuracy": b.vocabulary_accuracy,
+            "mean_bag_correct": b.mean_correct, "mean_false_rejection": b.mean_false_rejection,
+            "mean_false_acceptance": b.mean_false_acceptance,
+            "vocabulary_false_rejection": b.vocabulary_false_rejection,
+            "vocabulary_false_acceptance": b.vocabulary_false_acceptance,
+        }
 
     try:
         corpus = read_corpus(data)
@@ -117,27 +130,46 @@ def score(
             lab, rec = corpus.labeled, corpus.recognized
             pairing = sc.pair_rows(lab, rec)
             recb = rec.bags()
-            row("authors (paired)", len(lab), "n/a",
-                sc.bag_scores(lab.bags(), [recb[j] for j in pairing], vsize))
+            add("authors", len(lab), None, sc.bag_scores(lab.bags(), [recb[j] for j in pairing], vsize))
         if build_dir is not None:
             utts = read_utterances(build_dir)
             refs, hyps = transcripts(utts)
             vocab = set(corpus.schema.word_names)
-            acc = sc.word_accuracy(refs, hyps)
             ref_bags = [frozenset(r) & vocab for r in refs]
             hyp_bags = [frozenset(h) & vocab for h in hyps]
-            row("langboot", len(utts), _pct(acc.accuracy),
+            add("langboot", len(utts), sc.word_accuracy(refs, hyps).accuracy,
                 sc.bag_scores(ref_bags, hyp_bags, vsize))
             for voice in dict.fromkeys(u.voice for u in utts):
                 idx = [i for i, u in enumerate(utts) if u.voice == voice]
-                a = sc.word_accuracy([refs[i] for i in idx], [hyps[i] for i in idx])
-                row(f"  {voice}", len(idx), _pct(a.accuracy),
+                add(f"  {voice}", len(idx),
+                    sc.word_accuracy([refs[i] for i in idx], [hyps[i] for i in idx]).accuracy,
                     sc.bag_scores([ref_bags[i] for i in idx], [hyp_bags[i] for i in idx], vsize))
     except (LangbootError, ValueError) as exc:
         raise _fail(exc) from None
+    if as_json:
+        typer.echo(json.dumps({k.strip(): v for k, v in rows.items()}, indent=2))
+        return
+    table = Table(
+        title="Recognizer: word accuracy and bag-of-words rates",
+        caption="bags: pooled over utterances, normalised by the union of unique words; "
+        "vocab ok: over the 49 words",
+    )
+    for col in ("source", "n", "word acc", "bag ok", "FR", "FA", "vocab ok"):
+        table.add_column(col, justify="left" if col == "source" else "right", no_wrap=True)
+    for name, r in rows.items():
+        acc = r["word_accuracy"]
+        table.add_row(
+            name, str(r["n"]), "n/a" if acc is None else _pct(acc), _pct(r["bag_correct"]),
+            _pct(r["false_rejection"]), _pct(r["false_acceptance"]), _pct(r["vocabulary_accuracy"]),
+        )
     _console.print(table)
+    notes = []
+    if "authors" in rows:
+        notes.append(f"authors = {data}, its recognized rows paired to the labels")
     if build_dir is not None:
-        _console.print(f"langboot = {build_dir}; authors = {data} (recognized rows paired to labels)")
+        notes.append(f"langboot = {build_dir}")
+    if notes:
+        _console.print("; ".join(notes), soft_wrap=True)
 
 
 @app.command("listen")
@@ -155,7 +187,8 @@ def listen(
         r = recognize_file(audio, n_best=n_best, lattice=lattice, mllr=mllr)
     except (LangbootError, FileNotFoundError) as exc:
         raise _fail(exc) from None
-    _console.print(f"[bold]heard:[/] {r.text or '(nothing)'}   ({r.duration:.2f} s of audio)")
+    _console.print(f"[bold]heard:[/] {r.text or '(nothing)'}   ({r.duration:.2f} s of audio)",
+                   soft_wrap=True)
     if lattice:
         t = Table(title="N-best (distinct hypotheses, probabilities normalised over the list)")
         t.add_column("#", justify="right")
@@ -167,4 +200,4 @@ def listen(
     if r.confidences is not None:
         shown = sorted(((p, w) for w, p in r.confidences.items() if p >= min_confidence), reverse=True)
         _console.print("[bold]word confidences[/] (p that the word was said): " +
-                       ", ".join(f"{w} {p:.2f}" for p, w in shown))
+                       ", ".join(f"{w} {p:.2f}" for p, w in shown), soft_wrap=True)

@@ -1,3 +1,222 @@
-"""CLI commands of the world part (registered on import)."""
+"""CLI commands of the world part (registered on import): ``demo`` and ``world simulate``."""
 
-from langboot.cli import app  # noqa: F401
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.table import Table
+
+from langboot.cli import app
+from langboot.cli._common import console, err_console, handle_errors
+from langboot.errors import LangbootError
+
+world_app = typer.Typer(
+    name="world",
+    help="The simulated robot world: experiments, descriptions, instructions.",
+    no_args_is_help=True,
+)
+app.add_typer(world_app, name="world")
+
+
+class SpeechUnavailableError(LangbootError, RuntimeError):
+    """--speech was asked for but the speech pipeline cannot run here."""
+
+
+def _speech_pipeline(cache_dir: Path, jobs: int, on_progress):
+    """The real speech pipeline (espeak-ng + pocketsphinx, cached), or a clear error."""
+    try:
+        from langboot.speech.corpus import build_corpus
+    except ImportError as exc:
+        raise SpeechUnavailableError(
+            f"--speech needs the speech pipeline, which cannot be imported here ({exc}); install the "
+            "speech extra of langboot with pip (pocketsphinx, soundfile, jiwer) and espeak-ng with "
+            "apt-get install espeak-ng"
+        ) from None
+
+    def run(labeled, corpus):
+        return build_corpus(labeled, None, n_jobs=jobs, cache_dir=cache_dir, corpus=corpus,
+                            progress=on_progress).recognized
+
+    return run
+
+
+def _accuracy_table(table: dict, title: str) -> Table:
+    t = Table(title=title)
+    t.add_column("")
+    for name in table:
+        t.add_column(f"{name}\nsoft", justify="right")
+        t.add_column(f"{name}\nhard", justify="right")
+    for cond, label in (("with_affordances", "with affordances"), ("without_affordances", "without affordances")):
+        row = [label]
+        for name in table:
+            row += [f"{table[name][cond]['soft']:.3f}", f"{table[name][cond]['hard']:.3f}"]
+        t.add_row(*row)
+    return t
+
+
+def _word_meaning_table(model) -> Table:
+    from langboot.world.lexicon import NON_REFERENTIAL
+
+    groups = {
+        "agent, article, auxiliary": sorted(NON_REFERENTIAL, key=model.vocabulary.index),
+        "object properties": ["small", "big", "green", "yellow", "blue", "ball", "sphere", "box", "square", "cube"],
+        "actions": ["grasps", "picks", "taps", "pushes", "touches", "pokes"],
+        "effects": ["still", "inert", "rises", "rolls", "slides", "falls", "moves", "but"],
+    }
+    t = Table(title="What some words attached to (their parents in the learned network)")
+    t.add_column("words")
+    t.add_column("word")
+    t.add_column("parents")
+    parents = model.structure_.parents
+    for label, words in groups.items():
+        for i, w in enumerate(words):
+            t.add_row(label if i == 0 else "", w, ", ".join(parents.get(w, ())) or "[dim]none[/]")
+    return t
+
+
+@app.command()
+@handle_errors
+def demo(
+    seed: Annotated[int, typer.Option(min=0, help="Seed of the simulation, descriptions and clustering.")] = 0,
+    experiments: Annotated[int, typer.Option(min=1, help="Experiments to simulate (the paper: 254).")] = 254,
+    descriptions_per_experiment: Annotated[
+        int, typer.Option("--descriptions-per-experiment", min=1, help="Descriptions of each experiment.")
+    ] = 5,
+    perception: Annotated[
+        bool, typer.Option("--perception/--no-perception", help="Learn from X-means clusters of the continuous "
+                                                                "descriptors instead of the true categories.")
+    ] = False,
+    speech: Annotated[
+        bool, typer.Option("--speech/--no-speech", help="Also learn from the descriptions as spoken (espeak-ng) and "
+                                                        "recognized (pocketsphinx); cached in OUTPUT/speech-cache.")
+    ] = False,
+    output: Annotated[
+        Path, typer.Option("--output", "-o", help="Folder for the simulated data (authors' layout) and the report.")
+    ] = Path("langboot-demo"),
+    report: Annotated[
+        bool, typer.Option("--report/--no-report", help="Write the results report (when langboot.report is "
+                                                        "installed) to OUTPUT/report.")
+    ] = True,
+    report_repetitions: Annotated[
+        int, typer.Option(min=1, help="Staged-learning repetitions per training size in the report (paper: 50).")
+    ] = 3,
+    jobs: Annotated[int, typer.Option("--jobs", "-j", min=1, help="Worker processes (speech, report).")] = 2,
+) -> None:
+    """The whole idea on a simulated robot: experiments, descriptions, learning, instructions.
+
+    Needs no robot and no data: the world, its descriptions and the instructions' ground
+    truth are made by langboot (see langboot.world).
+    """
+    from rich.progress import Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
+
+    from langboot.world.demo import run_demo, write_demo_corpus
+
+    t0 = time.perf_counter()
+    with Progress(SpinnerColumn(), TextColumn("{task.description}"), TimeElapsedColumn(),
+                  console=err_console, transient=True) as bar:
+        task = bar.add_task("starting", total=None)
+
+        def step(name: str) -> None:
+            bar.update(task, description=name)
+
+        pipeline = None
+        if speech:
+            def on_speech(done: int, total: int) -> None:
+                bar.update(task, description=f"speaking and recognizing descriptions ({done}/{total})")
+
+            pipeline = _speech_pipeline(output / "speech-cache", jobs, on_speech)
+        result = run_demo(seed=seed, n_experiments=experiments, n_descriptions=descriptions_per_experiment,
+                          perception=perception, speech=pipeline, progress=step)
+        step("writing the data")
+        data_dir = write_demo_corpus(result, output / "data")
+        report_path = None
+        report_note = ""
+        if report:
+            try:
+                from langboot.report import write_report
+            except ImportError as exc:
+                report_note = f"report skipped: langboot.report is not available ({exc})"
+            else:
+                def on_report(name: str, done: int, total: int) -> None:
+                    bar.update(task, description=f"report: {name} ({done}/{total})")
+
+                from langboot.data import read_corpus
+
+                report_path = write_report(read_corpus(data_dir), output / "report", seed=seed, n_jobs=jobs,
+                                           repetitions=report_repetitions, progress=on_report,
+                                           title="langboot demo: a simulated robot")
+    elapsed = time.perf_counter() - t0
+
+    sim = result.simulation
+    console.print(f"[bold]Simulated world[/]: {len(sim)} experiments x {descriptions_per_experiment} descriptions "
+                  f"= {len(result.descriptions)} examples (seed {seed})")
+    for s in result.descriptions.sentences[:3]:
+        console.print(f"  [italic]{s.text}[/]")
+    if result.cluster_report is not None:
+        t = Table(title="Perception: X-means clusters against the simulator's true categories")
+        for col in ("node", "true values", "clusters found", "adjusted Rand index", "named correctly"):
+            t.add_column(col, justify="right" if col != "node" else "left")
+        for sc in result.cluster_report.scores:
+            t.add_row(sc.node, str(sc.n_true), str(sc.n_found), f"{sc.ari:.3f}", f"{100 * sc.agreement:.1f}%")
+        console.print(t)
+    console.print(_accuracy_table(result.table["table6"],
+                                  f"Prediction accuracy on {len(result.instructions)} built-in instructions"))
+    console.print(_word_meaning_table(result.models[("labeled", "with_affordances")]))
+    from langboot.world.demo import DEMO_TABLE
+
+    t = Table(title="Following instructions; on the table: " + ", ".join(str(o) for o in DEMO_TABLE))
+    t.add_column("instruction")
+    t.add_column("the robot would")
+    t.add_column("p(a, F_o | W)", justify="right")
+    for ex in result.examples:
+        if ex.impossible:
+            t.add_row(ex.instruction, "[yellow]nothing: impossible here[/]", "0")
+        else:
+            t.add_row(ex.instruction, f"{ex.action} the {ex.object}", f"{ex.probability:.3f}")
+    console.print(t)
+    console.print(f"data (authors' layout): {data_dir}  [dim](langboot reproduce --data {data_dir})[/]")
+    if report_path is not None:
+        console.print(f"report: {report_path}")
+    elif report_note:
+        console.print(f"[dim]{report_note}[/]")
+    console.print(f"[dim]done in {elapsed:.1f} s[/]")
+
+
+@world_app.command("simulate")
+@handle_errors
+def simulate_cmd(
+    output: Annotated[Path, typer.Option("--output", "-o", help="Folder to write (the authors' layout).")],
+    seed: Annotated[int, typer.Option(min=0, help="Seed.")] = 0,
+    experiments: Annotated[int, typer.Option(min=1, help="Experiments to simulate.")] = 254,
+    descriptions_per_experiment: Annotated[
+        int, typer.Option("--descriptions-per-experiment", min=1, help="Descriptions of each experiment.")
+    ] = 5,
+    descriptors: Annotated[
+        bool, typer.Option("--descriptors/--no-descriptors", help="Also write the continuous sensory "
+                                                                  "descriptors (OUTPUT/perception/descriptors.txt).")
+    ] = False,
+) -> None:
+    """Simulate experiments and write them, described, with the built-in instructions."""
+    import numpy as np
+
+    from langboot._io import write_text_atomic
+    from langboot.data import Corpus, Schema, write_corpus
+    from langboot.language.describer import describe_experiments
+    from langboot.world import make_instructions, simulate, write_descriptors
+    from langboot.world.demo import LABELED_NAME
+
+    world_rng, language_rng = np.random.default_rng(seed).spawn(2)
+    sim = simulate(experiments, seed=world_rng, descriptors=descriptors)
+    desc = describe_experiments(sim.records, descriptions_per_experiment, seed=language_rng)
+    schema = Schema.paper()
+    corpus = Corpus(output, schema, {LABELED_NAME: desc.dataset(schema)}, sim.experiments(schema),
+                    make_instructions())
+    write_corpus(corpus, output)
+    write_text_atomic(output / "data" / "sentences.txt", "".join(t + "\n" for t in desc.texts))
+    if sim.descriptors is not None:
+        write_descriptors(sim.descriptors, sim.ids, output / "perception" / "descriptors.txt")
+    console.print(f"wrote {len(sim)} experiments, {len(desc)} descriptions and {len(corpus.instructions)} "
+                  f"instructions to {output}")

@@ -21,8 +21,9 @@ falling (a falling object is not said to "move").
 
 Synonyms are picked by a controlled pseudo-random process that keeps their
 frequencies balanced (as the authors did): every choice point keeps a count of each
-option used so far and picks at random among the least used ones, so within each
-choice point the counts never differ by more than one.
+option used so far and picks at random among the least used ones, first within the
+descriptions of the same experiment, then overall (:class:`BalancedChooser`), so the
+counts of the options of a choice point stay within two of each other.
 """
 
 from __future__ import annotations
@@ -56,22 +57,36 @@ class DescriptionSyntaxError(LangbootError, ValueError):
 class BalancedChooser:
     """Pseudo-random choices that keep each choice point's options balanced.
 
+    Every choice point counts how often each option was used. A choice takes, among the
+    options, those least used within the current *group* (the descriptions of one
+    experiment), then among them those least used overall, then one at random. Within a
+    group the counts of a choice point never differ by more than one; overall they stay
+    within two of each other (one without groups). Balancing within an experiment's
+    descriptions first matters: it makes sure that no synonym
+    (nor an agent's name) becomes typical of some experiments, which would give words
+    that mean nothing a spurious link to what those experiments did.
+
     Parameters
     ----------
     rng : numpy.random.Generator
-        Breaks ties among the least used options.
+        Breaks the remaining ties.
     """
 
     def __init__(self, rng: np.random.Generator) -> None:
         self._rng = rng
         self._counts: dict[Hashable, np.ndarray] = {}
+        self._group_counts: dict[tuple[Hashable, Hashable], np.ndarray] = {}
 
-    def choose(self, point: Hashable, n_options: int) -> int:
+    def choose(self, point: Hashable, n_options: int, group: Hashable = None) -> int:
         """Index of the option to use at choice point ``point`` (of ``n_options``)."""
         counts = self._counts.setdefault(point, np.zeros(n_options, dtype=np.int64))
-        least = np.flatnonzero(counts == counts.min())
-        k = int(least[self._rng.integers(len(least))])
+        local = self._group_counts.setdefault((group, point), np.zeros(n_options, dtype=np.int64))
+        cand = np.flatnonzero(local == local.min())
+        cand = cand[counts[cand] == counts[cand].min()]
+        k = int(cand[self._rng.integers(len(cand))])
         counts[k] += 1
+        if group is not None:
+            local[k] += 1
         return k
 
     @property
@@ -125,8 +140,12 @@ class Describer:
         """Usage counts of each choice point (see :class:`BalancedChooser`)."""
         return self._choose.counts
 
-    def describe(self, record: Mapping[str, str]) -> Description:
-        """Describe one experiment given its affordance values (node -> value)."""
+    def describe(self, record: Mapping[str, str], *, group: Hashable = None) -> Description:
+        """Describe one experiment given its affordance values (node -> value).
+
+        ``group`` identifies the experiment when it is described several times, so
+        that its descriptions vary as much as possible (see :class:`BalancedChooser`).
+        """
         try:
             action, color, shape, size = (record[n] for n in ("Action", "Color", "Shape", "Size"))
             concept = effect_concept(action, shape, record)
@@ -136,28 +155,30 @@ class Describer:
             nouns = NOUNS[shape]
         except KeyError as exc:
             raise ValueError(f"cannot describe the experiment {dict(record)!r}: missing or unknown {exc}") from None
-        c = self._choose
-        words: list[str] = list(AGENTS[c.choose("agent", len(AGENTS))])
-        verb = verbs[c.choose(("verb", action), len(verbs))]
+        def choose(point: Hashable, n: int) -> int:
+            return self._choose.choose(point, n, group)
+
+        words: list[str] = list(AGENTS[choose("agent", len(AGENTS))])
+        verb = verbs[choose(("verb", action), len(verbs))]
         s_form, ed_form, ing_form = INFLECTIONS[verb]
-        form = FORMS[c.choose("form", len(FORMS))]
+        form = FORMS[choose("form", len(FORMS))]
         if form == "s":
             words.append(s_form)
         elif form == "is ing":
             words += ["is", ing_form]
         else:
             words += form.split()[:-1] + [ed_form]
-        noun = nouns[c.choose(("noun", shape), len(nouns))]
+        noun = nouns[choose(("noun", shape), len(nouns))]
         words.append("the")
-        if size_word is not None and c.choose(("size adjective", size), 2):
+        if size_word is not None and choose(("size adjective", size), 2):
             words.append(size_word)
-        if c.choose(("color adjective", color), 2):
+        if choose(("color adjective", color), 2):
             words.append(color_word)
         words.append(noun)
         words.append("and" if is_usual(action, concept) else "but")
         words += ["the", noun]
         phrases = EFFECT_PHRASES[concept]
-        words += phrases[c.choose(("effect", concept), len(phrases))]
+        words += phrases[choose(("effect", concept), len(phrases))]
         return Description(tuple(words))
 
 
@@ -239,7 +260,7 @@ def describe_experiments(
     sentences, index = [], []
     for _ in range(int(n_descriptions)):
         for i, rec in enumerate(records):
-            sentences.append(d.describe(rec))
+            sentences.append(d.describe(rec, group=i))
             index.append(i)
     exp = np.asarray(index, dtype=np.int64)
     exp.flags.writeable = False

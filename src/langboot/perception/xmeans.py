@@ -43,6 +43,7 @@ import warnings
 import numpy as np
 from sklearn.cluster import KMeans
 from sklearn.exceptions import ConvergenceWarning
+from threadpoolctl import threadpool_limits
 
 from langboot.errors import NotFittedError
 
@@ -176,7 +177,9 @@ class XMeans:
         self.bic_ = {}
         for k in range(self.k_min, min(self.k_max, n_distinct) + 1):
             km = KMeans(n_clusters=k, n_init=self.n_init, random_state=int(seed_rng.integers(2**31 - 1)))
-            with warnings.catch_warnings():
+            # One BLAS/OpenMP thread: on a few hundred points the thread pools cost far
+            # more than they give (measured here: 3 s instead of 0.15 s per perception).
+            with warnings.catch_warnings(), threadpool_limits(limits=1):
                 warnings.simplefilter("ignore", ConvergenceWarning)
                 km.fit(X)
             labels = km.labels_.astype(np.int64)

@@ -119,10 +119,6 @@ def example_tables(
 
 # -- renderings -----------------------------------------------------------------------
 
-def _p(p: float, digits: int = 2) -> str:
-    return "-" if p < DASH_BELOW else f"{p:.{digits}f}"
-
-
 def _sci(p: float) -> str:
     return "0" if p == 0 else f"{p:.3g}"
 
@@ -135,7 +131,7 @@ def _table4_grid(entries: list[dict]) -> tuple[list[str], list[list[tuple[str, b
     """Objects as rows, inputs as columns; cells ``("tap 0.35", is_best)``."""
     objects = [r["object"] for r in entries[0]["rows"]] if entries else []
     grid = []
-    for k, obj in enumerate(objects):
+    for k in range(len(objects)):
         cells = []
         for e in entries:
             row = e["rows"][k]

@@ -53,6 +53,42 @@ def espeak_version() -> str:
     return out.stdout.strip()
 
 
+def _voice_table(arg: str) -> frozenset[str]:
+    out = subprocess.run([_espeak(), arg], capture_output=True, text=True, check=False).stdout
+    names: set[str] = set()
+    for line in out.splitlines()[1:]:
+        f = line.split()
+        if len(f) >= 5:
+            lang, name, file = f[1], f[3], f[4]
+            names.update({lang.lower(), name.lower(), file.lower(), file.rsplit("/", 1)[-1].lower()})
+    return frozenset(names)
+
+
+@functools.lru_cache(maxsize=1)
+def espeak_voices() -> tuple[frozenset[str], frozenset[str]]:
+    """(voice names, variant names) that espeak-ng knows, lower case.
+
+    espeak-ng silently falls back to its default voice for an unknown name, so the
+    name is checked here first.
+    """
+    return _voice_table("--voices"), _voice_table("--voices=variant")
+
+
+def check_voice(voice: str) -> None:
+    """Raise :class:`ExternalToolError` when espeak-ng has no such voice or variant."""
+    base, _, variant = voice.partition("+")
+    voices, variants = espeak_voices()
+    if base.lower() not in voices:
+        raise ExternalToolError(
+            f"espeak-ng has no voice {base!r} (in {voice!r}); list them with `espeak-ng --voices`"
+        )
+    if variant and variant.lower() not in variants:
+        raise ExternalToolError(
+            f"espeak-ng has no voice variant {variant!r} (in {voice!r}); list them with "
+            "`espeak-ng --voices=variant`"
+        )
+
+
 @dataclass(frozen=True)
 class EspeakSynthesizer:
     """A speaker of espeak-ng.
@@ -96,6 +132,7 @@ class EspeakSynthesizer:
         """The synthesized speech of ``text`` without noise, 16 kHz mono."""
         if not text.strip():
             raise ValueError("the parameter text of EspeakSynthesizer.synthesize must not be empty")
+        check_voice(self.voice)
         cmd = [_espeak(), "-v", self.voice, "-s", str(self.wpm), "--stdout", "--", text]
         proc = subprocess.run(cmd, capture_output=True, check=False)
         if proc.returncode != 0 or not proc.stdout:
@@ -120,5 +157,5 @@ def noise_rng(seed: int, *parts: str) -> np.random.Generator:
 
 __all__ = [
     "DEFAULT_VOICES", "DEFAULT_WPM", "EspeakSynthesizer", "SAMPLE_RATE", "Synthesizer",
-    "espeak_version", "noise_rng",
+    "check_voice", "espeak_version", "espeak_voices", "noise_rng",
 ]

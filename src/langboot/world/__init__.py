@@ -18,7 +18,7 @@ from langboot.world.rules import (
     DEFAULT_OBJECTS,
     EVENT_PROBABILITIES,
     EVENTS,
-    TableObject,
+    WorldObject,
     WorldRules,
     effect_concept,
     is_usual,
@@ -28,7 +28,7 @@ from langboot.world.simulator import Simulation, simulate
 
 __all__ = [
     "BUILTIN_INSTRUCTIONS", "CONCEPTS", "DEFAULT_OBJECTS", "EVENTS", "EVENT_PROBABILITIES",
-    "Descriptors", "SensorModel", "Simulation", "TableObject", "WorldRules", "effect_concept",
+    "Descriptors", "SensorModel", "Simulation", "WorldObject", "WorldRules", "effect_concept",
     "ground_truth", "is_impossible", "is_usual", "make_instructions", "read_descriptors",
     "simulate", "write_descriptors",
 ]

@@ -46,4 +46,7 @@ EFFECT_WORD_CONCEPTS: Mapping[str, frozenset[str]] = {
 #: the object is still, so it does carry information in these descriptions.)
 NON_REFERENTIAL: frozenset[str] = frozenset({"the", "robot", "he", "baltazar", "has", "just"})
 
-WORD_ACTION: Mapping[str, str] = {form: action for action, verbs in VERBS.items() for v in verbs for form in INFLECTIONS[v]}
+#: Each verb form -> its action.
+WORD_ACTION: Mapping[str, str] = {
+    form: action for action, verbs in VERBS.items() for v in verbs for form in INFLECTIONS[v]
+}

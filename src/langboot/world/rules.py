@@ -157,7 +157,7 @@ POSSIBLE = 0.05
 
 
 @dataclass(frozen=True)
-class TableObject:
+class WorldObject:
     """An object the robot can act on."""
 
     color: str
@@ -169,7 +169,7 @@ class TableObject:
                                    ("size", self.size, SIZES)):
             if value not in known:
                 raise ValueError(
-                    f"the parameter {name} of TableObject must be one of {', '.join(known)}; "
+                    f"the parameter {name} of WorldObject must be one of {', '.join(known)}; "
                     f"got {value!r} instead"
                 )
 
@@ -183,7 +183,7 @@ class TableObject:
 
 #: The default set of objects on the robot's table (our own choice: every colour, both
 #: shapes and all sizes occur, not every combination).
-DEFAULT_OBJECTS: tuple[TableObject, ...] = tuple(TableObject(*o) for o in (
+DEFAULT_OBJECTS: tuple[WorldObject, ...] = tuple(WorldObject(*o) for o in (
     ("yellow", "circle", "small"), ("yellow", "circle", "medium"), ("yellow", "circle", "big"),
     ("yellow", "box", "big"),
     ("green2", "circle", "small"), ("green2", "circle", "medium"), ("green2", "box", "small"),
@@ -234,26 +234,50 @@ class WorldRules:
 
     Parameters
     ----------
-    objects : tuple of TableObject
+    objects : tuple of WorldObject
         The objects the experimenter puts in front of the robot (uniformly chosen).
     action_probabilities : mapping
         Probability of each action in an experiment.
     reading_noise : float
         Probability that each effect reading is replaced by another value of its
         variable, uniformly chosen (a sensor glitch).
+    event_probabilities_table : mapping, optional
+        P(event | action, shape, size) keyed by (action, shape, size); default
+        :data:`EVENT_PROBABILITIES`.
     """
 
-    objects: tuple[TableObject, ...] = DEFAULT_OBJECTS
+    objects: tuple[WorldObject, ...] = DEFAULT_OBJECTS
     action_probabilities: Mapping[str, float] = field(default_factory=lambda: DEFAULT_ACTION_PROBABILITIES)
     reading_noise: float = 0.02
+    event_probabilities_table: Mapping[tuple[str, str, str], Mapping[str, float]] = field(
+        default_factory=lambda: EVENT_PROBABILITIES
+    )
 
     def __post_init__(self) -> None:
+        table = {tuple(k): dict(v) for k, v in self.event_probabilities_table.items()}
+        for a in ACTIONS:
+            for s in SHAPES:
+                for z in SIZES:
+                    probs = table.get((a, s, z))
+                    if probs is None:
+                        raise ValueError(
+                            f"the parameter event_probabilities_table of WorldRules must cover every "
+                            f"(action, shape, size); ({a!r}, {s!r}, {z!r}) is missing"
+                        )
+                    bad = [e for e in probs if e not in EVENTS or EVENTS[e].action != a]
+                    if bad or not np.isclose(sum(probs.values()), 1.0) or min(probs.values()) < 0:
+                        raise ValueError(
+                            f"the parameter event_probabilities_table of WorldRules must give, for "
+                            f"({a!r}, {s!r}, {z!r}), probabilities of events of {a!r} summing to 1; "
+                            f"got {probs} instead"
+                        )
+        object.__setattr__(self, "event_probabilities_table", _frozen(table))
         if not self.objects:
             raise ValueError("the parameter objects of WorldRules must hold at least one object; got none")
         objects = tuple(self.objects)
         for o in objects:
-            if not isinstance(o, TableObject):
-                raise TypeError(f"the parameter objects of WorldRules must hold TableObject; got {o!r}")
+            if not isinstance(o, WorldObject):
+                raise TypeError(f"the parameter objects of WorldRules must hold WorldObject; got {o!r}")
         object.__setattr__(self, "objects", objects)
         probs = dict(self.action_probabilities)
         unknown = set(probs) - set(ACTIONS)
@@ -285,7 +309,7 @@ class WorldRules:
 
     def event_probabilities(self, action: str, shape: str, size: str) -> dict[str, float]:
         """P(event | action, shape, size), events with probability 0 left out."""
-        return {e: p for e, p in EVENT_PROBABILITIES[(action, shape, size)].items() if p > 0}
+        return {e: p for e, p in self.event_probabilities_table[(action, shape, size)].items() if p > 0}
 
     def effect_distribution(self, action: str, shape: str, size: str, *, noisy: bool = True) -> np.ndarray:
         """Joint distribution of the four effect readings given action and object.
@@ -318,9 +342,9 @@ class WorldRules:
         """Whether ``concept`` can be brought about by ``action`` on such an object."""
         return self.concept_probabilities(action, shape, size)[concept] > POSSIBLE
 
-    def object_probabilities(self) -> dict[TableObject, float]:
+    def object_probabilities(self) -> dict[WorldObject, float]:
         """P(object) of one experiment: uniform over :attr:`objects` (repeats count)."""
-        out: dict[TableObject, float] = {}
+        out: dict[WorldObject, float] = {}
         for o in self.objects:
             out[o] = out.get(o, 0.0) + 1.0 / len(self.objects)
         return out

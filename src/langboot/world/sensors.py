@@ -117,7 +117,8 @@ class SensorModel:
         lo, hi = self.background
         if not 0 <= lo <= hi < 1:
             raise ValueError(
-                f"the parameter background of SensorModel must be a range within [0, 1); got {self.background!r} instead"
+                f"the parameter background of SensorModel must be a range within [0, 1); "
+                f"got {self.background!r} instead"
             )
 
     # -- measurements ----------------------------------------------------------------

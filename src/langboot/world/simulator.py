@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -13,7 +13,7 @@ from langboot.world.rules import (
     EFFECT_NODES,
     EFFECT_VALUES,
     EVENTS,
-    TableObject,
+    WorldObject,
     WorldRules,
 )
 from langboot.world.sensors import Descriptors, SensorModel
@@ -31,7 +31,7 @@ class Simulation:
         The true affordance values of each experiment (the 8 nodes of the paper).
     events : tuple of str
         What happened in each experiment (see :mod:`langboot.world.rules`).
-    objects : tuple of TableObject
+    objects : tuple of WorldObject
         The object of each experiment.
     descriptors : Descriptors or None
         The continuous sensory descriptors, when requested.
@@ -42,7 +42,7 @@ class Simulation:
     ids: tuple[str, ...]
     records: tuple[Mapping[str, str], ...]
     events: tuple[str, ...]
-    objects: tuple[TableObject, ...]
+    objects: tuple[WorldObject, ...]
     descriptors: Descriptors | None
     rules: WorldRules
 
@@ -51,13 +51,25 @@ class Simulation:
 
     def dataset(self, schema: Schema | None = None) -> Dataset:
         """The affordance values as a dataset over the schema's affordance nodes."""
-        schema = Schema.paper() if schema is None else schema
-        aff = schema.subschema(schema.affordance_names)
-        return Dataset.from_records(aff, ([r[n] for n in aff.names] for r in self.records))
+        return records_experiments(self.ids, self.records, schema).dataset
 
     def experiments(self, schema: Schema | None = None) -> Experiments:
         """The experiments in the layout of the authors' ``affdata.txt``."""
-        return Experiments(self.ids, self.dataset(schema))
+        return records_experiments(self.ids, self.records, schema)
+
+
+def records_experiments(
+    ids: Sequence[str], records: Sequence[Mapping[str, str]], schema: Schema | None = None
+) -> Experiments:
+    """Experiments (``affdata.txt`` layout) from per-experiment affordance values.
+
+    ``records`` may be the simulator's true values or what perception made of them.
+    """
+    if len(ids) != len(records):
+        raise ValueError(f"got {len(ids)} ids for {len(records)} records")
+    schema = Schema.paper() if schema is None else schema
+    aff = schema.subschema(schema.affordance_names)
+    return Experiments(tuple(ids), Dataset.from_records(aff, ([r[n] for n in aff.names] for r in records)))
 
 
 def _check_seed(seed: int | np.random.Generator | None) -> np.random.Generator:

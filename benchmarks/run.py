@@ -1,0 +1,296 @@
+"""One full training + one evaluation, langboot vs pgmpy vs pyAgrum, timed side by side.
+
+    python benchmarks/run.py [--repeat N] [--json]
+
+A run is: K2/BIC structure (METHOD §3) and CPTs (§4) learned on the 1270 labeled
+examples, then the posteriors of the 53 instructions and their soft and hard accuracy
+(§7). Reading the files is not timed. Before timing, each reference pipeline is checked
+against langboot: same structure, same accuracies, same posteriors (printed). Times are
+medians of interleaved rounds (the machine is shared: medians, not means); nothing here
+asserts a time. Memory: the peak of Python allocations during one run (tracemalloc,
+which sees numpy's buffers but not pyAgrum's C++ heap) and the growth of the peak
+resident set of a fresh process running the pipeline once (VmHWM after a reset).
+"""
+
+from __future__ import annotations
+
+import argparse
+import gc
+import json
+import os
+import platform
+import resource
+import statistics
+import subprocess
+import sys
+import time
+import tracemalloc
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from _common import DEFAULT_DATA, Inputs, Result, Stopwatch, accuracies, canonical, load_inputs  # noqa: E402
+
+PIPELINES = ("langboot", "pgmpy", "pyagrum")
+
+
+def run_langboot(inputs: Inputs, with_affordances: bool = True) -> Result:
+    from langboot.bn import WordAffordanceModel
+    from langboot.evaluation import evaluate
+
+    sw = Stopwatch()
+    model = WordAffordanceModel(with_affordances=with_affordances).fit(inputs.dataset)
+    sw.lap("training")
+    ev = evaluate(model, inputs.instructions)
+    sw.lap("evaluation")
+    return Result(dict(model.structure_), ev.posteriors, ev.soft, ev.hard, sw.seconds)
+
+
+def pipeline(name: str):
+    if name == "langboot":
+        return run_langboot
+    if name == "pgmpy":
+        import pipelines_pgmpy
+
+        return pipelines_pgmpy.run
+    if name == "pyagrum":
+        import pipelines_pyagrum
+
+        return pipelines_pyagrum.run
+    raise ValueError(f"unknown pipeline {name!r}; expected one of {', '.join(PIPELINES)}")
+
+
+def check(inputs: Inputs, name: str, reference: Result, with_affordances: bool) -> dict:
+    """Compare one reference pipeline's run with langboot's."""
+    got = pipeline(name)(inputs, with_affordances)
+    want_s = canonical(reference.structure, inputs.names)
+    got_s = canonical(got.structure, inputs.names)
+    differ = {n: {"langboot": want_s[n], name: got_s[n]} for n in inputs.names if want_s[n] != got_s[n]}
+    soft, hard = accuracies(reference.posteriors, inputs.compatible)
+    return {
+        "with_affordances": with_affordances,
+        "same_structure": not differ,
+        "structure_differences": differ,
+        "arcs": sum(len(p) for p in got_s.values()),
+        "soft": got.soft,
+        "hard": got.hard,
+        "langboot_soft": reference.soft,
+        "langboot_hard": reference.hard,
+        "same_accuracies": abs(got.soft - reference.soft) < 1e-9 and got.hard == reference.hard
+        and abs(soft - reference.soft) < 1e-12,
+        "max_abs_posterior_difference": float(np.abs(got.posteriors - reference.posteriors).max()),
+    }
+
+
+def timed(fn, inputs: Inputs) -> tuple[float, dict[str, float]]:
+    gc.collect()
+    t = time.perf_counter()
+    res = fn(inputs, True)
+    return time.perf_counter() - t, res.seconds
+
+
+def _status_kib(field: str) -> int | None:
+    try:
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith(field + ":"):
+                return int(line.split()[1])
+    except OSError:
+        pass
+    return None
+
+
+def memory_child(name: str, data: str) -> None:
+    """Run one pipeline once in this (fresh) process; print its peak RSS growth.
+
+    The peak (VmHWM) is reset just before the run (``/proc/self/clear_refs``), so the
+    imports and the data loading do not hide it; elsewhere ru_maxrss is the fallback.
+    """
+    inputs = load_inputs(data)
+    fn = pipeline(name)
+    if name == "langboot":
+        import langboot.bn  # noqa: F401  (imported before the baseline, like the others)
+    gc.collect()
+    before = _status_kib("VmRSS")
+    try:
+        Path("/proc/self/clear_refs").write_text("5")
+        reset = True
+    except OSError:
+        reset = False
+    if not reset or before is None:
+        before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    fn(inputs, True)
+    peak = _status_kib("VmHWM") if reset else None
+    if peak is None:
+        peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    print(json.dumps({"rss_before_kib": before, "rss_peak_kib": peak}))
+
+
+def peak_python_mib(fn, inputs: Inputs) -> float:
+    gc.collect()
+    tracemalloc.start()
+    try:
+        fn(inputs, True)
+        _, peak = tracemalloc.get_traced_memory()
+    finally:
+        tracemalloc.stop()
+    return peak / 2**20
+
+
+def rss_growth_mib(name: str, data: str) -> float | None:
+    proc = subprocess.run(
+        [sys.executable, __file__, "--memory-child", name, "--data", data],
+        capture_output=True, text=True, check=False,
+    )
+    if proc.returncode != 0:
+        print(proc.stderr, file=sys.stderr)
+        return None
+    d = json.loads(proc.stdout.strip().splitlines()[-1])
+    return (d["rss_peak_kib"] - d["rss_before_kib"]) / 1024
+
+
+def summary(values: list[float]) -> dict:
+    return {
+        "median_s": statistics.median(values),
+        "min_s": min(values),
+        "max_s": max(values),
+        "n": len(values),
+    }
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--repeat", type=int, default=7, help="side-by-side rounds (default 7)")
+    ap.add_argument("--pgmpy-repeat", type=int, default=None,
+                    help="rounds that also run pgmpy (default: min(repeat, 5); it takes seconds)")
+    ap.add_argument("--alone", type=int, default=300,
+                    help="repeats of the langboot pipeline alone (default 300)")
+    ap.add_argument("--data", default=str(DEFAULT_DATA), help="the authors' bayesian_net folder")
+    ap.add_argument("--json", action="store_true", help="print one JSON object instead of text")
+    ap.add_argument("--no-memory", action="store_true", help="skip the memory measurements")
+    ap.add_argument("--memory-child", choices=PIPELINES, help=argparse.SUPPRESS)
+    args = ap.parse_args(argv)
+    if args.memory_child:
+        memory_child(args.memory_child, args.data)
+        return 0
+    if args.repeat < 1 or args.alone < 1:
+        ap.error("--repeat and --alone must be >= 1")
+    pg_repeat = min(args.repeat, 5) if args.pgmpy_repeat is None else min(args.pgmpy_repeat, args.repeat)
+
+    def say(*a) -> None:
+        if not args.json:
+            print(*a, flush=True)
+
+    inputs = load_inputs(args.data)
+    fns = {name: pipeline(name) for name in PIPELINES}
+
+    # 1. Checks (also the warm-up run of every pipeline).
+    say(f"data: {args.data} ({len(inputs.frame)} examples, {len(inputs.instruction_words)} instructions)")
+    checks: dict[str, list[dict]] = {}
+    all_ok = True
+    for with_aff in (True, False):
+        ref = run_langboot(inputs, with_aff)
+        for name in ("pgmpy", "pyagrum"):
+            c = check(inputs, name, ref, with_aff)
+            checks.setdefault(name, []).append(c)
+            ok = c["same_structure"] and c["same_accuracies"]
+            all_ok &= ok
+            say(
+                f"check {name:8s} {'with' if with_aff else 'without'} affordances: "
+                f"structure {'same' if c['same_structure'] else 'DIFFERENT'} ({c['arcs']} arcs), "
+                f"soft {c['soft']:.6f} vs {c['langboot_soft']:.6f}, hard {c['hard']:.6f} vs "
+                f"{c['langboot_hard']:.6f}, max |posterior diff| {c['max_abs_posterior_difference']:.1e}"
+                f" -> {'OK' if ok else 'MISMATCH'}"
+            )
+            if c["structure_differences"]:
+                say("   differences:", c["structure_differences"])
+
+    # 2. Side by side, interleaved rounds.
+    times: dict[str, list[float]] = {n: [] for n in PIPELINES}
+    phases: dict[str, list[dict[str, float]]] = {n: [] for n in PIPELINES}
+    for r in range(args.repeat):
+        for name in PIPELINES:
+            if name == "pgmpy" and r >= pg_repeat:
+                continue
+            t, ph = timed(fns[name], inputs)
+            times[name].append(t)
+            phases[name].append(ph)
+    side = {n: summary(v) for n, v in times.items()}
+    for n in PIPELINES:
+        side[n]["phases_median_s"] = {
+            k: statistics.median(p[k] for p in phases[n]) for k in phases[n][0]
+        }
+    base = side["langboot"]["median_s"]
+    ratios = {f"{n}/langboot": side[n]["median_s"] / base for n in ("pgmpy", "pyagrum")}
+
+    # 3. langboot alone, many repeats.
+    alone = []
+    for _ in range(args.alone):
+        t = time.perf_counter()
+        run_langboot(inputs, True)
+        alone.append(time.perf_counter() - t)
+    alone_s = summary(alone)
+    alone_s["p90_s"] = float(np.percentile(alone, 90))
+
+    # 4. Memory.
+    memory: dict[str, dict[str, float | None]] = {}
+    if not args.no_memory:
+        for name in PIPELINES:
+            memory[name] = {
+                "python_peak_mib": peak_python_mib(fns[name], inputs),
+                "rss_growth_mib": rss_growth_mib(name, args.data),
+            }
+
+    import pgmpy
+    import pyagrum
+
+    import langboot
+
+    report = {
+        "machine": {
+            "python": platform.python_version(),
+            "platform": platform.platform(),
+            "cpus": os.cpu_count(),
+            "numpy": np.__version__,
+            "langboot": langboot.__version__,
+            "pgmpy": pgmpy.__version__,
+            "pyagrum": pyagrum.__version__,
+        },
+        "task": "K2/BIC structure + CPTs on 1270 labeled examples, then the 53 instructions",
+        "checks_ok": all_ok,
+        "checks": checks,
+        "side_by_side": side,
+        "ratios": ratios,
+        "langboot_alone": alone_s,
+        "memory": memory,
+    }
+    if args.json:
+        print(json.dumps(report, indent=1))
+        return 0 if all_ok else 1
+
+    say()
+    say(f"side by side, {args.repeat} interleaved rounds (pgmpy in {pg_repeat}); median [min, max]:")
+    for n in PIPELINES:
+        s = side[n]
+        ph = ", ".join(f"{k} {v * 1e3:.1f}" for k, v in s["phases_median_s"].items())
+        say(f"  {n:8s} {s['median_s'] * 1e3:9.1f} ms  [{s['min_s'] * 1e3:.1f}, {s['max_s'] * 1e3:.1f}]"
+            f"  (n={s['n']}; phases ms: {ph})")
+    for k, v in ratios.items():
+        say(f"  ratio {k}: {v:.1f}x")
+    say()
+    say(f"langboot alone, {alone_s['n']} repeats: median {alone_s['median_s'] * 1e3:.2f} ms per "
+        f"training + evaluation (min {alone_s['min_s'] * 1e3:.2f}, p90 {alone_s['p90_s'] * 1e3:.2f})")
+    if memory:
+        say()
+        say("memory of one run: Python peak (tracemalloc) / peak RSS growth in a fresh process")
+        for n, m in memory.items():
+            rss = "n/a" if m["rss_growth_mib"] is None else f"{m['rss_growth_mib']:.1f} MiB"
+            say(f"  {n:8s} {m['python_peak_mib']:7.1f} MiB / {rss}")
+    if not all_ok:
+        say("\nWARNING: a reference pipeline disagrees with langboot (see the checks above)")
+    return 0 if all_ok else 1
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

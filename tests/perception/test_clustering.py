@@ -1,0 +1,76 @@
+"""Perception on the simulator's descriptors: clusters match the true categories."""
+
+import numpy as np
+import pytest
+
+from langboot.perception import name_clusters, perceive
+from langboot.world import SensorModel, read_descriptors, simulate, write_descriptors
+from langboot.world.sensors import COLUMNS, PERCEIVED_NODES
+
+SIM = simulate(254, seed=0, descriptors=True)
+
+
+@pytest.fixture(scope="module")
+def perception():
+    return perceive(SIM.descriptors, [r["Action"] for r in SIM.records], random_state=0)
+
+
+def test_descriptor_shapes():
+    for node in PERCEIVED_NODES:
+        assert SIM.descriptors[node].shape == (254, len(COLUMNS[node]))
+    hist = SIM.descriptors["Color"]
+    assert np.allclose(hist.sum(axis=1), 1.0) and (hist >= 0).all()
+    assert SIM.descriptors.matrix().shape == (254, 27)
+
+
+def test_descriptors_round_trip(tmp_path):
+    path = tmp_path / "descriptors.txt"
+    write_descriptors(SIM.descriptors, SIM.ids, path)
+    ids, back = read_descriptors(path)
+    assert ids == SIM.ids
+    assert np.allclose(back.matrix(), SIM.descriptors.matrix(), rtol=1e-5, atol=1e-6)
+
+
+def test_clusters_match_the_true_categories(perception):
+    report = perception.report(SIM.records)
+    for s in report.scores:
+        assert s.n_found == s.n_true, s
+        assert s.ari > 0.9, s
+        assert s.agreement > 0.95, s
+    # the well separated groups are recovered exactly on this seed
+    for node in ("Color", "Shape", "HandVel", "Contact"):
+        assert report[node].ari == 1.0
+
+
+def test_perceived_records_use_the_schema_values(perception):
+    from langboot.data import Dataset, Schema
+
+    aff = Schema.paper().subschema(Schema.paper().affordance_names)
+    ds = Dataset.from_records(aff, ([r[n] for n in aff.names] for r in perception.records))
+    assert ds.n_examples == 254
+    assert [r["Action"] for r in perception.records] == [r["Action"] for r in SIM.records]
+
+
+def test_noisier_sensors_lower_the_agreement():
+    noisy = simulate(254, seed=0, descriptors=True, sensors=SensorModel(size_sd=0.25, speed_sd=0.5))
+    p = perceive(noisy.descriptors, [r["Action"] for r in noisy.records], random_state=0)
+    rep = p.report(noisy.records)
+    assert rep["Size"].ari < 0.9
+
+
+def test_name_clusters_one_to_one_then_nearest():
+    protos = np.array([[0.0], [10.0], [20.0]])
+    assert name_clusters(np.array([[19.0], [1.0], [9.0]]), protos).tolist() == [2, 0, 1]
+    # four clusters for three values: the extra one takes its nearest value's name
+    assert name_clusters(np.array([[0.0], [10.0], [20.0], [12.0]]), protos).tolist() == [0, 1, 2, 1]
+
+
+def test_bad_inputs():
+    with pytest.raises(ValueError, match="got 3 actions for 254 experiments"):
+        perceive(SIM.descriptors, ["grasp"] * 3)
+    with pytest.raises(ValueError, match="unknown actions"):
+        perceive(SIM.descriptors, ["kick"] * 254)
+    with pytest.raises(ValueError, match="max_dims of perceive must be a positive integer"):
+        perceive(SIM.descriptors, [r["Action"] for r in SIM.records], max_dims=0)
+    with pytest.raises(ValueError, match="the parameter pixels of SensorModel"):
+        SensorModel(pixels=1)

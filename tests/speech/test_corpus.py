@@ -1,0 +1,100 @@
+"""The corpus builder: outputs in the authors' layout, cache, resume, parallel = serial."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from langboot.data import read_corpus
+from langboot.speech.corpus import (
+    RECOGNIZED_NAME,
+    BuildSettings,
+    Cache,
+    assign_voices,
+    build_corpus,
+    read_utterances,
+)
+
+N = 6
+
+
+@pytest.fixture(scope="module")
+def small(corpus):
+    return corpus.labeled.subset(range(N))
+
+
+def test_voices_take_turns_over_each_experiments_descriptions():
+    v = assign_voices(1270, ("m", "f"), 254)
+    assert v.count("m") == v.count("f") == 635
+    for e in range(254):
+        assert {v[e + 254 * k] for k in range(5)} == {"m", "f"}
+    assert assign_voices(5, ("m", "f")) == ["m", "f", "m", "f", "m"]
+
+
+@pytest.mark.shared
+def test_build_writes_a_recognized_corpus_and_reruns_from_cache(espeak, pocketsphinx, small, corpus, tmp_path):
+    out = tmp_path / "out"
+    first = build_corpus(small, out, settings=BuildSettings(), n_jobs=1, corpus=corpus)
+    assert (first.n_computed, first.n_cached) == (N, 0)
+    back = read_corpus(out)
+    assert back.recognized_name == RECOGNIZED_NAME
+    assert back.labeled == small
+    assert back.recognized == first.recognized
+    # Affordances are kept; words are the recognized 1-best, within the vocabulary.
+    aff = list(small.schema.indices(small.schema.affordance_names))
+    np.testing.assert_array_equal(back.recognized.data[:, aff], small.data[:, aff])
+    for u, bag in zip(first.utterances, back.recognized.bags(), strict=True):
+        assert bag == frozenset(u.recognition.words) & set(small.schema.word_names)
+    assert back.instructions is not None and back.experiments is not None
+    utts = read_utterances(out)
+    assert [u.to_dict() for u in utts] == [u.to_dict() for u in first.utterances]
+    meta = json.loads((out / "speech" / "settings.json").read_text())
+    assert meta["settings"]["snr_db"] == 25.0
+
+    again = build_corpus(small, out, settings=BuildSettings(), n_jobs=1, corpus=corpus)
+    assert (again.n_computed, again.n_cached) == (0, N)
+    assert [u.to_dict() for u in again.utterances] == [u.to_dict() for u in first.utterances]
+
+    # A changed setting (noise level, recognizer) invalidates the cache.
+    louder = build_corpus(small, out, settings=BuildSettings(snr_db=30.0), n_jobs=1)
+    assert (louder.n_computed, louder.n_cached) == (N, 0)
+    lattice = build_corpus(small.subset([0]), None, settings=BuildSettings(lattice=True), n_jobs=1,
+                           cache_dir=out / "cache")
+    assert lattice.n_computed == 1
+    assert lattice.utterances[0].recognition.confidences is not None
+
+
+@pytest.mark.shared
+def test_interrupted_build_resumes_and_parallel_equals_serial(espeak, pocketsphinx, small, tmp_path):
+    cache = tmp_path / "cache"
+    calls = []
+
+    def stop_after_three(done, total):
+        calls.append(done)
+        if done == 3:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        build_corpus(small, None, n_jobs=1, cache_dir=cache, progress=stop_after_three)
+    resumed = build_corpus(small, None, n_jobs=2, cache_dir=cache)
+    assert (resumed.n_computed, resumed.n_cached) == (N - 3, 3)
+    serial = build_corpus(small, None, n_jobs=1, cache_dir=tmp_path / "other")
+    assert [u.to_dict() for u in resumed.utterances] == [u.to_dict() for u in serial.utterances]
+
+
+def test_damaged_cache_entry_is_recomputed(tmp_path):
+    c = Cache(tmp_path)
+    c.put("ab" * 32, {"x": 1})
+    assert c.get("ab" * 32) == {"x": 1}
+    (tmp_path / "ab" / f"{'ab' * 32}.json").write_text("{half")
+    assert c.get("ab" * 32) is None
+    assert c.get("cd" * 32) is None
+
+
+def test_build_settings_are_validated():
+    with pytest.raises(ValueError, match="at least one voice"):
+        BuildSettings(voices=())
+    with pytest.raises(ValueError, match="n_jobs of build_corpus"):
+        build_corpus(None, None, n_jobs=0)  # type: ignore[arg-type]
