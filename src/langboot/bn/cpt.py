@@ -62,8 +62,13 @@ def fit_cpts(
             sblock = np.stack([soft[m] for m in members], axis=1) if is_soft else None
             counts = family_counts(data, [schema.index(m) for m in members], pcols, cards, r, soft=sblock)
         shape = tuple(cards[c] for c in pcols) + (r,)
+        by_prior: dict[Prior, list[int]] = {}
         for k, node in enumerate(members):
-            cpt = estimate_cpt(counts[k], priors.get(node, Prior.ml())).reshape(shape)
-            cpt.flags.writeable = False
-            cpts[node] = cpt
+            by_prior.setdefault(priors.get(node, Prior.ml()), []).append(k)
+        for prior, ks in by_prior.items():
+            tables = estimate_cpt(counts[ks], prior)
+            for k, table in zip(ks, tables, strict=True):
+                cpt = table.reshape(shape)
+                cpt.flags.writeable = False
+                cpts[members[k]] = cpt
     return {node: cpts[node] for node in structure.nodes}

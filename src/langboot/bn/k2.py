@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from langboot.bn.counting import ChildBlock, extension_counts, family_counts, parent_configurations
+from langboot.bn.counting import CompressedData
 from langboot.bn.priors import Prior
 from langboot.bn.scores import family_score
 from langboot.bn.structure import Structure
@@ -70,12 +70,16 @@ def k2_search(
         key = (tuple(cands), cards[schema.index(node)], prior, fan(node), node in soft)
         groups.setdefault(key, []).append(node)
 
+    # Count once per distinct configuration of all columns any parent can come from.
+    key_cols = sorted({schema.index(c) for cands in candidates.values() for c in cands})
+    compressed = CompressedData(data, key_cols, cards)
+    compressed.schema_index = {name: i for i, name in enumerate(schema.names)}
     parents: dict[str, tuple[str, ...]] = {name: () for name in schema.names}
     trace: dict[str, tuple[tuple[str | None, float], ...]] = {}
     for (cands, r, prior, limit, is_soft), members in groups.items():
         child_cols = [schema.index(m) for m in members]
         soft_block = np.stack([soft[m] for m in members], axis=1) if is_soft else None
-        scores_for = _GroupScorer(data, schema, child_cols, r, prior, soft_block, score, ess)
+        scores_for = _GroupScorer(compressed, child_cols, r, prior, soft_block, score, ess, data.shape[0])
 
         # Level-synchronous greedy search: members that share their current parent set
         # are extended together (one count and one score array for all of them). Each
@@ -115,43 +119,33 @@ def k2_search(
 
 
 class _GroupScorer:
-    """Family scores of a group of children for one parent set, cached by parent set."""
+    """Family scores of a group of children for parent sets, cached by parent set."""
 
-    def __init__(self, data, schema, child_cols, r, prior, soft_block, score, ess) -> None:
-        self.data, self.schema, self.cols, self.r = data, schema, child_cols, r
-        self.prior, self.soft, self.score, self.ess = prior, soft_block, score, ess
-        self.cards = schema.cardinalities
-        self.block = ChildBlock(data, child_cols, r) if soft_block is None and len(child_cols) > 1 else None
+    def __init__(self, compressed, child_cols, r, prior, soft_block, score, ess, n) -> None:
+        self.c = compressed
+        self.m, self.r = len(child_cols), r
+        self.prior, self.score, self.ess, self.n = prior, score, ess, n
+        self.index = compressed.schema_index
+        self.stats = compressed.stats(child_cols, r, soft_block)
         self.cache: dict[frozenset[str], np.ndarray] = {}
+
+    def _score(self, counts: np.ndarray, q) -> np.ndarray:
+        return family_score(counts, self.score, n_examples=self.n, prior=self.prior, ess=self.ess, q=q)
 
     def extensions(self, current: frozenset[str], pool: list[str]) -> np.ndarray:
         """Scores of ``current | {c}`` for each candidate ``c`` in ``pool``: (len(pool), m)."""
         todo = [c for c in pool if current | {c} not in self.cache]
-        if todo and self.soft is None:
-            pcols = sorted(self.schema.index(p) for p in current)
-            config, q = parent_configurations(self.data, pcols, self.cards)
-            ccols = [self.schema.index(c) for c in todo]
-            ecards = np.array([self.cards[c] for c in ccols])
-            if self.block is not None:
-                counts = self.block.extension_counts(config, q, self.data[:, ccols], ecards)
-            else:
-                counts = extension_counts(self.data[:, self.cols], self.r, config, q, self.data[:, ccols], ecards)
-            qs = (q * ecards)[:, None]
-            n = self.data.shape[0]
-            got = family_score(counts, self.score, n_examples=n, prior=self.prior, ess=self.ess, q=qs)
+        if todo:
+            pcols = [self.index[p] for p in current]
+            counts, qs = self.c.extension_counts(self.stats, self.m, self.r, pcols, [self.index[c] for c in todo])
+            got = self._score(counts, qs[:, None])
             for c, row in zip(todo, got, strict=True):
                 self.cache[current | {c}] = row
-        return np.stack([self(current | {c}) for c in pool])
+        return np.stack([self.cache[current | {c}] for c in pool])
 
     def __call__(self, ps: frozenset[str]) -> np.ndarray:
         got = self.cache.get(ps)
         if got is None:
-            pcols = sorted(self.schema.index(p) for p in ps)
-            if self.block is not None:
-                counts = self.block.counts(*parent_configurations(self.data, pcols, self.cards))
-            else:
-                counts = family_counts(self.data, self.cols, pcols, self.cards, self.r, soft=self.soft)
-            n = self.data.shape[0]
-            got = family_score(counts, self.score, n_examples=n, prior=self.prior, ess=self.ess)
+            got = self._score(self.c.counts(self.stats, self.m, self.r, [self.index[p] for p in ps]), None)
             self.cache[ps] = got
         return got

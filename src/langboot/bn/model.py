@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import json
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -43,6 +44,21 @@ class WordEvidence:
         words = tuple(dict.fromkeys(t for t in tokens if t in vocab))
         oov = tuple(dict.fromkeys(t for t in tokens if t not in vocab))
         return cls(words, oov)
+
+
+@functools.lru_cache(maxsize=64)
+def presence_matrix(utterances: tuple[str | tuple[str, ...], ...], vocabulary: tuple[str, ...]) -> np.ndarray:
+    """Read-only (n_utterances, n_words) matrix: vocabulary word said in utterance.
+
+    Cached, because evaluation asks for the same 53 instructions after every training.
+    """
+    pos = {w: k for k, w in enumerate(vocabulary)}
+    present = np.zeros((len(utterances), len(vocabulary)), dtype=bool)
+    for i, u in enumerate(utterances):
+        for w in WordEvidence.from_text(u, vocabulary).words:
+            present[i, pos[w]] = True
+    present.flags.writeable = False
+    return present
 
 
 class WordAffordanceModel:
@@ -292,11 +308,7 @@ class WordAffordanceModel:
                 lik[np.isnan(col)] = 1.0
                 soft[w] = lik
         else:
-            pos = {w: k for k, w in enumerate(vocab)}
-            present = np.zeros((B, len(vocab)), dtype=bool)
-            for i, u in enumerate(utterances):
-                for w in self.words(u).words:
-                    present[i, pos[w]] = True
+            present = presence_matrix(tuple(u if isinstance(u, str) else tuple(u) for u in utterances), vocab)
             for k, w in enumerate(vocab):
                 if present[:, k].any():
                     ev[w] = np.where(present[:, k], 1, -1)

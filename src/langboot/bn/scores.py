@@ -31,8 +31,11 @@ def log_likelihood(counts: np.ndarray, prior: Prior, q=None) -> np.ndarray:
     ``a`` the prior's pseudo count (0 for maximum likelihood, where ``0 log 0 = 0``).
     """
     r = counts.shape[-1]
-    a = np.asarray(prior.pseudo_count(_q(counts, q), r))[..., None, None]
     nj = counts.sum(axis=-1, keepdims=True)
+    if prior.kind == "ml":
+        # sum N_jk log(N_jk / N_j) = sum N_jk log N_jk - sum N_j log N_j: no divisions.
+        return xlogy(counts, counts).sum(axis=(-2, -1)) - xlogy(nj, nj).sum(axis=(-2, -1))
+    a = np.asarray(prior.pseudo_count(_q(counts, q), r))[..., None, None]
     with np.errstate(divide="ignore", invalid="ignore"):
         theta = (counts + a) / (nj + r * a)
     return xlogy(counts, np.where(counts > 0, theta, 1.0)).sum(axis=(-2, -1))
