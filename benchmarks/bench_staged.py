@@ -69,14 +69,21 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--no-serial", action="store_true", help="skip the 1-process langboot timing")
     ap.add_argument("--no-pyagrum", action="store_true")
     ap.add_argument("--json", action="store_true")
+    ap.add_argument("--wait-quiet", type=float, default=0.0, metavar="S",
+                    help="first wait up to S seconds for the 1-minute load average to drop below 0.6")
     args = ap.parse_args(argv)
 
     from langboot.data import read_corpus
     from langboot.evaluation.staged import run_sample, staged_learning
 
+    deadline = time.monotonic() + args.wait_quiet
+    while time.monotonic() < deadline and os.getloadavg()[0] >= 0.6:
+        time.sleep(5)
+
     corpus = read_corpus(args.data)
     sets = {"labeled": corpus.labeled, "recognized": corpus.recognized}
-    out: dict = {"machine": {"cpus": os.cpu_count(), "python": platform.python_version()},
+    out: dict = {"machine": {"cpus": os.cpu_count(), "python": platform.python_version(),
+                             "load_average_at_start": os.getloadavg()[0]},
                  "repetitions": args.repetitions, "seed": args.seed}
 
     t0 = time.perf_counter()
@@ -85,6 +92,9 @@ def main(argv: list[str] | None = None) -> int:
     t0 = time.perf_counter()
     warm = staged_learning(sets, corpus.instructions, repetitions=args.repetitions, seed=args.seed, n_jobs=args.jobs)
     out["langboot_warm_s"] = time.perf_counter() - t0
+    # CPU seconds in the runs, per worker: on an otherwise idle machine the wall time is
+    # about the busiest worker's CPU time plus start-up; on a shared one it is not.
+    out["langboot_warm_cpu_per_worker_s"] = sorted(warm.worker_cpu_s.values())
     assert warm.runs == cold.runs
     n_runs = len(cold.runs)
     out["runs"] = n_runs
@@ -94,6 +104,7 @@ def main(argv: list[str] | None = None) -> int:
         serial = staged_learning(sets, corpus.instructions, repetitions=args.repetitions, seed=args.seed, n_jobs=1)
         out["langboot_serial_s"] = time.perf_counter() - t0
         out["serial_equals_parallel"] = serial.runs == cold.runs
+        out["langboot_serial_cpu_s"] = sum(serial.worker_cpu_s.values())
 
     if not args.no_pyagrum:
         import pipelines_pyagrum
@@ -128,12 +139,16 @@ def main(argv: list[str] | None = None) -> int:
         print(json.dumps(out))
         return 0
     print(f"staged learning: {n_runs} trainings + evaluations (sizes {', '.join(map(str, cold.sizes))}; "
-          f"{args.repetitions} repetitions; labeled + recognized; {os.cpu_count()} cores)")
+          f"{args.repetitions} repetitions; labeled + recognized; {os.cpu_count()} cores; "
+          f"load average at start {out['machine']['load_average_at_start']:.2f})")
     print(f"  langboot, {args.jobs} jobs, cold (worker start-up included): {out['langboot_cold_s']:7.2f} s")
-    print(f"  langboot, {args.jobs} jobs, warm workers:                    {out['langboot_warm_s']:7.2f} s")
+    cpus = ", ".join(f"{x:.2f}" for x in out["langboot_warm_cpu_per_worker_s"])
+    print(f"  langboot, {args.jobs} jobs, warm workers:                    {out['langboot_warm_s']:7.2f} s"
+          f"  (CPU s per worker: {cpus})")
     if "langboot_serial_s" in out:
         print(f"  langboot, 1 process:                                  {out['langboot_serial_s']:7.2f} s"
-              f"  (same numbers as parallel: {out['serial_equals_parallel']})")
+              f"  (CPU {out['langboot_serial_cpu_s']:.2f} s; same numbers as parallel: "
+              f"{out['serial_equals_parallel']})")
     if "pyagrum_s" in out:
         ext = f" (extrapolated from {out['pyagrum_runs']} runs)" if out["pyagrum_extrapolated"] else ""
         print(f"  pyAgrum loop, 1 thread:                               {out['pyagrum_total_s']:7.2f} s{ext}")

@@ -78,17 +78,21 @@ def check(inputs: Inputs, name: str, reference: Result, with_affordances: bool) 
         "hard": got.hard,
         "langboot_soft": reference.soft,
         "langboot_hard": reference.hard,
+        # (and the shared scoring helper agrees with langboot's evaluate on its posteriors)
         "same_accuracies": abs(got.soft - reference.soft) < 1e-9 and got.hard == reference.hard
-        and abs(soft - reference.soft) < 1e-12,
+        and abs(soft - reference.soft) < 1e-12 and hard == reference.hard,
         "max_abs_posterior_difference": float(np.abs(got.posteriors - reference.posteriors).max()),
     }
 
 
-def timed(fn, inputs: Inputs) -> tuple[float, dict[str, float]]:
+def timed(fn, inputs: Inputs) -> tuple[float, float, dict[str, float]]:
+    """Wall-clock and CPU time (this process, all threads) of one run, and its phases."""
     gc.collect()
+    c = time.process_time()
     t = time.perf_counter()
     res = fn(inputs, True)
-    return time.perf_counter() - t, res.seconds
+    wall = time.perf_counter() - t
+    return wall, time.process_time() - c, res.seconds
 
 
 def _status_kib(field: str) -> int | None:
@@ -208,30 +212,38 @@ def main(argv: list[str] | None = None) -> int:
 
     # 2. Side by side, interleaved rounds.
     times: dict[str, list[float]] = {n: [] for n in PIPELINES}
+    cpu: dict[str, list[float]] = {n: [] for n in PIPELINES}
     phases: dict[str, list[dict[str, float]]] = {n: [] for n in PIPELINES}
     for r in range(args.repeat):
         for name in PIPELINES:
             if name == "pgmpy" and r >= pg_repeat:
                 continue
-            t, ph = timed(fns[name], inputs)
+            t, c, ph = timed(fns[name], inputs)
             times[name].append(t)
+            cpu[name].append(c)
             phases[name].append(ph)
     side = {n: summary(v) for n, v in times.items()}
     for n in PIPELINES:
+        side[n]["cpu_median_s"] = statistics.median(cpu[n])
         side[n]["phases_median_s"] = {
             k: statistics.median(p[k] for p in phases[n]) for k in phases[n][0]
         }
     base = side["langboot"]["median_s"]
     ratios = {f"{n}/langboot": side[n]["median_s"] / base for n in ("pgmpy", "pyagrum")}
+    cpu_base = side["langboot"]["cpu_median_s"]
+    cpu_ratios = {f"{n}/langboot": side[n]["cpu_median_s"] / cpu_base for n in ("pgmpy", "pyagrum")}
 
     # 3. langboot alone, many repeats.
-    alone = []
+    alone, alone_cpu = [], []
     for _ in range(args.alone):
+        c = time.process_time()
         t = time.perf_counter()
         run_langboot(inputs, True)
         alone.append(time.perf_counter() - t)
+        alone_cpu.append(time.process_time() - c)
     alone_s = summary(alone)
     alone_s["p90_s"] = float(np.percentile(alone, 90))
+    alone_s["cpu_median_s"] = statistics.median(alone_cpu)
 
     # 4. Memory.
     memory: dict[str, dict[str, float | None]] = {}
@@ -262,6 +274,7 @@ def main(argv: list[str] | None = None) -> int:
         "checks": checks,
         "side_by_side": side,
         "ratios": ratios,
+        "cpu_ratios": cpu_ratios,
         "langboot_alone": alone_s,
         "memory": memory,
     }
@@ -275,12 +288,13 @@ def main(argv: list[str] | None = None) -> int:
         s = side[n]
         ph = ", ".join(f"{k} {v * 1e3:.1f}" for k, v in s["phases_median_s"].items())
         say(f"  {n:8s} {s['median_s'] * 1e3:9.1f} ms  [{s['min_s'] * 1e3:.1f}, {s['max_s'] * 1e3:.1f}]"
-            f"  (n={s['n']}; phases ms: {ph})")
+            f"  cpu {s['cpu_median_s'] * 1e3:.1f} ms  (n={s['n']}; phases ms: {ph})")
     for k, v in ratios.items():
-        say(f"  ratio {k}: {v:.1f}x")
+        say(f"  ratio {k}: {v:.1f}x wall-clock, {cpu_ratios[k]:.1f}x CPU time")
     say()
     say(f"langboot alone, {alone_s['n']} repeats: median {alone_s['median_s'] * 1e3:.2f} ms per "
-        f"training + evaluation (min {alone_s['min_s'] * 1e3:.2f}, p90 {alone_s['p90_s'] * 1e3:.2f})")
+        f"training + evaluation (min {alone_s['min_s'] * 1e3:.2f}, p90 {alone_s['p90_s'] * 1e3:.2f}; "
+        f"CPU median {alone_s['cpu_median_s'] * 1e3:.2f})")
     if memory:
         say()
         say("memory of one run: Python peak (tracemalloc) / peak RSS growth in a fresh process")

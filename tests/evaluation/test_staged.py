@@ -97,3 +97,21 @@ def test_more_data_helps_on_average(sets, corpus):
     # with all 1270 examples every repetition is the full-data model of the accuracy table
     full = res.scores("labeled", "with_affordances", 1270)
     assert np.allclose(full, evaluate(WordAffordanceModel().fit(sets["labeled"]), corpus.instructions).soft)
+
+
+@pytest.mark.parametrize("total,workers", [(1, 2), (7, 2), (700, 2), (1400, 4), (33, 3)])
+def test_guided_chunks_cover_every_run_once(total, workers):
+    from langboot.evaluation.staged import _chunks
+
+    specs = [("d", "with_affordances", 100, r) for r in range(total)]
+    chunks = _chunks(specs, workers)
+    assert [x for c in chunks for x in c] == specs
+    sizes = [len(c) for c in chunks]
+    assert sizes == sorted(sizes, reverse=True)  # they shrink towards the end
+    assert max(sizes) <= max(4, -(-total // 20))
+
+
+def test_a_failing_worker_is_reported(sets, corpus):
+    # an invalid model parameter fails inside the worker processes and in this one
+    with pytest.raises(ValueError, match="score of WordAffordanceModel"):
+        staged_learning(sets, corpus.instructions, sizes=(50,), repetitions=8, n_jobs=2, score="nope")

@@ -113,3 +113,13 @@ def test_analyse_scores_needs_two_levels(labeled_model, corpus):
     ev = evaluate(labeled_model, corpus.instructions)
     with pytest.raises(ValueError, match="two levels of data"):
         analyse_scores({("labeled", "with_affordances"): ev, ("labeled", "without_affordances"): ev})
+
+
+def test_constant_cells_give_undefined_tests_not_noise():
+    frame = pd.DataFrame({"y": [1.0] * 8 + [0.5] * 8, "a": [0] * 8 + [1] * 8, "b": [0, 1] * 8})
+    res = two_way_anova(frame, "y", "a", "b")
+    assert all(np.isnan(t.p_value) for t in res.terms)
+    assert "residual variance is zero" in res.note
+    frame["h"] = 1
+    dev = two_way_deviance(frame, "h", "a", "b")  # all successes: no information, no crash
+    assert all(t.statistic == pytest.approx(0.0, abs=1e-6) for t in dev.terms)

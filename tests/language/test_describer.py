@@ -164,3 +164,11 @@ def test_chooser_balances_within_groups_first():
     picks = [c.choose("p", 3, group=g) for g in range(4) for _ in range(3)]
     for g in range(4):
         assert sorted(picks[3 * g:3 * g + 3]) == [0, 1, 2]
+
+
+def test_the_speech_pipelines_sentence_builder_says_exactly_these_sentences():
+    """langboot.speech speaks sentence_from_bag(bag); for the describer's bags that is the
+    describer's own sentence, so --speech says what the describer wrote."""
+    sentences = pytest.importorskip("langboot.language.sentences")
+    for s in DESC.sentences:
+        assert sentences.sentence_from_bag(s.bag) == s.text

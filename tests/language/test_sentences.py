@@ -8,8 +8,8 @@ from hypothesis import strategies as st
 
 from langboot.data import PAPER_VOCABULARY
 from langboot.language.sentences import (
-    NotADescriptionError,
     VERB_FORMS,
+    NotADescriptionError,
     bag_from_sentence,
     out_of_vocabulary,
     sentence_from_bag,

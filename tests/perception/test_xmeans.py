@@ -4,6 +4,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from langboot.errors import NotFittedError
 from langboot.perception import XMeans, bic_score
@@ -99,3 +101,13 @@ def test_bad_data():
 def test_constant_data_is_one_cluster():
     xm = XMeans(random_state=0).fit(np.ones((20, 2)))
     assert xm.n_clusters_ == 1
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.integers(2, 60), st.integers(1, 3), st.integers(1, 6))
+def test_labels_and_centres_are_consistent(seed, n, d, k_max):
+    X = np.random.default_rng(seed).normal(size=(n, d))
+    xm = XMeans(k_max=k_max, n_init=1, random_state=seed).fit(X)
+    assert 1 <= xm.n_clusters_ <= k_max
+    assert xm.labels_.shape == (n,) and set(xm.labels_.tolist()) <= set(range(xm.n_clusters_))
+    assert xm.cluster_centers_.shape == (xm.n_clusters_, d)

@@ -45,3 +45,11 @@ def lattice_recognizer(pocketsphinx):
     from langboot.speech import PocketsphinxRecognizer
 
     return PocketsphinxRecognizer(lattice=True, n_best=10)
+
+
+@pytest.fixture(scope="session")
+def adaptation_tools(pocketsphinx) -> None:
+    from langboot.speech import adaptation
+
+    _require(adaptation.tools_available(), "the MLLR tools (sphinx_fe, bw, mllr_solve, "
+             "pocketsphinx_mdef_convert)", adaptation.ADAPTATION_INSTALL)

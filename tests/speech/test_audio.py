@@ -23,7 +23,9 @@ def _tone(rate: float, seconds: float = 0.5, freq: float = 440.0) -> np.ndarray:
     return 0.5 * np.sin(2 * np.pi * freq * t)
 
 
-@pytest.mark.parametrize(("rate", "channels", "fmt"), [(44100, 2, "WAV"), (8000, 1, "WAV"), (22050, 3, "FLAC"), (16000, 1, "FLAC")])
+@pytest.mark.parametrize(
+    ("rate", "channels", "fmt"), [(44100, 2, "WAV"), (8000, 1, "WAV"), (22050, 3, "FLAC"), (16000, 1, "FLAC")]
+)
 def test_any_rate_and_channel_count_becomes_16k_mono(tmp_path, rate, channels, fmt):
     x = np.stack([_tone(rate)] * channels, axis=1)
     path = tmp_path / f"a.{fmt.lower()}"

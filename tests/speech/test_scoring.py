@@ -59,3 +59,16 @@ def test_pairing_recovers_a_shuffle(corpus):
     shuffled = lab.subset(perm)
     pairing = pair_rows(lab, shuffled)
     np.testing.assert_array_equal(shuffled.data[pairing], lab.data)
+
+
+def test_calibration_by_hand():
+    from langboot.speech.scoring import calibration
+
+    refs = [frozenset({"a"}), frozenset({"b"})]
+    conf = [{"a": 0.95, "b": 0.05}, {"a": 0.15, "b": 0.85}]
+    c = calibration(refs, conf, n_bins=2)
+    assert c.counts.tolist() == [2, 2]
+    np.testing.assert_allclose(c.mean_confidence, [0.1, 0.9])
+    np.testing.assert_allclose(c.frequency, [0.0, 1.0])
+    assert c.expected_calibration_error == pytest.approx(0.1)
+    assert c.brier == pytest.approx((0.05**2 * 2 + 0.15**2 + 0.15**2) / 4)

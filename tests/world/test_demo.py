@@ -110,13 +110,12 @@ def test_perception_report_present_only_with_perception(result):
 
 
 def test_demo_writes_the_authors_layout(tmp_path):
-    from langboot.data import read_corpus
-    from langboot.world.demo import write_demo_corpus
-
     import json
 
+    from langboot.data import read_corpus
     from langboot.language.describer import parse_description
     from langboot.world import read_descriptors
+    from langboot.world.demo import write_demo_corpus
 
     r = run_demo(seed=1, n_experiments=40, n_descriptions=2, perception=True)
     root = write_demo_corpus(r, tmp_path / "data")
@@ -158,3 +157,11 @@ def test_demo_with_a_speech_pipeline_adds_a_recognized_column():
 def test_bad_options(kwargs, match):
     with pytest.raises(ValueError, match=match):
         run_demo(**kwargs)
+
+
+def test_affordances_help_most_where_the_robot_must_infer_the_action(result):
+    """Effect-only instructions ("rises the ball") need the affordances to find the action."""
+    by_kind = result.accuracy_by_kind()
+    effect = by_kind["effect"]
+    assert effect["with_affordances"]["soft"] > effect["without_affordances"]["soft"] + 0.2
+    assert by_kind["property"]["with_affordances"]["soft"] > 0.95

@@ -2,6 +2,8 @@
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from langboot.data import Schema, read_experiments, write_experiments
 from langboot.world import WorldRules, effect_concept, simulate
@@ -94,3 +96,15 @@ def test_bad_number_of_experiments(n):
 def test_bad_seed():
     with pytest.raises(ValueError, match="seed must be a non-negative integer"):
         simulate(5, seed=-1)
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.integers(1, 40), st.floats(0.0, 0.5))
+def test_any_seed_gives_valid_deterministic_experiments(seed, n, noise):
+    rules = WorldRules(reading_noise=noise)
+    a = simulate(n, rules=rules, seed=seed)
+    assert a.records == simulate(n, rules=rules, seed=seed).records
+    ds = a.dataset()  # every value is one of the schema's
+    assert ds.n_examples == n
+    for o, r in zip(a.objects, a.records, strict=True):
+        assert o in rules.objects and o.features() == {k: r[k] for k in ("Color", "Shape", "Size")}

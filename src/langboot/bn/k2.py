@@ -73,13 +73,13 @@ def k2_search(
     # Count once per distinct configuration of all columns any parent can come from.
     key_cols = sorted({schema.index(c) for cands in candidates.values() for c in cands})
     compressed = CompressedData(data, key_cols, cards)
-    compressed.schema_index = {name: i for i, name in enumerate(schema.names)}
+    index = {name: i for i, name in enumerate(schema.names)}
     parents: dict[str, tuple[str, ...]] = {name: () for name in schema.names}
     trace: dict[str, tuple[tuple[str | None, float], ...]] = {}
     for (cands, r, prior, limit, is_soft), members in groups.items():
         child_cols = [schema.index(m) for m in members]
         soft_block = np.stack([soft[m] for m in members], axis=1) if is_soft else None
-        scores_for = _GroupScorer(compressed, child_cols, r, prior, soft_block, score, ess, data.shape[0])
+        scores_for = _GroupScorer(compressed, index, child_cols, r, prior, soft_block, score, ess, data.shape[0])
 
         # Level-synchronous greedy search: members that share their current parent set
         # are extended together (one count and one score array for all of them). Each
@@ -121,11 +121,11 @@ def k2_search(
 class _GroupScorer:
     """Family scores of a group of children for parent sets, cached by parent set."""
 
-    def __init__(self, compressed, child_cols, r, prior, soft_block, score, ess, n) -> None:
+    def __init__(self, compressed, index, child_cols, r, prior, soft_block, score, ess, n) -> None:
         self.c = compressed
         self.m, self.r = len(child_cols), r
         self.prior, self.score, self.ess, self.n = prior, score, ess, n
-        self.index = compressed.schema_index
+        self.index = index
         self.stats = compressed.stats(child_cols, r, soft_block)
         self.cache: dict[frozenset[str], np.ndarray] = {}
 

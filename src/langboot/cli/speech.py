@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Annotated
 
 import typer
 from rich.console import Console
@@ -33,18 +34,30 @@ def _pct(x: float) -> str:
 
 @speech_app.command("build")
 def build(
-    data: Path = typer.Option(..., "--data", help="Folder in the authors' layout (bayesian_net/)."),
-    out: Path = typer.Option(..., "-o", "--out", help="Output folder (authors' layout + speech/)."),
-    voices: str = typer.Option("en-us+m3,en-us+f3", help="espeak-ng voices, comma separated; row i is said by voice i mod n."),
-    wpm: int = typer.Option(150, help="Speaking rate, words per minute."),
-    snr: float = typer.Option(25.0, help="Pink noise SNR in dB."),
-    clean: bool = typer.Option(False, "--clean", help="No added noise (ignores --snr)."),
-    seed: int = typer.Option(0, help="Noise seed."),
-    jobs: int = typer.Option(2, "-j", "--jobs", help="Worker processes."),
-    lattice: bool = typer.Option(False, "--lattice/--no-lattice", help="N-best lists and word confidences from lattices (about 6x slower)."),
-    n_best: int = typer.Option(10, "--n-best", help="Distinct hypotheses per utterance (with --lattice)."),
-    limit: int = typer.Option(0, help="Only the first N labeled rows (0: all)."),
-    cache: Path = typer.Option(None, help="Utterance cache folder (default OUT/cache)."),
+    data: Annotated[Path, typer.Option("--data", help="Folder in the authors' layout (bayesian_net/).")],
+    out: Annotated[Path, typer.Option("-o", "--out", help="Output folder (authors' layout + speech/).")],
+    voices: Annotated[
+        str, typer.Option(help="espeak-ng voices, comma separated; they take turns over each experiment.")
+    ] = "en-us+m3,en-us+f3",
+    wpm: Annotated[int, typer.Option(help="Speaking rate, words per minute.")] = 150,
+    snr: Annotated[float, typer.Option(help="Pink noise SNR in dB.")] = 25.0,
+    clean: Annotated[bool, typer.Option("--clean", help="No added noise (ignores --snr).")] = False,
+    seed: Annotated[int, typer.Option(help="Noise seed.")] = 0,
+    jobs: Annotated[int, typer.Option("-j", "--jobs", help="Worker processes.")] = 2,
+    lattice: Annotated[
+        bool, typer.Option("--lattice/--no-lattice", help="N-best lists and word confidences from lattices (slower).")
+    ] = False,
+    n_best: Annotated[int, typer.Option("--n-best", help="Distinct hypotheses per utterance (with --lattice).")] = 10,
+    limit: Annotated[int, typer.Option(help="Only the first N labeled rows (0: all).")] = 0,
+    cache: Annotated[Path | None, typer.Option(help="Utterance cache folder (default OUT/cache).")] = None,
+    mllr_iterations: Annotated[
+        int,
+        typer.Option(
+            "--mllr-iterations",
+            help="Unsupervised MLLR iterations, one transform per voice (needs Debian's sphinxtrain, "
+            "sphinxbase-utils and pocketsphinx packages).",
+        ),
+    ] = 0,
 ) -> None:
     """Speak and recognize every labeled description; write a recognized corpus."""
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
@@ -63,13 +76,15 @@ def build(
             wpm=wpm, snr_db=None if clean else snr, seed=seed, n_best=n_best, lattice=lattice,
         )
         with Progress(
-            TextColumn("[bold]speaking and recognizing"), BarColumn(), MofNCompleteColumn(),
+            TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
             TimeRemainingColumn(), console=_err, transient=False,
         ) as bar:
-            task = bar.add_task("build", total=len(labeled))
+            task = bar.add_task("recognizing", total=len(labeled))
             result = build_corpus(
                 labeled, out, settings=settings, n_jobs=jobs, cache_dir=cache, corpus=corpus,
+                mllr_iterations=mllr_iterations,
                 progress=lambda done, total: bar.update(task, completed=done, total=total),
+                on_stage=lambda text: bar.update(task, description=text, completed=0),
             )
     except (LangbootError, ValueError, FileNotFoundError) as exc:
         raise _fail(exc) from None
@@ -77,24 +92,35 @@ def build(
     acc = word_accuracy(refs, hyps)
     bags = bag_scores([frozenset(r) for r in refs], result.recognized.bags())
     _console.print(
+        f"{len(result.utterances)} utterances ({result.n_computed} computed, {result.n_cached} from cache) "
+        f"in {result.seconds:.1f} s with {jobs} process(es)",
         soft_wrap=True,
-        *[f"{len(result.utterances)} utterances ({result.n_computed} computed, {result.n_cached} from cache) "
-        f"in {result.seconds:.1f} s with {jobs} process(es)"],
     )
     _console.print(
-        soft_wrap=True,
-        *[f"word accuracy {_pct(acc.accuracy)}; bags: {_pct(bags.correct)} correct, "
+        f"word accuracy {_pct(acc.accuracy)}; bags: {_pct(bags.correct)} correct, "
         f"{_pct(bags.false_rejection)} FR, {_pct(bags.false_acceptance)} FA "
-        f"(paper: 83.9% / 82.7%, 8.9% FR, 8.3% FA)"],
+        f"(paper: 83.9% / 82.7%, 8.9% FR, 8.3% FA)",
+        soft_wrap=True,
     )
+    if len(result.passes) > 1:
+        _console.print(
+            "word accuracy by pass: "
+            + ", ".join(f"{'no MLLR' if p.index == 0 else f'MLLR {p.index}'} {_pct(p.word_accuracy)}"
+                        for p in result.passes),
+            soft_wrap=True,
+        )
     _console.print(f"recognized corpus written to {out}", soft_wrap=True)
 
 
 @speech_app.command("score")
 def score(
-    data: Path = typer.Option(..., "--data", help="Folder in the authors' layout (labels, and their recognized file)."),
-    build_dir: Path = typer.Option(None, "--build", help="Output folder of `langboot speech build` to score."),
-    as_json: bool = typer.Option(False, "--json", help="Print the scores as one JSON object."),
+    data: Annotated[
+        Path, typer.Option("--data", help="Folder in the authors' layout (labels, and their recognized file).")
+    ],
+    build_dir: Annotated[
+        Path | None, typer.Option("--build", help="Output folder of `langboot speech build` to score.")
+    ] = None,
+    as_json: Annotated[bool, typer.Option("--json", help="Print the scores as one JSON object.")] = False,
 ) -> None:
     """Word accuracy and bag-of-words rates (METHOD section 8), next to the paper's."""
     import json
@@ -123,6 +149,7 @@ def score(
             "vocabulary_false_acceptance": b.vocabulary_false_acceptance,
         }
 
+    calib: dict[str, float] | None = None
     try:
         corpus = read_corpus(data)
         vsize = len(corpus.schema.word_names)
@@ -139,6 +166,12 @@ def score(
             hyp_bags = [frozenset(h) & vocab for h in hyps]
             add("langboot", len(utts), sc.word_accuracy(refs, hyps).accuracy,
                 sc.bag_scores(ref_bags, hyp_bags, vsize))
+            with_conf = [(b, u.recognition.confidences) for b, u in zip(ref_bags, utts, strict=True)
+                         if u.recognition.confidences is not None]
+            if with_conf:
+                cal = sc.calibration([b for b, _ in with_conf], [c for _, c in with_conf])
+                calib = {"n": len(with_conf), "brier": cal.brier,
+                         "expected_calibration_error": cal.expected_calibration_error}
             for voice in dict.fromkeys(u.voice for u in utts):
                 idx = [i for i, u in enumerate(utts) if u.voice == voice]
                 add(f"  {voice}", len(idx),
@@ -147,7 +180,10 @@ def score(
     except (LangbootError, ValueError) as exc:
         raise _fail(exc) from None
     if as_json:
-        typer.echo(json.dumps({k.strip(): v for k, v in rows.items()}, indent=2))
+        d: dict[str, object] = {k.strip(): v for k, v in rows.items()}
+        if calib is not None:
+            d["confidence_calibration"] = calib
+        typer.echo(json.dumps(d, indent=2))
         return
     table = Table(
         title="Recognizer: word accuracy and bag-of-words rates",
@@ -170,15 +206,23 @@ def score(
         notes.append(f"langboot = {build_dir}")
     if notes:
         _console.print("; ".join(notes), soft_wrap=True)
+    if calib is not None:
+        _console.print(
+            f"word confidences of {calib['n']} utterances: Brier score {calib['brier']:.4f}, "
+            f"expected calibration error {calib['expected_calibration_error']:.4f}",
+            soft_wrap=True,
+        )
 
 
 @app.command("listen")
 def listen(
-    audio: Path = typer.Argument(..., help="A WAV or FLAC file (any rate, any channels)."),
-    n_best: int = typer.Option(5, "--n-best", help="Distinct hypotheses to show."),
-    lattice: bool = typer.Option(True, "--lattice/--no-lattice", help="N-best list and word confidences from the lattice."),
-    mllr: Path = typer.Option(None, help="A speaker's MLLR transform for pocketsphinx."),
-    min_confidence: float = typer.Option(0.01, help="Show word confidences at least this large."),
+    audio: Annotated[Path, typer.Argument(help="A WAV or FLAC file (any rate, any channels).")],
+    n_best: Annotated[int, typer.Option("--n-best", help="Distinct hypotheses to show.")] = 5,
+    lattice: Annotated[
+        bool, typer.Option("--lattice/--no-lattice", help="N-best list and word confidences from the lattice.")
+    ] = True,
+    mllr: Annotated[Path | None, typer.Option(help="A speaker's MLLR transform for pocketsphinx.")] = None,
+    min_confidence: Annotated[float, typer.Option(help="Show word confidences at least this large.")] = 0.01,
 ) -> None:
     """Recognize a spoken description or instruction: words, N-best list, confidences."""
     from langboot.speech.recognizer import recognize_file

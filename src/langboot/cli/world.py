@@ -107,8 +107,7 @@ def demo(
 ) -> None:
     """The whole idea on a simulated robot: experiments, descriptions, learning, instructions.
 
-    Needs no robot and no data: the world, its descriptions and the instructions' ground
-    truth are made by langboot (see langboot.world).
+    Needs no robot and no data: langboot makes the world, its descriptions and the instructions' ground truth.
     """
     from rich.progress import Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
 
@@ -164,6 +163,14 @@ def demo(
         console.print(t)
     console.print(_accuracy_table(result.table["table6"],
                                   f"Prediction accuracy on {len(result.instructions)} built-in instructions"))
+    by_kind = result.accuracy_by_kind("labeled")
+    t = Table(title="Soft accuracy by kind of instruction (labeled descriptions)")
+    for col in ("kind", "instructions", "with affordances", "without"):
+        t.add_column(col, justify="left" if col == "kind" else "right")
+    for kind, cells in by_kind.items():
+        w, wo = cells["with_affordances"], cells["without_affordances"]
+        t.add_row(kind, str(w["n"]), f"{w['soft']:.3f}", f"{wo['soft']:.3f}")
+    console.print(t)
     console.print(_word_meaning_table(result.models[("labeled", "with_affordances")]))
     from langboot.world.demo import DEMO_TABLE
 

@@ -16,9 +16,10 @@ from __future__ import annotations
 import csv
 import io
 import os
+import time
 import zlib
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -84,6 +85,8 @@ class StagedResult:
     seed: int
     sizes: tuple[int, ...]
     repetitions: int
+    #: CPU seconds spent in runs, per worker process id (diagnostics; not compared).
+    worker_cpu_s: dict[int, float] = field(default_factory=dict, compare=False, repr=False)
 
     @property
     def datasets(self) -> tuple[str, ...]:
@@ -181,8 +184,9 @@ def _run_chunk(
     specs: Sequence[Spec],
     seed: int,
     model_params: Mapping,
-) -> list[StagedRun]:
-    """Worker: learn and score the runs of ``specs``."""
+) -> tuple[list[StagedRun], int, float]:
+    """Worker: learn and score the runs of ``specs``; also returns (pid, CPU seconds)."""
+    cpu0 = time.process_time()
     schema = next(iter(datasets.values())).schema
     scorer = _Scorer(instructions, schema)
     out = []
@@ -192,7 +196,93 @@ def _run_chunk(
         model = WordAffordanceModel(with_affordances=TOPOLOGIES[topology], **model_params).fit(ds.subset(rows))
         soft, hard, imp = scorer(model)
         out.append(StagedRun(name, topology, size, rep, soft, hard, imp))
+    return out, os.getpid(), time.process_time() - cpu0
+
+
+def _chunks(specs: Sequence[Spec], workers: int) -> list[list[Spec]]:
+    """Guided schedule: chunks shrink as the work runs out, so the processes finish together.
+
+    ``specs`` cycle through the sizes, so each contiguous chunk mixes cheap and
+    expensive runs. Chunks are at most 1/20 of the work (a smooth progress display) and
+    at least 4 runs (the cost of shipping a chunk to a worker stays small).
+    """
+    out = []
+    i, total = 0, len(specs)
+    cap = max(4, -(-total // 20))
+    while i < total:
+        n = min(cap, max(4, -(-(total - i) // (3 * workers))))
+        out.append(list(specs[i:i + n]))
+        i += n
     return out
+
+
+#: Worker processes run one thread each: their parallelism is the processes themselves.
+_ONE_THREAD = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+
+
+def _run_parallel(chunks, workers, data, instructions, seed, model_params, collect) -> None:
+    """Run ``chunks`` in this process and ``workers - 1`` worker processes.
+
+    The chunks are taken from one shared queue: this process starts at once (no worker
+    start-up on the critical path) and each worker process (loky, reused across calls)
+    gets its next chunk when it returns the previous one.
+    """
+    import threading
+
+    from joblib.externals.loky import get_reusable_executor
+
+    executor = get_reusable_executor(max_workers=workers - 1, timeout=300, env=_ONE_THREAD)
+    lock = threading.Lock()
+    pending = list(reversed(chunks))
+    errors: list[BaseException] = []
+
+    def take():
+        with lock:
+            return pending.pop() if pending and not errors else None
+
+    def feed() -> None:
+        try:
+            while (c := take()) is not None:
+                out = executor.submit(_run_chunk, data, instructions, c, seed, model_params).result()
+                with lock:
+                    collect(*out)
+        except BaseException as exc:  # noqa: BLE001 - handed to the main thread and re-raised there
+            with lock:
+                errors.append(exc)
+
+    feeders = [threading.Thread(target=feed, name=f"staged-feeder-{k}", daemon=True) for k in range(workers - 1)]
+    for t in feeders:
+        t.start()
+    try:
+        with _single_threaded_blas():
+            while (c := take()) is not None:
+                out = _run_chunk(data, instructions, c, seed, model_params)
+                with lock:
+                    collect(*out)
+    except BaseException as exc:
+        with lock:
+            errors.append(exc)
+            pending.clear()
+        raise
+    finally:
+        for t in feeders:
+            t.join()
+    if errors:
+        raise errors[0]
+
+
+def _single_threaded_blas():
+    """Limit this process's BLAS to one thread while it works beside the workers.
+
+    An idle OpenBLAS thread spins and would take CPU from the worker processes.
+    """
+    try:
+        from threadpoolctl import threadpool_limits
+    except ImportError:  # without threadpoolctl the default threads stay; still correct
+        import contextlib
+
+        return contextlib.nullcontext()
+    return threadpool_limits(limits=1)
 
 
 def effective_n_jobs(n_jobs: int) -> int:
@@ -265,34 +355,29 @@ def staged_learning(
             )
     workers = effective_n_jobs(n_jobs)
     specs: list[Spec] = [
-        (name, t, s, r) for name in datasets for t in topologies for s in sizes for r in range(repetitions)
+        (name, t, s, r) for r in range(repetitions) for s in sizes for name in datasets for t in topologies
     ]
     total = len(specs)
     data = dict(datasets)
     done = 0
     runs: list[StagedRun] = []
+    cpu: dict[int, float] = {}
+
+    def collect(part: list[StagedRun], pid: int, seconds: float) -> None:
+        nonlocal done
+        runs.extend(part)
+        cpu[pid] = cpu.get(pid, 0.0) + seconds
+        done += len(part)
+        if progress is not None:
+            progress(done, total)
+
     if workers == 1:
         chunk = max(1, total // 50)
         for i in range(0, total, chunk):
-            part = _run_chunk(data, instructions, specs[i:i + chunk], seed, model_params)
-            runs.extend(part)
-            done += len(part)
-            if progress is not None:
-                progress(done, total)
+            collect(*_run_chunk(data, instructions, specs[i:i + chunk], seed, model_params))
     else:
-        from joblib import Parallel, delayed
-
-        # Round-robin chunks: each holds every size in equal measure, so the chunks take
-        # about the same time (a run's cost grows with its size). A few chunks per worker
-        # keep both the pickling overhead and the idle tail small.
-        n_chunks = min(total, workers * 6)
-        chunks = [specs[i::n_chunks] for i in range(n_chunks)]
-        par = Parallel(n_jobs=workers, return_as="generator_unordered", batch_size=1, pre_dispatch="all")
-        for part in par(delayed(_run_chunk)(data, instructions, c, seed, model_params) for c in chunks):
-            runs.extend(part)
-            done += len(part)
-            if progress is not None:
-                progress(done, total)
-    order = {spec: i for i, spec in enumerate(specs)}
-    runs.sort(key=lambda r: order[(r.dataset, r.topology, r.size, r.repetition)])
-    return StagedResult(tuple(runs), int(seed), sizes, repetitions)
+        _run_parallel(_chunks(specs, workers), workers, data, instructions, seed, dict(model_params), collect)
+    # Output order: dataset, topology, size, repetition (whatever the schedule was).
+    names, tops = list(datasets), list(topologies)
+    runs.sort(key=lambda r: (names.index(r.dataset), tops.index(r.topology), sizes.index(r.size), r.repetition))
+    return StagedResult(tuple(runs), int(seed), sizes, repetitions, cpu)

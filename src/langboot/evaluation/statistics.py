@@ -90,14 +90,18 @@ def two_way_anova(frame, response: str, factor_a: str, factor_b: str, *, typ: in
         warnings.simplefilter("ignore", RuntimeWarning)  # F of a zero residual: reported as nan
         table = anova_lm(fit, typ=typ)
     names = _term_names(factor_a, factor_b)
+    y = np.asarray(frame[response], dtype=np.float64)
+    # A response constant within every cell leaves a residual of rounding noise only:
+    # the F ratios would be noise over noise. Report them as undefined.
+    degenerate = float(table.loc["Residual", "sum_sq"]) <= 1e-12 * max(1.0, float(((y - y.mean()) ** 2).sum()))
     terms = []
     for idx, row in table.iterrows():
         if idx in names:
-            terms.append(TermTest(names[idx], float(row["df"]), float(row["sum_sq"]), float(row["F"]),
-                                  float(row["PR(>F)"])))
+            f_value, p_value = (float("nan"), float("nan")) if degenerate else (float(row["F"]), float(row["PR(>F)"]))
+            terms.append(TermTest(names[idx], float(row["df"]), float(row["sum_sq"]), f_value, p_value))
     note = ""
     if not np.isfinite([t.p_value for t in terms]).all():
-        note = "the residual variance is zero: F tests are undefined"
+        note = "the residual variance is zero (the scores are constant within each cell): F tests are undefined"
     return TwoWayResult("anova", response, (factor_a, factor_b), tuple(terms),
                         float(table.loc["Residual", "df"]), float(table.loc["Residual", "sum_sq"]),
                         int(fit.nobs), note)

@@ -224,7 +224,7 @@ class Descriptions:
         records = self.records if records is None else tuple(records)
         if len(records) != len(self.records):
             raise ValueError(f"got {len(records)} records for {len(self.records)} experiments")
-        aff = [records[int(i)] for i in self.experiment]
+        aff = [dict(records[int(i)]) for i in self.experiment]
         return Dataset.from_experiences(schema, aff, [s.tokens for s in self.sentences])
 
 

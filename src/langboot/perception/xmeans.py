@@ -173,8 +173,8 @@ class XMeans:
         rs = self.random_state
         seed_rng = rs if isinstance(rs, np.random.Generator) else np.random.default_rng(rs)
         n_distinct = len(np.unique(X, axis=0))
-        best = None
-        self.bic_ = {}
+        best: tuple[float, int, np.ndarray, np.ndarray] | None = None
+        self.bic_: dict[int, float] = {}
         for k in range(self.k_min, min(self.k_max, n_distinct) + 1):
             km = KMeans(n_clusters=k, n_init=self.n_init, random_state=int(seed_rng.integers(2**31 - 1)))
             # One BLAS/OpenMP thread: on a few hundred points the thread pools cost far

@@ -167,6 +167,7 @@ def write_report(
             progress(name, done, total)
 
     with atomic_directory(out_dir) as tmp:
+        tmp.chmod(0o755)  # mkdtemp makes it private; a report is meant to be read (and served)
         figs = tmp / "figures"
         data_dir = tmp / "data"
         figs.mkdir()

@@ -56,20 +56,19 @@ def to_mono(samples: np.ndarray) -> np.ndarray:
 def check_audio(samples: np.ndarray, *, source: str | Path | None = None) -> np.ndarray:
     """Raise :class:`AudioError` for empty, too short, non-finite or silent audio."""
     x = np.asarray(samples, dtype=np.float64)
-    where = {"path": source} if source is not None else {}
     if x.size == 0:
-        raise AudioError("the audio is empty (no samples)", **where)
+        raise AudioError("the audio is empty (no samples)", path=source)
     if not np.all(np.isfinite(x)):
-        raise AudioError("the audio has NaN or infinite samples", **where)
+        raise AudioError("the audio has NaN or infinite samples", path=source)
     if x.size < MIN_DURATION * SAMPLE_RATE:
         raise AudioError(
             f"the audio is {x.size / SAMPLE_RATE:.3f} s long; at least {MIN_DURATION} s is needed",
-            **where,
+            path=source,
         )
     peak = float(np.max(np.abs(x)))
     if peak < SILENCE_PEAK:
         raise AudioError(
-            f"the audio is silent (peak amplitude {peak:.2g}, below {SILENCE_PEAK:g})", **where
+            f"the audio is silent (peak amplitude {peak:.2g}, below {SILENCE_PEAK:g})", path=source
         )
     return x
 

@@ -19,6 +19,7 @@ Output folder (the authors' layout, so that ``--data OUT`` works everywhere)::
     OUT/speech/utterances.jsonl                 per row: text, voice, 1-best, N-best, confidences
     OUT/speech/settings.json                    what produced it
     OUT/cache/                                  one JSON file per utterance (content hash)
+    OUT/cache/mllr/                             MLLR transforms (content hash), when adapting
 """
 
 from __future__ import annotations
@@ -29,7 +30,7 @@ import os
 import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -202,72 +203,47 @@ class Utterance:
 
 
 @dataclass(frozen=True)
+class PassSummary:
+    """One recognition pass of a build (pass 0: no adaptation; pass k: k-th MLLR)."""
+
+    index: int
+    seconds: float
+    n_computed: int
+    n_cached: int
+    word_accuracy: float
+    mllr: dict[str, str]
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"pass": self.index, "seconds": self.seconds, "computed": self.n_computed,
+                "cached": self.n_cached, "word_accuracy": self.word_accuracy, "mllr": dict(self.mllr)}
+
+
+@dataclass(frozen=True)
 class BuildResult:
-    """What :func:`build_corpus` made."""
+    """What :func:`build_corpus` made (from its last pass)."""
 
     recognized: Dataset
     utterances: list[Utterance]
     seconds: float
     n_computed: int
     n_cached: int
+    passes: list[PassSummary] = field(default_factory=list)
+    settings: BuildSettings | None = None
 
 
-def build_corpus(
-    labeled: Dataset,
-    out: str | Path | None = None,
-    *,
-    settings: BuildSettings | None = None,
-    n_jobs: int = 2,
-    cache_dir: str | Path | None = None,
-    corpus: Corpus | None = None,
-    progress: ProgressCallback | None = None,
-) -> BuildResult:
-    """Speak and recognize every description of ``labeled``.
-
-    Parameters
-    ----------
-    labeled : Dataset
-        Labeled bags of words (each must follow the description pattern).
-    out : path-like, optional
-        Output folder (see the module docstring); nothing is written when None and
-        ``cache_dir`` is None.
-    settings : BuildSettings, optional
-    n_jobs : int
-        Worker processes (1: in this process).
-    cache_dir : path-like, optional
-        Utterance cache (default ``OUT/cache``).
-    corpus : Corpus, optional
-        The corpus ``labeled`` came from: its experiments and instructions are copied to
-        ``out`` and its labeled file name is kept.
-    progress : callable(done, total), optional
-        Called after each utterance.
-
-    Returns
-    -------
-    BuildResult
-    """
-    settings = settings or BuildSettings()
-    if n_jobs < 1:
-        raise ValueError(f"the parameter n_jobs of build_corpus must be >= 1; got {n_jobs}")
-    out = None if out is None else Path(out)
-    if cache_dir is None and out is not None:
-        cache_dir = out / "cache"
-    cache = None if cache_dir is None else Cache(cache_dir)
-
-    t0 = time.perf_counter()
-    texts = [sentence_from_bag(b) for b in labeled.bags()]
-    n_exp = None if corpus is None or corpus.experiments is None else len(corpus.experiments.ids)
-    voices = assign_voices(len(texts), settings.voices, n_exp)
-    keys = []
-    for voice in dict.fromkeys(voices):
-        syn, rec = settings.synthesizer(voice), settings.recognizer(voice)
-        keys.append((voice, syn, rec))
-    key_parts = {v: (s, r) for v, s, r in keys}
-    utt_keys = [cache_key(t, *key_parts[v]) for t, v in zip(texts, voices, strict=True)]
-
+def _recognition_pass(
+    texts: Sequence[str],
+    voices: Sequence[str],
+    settings: BuildSettings,
+    cache: Cache | None,
+    n_jobs: int,
+    progress: ProgressCallback | None,
+) -> tuple[list[Utterance], int, int]:
+    parts = {v: (settings.synthesizer(v), settings.recognizer(v)) for v in dict.fromkeys(voices)}
+    keys = [cache_key(t, *parts[v]) for t, v in zip(texts, voices, strict=True)]
     results: dict[int, dict[str, Any]] = {}
     if cache is not None:
-        for i, k in enumerate(utt_keys):
+        for i, k in enumerate(keys):
             hit = cache.get(k)
             if hit is not None:
                 results[i] = hit
@@ -282,7 +258,7 @@ def build_corpus(
         nonlocal done
         results[i] = rec
         if cache is not None:
-            cache.put(utt_keys[i], rec)
+            cache.put(keys[i], rec)
         done += 1
         if progress:
             progress(done, total)
@@ -294,8 +270,8 @@ def build_corpus(
     elif todo:
         with ProcessPoolExecutor(max_workers=n_jobs) as pool:
             # Keep a bounded number of jobs in flight so an interrupt loses little work.
-            pending: set[Any] = set()
             queue = iter(todo)
+            pending: set[Any] = set()
             for i in queue:
                 pending.add(pool.submit(_work, (i, texts[i], voices[i], settings)))
                 if len(pending) >= 4 * n_jobs:
@@ -308,11 +284,128 @@ def build_corpus(
                     nxt = next(queue, None)
                     if nxt is not None:
                         pending.add(pool.submit(_work, (nxt, texts[nxt], voices[nxt], settings)))
-
     utterances = [
-        Utterance(i, voices[i], texts[i], Recognition.from_dict(results[i]), utt_keys[i])
-        for i in range(total)
+        Utterance(i, voices[i], texts[i], Recognition.from_dict(results[i]), keys[i]) for i in range(total)
     ]
+    return utterances, len(todo), n_cached
+
+
+def _adapt(
+    utterances: Sequence[Utterance],
+    settings: BuildSettings,
+    cache_dir: Path,
+    n_jobs: int,
+) -> dict[str, str]:
+    """One MLLR transform per voice from the utterances' hypotheses (cached by content)."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    from langboot.speech import adaptation
+    from langboot.speech.recognizer import model_dir, pocketsphinx_version
+
+    model = adaptation.prepare_model(model_dir() / "en-us", cache_dir / "mllr" / "model")
+
+    def one(voice: str) -> tuple[str, str]:
+        mine = [u for u in utterances if u.voice == voice]
+        rec = settings.recognizer(voice)
+        key = adaptation.adaptation_key(
+            voice, [(u.text, u.recognition.words) for u in mine],
+            {"synthesizer": settings.synthesizer(voice).name, "espeak": espeak_version(),
+             "pocketsphinx": pocketsphinx_version(), "recognizer": json.dumps(rec.settings, sort_keys=True),
+             "format": CACHE_FORMAT},
+        )
+        out = cache_dir / "mllr" / key[:2] / f"{key}.mllr"
+        if not out.exists():
+            import tempfile
+
+            syn = settings.synthesizer(voice)
+            audio = [syn.synthesize(u.text) for u in mine]
+            with tempfile.TemporaryDirectory(prefix="langboot-mllr-") as tmp:
+                adaptation.estimate_mllr(audio, [u.recognition.words for u in mine],
+                                         rec._dictionary, model, Path(tmp), out)
+        return voice, str(out)
+
+    voices = list(dict.fromkeys(u.voice for u in utterances))
+    # bw and espeak-ng are subprocesses: threads run them in parallel.
+    with ThreadPoolExecutor(max_workers=max(1, min(n_jobs, len(voices)))) as pool:
+        return dict(pool.map(one, voices))
+
+
+def build_corpus(
+    labeled: Dataset,
+    out: str | Path | None = None,
+    *,
+    settings: BuildSettings | None = None,
+    n_jobs: int = 2,
+    cache_dir: str | Path | None = None,
+    corpus: Corpus | None = None,
+    mllr_iterations: int = 0,
+    progress: ProgressCallback | None = None,
+    on_stage: Callable[[str], None] | None = None,
+) -> BuildResult:
+    """Speak and recognize every description of ``labeled``.
+
+    Parameters
+    ----------
+    labeled : Dataset
+        Labeled bags of words (each must follow the description pattern).
+    out : path-like, optional
+        Output folder (see the module docstring); nothing is written when None.
+    settings : BuildSettings, optional
+    n_jobs : int
+        Worker processes (1: in this process).
+    cache_dir : path-like, optional
+        Utterance (and transform) cache (default ``OUT/cache``).
+    corpus : Corpus, optional
+        The corpus ``labeled`` came from: its experiments and instructions are copied to
+        ``out`` and its labeled file name is kept.
+    mllr_iterations : int
+        Unsupervised MLLR iterations (:mod:`langboot.speech.adaptation`): after each
+        pass, one transform per voice is estimated from that pass's hypotheses, and the
+        next pass re-decodes with it. The result is the last pass's.
+    progress : callable(done, total), optional
+        Called after each utterance (the count restarts with each pass).
+    on_stage : callable(str), optional
+        Called with a description when a pass or an adaptation step starts.
+
+    Returns
+    -------
+    BuildResult
+    """
+    from langboot.speech.scoring import word_accuracy
+
+    settings = settings or BuildSettings()
+    if n_jobs < 1:
+        raise ValueError(f"the parameter n_jobs of build_corpus must be >= 1; got {n_jobs}")
+    if mllr_iterations < 0:
+        raise ValueError(f"the parameter mllr_iterations of build_corpus must be >= 0; got {mllr_iterations}")
+    out = None if out is None else Path(out)
+    if cache_dir is None and out is not None:
+        cache_dir = out / "cache"
+    if mllr_iterations and cache_dir is None:
+        raise ValueError("MLLR adaptation needs a place for its transforms: give out or cache_dir")
+    cache = None if cache_dir is None else Cache(cache_dir)
+
+    t0 = time.perf_counter()
+    texts = [sentence_from_bag(b) for b in labeled.bags()]
+    n_exp = None if corpus is None or corpus.experiments is None else len(corpus.experiments.ids)
+    voices = assign_voices(len(texts), settings.voices, n_exp)
+    passes: list[PassSummary] = []
+    utterances: list[Utterance] = []
+    computed = cached = 0
+    for k in range(mllr_iterations + 1):
+        if k > 0:
+            if on_stage:
+                on_stage(f"MLLR {k}/{mllr_iterations}: estimating one transform per voice")
+            assert cache_dir is not None
+            settings = replace(settings, mllr=_adapt(utterances, settings, Path(cache_dir), n_jobs))
+        if on_stage:
+            on_stage("recognizing" if k == 0 else f"recognizing with MLLR {k}/{mllr_iterations}")
+        tp = time.perf_counter()
+        utterances, n_comp, n_hit = _recognition_pass(texts, voices, settings, cache, n_jobs, progress)
+        computed, cached = computed + n_comp, cached + n_hit
+        acc = word_accuracy([u.reference for u in utterances], [u.recognition.words for u in utterances])
+        passes.append(PassSummary(k, time.perf_counter() - tp, n_comp, n_hit, acc.accuracy, dict(settings.mllr)))
+
     schema = labeled.schema
     aff_names = schema.affordance_names
     aff_idx = list(schema.indices(aff_names))
@@ -322,8 +415,7 @@ def build_corpus(
         for row in labeled.data[:, aff_idx].tolist()
     ]
     recognized = Dataset.from_experiences(schema, affordances, [u.recognition.words for u in utterances])
-    seconds = time.perf_counter() - t0
-    result = BuildResult(recognized, utterances, seconds, len(todo), n_cached)
+    result = BuildResult(recognized, utterances, time.perf_counter() - t0, computed, cached, passes, settings)
     if out is not None:
         write_build(result, out, labeled=labeled, settings=settings, corpus=corpus)
     return result
@@ -362,6 +454,7 @@ def write_build(
         "seconds": result.seconds,
         "computed": result.n_computed,
         "cached": result.n_cached,
+        "passes": [p.to_dict() for p in result.passes],
         "cpu_count": os.cpu_count(),
     }
     write_text_atomic(out / "speech" / "settings.json", json.dumps(meta, indent=2, sort_keys=True) + "\n")

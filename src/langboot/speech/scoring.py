@@ -182,3 +182,56 @@ def pair_rows(labeled: Dataset, recognized: Dataset) -> np.ndarray:
         li, ri = linear_sum_assignment(cost)
         out[np.asarray(rows_l)[li]] = np.asarray(rows_r)[ri]
     return out
+
+
+@dataclass(frozen=True)
+class Calibration:
+    """How well word confidences predict the words actually said.
+
+    Attributes
+    ----------
+    edges : ndarray of shape (n_bins + 1,)
+        Confidence bin edges.
+    counts : ndarray of shape (n_bins,)
+        (utterance, word) pairs per bin.
+    mean_confidence, frequency : ndarray of shape (n_bins,)
+        Mean confidence in each bin, and how often the word was in the reference there
+        (NaN for empty bins). Calibrated confidences have the two equal.
+    brier : float
+        Mean squared difference between confidence and presence (0 is perfect).
+    expected_calibration_error : float
+        Count-weighted mean of |mean_confidence - frequency| over the bins.
+    """
+
+    edges: np.ndarray
+    counts: np.ndarray
+    mean_confidence: np.ndarray
+    frequency: np.ndarray
+    brier: float
+    expected_calibration_error: float
+
+
+def calibration(
+    references: Sequence[frozenset[str]],
+    confidences: Sequence[dict[str, float]],
+    n_bins: int = 10,
+) -> Calibration:
+    """Calibration of per-word confidences against reference bags, over every vocabulary
+    word of every utterance."""
+    if len(references) != len(confidences):
+        raise ValueError(f"got {len(references)} reference bags but {len(confidences)} confidence maps")
+    p, y = [], []
+    for ref, conf in zip(references, confidences, strict=True):
+        for word, c in conf.items():
+            p.append(c)
+            y.append(1.0 if word in ref else 0.0)
+    pa, ya = np.asarray(p), np.asarray(y)
+    edges = np.linspace(0.0, 1.0, n_bins + 1)
+    idx = np.clip(np.digitize(pa, edges[1:-1]), 0, n_bins - 1)
+    counts = np.bincount(idx, minlength=n_bins)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mean_c = np.bincount(idx, weights=pa, minlength=n_bins) / counts
+        freq = np.bincount(idx, weights=ya, minlength=n_bins) / counts
+    ok = counts > 0
+    ece = float(np.sum(counts[ok] * np.abs(mean_c[ok] - freq[ok])) / max(counts.sum(), 1))
+    return Calibration(edges, counts, mean_c, freq, float(np.mean((pa - ya) ** 2)) if pa.size else float("nan"), ece)

@@ -13,6 +13,7 @@ from __future__ import annotations
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -37,6 +38,11 @@ DEMO_INSTRUCTIONS: tuple[str, ...] = (
 )
 LABELED_NAME = "sim_lab"
 RECOGNIZED_NAME = "sim_asr"
+
+if TYPE_CHECKING:
+    from langboot.bn import WordAffordanceModel
+    from langboot.evaluation import Evaluation
+    from langboot.perception import ClusterReport
 
 Progress = Callable[[str], None]
 
@@ -80,11 +86,28 @@ class DemoResult:
     datasets: Mapping[str, Dataset]
     instructions: Instructions
     table: dict
-    models: Mapping[tuple[str, str], object]
-    cluster_report: object | None
+    models: Mapping[tuple[str, str], WordAffordanceModel]
+    cluster_report: ClusterReport | None
     examples: tuple[FollowExample, ...]
     corpus: Corpus
     timings: dict[str, float] = field(default_factory=dict)
+    evaluations: Mapping[tuple[str, str], Evaluation] = field(default_factory=dict)
+
+    def accuracy_by_kind(self, data: str = "labeled") -> dict[str, dict[str, dict[str, float]]]:
+        """Mean soft and hard accuracy per instruction kind (complete, effect, ...)."""
+        from langboot.world.instructions import kinds
+
+        kind_of = kinds()
+        labels = [kind_of.get(t, "other") for t in self.instructions.texts]
+        out: dict[str, dict[str, dict[str, float]]] = {}
+        for kind in dict.fromkeys(labels):
+            rows = np.array([k == kind for k in labels])
+            out[kind] = {
+                cond: {"n": int(rows.sum()), "soft": float(ev.soft_scores[rows].mean()),
+                       "hard": float(ev.hard_scores[rows].mean())}
+                for (name, cond), ev in self.evaluations.items() if name == data
+            }
+        return out
 
 
 def _positive_int(name: str, value: object) -> int:
@@ -172,20 +195,27 @@ def run_demo(
     step("learning and evaluating")
     table: dict[str, dict[str, dict[str, float]]] = {}
     models = {}
+    evaluations = {}
     for name, ds in datasets.items():
         table[name] = {}
         for cond, with_aff in (("with_affordances", True), ("without_affordances", False)):
             model = WordAffordanceModel(with_affordances=with_aff).fit(ds)
             models[(name, cond)] = model
-            table[name][cond] = evaluate(model, instructions).to_dict()
+            evaluations[(name, cond)] = evaluate(model, instructions)
+            table[name][cond] = evaluations[(name, cond)].to_dict()
     lap("learn")
     step("following instructions")
     examples = follow_examples(models[("labeled", "with_affordances")])
     lap("follow")
-    return DemoResult(sim, desc, datasets, instructions, {"table6": table}, models, report, examples, corpus, timings)
+    return DemoResult(sim, desc, datasets, instructions, {"table6": table}, models, report, examples, corpus,
+                      timings, evaluations)
 
 
-def follow_examples(model, instructions=DEMO_INSTRUCTIONS, table=DEMO_TABLE) -> tuple[FollowExample, ...]:
+def follow_examples(
+    model: WordAffordanceModel,
+    instructions: tuple[str, ...] = DEMO_INSTRUCTIONS,
+    table: tuple[WorldObject, ...] = DEMO_TABLE,
+) -> tuple[FollowExample, ...]:
     """The robot's best (action, object) for each instruction on ``table``."""
     from langboot.tasks import TableObject, follow_instruction
 
@@ -216,6 +246,7 @@ def summary(result: DemoResult) -> dict:
         "n_descriptions": len(result.descriptions),
         "n_instructions": len(result.instructions),
         "table6": result.table["table6"],
+        "by_kind": {name: result.accuracy_by_kind(name) for name in result.datasets},
         "clusters": None if result.cluster_report is None else result.cluster_report.to_dict(),
         "structure_with_affordances": parents,
         "examples": [
