@@ -95,13 +95,24 @@ def test_confidences_of_zero_and_one_equal_hard_training(corpus):
         WordAffordanceModel().fit(ds, word_confidences=np.zeros((3, 3)))
 
 
-def test_soft_word_evidence_of_certainty_equals_hard(labeled_model):
+def test_word_confidences_at_the_extremes(labeled_model):
     vocab = labeled_model.vocabulary
-    lik = np.full((1, len(vocab)), np.nan)
-    lik[0, vocab.index("rises")] = 1.0
-    soft = labeled_model.posterior_batch(["Action"], [""], word_likelihoods=lik)
-    hard = labeled_model.posterior(["Action"], words="rises")
-    np.testing.assert_allclose(soft.probabilities, hard.probabilities, atol=1e-14)
+    c = np.full((3, len(vocab)), np.nan)
+    c[0, vocab.index("rises")] = 1.0  # certain: the hard case
+    c[1, vocab.index("rises")] = 0.0  # nothing known: no evidence
+    c[2, vocab.index("rises")] = 0.5
+    soft = labeled_model.posterior_batch(["Action"], ["", "", ""], word_confidences=c)
+    hard = labeled_model.posterior(["Action"], words="rises").probabilities[0]
+    prior = labeled_model.posterior(["Action"]).probabilities[0]
+    np.testing.assert_allclose(soft.probabilities[0], hard, atol=1e-14)
+    np.testing.assert_allclose(soft.probabilities[1], prior, atol=1e-14)
+    # Halfway: the mixture of the two, weighted by their evidence probabilities.
+    z1 = labeled_model.posterior(["Action"], words="rises").evidence_probability[0]
+    z0 = labeled_model.posterior(["Action"]).evidence_probability[0]
+    mix = (0.5 * z1 * hard + 0.5 * z0 * prior) / (0.5 * z1 + 0.5 * z0)
+    np.testing.assert_allclose(soft.probabilities[2], mix, atol=1e-12)
+    with pytest.raises(ValueError, match="word_confidences must lie in"):
+        labeled_model.posterior_batch(["Action"], [""], word_confidences=np.full((1, len(vocab)), 2.0))
 
 
 def test_posteriors_sum_to_one_on_authors_data(labeled_model, corpus):

@@ -278,7 +278,7 @@ class WordAffordanceModel:
         utterances: Sequence[str | Sequence[str]],
         *,
         evidence: Mapping[str, np.ndarray] | None = None,
-        word_likelihoods: np.ndarray | None = None,
+        word_confidences: np.ndarray | None = None,
     ) -> Posterior:
         """Posteriors for many utterances in one contraction.
 
@@ -289,24 +289,30 @@ class WordAffordanceModel:
             (report them with :meth:`words`).
         evidence : mapping node -> int array of shape (B,), optional
             Extra hard evidence (-1 = none).
-        word_likelihoods : ndarray of shape (B, n_words), optional
-            Instead of hard presence, soft evidence on each word node: likelihood
-            ``[1 - c, c]`` for confidence ``c`` (NaN = no evidence on that word).
+        word_confidences : ndarray of shape (B, n_words), optional
+            Instead of hard presence, the probability ``c`` that each word was said
+            (e.g. recognizer word posteriors; NaN = no evidence on that word). Each word
+            enters as soft evidence with likelihood ``[1 - c, 1]``: with probability
+            ``c`` the word was said (hard evidence w = 1), otherwise nothing is known of
+            it (marginalised), which keeps the paper's convention that words not said
+            are not evidence of absence (METHOD section 5). ``c = 1`` is the hard case.
         """
         self._check_fitted()
         B = len(utterances)
         ev = {k: np.asarray(v) for k, v in (evidence or {}).items()}
         soft: dict[str, np.ndarray] = {}
         vocab = self.vocabulary
-        if word_likelihoods is not None:
-            c = np.asarray(word_likelihoods, dtype=np.float64)
+        if word_confidences is not None:
+            c = np.asarray(word_confidences, dtype=np.float64)
+            if c.shape != (B, len(vocab)):
+                raise ValueError(f"word_confidences must have shape {(B, len(vocab))}; got {c.shape}")
+            if ((c < 0) | (c > 1)).any():
+                raise ValueError("word_confidences must lie in [0, 1] (or be NaN for no evidence)")
             for k, w in enumerate(vocab):
-                col = c[:, k]
-                if np.isnan(col).all():
+                col = np.nan_to_num(c[:, k], nan=0.0)
+                if not col.any():
                     continue
-                lik = np.stack([1 - col, col], axis=1)
-                lik[np.isnan(col)] = 1.0
-                soft[w] = lik
+                soft[w] = np.stack([1 - col, np.ones(B)], axis=1)
         else:
             present = presence_matrix(tuple(u if isinstance(u, str) else tuple(u) for u in utterances), vocab)
             for k, w in enumerate(vocab):
