@@ -6,7 +6,7 @@ PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
-APT_PACKAGES := espeak-ng graphviz chromium sox
+APT_PACKAGES := espeak-ng graphviz chromium sox sphinxtrain sphinxbase-utils pocketsphinx
 SHARED := ../shared/AffordancesAndSpeech/bayesian_net
 
 .PHONY: demo test test-fast bench lint system-deps install clean

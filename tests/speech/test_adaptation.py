@@ -52,6 +52,7 @@ def test_truncated_sendump_is_refused(pocketsphinx, tmp_path):
         read_sendump(tmp_path / "sendump")
 
 
+@pytest.mark.slow
 def test_unsupervised_mllr_improves_clean_speech(espeak, adaptation_tools, tmp_path):
     # Clean espeak-ng speech is far from the model's training speech: a transform
     # estimated from the recognizer's own hypotheses (no transcripts) brings it closer.
@@ -75,6 +76,7 @@ def test_estimate_mllr_needs_hypotheses(adaptation_tools, tmp_path):
         estimate_mllr([np.zeros(10)], [()], "", tmp_path, tmp_path / "w", tmp_path / "o")
 
 
+@pytest.mark.slow
 @pytest.mark.shared
 def test_build_with_mllr_iterations_is_cached(espeak, adaptation_tools, corpus, tmp_path):
     from langboot.speech.corpus import build_corpus

@@ -14,6 +14,7 @@ from langboot.speech.corpus import (
     Cache,
     assign_voices,
     build_corpus,
+    confidence_matrix,
     read_utterances,
 )
 
@@ -64,6 +65,10 @@ def test_build_writes_a_recognized_corpus_and_reruns_from_cache(espeak, pocketsp
                            cache_dir=out / "cache")
     assert lattice.n_computed == 1
     assert lattice.utterances[0].recognition.confidences is not None
+    soft = confidence_matrix(lattice.utterances, small.schema.word_names)
+    assert soft.shape == (1, 49) and ((soft > 0) & (soft <= 1)).all()
+    with pytest.raises(ValueError, match="build with lattices"):
+        confidence_matrix(first.utterances, small.schema.word_names)
 
 
 @pytest.mark.shared

@@ -190,3 +190,14 @@ def test_bad_espeak_variant_is_an_external_tool_error(espeak):
 
     with pytest.raises(ExternalToolError, match="no voice variant 'zz9'"):
         EspeakSynthesizer(voice="en-us+zz9").synthesize("hello")
+
+
+def test_results_do_not_depend_on_the_utterances_decoded_before(espeak, pocketsphinx):
+    # The corpus cache needs this: workers decode utterances in any order.
+    # Measured before the fix: 1 of the 18 results changed when the order was reversed.
+    audio = [EspeakSynthesizer(voice=DEFAULT_VOICES[i % 2], snr_db=25).synthesize(s) for i, s in enumerate(SENTENCES)]
+    forward = PocketsphinxRecognizer(lattice=False)
+    backward = PocketsphinxRecognizer(lattice=False)
+    a = [forward.recognize(x).words for x in audio]
+    b = [backward.recognize(x).words for x in reversed(audio)][::-1]
+    assert a == b

@@ -42,7 +42,7 @@ def _progress_bar(enabled: bool) -> Iterator:
         TextColumn("{task.description:<24}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
         console=err_console, transient=True,
     ) as bar:
-        tasks: dict[str, int] = {}
+        tasks: dict = {}
 
         def update(step: str, done: int, total: int) -> None:
             if step not in tasks:

@@ -28,8 +28,8 @@ def _fail(exc: Exception) -> typer.Exit:
     return typer.Exit(2)
 
 
-def _pct(x: float) -> str:
-    return f"{100 * x:.1f}%"
+def _pct(x: float | int | None) -> str:
+    return "n/a" if x is None else f"{100 * x:.1f}%"
 
 
 @speech_app.command("build")
@@ -195,7 +195,7 @@ def score(
     for name, r in rows.items():
         acc = r["word_accuracy"]
         table.add_row(
-            name, str(r["n"]), "n/a" if acc is None else _pct(acc), _pct(r["bag_correct"]),
+            name, str(r["n"]), _pct(acc), _pct(r["bag_correct"]),
             _pct(r["false_rejection"]), _pct(r["false_acceptance"]), _pct(r["vocabulary_accuracy"]),
         )
     _console.print(table)

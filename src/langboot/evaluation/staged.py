@@ -2,7 +2,11 @@
 
 For each training size and repetition, a sample is drawn without replacement from the
 descriptions, a model (structure and parameters) is learned on it and scored on the
-judged instructions. The runs are spread over processes with joblib.
+judged instructions. The runs are spread over processes: this one and ``n_jobs - 1``
+worker processes of joblib's loky executor (kept alive between calls), pulling chunks
+of runs from one queue, so no core waits for a worker to start. Measured on the
+authors' data (700 runs) on this 2-core machine when otherwise idle: about 4 s with 2
+processes against about 8 s with 1.
 
 Reproducibility: the sample of each run comes from its own generator, seeded by
 ``numpy.random.SeedSequence(seed, spawn_key=(dataset key, size, repetition))``. It does
@@ -286,7 +290,7 @@ def _single_threaded_blas():
 
 
 def effective_n_jobs(n_jobs: int) -> int:
-    """Workers joblib would use: ``-1`` = all cores, ``-2`` = all but one, ..."""
+    """Processes to use, joblib style: ``-1`` = all cores, ``-2`` = all but one, ..."""
     if not isinstance(n_jobs, int) or n_jobs == 0:
         raise ValueError(f"the parameter n_jobs must be a non-zero int; got {n_jobs!r} instead")
     cores = os.cpu_count() or 1
@@ -323,7 +327,7 @@ def staged_learning(
     seed : int
         Seed of every run's sample (see the module docstring).
     n_jobs : int
-        Worker processes (joblib); ``-1`` = all cores. The numbers do not depend on it.
+        Processes (this one included); ``-1`` = all cores. The numbers do not depend on it.
     progress : callable (done, total) -> None, optional
         Called in this process as runs complete.
     **model_params

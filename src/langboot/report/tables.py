@@ -166,8 +166,8 @@ def render_text(tables: dict) -> str:
                      + "      score")
         for h in t["hypotheses"]:
             mark = "*" if h["words"] == t["best"] else " "
-            cells = "  ".join(_sci(p["p"]).rjust(max(len(o), 9)) for p, o in zip(h["per_object"], objects, strict=True))
-            lines.append(f"{h['words'].ljust(w0)}  {h['asr_p']:.3f}  {cells}  {_sci(h['score']).rjust(9)}{mark}")
+            row = "  ".join(_sci(p["p"]).rjust(max(len(o), 9)) for p, o in zip(h["per_object"], objects, strict=True))
+            lines.append(f"{h['words'].ljust(w0)}  {h['asr_p']:.3f}  {row}  {_sci(h['score']).rjust(9)}{mark}")
         if t["best"] is None:
             lines.append("  no hypothesis fits the objects on the table")
         lines.append("")
@@ -270,11 +270,11 @@ def render_latex(tables: dict) -> str:
         out.append(r"\midrule")
         for h in t["hypotheses"]:
             win = h["words"] == t["best"]
-            cells = [_tex(h["words"]), f"{h['asr_p']:.3f}"] + [_sci(p["p"]) for p in h["per_object"]]
-            cells.append(_sci(h["score"]))
+            tex = [_tex(h["words"]), f"{h['asr_p']:.3f}"] + [_sci(p["p"]) for p in h["per_object"]]
+            tex.append(_sci(h["score"]))
             if win:
-                cells = [rf"\textbf{{{c}}}" for c in cells]
-            out.append(" & ".join(cells) + r" \\")
+                tex = [rf"\textbf{{{c}}}" for c in tex]
+            out.append(" & ".join(tex) + r" \\")
         out.append(r"\bottomrule")
         out.append(r"\end{tabular}")
         out.append("")

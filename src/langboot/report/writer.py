@@ -22,6 +22,7 @@ import numpy as np
 import langboot
 from langboot._io import atomic_directory
 from langboot.bn.model import WordAffordanceModel
+from langboot.data.dataset import Dataset
 from langboot.data.io import Corpus
 from langboot.errors import LangbootError
 from langboot.evaluation.accuracy import CONDITIONS, Evaluation, evaluate
@@ -178,7 +179,7 @@ def write_report(
         # -- models -------------------------------------------------------------------
         step("learning the networks", 0, 1)
         t0 = time.perf_counter()
-        sets: dict[str, object] = {"labeled": corpus.labeled}
+        sets: dict[str, Dataset] = {"labeled": corpus.labeled}
         has_recognized = corpus.recognized_name is not None
         if has_recognized:
             sets["recognized"] = corpus.recognized
@@ -196,7 +197,7 @@ def write_report(
         t0 = time.perf_counter()
         doc.section("summary")
         schema = corpus.schema
-        rows = []
+        rows: list[str] = []
         for name, ds in sets.items():
             counts = ds.word_counts()
             mean_words = float(ds.word_matrix.sum(axis=1).mean()) if len(ds) else 0.0
@@ -275,10 +276,10 @@ def write_report(
             groups_text.append(f"# {name}\n" + F.format_groups(m))
             summary["groups"][name] = [{"parents": list(k), "words": v} for k, v in groups.items()]
             doc.add(f"<h3>Network learned on {html.escape(name)} data: {len(groups)} groups</h3>")
-            rows = "".join(
+            group_rows = "".join(
                 f"<tr><th>{{{html.escape(', '.join(ps))}}}</th><td style='text-align:left'>"
                 f"{html.escape(' '.join(ws))}</td></tr>" for ps, ws in groups.items())
-            doc.add(f"<table><thead><tr><th>parents</th><th>words</th></tr></thead><tbody>{rows}</tbody></table>")
+            doc.add(f"<table><thead><tr><th>parents</th><th>words</th></tr></thead><tbody>{group_rows}</tbody></table>")
             doc.add('<div class="groups">')
             for ps, ws in groups.items():
                 p = F.write_graph(F.group_graph(ps, ws), figs / f"group-{name}-{F.group_slug(ps)}", renderer, ("svg",))
@@ -381,7 +382,7 @@ def write_report(
             doc.figure(_rel(tmp, p["svg"]), "Soft and hard accuracy per training size (boxes: quartiles; "
                        "whiskers: 1.5 IQR).", {"PNG": _rel(tmp, p["png"])})
             summ = staged.summary()
-            rows = "".join(
+            staged_rows = "".join(
                 f"<tr><th>{html.escape(r['dataset'])}</th><td style='text-align:left'>"
                 f"{r['topology'].replace('_', ' ')}</td><td>{r['size']}</td>"
                 f"<td>{r['soft']['median']:.3f}</td><td>{r['soft']['q1']:.3f}–{r['soft']['q3']:.3f}</td>"
@@ -389,7 +390,7 @@ def write_report(
                 for r in summ)
             doc.add("<table><thead><tr><th>data</th><th>topology</th><th>size</th><th>soft median</th>"
                     "<th>soft IQR</th><th>hard median</th><th>hard IQR</th></tr></thead>"
-                    f"<tbody>{rows}</tbody></table>")
+                    f"<tbody>{staged_rows}</tbody></table>")
             doc.files({"per-run numbers (CSV)": "data/staged.csv"})
             summary["staged"] = {"sizes": list(staged.sizes), "repetitions": repetitions, "summary": summ}
         doc.end()
@@ -413,14 +414,14 @@ def write_report(
                 (stats.hard, "Hard accuracy: logistic model, analysis of deviance (chi-square tests, "
                  "terms added in order)", "deviance drop", "chi-square"),
             ):
-                rows = "".join(
+                stat_rows = "".join(
                     f"<tr><th>{html.escape(t.term)}</th><td>{t.df:g}</td><td>{_fmt(t.statistic, 4)}</td>"
                     f"<td>{_fmt(t.test, 3)}</td><td class='p'>{_pval(t.p_value)}</td></tr>" for t in res.terms)
-                rows += (f"<tr><th>residual</th><td>{res.residual_df:g}</td><td>{_fmt(res.residual, 4)}</td>"
+                stat_rows += (f"<tr><th>residual</th><td>{res.residual_df:g}</td><td>{_fmt(res.residual, 4)}</td>"
                          "<td></td><td></td></tr>")
                 doc.add(f"<table class='stats {res.kind}'><caption>{html.escape(cap)}; n = {res.n}</caption>"
                         f"<thead><tr><th>term</th><th>df</th><th>{stat_name}</th><th>{test_name}</th>"
-                        f"<th>p-value</th></tr></thead><tbody>{rows}</tbody></table>")
+                        f"<th>p-value</th></tr></thead><tbody>{stat_rows}</tbody></table>")
                 if res.note:
                     doc.note(res.note)
             (data_dir / "statistics.json").write_text(json.dumps(stats.to_dict(), indent=1), encoding="utf-8")

@@ -16,6 +16,12 @@ PyPI has no tool to estimate a transform; Debian has them:
 ``bw`` also needs the model's mixture weights, but the PyPI model ships only the
 quantised ``sendump``: :func:`mixture_weights_from_sendump` rebuilds them (8-bit
 negative log values, 3 streams x 128 codewords x 5126 senones; rows renormalised).
+
+Each iteration re-estimates the transform from the base model's statistics over the
+newest hypotheses (``bw`` without a prior transform). Measured here on the authors'
+1270 descriptions (voices en-us+m3 / en-us+f3, 150 words/min, pink noise at 25 dB):
+word accuracy 84.0% without adaptation, 85.5% after one iteration, 85.5% after two;
+on 150 clean en-us+m3 utterances 61.2% -> 86.0% -> 89.6% -> 90.5% (three iterations).
 """
 
 from __future__ import annotations

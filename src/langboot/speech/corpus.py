@@ -34,6 +34,8 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 import langboot
 from langboot._io import write_text_atomic
 from langboot.data.dataset import Dataset
@@ -48,7 +50,7 @@ from langboot.speech.synthesis import (
     espeak_version,
 )
 
-CACHE_FORMAT = 1
+CACHE_FORMAT = 2  # 2: decoder state reset before every utterance
 RECOGNIZED_NAME = "sent-all_langboot"
 DEFAULT_SNR_DB = 25.0
 
@@ -361,7 +363,8 @@ def build_corpus(
     mllr_iterations : int
         Unsupervised MLLR iterations (:mod:`langboot.speech.adaptation`): after each
         pass, one transform per voice is estimated from that pass's hypotheses, and the
-        next pass re-decodes with it. The result is the last pass's.
+        next pass re-decodes with it. The result is the last pass's; only the last pass
+        uses lattices when ``settings.lattice`` is set.
     progress : callable(done, total), optional
         Called after each utterance (the count restarts with each pass).
     on_stage : callable(str), optional
@@ -397,11 +400,14 @@ def build_corpus(
             if on_stage:
                 on_stage(f"MLLR {k}/{mllr_iterations}: estimating one transform per voice")
             assert cache_dir is not None
-            settings = replace(settings, mllr=_adapt(utterances, settings, Path(cache_dir), n_jobs))
+            first_best = replace(settings, lattice=False)
+            settings = replace(settings, mllr=_adapt(utterances, first_best, Path(cache_dir), n_jobs))
         if on_stage:
             on_stage("recognizing" if k == 0 else f"recognizing with MLLR {k}/{mllr_iterations}")
+        # Adaptation needs only the 1-best: lattices (N-best, confidences) for the last pass.
+        pass_settings = settings if k == mllr_iterations else replace(settings, lattice=False)
         tp = time.perf_counter()
-        utterances, n_comp, n_hit = _recognition_pass(texts, voices, settings, cache, n_jobs, progress)
+        utterances, n_comp, n_hit = _recognition_pass(texts, voices, pass_settings, cache, n_jobs, progress)
         computed, cached = computed + n_comp, cached + n_hit
         acc = word_accuracy([u.reference for u in utterances], [u.recognition.words for u in utterances])
         passes.append(PassSummary(k, time.perf_counter() - tp, n_comp, n_hit, acc.accuracy, dict(settings.mllr)))
@@ -484,3 +490,34 @@ def read_utterances(path: str | Path) -> list[Utterance]:
 def transcripts(utterances: Sequence[Utterance]) -> tuple[list[tuple[str, ...]], list[tuple[str, ...]]]:
     """(references, 1-best hypotheses) of a build, for :func:`~langboot.speech.scoring.word_accuracy`."""
     return [u.reference for u in utterances], [u.recognition.words for u in utterances]
+
+
+def confidence_matrix(utterances: Sequence[Utterance], words: Sequence[str]) -> np.ndarray:
+    """Word confidences of a build as soft evidence, one row per utterance.
+
+    Parameters
+    ----------
+    utterances : sequence of Utterance
+        From a build made with lattices (``--lattice``).
+    words : sequence of str
+        Column order (e.g. ``schema.word_names``).
+
+    Returns
+    -------
+    ndarray of shape (n_utterances, len(words)), float
+        p(word said) per utterance; a word outside the recognizer's vocabulary gets 0.
+
+    Raises
+    ------
+    ValueError
+        If an utterance has no confidences (a build without lattices).
+    """
+    out = np.zeros((len(utterances), len(words)))
+    for i, u in enumerate(utterances):
+        conf = u.recognition.confidences
+        if conf is None:
+            raise ValueError(
+                f"utterance {u.index} has no word confidences: build with lattices (--lattice)"
+            )
+        out[i] = [conf.get(w, 0.0) for w in words]
+    return out

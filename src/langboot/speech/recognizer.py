@@ -18,6 +18,7 @@ import functools
 import importlib.metadata
 import os
 import tempfile
+import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -118,10 +119,11 @@ class Recognition:
         The 1-best word sequence of the search (fillers removed).
     nbest : list of (tuple of str, float)
         Distinct hypotheses, best first, with probabilities normalised over the list
-        (they sum to 1). ``[(words, 1.0)]`` when the lattice was not used.
+        (they sum to 1). ``[(words, 1.0)]`` when the lattice was not used (or the
+        search heard nothing and made no lattice).
     confidences : dict of str to float, or None
         Posterior probability that each vocabulary word occurs in the utterance, or
-        None when the lattice was not used.
+        None when the lattice was not used (or the search made none).
     duration : float
         Length of the audio in seconds.
     """
@@ -232,6 +234,7 @@ class PocketsphinxRecognizer:
         self._dictionary = build_dictionary(self.vocabulary, self.extra_pronunciations)
         self._grammar = loop_grammar(self.vocabulary)
         self._decoder: Any = None
+        self._initial_cmn = ""
 
     @property
     def settings(self) -> dict[str, Any]:
@@ -280,6 +283,7 @@ class PocketsphinxRecognizer:
                     self._decoder = ps.Decoder(**kwargs)
                 except (RuntimeError, ValueError, KeyError) as exc:
                     raise ExternalToolError(f"pocketsphinx could not start: {exc}") from None
+                self._initial_cmn = self._decoder.get_cmn()
         return self._decoder
 
     def __getstate__(self) -> dict[str, Any]:
@@ -292,6 +296,16 @@ class PocketsphinxRecognizer:
         """Recognize 16 kHz mono samples (float in [-1, 1], shape (n,))."""
         x = check_audio(samples)
         d = self._get_decoder()
+        # Every utterance starts from the same state, so that its result does not depend
+        # on the utterances decoded before it (noise statistics of the front end, and the
+        # cepstral mean, are otherwise carried over): results are then reproducible in
+        # any order and any process, which the corpus cache relies on.
+        with warnings.catch_warnings():
+            # pocketsphinx 5 calls start_stream "deprecated and unnecessary", but without
+            # it the noise statistics of the previous utterance change the next result.
+            warnings.simplefilter("ignore", DeprecationWarning)
+            d.start_stream()
+        d.set_cmn(self._initial_cmn)
         d.start_utt()
         d.process_raw(to_pcm16(x), no_search=False, full_utt=True)
         d.end_utt()
