@@ -245,3 +245,75 @@ def listen(
         shown = sorted(((p, w) for w, p in r.confidences.items() if p >= min_confidence), reverse=True)
         _console.print("[bold]word confidences[/] (p that the word was said): " +
                        ", ".join(f"{w} {p:.2f}" for p, w in shown), soft_wrap=True)
+
+
+@speech_app.command("evidence")
+def evidence(
+    data: Annotated[Path, typer.Option("--data", help="Folder in the authors' layout (instructions, labels).")],
+    build_dir: Annotated[
+        Path, typer.Option("--build", help="A `langboot speech build --lattice` folder (1-best bags + confidences).")
+    ],
+    jobs: Annotated[int, typer.Option("--jobs", "-j", help="Processes for hearing the instructions.")] = 2,
+    no_heard: Annotated[
+        bool, typer.Option("--no-heard", help="Skip speaking and recognizing the instructions (learning part only).")
+    ] = False,
+    as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
+) -> None:
+    """Word confidences as soft evidence vs 1-best bags, for learning and for inference."""
+    import json
+
+    from rich.progress import Progress
+
+    from langboot.data import read_corpus
+    from langboot.speech.corpus import BuildSettings, confidence_matrix, read_utterances
+    from langboot.speech.evidence import hear_instructions, word_evidence_experiment
+
+    try:
+        corpus = read_corpus(data)
+        build = read_corpus(build_dir)
+        if corpus.instructions is None:
+            raise LangbootError(f"{data}: no instructions (data/instructions_judgement.txt)")
+        recognized = build.recognized
+        utterances = read_utterances(build_dir)
+        if len(utterances) != len(recognized):
+            raise LangbootError(f"{build_dir}: {len(utterances)} utterances but {len(recognized)} recognized rows")
+        conf = confidence_matrix(utterances, recognized.schema.word_names)
+        settings_file = json.loads((build_dir / "speech" / "settings.json").read_text(encoding="utf-8"))
+        s = settings_file["settings"]
+        settings = BuildSettings(
+            voices=tuple(s["voices"]), wpm=int(s["wpm"]), snr_db=s["snr_db"], seed=int(s["seed"]),
+            n_best=int(s["n_best"]), lattice=True, mllr=dict(s.get("mllr") or {}),
+        )
+        heard = None
+        if not no_heard:
+            with Progress(console=_err, transient=True) as bar:
+                task = bar.add_task("hearing the instructions", total=len(settings.voices) * len(corpus.instructions))
+                heard = hear_instructions(
+                    corpus.instructions, settings, cache_dir=build_dir / "cache", n_jobs=jobs,
+                    progress=lambda done, total: bar.update(task, completed=done, total=total),
+                )
+        training = {"labeled": corpus.labeled, "recognized (langboot)": recognized}
+        result = word_evidence_experiment(
+            corpus.instructions, training, recognized, conf, heard, n_voices=len(settings.voices)
+        )
+    except (LangbootError, ValueError, OSError, KeyError) as exc:
+        raise _fail(exc) from None
+    if as_json:
+        typer.echo(json.dumps(result))
+        return
+    t = Table(title="Learning on the recognized descriptions (typed instructions)")
+    for col in ("word evidence in training", "soft", "hard", "arcs"):
+        t.add_column(col, justify="right" if col != "word evidence in training" else "left")
+    for key, label in (("bags", "1-best bags (paper)"), ("confidences", "word confidences")):
+        r = result["learning"][key]
+        t.add_row(label, f"{r['soft']:.3f}", f"{r['hard']:.3f}", str(result["learning"]["arcs"][key]))
+    _console.print(t)
+    if "inference" in result:
+        t = Table(title=f"Heard instructions ({len(settings.voices)} voices; "
+                        f"word accuracy {100 * result['heard_word_accuracy']:.1f}%)")
+        t.add_column("trained on")
+        for col in ("typed soft", "typed hard", "1-best soft", "1-best hard", "confid. soft", "confid. hard"):
+            t.add_column(col, justify="right")
+        for name, r in result["inference"].items():
+            t.add_row(name, *[f"{r[k][m]:.3f}" for k in ("typed", "one_best", "confidences") for m in ("soft", "hard")])
+        _console.print(t)

@@ -62,10 +62,26 @@ def score_posteriors(posteriors: np.ndarray, compatible: np.ndarray) -> tuple[np
     return soft, hard
 
 
-def evaluate(model: WordAffordanceModel, instructions: Instructions) -> Evaluation:
-    """Score ``model`` on judged instructions, all in one batched query."""
+def evaluate(
+    model: WordAffordanceModel,
+    instructions: Instructions,
+    *,
+    word_confidences: np.ndarray | None = None,
+) -> Evaluation:
+    """Score ``model`` on judged instructions, all in one batched query.
+
+    Parameters
+    ----------
+    word_confidences : ndarray of shape (n_instructions, n_words), optional
+        Score heard instructions: the probability that each word was said (soft
+        evidence, see :meth:`WordAffordanceModel.posterior_batch`) instead of the
+        instruction's text.
+    """
     schema = model.schema_
-    post = model.posterior_batch(QUERY_NODES, list(instructions.texts))
+    if word_confidences is None:
+        post = model.posterior_batch(QUERY_NODES, list(instructions.texts))
+    else:
+        post = model.posterior_batch(QUERY_NODES, [""] * len(instructions), word_confidences=word_confidences)
     compatible = instructions.compatible_masks(schema, QUERY_NODES)
     soft, hard = score_posteriors(post.probabilities, compatible)
     return Evaluation(soft, hard, post.impossible, post.probabilities)
