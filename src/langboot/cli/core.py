@@ -50,8 +50,11 @@ def reproduce(
     score: Annotated[str, typer.Option(help="Structure score: bic, bdeu or k2.")] = "bic",
     word_prior: Annotated[str, typer.Option(help="Word CPT prior: ml (paper), dirichlet:A or bdeu:ESS.")] = "ml",
     extra: Annotated[
-        list[Path] | None,
-        typer.Option("--extra", help="Another *_aff_bag.txt (e.g. your own recognized corpus) to add as a column."),
+        list[str] | None,
+        typer.Option(
+            "--extra",
+            help="[NAME=]FILE: another *_aff_bag.txt (e.g. your own recognized corpus) to add as a column.",
+        ),
     ] = None,
 ) -> None:
     """Reproduce the paper's accuracy table on the authors' (or your own) data."""
@@ -60,9 +63,10 @@ def reproduce(
 
     corpus = read_corpus(data)
     extras = {}
-    for p in extra or []:
-        name = p.name.removesuffix("_aff_bag.txt")
-        extras[name] = read_bag_dataset(p, corpus.schema)
+    for spec in extra or []:
+        name, sep, file = spec.partition("=")
+        p = Path(file if sep else spec)
+        extras[name if sep else p.name.removesuffix("_aff_bag.txt")] = read_bag_dataset(p, corpus.schema)
     result = run(corpus, extra=extras, score=score, word_prior=Prior.parse(word_prior))
     if json_out:
         print_json(result)
