@@ -40,6 +40,8 @@ test-fast: $(STAMP)
 
 bench: system-deps $(STAMP)
 	$(BIN)/python benchmarks/run.py
+	$(BIN)/python benchmarks/bench_staged.py
+	$(BIN)/python benchmarks/bench_speech.py
 
 lint: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks

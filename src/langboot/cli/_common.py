@@ -15,7 +15,7 @@ from rich.markup import escape
 from langboot.errors import LangbootError
 
 console = Console()
-err_console = Console(stderr=True)
+err_console = Console(stderr=True, soft_wrap=True)
 
 
 def handle_errors(fn: Callable[..., Any]) -> Callable[..., Any]:
