@@ -231,5 +231,6 @@ class CompressedData:
         idx = (ext[:, :, None] * k + np.arange(k)[None, None, :]).ravel()
         w = np.broadcast_to(stats, (len(extra_cols),) + stats.shape).ravel()
         out = np.bincount(idx, weights=w, minlength=len(extra_cols) * qmax * k)
-        out = out.reshape(len(extra_cols), qmax, m, r).transpose(0, 2, 1, 3)
+        # One contiguous copy makes every later reduction over (q, r) contiguous.
+        out = np.ascontiguousarray(out.reshape(len(extra_cols), qmax, m, r).transpose(0, 2, 1, 3))
         return out, q * ecards

@@ -6,7 +6,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from langboot.bn.counting import ChildBlock, family_counts, parent_configurations
+from langboot.bn.counting import CompressedData
 from langboot.bn.priors import Prior
 from langboot.bn.structure import Structure
 from langboot.data.schema import Schema
@@ -43,24 +43,29 @@ def fit_cpts(
     """
     cards = schema.cardinalities
     soft = dict(soft or {})
-    # Group nodes with one parent set and cardinality so each group is one count; all
-    # hard-observed nodes of one cardinality share one sparse count block.
+    # Group nodes with one parent set and cardinality so each group is one count, and
+    # count on the distinct configurations of the parent columns (see CompressedData).
     groups: dict[tuple, list[str]] = {}
     for node, ps in structure:
         groups.setdefault((ps, cards[schema.index(node)], node in soft), []).append(node)
-    blocks: dict[int, tuple[ChildBlock, dict[str, int]]] = {}
-    for r in {k[1] for k, members in groups.items() if not k[2] and len(members) > 1}:
-        names = [n for (ps, rr, sf), ms in groups.items() if rr == r and not sf for n in ms]
-        blocks[r] = (ChildBlock(data, [schema.index(n) for n in names], r), {n: i for i, n in enumerate(names)})
+    key_cols = sorted({schema.index(p) for _, ps in structure for p in ps})
+    compressed = CompressedData(data, key_cols, cards)
+    # Statistics of all hard-observed nodes of one cardinality in one count.
+    hard: dict[int, tuple[np.ndarray, dict[str, int]]] = {}
+    for r in {r for (_, r, sf) in groups if not sf}:
+        names = [m for (_, rr, sf), ms in groups.items() if rr == r and not sf for m in ms]
+        st = compressed.stats([schema.index(n) for n in names], r).reshape(compressed.n_rows, len(names), r)
+        hard[r] = (st, {n: i for i, n in enumerate(names)})
     cpts: dict[str, np.ndarray] = {}
     for (ps, r, is_soft), members in groups.items():
         pcols = [schema.index(p) for p in ps]
-        if not is_soft and len(members) > 1:
-            block, pos = blocks[r]
-            counts = block.counts(*parent_configurations(data, pcols, cards))[[pos[m] for m in members]]
+        if is_soft:
+            sblock = np.stack([soft[m] for m in members], axis=1)
+            stats = compressed.stats([schema.index(m) for m in members], r, sblock)
         else:
-            sblock = np.stack([soft[m] for m in members], axis=1) if is_soft else None
-            counts = family_counts(data, [schema.index(m) for m in members], pcols, cards, r, soft=sblock)
+            st, pos = hard[r]
+            stats = st[:, [pos[m] for m in members]].reshape(compressed.n_rows, -1)
+        counts = compressed.counts(stats, len(members), r, pcols)
         shape = tuple(cards[c] for c in pcols) + (r,)
         by_prior: dict[Prior, list[int]] = {}
         for k, node in enumerate(members):

@@ -71,8 +71,19 @@ class InferenceEngine:
         self._ids = {n: i for i, n in enumerate(self.schema.names)}
         self._batch_id = len(self._ids)
         self._exprs: dict[tuple, object] = {}
-        # Summed-out leaves without evidence do not depend on the query: cache them.
-        self._rowsums = {n: net.cpts[n].sum(axis=-1) for n in self._leaves}
+        # Leaves with one parent set and cardinality are summed out together: their CPTs
+        # stacked as (g, q, r), and the product of their row sums (the factor they leave
+        # when none of them is observed) cached.
+        groups: dict[tuple, list[str]] = {}
+        for n in self.schema.names:
+            if n in self._leaves:
+                groups.setdefault((self._parents[n], self.schema[n].cardinality), []).append(n)
+        self._leaf_groups = []
+        for (ps, _r), names in groups.items():
+            shape = tuple(self.schema[p].cardinality for p in ps)
+            stacked = np.stack([net.cpts[n].reshape(-1, net.cpts[n].shape[-1]) for n in names])
+            rowsum = stacked.sum(axis=-1).prod(axis=0).reshape(shape)
+            self._leaf_groups.append((ps, shape, tuple(names), stacked, rowsum))
 
     # -- evidence ---------------------------------------------------------------------
     def _likelihoods(
@@ -147,26 +158,31 @@ class InferenceEngine:
         grouped: dict[tuple[int, ...], np.ndarray] = {}
         cpts = self.net.cpts
         tset = set(targets)
-        for node in self.schema.names:
-            ps = self._parents[node]
+        for ps, shape, names, stacked, rowsum in self._leaf_groups:
             pids = tuple(self._ids[p] for p in ps)
-            if node in self._leaves and node not in tset:
-                # Sum the leaf out against its evidence: factor over (parents[, batch]).
-                if node in lik:
-                    f = np.tensordot(cpts[node], lik[node].T, axes=([-1], [0]))
-                    key = pids + (b,)
-                else:
-                    f = self._rowsums[node]
-                    if f.size and (f == 1.0).all():
-                        continue  # exactly the identity
-                    key = pids
-                if key in grouped:
-                    grouped[key] = grouped[key] * f
-                else:
-                    grouped[key] = f
+            if tset.intersection(names):
+                # A queried leaf keeps its own axis: treat the group's members one by one.
+                for k, node in enumerate(names):
+                    if node in tset:
+                        operands.append(cpts[node])
+                        subscripts.append(pids + (self._ids[node],))
+                        if node in lik:
+                            operands.append(lik[node])
+                            subscripts.append((b, self._ids[node]))
+                    else:
+                        self._add_leaf(grouped, pids, shape, stacked[k : k + 1], [lik.get(node)], B)
+                continue
+            if not any(n in lik for n in names):
+                if rowsum.size and (rowsum == 1.0).all():
+                    continue  # exactly the identity
+                grouped[pids] = grouped[pids] * rowsum if pids in grouped else rowsum
+                continue
+            self._add_leaf(grouped, pids, shape, stacked, [lik.get(n) for n in names], B)
+        for node in self.schema.names:
+            if node in self._leaves:
                 continue
             operands.append(cpts[node])
-            subscripts.append(pids + (self._ids[node],))
+            subscripts.append(tuple(self._ids[p] for p in self._parents[node]) + (self._ids[node],))
             if node in lik:
                 operands.append(lik[node])
                 subscripts.append((b, self._ids[node]))
@@ -183,6 +199,14 @@ class InferenceEngine:
         with np.errstate(invalid="ignore", divide="ignore"):
             probs = np.where(z.reshape(shape) > 0, unnorm / np.where(z > 0, z, 1.0).reshape(shape), 0.0)
         return Posterior(targets, probs, z)
+
+    def _add_leaf(self, grouped, pids, shape, stacked, liks, B) -> None:
+        """Sum leaves (CPTs stacked as (g, q, r)) out against their evidence, into ``grouped``."""
+        r = stacked.shape[-1]
+        L = np.stack([np.ones((B, r)) if x is None else x for x in liks])  # (g, B, r)
+        f = np.matmul(stacked, L.transpose(0, 2, 1)).prod(axis=0).reshape(shape + (B,))
+        key = pids + (self._batch_id,)
+        grouped[key] = grouped[key] * f if key in grouped else f
 
     def query(
         self,

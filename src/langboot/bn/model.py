@@ -220,7 +220,7 @@ class WordAffordanceModel:
         )
         assert isinstance(structure, Structure)
         cpts = fit_cpts(dataset.data, schema, structure, priors, soft=soft)
-        self._set_network(BayesNet(schema, structure, cpts), len(dataset))
+        self._set_network(BayesNet._from_fitted(schema, structure, cpts), len(dataset))
         self.trained_on_confidences_ = soft is not None
         return self
 

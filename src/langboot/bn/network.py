@@ -50,6 +50,15 @@ class BayesNet:
             cpts[node] = cpt
         object.__setattr__(self, "cpts", cpts)
 
+    @classmethod
+    def _from_fitted(cls, schema: Schema, structure: Structure, cpts: Mapping[str, np.ndarray]) -> BayesNet:
+        """Skip validation for CPTs that :func:`fit_cpts` just built (read-only, normalised)."""
+        net = object.__new__(cls)
+        object.__setattr__(net, "schema", schema)
+        object.__setattr__(net, "structure", structure)
+        object.__setattr__(net, "cpts", dict(cpts))
+        return net
+
     def cpt(self, node: str) -> np.ndarray:
         return self.cpts[node]
 

@@ -20,6 +20,11 @@ ScoreName = Literal["bic", "bdeu", "k2"]
 SCORES: tuple[str, ...] = ("bic", "bdeu", "k2")
 
 
+def _xlogx(x: np.ndarray) -> np.ndarray:
+    """``x log x`` with ``0 log 0 = 0`` (numpy's vectorised log is faster than xlogy)."""
+    return x * np.log(np.where(x > 0, x, 1.0))
+
+
 def _q(counts: np.ndarray, q) -> np.ndarray:
     return np.asarray(counts.shape[-2] if q is None else q, dtype=np.float64)
 
@@ -34,7 +39,7 @@ def log_likelihood(counts: np.ndarray, prior: Prior, q=None) -> np.ndarray:
     nj = counts.sum(axis=-1, keepdims=True)
     if prior.kind == "ml":
         # sum N_jk log(N_jk / N_j) = sum N_jk log N_jk - sum N_j log N_j: no divisions.
-        return xlogy(counts, counts).sum(axis=(-2, -1)) - xlogy(nj, nj).sum(axis=(-2, -1))
+        return _xlogx(counts).sum(axis=(-2, -1)) - _xlogx(nj).sum(axis=(-2, -1))
     a = np.asarray(prior.pseudo_count(_q(counts, q), r))[..., None, None]
     with np.errstate(divide="ignore", invalid="ignore"):
         theta = (counts + a) / (nj + r * a)
