@@ -178,12 +178,21 @@ def demo(
     t.add_column("instruction")
     t.add_column("the robot would")
     t.add_column("p(a, F_o | W)", justify="right")
+    t.add_column("the world's rules")
+    from langboot.world.instructions import is_impossible
+
     for ex in result.examples:
+        truth = "[red]impossible[/]" if is_impossible(ex.instruction) else "possible"
         if ex.impossible:
-            t.add_row(ex.instruction, "[yellow]nothing: impossible here[/]", "0")
+            t.add_row(ex.instruction, "[yellow]nothing: impossible here[/]", "0", truth)
         else:
-            t.add_row(ex.instruction, f"{ex.action} the {ex.object}", f"{ex.probability:.3f}")
+            t.add_row(ex.instruction, f"{ex.action} the {ex.object}", f"{ex.probability:.3f}", truth)
     console.print(t)
+    console.print(
+        "[dim]The world's rules are the ground truth; an impossible request that still gets a "
+        "choice shows what the robot heard in its noisy experiences (sensor glitches and failed "
+        "actions put effect words next to objects that cannot show them).[/]"
+    )
     console.print(f"data (authors' layout): {data_dir}  [dim](langboot reproduce --data {data_dir})[/]")
     if report_path is not None:
         console.print(f"report: {report_path}")
