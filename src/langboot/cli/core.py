@@ -27,7 +27,10 @@ def model_from_options(with_affordances: bool, score: str, word_prior: str) -> W
     return WordAffordanceModel(with_affordances=with_affordances, score=score, word_prior=Prior.parse(word_prior))
 
 
-def accuracy_table(result: dict, title: str = "Prediction accuracy on the judged instructions") -> Table:
+def accuracy_table(
+    result: dict, title: str = "Prediction accuracy on the judged instructions", digits: int = 2
+) -> Table:
+    """The 4 x 2 table: rows with / without affordances, soft and hard columns per data set."""
     table = Table(title=title)
     table.add_column("", no_wrap=True)
     sets = list(result["table6"])
@@ -37,7 +40,7 @@ def accuracy_table(result: dict, title: str = "Prediction accuracy on the judged
     for cond, label in (("with_affordances", "with affordances"), ("without_affordances", "without affordances")):
         row = [label]
         for s in sets:
-            row += [f"{result['table6'][s][cond]['soft']:.2f}", f"{result['table6'][s][cond]['hard']:.2f}"]
+            row += [f"{result['table6'][s][cond][m]:.{digits}f}" for m in ("soft", "hard")]
         table.add_row(*row)
     return table
 

@@ -11,6 +11,7 @@ from rich.table import Table
 
 from langboot.cli import app
 from langboot.cli._common import console, err_console, handle_errors
+from langboot.cli.core import accuracy_table
 from langboot.errors import LangbootError
 
 world_app = typer.Typer(
@@ -41,20 +42,6 @@ def _speech_pipeline(cache_dir: Path, jobs: int, on_progress):
                             progress=on_progress).recognized
 
     return run
-
-
-def _accuracy_table(table: dict, title: str) -> Table:
-    t = Table(title=title)
-    t.add_column("")
-    for name in table:
-        t.add_column(f"{name}\nsoft", justify="right")
-        t.add_column(f"{name}\nhard", justify="right")
-    for cond, label in (("with_affordances", "with affordances"), ("without_affordances", "without affordances")):
-        row = [label]
-        for name in table:
-            row += [f"{table[name][cond]['soft']:.3f}", f"{table[name][cond]['hard']:.3f}"]
-        t.add_row(*row)
-    return t
 
 
 def _word_meaning_table(model) -> Table:
@@ -161,8 +148,8 @@ def demo(
         for sc in result.cluster_report.scores:
             t.add_row(sc.node, str(sc.n_true), str(sc.n_found), f"{sc.ari:.3f}", f"{100 * sc.agreement:.1f}%")
         console.print(t)
-    console.print(_accuracy_table(result.table["table6"],
-                                  f"Prediction accuracy on {len(result.instructions)} built-in instructions"))
+    console.print(accuracy_table(result.table,
+                                 f"Prediction accuracy on {len(result.instructions)} built-in instructions", digits=3))
     by_kind = result.accuracy_by_kind("labeled")
     t = Table(title="Soft accuracy by kind of instruction (labeled descriptions)")
     for col in ("kind", "instructions", "with affordances", "without"):
