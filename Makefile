@@ -33,7 +33,7 @@ demo: system-deps $(STAMP)
 	$(BIN)/langboot demo
 
 test: system-deps $(STAMP)
-	$(BIN)/python -m pytest -n 2 -q
+	$(BIN)/python -m pytest -n 2 -q -rs
 
 test-fast: $(STAMP)
 	$(BIN)/python -m pytest -n 2 -q -m "not slow"
