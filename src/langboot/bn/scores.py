@@ -12,7 +12,6 @@ from __future__ import annotations
 from typing import Literal
 
 import numpy as np
-from scipy.special import gammaln, xlogy
 
 from langboot.bn.priors import Prior
 
@@ -43,7 +42,7 @@ def log_likelihood(counts: np.ndarray, prior: Prior, q=None) -> np.ndarray:
     a = np.asarray(prior.pseudo_count(_q(counts, q), r))[..., None, None]
     with np.errstate(divide="ignore", invalid="ignore"):
         theta = (counts + a) / (nj + r * a)
-    return xlogy(counts, np.where(counts > 0, theta, 1.0)).sum(axis=(-2, -1))
+    return (counts * np.log(np.where(counts > 0, theta, 1.0))).sum(axis=(-2, -1))
 
 
 def bic_score(counts: np.ndarray, n_examples: int, prior: Prior, q=None) -> np.ndarray:
@@ -58,6 +57,8 @@ def bdeu_score(counts: np.ndarray, ess: float = 1.0, q=None) -> np.ndarray:
     qq = _q(counts, q)
     aj, ajk = (ess / qq)[..., None], (ess / (qq * r))[..., None, None]
     nj = counts.sum(axis=-1)
+    from scipy.special import gammaln  # imported here: scipy.special costs 0.17 s at CLI start-up
+
     return (gammaln(aj) - gammaln(aj + nj)).sum(axis=-1) + (gammaln(ajk + counts) - gammaln(ajk)).sum(axis=(-2, -1))
 
 
@@ -65,6 +66,8 @@ def k2_score(counts: np.ndarray) -> np.ndarray:
     """Cooper-Herskovits (K2) score: uniform Dirichlet with all pseudo counts 1."""
     r = counts.shape[-1]
     nj = counts.sum(axis=-1)
+    from scipy.special import gammaln
+
     return (gammaln(r) - gammaln(nj + r)).sum(axis=-1) + gammaln(counts + 1).sum(axis=(-2, -1))
 
 
