@@ -9,7 +9,6 @@ from langboot.bn import WordAffordanceModel
 from langboot.evaluation import evaluate
 from langboot.evaluation.staged import (
     PAPER_SIZES,
-    _Scorer,
     default_sizes,
     read_staged_csv,
     run_sample,
@@ -56,12 +55,6 @@ def test_a_run_is_the_model_learned_on_its_sample(sets, corpus):
         rows = run_sample(3, "recognized", 1270, 150, run.repetition)
         ev = evaluate(WordAffordanceModel().fit(sets["recognized"].subset(rows)), corpus.instructions)
         assert (run.soft, run.hard, run.impossible) == (ev.soft, ev.hard, int(ev.impossible.sum()))
-
-
-def test_scorer_equals_evaluate(labeled_model, corpus):
-    soft, hard, imp = _Scorer(corpus.instructions, corpus.schema)(labeled_model)
-    ev = evaluate(labeled_model, corpus.instructions)
-    assert (soft, hard, imp) == (ev.soft, ev.hard, int(ev.impossible.sum()))
 
 
 def test_progress_and_csv_round_trip(sets, corpus, tmp_path):

@@ -61,6 +61,23 @@ def presence_matrix(utterances: tuple[str | tuple[str, ...], ...], vocabulary: t
     return present
 
 
+@functools.lru_cache(maxsize=64)
+def word_evidence(utterances: tuple[str | tuple[str, ...], ...], vocabulary: tuple[str, ...]) -> dict[str, np.ndarray]:
+    """Hard evidence per word node for a batch of utterances: 1 where said, -1 (none) elsewhere.
+
+    Only words said in at least one utterance appear. Cached (arrays read-only) for the
+    same reason as :func:`presence_matrix`.
+    """
+    present = presence_matrix(utterances, vocabulary)
+    out = {}
+    for k, w in enumerate(vocabulary):
+        if present[:, k].any():
+            col = np.where(present[:, k], 1, -1)
+            col.flags.writeable = False
+            out[w] = col
+    return out
+
+
 class WordAffordanceModel:
     """Words linked to actions, object features and effects in one Bayesian network.
 
@@ -314,10 +331,8 @@ class WordAffordanceModel:
                     continue
                 soft[w] = np.stack([1 - col, np.ones(B)], axis=1)
         else:
-            present = presence_matrix(tuple(u if isinstance(u, str) else tuple(u) for u in utterances), vocab)
-            for k, w in enumerate(vocab):
-                if present[:, k].any():
-                    ev[w] = np.where(present[:, k], 1, -1)
+            key = tuple(u if isinstance(u, str) else tuple(u) for u in utterances)
+            ev = {**word_evidence(key, vocab), **ev}
         return self.engine.query_batch(targets, ev, soft, n_queries=B)
 
     # -- persistence ------------------------------------------------------------------

@@ -31,8 +31,7 @@ from langboot._io import write_text_atomic
 from langboot.bn.model import WordAffordanceModel
 from langboot.data.dataset import Dataset
 from langboot.data.instructions import Instructions
-from langboot.data.schema import QUERY_NODES
-from langboot.evaluation.accuracy import score_posteriors
+from langboot.evaluation.accuracy import evaluate
 
 #: The paper's training sizes (METHOD §7) for its 1270 descriptions.
 PAPER_SIZES: tuple[int, ...] = (100, 300, 500, 700, 900, 1100, 1270)
@@ -151,34 +150,6 @@ def read_staged_csv(path) -> list[StagedRun]:
     ]
 
 
-class _Scorer:
-    """Scores models on fixed instructions; evidence and masks are built once.
-
-    The same computation as :func:`langboot.evaluation.evaluate` (hard evidence w = 1
-    for each vocabulary word said, one batched posterior query, then
-    :func:`score_posteriors`) without re-tokenising the instructions and rebuilding the
-    compatible sets for each of the hundreds of models.
-    """
-
-    def __init__(self, instructions: Instructions, schema) -> None:
-        from langboot.bn.model import WordEvidence
-
-        vocab = schema.word_names
-        said = [WordEvidence.from_text(t, vocab).words for t in instructions.texts]
-        self.n = len(said)
-        self.evidence = {}
-        for w in vocab:
-            present = np.array([w in ws for ws in said])
-            if present.any():
-                self.evidence[w] = np.where(present, 1, -1)
-        self.masks = instructions.compatible_masks(schema, QUERY_NODES)
-
-    def __call__(self, model: WordAffordanceModel) -> tuple[float, float, int]:
-        post = model.engine.query_batch(QUERY_NODES, self.evidence, n_queries=self.n)
-        soft, hard = score_posteriors(post.probabilities, self.masks)
-        return float(soft.mean()), float(hard.mean()), int(post.impossible.sum())
-
-
 Spec = tuple[str, str, int, int]  # dataset, topology, size, repetition
 
 
@@ -191,15 +162,13 @@ def _run_chunk(
 ) -> tuple[list[StagedRun], int, float]:
     """Worker: learn and score the runs of ``specs``; also returns (pid, CPU seconds)."""
     cpu0 = time.process_time()
-    schema = next(iter(datasets.values())).schema
-    scorer = _Scorer(instructions, schema)
     out = []
     for name, topology, size, rep in specs:
         ds = datasets[name]
         rows = run_sample(seed, name, len(ds), size, rep)
         model = WordAffordanceModel(with_affordances=TOPOLOGIES[topology], **model_params).fit(ds.subset(rows))
-        soft, hard, imp = scorer(model)
-        out.append(StagedRun(name, topology, size, rep, soft, hard, imp))
+        ev = evaluate(model, instructions)  # instruction evidence is cached across models
+        out.append(StagedRun(name, topology, size, rep, ev.soft, ev.hard, int(ev.impossible.sum())))
     return out, os.getpid(), time.process_time() - cpu0
 
 
