@@ -317,3 +317,25 @@ def evidence(
         for name, r in result["inference"].items():
             t.add_row(name, *[f"{r[k][m]:.3f}" for k in ("typed", "one_best", "confidences") for m in ("soft", "hard")])
         _console.print(t)
+
+
+@speech_app.command("say")
+def say(
+    text: Annotated[str, typer.Argument(help="What to say, e.g. 'the robot rises the yellow ball'.")],
+    output: Annotated[Path, typer.Option("--output", "-o", help="WAV file to write (16 kHz mono).")],
+    voice: Annotated[str, typer.Option(help="espeak-ng voice, e.g. en-us+m3 or en-us+f3.")] = "en-us+m3",
+    wpm: Annotated[int, typer.Option(help="Speaking rate, words per minute.")] = 150,
+    snr: Annotated[float | None, typer.Option(help="Add pink noise at this SNR in dB.")] = None,
+    seed: Annotated[int, typer.Option(help="Noise seed.")] = 0,
+) -> None:
+    """Speak a text with an espeak-ng voice into a WAV file (to listen to, or to `listen`/`instruct --audio`)."""
+    from langboot.speech import EspeakSynthesizer, write_wav
+
+    try:
+        if not text.strip():
+            raise LangbootError("nothing to say: the text is empty")
+        audio = EspeakSynthesizer(voice=voice, wpm=wpm, snr_db=snr, seed=seed).synthesize(text)
+        write_wav(output, audio)
+    except (LangbootError, ValueError, OSError) as exc:
+        raise _fail(exc) from None
+    _console.print(f"{len(audio) / 16000:.2f} s of speech ({voice}) -> {output}")
