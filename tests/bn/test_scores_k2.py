@@ -156,3 +156,24 @@ def test_other_scores_learn_sensible_structures(corpus, score):
     m = WordAffordanceModel(score=score).fit(corpus.labeled)
     assert m.structure_.parents_of("yellow") == ("Color",)
     assert m.structure_.parents_of("the") == ()
+
+
+def test_compressed_counts_equal_plain_counts(corpus):
+    from langboot.bn.counting import CompressedData
+
+    ds = corpus.labeled
+    cards = ds.schema.cardinalities
+    words = [ds.schema.index(w) for w in ds.schema.word_names]
+    key = list(range(8))
+    c = CompressedData(ds.data, key, cards)
+    stats = c.stats(words, 2)
+    for parents in ([], [0], [4, 1], [0, 2, 3], [7, 6, 5, 4]):
+        plain = family_counts(ds.data, words, parents, cards, 2)
+        np.testing.assert_array_equal(c.counts(stats, len(words), 2, parents), plain)
+    ext, qs = c.extension_counts(stats, len(words), 2, [0], [1, 6])
+    for k, extra in enumerate([1, 6]):
+        plain = family_counts(ds.data, words, [0, extra], cards, 2)
+        q = plain.shape[1]
+        assert qs[k] == q
+        np.testing.assert_array_equal(ext[k][:, :q], plain)
+        assert not ext[k][:, q:].any()  # padding

@@ -57,8 +57,6 @@ def family_counts(
     """
     config, q = parent_configurations(data, parent_cols, cards)
     m = len(child_cols)
-    if soft is None and m > 1:
-        return ChildBlock(data, child_cols, r).counts(config, q)
     if soft is None:
         flat = (config[:, None] * m + np.arange(m)[None, :]) * r + data[:, list(child_cols)]
         counts = np.bincount(flat.ravel(), minlength=q * m * r).astype(np.float64)
@@ -66,81 +64,6 @@ def family_counts(
     out = np.zeros((q, m * r))
     np.add.at(out, config, soft.reshape(len(config), m * r))
     return out.reshape(q, m, r).transpose(1, 0, 2)
-
-
-def extension_counts(
-    children: np.ndarray, r: int, config: np.ndarray, q: int, extra: np.ndarray, extra_cards: np.ndarray
-) -> np.ndarray:
-    """Dense counts of ``children`` for the parent set extended by each candidate column.
-
-    Parameters
-    ----------
-    children : ndarray of shape (n_examples, m)
-    config : ndarray of shape (n_examples,)
-        Configuration of the current parent set (``q`` values).
-    extra : ndarray of shape (n_examples, n_cand)
-    extra_cards : ndarray of shape (n_cand,)
-
-    Returns
-    -------
-    ndarray of shape (n_cand, m, q * max(extra_cards), r), zero-padded.
-    """
-    n, m = children.shape
-    n_cand = extra.shape[1]
-    qmax = q * int(extra_cards.max())
-    cfg = config[:, None] * extra_cards[None, :] + extra + (np.arange(n_cand) * qmax)[None, :]  # (n, n_cand)
-    flat = (cfg[:, :, None] * m + np.arange(m)[None, None, :]) * r + children[:, None, :]
-    counts = np.bincount(flat.ravel(), minlength=n_cand * qmax * m * r).astype(np.float64)
-    return counts.reshape(n_cand, qmax, m, r).transpose(0, 2, 1, 3)
-
-
-class ChildBlock:
-    """Children with ``r`` values counted together against many parent sets.
-
-    Word nodes are sparse (most examples say few words), so only non-zero values are
-    counted; value-0 counts follow from the parent configuration totals.
-    """
-
-    def __init__(self, data: np.ndarray, child_cols: Sequence[int], r: int) -> None:
-        block = data[:, list(child_cols)]
-        self.m = block.shape[1]
-        self.r = r
-        rows, cols = np.nonzero(block)
-        self.rows = rows
-        self.code = cols * r + block[rows, cols]  # (child, value) index, value >= 1
-
-    def extension_counts(self, config: np.ndarray, q: int, extra: np.ndarray, extra_cards: np.ndarray) -> np.ndarray:
-        """Counts for the parent set extended by each of several candidate columns.
-
-        Parameters
-        ----------
-        config : ndarray of shape (n_examples,)
-            Configuration of the current parent set (``q`` values).
-        extra : ndarray of shape (n_examples, n_cand)
-            Values of each candidate parent.
-        extra_cards : ndarray of shape (n_cand,)
-
-        Returns
-        -------
-        ndarray of shape (n_cand, m, q * max(extra_cards), r)
-            Candidates with fewer values are padded with all-zero configurations.
-        """
-        # One sparse count per candidate is faster than one count over all of them
-        # (measured: the joint index array no longer fits the cache).
-        qmax = q * int(extra_cards.max())
-        out = np.zeros((extra.shape[1], self.m, qmax, self.r))
-        for i, card in enumerate(extra_cards.tolist()):
-            out[i, :, : q * card] = self.counts(config * card + extra[:, i], q * card)
-        return out
-
-    def counts(self, config: np.ndarray, q: int) -> np.ndarray:
-        """Counts of shape (m, q, r) for parent configurations ``config`` (one per example)."""
-        m, r = self.m, self.r
-        nz = np.bincount(config[self.rows] * (m * r) + self.code, minlength=q * m * r)
-        counts = nz.reshape(q, m, r).astype(np.float64)
-        totals = np.bincount(config, minlength=q).astype(np.float64)
-        counts[:, :, 0] = totals[:, None] - counts[:, :, 1:].sum(axis=2)
-        return counts.transpose(1, 0, 2)
 
 
 class CompressedData:
