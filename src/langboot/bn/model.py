@@ -47,28 +47,17 @@ class WordEvidence:
 
 
 @functools.lru_cache(maxsize=64)
-def presence_matrix(utterances: tuple[str | tuple[str, ...], ...], vocabulary: tuple[str, ...]) -> np.ndarray:
-    """Read-only (n_utterances, n_words) matrix: vocabulary word said in utterance.
+def word_evidence(utterances: tuple[str | tuple[str, ...], ...], vocabulary: tuple[str, ...]) -> dict[str, np.ndarray]:
+    """Hard evidence per word node for a batch of utterances: 1 where said, -1 (none) elsewhere.
 
-    Cached, because evaluation asks for the same 53 instructions after every training.
+    Only words said in at least one utterance appear. Cached (arrays read-only), because
+    evaluation asks for the same instructions after every training.
     """
     pos = {w: k for k, w in enumerate(vocabulary)}
     present = np.zeros((len(utterances), len(vocabulary)), dtype=bool)
     for i, u in enumerate(utterances):
         for w in WordEvidence.from_text(u, vocabulary).words:
             present[i, pos[w]] = True
-    present.flags.writeable = False
-    return present
-
-
-@functools.lru_cache(maxsize=64)
-def word_evidence(utterances: tuple[str | tuple[str, ...], ...], vocabulary: tuple[str, ...]) -> dict[str, np.ndarray]:
-    """Hard evidence per word node for a batch of utterances: 1 where said, -1 (none) elsewhere.
-
-    Only words said in at least one utterance appear. Cached (arrays read-only) for the
-    same reason as :func:`presence_matrix`.
-    """
-    present = presence_matrix(utterances, vocabulary)
     out = {}
     for k, w in enumerate(vocabulary):
         if present[:, k].any():

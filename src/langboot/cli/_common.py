@@ -18,6 +18,12 @@ console = Console()
 err_console = Console(stderr=True, soft_wrap=True)
 
 
+def fail(exc: BaseException) -> typer.Exit:
+    """Print ``exc`` as one error line (markup escaped) and return the exit to raise (code 2)."""
+    err_console.print(f"[bold red]error:[/] {escape(str(exc))}", highlight=False)
+    return typer.Exit(2)
+
+
 def handle_errors(fn: Callable[..., Any]) -> Callable[..., Any]:
     """Turn langboot's errors (and ValueError) into a one-line message and exit code 2."""
 
@@ -26,8 +32,7 @@ def handle_errors(fn: Callable[..., Any]) -> Callable[..., Any]:
         try:
             return fn(*args, **kwargs)
         except (LangbootError, ValueError, FileNotFoundError) as exc:
-            err_console.print(f"[bold red]error:[/] {escape(str(exc))}", highlight=False)
-            raise typer.Exit(2) from None
+            raise fail(exc) from None
 
     return wrapper
 

@@ -6,10 +6,12 @@ from pathlib import Path
 from typing import Annotated
 
 import typer
-from rich.console import Console
 from rich.table import Table
 
 from langboot.cli import app
+from langboot.cli._common import console as _console
+from langboot.cli._common import err_console as _err
+from langboot.cli._common import fail as _fail
 from langboot.errors import LangbootError
 
 speech_app = typer.Typer(
@@ -18,15 +20,6 @@ speech_app = typer.Typer(
     no_args_is_help=True,
 )
 app.add_typer(speech_app, name="speech")
-
-_console = Console()
-_err = Console(stderr=True, soft_wrap=True)
-
-
-def _fail(exc: Exception) -> typer.Exit:
-    _err.print(f"[bold red]error:[/] {exc}")
-    return typer.Exit(2)
-
 
 def _pct(x: float | int | None) -> str:
     return "n/a" if x is None else f"{100 * x:.1f}%"

@@ -94,7 +94,6 @@ def reproduce(
     corpus: Corpus,
     *,
     extra: Mapping[str, Dataset] | None = None,
-    model_factory=WordAffordanceModel,
     **model_params,
 ) -> dict:
     """The paper's accuracy table: {labeled, recognized} x {with, without} affordances.
@@ -122,6 +121,6 @@ def reproduce(
     for name, ds in sets.items():
         table[name] = {}
         for cond, with_aff in CONDITIONS:
-            model = model_factory(with_affordances=with_aff, **model_params).fit(ds)
+            model = WordAffordanceModel(with_affordances=with_aff, **model_params).fit(ds)
             table[name][cond] = evaluate(model, corpus.instructions).to_dict()
     return {"table6": table}
