@@ -92,7 +92,7 @@ def main() -> None:
     args = parser.parse_args()
 
     from langboot.data import read_corpus
-    from langboot.language.sentences import sentence_from_bag
+    from langboot.data.sentences import sentence_from_bag
     from langboot.speech import EspeakSynthesizer
 
     texts = [sentence_from_bag(b) for b in read_corpus(args.data).labeled.bags()[: args.n]]

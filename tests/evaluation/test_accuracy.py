@@ -7,7 +7,7 @@ import pytest
 
 from langboot.bn import WordAffordanceModel
 from langboot.data import QUERY_NODES, tokenize
-from langboot.evaluation import evaluate, reproduce, score_posteriors
+from langboot.evaluation import evaluate, score_posteriors
 
 
 def test_score_posteriors_by_hand():
@@ -58,20 +58,6 @@ def test_engine_matches_enumeration_on_authors_data(corpus, which, with_aff):
     ev = evaluate(m, corpus.instructions)
     want = brute_force_posteriors(m, corpus.instructions.texts)
     np.testing.assert_allclose(ev.posteriors, want, atol=1e-12)
-
-
-def test_reproduce_table(corpus):
-    t = reproduce(corpus)["table6"]
-    assert set(t) == {"labeled", "recognized"}
-    for data in t.values():
-        assert set(data) == {"with_affordances", "without_affordances"}
-        for cell in data.values():
-            assert 0 <= cell["soft"] <= 1 and 0 <= cell["hard"] <= 1
-            # Hard scores are k / 53.
-            assert cell["hard"] * 53 == pytest.approx(round(cell["hard"] * 53))
-    # The paper's claim: affordances help, on both kinds of data.
-    for data in t.values():
-        assert data["with_affordances"]["soft"] > data["without_affordances"]["soft"]
 
 
 def test_instructions_are_all_in_vocabulary(corpus):

@@ -8,6 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from langboot.data import Schema
+from langboot.data.lexicon import EFFECT_PHRASES, INFLECTIONS, NOUNS, VERBS
 from langboot.data.vocabulary import PAPER_AFFORDANCE_VALUES, PAPER_VOCABULARY
 from langboot.language.describer import (
     BalancedChooser,
@@ -17,7 +18,6 @@ from langboot.language.describer import (
     parse_description,
 )
 from langboot.world import effect_concept, is_usual, simulate
-from langboot.world.lexicon import EFFECT_PHRASES, INFLECTIONS, NOUNS, VERBS
 
 SIM = simulate(254, seed=0)
 DESC = describe_experiments(SIM.records, 5, seed=0)
@@ -169,6 +169,6 @@ def test_chooser_balances_within_groups_first():
 def test_the_speech_pipelines_sentence_builder_says_exactly_these_sentences():
     """langboot.speech speaks sentence_from_bag(bag); for the describer's bags that is the
     describer's own sentence, so --speech says what the describer wrote."""
-    sentences = pytest.importorskip("langboot.language.sentences")
+    sentences = pytest.importorskip("langboot.data.sentences")
     for s in DESC.sentences:
         assert sentences.sentence_from_bag(s.bag) == s.text

@@ -3,16 +3,17 @@
 import numpy as np
 import pytest
 
+from langboot.data.descriptors import COLUMNS, PERCEIVED_NODES
 from langboot.perception import name_clusters, perceive
 from langboot.world import SensorModel, read_descriptors, simulate, write_descriptors
-from langboot.world.sensors import COLUMNS, PERCEIVED_NODES
 
 SIM = simulate(254, seed=0, descriptors=True)
+PROTOTYPES = SensorModel().prototype_table()
 
 
 @pytest.fixture(scope="module")
 def perception():
-    return perceive(SIM.descriptors, [r["Action"] for r in SIM.records], random_state=0)
+    return perceive(SIM.descriptors, [r["Action"] for r in SIM.records], prototypes=PROTOTYPES, random_state=0)
 
 
 def test_descriptor_shapes():
@@ -53,7 +54,7 @@ def test_perceived_records_use_the_schema_values(perception):
 
 def test_noisier_sensors_lower_the_agreement():
     noisy = simulate(254, seed=0, descriptors=True, sensors=SensorModel(size_sd=0.25, speed_sd=0.5))
-    p = perceive(noisy.descriptors, [r["Action"] for r in noisy.records], random_state=0)
+    p = perceive(noisy.descriptors, [r["Action"] for r in noisy.records], prototypes=PROTOTYPES, random_state=0)
     rep = p.report(noisy.records)
     assert rep["Size"].ari < 0.9
 
@@ -67,10 +68,10 @@ def test_name_clusters_one_to_one_then_nearest():
 
 def test_bad_inputs():
     with pytest.raises(ValueError, match="got 3 actions for 254 experiments"):
-        perceive(SIM.descriptors, ["grasp"] * 3)
+        perceive(SIM.descriptors, ["grasp"] * 3, prototypes=PROTOTYPES)
     with pytest.raises(ValueError, match="unknown actions"):
-        perceive(SIM.descriptors, ["kick"] * 254)
+        perceive(SIM.descriptors, ["kick"] * 254, prototypes=PROTOTYPES)
     with pytest.raises(ValueError, match="max_dims of perceive must be a positive integer"):
-        perceive(SIM.descriptors, [r["Action"] for r in SIM.records], max_dims=0)
+        perceive(SIM.descriptors, [r["Action"] for r in SIM.records], prototypes=PROTOTYPES, max_dims=0)
     with pytest.raises(ValueError, match="the parameter pixels of SensorModel"):
         SensorModel(pixels=1)

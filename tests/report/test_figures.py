@@ -50,11 +50,8 @@ def test_groups_cover_every_word_exactly_once(models, name):
         assert sum(line.split(": ", 1)[1].split().count(w) for line in text.splitlines()) == 1
 
 
-def test_groups_are_those_of_langboot_structure(models):
-    from langboot.cli.core import structure_groups
-
+def test_groups_are_ordered_by_parent_set_size(models):
     m = models["labeled"]
-    assert F.word_groups(m) == structure_groups(m)  # same content, ordered by parent-set size
     sizes = [len(k) for k in F.word_groups(m)]
     assert sizes == sorted(sizes)
 

@@ -104,14 +104,12 @@ def test_sections_hold_their_content(report_dir, corpus):
 
 
 def test_report_numbers_agree_with_the_core(report_dir, corpus):
-    from langboot.evaluation import reproduce
+    from langboot.experiments import paper_conditions
 
     summary = json.loads((report_dir / "data" / "report.json").read_text())
-    expected = reproduce(corpus)["table6"]
-    for d, conds in expected.items():
-        for c, v in conds.items():
-            assert summary["table6"][d][c]["soft"] == pytest.approx(v["soft"], abs=1e-12)
-            assert summary["table6"][d][c]["hard"] == pytest.approx(v["hard"], abs=1e-12)
+    for c in paper_conditions(corpus).scores:
+        assert summary["table6"][c.descriptions][c.topology]["soft"] == pytest.approx(c.soft, abs=1e-12)
+        assert summary["table6"][c.descriptions][c.topology]["hard"] == pytest.approx(c.hard, abs=1e-12)
     tables = json.loads((report_dir / "data" / "tables.json").read_text())
     assert set(tables) == {"table4", "table5"}
     csv = (report_dir / "data" / "staged.csv").read_text().splitlines()

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from langboot.experiments.speech_evidence import hear_instructions, word_evidence_experiment
 from langboot.speech.corpus import BuildSettings, Utterance
-from langboot.speech.evidence import hear_instructions, word_evidence_experiment
 from langboot.speech.recognizer import Recognition
 
 

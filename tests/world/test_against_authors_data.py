@@ -7,8 +7,8 @@ affordance values, and the instructions' ground truth against the human judges.
 
 import pytest
 
+from langboot.data.lexicon import EFFECT_WORD_CONCEPTS
 from langboot.world import effect_concept, ground_truth, is_usual
-from langboot.world.lexicon import EFFECT_WORD_CONCEPTS
 
 pytestmark = pytest.mark.shared
 

@@ -12,6 +12,7 @@ from langboot.bn import Prior, WordAffordanceModel
 from langboot.cli import app
 from langboot.cli._common import console, handle_errors, print_json
 from langboot.data import read_corpus
+from langboot.experiments import ConditionsResult
 
 DataOpt = Annotated[
     Path, typer.Option("--data", help="A bayesian_net/ folder in the authors' layout (config/, data/).")
@@ -28,19 +29,19 @@ def model_from_options(with_affordances: bool, score: str, word_prior: str) -> W
 
 
 def accuracy_table(
-    result: dict, title: str = "Prediction accuracy on the judged instructions", digits: int = 2
+    result: ConditionsResult, title: str = "Prediction accuracy on the judged instructions", digits: int = 2
 ) -> Table:
     """The 4 x 2 table: rows with / without affordances, soft and hard columns per data set."""
     table = Table(title=title)
     table.add_column("", no_wrap=True)
-    sets = list(result["table6"])
-    for s in sets:
+    for s in result.descriptions:
         table.add_column(f"{s}\nsoft", justify="right")
         table.add_column(f"{s}\nhard", justify="right")
-    for cond, label in (("with_affordances", "with affordances"), ("without_affordances", "without affordances")):
-        row = [label]
-        for s in sets:
-            row += [f"{result['table6'][s][cond][m]:.{digits}f}" for m in ("soft", "hard")]
+    for top in result.topologies:
+        row = [top.label]
+        for s in result.descriptions:
+            c = result.get(s, top)
+            row += [f"{c.soft:.{digits}f}", f"{c.hard:.{digits}f}"]
         table.add_row(*row)
     return table
 
@@ -62,7 +63,7 @@ def reproduce(
 ) -> None:
     """Reproduce the paper's accuracy table on the authors' (or your own) data."""
     from langboot.data import read_bag_dataset
-    from langboot.evaluation import reproduce as run
+    from langboot.experiments import paper_conditions
 
     corpus = read_corpus(data)
     extras = {}
@@ -70,9 +71,11 @@ def reproduce(
         name, sep, file = spec.partition("=")
         p = Path(file if sep else spec)
         extras[name if sep else p.name.removesuffix("_aff_bag.txt")] = read_bag_dataset(p, corpus.schema)
-    result = run(corpus, extra=extras, score=score, word_prior=Prior.parse(word_prior))
+    result = paper_conditions(corpus, extra=extras, score=score, word_prior=word_prior)
     if json_out:
-        print_json(result)
+        from langboot.experiments.demo import table6
+
+        print_json({"table6": table6(result)})
         return
     console.print(accuracy_table(result))
     console.print(
@@ -107,14 +110,6 @@ def learn(
     console.print(f"learned from {len(dataset)} examples ({descriptions}): {n_arcs} arcs -> {output}")
 
 
-def structure_groups(model: WordAffordanceModel) -> dict[tuple[str, ...], list[str]]:
-    """Words grouped by their parent set, in schema order."""
-    groups: dict[tuple[str, ...], list[str]] = {}
-    for w in model.schema_.word_names:
-        groups.setdefault(model.structure_.parents_of(w), []).append(w)
-    return groups
-
-
 @app.command()
 @handle_errors
 def structure(
@@ -125,7 +120,9 @@ def structure(
     m = WordAffordanceModel.load(model)
     schema = m.schema_
     aff_arcs = [(p, c) for p, c in m.structure_.arcs if schema[c].kind == "affordance"]
-    groups = structure_groups(m)
+    from langboot.experiments.structure import word_groups
+
+    groups = word_groups(m)
     if json_out:
         print_json(
             {

@@ -258,8 +258,8 @@ def evidence(
     from rich.progress import Progress
 
     from langboot.data import read_corpus
+    from langboot.experiments.speech_evidence import hear_instructions, word_evidence_experiment
     from langboot.speech.corpus import BuildSettings, confidence_matrix, read_utterances
-    from langboot.speech.evidence import hear_instructions, word_evidence_experiment
 
     try:
         corpus = read_corpus(data)

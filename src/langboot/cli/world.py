@@ -29,30 +29,22 @@ class SpeechUnavailableError(LangbootError, RuntimeError):
 def _speech_pipeline(cache_dir: Path, jobs: int, on_progress):
     """The real speech pipeline (espeak-ng + pocketsphinx, cached), or a clear error."""
     try:
-        from langboot.speech.corpus import build_corpus
+        import langboot.speech.corpus  # noqa: F401
     except ImportError as exc:
         raise SpeechUnavailableError(
             f"--speech needs the speech pipeline, which cannot be imported here ({exc}); install the "
             "speech extra of langboot with pip (pocketsphinx, soundfile, jiwer) and espeak-ng with "
             "apt-get install espeak-ng"
         ) from None
+    from langboot.experiments.demo import speech_pipeline
 
-    def run(labeled, corpus):
-        return build_corpus(labeled, None, n_jobs=jobs, cache_dir=cache_dir, corpus=corpus,
-                            progress=on_progress).recognized
-
-    return run
+    return speech_pipeline(cache_dir, jobs, on_progress)
 
 
 def _word_meaning_table(model) -> Table:
-    from langboot.world.lexicon import NON_REFERENTIAL
+    from langboot.data.lexicon import WORD_GROUPS
 
-    groups = {
-        "agent, article, auxiliary": sorted(NON_REFERENTIAL, key=model.vocabulary.index),
-        "object properties": ["small", "big", "green", "yellow", "blue", "ball", "sphere", "box", "square", "cube"],
-        "actions": ["grasps", "picks", "taps", "pushes", "touches", "pokes"],
-        "effects": ["still", "inert", "rises", "rolls", "slides", "falls", "moves", "but"],
-    }
+    groups = WORD_GROUPS
     t = Table(title="What some words attached to (their parents in the learned network)")
     t.add_column("words")
     t.add_column("word")
@@ -98,7 +90,7 @@ def demo(
     """
     from rich.progress import Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
 
-    from langboot.world.demo import run_demo, write_demo_corpus
+    from langboot.experiments.demo import run_demo, write_demo_corpus
 
     t0 = time.perf_counter()
     with Progress(SpinnerColumn(), TextColumn("{task.description}"), TimeElapsedColumn(),
@@ -148,7 +140,7 @@ def demo(
         for sc in result.cluster_report.scores:
             t.add_row(sc.node, str(sc.n_true), str(sc.n_found), f"{sc.ari:.3f}", f"{100 * sc.agreement:.1f}%")
         console.print(t)
-    console.print(accuracy_table(result.table,
+    console.print(accuracy_table(result.conditions,
                                  f"Prediction accuracy on {len(result.instructions)} built-in instructions", digits=3))
     by_kind = result.accuracy_by_kind("labeled")
     t = Table(title="Soft accuracy by kind of instruction (labeled descriptions)")
@@ -159,7 +151,7 @@ def demo(
         t.add_row(kind, str(w["n"]), f"{w['soft']:.3f}", f"{wo['soft']:.3f}")
     console.print(t)
     console.print(_word_meaning_table(result.models[("labeled", "with_affordances")]))
-    from langboot.world.demo import DEMO_TABLE
+    from langboot.experiments.demo import DEMO_TABLE
 
     t = Table(title="Following instructions; on the table: " + ", ".join(str(o) for o in DEMO_TABLE))
     t.add_column("instruction")
@@ -207,9 +199,10 @@ def simulate_cmd(
 
     from langboot._io import write_text_atomic
     from langboot.data import Corpus, Schema, write_corpus
+    from langboot.data.descriptors import write_descriptors
+    from langboot.experiments.demo import LABELED_NAME
     from langboot.language.describer import describe_experiments
-    from langboot.world import make_instructions, simulate, write_descriptors
-    from langboot.world.demo import LABELED_NAME
+    from langboot.world import make_instructions, simulate
 
     world_rng, language_rng = np.random.default_rng(seed).spawn(2)
     sim = simulate(experiments, seed=world_rng, descriptors=descriptors)

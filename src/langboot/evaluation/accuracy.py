@@ -2,15 +2,12 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
 
 from langboot.bn.model import WordAffordanceModel
-from langboot.data.dataset import Dataset
 from langboot.data.instructions import Instructions
-from langboot.data.io import Corpus
 from langboot.data.schema import QUERY_NODES
 
 
@@ -85,42 +82,3 @@ def evaluate(
     compatible = instructions.compatible_masks(schema, QUERY_NODES)
     soft, hard = score_posteriors(post.probabilities, compatible)
     return Evaluation(soft, hard, post.impossible, post.probabilities)
-
-
-CONDITIONS = (("with_affordances", True), ("without_affordances", False))
-
-
-def reproduce(
-    corpus: Corpus,
-    *,
-    extra: Mapping[str, Dataset] | None = None,
-    **model_params,
-) -> dict:
-    """The paper's accuracy table: {labeled, recognized} x {with, without} affordances.
-
-    Parameters
-    ----------
-    corpus : Corpus
-        Needs instructions and labeled descriptions; recognized ones when present.
-    extra : mapping name -> Dataset, optional
-        More description sets to add as columns (e.g. the project's own recognized
-        corpus).
-
-    Returns
-    -------
-    dict
-        ``{"table6": {data: {condition: {"soft": s, "hard": h}}}}``.
-    """
-    if corpus.instructions is None:
-        raise ValueError(f"{corpus.root}: no instructions (data/instructions_judgement.txt)")
-    sets: dict[str, Dataset] = {"labeled": corpus.labeled}
-    if corpus.recognized_name is not None:
-        sets["recognized"] = corpus.recognized
-    sets.update(extra or {})
-    table: dict[str, dict[str, dict[str, float]]] = {}
-    for name, ds in sets.items():
-        table[name] = {}
-        for cond, with_aff in CONDITIONS:
-            model = WordAffordanceModel(with_affordances=with_aff, **model_params).fit(ds)
-            table[name][cond] = evaluate(model, corpus.instructions).to_dict()
-    return {"table6": table}

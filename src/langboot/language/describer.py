@@ -14,7 +14,7 @@ e.g. "baltazar is grasping the ball but the ball is still" (the paper's section 
 The second OBJECT repeats the first one's noun ("... the green square and the square
 is sliding"). Colour adjectives: both greens are "green"; sizes: "small", "big" and no
 adjective for medium objects; size and colour adjectives are each said in about half
-of the descriptions. Effect phrases per effect concept (:func:`~langboot.world.rules.
+of the descriptions. Effect phrases per effect concept (:func:`~langboot.data.lexicon.
 effect_concept`): still -> is still, is inert; rises -> rises, is rising, moves, is
 moving; rolls and slides likewise with their own verb and "moves"; falls -> falls, is
 falling (a falling object is not said to "move").
@@ -34,20 +34,25 @@ from dataclasses import dataclass
 import numpy as np
 
 from langboot.data import Dataset, Schema
-from langboot.errors import LangbootError
-from langboot.world.lexicon import (
+from langboot.data.lexicon import (
     AGENTS,
+    COLOR_ADJECTIVES,
     COLOR_WORDS,
+    CONJUNCTIONS,
     EFFECT_PHRASES,
-    EFFECT_WORD_CONCEPTS,
     FORMS,
     INFLECTIONS,
     NOUNS,
+    SIZE_ADJECTIVES,
     SIZE_WORDS,
     VERBS,
     WORD_ACTION,
+    WORD_EFFECTS,
+    WORD_SHAPE,
+    effect_concept,
+    is_usual,
 )
-from langboot.world.rules import effect_concept, is_usual
+from langboot.errors import LangbootError
 
 
 class DescriptionSyntaxError(LangbootError, ValueError):
@@ -160,14 +165,8 @@ class Describer:
 
         words: list[str] = list(AGENTS[choose("agent", len(AGENTS))])
         verb = verbs[choose(("verb", action), len(verbs))]
-        s_form, ed_form, ing_form = INFLECTIONS[verb]
-        form = FORMS[choose("form", len(FORMS))]
-        if form == "s":
-            words.append(s_form)
-        elif form == "is ing":
-            words += ["is", ing_form]
-        else:
-            words += form.split()[:-1] + [ed_form]
+        before, form = FORMS[choose("form", len(FORMS))]
+        words += [*before, getattr(INFLECTIONS[verb], form)]
         noun = nouns[choose(("noun", shape), len(nouns))]
         words.append("the")
         if size_word is not None and choose(("size adjective", size), 2):
@@ -294,7 +293,8 @@ class ParsedDescription:
         return frozenset(self.tokens)
 
 
-_SHAPE_OF_NOUN = {n: s for s, ns in NOUNS.items() for n in ns}
+_EFFECTS_AFTER_IS = tuple(dict.fromkeys(p[1] for ps in EFFECT_PHRASES.values() for p in ps if p[0] == "is"))
+_EFFECTS_ALONE = tuple(dict.fromkeys(p[0] for ps in EFFECT_PHRASES.values() for p in ps if len(p) == 1))
 
 
 def parse_description(sentence: str | Iterable[str]) -> ParsedDescription:
@@ -326,32 +326,32 @@ def parse_description(sentence: str | Iterable[str]) -> ParsedDescription:
         return w
 
     # AGENT
-    w = take(("the", "he", "baltazar"), "the agent (the robot, he, baltazar)")
-    agent = take(("robot",), "'robot'") if w == "the" else w
+    w = take(tuple(a[0] for a in AGENTS), "the agent (the robot, he, baltazar)")
+    agent = take(tuple(a[1] for a in AGENTS if len(a) > 1), "'robot'") if w == "the" else w
     # ACTION
     if peek() == "is":
         pos += 1
-        verb_word = take([f[2] for f in INFLECTIONS.values()], "a verb ending in -ing")
+        verb_word = take([f.gerund for f in INFLECTIONS.values()], "a verb ending in -ing")
     else:
         if peek() == "has":
             pos += 1
         if peek() == "just":
             pos += 1
         past = pos > 0 and toks[pos - 1] in ("has", "just")
-        forms = [f[1] for f in INFLECTIONS.values()] if past else [f[i] for f in INFLECTIONS.values() for i in (0, 1)]
+        forms = [f.past for f in INFLECTIONS.values()] if past else [w for f in INFLECTIONS.values() for w in f[:2]]
         verb_word = take(forms, "a verb (grasps, tapped, ...)")
     verb = next(v for v, f in INFLECTIONS.items() if verb_word in f)
 
     # OBJECT
     def object_phrase() -> tuple[str | None, str | None, str]:
         take(("the",), "'the'")
-        size = take(("big", "small"), "") if peek() in ("big", "small") else None
-        color = take(("green", "yellow", "blue"), "") if peek() in ("green", "yellow", "blue") else None
-        noun = take(_SHAPE_OF_NOUN, "a noun (sphere, ball, cube, box, square)")
+        size = take(SIZE_ADJECTIVES, "") if peek() in SIZE_ADJECTIVES else None
+        color = take(COLOR_ADJECTIVES, "") if peek() in COLOR_ADJECTIVES else None
+        noun = take(WORD_SHAPE, "a noun (sphere, ball, cube, box, square)")
         return size, color, noun
 
     size, color, noun = object_phrase()
-    conj = take(("and", "but"), "'and' or 'but'")
+    conj = take(CONJUNCTIONS, "'and' or 'but'")
     size2, color2, noun2 = object_phrase()
     if noun2 != noun or (size2, color2) != (None, None):
         pos -= 1
@@ -359,12 +359,12 @@ def parse_description(sentence: str | Iterable[str]) -> ParsedDescription:
     # EFFECT
     if peek() == "is":
         pos += 1
-        eff = take(("still", "inert", "moving", "rolling", "sliding", "rising", "falling"), "an effect")
+        eff = take(_EFFECTS_AFTER_IS, "an effect")
     else:
-        eff = take(("moves", "rolls", "slides", "rises", "falls"), "an effect (moves, is still, ...)")
+        eff = take(_EFFECTS_ALONE, "an effect (moves, is still, ...)")
     if pos != len(toks):
         raise fail("the end of the sentence")
     return ParsedDescription(
         tokens=toks, agent=agent, action=WORD_ACTION[verb_word], verb=verb, size=size, color=color,
-        noun=noun, shape=_SHAPE_OF_NOUN[noun], conjunction=conj, effects=EFFECT_WORD_CONCEPTS[eff],
+        noun=noun, shape=WORD_SHAPE[noun], conjunction=conj, effects=WORD_EFFECTS[eff],
     )

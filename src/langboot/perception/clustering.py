@@ -11,7 +11,8 @@ per-cluster covariances of X-means' score can be estimated from a few hundred po
 
 Discovered clusters are then *named* with the schema's value names, so that the rest of
 the pipeline runs on them unchanged: the centres are matched one to one with the
-expected descriptor of each value (:meth:`~langboot.world.sensors.SensorModel.prototypes`)
+expected descriptor of each value (the ``prototypes`` argument, e.g.
+:meth:`langboot.world.sensors.SensorModel.prototypes`)
 by minimum total distance; clusters beyond the number of values take the name of the
 nearest value (fewer clusters leave values unused). This is the step the paper's
 authors did by hand when they called their clusters "sphere" or "fast" (their Table I);
@@ -30,9 +31,9 @@ from sklearn.decomposition import PCA
 from sklearn.metrics import adjusted_rand_score
 from threadpoolctl import threadpool_limits
 
+from langboot.data.descriptors import PERCEIVED_NODES, Descriptors
 from langboot.data.vocabulary import PAPER_AFFORDANCE_VALUES
 from langboot.perception.xmeans import XMeans
-from langboot.world.sensors import PERCEIVED_NODES, Descriptors, SensorModel
 
 # Offsets of the log scale: speeds can be about 0, a contact can last 0 s.
 _LOG_SCALE = {"Size": 0.0, "ObjVel": 0.05, "ObjHandVel": 0.05, "HandVel": 0.05, "Contact": 0.1}
@@ -156,7 +157,7 @@ def perceive(
     descriptors: Descriptors,
     actions: Sequence[str],
     *,
-    sensors: SensorModel | None = None,
+    prototypes: Mapping[str, np.ndarray],
     k_max: int = 8,
     n_init: int = 4,
     max_dims: int = 3,
@@ -170,8 +171,10 @@ def perceive(
         One row per experiment.
     actions : sequence of str
         The action of each experiment (a motor command: known, not perceived).
-    sensors : SensorModel, optional
-        Gives the expected descriptor of each value, used to name the clusters.
+    prototypes : mapping of node -> ndarray of shape (n_values, n_columns)
+        The expected descriptor of each value of each perceived node (e.g. from
+        :meth:`langboot.world.sensors.SensorModel.prototypes`), used only to name the
+        clusters.
     k_max : int
         Largest number of clusters tried per group.
     n_init : int
@@ -191,13 +194,15 @@ def perceive(
     unknown = set(actions) - set(PAPER_AFFORDANCE_VALUES["Action"])
     if unknown:
         raise ValueError(f"unknown actions {sorted(unknown)} (known: {', '.join(PAPER_AFFORDANCE_VALUES['Action'])})")
-    sensors = SensorModel() if sensors is None else sensors
+    missing = [n for n in PERCEIVED_NODES if n not in prototypes]
+    if missing:
+        raise ValueError(f"the parameter prototypes of perceive has no prototypes of {', '.join(missing)}")
     rng = random_state if isinstance(random_state, np.random.Generator) else np.random.default_rng(random_state)
     labels, n_clusters, names = {}, {}, {}
     with threadpool_limits(limits=1):  # see XMeans.fit: small problems, costly thread pools
         for node in PERCEIVED_NODES:
             labels[node], n_clusters[node], names[node] = _cluster_group(
-                node, descriptors[node], sensors.prototypes(node),
+                node, descriptors[node], np.asarray(prototypes[node], dtype=float),
                 k_max=k_max, n_init=n_init, max_dims=max_dims, rng=rng,
             )
     records = tuple(

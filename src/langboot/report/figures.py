@@ -20,6 +20,7 @@ from langboot.bn.model import WordAffordanceModel
 from langboot.bn.structure import Structure
 from langboot.data.schema import Schema
 from langboot.errors import ExternalToolError
+from langboot.experiments.structure import word_groups
 
 AFFORDANCE_FILL = "#cfe2f3"
 INSTALL_GRAPHVIZ = "apt-get install graphviz (Debian/Ubuntu) or brew install graphviz (macOS)"
@@ -112,19 +113,6 @@ def affordance_graph(model: WordAffordanceModel, *, title: str | None = None):
         if schema[ch].kind == "affordance":
             g.edge(p, ch)
     return g
-
-
-def word_groups(model: WordAffordanceModel) -> dict[tuple[str, ...], list[str]]:
-    """Words grouped by their parent set, groups sorted by size of the parent set.
-
-    Every word of the vocabulary appears in exactly one group (the same grouping as
-    ``langboot structure``: :func:`langboot.cli.core.structure_groups`).
-    """
-    from langboot.cli.core import structure_groups
-
-    groups = structure_groups(model)
-    rank = {n: i for i, n in enumerate(model.schema_.names)}
-    return dict(sorted(groups.items(), key=lambda kv: (len(kv[0]), [rank[p] for p in kv[0]])))
 
 
 def format_groups(model: WordAffordanceModel) -> str:

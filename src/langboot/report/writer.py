@@ -22,10 +22,12 @@ import numpy as np
 import langboot
 from langboot._io import atomic_directory
 from langboot.bn.model import WordAffordanceModel
+from langboot.data.conditions import Topology
 from langboot.data.dataset import Dataset
 from langboot.data.io import Corpus
 from langboot.errors import LangbootError
-from langboot.evaluation.accuracy import CONDITIONS, Evaluation, evaluate
+from langboot.evaluation.accuracy import Evaluation
+from langboot.experiments.conditions import ConditionsResult, corpus_datasets, run_conditions
 from langboot.report import figures as F
 from langboot.report import tables as T
 
@@ -179,15 +181,14 @@ def write_report(
         # -- models -------------------------------------------------------------------
         step("learning the networks", 0, 1)
         t0 = time.perf_counter()
-        sets: dict[str, Dataset] = {"labeled": corpus.labeled}
+        sets: dict[str, Dataset] = corpus_datasets(corpus)
         has_recognized = corpus.recognized_name is not None
-        if has_recognized:
-            sets["recognized"] = corpus.recognized
-        models: dict[tuple[str, str], WordAffordanceModel] = {}
-        for name, ds in sets.items():
-            for cond, with_aff in CONDITIONS:
-                models[(name, cond)] = WordAffordanceModel(with_affordances=with_aff).fit(ds)
-        full = {name: models[(name, "with_affordances")] for name in sets}
+        conditions: ConditionsResult | None = None
+        if corpus.instructions is not None:
+            conditions = run_conditions(sets, corpus.instructions)
+            full = {name: conditions.model(name, Topology.WITH_AFFORDANCES) for name in sets}
+        else:
+            full = {name: WordAffordanceModel().fit(ds) for name, ds in sets.items()}
         for name, m in full.items():
             m.save(data_dir / f"model-{name}.json")
         timings["learning"] = time.perf_counter() - t0
@@ -332,16 +333,16 @@ def write_report(
         t0 = time.perf_counter()
         evaluations: dict[tuple[str, str], Evaluation] = {}
         doc.section("accuracy")
-        if corpus.instructions is None:
+        if conditions is None or corpus.instructions is None:
             doc.note("No judged instructions in this data folder (data/instructions_judgement.txt).")
         else:
-            for key, m in models.items():
-                evaluations[key] = evaluate(m, corpus.instructions)
-            table6 = {n: {c: evaluations[(n, c)].to_dict() for c, _ in CONDITIONS} for n in sets}
+            evaluations = dict(conditions.evaluations)
+            table6 = {n: {t.value: {"soft": conditions.get(n, t).soft, "hard": conditions.get(n, t).hard}
+                          for t in Topology} for n in sets}
             summary["table6"] = table6
             heads = "".join(f"<th>{n} soft</th><th>{n} hard</th>" for n in sets)
             body = ""
-            for c, _ in CONDITIONS:
+            for c in Topology:
                 cells = "".join(f"<td>{table6[n][c]['soft']:.2f}</td><td>{table6[n][c]['hard']:.2f}</td>"
                                 for n in sets)
                 body += f"<tr><th>{c.replace('_', ' ')}</th>{cells}</tr>"

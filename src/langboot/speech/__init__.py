@@ -1,7 +1,7 @@
 """Speech: speakers (espeak-ng), the recognizer (pocketsphinx), corpus building, scoring.
 
 The chain of the paper's "recognized" condition, rebuilt with real components:
-descriptions (:mod:`langboot.language.sentences`) are spoken by synthetic speakers
+descriptions (:mod:`langboot.data.sentences`) are spoken by synthetic speakers
 (:mod:`.synthesis`), recognized with a word-loop grammar (:mod:`.recognizer`), and
 flattened to bags of words (:mod:`.corpus`); :mod:`.scoring` measures the recognizer
 as in METHOD section 8.

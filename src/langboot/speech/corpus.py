@@ -2,7 +2,7 @@
 
 :func:`build_corpus` takes a labeled dataset (the authors' 1270 descriptions or the
 project's own), rebuilds each description's sentence (METHOD section 9, see
-:mod:`langboot.language.sentences`), has it said by one of the speakers (see
+:mod:`langboot.data.sentences`), has it said by one of the speakers (see
 :func:`assign_voices`: the speakers take turns over the descriptions of each
 experiment, so that both describe every experiment),
 recognizes it and flattens the 1-best to a bag of words. Work runs in parallel
@@ -40,7 +40,7 @@ import langboot
 from langboot._io import write_text_atomic
 from langboot.data.dataset import Dataset
 from langboot.data.io import Corpus, write_corpus
-from langboot.language.sentences import sentence_from_bag
+from langboot.data.sentences import sentence_from_bag
 from langboot.speech.recognizer import PocketsphinxRecognizer, Recognition, Recognizer
 from langboot.speech.synthesis import (
     DEFAULT_VOICES,
@@ -290,6 +290,21 @@ def _recognition_pass(
         Utterance(i, voices[i], texts[i], Recognition.from_dict(results[i]), keys[i]) for i in range(total)
     ]
     return utterances, len(todo), n_cached
+
+
+def recognize_texts(
+    texts: Sequence[str],
+    voices: Sequence[str],
+    settings: BuildSettings,
+    *,
+    cache_dir: str | Path | None = None,
+    n_jobs: int = 1,
+    progress: ProgressCallback | None = None,
+) -> list[Utterance]:
+    """Speak each text with its voice and recognize it (one pass, cached in ``cache_dir``)."""
+    cache = Cache(cache_dir) if cache_dir is not None else None
+    utterances, _, _ = _recognition_pass(list(texts), list(voices), settings, cache, n_jobs, progress)
+    return utterances
 
 
 def _adapt(

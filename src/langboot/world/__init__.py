@@ -7,6 +7,8 @@ descriptors the robot's vision would give (:mod:`langboot.world.sensors`);
 :func:`make_instructions` gives instructions whose ground truth follows from the rules.
 """
 
+from langboot.data.descriptors import Descriptors, read_descriptors, write_descriptors
+from langboot.data.lexicon import CONCEPTS, effect_concept, is_usual
 from langboot.world.instructions import (
     BUILTIN_INSTRUCTIONS,
     ground_truth,
@@ -14,16 +16,13 @@ from langboot.world.instructions import (
     make_instructions,
 )
 from langboot.world.rules import (
-    CONCEPTS,
     DEFAULT_OBJECTS,
     EVENT_PROBABILITIES,
     EVENTS,
     WorldObject,
     WorldRules,
-    effect_concept,
-    is_usual,
 )
-from langboot.world.sensors import Descriptors, SensorModel, read_descriptors, write_descriptors
+from langboot.world.sensors import SensorModel
 from langboot.world.simulator import Simulation, simulate
 
 __all__ = [

@@ -30,10 +30,10 @@ from collections.abc import Mapping
 import numpy as np
 
 from langboot.data import Instructions, tokenize
+from langboot.data.lexicon import WORD_ACTION, WORD_COLORS, WORD_EFFECTS, WORD_SHAPE, WORD_SIZES
 from langboot.data.schema import QUERY_NODES
 from langboot.data.vocabulary import PAPER_AFFORDANCE_VALUES, PAPER_VOCABULARY
 from langboot.errors import UnknownValueError
-from langboot.world.lexicon import EFFECT_WORD_CONCEPTS, NOUNS, WORD_ACTION
 from langboot.world.rules import ACTIONS, COLORS, SHAPES, SIZES, WorldRules
 
 #: Our own instructions, of the paper's kinds, with their kind.
@@ -104,11 +104,6 @@ BUILTIN_INSTRUCTIONS: tuple[tuple[str, str], ...] = (
     ("pokes the ball box", "contradictory"),
 )
 
-_COLOR_OF_WORD = {"green": ("green1", "green2"), "yellow": ("yellow",), "blue": ("blue",)}
-_SIZE_OF_WORD = {"small": ("small",), "big": ("big",)}
-_SHAPE_OF_WORD = {n: (s,) for s, ns in NOUNS.items() for n in ns}
-
-
 def ground_truth(text: str, rules: WorldRules | None = None) -> dict[str, frozenset[str]]:
     """Compatible values of Action, Color, Shape, Size for an instruction (see module doc).
 
@@ -126,14 +121,14 @@ def ground_truth(text: str, rules: WorldRules | None = None) -> dict[str, frozen
             raise UnknownValueError("word", w, PAPER_VOCABULARY, context=f"in instruction {text!r}")
         if w in WORD_ACTION:
             allowed["Action"].add(WORD_ACTION[w])
-        elif w in _COLOR_OF_WORD:
-            allowed["Color"].update(_COLOR_OF_WORD[w])
-        elif w in _SIZE_OF_WORD:
-            allowed["Size"].update(_SIZE_OF_WORD[w])
-        elif w in _SHAPE_OF_WORD:
-            allowed["Shape"].update(_SHAPE_OF_WORD[w])
-        elif w in EFFECT_WORD_CONCEPTS:
-            c = EFFECT_WORD_CONCEPTS[w]
+        elif w in WORD_COLORS:
+            allowed["Color"].update(WORD_COLORS[w])
+        elif w in WORD_SIZES:
+            allowed["Size"].update(WORD_SIZES[w])
+        elif w in WORD_SHAPE:
+            allowed["Shape"].add(WORD_SHAPE[w])
+        elif w in WORD_EFFECTS:
+            c = WORD_EFFECTS[w]
             effects = c if effects is None else (effects & c or effects | c)
     full = {"Action": ACTIONS, "Color": COLORS, "Shape": SHAPES, "Size": SIZES}
     domain = {n: tuple(v for v in full[n] if not allowed[n] or v in allowed[n]) for n in QUERY_NODES}
@@ -153,12 +148,12 @@ def is_impossible(text: str, rules: WorldRules | None = None) -> bool:
     """Whether the instruction asks for an effect its object cannot show under the rules."""
     rules = WorldRules() if rules is None else rules
     words = tokenize(text)
-    effect_words = [w for w in words if w in EFFECT_WORD_CONCEPTS]
+    effect_words = [w for w in words if w in WORD_EFFECTS]
     if not effect_words:
         return False
-    without = " ".join(w for w in words if w not in EFFECT_WORD_CONCEPTS)
+    without = " ".join(w for w in words if w not in WORD_EFFECTS)
     base = ground_truth(without, rules) if without else {n: frozenset(PAPER_AFFORDANCE_VALUES[n]) for n in QUERY_NODES}
-    concepts = frozenset().union(*(EFFECT_WORD_CONCEPTS[w] for w in effect_words))
+    concepts = frozenset().union(*(WORD_EFFECTS[w] for w in effect_words))
     return not any(
         rules.possible(a, s, z, e)
         for a in base["Action"] for s in base["Shape"] for z in base["Size"] for e in concepts

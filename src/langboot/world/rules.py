@@ -50,6 +50,7 @@ from types import MappingProxyType
 
 import numpy as np
 
+from langboot.data.lexicon import CONCEPTS, effect_concept
 from langboot.data.vocabulary import PAPER_AFFORDANCE_VALUES
 
 ACTIONS: tuple[str, ...] = PAPER_AFFORDANCE_VALUES["Action"]
@@ -58,17 +59,6 @@ SHAPES: tuple[str, ...] = PAPER_AFFORDANCE_VALUES["Shape"]
 SIZES: tuple[str, ...] = PAPER_AFFORDANCE_VALUES["Size"]
 EFFECT_NODES: tuple[str, ...] = ("ObjVel", "ObjHandVel", "HandVel", "Contact")
 EFFECT_VALUES: dict[str, tuple[str, ...]] = {n: PAPER_AFFORDANCE_VALUES[n] for n in EFFECT_NODES}
-
-#: Effect concepts a description can name (METHOD section 9, EFFECT).
-CONCEPTS: tuple[str, ...] = ("still", "rises", "falls", "rolls", "slides")
-
-#: The concepts each action usually brings; any other concept gets "but".
-USUAL_EFFECT: Mapping[str, frozenset[str]] = MappingProxyType({
-    "grasp": frozenset({"rises"}),
-    "tap": frozenset({"rolls", "slides"}),
-    "touch": frozenset({"still"}),
-})
-
 
 def _frozen(d: Mapping) -> Mapping:
     return MappingProxyType(dict(d))
@@ -194,38 +184,6 @@ DEFAULT_OBJECTS: tuple[WorldObject, ...] = tuple(WorldObject(*o) for o in (
 
 #: How often the experimenter has the robot grasp, tap or touch.
 DEFAULT_ACTION_PROBABILITIES: Mapping[str, float] = _frozen({"grasp": 0.42, "tap": 0.42, "touch": 0.16})
-
-
-def effect_concept(action: str, shape: str, readings: Mapping[str, str]) -> str:
-    """What a person watching would say happened to the object.
-
-    Parameters
-    ----------
-    action, shape : str
-        The action and the object's shape.
-    readings : mapping
-        At least ``ObjVel`` and ``Contact`` (values as in the schema).
-
-    Returns
-    -------
-    str
-        One of :data:`CONCEPTS`. A grasp with long contact lifted the object
-        ("rises"); otherwise an object that did not move is "still"; a grasped object
-        that moved without staying in the hand "falls"; a tapped or touched object that
-        moved "rolls" (a ball) or "slides" (a box).
-    """
-    if action == "grasp" and readings["Contact"] == "long":
-        return "rises"
-    if readings["ObjVel"] == "slow":
-        return "still"
-    if action == "grasp":
-        return "falls"
-    return "rolls" if shape == "circle" else "slides"
-
-
-def is_usual(action: str, concept: str) -> bool:
-    """Whether ``concept`` is what ``action`` usually brings (else: "but")."""
-    return concept in USUAL_EFFECT[action]
 
 
 @dataclass(frozen=True)

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from langboot.data import Dataset, Experiments, Schema
+from langboot.data.descriptors import Descriptors
 from langboot.world.rules import (
     ACTIONS,
     EFFECT_NODES,
@@ -16,7 +17,7 @@ from langboot.world.rules import (
     WorldObject,
     WorldRules,
 )
-from langboot.world.sensors import Descriptors, SensorModel
+from langboot.world.sensors import SensorModel
 
 
 @dataclass(frozen=True, eq=False)

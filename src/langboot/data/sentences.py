@@ -30,31 +30,22 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 
+from langboot.data import lexicon
 from langboot.data.vocabulary import PAPER_VOCABULARY, tokenize
 from langboot.errors import LangbootError
 
-AGENTS: tuple[str, ...] = ("robot", "he", "baltazar")
-SIZES: tuple[str, ...] = ("big", "small")
-COLORS: tuple[str, ...] = ("green", "yellow", "blue")
-SHAPES: tuple[str, ...] = ("ball", "sphere", "box", "square", "cube")
-CONJUNCTIONS: tuple[str, ...] = ("and", "but")
-VERBS: tuple[str, ...] = ("grasp", "pick", "tap", "push", "touch", "poke")
-EFFECTS: tuple[str, ...] = (
-    "inert", "still", "moves", "moving", "rolls", "rolling", "slides", "sliding",
-    "rises", "rising", "falls", "falling",
-)
-#: The three forms of each action verb, as they appear in the vocabulary.
-VERB_FORMS: dict[str, tuple[str, str, str]] = {
-    "grasp": ("grasps", "grasping", "grasped"),
-    "pick": ("picks", "picking", "picked"),
-    "tap": ("taps", "tapping", "tapped"),
-    "push": ("pushes", "pushing", "pushed"),
-    "touch": ("touches", "touching", "touched"),
-    "poke": ("pokes", "poking", "poked"),
-}
-ACTION_WORDS: tuple[str, ...] = tuple(f for forms in VERB_FORMS.values() for f in forms)
+AGENTS: tuple[str, ...] = lexicon.AGENT_WORDS
+SIZES: tuple[str, ...] = lexicon.SIZE_ADJECTIVES
+COLORS: tuple[str, ...] = lexicon.COLOR_ADJECTIVES
+SHAPES: tuple[str, ...] = lexicon.SHAPE_NOUNS
+CONJUNCTIONS: tuple[str, ...] = lexicon.CONJUNCTIONS
+EFFECTS: tuple[str, ...] = lexicon.EFFECT_WORDS
+ACTION_WORDS: tuple[str, ...] = lexicon.ACTION_WORDS
 #: Effects that take "is" (adjectives and progressive forms).
-_EFFECTS_WITH_IS = frozenset({"inert", "still"} | {e for e in EFFECTS if e.endswith("ing")})
+_EFFECTS_WITH_IS = frozenset(p[-1] for ps in lexicon.EFFECT_PHRASES.values() for p in ps if p[0] == "is")
+
+_GERUNDS = frozenset(f.gerund for f in lexicon.INFLECTIONS.values())
+_PASTS = frozenset(f.past for f in lexicon.INFLECTIONS.values())
 
 
 class NotADescriptionError(LangbootError, ValueError):
@@ -114,9 +105,9 @@ def sentence_words(bag: Iterable[str]) -> tuple[str, ...]:
     assert agent and action and shape and conj and effect  # not optional: never None
 
     words: list[str] = ["the", "robot"] if agent == "robot" else [agent]
-    if action.endswith("ing"):
+    if action in _GERUNDS:
         words += ["is", action]
-    elif action.endswith("ed"):
+    elif action in _PASTS:
         words += [w for w in ("has", "just") if w in bag] + [action]
     else:
         words.append(action)

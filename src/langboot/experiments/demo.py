@@ -18,6 +18,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from langboot.data import Corpus, Dataset, Instructions, Schema, write_corpus
+from langboot.data.conditions import LABELED, RECOGNIZED, Topology
+from langboot.experiments.conditions import ConditionsResult, run_conditions
 from langboot.language.describer import Descriptions, describe_experiments
 from langboot.world.instructions import make_instructions
 from langboot.world.rules import WorldObject, WorldRules
@@ -70,10 +72,8 @@ class DemoResult:
     datasets : dict of name -> Dataset
         ``"labeled"`` (and ``"recognized"`` with speech): the bag-of-words training sets.
     instructions : Instructions
-    table : dict
-        ``{"table6": {data: {condition: {"soft": s, "hard": h}}}}``, the layout of
-        :func:`langboot.evaluation.reproduce`.
-    models : dict of (data, condition) -> WordAffordanceModel
+    conditions : ConditionsResult
+        The networks learned with and without affordances and their scores.
     cluster_report : ClusterReport or None
         With perception: how the X-means clusters match the true categories.
     examples : tuple of FollowExample
@@ -85,13 +85,19 @@ class DemoResult:
     descriptions: Descriptions
     datasets: Mapping[str, Dataset]
     instructions: Instructions
-    table: dict
-    models: Mapping[tuple[str, str], WordAffordanceModel]
+    conditions: ConditionsResult
     cluster_report: ClusterReport | None
     examples: tuple[FollowExample, ...]
     corpus: Corpus
     timings: dict[str, float] = field(default_factory=dict)
-    evaluations: Mapping[tuple[str, str], Evaluation] = field(default_factory=dict)
+
+    @property
+    def models(self) -> Mapping[tuple[str, str], WordAffordanceModel]:
+        return self.conditions.models
+
+    @property
+    def evaluations(self) -> Mapping[tuple[str, str], Evaluation]:
+        return self.conditions.evaluations
 
     def accuracy_by_kind(self, data: str = "labeled") -> dict[str, dict[str, dict[str, float]]]:
         """Mean soft and hard accuracy per instruction kind (complete, effect, ...)."""
@@ -145,9 +151,6 @@ def run_demo(
     """
     import time
 
-    from langboot.bn import WordAffordanceModel
-    from langboot.evaluation import evaluate
-
     if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
         raise ValueError(f"the parameter seed of run_demo must be a non-negative integer; got {seed!r} instead")
     n_experiments = _positive_int("n_experiments", n_experiments)
@@ -170,10 +173,13 @@ def run_demo(
     report = None
     if perception:
         from langboot.perception import perceive
+        from langboot.world.sensors import SensorModel
 
         step("clustering descriptors (X-means)")
         assert sim.descriptors is not None
-        perceived = perceive(sim.descriptors, [r["Action"] for r in sim.records], random_state=perception_rng)
+        perceived = perceive(sim.descriptors, [r["Action"] for r in sim.records],
+                             prototypes=SensorModel().prototype_table(),
+                             random_state=perception_rng)
         report = perceived.report(sim.records)
         records = perceived.records
         lap("perceive")
@@ -181,34 +187,24 @@ def run_demo(
     # People describe what really happened; the robot pairs the words with what it perceived.
     desc = describe_experiments(sim.records, n_descriptions, seed=language_rng)
     schema = Schema.paper()
-    datasets: dict[str, Dataset] = {"labeled": desc.dataset(schema, records)}
+    datasets: dict[str, Dataset] = {LABELED: desc.dataset(schema, records)}
     instructions = make_instructions(rules=rules)
     experiments = records_experiments(sim.ids, records, schema)
-    corpus = Corpus(Path("."), schema, {LABELED_NAME: datasets["labeled"]}, experiments, instructions)
+    corpus = Corpus(Path("."), schema, {LABELED_NAME: datasets[LABELED]}, experiments, instructions)
     lap("describe")
     if speech is not None:
         step("speaking and recognizing descriptions")
-        datasets["recognized"] = speech(datasets["labeled"], corpus)
-        corpus = Corpus(Path("."), schema, {LABELED_NAME: datasets["labeled"],
-                                            RECOGNIZED_NAME: datasets["recognized"]}, experiments, instructions)
+        datasets[RECOGNIZED] = speech(datasets[LABELED], corpus)
+        corpus = Corpus(Path("."), schema, {LABELED_NAME: datasets[LABELED],
+                                            RECOGNIZED_NAME: datasets[RECOGNIZED]}, experiments, instructions)
         lap("speech")
     step("learning and evaluating")
-    table: dict[str, dict[str, dict[str, float]]] = {}
-    models = {}
-    evaluations = {}
-    for name, ds in datasets.items():
-        table[name] = {}
-        for cond, with_aff in (("with_affordances", True), ("without_affordances", False)):
-            model = WordAffordanceModel(with_affordances=with_aff).fit(ds)
-            models[(name, cond)] = model
-            evaluations[(name, cond)] = evaluate(model, instructions)
-            table[name][cond] = evaluations[(name, cond)].to_dict()
+    conditions = run_conditions(datasets, instructions)
     lap("learn")
     step("following instructions")
-    examples = follow_examples(models[("labeled", "with_affordances")])
+    examples = follow_examples(conditions.model(LABELED, Topology.WITH_AFFORDANCES))
     lap("follow")
-    return DemoResult(sim, desc, datasets, instructions, {"table6": table}, models, report, examples, corpus,
-                      timings, evaluations)
+    return DemoResult(sim, desc, datasets, instructions, conditions, report, examples, corpus, timings)
 
 
 def follow_examples(
@@ -239,13 +235,13 @@ def summary(result: DemoResult) -> dict:
     """What the demo measured, as plain JSON-able data."""
     parents = {
         name: model.structure_.to_dict() for (name, cond), model in result.models.items()
-        if cond == "with_affordances"
+        if cond == Topology.WITH_AFFORDANCES
     }
     return {
         "n_experiments": len(result.simulation),
         "n_descriptions": len(result.descriptions),
         "n_instructions": len(result.instructions),
-        "table6": result.table["table6"],
+        "table6": table6(result.conditions),
         "by_kind": {name: result.accuracy_by_kind(name) for name in result.datasets},
         "clusters": None if result.cluster_report is None else result.cluster_report.to_dict(),
         "structure_with_affordances": parents,
@@ -268,7 +264,7 @@ def write_demo_corpus(result: DemoResult, root: str | Path) -> Path:
     import json
 
     from langboot._io import write_text_atomic
-    from langboot.world.sensors import write_descriptors
+    from langboot.data.descriptors import write_descriptors
 
     root = Path(root)
     write_corpus(result.corpus, root)
@@ -278,3 +274,20 @@ def write_demo_corpus(result: DemoResult, root: str | Path) -> Path:
     if sim.descriptors is not None:
         write_descriptors(sim.descriptors, sim.ids, root / "perception" / "descriptors.txt")
     return root
+
+
+def table6(conditions: ConditionsResult) -> dict[str, dict[str, dict[str, float]]]:
+    """``{descriptions: {topology: {"soft", "hard"}}}`` (the layout of the demo's JSON)."""
+    return {d: {t.value: {"soft": conditions.get(d, t).soft, "hard": conditions.get(d, t).hard}
+                for t in conditions.topologies} for d in conditions.descriptions}
+
+
+def speech_pipeline(cache_dir: Path, jobs: int, progress: Callable[[int, int], None] | None = None):
+    """The real speech pipeline for :func:`run_demo` (espeak-ng + pocketsphinx, cached in ``cache_dir``)."""
+    from langboot.speech.corpus import build_corpus
+
+    def run(labeled: Dataset, corpus: Corpus) -> Dataset:
+        return build_corpus(labeled, None, n_jobs=jobs, cache_dir=cache_dir, corpus=corpus,
+                            progress=progress).recognized
+
+    return run

@@ -7,8 +7,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from langboot.data import PAPER_VOCABULARY
-from langboot.language.sentences import (
-    VERB_FORMS,
+from langboot.data.lexicon import INFLECTIONS
+from langboot.data.sentences import (
     NotADescriptionError,
     bag_from_sentence,
     out_of_vocabulary,
@@ -66,7 +66,7 @@ def test_out_of_vocabulary_words_are_reported_not_dropped_silently():
 
 # A generator of the description pattern itself, independent of the rule under test.
 _agent = st.sampled_from([("the", "robot"), ("he",), ("baltazar",)])
-_verb = st.sampled_from(sorted(VERB_FORMS))
+_verb = st.sampled_from(sorted(INFLECTIONS))
 _effect = st.sampled_from(
     [("is", "inert"), ("is", "still"), ("moves",), ("is", "moving"), ("slides",), ("is", "sliding"),
      ("rolls",), ("is", "rolling"), ("rises",), ("is", "rising"), ("falls",), ("is", "falling")]
@@ -75,15 +75,15 @@ _effect = st.sampled_from(
 
 @st.composite
 def descriptions(draw):
-    forms = VERB_FORMS[draw(_verb)]
+    forms = INFLECTIONS[draw(_verb)]
     kind = draw(st.sampled_from(["s", "ing", "ed"]))
     if kind == "s":
-        action = (forms[0],)
+        action = (forms.present,)
     elif kind == "ing":
-        action = ("is", forms[1])
+        action = ("is", forms.gerund)
     else:
         action = tuple(w for w, keep in (("has", draw(st.booleans())), ("just", draw(st.booleans()))) if keep)
-        action += (forms[2],)
+        action += (forms.past,)
     size = draw(st.sampled_from([(), ("big",), ("small",)]))
     color = draw(st.sampled_from([(), ("green",), ("yellow",), ("blue",)]))
     shape = draw(st.sampled_from(["ball", "sphere", "box", "square", "cube"]))

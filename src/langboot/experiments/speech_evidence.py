@@ -27,11 +27,10 @@ from langboot.data.instructions import Instructions
 from langboot.evaluation.accuracy import evaluate
 from langboot.speech.corpus import (
     BuildSettings,
-    Cache,
     ProgressCallback,
     Utterance,
-    _recognition_pass,
     confidence_matrix,
+    recognize_texts,
 )
 from langboot.speech.scoring import word_accuracy
 
@@ -53,9 +52,7 @@ def hear_instructions(
         raise ValueError("hearing instructions for soft evidence needs lattices: BuildSettings(lattice=True)")
     texts = [t for _ in settings.voices for t in instructions.texts]
     voices = [v for v in settings.voices for _ in instructions.texts]
-    cache = Cache(cache_dir) if cache_dir is not None else None
-    utterances, _, _ = _recognition_pass(texts, voices, settings, cache, n_jobs, progress)
-    return utterances
+    return recognize_texts(texts, voices, settings, cache_dir=cache_dir, n_jobs=n_jobs, progress=progress)
 
 
 def _tile(instructions: Instructions, texts: Sequence[str], times: int) -> Instructions:

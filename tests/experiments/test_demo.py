@@ -10,9 +10,9 @@ import itertools
 import numpy as np
 import pytest
 
+from langboot.data.lexicon import EFFECT_WORD_CONCEPTS, INFLECTIONS, NON_REFERENTIAL, NOUNS, VERBS
+from langboot.experiments.demo import run_demo
 from langboot.world import WorldRules, effect_concept
-from langboot.world.demo import run_demo
-from langboot.world.lexicon import EFFECT_WORD_CONCEPTS, INFLECTIONS, NON_REFERENTIAL, NOUNS, VERBS
 from langboot.world.rules import EFFECT_NODES, EFFECT_VALUES
 
 
@@ -89,10 +89,10 @@ def test_effect_words_attach_to_nodes_carrying_their_effect(result):
 
 
 def test_with_affordances_beats_without(result):
-    table = result.table["table6"]["labeled"]
-    assert table["with_affordances"]["soft"] > table["without_affordances"]["soft"]
-    assert table["with_affordances"]["hard"] >= table["without_affordances"]["hard"]
-    assert table["with_affordances"]["soft"] > 0.75
+    w, wo = (result.conditions.get("labeled", t) for t in ("with_affordances", "without_affordances"))
+    assert w.soft > wo.soft
+    assert w.hard >= wo.hard
+    assert w.soft > 0.75
 
 
 def test_following_instructions_picks_sensible_actions(result):
@@ -113,9 +113,9 @@ def test_demo_writes_the_authors_layout(tmp_path):
     import json
 
     from langboot.data import read_corpus
+    from langboot.experiments.demo import write_demo_corpus
     from langboot.language.describer import parse_description
     from langboot.world import read_descriptors
-    from langboot.world.demo import write_demo_corpus
 
     r = run_demo(seed=1, n_experiments=40, n_descriptions=2, perception=True)
     root = write_demo_corpus(r, tmp_path / "data")
@@ -142,7 +142,7 @@ def test_demo_with_a_speech_pipeline_adds_a_recognized_column():
         return type(labeled)(labeled.schema, data)
 
     r = run_demo(seed=2, n_experiments=60, n_descriptions=2, speech=fake_speech)
-    assert set(r.table["table6"]) == {"labeled", "recognized"}
+    assert r.conditions.descriptions == ("labeled", "recognized")
     assert r.corpus.recognized_name == "sim_asr"
 
 

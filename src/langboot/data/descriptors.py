@@ -1,0 +1,128 @@
+"""Continuous sensory descriptors of experiments: the data the perception stage clusters.
+
+One matrix per perceived node (the paper's section IV-A; the columns are
+:data:`COLUMNS`), and a tab-separated file format for them. The simulator
+(:mod:`langboot.world.sensors`) makes them; :mod:`langboot.perception` clusters them.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from types import MappingProxyType
+
+import numpy as np
+
+from langboot._io import atomic_write
+from langboot.errors import DataFormatError
+
+#: The perceived nodes, in schema order (Action is a motor command, not perceived).
+PERCEIVED_NODES: tuple[str, ...] = ("Color", "Shape", "Size", "ObjVel", "ObjHandVel", "HandVel", "Contact")
+
+N_HUE_BINS = 16
+SHAPE_DESCRIPTORS: tuple[str, ...] = ("convexity", "eccentricity", "compactness", "roundness", "squareness")
+
+COLUMNS: Mapping[str, tuple[str, ...]] = MappingProxyType({
+    "Color": tuple(f"hue{i:02d}" for i in range(N_HUE_BINS)),
+    "Shape": SHAPE_DESCRIPTORS,
+    "Size": ("major_axis", "minor_axis"),
+    "ObjVel": ("object_slope",),
+    "ObjHandVel": ("object_hand_slope",),
+    "HandVel": ("hand_slope",),
+    "Contact": ("contact_duration",),
+})
+
+
+def _readonly(a: np.ndarray) -> np.ndarray:
+    a = np.array(a, dtype=float, copy=True)
+    a.flags.writeable = False
+    return a
+
+
+@dataclass(frozen=True, eq=False)
+class Descriptors:
+    """Continuous descriptors of experiments, one matrix per perceived node.
+
+    Parameters
+    ----------
+    features : mapping of node -> ndarray of shape (n_experiments, n_columns)
+        For the columns of each node see :data:`COLUMNS`.
+    """
+
+    features: Mapping[str, np.ndarray]
+
+    def __post_init__(self) -> None:
+        feats = {}
+        n = None
+        for node in PERCEIVED_NODES:
+            if node not in self.features:
+                raise ValueError(f"descriptors of node {node!r} are missing")
+            a = _readonly(self.features[node])
+            if a.ndim != 2 or a.shape[1] != len(COLUMNS[node]):
+                raise ValueError(
+                    f"descriptors of node {node!r} must have shape (n, {len(COLUMNS[node])}); got {a.shape}"
+                )
+            if n is not None and a.shape[0] != n:
+                raise ValueError(f"descriptors of node {node!r} have {a.shape[0]} rows, others {n}")
+            n = a.shape[0]
+            feats[node] = a
+        object.__setattr__(self, "features", MappingProxyType(feats))
+
+    def __len__(self) -> int:
+        return self.features[PERCEIVED_NODES[0]].shape[0]
+
+    def __getitem__(self, node: str) -> np.ndarray:
+        return self.features[node]
+
+    @property
+    def header(self) -> tuple[str, ...]:
+        return tuple(f"{node}.{c}" for node in PERCEIVED_NODES for c in COLUMNS[node])
+
+    def matrix(self) -> np.ndarray:
+        """All descriptors side by side, shape (n_experiments, 27), columns :attr:`header`."""
+        return np.hstack([self.features[node] for node in PERCEIVED_NODES])
+
+
+def write_descriptors(descriptors: Descriptors, ids: Sequence[str], path: str | Path) -> None:
+    """Write descriptors as a tab-separated table: ``Exp`` then one column per descriptor."""
+    if len(ids) != len(descriptors):
+        raise ValueError(f"got {len(ids)} ids for {len(descriptors)} experiments")
+    m = descriptors.matrix()
+    with atomic_write(path) as fh:
+        fh.write("\t".join(("Exp",) + descriptors.header) + "\n")
+        for eid, row in zip(ids, m, strict=True):
+            fh.write("\t".join([eid] + [f"{x:.6g}" for x in row]) + "\n")
+
+
+def read_descriptors(path: str | Path) -> tuple[tuple[str, ...], Descriptors]:
+    """Read a table written by :func:`write_descriptors`; returns (ids, descriptors)."""
+    path = Path(path)
+    try:
+        lines = path.read_text(encoding="utf-8").splitlines()
+    except FileNotFoundError:
+        raise DataFormatError("file not found", path=path) from None
+    if not lines:
+        raise DataFormatError("file is empty", path=path)
+    expected = ("Exp",) + tuple(f"{n}.{c}" for n in PERCEIVED_NODES for c in COLUMNS[n])
+    header = tuple(lines[0].split("\t"))
+    if header != expected:
+        raise DataFormatError(f"header must be {' '.join(expected[:3])} ...; got {' '.join(header[:3])} ...",
+                              path=path, line=1)
+    ids, rows = [], []
+    for n, line in enumerate(lines[1:], start=2):
+        f = line.split("\t")
+        if len(f) != len(expected):
+            raise DataFormatError(f"{len(f)} columns, expected {len(expected)}", path=path, line=n)
+        try:
+            rows.append([float(x) for x in f[1:]])
+        except ValueError as exc:
+            raise DataFormatError(f"not a number: {exc}", path=path, line=n) from None
+        ids.append(f[0])
+    m = np.asarray(rows, dtype=float).reshape(len(rows), len(expected) - 1)
+    feats, j = {}, 0
+    for node in PERCEIVED_NODES:
+        d = len(COLUMNS[node])
+        feats[node] = m[:, j:j + d]
+        j += d
+    return tuple(ids), Descriptors(feats)
