@@ -77,3 +77,52 @@ class ExternalToolError(LangbootError, RuntimeError):
 
 class ImpossibleRequestError(LangbootError, ValueError):
     """The evidence has probability zero under the model."""
+
+
+class MissingExtraError(LangbootError, ImportError):
+    """An optional part of langboot is not installed; the message names the pip extra.
+
+    Parameters
+    ----------
+    extra : str
+        The extra of ``pip install 'langboot[EXTRA]'`` that provides the missing module.
+    module : str
+        The module that could not be imported.
+    """
+
+    def __init__(self, extra: str, module: str, *, needed_by: str = "this", hint: str = "") -> None:
+        self.extra = extra
+        self.module = module
+        super().__init__(f"{needed_by} needs {module!r}, which is not installed: pip install 'langboot[{extra}]'"
+                         + (f" ({hint})" if hint else ""))
+
+
+#: Top-level module -> the langboot extra that installs it (pyproject's optional dependencies).
+EXTRA_OF_MODULE: dict[str, str] = {
+    "pocketsphinx": "speech", "soundfile": "speech", "jiwer": "speech",
+    "sklearn": "perception", "threadpoolctl": "perception",
+    "matplotlib": "report", "graphviz": "report", "statsmodels": "report", "jinja2": "report",
+    "markupsafe": "report", "tabulate": "report",
+    "pgmpy": "oracles", "pyagrum": "oracles",
+}
+
+
+def missing_extra(exc: ImportError) -> MissingExtraError | None:
+    """The :class:`MissingExtraError` an import error of an optional dependency means, or None."""
+    name = (getattr(exc, "name", None) or "").split(".")[0]
+    if not name:  # pandas' optional dependencies: "Missing optional dependency 'tabulate'. ..."
+        import re
+
+        m = re.search(r"optional dependency '([\w.]+)'|`Import ([\w.]+)` failed", str(exc))
+        name = (m.group(1) or m.group(2)).split(".")[0].lower() if m else ""
+    extra = EXTRA_OF_MODULE.get(name)
+    return None if extra is None else MissingExtraError(extra, name)
+
+
+def require_extra(extra: str, *modules: str, needed_by: str = "this") -> None:
+    """Raise :class:`MissingExtraError` unless every module of ``extra`` is importable."""
+    import importlib.util
+
+    for m in modules:
+        if importlib.util.find_spec(m) is None:
+            raise MissingExtraError(extra, m, needed_by=needed_by)

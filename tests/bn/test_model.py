@@ -9,7 +9,7 @@ import pytest
 
 from langboot.bn import Prior, WordAffordanceModel
 from langboot.errors import ModelFormatError, NotFittedError
-from tests.conftest import tiny_dataset
+from tests.helpers import tiny_dataset
 
 
 def test_not_fitted():

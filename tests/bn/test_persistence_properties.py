@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 from langboot.bn import Prior, WordAffordanceModel
 from langboot.bn.bif import to_bif
 from langboot.data import Dataset
-from tests.conftest import tiny_schema
+from tests.helpers import tiny_schema
 
 
 @st.composite

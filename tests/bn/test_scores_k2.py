@@ -10,7 +10,7 @@ import pytest
 from langboot.bn import Prior, Structure, WordAffordanceModel, family_score, k2_search
 from langboot.bn.counting import family_counts
 from langboot.bn.cpt import estimate_cpt
-from tests.conftest import tiny_dataset, tiny_schema
+from tests.helpers import tiny_dataset, tiny_schema
 
 
 def test_bic_by_hand():

@@ -9,7 +9,7 @@ from typer.testing import CliRunner
 
 from langboot.cli import app
 from langboot.data import Corpus, write_corpus
-from tests.conftest import tiny_dataset
+from tests.helpers import cli_json, tiny_dataset
 
 runner = CliRunner()
 
@@ -18,16 +18,13 @@ def run(*args: str):
     return runner.invoke(app, [str(a) for a in args])
 
 
-def test_reproduce_json_is_one_object(shared_data):
-    r = run("reproduce", "--data", shared_data, "--json")
-    assert r.exit_code == 0, r.output
-    d = json.loads(r.stdout)
-    assert list(d) == ["table6"]
-    assert set(d["table6"]) == {"labeled", "recognized"}
-    for data in d["table6"].values():
-        assert set(data) == {"with_affordances", "without_affordances"}
-        for cell in data.values():
-            assert set(cell) == {"soft", "hard"} and all(isinstance(v, float) for v in cell.values())
+def test_reproduce_json_is_one_document(shared_data, conditions):
+    d = cli_json("reproduce", "--data", shared_data)
+    assert [(c["descriptions"], c["topology"]) for c in d["scores"]] == [
+        (n, t) for n in ("labeled", "recognized") for t in ("with_affordances", "without_affordances")]
+    for got, want in zip(d["scores"], conditions.scores, strict=True):
+        assert (got["soft"], got["hard"]) == (want.soft, want.hard)
+    assert d["score"] == "bic" and d["word_prior"] == "ml" and d["n_instructions"] == 53
 
 
 def test_reproduce_table_text(shared_data):
@@ -47,9 +44,7 @@ def model_file(shared_data, tmp_path_factory):
 
 
 def test_learn_structure_instruct_rescore(model_file):
-    r = run("structure", "--model", model_file, "--json")
-    assert r.exit_code == 0, r.output
-    d = json.loads(r.stdout)
+    d = cli_json("structure", "--model", model_file)
     assert d["words"]["yellow"] == ["Color"]
     assert sorted(w for g in d["groups"] for w in g["words"]) == sorted(d["words"])
     r = run(
@@ -64,25 +59,10 @@ def test_learn_structure_instruct_rescore(model_file):
     )
     assert r.exit_code == 0, r.output
     assert "grasp" in r.stdout and "yellow medium circle" in r.stdout
-    r = run("instruct", "--model", model_file, "-O", "green2 small box", "--json", "rolls the small cube")
-    d = json.loads(r.stdout)
+    d = cli_json("instruct", "--model", model_file, "-O", "green2 small box", "rolls the small cube")
     assert d["impossible"] and d["inconsistent"]
-    r = run(
-        "rescore",
-        "--model",
-        model_file,
-        "-O",
-        "green2 small box",
-        "-O",
-        "blue big box",
-        "-H",
-        "tapping small sliding:0.1",
-        "-H",
-        "tapped ball rolls:0.01",
-        "--json",
-    )
-    assert r.exit_code == 0, r.output
-    d = json.loads(r.stdout)
+    d = cli_json("rescore", "--model", model_file, "-O", "green2 small box", "-O", "blue big box",
+                 "-H", "tapping small sliding:0.1", "-H", "tapped ball rolls:0.01")
     assert [h["words"] for h in d["hypotheses"]] == ["tapping small sliding", "tapped ball rolls"]
     assert d["best"] == "tapping small sliding"
 

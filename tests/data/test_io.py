@@ -20,7 +20,7 @@ from langboot.data import (
     write_schema,
 )
 from langboot.errors import DataFormatError, UnknownValueError
-from tests.conftest import tiny_dataset, tiny_schema
+from tests.helpers import tiny_dataset, tiny_schema
 
 
 def write(p: Path, text: str) -> Path:

@@ -103,8 +103,13 @@ def test_analyse_scores_on_the_papers_four_networks(corpus):
     # both training data and topology matter for soft accuracy on the authors' data
     assert stats.soft.p_value("data") < 0.05
     assert stats.soft.p_value("topology") < 0.05
-    d = stats.to_dict()
-    assert set(d) == {"soft_anova", "hard_deviance"}
+    from langboot._json import to_jsonable
+
+    d = to_jsonable(stats)
+    assert set(d) == {"soft", "hard"} and d["soft"]["kind"] == "anova" and d["hard"]["kind"] == "deviance"
+    f = stats.frame()
+    assert list(f["term"]) == ["data", "topology", "data:topology"] * 2
+    assert f.loc[f["analysis"] == "anova", "p_value"].tolist() == [t.p_value for t in stats.soft.terms]
 
 
 def test_analyse_scores_needs_two_levels(labeled_model, corpus):

@@ -16,9 +16,9 @@ from langboot.world import WorldRules, effect_concept
 from langboot.world.rules import EFFECT_NODES, EFFECT_VALUES
 
 
-@pytest.fixture(scope="module", params=[False, True], ids=["true-symbols", "perception"])
-def result(request):
-    return run_demo(seed=0, perception=request.param)
+@pytest.fixture(params=[False, True], ids=["true-symbols", "perception"])
+def result(request, demo_results):
+    return demo_results(request.param)
 
 
 def _mutual_information(joint: np.ndarray, names, node: str, indicator: np.ndarray) -> float:

@@ -13,7 +13,7 @@ from urllib.parse import unquote, urlparse
 
 import pytest
 
-from tests.conftest import IN_CI
+from tests.helpers import IN_CI
 
 CHROMIUM = "/usr/bin/chromium"
 # Flags that work in this sandbox (no GPU, no network but loopback, no first-run UI).

@@ -10,7 +10,7 @@ import pytest
 from langboot.bn import Structure, WordAffordanceModel
 from langboot.errors import ExternalToolError
 from langboot.report import figures as F
-from tests.conftest import IN_CI, tiny_dataset
+from tests.helpers import IN_CI, tiny_dataset
 
 
 class FakeRenderer:
@@ -132,15 +132,11 @@ def test_histogram_and_boxplots(tmp_path):
 
 
 def test_langboot_structure_prints_the_same_groups(models, tmp_path):
-    from typer.testing import CliRunner
 
-    from langboot.cli import app
 
     m = models["labeled"]
     m.save(tmp_path / "m.json")
-    r = CliRunner().invoke(app, ["structure", "--model", str(tmp_path / "m.json"), "--json"])
-    assert r.exit_code == 0, r.output
-    import json
+    from tests.helpers import cli_json
 
-    groups = {tuple(g["parents"]): g["words"] for g in json.loads(r.stdout)["groups"]}
+    groups = {tuple(g["parents"]): g["words"] for g in cli_json("structure", "--model", tmp_path / "m.json")["groups"]}
     assert groups == F.word_groups(m)

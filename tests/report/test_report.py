@@ -93,7 +93,7 @@ def test_sections_hold_their_content(report_dir, corpus):
     assert sum("group-labeled-" in s for s in imgs) >= 5
     assert any("staged" in s for s in imgs)
     assert p.tables.count("example table4") == 2 and p.tables.count("example table5") == 2
-    assert "stats anova" in p.tables and "stats deviance" in p.tables
+    assert any("stats anova" in c for c in p.tables) and any("stats deviance" in c for c in p.tables)
     assert "p-value" in p.text("statistics")
     assert "with affordances" in p.text("accuracy") and "without affordances" in p.text("accuracy")
     assert "false rejections" in p.text("recognizer") and "paper" in p.text("recognizer")
@@ -107,9 +107,10 @@ def test_report_numbers_agree_with_the_core(report_dir, corpus):
     from langboot.experiments import paper_conditions
 
     summary = json.loads((report_dir / "data" / "report.json").read_text())
+    got = {(c["descriptions"], c["topology"]): c for c in summary["conditions"]["scores"]}
     for c in paper_conditions(corpus).scores:
-        assert summary["table6"][c.descriptions][c.topology]["soft"] == pytest.approx(c.soft, abs=1e-12)
-        assert summary["table6"][c.descriptions][c.topology]["hard"] == pytest.approx(c.hard, abs=1e-12)
+        assert got[(c.descriptions, c.topology.value)]["soft"] == c.soft
+        assert got[(c.descriptions, c.topology.value)]["hard"] == c.hard
     tables = json.loads((report_dir / "data" / "tables.json").read_text())
     assert set(tables) == {"table4", "table5"}
     csv = (report_dir / "data" / "staged.csv").read_text().splitlines()
@@ -159,12 +160,12 @@ def test_progress_is_reported(report_dir, report_progress):
 @pytest.mark.slow
 def test_cli_report_and_staged(shared_data, tmp_path):
     runner = CliRunner()
-    r = runner.invoke(app, ["report", "--data", str(shared_data), "-o", str(tmp_path / "rep"), "--repetitions",
-                            "1", "--jobs", "1", "--quiet"])
+    r = runner.invoke(app, ["-q", "report", "--data", str(shared_data), "-o", str(tmp_path / "rep"),
+                            "--repetitions", "1", "--jobs", "1"])
     assert r.exit_code == 0, r.output
     assert (tmp_path / "rep" / "index.html").is_file()
-    r = runner.invoke(app, ["staged", "--data", str(shared_data), "-o", str(tmp_path / "runs.csv"),
-                            "--repetitions", "2", "--sizes", "100,200", "--jobs", "1", "--quiet",
+    r = runner.invoke(app, ["-q", "staged", "--data", str(shared_data), "-o", str(tmp_path / "runs.csv"),
+                            "--repetitions", "2", "--sizes", "100,200", "--jobs", "1",
                             "--plot", str(tmp_path / "box.png")])
     assert r.exit_code == 0, r.output
     assert len((tmp_path / "runs.csv").read_text().splitlines()) == 1 + 2 * 2 * 2

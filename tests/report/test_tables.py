@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 
 import numpy as np
 import pytest
@@ -24,7 +25,9 @@ def models(corpus):
 def cli_json(shared_data):
     result = CliRunner().invoke(app, ["tables", "--data", str(shared_data), "--json"])
     assert result.exit_code == 0, result.output
-    return json.loads(result.stdout)
+    doc = json.loads(result.stdout)
+    assert doc["command"] == "tables"
+    return doc["result"]
 
 
 def test_json_shape(cli_json):
@@ -89,14 +92,15 @@ def test_table4_probabilities_are_normalised_over_all_configurations(models, cor
     t = T.table4(models["labeled"], everything, ["rises yellow"])
     probs, _ = action_object_table(models["labeled"], everything, ["rises yellow"])
     assert probs.sum() == pytest.approx(1.0)
-    assert t[0]["best"]["p"] == pytest.approx(probs.max())
+    assert t[0].best.p == pytest.approx(probs.max())
 
 
-def test_renderings_mark_best_and_dash_small(cli_json):
-    text = T.render_text(cli_json)
-    md = T.render_markdown(cli_json)
-    tex = T.render_latex(cli_json)
-    page = T.render_html(cli_json)
+def test_renderings_mark_best_and_dash_small(cli_json, models):
+    tables = T.example_tables(models)
+    text = T.render_text(tables)
+    md = T.render_markdown(tables)
+    tex = T.render_latex(tables)
+    page = T.render_html(tables)
     for name in ("labeled", "recognized"):
         for e in cli_json["table4"][name]:
             if e["best"] is not None:
@@ -104,7 +108,7 @@ def test_renderings_mark_best_and_dash_small(cli_json):
                 assert f"{cell}*" in text
                 assert f"**{cell}**" in md
                 assert rf"\textbf{{{cell}}}" in tex
-                assert f'<td class="best">{cell}</td>' in page
+                assert re.search(rf'<td [^>]*class="[^"]*\bbest"[^>]*>{cell}</td>', page)
         winner = cli_json["table5"][name]["best"]
         assert f"**{winner}**" in md
     # in Table IV a probability below 0.01 is a dash, never "0.00"
@@ -112,19 +116,20 @@ def test_renderings_mark_best_and_dash_small(cli_json):
     assert "0.00" not in table4_text
     n_small = sum(r["p"] < T.DASH_BELOW for es in cli_json["table4"].values() for e in es for r in e["rows"])
     assert n_small > 0 and table4_text.count(" - ") + table4_text.count(" -*") >= n_small
+    assert max(len(line) for line in text.splitlines()) <= 100
     assert r"\begin{tabular}" in tex and tex.count(r"\begin{tabular}") == tex.count(r"\end{tabular}") == 4
 
 
 def test_cli_text_formats(shared_data):
     runner = CliRunner()
-    for fmt, marker in (("text", "Table IV (labeled)"), ("markdown", "| object |"), ("latex", r"\toprule"),
+    for fmt, marker in (("text", "Table IV (labeled)"), ("markdown", "| object "), ("latex", r"\toprule"),
                         ("html", "<table")):
         r = runner.invoke(app, ["tables", "--data", str(shared_data), "--format", fmt])
         assert r.exit_code == 0, r.output
         assert marker in r.stdout
     r = runner.invoke(app, ["tables", "--data", str(shared_data), "--format", "pdf"])
     assert r.exit_code == 2
-    assert "--format must be one of" in r.output
+    assert "Invalid value for '--format'" in r.output
 
 
 def test_unknown_object_value_is_a_clear_error(models):

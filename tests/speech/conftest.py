@@ -11,7 +11,7 @@ import shutil
 
 import pytest
 
-from tests.conftest import IN_CI
+from tests.helpers import IN_CI
 
 
 def _require(ok: bool, what: str, install: str) -> None:

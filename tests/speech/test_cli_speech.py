@@ -57,11 +57,9 @@ def test_build_bad_data_folder_is_a_clear_error(tmp_path):
 
 @pytest.mark.shared
 def test_score_json_on_the_authors_files(shared_data):
-    import json
+    from tests.helpers import cli_json
 
-    r = run("speech", "score", "--data", shared_data, "--json")
-    assert r.exit_code == 0, r.output
-    d = json.loads(r.stdout)
+    d = cli_json("speech", "score", "--data", shared_data)
     assert set(d) == {"paper", "authors"}
     assert round(d["authors"]["bag_correct"], 3) == 0.823
     assert d["authors"]["word_accuracy"] is None

@@ -23,20 +23,20 @@ def test_certain_confidences_equal_hard_bags(corpus):
     res = word_evidence_experiment(
         ins, {"labeled": corpus.labeled}, recognized, recognized.word_matrix.astype(float), heard, n_voices=1
     )
-    assert res["learning"]["bags"] == res["learning"]["confidences"]
-    inf = res["inference"]["labeled"]
-    assert inf["typed"] == inf["one_best"]
-    assert inf["confidences"]["soft"] == pytest.approx(inf["typed"]["soft"], abs=1e-12)
-    assert inf["confidences"]["hard"] == inf["typed"]["hard"]
-    assert res["heard_word_accuracy"] == 1.0
+    assert res.learning.bags == res.learning.confidences
+    inf = res.inference["labeled"]
+    assert inf.typed == inf.one_best
+    assert inf.confidences.soft == pytest.approx(inf.typed.soft, abs=1e-12)
+    assert inf.confidences.hard == inf.typed.hard
+    assert res.heard_word_accuracy == 1.0
 
 
 def test_uncertain_confidences_change_the_learned_model(corpus):
     recognized = corpus.recognized
     conf = np.clip(recognized.word_matrix * 0.7 + 0.05, 0, 1)
     res = word_evidence_experiment(corpus.instructions, {}, recognized, conf)
-    assert res["learning"]["bags"] != res["learning"]["confidences"]
-    assert "inference" not in res
+    assert res.learning.bags != res.learning.confidences
+    assert res.inference is None
 
 
 def test_hearing_needs_lattices(corpus):

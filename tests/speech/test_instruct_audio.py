@@ -2,13 +2,12 @@
 
 from __future__ import annotations
 
-import json
-
 import pytest
 from typer.testing import CliRunner
 
 from langboot.cli import app
 from langboot.speech import EspeakSynthesizer, write_wav
+from tests.helpers import cli_json
 
 runner = CliRunner()
 
@@ -30,12 +29,8 @@ def speak(tmp_path, text: str, voice: str = "en-us+m3"):
 
 def test_spoken_instruction_is_rescored_in_context_and_followed(espeak, pocketsphinx, model_file, tmp_path):
     wav = speak(tmp_path, "the robot rises the yellow ball")
-    r = runner.invoke(
-        app, ["instruct", "--model", str(model_file), "-O", "green2 small box", "-O", "yellow medium circle",
-              "--audio", str(wav), "--json"],
-    )
-    assert r.exit_code == 0, r.output
-    d = json.loads(r.stdout)
+    d = cli_json("instruct", "--model", model_file, "-O", "green2 small box", "-O", "yellow medium circle",
+                 "--audio", wav)
     assert d["nbest"] and abs(sum(h["p"] for h in d["nbest"]) - 1) < 1e-9
     scores = {h["words"]: h["score"] for h in d["rescored"]["hypotheses"]}
     assert d["rescored"]["best"] == max(scores, key=scores.get)
@@ -46,11 +41,7 @@ def test_spoken_instruction_is_rescored_in_context_and_followed(espeak, pocketsp
 
 def test_spoken_impossible_instruction_is_not_a_crash(espeak, pocketsphinx, model_file, tmp_path):
     wav = speak(tmp_path, "the robot rolls the small cube", voice="en-us+f3")
-    r = runner.invoke(
-        app, ["instruct", "--model", str(model_file), "-O", "green2 small box", "--audio", str(wav), "--json"]
-    )
-    assert r.exit_code == 0, r.output
-    d = json.loads(r.stdout)
+    d = cli_json("instruct", "--model", model_file, "-O", "green2 small box", "--audio", wav)
     assert d["impossible"] is True
     assert all(h["score"] == 0 for h in d["rescored"]["hypotheses"])
 

@@ -57,7 +57,8 @@ def test_demo_speech_unavailable_is_a_clear_error(tmp_path, monkeypatch):
     r = run("demo", "--speech", "--experiments", 5, "--no-report", "-o", tmp_path / "d")
     assert r.exit_code == 2
     out = " ".join(r.output.split())
-    assert "--speech needs the speech pipeline" in out and "apt-get install espeak-ng" in out
+    assert "--speech needs" in out and "pip install 'langboot[speech]'" in out and "apt-get install espeak-ng" in out
+    assert len(r.output.strip().splitlines()) == 1
 
 
 def test_world_simulate(tmp_path):

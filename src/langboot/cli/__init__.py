@@ -1,8 +1,19 @@
-"""The ``langboot`` command line: converts arguments and calls the library."""
+"""The ``langboot`` command line: converts arguments, calls the library, prints.
+
+Every command follows one policy (:mod:`langboot.cli._common`): ``--json`` prints
+exactly one JSON document ``{"command", "langboot_version", "result"}``; ``-o/--output``
+names the file a command writes; ``-j/--jobs`` counts worker processes (-1 = all
+cores); errors are one line on stderr and exit status 2; text stays within 100 columns.
+"""
 
 from __future__ import annotations
 
+from typing import Annotated
+
 import typer
+
+import langboot
+from langboot.cli._common import State, console, setup_logging
 
 app = typer.Typer(
     name="langboot",
@@ -12,6 +23,27 @@ app = typer.Typer(
     pretty_exceptions_enable=False,
 )
 
+
+def _version(value: bool) -> None:
+    if value:
+        console.print(f"langboot {langboot.__version__}", highlight=False)
+        raise typer.Exit()
+
+
+@app.callback()
+def _options(
+    version: Annotated[
+        bool, typer.Option("--version", callback=_version, is_eager=True, help="Print the version and exit.")
+    ] = False,
+    verbose: Annotated[int, typer.Option("--verbose", "-v", count=True, help="Log what langboot does (-vv: more).")]
+    = 0,
+    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bars.")] = False,
+) -> None:
+    """A robot learns what words mean from its own manipulation experience."""
+    State.verbose, State.quiet = verbose, quiet
+    setup_logging(verbose)
+
+
 # Each module registers its commands on ``app`` when imported.
 from langboot.cli import core as _core  # noqa: E402,F401
 from langboot.cli import report as _report  # noqa: E402,F401
@@ -20,5 +52,31 @@ from langboot.cli import world as _world  # noqa: E402,F401
 
 
 def main() -> None:
-    """Entry point of the ``langboot`` script."""
-    app()
+    """Entry point of the ``langboot`` script (and of ``python -m langboot``).
+
+    Usage errors (an unknown option, a bad value) follow the one error policy too:
+    one line naming the option, exit status 2.
+    """
+    import sys
+
+    from rich.markup import escape
+
+    try:  # typer >= 0.25 ships its own copy of click
+        from typer._click.exceptions import UsageError
+    except ImportError:  # pragma: no cover - older typer uses click itself
+        from click import UsageError
+
+    from langboot.cli._common import err_console
+
+    try:
+        code = app(standalone_mode=False)
+    except UsageError as exc:
+        if not exc.format_message().strip():  # no arguments: the help was printed
+            sys.exit(2)
+        where = f" (see: {exc.ctx.command_path} --help)" if exc.ctx is not None else ""
+        err_console.print(f"[bold red]error:[/] {escape(exc.format_message())}{where}", highlight=False)
+        sys.exit(2)
+    except typer.Abort:
+        err_console.print("[bold red]interrupted[/]")
+        sys.exit(130)
+    sys.exit(code if isinstance(code, int) else 0)

@@ -1,22 +1,81 @@
-"""Shared CLI helpers: error reporting and output."""
+"""What every command shares: options, the error policy, output (text within 100
+columns, or exactly one JSON document), progress bars and logging."""
 
 from __future__ import annotations
 
+import contextlib
+import enum
 import functools
 import json
+import logging
 import sys
-from collections.abc import Callable
-from typing import Any
+from collections.abc import Callable, Iterator
+from pathlib import Path
+from typing import Annotated, Any
 
 import typer
 from rich.console import Console
 from rich.markup import escape
 
-from langboot.errors import LangbootError
+import langboot
+from langboot.errors import LangbootError, missing_extra
 
-console = Console()
-err_console = Console(stderr=True, soft_wrap=True)
+#: Text output is kept within this many columns.
+MAX_WIDTH = 100
 
+
+def _console(stderr: bool = False) -> Console:
+    c = Console(stderr=stderr, soft_wrap=stderr)
+    if c.width > MAX_WIDTH:
+        c.width = MAX_WIDTH
+    return c
+
+
+console = _console()
+err_console = _console(stderr=True)
+
+
+class State:
+    """Global options (set by the app callback)."""
+
+    verbose: int = 0
+    quiet: bool = False
+
+
+# -- options shared by the commands ------------------------------------------------------
+
+class Score(enum.StrEnum):
+    bic = "bic"
+    bdeu = "bdeu"
+    k2 = "k2"
+
+
+DataOpt = Annotated[
+    Path, typer.Option("--data", help="A bayesian_net/ folder in the authors' layout (config/, data/).")
+]
+ModelOpt = Annotated[Path, typer.Option("--model", "-m", help="A model file written by 'langboot learn'.")]
+JsonOpt = Annotated[bool, typer.Option("--json", help="Print exactly one JSON document instead of text.")]
+OutputOpt = Annotated[
+    Path | None, typer.Option("--output", "-o", help="Also write what is printed (text or JSON) to this file.")
+]
+#: One --jobs convention everywhere: -1 = all cores (joblib's).
+JobsOpt = Annotated[int, typer.Option("--jobs", "-j", help="Worker processes (-1 = all cores).")]
+DEFAULT_JOBS = -1
+SeedOpt = Annotated[int, typer.Option("--seed", min=0, help="Seed of every random choice.")]
+ScoreOpt = Annotated[Score, typer.Option("--score", help="Structure score of K2.")]
+PriorOpt = Annotated[str, typer.Option("--word-prior", help="Word CPT prior: ml (paper), dirichlet:A or bdeu:ESS.")]
+
+
+def n_jobs(jobs: int) -> int:
+    """The number of worker processes ``--jobs`` means (-1 = all cores, -2 = all but one, ...)."""
+    if jobs == 0:
+        raise ValueError("--jobs must not be 0 (-1 = all cores, 1 = no worker processes)")
+    import joblib
+
+    return int(joblib.effective_n_jobs(jobs))
+
+
+# -- errors ------------------------------------------------------------------------------
 
 def fail(exc: BaseException) -> typer.Exit:
     """Print ``exc`` as one error line (markup escaped) and return the exit to raise (code 2)."""
@@ -25,18 +84,92 @@ def fail(exc: BaseException) -> typer.Exit:
 
 
 def handle_errors(fn: Callable[..., Any]) -> Callable[..., Any]:
-    """Turn langboot's errors (and ValueError) into a one-line message and exit code 2."""
+    """The one error policy: langboot's errors, bad values, missing files and missing
+    optional extras become one line on stderr and exit status 2 (no traceback)."""
 
     @functools.wraps(fn)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
         try:
             return fn(*args, **kwargs)
-        except (LangbootError, ValueError, FileNotFoundError) as exc:
+        except ImportError as exc:
+            extra = exc if isinstance(exc, LangbootError) else missing_extra(exc)
+            if extra is None:
+                raise
+            raise fail(extra) from None
+        except (LangbootError, ValueError, OSError, KeyError) as exc:
+            if isinstance(exc, KeyError) and not isinstance(exc, LangbootError):
+                exc = LangbootError(f"missing entry {exc}")
             raise fail(exc) from None
 
     return wrapper
 
 
-def print_json(obj: Any) -> None:
-    """Exactly one JSON object on stdout (full-precision floats)."""
-    sys.stdout.write(json.dumps(obj) + "\n")
+# -- output ------------------------------------------------------------------------------
+
+def json_document(command: str, result: Any) -> str:
+    """The one JSON shape of every command: ``{"command", "langboot_version", "result"}``."""
+    from langboot._json import to_jsonable
+
+    return json.dumps({"command": command, "langboot_version": langboot.__version__,
+                       "result": to_jsonable(result)})
+
+
+def emit_json(command: str, result: Any, output: Path | None = None) -> None:
+    """Print exactly one JSON document (and write it to ``output``)."""
+    doc = json_document(command, result)
+    if output is not None:
+        from langboot._io import write_text_atomic
+
+        write_text_atomic(output, doc + "\n")
+    sys.stdout.write(doc + "\n")
+
+
+@contextlib.contextmanager
+def recording(output: Path | None) -> Iterator[None]:
+    """Write what ``console`` prints inside the block to ``output`` as well (plain text)."""
+    if output is None:
+        yield
+        return
+    console.begin_capture()
+    try:
+        yield
+    finally:
+        text = console.end_capture()
+        sys.stdout.write(text)
+    from langboot._io import write_text_atomic
+
+    write_text_atomic(output, text)
+
+
+# -- progress and logging ----------------------------------------------------------------
+
+@contextlib.contextmanager
+def progress_bar() -> Iterator[Callable[[str, int, int], None]]:
+    """A rich progress bar on stderr (none with --quiet); yields ``update(step, done, total)``."""
+    if State.quiet:
+        yield lambda step, done, total: None
+        return
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+    with Progress(TextColumn("{task.description:<28}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+                  console=err_console, transient=True) as bar:
+        tasks: dict[str, Any] = {}
+
+        def update(step: str, done: int, total: int) -> None:
+            if step not in tasks:
+                tasks[step] = bar.add_task(step, total=total)
+            bar.update(tasks[step], completed=done, total=total)
+
+        yield update
+
+
+def setup_logging(verbose: int) -> None:
+    """``-v``: langboot's INFO messages on stderr; ``-vv``: DEBUG."""
+    if verbose <= 0:
+        return
+    from rich.logging import RichHandler
+
+    logger = logging.getLogger("langboot")
+    logger.setLevel(logging.DEBUG if verbose > 1 else logging.INFO)
+    if not any(isinstance(h, RichHandler) for h in logger.handlers):
+        logger.addHandler(RichHandler(console=err_console, show_path=False))

@@ -2,30 +2,34 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated
 
 import typer
 from rich.table import Table
 
-from langboot.bn import Prior, WordAffordanceModel
 from langboot.cli import app
-from langboot.cli._common import console, handle_errors, print_json
-from langboot.data import read_corpus
+from langboot.cli._common import (
+    DataOpt,
+    JsonOpt,
+    ModelOpt,
+    OutputOpt,
+    PriorOpt,
+    Score,
+    ScoreOpt,
+    console,
+    emit_json,
+    handle_errors,
+    progress_bar,
+    recording,
+)
 from langboot.experiments import ConditionsResult
 
-DataOpt = Annotated[
-    Path, typer.Option("--data", help="A bayesian_net/ folder in the authors' layout (config/, data/).")
-]
-ModelOpt = Annotated[Path, typer.Option("--model", "-m", help="A model file written by 'langboot learn'.")]
 ObjectOpt = Annotated[
     list[str],
     typer.Option("--object", "-O", help="An object on the table, e.g. 'green2 small box' (repeatable)."),
 ]
-
-
-def model_from_options(with_affordances: bool, score: str, word_prior: str) -> WordAffordanceModel:
-    return WordAffordanceModel(with_affordances=with_affordances, score=score, word_prior=Prior.parse(word_prior))
 
 
 def accuracy_table(
@@ -50,9 +54,10 @@ def accuracy_table(
 @handle_errors
 def reproduce(
     data: DataOpt,
-    json_out: Annotated[bool, typer.Option("--json", help="Print one JSON object instead of a table.")] = False,
-    score: Annotated[str, typer.Option(help="Structure score: bic, bdeu or k2.")] = "bic",
-    word_prior: Annotated[str, typer.Option(help="Word CPT prior: ml (paper), dirichlet:A or bdeu:ESS.")] = "ml",
+    json_out: JsonOpt = False,
+    output: OutputOpt = None,
+    score: ScoreOpt = Score.bic,
+    word_prior: PriorOpt = "ml",
     extra: Annotated[
         list[str] | None,
         typer.Option(
@@ -62,7 +67,7 @@ def reproduce(
     ] = None,
 ) -> None:
     """Reproduce the paper's accuracy table on the authors' (or your own) data."""
-    from langboot.data import read_bag_dataset
+    from langboot.data import read_bag_dataset, read_corpus
     from langboot.experiments import paper_conditions
 
     corpus = read_corpus(data)
@@ -71,17 +76,28 @@ def reproduce(
         name, sep, file = spec.partition("=")
         p = Path(file if sep else spec)
         extras[name if sep else p.name.removesuffix("_aff_bag.txt")] = read_bag_dataset(p, corpus.schema)
-    result = paper_conditions(corpus, extra=extras, score=score, word_prior=word_prior)
+    with progress_bar() as update:
+        result = paper_conditions(corpus, extra=extras, score=score.value, word_prior=word_prior,
+                                  progress=lambda d, t: update("learning the networks", d, t))
     if json_out:
-        from langboot.experiments.demo import table6
-
-        print_json({"table6": table6(result)})
+        emit_json("reproduce", result, output)
         return
-    console.print(accuracy_table(result))
-    console.print(
-        f"[dim]{len(corpus.instructions or ())} instructions; learned with K2/{score.upper()}, "
-        f"word CPTs {word_prior}; data: {corpus.root}[/]"
-    )
+    with recording(output):
+        console.print(accuracy_table(result))
+        console.print(
+            f"[dim]{result.n_instructions} instructions; learned with K2/{result.score.upper()}, "
+            f"word CPTs {result.word_prior}; data: {corpus.root}[/]"
+        )
+
+
+@dataclass(frozen=True)
+class LearnSummary:
+    descriptions: str
+    n_examples: int
+    n_arcs: int
+    with_affordances: bool
+    output: str
+    bif: str | None
 
 
 @app.command()
@@ -92,71 +108,72 @@ def learn(
     descriptions: Annotated[
         str, typer.Option(help="labeled, recognized, or the name of a *_aff_bag.txt file in data/.")
     ] = "labeled",
-    without_affordances: Annotated[bool, typer.Option(help="The paper's baseline topology.")] = False,
-    score: Annotated[str, typer.Option(help="Structure score: bic, bdeu or k2.")] = "bic",
-    word_prior: Annotated[str, typer.Option(help="Word CPT prior: ml (paper), dirichlet:A or bdeu:ESS.")] = "ml",
+    affordances: Annotated[
+        bool, typer.Option("--affordances/--no-affordances",
+                           help="Let words attach to affordance nodes (--no-affordances: the paper's baseline).")
+    ] = True,
+    score: ScoreOpt = Score.bic,
+    word_prior: PriorOpt = "ml",
     bif: Annotated[Path | None, typer.Option(help="Also export the network as BIF (pgmpy, pyAgrum).")] = None,
+    json_out: JsonOpt = False,
 ) -> None:
     """Learn structure and parameters and save the model as JSON."""
+    from langboot.bn import Prior, WordAffordanceModel
+    from langboot.data import read_corpus
+
     corpus = read_corpus(data)
     dataset = corpus.get(descriptions)
-    model = model_from_options(not without_affordances, score, word_prior).fit(dataset)
+    model = WordAffordanceModel(with_affordances=affordances, score=score.value,
+                                word_prior=Prior.parse(word_prior)).fit(dataset)
     model.save(output)
     if bif is not None:
         from langboot.bn.bif import write_bif
 
         write_bif(model.network_, bif)
-    n_arcs = len(model.structure_.arcs)
-    console.print(f"learned from {len(dataset)} examples ({descriptions}): {n_arcs} arcs -> {output}")
+    summary = LearnSummary(descriptions, len(dataset), len(model.structure_.arcs), affordances, str(output),
+                           None if bif is None else str(bif))
+    if json_out:
+        emit_json("learn", summary)
+        return
+    console.print(f"learned from {len(dataset)} examples ({descriptions}): {summary.n_arcs} arcs -> {output}")
 
 
 @app.command()
 @handle_errors
-def structure(
-    model: ModelOpt,
-    json_out: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
-) -> None:
+def structure(model: ModelOpt, json_out: JsonOpt = False, output: OutputOpt = None) -> None:
     """Show the learned structure: each word and its parents, the groups, the affordance arcs."""
-    m = WordAffordanceModel.load(model)
-    schema = m.schema_
-    aff_arcs = [(p, c) for p, c in m.structure_.arcs if schema[c].kind == "affordance"]
-    from langboot.experiments.structure import word_groups
+    from langboot.bn import WordAffordanceModel
+    from langboot.experiments.structure import summarize_structure
 
-    groups = word_groups(m)
+    s = summarize_structure(WordAffordanceModel.load(model))
     if json_out:
-        print_json(
-            {
-                "words": {w: list(m.structure_.parents_of(w)) for w in schema.word_names},
-                "groups": [{"parents": list(k), "words": v} for k, v in groups.items()],
-                "affordance_arcs": [list(a) for a in aff_arcs],
-            }
-        )
+        emit_json("structure", s, output)
         return
-    t = Table(title="Words and their parents")
-    t.add_column("word")
-    t.add_column("parents")
-    for w in schema.word_names:
-        ps = m.structure_.parents_of(w)
-        t.add_row(w, ", ".join(ps) if ps else "[dim](none)[/]")
-    console.print(t)
-    g = Table(title="Words grouped by parent set")
-    g.add_column("parents")
-    g.add_column("words")
-    for ps, ws in sorted(groups.items(), key=lambda kv: (len(kv[0]), kv[0])):
-        g.add_row("{" + ", ".join(ps) + "}", " ".join(ws))
-    console.print(g)
-    console.print("[bold]Affordance arcs[/]")
-    for p, c in aff_arcs:
-        console.print(f"  {p} -> {c}")
-    if not aff_arcs:
-        console.print("  (none)")
+    with recording(output):
+        t = Table(title="Words and their parents")
+        t.add_column("word")
+        t.add_column("parents")
+        for w, ps in s.words.items():
+            t.add_row(w, ", ".join(ps) if ps else "[dim](none)[/]")
+        console.print(t)
+        g = Table(title="Words grouped by parent set")
+        g.add_column("parents")
+        g.add_column("words")
+        for grp in s.groups:
+            g.add_row("{" + ", ".join(grp.parents) + "}", " ".join(grp.words))
+        console.print(g)
+        console.print("[bold]Affordance arcs[/]")
+        for p, c in s.affordance_arcs:
+            console.print(f"  {p} -> {c}")
+        if not s.affordance_arcs:
+            console.print("  (none)")
 
 
-def _objects(model: WordAffordanceModel, objects: list[str]):
+def _objects(model, objects: list[str]):
     from langboot.tasks import TableObject
 
     if not objects:
-        raise ValueError("put at least one object on the table with --object 'green2 small box'")
+        raise ValueError("put at least one object on the table, e.g. --object 'green2 small box'")
     return [TableObject.parse(o, model.schema_) for o in objects]
 
 
@@ -169,32 +186,40 @@ def instruct(
     audio: Annotated[
         Path | None, typer.Option("--audio", help="A spoken instruction (WAV/FLAC) instead of typed words.")
     ] = None,
-    k: Annotated[int, typer.Option("--k", "-k", help="How many (action, object) pairs to show.")] = 5,
-    json_out: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
+    k: Annotated[int, typer.Option("--k", "-k", min=1, help="How many (action, object) pairs to show.")] = 5,
+    json_out: JsonOpt = False,
+    output: OutputOpt = None,
 ) -> None:
     """Follow an instruction with the objects on the table (paper eq. 2)."""
+    from langboot.bn import WordAffordanceModel
     from langboot.tasks import follow_instruction
 
     m = WordAffordanceModel.load(model)
     objs = _objects(m, objects)
-    if k < 1:
-        raise ValueError(f"--k must be at least 1; got {k}")
     if audio is not None and instruction is not None:
-        raise ValueError("give either a typed instruction or --audio, not both")
-    extra: dict = {}
+        raise ValueError("give either a typed INSTRUCTION or --audio, not both")
+    spoken = None
     if audio is not None:
-        from langboot.cli._audio import interpret_audio
+        from langboot.experiments.spoken import interpret_audio
 
-        instruction, extra = interpret_audio(m, objs, audio)
+        spoken = interpret_audio(m, objs, audio)
+        instruction = spoken.text
     if instruction is None or not instruction.strip():
         raise ValueError("the instruction is empty: say what to do, e.g. 'grasp the ball'")
     result = follow_instruction(m, objs, instruction)
     if json_out:
-        print_json({**extra, **result.to_dict()})
+        from langboot._json import to_jsonable
+
+        emit_json("instruct", {**(to_jsonable(spoken) if spoken else {}), **result.to_dict()}, output)
         return
-    if extra.get("nbest"):
+    with recording(output):
+        _print_instruction(result, spoken, instruction, k)
+
+
+def _print_instruction(result, spoken, instruction: str, k: int) -> None:
+    if spoken is not None:
         console.print("[bold]heard[/] (N-best, rescored with the objects on the table):")
-        for h in extra["rescored"]["hypotheses"]:
+        for h in spoken.rescored["hypotheses"]:
             console.print(f"  {h['asr_p']:.3f} -> {h['score']:.3g}  {h['words']}")
         console.print(f"[bold]using[/] {instruction!r}")
     if result.out_of_vocabulary:
@@ -229,37 +254,37 @@ def rescore(
         list[str],
         typer.Option("--hypothesis", "-H", help="'words:probability' from the recognizer (repeatable)."),
     ],
-    json_out: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
+    json_out: JsonOpt = False,
+    output: OutputOpt = None,
 ) -> None:
     """Rescore a recognizer's N-best list with the objects in context (paper eq. 3)."""
+    from langboot.bn import WordAffordanceModel
     from langboot.tasks import rescore as run
 
     m = WordAffordanceModel.load(model)
     objs = _objects(m, objects)
     result = run(m, objs, hypotheses)
     if json_out:
-        print_json(result.to_dict())
+        emit_json("rescore", result.to_dict(), output)
         return
-    t = Table(title="N-best rescoring with context")
-    t.add_column("hypothesis")
-    t.add_column("p(W)", justify="right")
-    for o in objs:
-        t.add_column(str(o), justify="right")
-    t.add_column("score", justify="right")
-    best = result.best
-    for h in result.hypotheses:
-        mark = " *" if best is not None and h is best else ""
-        t.add_row(
-            h.hypothesis.text + mark,
-            f"{h.hypothesis.probability:.3f}",
-            *[f"{p:.3g}" for p in h.per_object],
-            f"{h.score:.3g}",
-        )
-    console.print(t)
-    for h in result.hypotheses:
-        if h.out_of_vocabulary:
-            console.print(f"[yellow]{h.hypothesis.text!r}: not in the vocabulary:[/] {' '.join(h.out_of_vocabulary)}")
-    if best is None:
-        console.print("[bold red]impossible in this context:[/] no hypothesis fits the objects on the table")
-    else:
-        console.print(f"best: [bold]{best.hypothesis.text}[/]")
+    with recording(output):
+        t = Table(title="N-best rescoring with context")
+        t.add_column("hypothesis")
+        t.add_column("p(W)", justify="right")
+        for o in objs:
+            t.add_column(str(o), justify="right")
+        t.add_column("score", justify="right")
+        best = result.best
+        for h in result.hypotheses:
+            mark = " *" if best is not None and h is best else ""
+            t.add_row(h.hypothesis.text + mark, f"{h.hypothesis.probability:.3f}",
+                      *[f"{p:.3g}" for p in h.per_object], f"{h.score:.3g}")
+        console.print(t)
+        for h in result.hypotheses:
+            if h.out_of_vocabulary:
+                console.print(f"[yellow]{h.hypothesis.text!r}: not in the vocabulary:[/] "
+                              f"{' '.join(h.out_of_vocabulary)}")
+        if best is None:
+            console.print("[bold red]impossible in this context:[/] no hypothesis fits the objects on the table")
+        else:
+            console.print(f"best: [bold]{best.hypothesis.text}[/]")

@@ -1,86 +1,86 @@
-"""CLI commands of the report part (registered on import): ``tables``, ``staged``, ``report``.
-
-``langboot structure`` (in :mod:`langboot.cli.core`) prints the parent-set groups as
-text; the same grouping draws the report's group figures.
-"""
+"""CLI commands of the report part (registered on import): ``tables``, ``staged``, ``report``."""
 
 from __future__ import annotations
 
-import contextlib
+import enum
 import time
-from collections.abc import Iterator
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated
 
 import typer
 
 from langboot.cli import app
-from langboot.cli._common import console, err_console, handle_errors, print_json
-from langboot.data import read_corpus
+from langboot.cli._common import (
+    DEFAULT_JOBS,
+    DataOpt,
+    JobsOpt,
+    JsonOpt,
+    OutputOpt,
+    SeedOpt,
+    console,
+    emit_json,
+    handle_errors,
+    n_jobs,
+    progress_bar,
+    recording,
+)
 
-DataOpt = Annotated[
-    Path, typer.Option("--data", help="A bayesian_net/ folder in the authors' layout (config/, data/).")
+RepsOpt = Annotated[int, typer.Option("--repetitions", min=1, help="Random samples per training size (paper: 50).")]
+BaselineOpt = Annotated[
+    bool, typer.Option("--baseline/--no-baseline",
+                       help="Also run staged learning without affordances (the paper's baseline; twice the time).")
 ]
-SeedOpt = Annotated[int, typer.Option("--seed", help="Seed of the staged-learning samples.")]
-JobsOpt = Annotated[int, typer.Option("--jobs", "-j", help="Worker processes (-1 = all cores).")]
-RepsOpt = Annotated[int, typer.Option("--repetitions", help="Random samples per training size (paper: 50).")]
-WithoutOpt = Annotated[
-    bool, typer.Option("--without-affordances", help="Also run staged learning without affordances.")
-]
-QuietOpt = Annotated[bool, typer.Option("--quiet", "-q", help="No progress display.")]
 
 
-@contextlib.contextmanager
-def _progress_bar(enabled: bool) -> Iterator:
-    """A rich progress bar on stderr; yields ``update(step, done, total)``."""
-    if not enabled:
-        yield None
-        return
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
-
-    with Progress(
-        TextColumn("{task.description:<24}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
-        console=err_console, transient=True,
-    ) as bar:
-        tasks: dict = {}
-
-        def update(step: str, done: int, total: int) -> None:
-            if step not in tasks:
-                tasks[step] = bar.add_task(step, total=total)
-            bar.update(tasks[step], completed=done, total=total)
-
-        yield update
-
-
-def _models(corpus):
-    from langboot.bn import WordAffordanceModel
-
-    names = ["labeled"] + (["recognized"] if corpus.recognized_name is not None else [])
-    return {n: WordAffordanceModel().fit(corpus.get(n)) for n in names}
+class Format(enum.StrEnum):
+    text = "text"
+    markdown = "markdown"
+    html = "html"
+    latex = "latex"
 
 
 @app.command()
 @handle_errors
 def tables(
     data: DataOpt,
-    json_out: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
-    fmt: Annotated[str, typer.Option("--format", help="text, markdown, html or latex.")] = "text",
+    json_out: JsonOpt = False,
+    fmt: Annotated[Format, typer.Option("--format", help="How to print the tables.")] = Format.text,
+    output: OutputOpt = None,
 ) -> None:
     """The paper's Tables IV (action-object selection) and V (ASR rescoring), for the
     networks learned on labeled and on recognized descriptions."""
+    from langboot.bn import WordAffordanceModel
+    from langboot.data import read_corpus
+    from langboot.experiments.conditions import corpus_datasets
+    from langboot.experiments.examples import example_tables
+
+    corpus = read_corpus(data)
+    result = example_tables({n: WordAffordanceModel().fit(ds) for n, ds in corpus_datasets(corpus).items()})
+    if json_out:
+        emit_json("tables", result, output)
+        return
     from langboot.report import tables as T
 
-    renderers = {"text": T.render_text, "markdown": T.render_markdown, "html": T.render_html,
-                 "latex": T.render_latex}
-    if fmt not in renderers:
-        raise ValueError(f"--format must be one of {', '.join(renderers)}; got {fmt!r}")
-    corpus = read_corpus(data)
-    result = T.example_tables(_models(corpus))
-    if json_out:
-        print_json(result)
-        return
+    renderers = {Format.text: T.render_text, Format.markdown: T.render_markdown, Format.html: T.render_html,
+                 Format.latex: T.render_latex}
+    text = renderers[fmt](result)
+    if output is not None:
+        from langboot._io import write_text_atomic
+
+        write_text_atomic(output, text)
     # Plain stdout: the renderings are meant to be redirected into a file.
-    typer.echo(renderers[fmt](result), nl=False)
+    typer.echo(text, nl=False)
+
+
+@dataclass(frozen=True)
+class StagedSummary:
+    csv: str
+    n_runs: int
+    seed: int
+    repetitions: int
+    seconds: float
+    summary: object  # pandas frame: median, quartiles, mean per (dataset, topology, size)
 
 
 @app.command()
@@ -89,37 +89,38 @@ def staged(
     data: DataOpt,
     output: Annotated[Path, typer.Option("--output", "-o", help="CSV file of the per-run numbers.")],
     seed: SeedOpt = 0,
-    jobs: JobsOpt = -1,
+    jobs: JobsOpt = DEFAULT_JOBS,
     repetitions: RepsOpt = 50,
-    without_affordances: WithoutOpt = False,
+    baseline: BaselineOpt = False,
     sizes: Annotated[
         str | None, typer.Option(help="Comma-separated training sizes (default 100, 300, ..., all).")
     ] = None,
     plot: Annotated[Path | None, typer.Option(help="Also draw the box plots (.svg or .png).")] = None,
-    quiet: QuietOpt = False,
+    json_out: JsonOpt = False,
 ) -> None:
     """Staged learning (METHOD §7): accuracy against the number of training examples."""
+    from langboot.data import read_corpus
+    from langboot.data.conditions import Topology
     from langboot.evaluation.staged import staged_learning
+    from langboot.experiments.conditions import corpus_datasets
+    from langboot.experiments.report import staged_frame
 
     corpus = read_corpus(data)
     if corpus.instructions is None:
         raise ValueError(f"{data}: no judged instructions (data/instructions_judgement.txt)")
-    sets = {"labeled": corpus.labeled}
-    if corpus.recognized_name is not None:
-        sets["recognized"] = corpus.recognized
     size_list = None
     if sizes:
         try:
             size_list = [int(s) for s in sizes.split(",") if s.strip()]
         except ValueError:
             raise ValueError(f"--sizes must be comma-separated integers; got {sizes!r}") from None
-    topologies = ("with_affordances", "without_affordances") if without_affordances else ("with_affordances",)
+    topologies = tuple(t.value for t in Topology) if baseline else (Topology.WITH_AFFORDANCES.value,)
     t0 = time.perf_counter()
-    with _progress_bar(not quiet) as update:
+    with progress_bar() as update:
         result = staged_learning(
-            sets, corpus.instructions, sizes=size_list, repetitions=repetitions, topologies=topologies,
-            seed=seed, n_jobs=jobs,
-            progress=None if update is None else (lambda d, t: update("staged learning", d, t)),
+            corpus_datasets(corpus), corpus.instructions, sizes=size_list, repetitions=repetitions,
+            topologies=topologies, seed=seed, n_jobs=n_jobs(jobs),
+            progress=lambda d, t: update("staged learning", d, t),
         )
     elapsed = time.perf_counter() - t0
     result.write_csv(output)
@@ -128,16 +129,26 @@ def staged(
 
         fmt = plot.suffix.lstrip(".") or "svg"
         staged_boxplots(result, plot.with_suffix(""), formats=(fmt,))
+    summary = staged_frame(result)
+    if json_out:
+        emit_json("staged", StagedSummary(str(output), len(result.runs), seed, repetitions, elapsed, summary))
+        return
     from rich.table import Table
 
     t = Table(title=f"Staged learning: median accuracy over {repetitions} samples (seed {seed})")
     for col in ("data", "topology", "size", "soft", "hard"):
         t.add_column(col, justify="right" if col in ("size", "soft", "hard") else "left")
-    for r in result.summary():
-        t.add_row(r["dataset"], r["topology"].replace("_", " "), str(r["size"]),
-                  f"{r['soft']['median']:.3f}", f"{r['hard']['median']:.3f}")
+    for r in summary.itertuples():
+        t.add_row(r.dataset, r.topology.replace("_", " "), str(r.size), f"{r.soft_median:.3f}",
+                  f"{r.hard_median:.3f}")
     console.print(t)
     console.print(f"{len(result.runs)} trainings in {elapsed:.1f} s -> {output}")
+
+
+@dataclass(frozen=True)
+class ReportWritten:
+    index: str
+    seconds: float
 
 
 @app.command()
@@ -146,17 +157,23 @@ def report(
     data: DataOpt,
     output: Annotated[Path, typer.Option("--output", "-o", help="Report folder (index.html inside).")],
     seed: SeedOpt = 0,
-    jobs: JobsOpt = -1,
+    jobs: JobsOpt = DEFAULT_JOBS,
     repetitions: RepsOpt = 50,
-    without_affordances: WithoutOpt = False,
-    quiet: QuietOpt = False,
+    baseline: BaselineOpt = False,
+    json_out: JsonOpt = False,
 ) -> None:
     """Write the results report: structures, example tables, accuracy, staged learning, statistics."""
+    from langboot.data import read_corpus
     from langboot.report import write_report
 
     corpus = read_corpus(data)
     t0 = time.perf_counter()
-    with _progress_bar(not quiet) as update:
-        index = write_report(corpus, output, seed=seed, n_jobs=jobs, repetitions=repetitions,
-                             progress=update, without_affordances_staged=without_affordances)
-    console.print(f"report written in {time.perf_counter() - t0:.1f} s: {index}")
+    with progress_bar() as update:
+        index = write_report(corpus, output, seed=seed, n_jobs=n_jobs(jobs), repetitions=repetitions,
+                             progress=update, without_affordances_staged=baseline)
+    done = ReportWritten(str(index), time.perf_counter() - t0)
+    if json_out:
+        emit_json("report", done)
+        return
+    with recording(None):
+        console.print(f"report written in {done.seconds:.1f} s: {index}")

@@ -9,10 +9,23 @@ import typer
 from rich.table import Table
 
 from langboot.cli import app
+from langboot.cli._common import (
+    DEFAULT_JOBS,
+    DataOpt,
+    JobsOpt,
+    JsonOpt,
+    OutputOpt,
+    State,
+    emit_json,
+    handle_errors,
+    n_jobs,
+    recording,
+)
 from langboot.cli._common import console as _console
 from langboot.cli._common import err_console as _err
-from langboot.cli._common import fail as _fail
-from langboot.errors import LangbootError
+from langboot.errors import LangbootError, require_extra
+
+SPEECH_MODULES = ("pocketsphinx", "soundfile", "jiwer")
 
 speech_app = typer.Typer(
     name="speech",
@@ -26,22 +39,25 @@ def _pct(x: float | int | None) -> str:
 
 
 @speech_app.command("build")
+@handle_errors
 def build(
-    data: Annotated[Path, typer.Option("--data", help="Folder in the authors' layout (bayesian_net/).")],
-    out: Annotated[Path, typer.Option("-o", "--out", help="Output folder (authors' layout + speech/).")],
+    data: DataOpt,
+    out: Annotated[Path, typer.Option("--output", "-o", help="Output folder (authors' layout + speech/).")],
     voices: Annotated[
         str, typer.Option(help="espeak-ng voices, comma separated; they take turns over each experiment.")
     ] = "en-us+m3,en-us+f3",
     wpm: Annotated[int, typer.Option(help="Speaking rate, words per minute.")] = 150,
     snr: Annotated[float, typer.Option(help="Pink noise SNR in dB.")] = 25.0,
-    clean: Annotated[bool, typer.Option("--clean", help="No added noise (ignores --snr).")] = False,
+    noise: Annotated[bool, typer.Option("--noise/--no-noise", help="Add pink noise at --snr.")] = True,
     seed: Annotated[int, typer.Option(help="Noise seed.")] = 0,
-    jobs: Annotated[int, typer.Option("-j", "--jobs", help="Worker processes.")] = 2,
+    jobs: JobsOpt = DEFAULT_JOBS,
     lattice: Annotated[
         bool, typer.Option("--lattice/--no-lattice", help="N-best lists and word confidences from lattices (slower).")
     ] = False,
-    n_best: Annotated[int, typer.Option("--n-best", help="Distinct hypotheses per utterance (with --lattice).")] = 10,
-    limit: Annotated[int, typer.Option(help="Only the first N labeled rows (0: all).")] = 0,
+    n_best: Annotated[
+        int, typer.Option("--n-best", min=1, help="Distinct hypotheses per utterance (with --lattice).")
+    ] = 10,
+    limit: Annotated[int, typer.Option(min=0, help="Only the first N labeled rows (0: all).")] = 0,
     cache: Annotated[Path | None, typer.Option(help="Utterance cache folder (default OUT/cache).")] = None,
     mllr_iterations: Annotated[
         int,
@@ -51,42 +67,49 @@ def build(
             "sphinxbase-utils and pocketsphinx packages).",
         ),
     ] = 0,
+    json_out: JsonOpt = False,
 ) -> None:
     """Speak and recognize every labeled description; write a recognized corpus."""
+    require_extra("speech", *SPEECH_MODULES)
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
     from langboot.data import read_corpus
     from langboot.speech.corpus import BuildSettings, build_corpus, transcripts
     from langboot.speech.scoring import bag_scores, word_accuracy
 
-    try:
-        corpus = read_corpus(data)
-        labeled = corpus.labeled
-        if limit:
-            labeled = labeled.subset(range(min(limit, len(labeled))))
-        settings = BuildSettings(
-            voices=tuple(v.strip() for v in voices.split(",") if v.strip()),
-            wpm=wpm, snr_db=None if clean else snr, seed=seed, n_best=n_best, lattice=lattice,
+    corpus = read_corpus(data)
+    labeled = corpus.labeled
+    if limit:
+        labeled = labeled.subset(range(min(limit, len(labeled))))
+    settings = BuildSettings(
+        voices=tuple(v.strip() for v in voices.split(",") if v.strip()),
+        wpm=wpm, snr_db=snr if noise else None, seed=seed, n_best=n_best, lattice=lattice,
+    )
+    workers = n_jobs(jobs)
+    with Progress(
+        TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
+        TimeRemainingColumn(), console=_err, transient=False, disable=State.quiet,
+    ) as bar:
+        task = bar.add_task("recognizing", total=len(labeled))
+        result = build_corpus(
+            labeled, out, settings=settings, n_jobs=workers, cache_dir=cache, corpus=corpus,
+            mllr_iterations=mllr_iterations,
+            progress=lambda done, total: bar.update(task, completed=done, total=total),
+            on_stage=lambda text: bar.update(task, description=text, completed=0),
         )
-        with Progress(
-            TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
-            TimeRemainingColumn(), console=_err, transient=False,
-        ) as bar:
-            task = bar.add_task("recognizing", total=len(labeled))
-            result = build_corpus(
-                labeled, out, settings=settings, n_jobs=jobs, cache_dir=cache, corpus=corpus,
-                mllr_iterations=mllr_iterations,
-                progress=lambda done, total: bar.update(task, completed=done, total=total),
-                on_stage=lambda text: bar.update(task, description=text, completed=0),
-            )
-    except (LangbootError, ValueError, FileNotFoundError) as exc:
-        raise _fail(exc) from None
     refs, hyps = transcripts(result.utterances)
     acc = word_accuracy(refs, hyps)
     bags = bag_scores([frozenset(r) for r in refs], result.recognized.bags())
+    if json_out:
+        emit_json("speech build", {
+            "output": str(out), "n_utterances": len(result.utterances), "n_computed": result.n_computed,
+            "n_cached": result.n_cached, "seconds": result.seconds, "jobs": workers,
+            "word_accuracy": acc.accuracy, "bags": bags,
+            "passes": [{"index": p.index, "word_accuracy": p.word_accuracy} for p in result.passes]})
+        return
     _console.print(
         f"{len(result.utterances)} utterances ({result.n_computed} computed, {result.n_cached} from cache) "
-        f"in {result.seconds:.1f} s with {jobs} process(es)",
+        f"in {result.seconds:.1f} s with {workers} process(es)",
         soft_wrap=True,
     )
     _console.print(
@@ -106,78 +129,31 @@ def build(
 
 
 @speech_app.command("score")
+@handle_errors
 def score(
-    data: Annotated[
-        Path, typer.Option("--data", help="Folder in the authors' layout (labels, and their recognized file).")
-    ],
+    data: DataOpt,
     build_dir: Annotated[
         Path | None, typer.Option("--build", help="Output folder of `langboot speech build` to score.")
     ] = None,
-    as_json: Annotated[bool, typer.Option("--json", help="Print the scores as one JSON object.")] = False,
+    as_json: JsonOpt = False,
+    output: OutputOpt = None,
 ) -> None:
     """Word accuracy and bag-of-words rates (METHOD section 8), next to the paper's."""
-    import json
-
     from langboot.data import read_corpus
-    from langboot.speech import scoring as sc
-    from langboot.speech.corpus import read_utterances, transcripts
+    from langboot.experiments.speech_scores import score_recognizers
 
-    rows: dict[str, dict[str, float | int | None]] = {
-        "paper": {
-            "n": 1270, "word_accuracy": sc.PAPER_WORD_ACCURACY, "bag_correct": sc.PAPER_BAG_CORRECT,
-            "false_rejection": sc.PAPER_BAG_FALSE_REJECTION,
-            "false_acceptance": sc.PAPER_BAG_FALSE_ACCEPTANCE,
-            "vocabulary_accuracy": sc.PAPER_VOCABULARY_ACCURACY,
-        }
-    }
-
-    def add(name: str, n: int, acc: float | None, b: sc.BagScores) -> None:
-        rows[name] = {
-            "n": n, "word_accuracy": acc, "bag_correct": b.correct,
-            "false_rejection": b.false_rejection, "false_acceptance": b.false_acceptance,
-            "vocabulary_accuracy": b.vocabulary_accuracy,
-            "mean_bag_correct": b.mean_correct, "mean_false_rejection": b.mean_false_rejection,
-            "mean_false_acceptance": b.mean_false_acceptance,
-            "vocabulary_false_rejection": b.vocabulary_false_rejection,
-            "vocabulary_false_acceptance": b.vocabulary_false_acceptance,
-        }
-
-    calib: dict[str, float] | None = None
-    try:
-        corpus = read_corpus(data)
-        vsize = len(corpus.schema.word_names)
-        if corpus.recognized_name is not None and corpus.labeled_name is not None:
-            lab, rec = corpus.labeled, corpus.recognized
-            pairing = sc.pair_rows(lab, rec)
-            recb = rec.bags()
-            add("authors", len(lab), None, sc.bag_scores(lab.bags(), [recb[j] for j in pairing], vsize))
-        if build_dir is not None:
-            utts = read_utterances(build_dir)
-            refs, hyps = transcripts(utts)
-            vocab = set(corpus.schema.word_names)
-            ref_bags = [frozenset(r) & vocab for r in refs]
-            hyp_bags = [frozenset(h) & vocab for h in hyps]
-            add("langboot", len(utts), sc.word_accuracy(refs, hyps).accuracy,
-                sc.bag_scores(ref_bags, hyp_bags, vsize))
-            with_conf = [(b, u.recognition.confidences) for b, u in zip(ref_bags, utts, strict=True)
-                         if u.recognition.confidences is not None]
-            if with_conf:
-                cal = sc.calibration([b for b, _ in with_conf], [c for _, c in with_conf])
-                calib = {"n": len(with_conf), "brier": cal.brier,
-                         "expected_calibration_error": cal.expected_calibration_error}
-            for voice in dict.fromkeys(u.voice for u in utts):
-                idx = [i for i, u in enumerate(utts) if u.voice == voice]
-                add(f"  {voice}", len(idx),
-                    sc.word_accuracy([refs[i] for i in idx], [hyps[i] for i in idx]).accuracy,
-                    sc.bag_scores([ref_bags[i] for i in idx], [hyp_bags[i] for i in idx], vsize))
-    except (LangbootError, ValueError) as exc:
-        raise _fail(exc) from None
+    rows, calib = score_recognizers(read_corpus(data), build_dir)
     if as_json:
         d: dict[str, object] = {k.strip(): v for k, v in rows.items()}
         if calib is not None:
             d["confidence_calibration"] = calib
-        typer.echo(json.dumps(d, indent=2))
+        emit_json("speech score", d, output)
         return
+    with recording(output):
+        _print_scores(rows, calib, data, build_dir)
+
+
+def _print_scores(rows, calib, data, build_dir) -> None:
     table = Table(
         title="Recognizer: word accuracy and bag-of-words rates",
         caption="bags: pooled over utterances, normalised by the union of unique words; "
@@ -208,6 +184,7 @@ def score(
 
 
 @app.command("listen")
+@handle_errors
 def listen(
     audio: Annotated[Path, typer.Argument(help="A WAV or FLAC file (any rate, any channels).")],
     n_best: Annotated[int, typer.Option("--n-best", help="Distinct hypotheses to show.")] = 5,
@@ -216,14 +193,22 @@ def listen(
     ] = True,
     mllr: Annotated[Path | None, typer.Option(help="A speaker's MLLR transform for pocketsphinx.")] = None,
     min_confidence: Annotated[float, typer.Option(help="Show word confidences at least this large.")] = 0.01,
+    json_out: JsonOpt = False,
+    output: OutputOpt = None,
 ) -> None:
     """Recognize a spoken description or instruction: words, N-best list, confidences."""
+    require_extra("speech", *SPEECH_MODULES)
     from langboot.speech.recognizer import recognize_file
 
-    try:
-        r = recognize_file(audio, n_best=n_best, lattice=lattice, mllr=mllr)
-    except (LangbootError, FileNotFoundError) as exc:
-        raise _fail(exc) from None
+    r = recognize_file(audio, n_best=n_best, lattice=lattice, mllr=mllr)
+    if json_out:
+        emit_json("listen", {"text": r.text, "duration": r.duration, **r.to_dict()}, output)
+        return
+    with recording(output):
+        _print_heard(r, lattice, min_confidence)
+
+
+def _print_heard(r, lattice: bool, min_confidence: float) -> None:
     _console.print(f"[bold]heard:[/] {r.text or '(nothing)'}   ({r.duration:.2f} s of audio)",
                    soft_wrap=True)
     if lattice:
@@ -241,18 +226,22 @@ def listen(
 
 
 @speech_app.command("evidence")
+@handle_errors
 def evidence(
-    data: Annotated[Path, typer.Option("--data", help="Folder in the authors' layout (instructions, labels).")],
+    data: DataOpt,
     build_dir: Annotated[
         Path, typer.Option("--build", help="A `langboot speech build --lattice` folder (1-best bags + confidences).")
     ],
-    jobs: Annotated[int, typer.Option("--jobs", "-j", help="Processes for hearing the instructions.")] = 2,
-    no_heard: Annotated[
-        bool, typer.Option("--no-heard", help="Skip speaking and recognizing the instructions (learning part only).")
-    ] = False,
-    as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
+    jobs: JobsOpt = DEFAULT_JOBS,
+    heard: Annotated[
+        bool, typer.Option("--heard/--no-heard", help="Also speak and recognize the instructions "
+                                                      "(--no-heard: the learning part only).")
+    ] = True,
+    as_json: JsonOpt = False,
+    output: OutputOpt = None,
 ) -> None:
     """Word confidences as soft evidence vs 1-best bags, for learning and for inference."""
+    require_extra("speech", *SPEECH_MODULES)
     import json
 
     from rich.progress import Progress
@@ -261,74 +250,80 @@ def evidence(
     from langboot.experiments.speech_evidence import hear_instructions, word_evidence_experiment
     from langboot.speech.corpus import BuildSettings, confidence_matrix, read_utterances
 
-    try:
-        corpus = read_corpus(data)
-        build = read_corpus(build_dir)
-        if corpus.instructions is None:
-            raise LangbootError(f"{data}: no instructions (data/instructions_judgement.txt)")
-        recognized = build.recognized
-        utterances = read_utterances(build_dir)
-        if len(utterances) != len(recognized):
-            raise LangbootError(f"{build_dir}: {len(utterances)} utterances but {len(recognized)} recognized rows")
-        conf = confidence_matrix(utterances, recognized.schema.word_names)
-        settings_file = json.loads((build_dir / "speech" / "settings.json").read_text(encoding="utf-8"))
-        s = settings_file["settings"]
-        settings = BuildSettings(
-            voices=tuple(s["voices"]), wpm=int(s["wpm"]), snr_db=s["snr_db"], seed=int(s["seed"]),
-            n_best=int(s["n_best"]), lattice=True, mllr=dict(s.get("mllr") or {}),
-        )
-        heard = None
-        if not no_heard:
-            with Progress(console=_err, transient=True) as bar:
-                task = bar.add_task("hearing the instructions", total=len(settings.voices) * len(corpus.instructions))
-                heard = hear_instructions(
-                    corpus.instructions, settings, cache_dir=build_dir / "cache", n_jobs=jobs,
-                    progress=lambda done, total: bar.update(task, completed=done, total=total),
-                )
-        training = {"labeled": corpus.labeled, "recognized (langboot)": recognized}
-        result = word_evidence_experiment(
-            corpus.instructions, training, recognized, conf, heard, n_voices=len(settings.voices)
-        )
-    except (LangbootError, ValueError, OSError, KeyError) as exc:
-        raise _fail(exc) from None
+    corpus = read_corpus(data)
+    build = read_corpus(build_dir)
+    if corpus.instructions is None:
+        raise LangbootError(f"{data}: no instructions (data/instructions_judgement.txt)")
+    recognized = build.recognized
+    utterances = read_utterances(build_dir)
+    if len(utterances) != len(recognized):
+        raise LangbootError(f"{build_dir}: {len(utterances)} utterances but {len(recognized)} recognized rows")
+    conf = confidence_matrix(utterances, recognized.schema.word_names)
+    settings_file = json.loads((build_dir / "speech" / "settings.json").read_text(encoding="utf-8"))
+    s = settings_file["settings"]
+    settings = BuildSettings(
+        voices=tuple(s["voices"]), wpm=int(s["wpm"]), snr_db=s["snr_db"], seed=int(s["seed"]),
+        n_best=int(s["n_best"]), lattice=True, mllr=dict(s.get("mllr") or {}),
+    )
+    heard_utts = None
+    if heard:
+        with Progress(console=_err, transient=True, disable=State.quiet) as bar:
+            task = bar.add_task("hearing the instructions", total=len(settings.voices) * len(corpus.instructions))
+            heard_utts = hear_instructions(
+                corpus.instructions, settings, cache_dir=build_dir / "cache", n_jobs=n_jobs(jobs),
+                progress=lambda done, total: bar.update(task, completed=done, total=total),
+            )
+    training = {"labeled": corpus.labeled, "recognized (langboot)": recognized}
+    result = word_evidence_experiment(
+        corpus.instructions, training, recognized, conf, heard_utts, n_voices=len(settings.voices)
+    )
     if as_json:
-        typer.echo(json.dumps(result))
+        emit_json("speech evidence", result, output)
         return
+    with recording(output):
+        _print_evidence(result, settings)
+
+
+def _print_evidence(result, settings) -> None:
     t = Table(title="Learning on the recognized descriptions (typed instructions)")
     for col in ("word evidence in training", "soft", "hard", "arcs"):
         t.add_column(col, justify="right" if col != "word evidence in training" else "left")
     for key, label in (("bags", "1-best bags (paper)"), ("confidences", "word confidences")):
-        r = result["learning"][key]
-        t.add_row(label, f"{r['soft']:.3f}", f"{r['hard']:.3f}", str(result["learning"]["arcs"][key]))
+        r = getattr(result.learning, key)
+        t.add_row(label, f"{r.soft:.3f}", f"{r.hard:.3f}", str(result.learning.arcs[key]))
     _console.print(t)
-    if "inference" in result:
+    if result.inference is not None:
         t = Table(title=f"Heard instructions ({len(settings.voices)} voices; "
-                        f"word accuracy {100 * result['heard_word_accuracy']:.1f}%)")
+                        f"word accuracy {100 * result.heard_word_accuracy:.1f}%)")
         t.add_column("trained on")
         for col in ("typed soft", "typed hard", "1-best soft", "1-best hard", "confid. soft", "confid. hard"):
             t.add_column(col, justify="right")
-        for name, r in result["inference"].items():
-            t.add_row(name, *[f"{r[k][m]:.3f}" for k in ("typed", "one_best", "confidences") for m in ("soft", "hard")])
+        for name, r in result.inference.items():
+            t.add_row(name, *[f"{getattr(getattr(r, k), m):.3f}" for k in ("typed", "one_best", "confidences")
+                              for m in ("soft", "hard")])
         _console.print(t)
 
 
 @speech_app.command("say")
+@handle_errors
 def say(
     text: Annotated[str, typer.Argument(help="What to say, e.g. 'the robot rises the yellow ball'.")],
     output: Annotated[Path, typer.Option("--output", "-o", help="WAV file to write (16 kHz mono).")],
     voice: Annotated[str, typer.Option(help="espeak-ng voice, e.g. en-us+m3 or en-us+f3.")] = "en-us+m3",
     wpm: Annotated[int, typer.Option(help="Speaking rate, words per minute.")] = 150,
     snr: Annotated[float | None, typer.Option(help="Add pink noise at this SNR in dB.")] = None,
-    seed: Annotated[int, typer.Option(help="Noise seed.")] = 0,
+    seed: Annotated[int, typer.Option(min=0, help="Noise seed.")] = 0,
+    json_out: JsonOpt = False,
 ) -> None:
     """Speak a text with an espeak-ng voice into a WAV file (to listen to, or to `listen`/`instruct --audio`)."""
+    require_extra("speech", *SPEECH_MODULES)
     from langboot.speech import EspeakSynthesizer, write_wav
 
-    try:
-        if not text.strip():
-            raise LangbootError("nothing to say: the text is empty")
-        audio = EspeakSynthesizer(voice=voice, wpm=wpm, snr_db=snr, seed=seed).synthesize(text)
-        write_wav(output, audio)
-    except (LangbootError, ValueError, OSError) as exc:
-        raise _fail(exc) from None
+    if not text.strip():
+        raise LangbootError("nothing to say: the text is empty")
+    audio = EspeakSynthesizer(voice=voice, wpm=wpm, snr_db=snr, seed=seed).synthesize(text)
+    write_wav(output, audio)
+    if json_out:
+        emit_json("speech say", {"output": str(output), "seconds": len(audio) / 16000, "voice": voice})
+        return
     _console.print(f"{len(audio) / 16000:.2f} s of speech ({voice}) -> {output}")

@@ -7,12 +7,24 @@ from pathlib import Path
 from typing import Annotated
 
 import typer
+from rich.markup import escape
 from rich.table import Table
 
 from langboot.cli import app
-from langboot.cli._common import console, err_console, handle_errors
+from langboot.cli._common import (
+    DEFAULT_JOBS,
+    JobsOpt,
+    JsonOpt,
+    SeedOpt,
+    State,
+    console,
+    emit_json,
+    err_console,
+    handle_errors,
+    n_jobs,
+)
 from langboot.cli.core import accuracy_table
-from langboot.errors import LangbootError
+from langboot.errors import MissingExtraError, missing_extra
 
 world_app = typer.Typer(
     name="world",
@@ -22,20 +34,13 @@ world_app = typer.Typer(
 app.add_typer(world_app, name="world")
 
 
-class SpeechUnavailableError(LangbootError, RuntimeError):
-    """--speech was asked for but the speech pipeline cannot run here."""
-
-
 def _speech_pipeline(cache_dir: Path, jobs: int, on_progress):
-    """The real speech pipeline (espeak-ng + pocketsphinx, cached), or a clear error."""
+    """The real speech pipeline (espeak-ng + pocketsphinx, cached), or the extra to install."""
     try:
         import langboot.speech.corpus  # noqa: F401
     except ImportError as exc:
-        raise SpeechUnavailableError(
-            f"--speech needs the speech pipeline, which cannot be imported here ({exc}); install the "
-            "speech extra of langboot with pip (pocketsphinx, soundfile, jiwer) and espeak-ng with "
-            "apt-get install espeak-ng"
-        ) from None
+        raise MissingExtraError("speech", getattr(exc, "name", None) or "langboot.speech", needed_by="--speech",
+                                hint="and espeak-ng: apt-get install espeak-ng") from None
     from langboot.experiments.demo import speech_pipeline
 
     return speech_pipeline(cache_dir, jobs, on_progress)
@@ -59,7 +64,7 @@ def _word_meaning_table(model) -> Table:
 @app.command()
 @handle_errors
 def demo(
-    seed: Annotated[int, typer.Option(min=0, help="Seed of the simulation, descriptions and clustering.")] = 0,
+    seed: SeedOpt = 0,
     experiments: Annotated[int, typer.Option(min=1, help="Experiments to simulate (the paper: 254).")] = 254,
     descriptions_per_experiment: Annotated[
         int, typer.Option("--descriptions-per-experiment", min=1, help="Descriptions of each experiment.")
@@ -82,7 +87,8 @@ def demo(
     report_repetitions: Annotated[
         int, typer.Option(min=1, help="Staged-learning repetitions per training size in the report (paper: 50).")
     ] = 3,
-    jobs: Annotated[int, typer.Option("--jobs", "-j", min=1, help="Worker processes (speech, report).")] = 2,
+    jobs: JobsOpt = DEFAULT_JOBS,
+    json_out: JsonOpt = False,
 ) -> None:
     """The whole idea on a simulated robot: experiments, descriptions, learning, instructions.
 
@@ -93,8 +99,9 @@ def demo(
     from langboot.experiments.demo import run_demo, write_demo_corpus
 
     t0 = time.perf_counter()
+    workers = n_jobs(jobs)
     with Progress(SpinnerColumn(), TextColumn("{task.description}"), TimeElapsedColumn(),
-                  console=err_console, transient=True) as bar:
+                  console=err_console, transient=True, disable=State.quiet) as bar:
         task = bar.add_task("starting", total=None)
 
         def step(name: str) -> None:
@@ -105,7 +112,7 @@ def demo(
             def on_speech(done: int, total: int) -> None:
                 bar.update(task, description=f"speaking and recognizing descriptions ({done}/{total})")
 
-            pipeline = _speech_pipeline(output / "speech-cache", jobs, on_speech)
+            pipeline = _speech_pipeline(output / "speech-cache", workers, on_speech)
         result = run_demo(seed=seed, n_experiments=experiments, n_descriptions=descriptions_per_experiment,
                           perception=perception, speech=pipeline, progress=step)
         step("writing the data")
@@ -116,18 +123,28 @@ def demo(
             try:
                 from langboot.report import write_report
             except ImportError as exc:
-                report_note = f"report skipped: langboot.report is not available ({exc})"
+                why = missing_extra(exc)
+                report_note = f"report skipped: {why or exc}"
             else:
                 def on_report(name: str, done: int, total: int) -> None:
                     bar.update(task, description=f"report: {name} ({done}/{total})")
 
                 from langboot.data import read_corpus
 
-                report_path = write_report(read_corpus(data_dir), output / "report", seed=seed, n_jobs=jobs,
+                report_path = write_report(read_corpus(data_dir), output / "report", seed=seed, n_jobs=workers,
                                            repetitions=report_repetitions, progress=on_report,
                                            title="langboot demo: a simulated robot")
     elapsed = time.perf_counter() - t0
+    if json_out:
+        from langboot.experiments.demo import summary
 
+        emit_json("demo", {**summary(result), "data": str(data_dir),
+                           "report": None if report_path is None else str(report_path), "report_note": report_note})
+        return
+    _print_demo(result, seed, descriptions_per_experiment, data_dir, report_path, report_note, elapsed)
+
+
+def _print_demo(result, seed, descriptions_per_experiment, data_dir, report_path, report_note, elapsed) -> None:
     sim = result.simulation
     console.print(f"[bold]Simulated world[/]: {len(sim)} experiments x {descriptions_per_experiment} descriptions "
                   f"= {len(result.descriptions)} examples (seed {seed})")
@@ -176,7 +193,7 @@ def demo(
     if report_path is not None:
         console.print(f"report: {report_path}")
     elif report_note:
-        console.print(f"[dim]{report_note}[/]")
+        console.print(f"[dim]{escape(report_note)}[/]")
     console.print(f"[dim]done in {elapsed:.1f} s[/]")
 
 
@@ -184,7 +201,7 @@ def demo(
 @handle_errors
 def simulate_cmd(
     output: Annotated[Path, typer.Option("--output", "-o", help="Folder to write (the authors' layout).")],
-    seed: Annotated[int, typer.Option(min=0, help="Seed.")] = 0,
+    seed: SeedOpt = 0,
     experiments: Annotated[int, typer.Option(min=1, help="Experiments to simulate.")] = 254,
     descriptions_per_experiment: Annotated[
         int, typer.Option("--descriptions-per-experiment", min=1, help="Descriptions of each experiment.")
@@ -193,6 +210,7 @@ def simulate_cmd(
         bool, typer.Option("--descriptors/--no-descriptors", help="Also write the continuous sensory "
                                                                   "descriptors (OUTPUT/perception/descriptors.txt).")
     ] = False,
+    json_out: JsonOpt = False,
 ) -> None:
     """Simulate experiments and write them, described, with the built-in instructions."""
     import numpy as np
@@ -214,5 +232,10 @@ def simulate_cmd(
     write_text_atomic(output / "data" / "sentences.txt", "".join(t + "\n" for t in desc.texts))
     if sim.descriptors is not None:
         write_descriptors(sim.descriptors, sim.ids, output / "perception" / "descriptors.txt")
-    console.print(f"wrote {len(sim)} experiments, {len(desc)} descriptions and {len(corpus.instructions)} "
+    n_instructions = len(corpus.instructions or ())
+    if json_out:
+        emit_json("world simulate", {"output": str(output), "n_experiments": len(sim), "n_descriptions": len(desc),
+                                     "n_instructions": n_instructions, "descriptors": descriptors})
+        return
+    console.print(f"wrote {len(sim)} experiments, {len(desc)} descriptions and {n_instructions} "
                   f"instructions to {output}")

@@ -39,9 +39,6 @@ class Evaluation:
     def hard(self) -> float:
         return float(self.hard_scores.mean())
 
-    def to_dict(self) -> dict:
-        return {"soft": self.soft, "hard": self.hard}
-
 
 def score_posteriors(posteriors: np.ndarray, compatible: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Soft and hard scores of posteriors of shape (B, ...) against masks of that shape.

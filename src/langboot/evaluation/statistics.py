@@ -30,10 +30,6 @@ class TermTest:
     test: float  # F (ANOVA) or chi-square (logistic; equal to the deviance drop)
     p_value: float
 
-    def to_dict(self) -> dict:
-        return {"term": self.term, "df": self.df, "statistic": self.statistic, "test": self.test,
-                "p_value": self.p_value}
-
 
 @dataclass(frozen=True)
 class TwoWayResult:
@@ -58,11 +54,6 @@ class TwoWayResult:
             if t.term == term:
                 return t.p_value
         raise KeyError(f"no term {term!r}; terms: {', '.join(t.term for t in self.terms)}")
-
-    def to_dict(self) -> dict:
-        return {"kind": self.kind, "response": self.response, "factors": list(self.factors),
-                "terms": [t.to_dict() for t in self.terms], "residual_df": self.residual_df,
-                "residual": self.residual, "n": self.n, "note": self.note}
 
 
 def _term_names(a: str, b: str) -> dict[str, str]:
@@ -172,8 +163,13 @@ class ScoreStatistics:
     soft: TwoWayResult
     hard: TwoWayResult
 
-    def to_dict(self) -> dict:
-        return {"soft_anova": self.soft.to_dict(), "hard_deviance": self.hard.to_dict()}
+    def frame(self):
+        """Both tables as one pandas frame: analysis, term, df, statistic, test, p_value."""
+        import pandas as pd
+
+        return pd.DataFrame([{"analysis": r.kind, "term": t.term, "df": t.df, "statistic": t.statistic,
+                              "test": t.test, "p_value": t.p_value}
+                             for r in (self.soft, self.hard) for t in r.terms])
 
 
 def analyse_scores(evaluations: Mapping[tuple[str, str], Evaluation]) -> ScoreStatistics:

@@ -8,20 +8,30 @@ configuration (not over the objects on the table); the global best pair is marke
 Table V (ASR rescoring): per object and hypothesis, the product of word probabilities
 p(w | X_o), then the score of each hypothesis; the winner is marked.
 
-:func:`example_tables` returns plain data (the JSON of ``langboot tables --json``); the
-``render_*`` functions turn it into text, Markdown, HTML and LaTeX.
+:func:`example_tables` returns an :class:`ExampleTables` (its JSON is that of
+``langboot tables --json``; :meth:`ExampleTables.table4_frame` and
+:meth:`~ExampleTables.table5_frame` are the pandas views the renderers use).
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from langboot.bn.model import WordAffordanceModel
 from langboot.tasks import TableObject, action_object_table, rescore
 
-__all__ = ["DASH_BELOW", "PAPER_INPUTS", "PAPER_NBEST", "PAPER_OBJECTS", "example_tables", "table4", "table5"]
+if TYPE_CHECKING:
+    import pandas as pd
+
+__all__ = [
+    "DASH_BELOW", "PAPER_INPUTS", "PAPER_NBEST", "PAPER_OBJECTS", "ActionChoice", "ExampleTables",
+    "ObjectProbability", "RescoredHypothesis", "RescoringTable", "SelectionEntry", "example_tables", "table4",
+    "table5",
+]
 
 #: Objects of Tables IV and V, as "color size shape" (METHOD §6).
 PAPER_OBJECTS: tuple[str, ...] = (
@@ -41,20 +51,96 @@ PAPER_NBEST: tuple[tuple[str, float], ...] = (
 DASH_BELOW = 0.01
 
 
+@dataclass(frozen=True)
+class ActionChoice:
+    """The most probable action on one object, and p(a, F_o | W_s)."""
+
+    object: str
+    action: str
+    p: float
+
+
+@dataclass(frozen=True)
+class SelectionEntry:
+    """One verbal input of Table IV: each object's best action and the best pair overall."""
+
+    input: str
+    rows: tuple[ActionChoice, ...]
+    best: ActionChoice | None  # None: every pair has probability 0 (impossible in this context)
+
+    def is_best(self, row: ActionChoice) -> bool:
+        return self.best is not None and (row.object, row.action) == (self.best.object, self.best.action)
+
+
+@dataclass(frozen=True)
+class ObjectProbability:
+    object: str
+    p: float
+
+
+@dataclass(frozen=True)
+class RescoredHypothesis:
+    """One hypothesis of Table V: p(W), prod_w p(w | X_o) per object, and its score (eq. 3)."""
+
+    words: str
+    asr_p: float
+    per_object: tuple[ObjectProbability, ...]
+    score: float
+
+
+@dataclass(frozen=True)
+class RescoringTable:
+    hypotheses: tuple[RescoredHypothesis, ...]
+    best: str | None  # the winner's words; None when every score is 0
+
+
+@dataclass(frozen=True)
+class ExampleTables:
+    """Tables IV and V for each network (by training set name)."""
+
+    table4: Mapping[str, tuple[SelectionEntry, ...]]
+    table5: Mapping[str, RescoringTable]
+
+    def table4_frame(self, name: str) -> pd.DataFrame:
+        """Objects as rows, inputs as columns; cells ``"tap 0.35"`` (a dash below :data:`DASH_BELOW`).
+
+        The frame's ``attrs["best"]`` holds the (object, input) cells of the best pairs.
+        """
+        import pandas as pd
+
+        entries = self.table4[name]
+        objects = [r.object for r in entries[0].rows] if entries else []
+        cells = {e.input: ["-" if r.p < DASH_BELOW else f"{r.action} {r.p:.2f}" for r in e.rows] for e in entries}
+        frame = pd.DataFrame(cells, index=pd.Index(objects, name="object"))
+        frame.attrs["best"] = [(r.object, e.input) for e in entries for r in e.rows if e.is_best(r)]
+        return frame
+
+    def table5_frame(self, name: str) -> pd.DataFrame:
+        """Hypotheses as rows; columns p(W), one per object, score. ``attrs["best"]``: the winner."""
+        import pandas as pd
+
+        t = self.table5[name]
+        rows = {h.words: {"p(W)": h.asr_p, **{o.object: o.p for o in h.per_object}, "score": h.score}
+                for h in t.hypotheses}
+        frame = pd.DataFrame.from_dict(rows, orient="index")
+        frame.index.name = "hypothesis"
+        frame.attrs["best"] = t.best
+        return frame
+
+
 def table4(
     model: WordAffordanceModel,
     objects: Sequence[str | TableObject] = PAPER_OBJECTS,
     inputs: Sequence[str] = PAPER_INPUTS,
-) -> list[dict]:
+) -> tuple[SelectionEntry, ...]:
     """Action-object selection for each verbal input (paper Table IV, eq. 2).
 
     Returns
     -------
-    list of dict
-        Per input: ``{"input", "rows": [{"object", "action", "p"}], "best"}``, where
-        ``rows`` has one entry per object (its most probable action; ties go to the
-        first action in schema order) and ``best`` is the most probable (object, action)
-        pair over the table, or ``None`` when every pair has probability 0.
+    tuple of SelectionEntry
+        Per input: one row per object (its most probable action; ties go to the first
+        action in schema order) and the most probable (object, action) pair over the
+        table, or ``None`` when every pair has probability 0.
     """
     objs = [o if isinstance(o, TableObject) else TableObject.parse(o, model.schema_) for o in objects]
     if not objs:
@@ -64,39 +150,38 @@ def table4(
     out = []
     for i, text in enumerate(inputs):
         P = probs[i]
-        rows = []
-        for o, obj in enumerate(objs):
-            a = int(np.argmax(P[o]))
-            rows.append({"object": str(obj), "action": actions[a], "p": float(P[o, a])})
+        rows = tuple(ActionChoice(str(obj), actions[int(np.argmax(P[o]))], float(P[o].max()))
+                     for o, obj in enumerate(objs))
         flat = int(np.argmax(P))  # first maximum in (object, action) order
         o, a = divmod(flat, P.shape[1])
-        best = {"object": str(objs[o]), "action": actions[a], "p": float(P[o, a])} if P[o, a] > 0 else None
-        out.append({"input": text, "rows": rows, "best": best})
-    return out
+        best = ActionChoice(str(objs[o]), actions[a], float(P[o, a])) if P[o, a] > 0 else None
+        out.append(SelectionEntry(text, rows, best))
+    return tuple(out)
 
 
 def table5(
     model: WordAffordanceModel,
     objects: Sequence[str | TableObject] = PAPER_OBJECTS,
     nbest: Sequence[tuple[str, float]] = PAPER_NBEST,
-) -> dict:
+) -> RescoringTable:
     """N-best rescoring with the objects in context (paper Table V, eq. 3).
 
     Returns
     -------
-    dict
-        ``{"hypotheses": [{"words", "asr_p", "per_object": [{"object", "p"}], "score"}],
-        "best"}`` with ``best`` the winning hypothesis' words, or ``None`` when every
-        score is 0.
+    RescoringTable
     """
-    result = rescore(model, list(objects), list(nbest)).to_dict()
-    return {
-        "hypotheses": [
-            {"words": h["words"], "asr_p": h["asr_p"], "per_object": h["per_object"], "score": h["score"]}
-            for h in result["hypotheses"]
-        ],
-        "best": result["best"],
-    }
+    result = rescore(model, list(objects), list(nbest))
+    names = [str(o) for o in result.objects]
+    best = result.best
+    return RescoringTable(
+        tuple(
+            RescoredHypothesis(h.hypothesis.text, h.hypothesis.probability,
+                               tuple(ObjectProbability(n, float(p)) for n, p in zip(names, h.per_object, strict=True)),
+                               float(h.score))
+            for h in result.hypotheses
+        ),
+        None if best is None else best.hypothesis.text,
+    )
 
 
 def example_tables(
@@ -105,16 +190,14 @@ def example_tables(
     objects: Sequence[str] = PAPER_OBJECTS,
     inputs: Sequence[str] = PAPER_INPUTS,
     nbest: Sequence[tuple[str, float]] = PAPER_NBEST,
-) -> dict:
+) -> ExampleTables:
     """Both tables for each model (e.g. ``{"labeled": m1, "recognized": m2}``).
 
     Returns
     -------
-    dict
-        ``{"table4": {name: [...]}, "table5": {name: {...}}}``: the JSON printed by
-        ``langboot tables --json``.
+    ExampleTables
     """
-    return {
-        "table4": {name: table4(m, objects, inputs) for name, m in models.items()},
-        "table5": {name: table5(m, objects, nbest) for name, m in models.items()},
-    }
+    return ExampleTables(
+        {name: table4(m, objects, inputs) for name, m in models.items()},
+        {name: table5(m, objects, nbest) for name, m in models.items()},
+    )

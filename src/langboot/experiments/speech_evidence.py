@@ -16,7 +16,8 @@ Both are scored with the soft and hard accuracy of METHOD section 7.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -24,7 +25,7 @@ import numpy as np
 from langboot.bn.model import WordAffordanceModel
 from langboot.data.dataset import Dataset
 from langboot.data.instructions import Instructions
-from langboot.evaluation.accuracy import evaluate
+from langboot.evaluation.accuracy import Evaluation, evaluate
 from langboot.speech.corpus import (
     BuildSettings,
     ProgressCallback,
@@ -33,6 +34,43 @@ from langboot.speech.corpus import (
     recognize_texts,
 )
 from langboot.speech.scoring import word_accuracy
+
+
+@dataclass(frozen=True)
+class Accuracy:
+    """Soft and hard accuracy on the judged instructions (METHOD section 7)."""
+
+    soft: float
+    hard: float
+
+    @classmethod
+    def of(cls, ev: Evaluation) -> Accuracy:
+        return cls(ev.soft, ev.hard)
+
+
+@dataclass(frozen=True)
+class LearningComparison:
+    """Networks learned on the 1-best bags and on the word confidences, scored on typed instructions."""
+
+    bags: Accuracy
+    confidences: Accuracy
+    arcs: Mapping[str, int]  # "bags" / "confidences" -> number of arcs
+
+
+@dataclass(frozen=True)
+class InferenceComparison:
+    """One network scored on the typed instructions, their 1-best words and their word confidences."""
+
+    typed: Accuracy
+    one_best: Accuracy
+    confidences: Accuracy
+
+
+@dataclass(frozen=True)
+class EvidenceResult:
+    learning: LearningComparison
+    inference: Mapping[str, InferenceComparison] | None = None
+    heard_word_accuracy: float | None = None
 
 
 def hear_instructions(
@@ -68,7 +106,7 @@ def word_evidence_experiment(
     recognized_confidences: np.ndarray,
     heard: Sequence[Utterance] | None = None,
     n_voices: int = 1,
-) -> dict:
+) -> EvidenceResult:
     """Hard bags against word confidences, in learning and in inference.
 
     Parameters
@@ -88,31 +126,24 @@ def word_evidence_experiment(
 
     Returns
     -------
-    dict
-        ``{"learning": {"bags": {soft, hard}, "confidences": {soft, hard}},
-        "inference": {name: {"typed": ..., "one_best": ..., "confidences": ...}},
-        "heard_word_accuracy": ...}``.
+    EvidenceResult
     """
-    out: dict = {"learning": {}}
     hard = WordAffordanceModel().fit(recognized)
     soft = WordAffordanceModel().fit(recognized, word_confidences=recognized_confidences)
-    out["learning"]["bags"] = evaluate(hard, instructions).to_dict()
-    out["learning"]["confidences"] = evaluate(soft, instructions).to_dict()
-    out["learning"]["arcs"] = {"bags": len(hard.structure_.arcs), "confidences": len(soft.structure_.arcs)}
-    if heard is not None:
-        if len(heard) != n_voices * len(instructions):
-            raise ValueError(f"expected {n_voices * len(instructions)} heard instructions, got {len(heard)}")
-        words = recognized.schema.word_names
-        one_best = _tile(instructions, [" ".join(u.recognition.words) for u in heard], n_voices)
-        conf = confidence_matrix(heard, words)
-        out["inference"] = {}
-        for name, ds in training.items():
-            m = WordAffordanceModel().fit(ds)
-            out["inference"][name] = {
-                "typed": evaluate(m, instructions).to_dict(),
-                "one_best": evaluate(m, one_best).to_dict(),
-                "confidences": evaluate(m, one_best, word_confidences=conf).to_dict(),
-            }
-        acc = word_accuracy([u.text.split() for u in heard], [list(u.recognition.words) for u in heard])
-        out["heard_word_accuracy"] = acc.accuracy
-    return out
+    learning = LearningComparison(Accuracy.of(evaluate(hard, instructions)), Accuracy.of(evaluate(soft, instructions)),
+                                  {"bags": len(hard.structure_.arcs), "confidences": len(soft.structure_.arcs)})
+    if heard is None:
+        return EvidenceResult(learning)
+    if len(heard) != n_voices * len(instructions):
+        raise ValueError(f"expected {n_voices * len(instructions)} heard instructions, got {len(heard)}")
+    words = recognized.schema.word_names
+    one_best = _tile(instructions, [" ".join(u.recognition.words) for u in heard], n_voices)
+    conf = confidence_matrix(heard, words)
+    inference = {}
+    for name, ds in training.items():
+        m = WordAffordanceModel().fit(ds)
+        inference[name] = InferenceComparison(
+            Accuracy.of(evaluate(m, instructions)), Accuracy.of(evaluate(m, one_best)),
+            Accuracy.of(evaluate(m, one_best, word_confidences=conf)))
+    acc = word_accuracy([u.text.split() for u in heard], [list(u.recognition.words) for u in heard])
+    return EvidenceResult(learning, inference, acc.accuracy)

@@ -1,21 +1,26 @@
 """The results report: structure figures, the paper's example tables, staged learning,
-statistics, all in one HTML page (:func:`write_report`)."""
+statistics, all in one HTML page (:func:`write_report`).
 
-from langboot.report.tables import (
-    PAPER_INPUTS,
-    PAPER_NBEST,
-    PAPER_OBJECTS,
-    example_tables,
-    render_html,
-    render_latex,
-    render_markdown,
-    render_text,
-    table4,
-    table5,
-)
-from langboot.report.writer import SECTIONS, write_report
+Submodules load on first use, so that ``langboot.report.tables`` (pandas only) works
+without the report extra (Jinja2, matplotlib, graphviz) that the page needs.
+"""
 
-__all__ = [
-    "PAPER_INPUTS", "PAPER_NBEST", "PAPER_OBJECTS", "SECTIONS", "example_tables", "render_html",
-    "render_latex", "render_markdown", "render_text", "table4", "table5", "write_report",
-]
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+_EXPORTS = {
+    "PAPER_INPUTS": "tables", "PAPER_NBEST": "tables", "PAPER_OBJECTS": "tables", "example_tables": "tables",
+    "render_html": "tables", "render_latex": "tables", "render_markdown": "tables", "render_text": "tables",
+    "table4": "tables", "table5": "tables", "SECTIONS": "writer", "write_report": "writer",
+    "render_report": "writer",
+}
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name: str) -> Any:
+    if name in _EXPORTS:
+        return getattr(importlib.import_module(f"langboot.report.{_EXPORTS[name]}"), name)
+    raise AttributeError(f"module 'langboot.report' has no attribute {name!r}")

@@ -1,33 +1,32 @@
 """One HTML report of everything the paper's Results section shows.
 
-:func:`write_report` learns the networks, draws the figures, computes the example
-tables, the accuracy table, the staged-learning experiment and the statistics, and
-writes ``OUT/index.html`` with its figures and data files beside it (``figures/``,
-``data/``). The whole folder is built in a temporary sibling and swapped in at the end
-(:func:`langboot._io.atomic_directory`): a failed run never replaces a good report.
+:func:`write_report` computes the report's numbers (:func:`langboot.experiments.report.
+compute_report`), then renders them: the figures (graphviz structures, matplotlib plots),
+the tables (pandas), and one small Jinja2 template per section (package data in
+``langboot/report/templates``). It writes ``OUT/index.html`` with its figures and data
+files beside it (``figures/``, ``data/``). The whole folder is built in a temporary
+sibling and swapped in at the end (:func:`langboot._io.atomic_directory`): a failed run
+never replaces a good report.
 """
 
 from __future__ import annotations
 
-import html
 import json
 import platform
 import time
-from collections.abc import Callable
-from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
-import numpy as np
+import pandas as pd
+from jinja2 import Environment, PackageLoader, StrictUndefined
+from markupsafe import Markup
 
-import langboot
 from langboot._io import atomic_directory
-from langboot.bn.model import WordAffordanceModel
-from langboot.data.conditions import Topology
-from langboot.data.dataset import Dataset
+from langboot._json import to_jsonable
 from langboot.data.io import Corpus
 from langboot.errors import LangbootError
-from langboot.evaluation.accuracy import Evaluation
-from langboot.experiments.conditions import ConditionsResult, corpus_datasets, run_conditions
+from langboot.experiments.examples import PAPER_NBEST
+from langboot.experiments.report import ReportData, ReportProgress, compute_report
 from langboot.report import figures as F
 from langboot.report import tables as T
 
@@ -46,7 +45,7 @@ SECTIONS: dict[str, str] = {
     "recognizer": "Recognizer scoring",
 }
 
-Progress = Callable[[str, int, int], None]
+Progress = ReportProgress
 
 CSS = """
 body{font-family:system-ui,Helvetica,Arial,sans-serif;max-width:1150px;margin:2em auto;padding:0 1em;color:#222}
@@ -66,53 +65,41 @@ code,pre{background:#f5f5f5}pre{padding:.6em;overflow-x:auto}
 """
 
 
-@dataclass
-class _Doc:
-    """The HTML body being assembled, and the files it links to."""
-
-    parts: list[str] = field(default_factory=list)
-    links: list[str] = field(default_factory=list)
-
-    def add(self, s: str) -> None:
-        self.parts.append(s)
-
-    def section(self, sid: str) -> None:
-        self.add(f'<section id="{sid}"><h2>{html.escape(SECTIONS[sid])}</h2>')
-
-    def end(self) -> None:
-        self.add("</section>")
-
-    def note(self, text: str) -> None:
-        self.add(f'<p class="note">{html.escape(text)}</p>')
-
-    def figure(self, rel: str, caption: str, files: dict | None = None) -> None:
-        self.links.append(rel)
-        extra = ""
-        if files:
-            links = " ".join(f'<a href="{html.escape(r)}">{html.escape(k)}</a>' for k, r in files.items())
-            self.links.extend(files.values())
-            extra = f" <span class=\"files\">{links}</span>"
-        self.add(f'<figure><img src="{html.escape(rel)}" alt="{html.escape(caption)}">'
-                 f"<figcaption>{html.escape(caption)}{extra}</figcaption></figure>")
-
-    def files(self, items: dict[str, str]) -> None:
-        self.links.extend(items.values())
-        self.add('<p class="files">' + " ".join(
-            f'<a href="{html.escape(r)}">{html.escape(k)}</a>' for k, r in items.items()) + "</p>")
+_ENV = Environment(loader=PackageLoader("langboot.report", "templates"), autoescape=True,
+                   undefined=StrictUndefined, trim_blocks=True, lstrip_blocks=True)
 
 
-def _fmt(x: float, digits: int = 3) -> str:
-    return "nan" if not np.isfinite(x) else f"{x:.{digits}f}"
+def _html(frame: pd.DataFrame, *, classes: str = "", caption: str | None = None, index: bool = False,
+          digits: int = 3) -> Markup:
+    """A pandas table as HTML (escaped cells, fixed digits)."""
+    html = frame.to_html(classes=classes or None, index=index, float_format=lambda x: f"{x:.{digits}f}",
+                         na_rep="", border=0, escape=True)
+    if caption is not None:
+        html = html.replace(">", f"><caption>{Markup.escape(caption)}</caption>", 1)
+    return Markup(html)
 
 
 def _pval(p: float) -> str:
-    if not np.isfinite(p):
+    if not p == p:  # NaN: undefined test
         return "n/a"
     return f"{p:.3g}" if p >= 1e-4 else f"{p:.2e}"
 
 
-def _rel(out: Path, p: Path) -> str:
-    return p.relative_to(out).as_posix()
+class _Files:
+    """The files the page links to (each must exist before the report is swapped in)."""
+
+    def __init__(self, root: Path) -> None:
+        self.root = root
+        self.links: list[str] = []
+
+    def rel(self, p: Path) -> str:
+        r = p.relative_to(self.root).as_posix()
+        self.links.append(r)
+        return r
+
+    def figure(self, paths: dict, main: str, caption: str, **files: str) -> dict[str, Any]:
+        return {"src": self.rel(paths[main]), "caption": caption,
+                "files": {label: self.rel(paths[fmt]) for label, fmt in files.items()}}
 
 
 def write_report(
@@ -127,378 +114,177 @@ def write_report(
     renderer: F.GraphRenderer | None = None,
     title: str | None = None,
 ) -> Path:
-    """Write the results report of ``corpus`` to ``out_dir/index.html``.
+    """Compute and write the results report of ``corpus`` to ``out_dir/index.html``.
 
-    Parameters
-    ----------
-    corpus : Corpus
-        The authors' ``bayesian_net/`` folder (:func:`langboot.data.read_corpus`) or the
-        project's own (demo) data in the same layout. Recognized descriptions, judged
-        instructions and experiments are used when present; sections that need a missing
-        part say so.
-    out_dir : path
-        The report folder; replaced atomically when the report is complete.
-    seed : int
-        Seed of the staged-learning samples.
-    n_jobs : int
-        Worker processes of the staged-learning experiment (``-1`` = all cores); the
-        numbers do not depend on it.
-    repetitions : int
-        Random samples per training size (the paper: 50).
-    progress : callable (step, done, total) -> None, optional
-        Called as the report advances: ``step`` names the current step, ``done`` and
-        ``total`` count its units (training runs for the staged experiment, else 1/1).
-    without_affordances_staged : bool
-        Also run the staged experiment without affordances (twice the time).
-    renderer : GraphRenderer, optional
-        Graph renderer (default: Graphviz's ``dot``).
+    Parameters are those of :func:`langboot.experiments.report.compute_report`, plus
+    ``out_dir`` (replaced atomically when the report is complete), ``renderer`` (graph
+    renderer; default Graphviz's ``dot``) and ``title``.
 
     Returns
     -------
     Path
         ``out_dir/index.html``.
     """
-    out_dir = Path(out_dir)
     renderer = renderer or F.GraphvizRenderer()
     if isinstance(renderer, F.GraphvizRenderer):
         renderer.check()
-    timings: dict[str, float] = {}
     t_start = time.perf_counter()
+    data = compute_report(corpus, seed=seed, n_jobs=n_jobs, repetitions=repetitions,
+                          without_affordances_staged=without_affordances_staged, progress=progress)
+    return render_report(data, out_dir, renderer=renderer, title=title, t_start=t_start)
 
-    def step(name: str, done: int = 1, total: int = 1) -> None:
-        if progress is not None:
-            progress(name, done, total)
 
+def render_report(
+    data: ReportData,
+    out_dir: str | Path,
+    *,
+    renderer: F.GraphRenderer | None = None,
+    title: str | None = None,
+    t_start: float | None = None,
+) -> Path:
+    """Render computed :class:`ReportData` into ``out_dir`` (figures, tables, templates, data files)."""
+    out_dir = Path(out_dir)
+    renderer = renderer or F.GraphvizRenderer()
+    t_start = time.perf_counter() if t_start is None else t_start
     with atomic_directory(out_dir) as tmp:
         tmp.chmod(0o755)  # mkdtemp makes it private; a report is meant to be read (and served)
-        figs = tmp / "figures"
-        data_dir = tmp / "data"
+        figs, data_dir = tmp / "figures", tmp / "data"
         figs.mkdir()
         data_dir.mkdir()
-        doc = _Doc()
-        summary: dict = {"langboot_version": langboot.__version__, "data": str(corpus.root), "seed": seed}
-
-        # -- models -------------------------------------------------------------------
-        step("learning the networks", 0, 1)
-        t0 = time.perf_counter()
-        sets: dict[str, Dataset] = corpus_datasets(corpus)
-        has_recognized = corpus.recognized_name is not None
-        conditions: ConditionsResult | None = None
-        if corpus.instructions is not None:
-            conditions = run_conditions(sets, corpus.instructions)
-            full = {name: conditions.model(name, Topology.WITH_AFFORDANCES) for name in sets}
-        else:
-            full = {name: WordAffordanceModel().fit(ds) for name, ds in sets.items()}
-        for name, m in full.items():
+        files = _Files(tmp)
+        figures = _figures(data, figs, renderer, files)
+        tables = _tables(data)
+        for name, m in data.models.items():
             m.save(data_dir / f"model-{name}.json")
-        timings["learning"] = time.perf_counter() - t0
-        step("learning the networks")
-
-        # -- dataset summary and histogram ----------------------------------------------
-        t0 = time.perf_counter()
-        doc.section("summary")
-        schema = corpus.schema
-        rows: list[str] = []
-        for name, ds in sets.items():
-            counts = ds.word_counts()
-            mean_words = float(ds.word_matrix.sum(axis=1).mean()) if len(ds) else 0.0
-            file = corpus.labeled_name if name == "labeled" else corpus.recognized_name
-            rows.append(f"<tr><th>{name}</th><td>{html.escape(str(file))}</td><td>{len(ds)}</td>"
-                        f"<td>{mean_words:.2f}</td><td>{sum(1 for c in counts.values() if c)}</td></tr>")
-        doc.add(f"<p>Data folder: <code>{html.escape(str(corpus.root))}</code>. "
-                f"{len(schema.affordance_names)} affordance nodes, {len(schema.word_names)} word nodes; "
-                f"{len(corpus.experiments.ids) if corpus.experiments else 'no'} experiments recorded; "
-                f"{len(corpus.instructions) if corpus.instructions else 'no'} judged instructions.</p>")
-        doc.add("<table><thead><tr><th>descriptions</th><th>file</th><th>examples</th>"
-                "<th>words per description</th><th>words used</th></tr></thead><tbody>"
-                + "".join(rows) + "</tbody></table>")
-        aff_rows = "".join(
-            f"<tr><th>{html.escape(v.name)}</th>"
-            f"<td style='text-align:left'>{html.escape(', '.join(v.values))}</td></tr>"
-            for v in schema if v.kind == "affordance")
-        doc.add(f"<table><caption>Affordance nodes (K2 order)</caption><tbody>{aff_rows}</tbody></table>")
-        doc.end()
-        summary["datasets"] = {n: len(ds) for n, ds in sets.items()}
-
-        doc.section("histogram")
-        for name, ds in sets.items():
-            paths = F.word_histogram(ds.word_counts(), figs / f"histogram-{name}", n_examples=len(ds),
-                                     title=f"Word occurrences, {name} descriptions")
-            doc.figure(_rel(tmp, paths["svg"]),
-                       f"How many {name} descriptions contain each word.", {"PNG": _rel(tmp, paths["png"])})
-        doc.end()
-        timings["histograms"] = time.perf_counter() - t0
-        step("word histograms")
-
-        # -- structures ---------------------------------------------------------------
-        t0 = time.perf_counter()
-        doc.section("affordance-network")
-        doc.add("<p>Arcs among the affordance nodes learned by K2/BIC (Action, Color, Shape and Size "
-                "are chosen by the robot or the experimenter and get no parents).</p>")
-        doc.add('<div class="groups">')
-        for name, m in full.items():
-            p = F.write_graph(F.affordance_graph(m, title=f"affordance network ({name})"),
-                              figs / f"affordances-{name}", renderer, ("svg",))
-            doc.figure(_rel(tmp, p["svg"]), f"Affordance subnetwork learned on {name} data.",
-                       {"DOT": _rel(tmp, p["dot"])})
-        doc.add("</div>")
-        doc.end()
-
-        doc.section("networks")
-        doc.add("<p>Affordance nodes are filled, word nodes white.</p>")
-        doc.add('<div class="groups">')
-        for name, m in full.items():
-            p = F.write_graph(F.network_graph(m, title=f"network learned on {name} data"),
-                              figs / f"network-{name}", renderer, ("svg", "png"))
-            doc.figure(_rel(tmp, p["svg"]), f"Full network learned on {name} data "
-                       f"({len(m.structure_.arcs)} arcs).", {"PNG": _rel(tmp, p["png"]), "DOT": _rel(tmp, p["dot"])})
-        doc.add("</div>")
-        if has_recognized:
-            a, b = full["labeled"], full["recognized"]
-            p = F.write_graph(F.comparison_graph(a, b, schema), figs / "comparison", renderer, ("svg", "png"))
-            diff = F.arc_differences(a, b)
-            doc.figure(_rel(tmp, p["svg"]), "Labeled vs recognized: arcs in both networks (solid black), "
-                       "only in the labeled one (dashed blue), only in the recognized one (dotted red).",
-                       {"PNG": _rel(tmp, p["png"]), "DOT": _rel(tmp, p["dot"])})
-            doc.add(f"<p>{len(diff['both'])} arcs in both, {len(diff['first'])} only labeled "
-                    f"({html.escape(', '.join(f'{x}→{y}' for x, y in diff['first']))}), "
-                    f"{len(diff['second'])} only recognized "
-                    f"({html.escape(', '.join(f'{x}→{y}' for x, y in diff['second']))}).</p>")
-            summary["arc_differences"] = {k: [list(x) for x in v] for k, v in diff.items()}
-        doc.end()
-
-        doc.section("word-groups")
-        doc.add("<p>Each word with its parents; words sharing a parent set are drawn together "
-                "(every word appears in exactly one group).</p>")
-        groups_text = []
-        summary["groups"] = {}
-        for name, m in full.items():
-            groups = F.word_groups(m)
-            groups_text.append(f"# {name}\n" + F.format_groups(m))
-            summary["groups"][name] = [{"parents": list(k), "words": v} for k, v in groups.items()]
-            doc.add(f"<h3>Network learned on {html.escape(name)} data: {len(groups)} groups</h3>")
-            group_rows = "".join(
-                f"<tr><th>{{{html.escape(', '.join(ps))}}}</th><td style='text-align:left'>"
-                f"{html.escape(' '.join(ws))}</td></tr>" for ps, ws in groups.items())
-            doc.add(f"<table><thead><tr><th>parents</th><th>words</th></tr></thead><tbody>{group_rows}</tbody></table>")
-            doc.add('<div class="groups">')
-            for ps, ws in groups.items():
-                p = F.write_graph(F.group_graph(ps, ws), figs / f"group-{name}-{F.group_slug(ps)}", renderer, ("svg",))
-                doc.figure(_rel(tmp, p["svg"]), "{" + ", ".join(ps) + "}: " + " ".join(ws))
-            doc.add("</div>")
-        (data_dir / "groups.txt").write_text("\n".join(groups_text), encoding="utf-8")
-        doc.files({"groups (text)": "data/groups.txt"})
-        doc.end()
-        timings["structures"] = time.perf_counter() - t0
-        step("structure figures")
-
-        # -- example tables -----------------------------------------------------------
-        t0 = time.perf_counter()
-        tables = None
-        try:
-            tables = T.example_tables(full)
-        except (LangbootError, ValueError) as exc:
-            table_error = str(exc)
-        for sid in ("table4", "table5"):
-            doc.section(sid)
-            if tables is None:
-                doc.note(f"The paper's example objects cannot be placed with this dataset's values: {table_error}")
-            else:
-                if sid == "table4":
-                    doc.add("<p>For each verbal input (columns) and object (rows): the most probable action and "
-                            "p(a, F<sub>o</sub> | W<sub>s</sub>), normalised over all actions and feature "
-                            "configurations (paper eq. 2).</p>")
-                    imp = [(n, e["input"]) for n, es in tables["table4"].items() for e in es if e["best"] is None]
-                    for n, text in imp:
-                        doc.note(f"{n}: '{text}' is impossible in this context (every pair has probability 0).")
-                else:
-                    doc.add("<p>N-best list "
-                            + html.escape("; ".join(f"'{w}' p={p:.3f}" for w, p in T.PAPER_NBEST))
-                            + " rescored with the objects on the table (paper eq. 3).</p>")
-                doc.add(T.render_html(tables, sid))
-                if sid == "table5":
-                    (data_dir / "tables.json").write_text(json.dumps(tables, indent=1), encoding="utf-8")
-                    (data_dir / "tables.md").write_text(T.render_markdown(tables), encoding="utf-8")
-                    (data_dir / "tables.tex").write_text(T.render_latex(tables), encoding="utf-8")
-                    (data_dir / "tables.txt").write_text(T.render_text(tables), encoding="utf-8")
-                    doc.files({"JSON": "data/tables.json", "Markdown": "data/tables.md",
-                               "LaTeX": "data/tables.tex", "text": "data/tables.txt"})
-            doc.end()
-        if tables is not None:
-            summary["tables"] = tables
-        timings["tables"] = time.perf_counter() - t0
-        step("example tables")
-
-        # -- accuracy table -------------------------------------------------------------
-        t0 = time.perf_counter()
-        evaluations: dict[tuple[str, str], Evaluation] = {}
-        doc.section("accuracy")
-        if conditions is None or corpus.instructions is None:
-            doc.note("No judged instructions in this data folder (data/instructions_judgement.txt).")
-        else:
-            evaluations = dict(conditions.evaluations)
-            table6 = {n: {t.value: {"soft": conditions.get(n, t).soft, "hard": conditions.get(n, t).hard}
-                          for t in Topology} for n in sets}
-            summary["table6"] = table6
-            heads = "".join(f"<th>{n} soft</th><th>{n} hard</th>" for n in sets)
-            body = ""
-            for c in Topology:
-                cells = "".join(f"<td>{table6[n][c]['soft']:.2f}</td><td>{table6[n][c]['hard']:.2f}</td>"
-                                for n in sets)
-                body += f"<tr><th>{c.replace('_', ' ')}</th>{cells}</tr>"
-            doc.add(f"<p>Soft and hard prediction accuracy on the {len(corpus.instructions)} judged "
-                    "instructions (METHOD §7), networks learned on all descriptions.</p>")
-            doc.add(f"<table><thead><tr><th></th>{heads}</tr></thead><tbody>{body}</tbody></table>")
-            per = {f"{n}/{c}": {"soft": e.soft_scores.tolist(), "hard": e.hard_scores.tolist(),
-                                "impossible": e.impossible.tolist()} for (n, c), e in evaluations.items()}
-            (data_dir / "accuracy.json").write_text(
-                json.dumps({"table6": table6, "instructions": list(corpus.instructions.texts),
-                            "per_instruction": per}, indent=1), encoding="utf-8")
-            doc.files({"per-instruction scores (JSON)": "data/accuracy.json"})
-        doc.end()
-        timings["accuracy"] = time.perf_counter() - t0
-        step("accuracy table")
-
-        # -- staged learning ------------------------------------------------------------
-        t0 = time.perf_counter()
-        doc.section("staged")
-        if corpus.instructions is None:
-            doc.note("Staged learning needs judged instructions.")
-        else:
-            from langboot.evaluation.staged import staged_learning
-
-            topologies = ("with_affordances", "without_affordances") if without_affordances_staged else (
-                "with_affordances",)
-            staged = staged_learning(
-                sets, corpus.instructions, repetitions=repetitions, topologies=topologies, seed=seed,
-                n_jobs=n_jobs, progress=lambda d, t: step("staged learning", d, t),
-            )
-            staged.write_csv(data_dir / "staged.csv")
-            p = F.staged_boxplots(staged, figs / "staged")
-            timings["staged"] = time.perf_counter() - t0
-            doc.add(f"<p>Training sizes {', '.join(map(str, staged.sizes))}; {repetitions} random samples "
-                    f"(without replacement) per size and dataset, seed {seed}; each sample: K2/BIC "
-                    f"structure and parameters, scored on the judged instructions. "
-                    f"{len(staged.runs)} trainings in {timings['staged']:.1f} s.</p>")
-            doc.figure(_rel(tmp, p["svg"]), "Soft and hard accuracy per training size (boxes: quartiles; "
-                       "whiskers: 1.5 IQR).", {"PNG": _rel(tmp, p["png"])})
-            summ = staged.summary()
-            staged_rows = "".join(
-                f"<tr><th>{html.escape(r['dataset'])}</th><td style='text-align:left'>"
-                f"{r['topology'].replace('_', ' ')}</td><td>{r['size']}</td>"
-                f"<td>{r['soft']['median']:.3f}</td><td>{r['soft']['q1']:.3f}–{r['soft']['q3']:.3f}</td>"
-                f"<td>{r['hard']['median']:.3f}</td><td>{r['hard']['q1']:.3f}–{r['hard']['q3']:.3f}</td></tr>"
-                for r in summ)
-            doc.add("<table><thead><tr><th>data</th><th>topology</th><th>size</th><th>soft median</th>"
-                    "<th>soft IQR</th><th>hard median</th><th>hard IQR</th></tr></thead>"
-                    f"<tbody>{staged_rows}</tbody></table>")
-            doc.files({"per-run numbers (CSV)": "data/staged.csv"})
-            summary["staged"] = {"sizes": list(staged.sizes), "repetitions": repetitions, "summary": summ}
-        doc.end()
-        timings.setdefault("staged", time.perf_counter() - t0)
-
-        # -- statistics -----------------------------------------------------------------
-        t0 = time.perf_counter()
-        doc.section("statistics")
-        if len(sets) < 2 or not evaluations:
-            doc.note("The two-way analysis needs judged instructions and two training sets "
-                     "(labeled and recognized descriptions).")
-        else:
-            from langboot.evaluation.statistics import analyse_scores
-
-            stats = analyse_scores(evaluations)
-            doc.add("<p>Per-instruction scores of the four networks above, two factors: training data "
-                    "(labeled / recognized) and topology (with / without affordances).</p>")
-            for res, cap, stat_name, test_name in (
-                (stats.soft, "Soft accuracy: linear model, two-way ANOVA (type II sums of squares)",
-                 "sum of squares", "F"),
-                (stats.hard, "Hard accuracy: logistic model, analysis of deviance (chi-square tests, "
-                 "terms added in order)", "deviance drop", "chi-square"),
-            ):
-                stat_rows = "".join(
-                    f"<tr><th>{html.escape(t.term)}</th><td>{t.df:g}</td><td>{_fmt(t.statistic, 4)}</td>"
-                    f"<td>{_fmt(t.test, 3)}</td><td class='p'>{_pval(t.p_value)}</td></tr>" for t in res.terms)
-                stat_rows += (f"<tr><th>residual</th><td>{res.residual_df:g}</td><td>{_fmt(res.residual, 4)}</td>"
-                         "<td></td><td></td></tr>")
-                doc.add(f"<table class='stats {res.kind}'><caption>{html.escape(cap)}; n = {res.n}</caption>"
-                        f"<thead><tr><th>term</th><th>df</th><th>{stat_name}</th><th>{test_name}</th>"
-                        f"<th>p-value</th></tr></thead><tbody>{stat_rows}</tbody></table>")
-                if res.note:
-                    doc.note(res.note)
-            (data_dir / "statistics.json").write_text(json.dumps(stats.to_dict(), indent=1), encoding="utf-8")
-            doc.files({"statistics (JSON)": "data/statistics.json"})
-            summary["statistics"] = stats.to_dict()
-        doc.end()
-        timings["statistics"] = time.perf_counter() - t0
-        step("statistics")
-
-        # -- recognizer -----------------------------------------------------------------
-        doc.section("recognizer")
-        if not has_recognized:
-            doc.note("No recognized descriptions in this data folder.")
-        else:
-            _recognizer_section(doc, corpus, summary)
-        doc.end()
-        step("recognizer scoring")
-
-        timings["total"] = time.perf_counter() - t_start
-        summary["timings_s"] = timings
-        (data_dir / "report.json").write_text(json.dumps(summary, indent=1, default=float), encoding="utf-8")
-        doc.links.append("data/report.json")
-        page = _page(doc, title or "langboot results", corpus, seed, timings)
+        _data_files(data, data_dir)
+        files.links.append("data/report.json")
+        bodies = {}
+        for sid in SECTIONS:
+            tpl = _ENV.get_template(f"{sid}.html.j2")
+            bodies[sid] = Markup(tpl.render(r=data, figures=figures, tables=tables, nbest=PAPER_NBEST))
+        files.links += [r for r in _linked_data_files(data)]
+        seconds = time.perf_counter() - t_start
+        page = _ENV.get_template("page.html.j2").render(
+            title=title or "langboot results", css=Markup(CSS), r=data, python=platform.python_version(),
+            seconds=seconds, sections=SECTIONS, bodies=bodies)
         (tmp / "index.html").write_text(page, encoding="utf-8")
-        missing = [r for r in doc.links if not (tmp / r).is_file()]
+        missing = [r for r in files.links if not (tmp / r).is_file()]
         if missing:  # a broken link is a bug: refuse to replace a good report with it
             raise LangbootError(f"report links to missing files: {', '.join(missing[:5])}")
     return out_dir / "index.html"
 
 
-def _recognizer_section(doc: _Doc, corpus: Corpus, summary: dict) -> None:
-    try:
-        from langboot.speech.scoring import (
-            PAPER_BAG_CORRECT,
-            PAPER_BAG_FALSE_ACCEPTANCE,
-            PAPER_BAG_FALSE_REJECTION,
-            PAPER_VOCABULARY_ACCURACY,
-            bag_scores,
-            pair_rows,
-        )
-    except ImportError as exc:  # the speech part is optional
-        doc.note(f"Recognizer scoring needs langboot.speech ({exc}).")
-        return
-    lab, rec = corpus.labeled, corpus.recognized
-    try:
-        pairing = pair_rows(lab, rec)
-    except ValueError as exc:
-        doc.note(f"The labeled and recognized descriptions cannot be paired: {exc}")
-        return
-    rec_bags = rec.bags()
-    s = bag_scores(lab.bags(), [rec_bags[j] for j in pairing], vocabulary_size=len(lab.schema.word_names))
-    doc.add("<p>Recognized bags of words against the transcriptions, rows paired within each affordance "
-            "configuration (METHOD §8). Rates per utterance are normalised by the number of unique words in "
-            "the union of the reference and recognized bags, pooled over utterances; the vocabulary column "
-            f"normalises by the vocabulary size ({s.vocabulary_size}).</p>")
-    rows = [
-        ("correct", s.correct, PAPER_BAG_CORRECT),
-        ("false rejections", s.false_rejection, PAPER_BAG_FALSE_REJECTION),
-        ("false acceptances", s.false_acceptance, PAPER_BAG_FALSE_ACCEPTANCE),
-        ("accuracy over the vocabulary", s.vocabulary_accuracy, PAPER_VOCABULARY_ACCURACY),
-    ]
-    body = "".join(f"<tr><th>{k}</th><td>{100 * v:.1f}%</td><td>{100 * p:.1f}%</td></tr>" for k, v, p in rows)
-    doc.add(f"<table><thead><tr><th>{s.n_utterances} utterances</th><th>this data</th><th>paper</th></tr>"
-            f"</thead><tbody>{body}</tbody></table>")
-    summary["recognizer"] = {k: v for k, v, _ in rows}
+def _figures(data: ReportData, figs: Path, renderer: F.GraphRenderer, files: _Files) -> dict[str, Any]:
+    out: dict[str, Any] = {"histograms": [], "affordances": [], "networks": [], "groups": {}, "comparison": None,
+                           "staged": None}
+    for ds in data.datasets:
+        p = F.word_histogram(ds.word_counts, figs / f"histogram-{ds.name}", n_examples=ds.n_examples,
+                             title=f"Word occurrences, {ds.name} descriptions")
+        out["histograms"].append(files.figure(p, "svg", f"How many {ds.name} descriptions contain each word.",
+                                              PNG="png"))
+    for name, m in data.models.items():
+        p = F.write_graph(F.affordance_graph(m, title=f"affordance network ({name})"),
+                          figs / f"affordances-{name}", renderer, ("svg",))
+        out["affordances"].append(files.figure(p, "svg", f"Affordance subnetwork learned on {name} data.", DOT="dot"))
+    for name, m in data.models.items():
+        p = F.write_graph(F.network_graph(m, title=f"network learned on {name} data"),
+                          figs / f"network-{name}", renderer, ("svg", "png"))
+        out["networks"].append(files.figure(
+            p, "svg", f"Full network learned on {name} data ({len(m.structure_.arcs)} arcs).", PNG="png", DOT="dot"))
+    if data.arc_differences is not None:
+        a, b = list(data.models.values())[:2]
+        p = F.write_graph(F.comparison_graph(a, b, a.schema_), figs / "comparison", renderer, ("svg", "png"))
+        out["comparison"] = files.figure(
+            p, "svg", "Labeled vs recognized: arcs in both networks (solid black), only in the labeled one "
+            "(dashed blue), only in the recognized one (dotted red).", PNG="png", DOT="dot")
+    for name, st in data.structures.items():
+        out["groups"][name] = []
+        for g in st.groups:
+            p = F.write_graph(F.group_graph(g.parents, g.words), figs / f"group-{name}-{F.group_slug(g.parents)}",
+                              renderer, ("svg",))
+            out["groups"][name].append(files.figure(p, "svg", "{" + ", ".join(g.parents) + "}: " + " ".join(g.words)))
+    if data.staged is not None:
+        p = F.staged_boxplots(data.staged, figs / "staged")
+        out["staged"] = files.figure(p, "svg", "Soft and hard accuracy per training size (boxes: quartiles; "
+                                     "whiskers: 1.5 IQR).", PNG="png")
+    return out
 
 
-def _page(doc: _Doc, title: str, corpus: Corpus, seed: int, timings: dict) -> str:
-    nav = "".join(f'<li><a href="#{sid}">{html.escape(name)}</a></li>' for sid, name in SECTIONS.items())
-    return (
-        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
-        f"<title>{html.escape(title)}</title><style>{CSS}</style></head><body>"
-        f"<h1>{html.escape(title)}</h1>"
-        f"<p>Language bootstrapping (Salvi et al., IEEE TSMC-B 2012), reproduced by langboot "
-        f"{html.escape(langboot.__version__)} on <code>{html.escape(str(corpus.root))}</code>; seed {seed}; "
-        f"Python {platform.python_version()}; written in {timings['total']:.1f} s. "
-        '<a href="data/report.json">all numbers (JSON)</a></p>'
-        f"<nav><ul>{nav}</ul></nav>" + "\n".join(doc.parts) + "</body></html>\n"
-    )
+def _tables(data: ReportData) -> dict[str, Markup]:
+    t: dict[str, Markup] = {}
+    t["datasets"] = _html(pd.DataFrame([{"descriptions": d.name, "file": d.file, "examples": d.n_examples,
+                                         "words per description": d.words_per_description,
+                                         "words used": d.words_used} for d in data.datasets]), digits=2)
+    t["affordance_nodes"] = _html(pd.DataFrame([{"node": n, "values": ", ".join(v)} for n, v in data.affordance_nodes]),
+                                  caption="Affordance nodes (K2 order)")
+    if data.tables is not None:
+        t["table4"] = Markup(T.render_html(data.tables, "table4"))
+        t["table5"] = Markup(T.render_html(data.tables, "table5"))
+    if data.conditions is not None:
+        wide = data.conditions.table()
+        wide.index = [t_.replace("_", " ") for t_ in wide.index]
+        wide.columns = [f"{d} {m}" for d, m in wide.columns]
+        t["accuracy"] = _html(wide, index=True, digits=2)
+    if data.staged_summary is not None:
+        f = data.staged_summary.copy()
+        f["topology"] = f["topology"].str.replace("_", " ")
+        for m in ("soft", "hard"):
+            f[f"{m} IQR"] = [f"{a:.3f}–{b:.3f}" for a, b in zip(f[f"{m}_q1"], f[f"{m}_q3"], strict=True)]
+        f = f.rename(columns={"dataset": "data", "soft_median": "soft median", "hard_median": "hard median"})
+        t["staged"] = _html(f[["data", "topology", "size", "soft median", "soft IQR", "hard median", "hard IQR"]])
+    if data.statistics is not None:
+        for key, res, cap, stat_name, test_name in (
+            ("anova", data.statistics.soft, "Soft accuracy: linear model, two-way ANOVA (type II sums of squares)",
+             "sum of squares", "F"),
+            ("deviance", data.statistics.hard, "Hard accuracy: logistic model, analysis of deviance (chi-square "
+             "tests, terms added in order)", "deviance drop", "chi-square"),
+        ):
+            rows = [{"term": x.term, "df": f"{x.df:g}", stat_name: x.statistic, test_name: x.test,
+                     "p-value": _pval(x.p_value)} for x in res.terms]
+            rows.append({"term": "residual", "df": f"{res.residual_df:g}", stat_name: res.residual})
+            t[key] = _html(pd.DataFrame(rows), classes=f"stats {res.kind}", caption=f"{cap}; n = {res.n}", digits=4)
+    if data.recognizer is not None:
+        f = data.recognizer.frame()
+        for c in ("this data", "paper"):
+            f[c] = [f"{100 * x:.1f}%" for x in f[c]]
+        f = f.rename(columns={"measure": f"{data.recognizer.n_utterances} utterances"})
+        t["recognizer"] = _html(f)
+    return t
+
+
+def _data_files(data: ReportData, data_dir: Path) -> None:
+    doc = to_jsonable(data)
+    (data_dir / "report.json").write_text(json.dumps(doc, indent=1), encoding="utf-8")
+    groups_text = []
+    for name, st in data.structures.items():
+        groups_text.append(f"# {name}\n" + "".join("{" + ", ".join(g.parents) + "}: " + " ".join(g.words) + "\n"
+                                                  for g in st.groups))
+    (data_dir / "groups.txt").write_text("\n".join(groups_text), encoding="utf-8")
+    if data.tables is not None:
+        (data_dir / "tables.json").write_text(json.dumps(to_jsonable(data.tables), indent=1), encoding="utf-8")
+        (data_dir / "tables.md").write_text(T.render_markdown(data.tables), encoding="utf-8")
+        (data_dir / "tables.tex").write_text(T.render_latex(data.tables), encoding="utf-8")
+        (data_dir / "tables.txt").write_text(T.render_text(data.tables), encoding="utf-8")
+    if data.conditions is not None:
+        per = {f"{n}/{c}": {"soft": e.soft_scores.tolist(), "hard": e.hard_scores.tolist(),
+                            "impossible": e.impossible.tolist()} for (n, c), e in data.conditions.evaluations.items()}
+        (data_dir / "accuracy.json").write_text(json.dumps({
+            "conditions": to_jsonable(data.conditions), "per_instruction": per}, indent=1), encoding="utf-8")
+    if data.staged is not None:
+        data.staged.write_csv(data_dir / "staged.csv")
+    if data.statistics is not None:
+        (data_dir / "statistics.json").write_text(json.dumps(to_jsonable(data.statistics), indent=1),
+                                                   encoding="utf-8")
+
+
+def _linked_data_files(data: ReportData) -> list[str]:
+    out = ["data/groups.txt"]
+    if data.tables is not None:
+        out += ["data/tables.json", "data/tables.md", "data/tables.tex", "data/tables.txt"]
+    if data.conditions is not None:
+        out.append("data/accuracy.json")
+    if data.staged is not None:
+        out.append("data/staged.csv")
+    if data.statistics is not None:
+        out.append("data/statistics.json")
+    return out

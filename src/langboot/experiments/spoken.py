@@ -1,0 +1,40 @@
+"""Spoken instructions: recognize, rescore the N-best list with the objects on the table
+(paper eq. 3), and pick the hypothesis to follow."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from langboot.bn.model import WordAffordanceModel
+from langboot.tasks import TableObject, rescore
+
+
+@dataclass(frozen=True)
+class HeardHypothesis:
+    words: str
+    p: float
+
+
+@dataclass(frozen=True)
+class SpokenInstruction:
+    """What was heard, the N-best list, its rescoring in context, and the text to follow."""
+
+    heard: str
+    nbest: tuple[HeardHypothesis, ...]
+    rescored: dict
+    text: str
+
+
+def interpret_audio(model: WordAffordanceModel, objects: Sequence[TableObject], path: str | Path) -> SpokenInstruction:
+    """Recognize ``path`` and pick the N-best hypothesis that best fits the table."""
+    from langboot.speech import recognize_file
+
+    rec = recognize_file(path)
+    nbest = [(" ".join(words), float(p)) for words, p in rec.nbest if words] or [(" ".join(rec.words), 1.0)]
+    result = rescore(model, list(objects), nbest)
+    best = result.best
+    text = best.hypothesis.text if best is not None else nbest[0][0]
+    return SpokenInstruction(" ".join(rec.words), tuple(HeardHypothesis(w, p) for w, p in nbest),
+                             result.to_dict(), text)
