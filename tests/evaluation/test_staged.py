@@ -78,8 +78,9 @@ def test_invalid_parameters(sets, corpus):
         staged_learning(sets, corpus.instructions, repetitions=0)
     with pytest.raises(ValueError, match="topologies of staged_learning"):
         staged_learning(sets, corpus.instructions, topologies=("none",))
-    with pytest.raises(ValueError, match="n_jobs must be a non-zero int"):
-        staged_learning(sets, corpus.instructions, sizes=(10,), repetitions=1, n_jobs=0)
+    for bad in (0, 1.5, True, "2"):
+        with pytest.raises(ValueError, match=r"n_jobs of staged_learning must be a non-zero int \(-1 = all cores\)"):
+            staged_learning(sets, corpus.instructions, sizes=(10,), repetitions=1, n_jobs=bad)
 
 
 @pytest.mark.slow
@@ -92,16 +93,18 @@ def test_more_data_helps_on_average(sets, corpus):
     assert np.allclose(full, evaluate(WordAffordanceModel().fit(sets["labeled"]), corpus.instructions).soft)
 
 
-@pytest.mark.parametrize("total,workers", [(1, 2), (7, 2), (700, 2), (1400, 4), (33, 3)])
-def test_guided_chunks_cover_every_run_once(total, workers):
-    from langboot.evaluation.staged import _chunks
+def test_a_backend_chosen_by_the_caller_gives_the_same_numbers(sets, corpus):
+    # joblib.parallel_config(backend=...) is honoured (a Dask backend plugs in the same
+    # way); n_jobs=None takes the caller's n_jobs too.
+    import joblib
 
-    specs = [("d", "with_affordances", 100, r) for r in range(total)]
-    chunks = _chunks(specs, workers)
-    assert [x for c in chunks for x in c] == specs
-    sizes = [len(c) for c in chunks]
-    assert sizes == sorted(sizes, reverse=True)  # they shrink towards the end
-    assert max(sizes) <= max(4, -(-total // 20))
+    kw = dict(sizes=(60,), repetitions=3, topologies=("with_affordances", "without_affordances"), seed=5)
+    serial = staged_learning(sets, corpus.instructions, n_jobs=1, **kw)
+    with joblib.parallel_config(backend="threading", n_jobs=2):
+        threaded = staged_learning(sets, corpus.instructions, n_jobs=None, **kw)
+    assert threaded.runs == serial.runs
+    # the threads all ran in this process
+    assert set(threaded.worker_cpu_s) == set(serial.worker_cpu_s)
 
 
 def test_a_failing_worker_is_reported(sets, corpus):

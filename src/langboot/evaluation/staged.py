@@ -2,11 +2,10 @@
 
 For each training size and repetition, a sample is drawn without replacement from the
 descriptions, a model (structure and parameters) is learned on it and scored on the
-judged instructions. The runs are spread over processes: this one and ``n_jobs - 1``
-worker processes of joblib's loky executor (kept alive between calls), pulling chunks
-of runs from one queue, so no core waits for a worker to start. Measured on the
-authors' data (700 runs) on this 2-core machine when otherwise idle: about 4 s with 2
-processes against about 8 s with 1.
+judged instructions. Every run is one independent :func:`joblib.delayed` task, handed
+to :class:`joblib.Parallel` (see :mod:`langboot._parallel`): joblib batches them, and
+runs them on its default backend (loky worker processes, kept alive between calls) or
+on the one the caller chose with :func:`joblib.parallel_config`.
 
 Reproducibility: the sample of each run comes from its own generator, seeded by
 ``numpy.random.SeedSequence(seed, spawn_key=(dataset key, size, repetition))``. It does
@@ -26,8 +25,10 @@ from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
+from joblib import delayed
 
 from langboot._io import write_text_atomic
+from langboot._parallel import check_n_jobs, run_tasks
 from langboot.bn.model import WordAffordanceModel
 from langboot.data.dataset import Dataset
 from langboot.data.instructions import Instructions
@@ -153,117 +154,21 @@ def read_staged_csv(path) -> list[StagedRun]:
 Spec = tuple[str, str, int, int]  # dataset, topology, size, repetition
 
 
-def _run_chunk(
-    datasets: Mapping[str, Dataset],
+def _run_one(
+    dataset: Dataset,
     instructions: Instructions,
-    specs: Sequence[Spec],
+    spec: Spec,
     seed: int,
     model_params: Mapping,
-) -> tuple[list[StagedRun], int, float]:
-    """Worker: learn and score the runs of ``specs``; also returns (pid, CPU seconds)."""
+) -> tuple[StagedRun, int, float]:
+    """One task: learn and score the run ``spec``; also returns (pid, CPU seconds)."""
     cpu0 = time.process_time()
-    out = []
-    for name, topology, size, rep in specs:
-        ds = datasets[name]
-        rows = run_sample(seed, name, len(ds), size, rep)
-        model = WordAffordanceModel(with_affordances=TOPOLOGIES[topology], **model_params).fit(ds.subset(rows))
-        ev = evaluate(model, instructions)  # instruction evidence is cached across models
-        out.append(StagedRun(name, topology, size, rep, ev.soft, ev.hard, int(ev.impossible.sum())))
-    return out, os.getpid(), time.process_time() - cpu0
-
-
-def _chunks(specs: Sequence[Spec], workers: int) -> list[list[Spec]]:
-    """Guided schedule: chunks shrink as the work runs out, so the processes finish together.
-
-    ``specs`` cycle through the sizes, so each contiguous chunk mixes cheap and
-    expensive runs. Chunks are at most 1/20 of the work (a smooth progress display) and
-    at least 4 runs (the cost of shipping a chunk to a worker stays small).
-    """
-    out = []
-    i, total = 0, len(specs)
-    cap = max(4, -(-total // 20))
-    while i < total:
-        n = min(cap, max(4, -(-(total - i) // (3 * workers))))
-        out.append(list(specs[i:i + n]))
-        i += n
-    return out
-
-
-#: Worker processes run one thread each: their parallelism is the processes themselves.
-_ONE_THREAD = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
-
-
-def _run_parallel(chunks, workers, data, instructions, seed, model_params, collect) -> None:
-    """Run ``chunks`` in this process and ``workers - 1`` worker processes.
-
-    The chunks are taken from one shared queue: this process starts at once (no worker
-    start-up on the critical path) and each worker process (loky, reused across calls)
-    gets its next chunk when it returns the previous one.
-    """
-    import threading
-
-    from joblib.externals.loky import get_reusable_executor
-
-    executor = get_reusable_executor(max_workers=workers - 1, timeout=300, env=_ONE_THREAD)
-    lock = threading.Lock()
-    pending = list(reversed(chunks))
-    errors: list[BaseException] = []
-
-    def take():
-        with lock:
-            return pending.pop() if pending and not errors else None
-
-    def feed() -> None:
-        try:
-            while (c := take()) is not None:
-                out = executor.submit(_run_chunk, data, instructions, c, seed, model_params).result()
-                with lock:
-                    collect(*out)
-        except BaseException as exc:  # noqa: BLE001 - handed to the main thread and re-raised there
-            with lock:
-                errors.append(exc)
-
-    feeders = [threading.Thread(target=feed, name=f"staged-feeder-{k}", daemon=True) for k in range(workers - 1)]
-    for t in feeders:
-        t.start()
-    try:
-        with _single_threaded_blas():
-            while (c := take()) is not None:
-                out = _run_chunk(data, instructions, c, seed, model_params)
-                with lock:
-                    collect(*out)
-    except BaseException as exc:
-        with lock:
-            errors.append(exc)
-            pending.clear()
-        raise
-    finally:
-        for t in feeders:
-            t.join()
-    if errors:
-        raise errors[0]
-
-
-def _single_threaded_blas():
-    """Limit this process's BLAS to one thread while it works beside the workers.
-
-    An idle OpenBLAS thread spins and would take CPU from the worker processes.
-    """
-    try:
-        from threadpoolctl import threadpool_limits
-    except ImportError:  # without threadpoolctl the default threads stay; still correct
-        import contextlib
-
-        return contextlib.nullcontext()
-    return threadpool_limits(limits=1)
-
-
-def effective_n_jobs(n_jobs: int) -> int:
-    """Processes to use, joblib style: ``-1`` = all cores, ``-2`` = all but one, ..."""
-    if not isinstance(n_jobs, int) or n_jobs == 0:
-        raise ValueError(f"the parameter n_jobs must be a non-zero int; got {n_jobs!r} instead")
-    cores = os.cpu_count() or 1
-    return n_jobs if n_jobs > 0 else max(1, cores + 1 + n_jobs)
+    name, topology, size, rep = spec
+    rows = run_sample(seed, name, len(dataset), size, rep)
+    model = WordAffordanceModel(with_affordances=TOPOLOGIES[topology], **model_params).fit(dataset.subset(rows))
+    ev = evaluate(model, instructions)  # instruction evidence is cached across models (per process)
+    run = StagedRun(name, topology, size, rep, ev.soft, ev.hard, int(ev.impossible.sum()))
+    return run, os.getpid(), time.process_time() - cpu0
 
 
 def staged_learning(
@@ -274,7 +179,7 @@ def staged_learning(
     repetitions: int = 50,
     topologies: Sequence[str] = ("with_affordances",),
     seed: int = 0,
-    n_jobs: int = -1,
+    n_jobs: int | None = -1,
     progress: Callable[[int, int], None] | None = None,
     **model_params,
 ) -> StagedResult:
@@ -295,8 +200,11 @@ def staged_learning(
     topologies : sequence of {"with_affordances", "without_affordances"}
     seed : int
         Seed of every run's sample (see the module docstring).
-    n_jobs : int
-        Processes (this one included); ``-1`` = all cores. The numbers do not depend on it.
+    n_jobs : int or None
+        Workers, joblib's convention (:mod:`langboot._parallel`): ``-1`` = all cores, ``1``
+        = this process only, ``None`` = the caller's :func:`joblib.parallel_config`. The
+        backend is joblib's default (loky processes) or the caller's
+        ``joblib.parallel_config(backend=...)``. The numbers do not depend on either.
     progress : callable (done, total) -> None, optional
         Called in this process as runs complete.
     **model_params
@@ -326,30 +234,19 @@ def staged_learning(
             raise ValueError(
                 f"the parameter sizes of staged_learning must lie in 1..{n_min} (the smallest dataset); got {s}"
             )
-    workers = effective_n_jobs(n_jobs)
+    n_jobs = check_n_jobs(n_jobs, "staged_learning")
     specs: list[Spec] = [
         (name, t, s, r) for r in range(repetitions) for s in sizes for name in datasets for t in topologies
     ]
     total = len(specs)
-    data = dict(datasets)
-    done = 0
     runs: list[StagedRun] = []
     cpu: dict[int, float] = {}
-
-    def collect(part: list[StagedRun], pid: int, seconds: float) -> None:
-        nonlocal done
-        runs.extend(part)
+    tasks = (delayed(_run_one)(datasets[sp[0]], instructions, sp, seed, dict(model_params)) for sp in specs)
+    for run, pid, seconds in run_tasks(tasks, n_jobs):
+        runs.append(run)
         cpu[pid] = cpu.get(pid, 0.0) + seconds
-        done += len(part)
         if progress is not None:
-            progress(done, total)
-
-    if workers == 1:
-        chunk = max(1, total // 50)
-        for i in range(0, total, chunk):
-            collect(*_run_chunk(data, instructions, specs[i:i + chunk], seed, model_params))
-    else:
-        _run_parallel(_chunks(specs, workers), workers, data, instructions, seed, dict(model_params), collect)
+            progress(len(runs), total)
     # Output order: dataset, topology, size, repetition (whatever the schedule was).
     names, tops = list(datasets), list(topologies)
     runs.sort(key=lambda r: (names.index(r.dataset), tops.index(r.topology), sizes.index(r.size), r.repetition))

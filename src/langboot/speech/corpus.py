@@ -5,10 +5,11 @@ project's own), rebuilds each description's sentence (METHOD section 9, see
 :mod:`langboot.language.sentences`), has it said by one of the speakers (see
 :func:`assign_voices`: the speakers take turns over the descriptions of each
 experiment, so that both describe every experiment),
-recognizes it and flattens the 1-best to a bag of words. Work runs in parallel
-processes; every utterance's result is cached under a content hash of (text, speaker
-and noise settings, recognizer settings, package versions), written atomically as soon
-as it is known, so a rerun is instant and an interrupted run resumes.
+recognizes it and flattens the 1-best to a bag of words. Work runs in parallel through
+:class:`joblib.Parallel` (:mod:`langboot._parallel`); every utterance's result is
+cached under a content hash of (text, speaker and noise settings, recognizer settings,
+package versions), written atomically as soon as its task returns, so a rerun is
+instant and an interrupted run resumes.
 
 Output folder (the authors' layout, so that ``--data OUT`` works everywhere)::
 
@@ -29,15 +30,16 @@ import json
 import os
 import time
 from collections.abc import Callable, Sequence
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+from joblib import delayed
 
 import langboot
 from langboot._io import write_text_atomic
+from langboot._parallel import check_n_jobs, effective_workers, run_tasks
 from langboot.data.dataset import Dataset
 from langboot.data.io import Corpus, write_corpus
 from langboot.language.sentences import sentence_from_bag
@@ -140,16 +142,7 @@ class Cache:
         write_text_atomic(self._path(key), json.dumps(value, sort_keys=True))
 
 
-# -- worker side ---------------------------------------------------------------------
-
-_WORKER: dict[tuple[Any, ...], tuple[Synthesizer, Recognizer]] = {}
-
-
-def _components(settings: BuildSettings, voice: str) -> tuple[Synthesizer, Recognizer]:
-    k = (json.dumps(settings.to_dict(), sort_keys=True), voice)
-    if k not in _WORKER:
-        _WORKER[k] = (settings.synthesizer(voice), settings.recognizer(voice))
-    return _WORKER[k]
+# -- tasks --------------------------------------------------------------------------
 
 
 def speak_and_recognize(synthesizer: Synthesizer, recognizer: Recognizer, text: str) -> Recognition:
@@ -157,12 +150,25 @@ def speak_and_recognize(synthesizer: Synthesizer, recognizer: Recognizer, text: 
     return recognizer.recognize(synthesizer.synthesize(text))
 
 
-def _work(job: tuple[int, str, str, BuildSettings]) -> tuple[int, dict[str, Any], float]:
-    index, text, voice, settings = job
-    syn, rec = _components(settings, voice)
-    t0 = time.perf_counter()
-    result = speak_and_recognize(syn, rec, text)
-    return index, result.to_dict(), time.perf_counter() - t0
+def _recognize_chunk(
+    jobs: Sequence[tuple[int, str, str]], settings: BuildSettings
+) -> list[tuple[int, dict[str, Any]]]:
+    """One task: say and recognize ``(index, text, voice)`` jobs.
+
+    The synthesizer and recognizer of each voice are made once per task (loading the
+    acoustic model is the expensive part), and live only as long as the task.
+    """
+    parts: dict[str, tuple[Synthesizer, Recognizer]] = {}
+    out = []
+    for index, text, voice in jobs:
+        if voice not in parts:
+            parts[voice] = (settings.synthesizer(voice), settings.recognizer(voice))
+        out.append((index, speak_and_recognize(*parts[voice], text).to_dict()))
+    return out
+
+
+#: At most this many utterances per task: an interrupt loses little work.
+MAX_CHUNK = 8
 
 
 # -- the builder ---------------------------------------------------------------------
@@ -238,9 +244,10 @@ def _recognition_pass(
     voices: Sequence[str],
     settings: BuildSettings,
     cache: Cache | None,
-    n_jobs: int,
+    n_jobs: int | None,
     progress: ProgressCallback | None,
 ) -> tuple[list[Utterance], int, int]:
+    """Say and recognize every text (cached results first); returns (utterances, computed, cached)."""
     parts = {v: (settings.synthesizer(v), settings.recognizer(v)) for v in dict.fromkeys(voices)}
     keys = [cache_key(t, *parts[v]) for t, v in zip(texts, voices, strict=True)]
     results: dict[int, dict[str, Any]] = {}
@@ -265,27 +272,15 @@ def _recognition_pass(
         if progress:
             progress(done, total)
 
-    if todo and n_jobs == 1:
-        for i in todo:
-            _, rec, _ = _work((i, texts[i], voices[i], settings))
-            store(i, rec)
-    elif todo:
-        with ProcessPoolExecutor(max_workers=n_jobs) as pool:
-            # Keep a bounded number of jobs in flight so an interrupt loses little work.
-            queue = iter(todo)
-            pending: set[Any] = set()
-            for i in queue:
-                pending.add(pool.submit(_work, (i, texts[i], voices[i], settings)))
-                if len(pending) >= 4 * n_jobs:
-                    break
-            while pending:
-                finished, pending = wait(pending, return_when=FIRST_COMPLETED)
-                for fut in finished:
-                    i, rec, _ = fut.result()
-                    store(i, rec)
-                    nxt = next(queue, None)
-                    if nxt is not None:
-                        pending.add(pool.submit(_work, (nxt, texts[nxt], voices[nxt], settings)))
+    if todo:
+        # About four tasks per worker (so the workers finish together), each of at most
+        # MAX_CHUNK utterances; results are cached as each task returns.
+        size = min(MAX_CHUNK, max(1, -(-len(todo) // (4 * effective_workers(n_jobs)))))
+        chunks = [todo[j:j + size] for j in range(0, len(todo), size)]
+        tasks = (delayed(_recognize_chunk)([(i, texts[i], voices[i]) for i in c], settings) for c in chunks)
+        for part in run_tasks(tasks, n_jobs):
+            for i, rec in part:
+                store(i, rec)
     utterances = [
         Utterance(i, voices[i], texts[i], Recognition.from_dict(results[i]), keys[i]) for i in range(total)
     ]
@@ -296,11 +291,9 @@ def _adapt(
     utterances: Sequence[Utterance],
     settings: BuildSettings,
     cache_dir: Path,
-    n_jobs: int,
+    n_jobs: int | None,
 ) -> dict[str, str]:
     """One MLLR transform per voice from the utterances' hypotheses (cached by content)."""
-    from concurrent.futures import ThreadPoolExecutor
-
     from langboot.speech import adaptation
     from langboot.speech.recognizer import model_dir, pocketsphinx_version
 
@@ -327,9 +320,9 @@ def _adapt(
         return voice, str(out)
 
     voices = list(dict.fromkeys(u.voice for u in utterances))
-    # bw and espeak-ng are subprocesses: threads run them in parallel.
-    with ThreadPoolExecutor(max_workers=max(1, min(n_jobs, len(voices)))) as pool:
-        return dict(pool.map(one, voices))
+    # bw and espeak-ng are subprocesses: threads run them in parallel (unless the caller
+    # chose a backend with joblib.parallel_config).
+    return dict(run_tasks((delayed(one)(v) for v in voices), n_jobs, prefer="threads"))
 
 
 def build_corpus(
@@ -337,7 +330,7 @@ def build_corpus(
     out: str | Path | None = None,
     *,
     settings: BuildSettings | None = None,
-    n_jobs: int = 2,
+    n_jobs: int | None = -1,
     cache_dir: str | Path | None = None,
     corpus: Corpus | None = None,
     mllr_iterations: int = 0,
@@ -353,8 +346,10 @@ def build_corpus(
     out : path-like, optional
         Output folder (see the module docstring); nothing is written when None.
     settings : BuildSettings, optional
-    n_jobs : int
-        Worker processes (1: in this process).
+    n_jobs : int or None
+        Workers, joblib's convention (:mod:`langboot._parallel`): ``-1`` = all cores,
+        ``1`` = this process only, ``None`` = the caller's :func:`joblib.parallel_config`
+        (which may also choose the backend). The result does not depend on it.
     cache_dir : path-like, optional
         Utterance (and transform) cache (default ``OUT/cache``).
     corpus : Corpus, optional
@@ -377,8 +372,7 @@ def build_corpus(
     from langboot.speech.scoring import word_accuracy
 
     settings = settings or BuildSettings()
-    if n_jobs < 1:
-        raise ValueError(f"the parameter n_jobs of build_corpus must be >= 1; got {n_jobs}")
+    n_jobs = check_n_jobs(n_jobs, "build_corpus")
     if mllr_iterations < 0:
         raise ValueError(f"the parameter mllr_iterations of build_corpus must be >= 0; got {mllr_iterations}")
     out = None if out is None else Path(out)

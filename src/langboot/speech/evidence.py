@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from langboot._parallel import check_n_jobs
 from langboot.bn.model import WordAffordanceModel
 from langboot.data.dataset import Dataset
 from langboot.data.instructions import Instructions
@@ -41,14 +42,16 @@ def hear_instructions(
     settings: BuildSettings,
     *,
     cache_dir: str | Path | None = None,
-    n_jobs: int = 1,
+    n_jobs: int | None = -1,
     progress: ProgressCallback | None = None,
 ) -> list[Utterance]:
     """Every instruction spoken by every voice of ``settings`` and recognized (cached).
 
     Returns utterances voice-major: all instructions by the first voice, then the next.
-    ``settings.lattice`` must be true (confidences are needed).
+    ``settings.lattice`` must be true (confidences are needed). ``n_jobs``: joblib's
+    convention (:mod:`langboot._parallel`), -1 = all cores.
     """
+    n_jobs = check_n_jobs(n_jobs, "hear_instructions")
     if not settings.lattice:
         raise ValueError("hearing instructions for soft evidence needs lattices: BuildSettings(lattice=True)")
     texts = [t for _ in settings.voices for t in instructions.texts]
