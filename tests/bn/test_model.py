@@ -57,13 +57,13 @@ def test_unseen_parent_configuration_zeroes_the_joint():
     # for rolls: with ML word CPTs p(ObjVel = fast) becomes 0 even if rolls is not said.
     ds = tiny_dataset(n=2000)
     slow = ds.subset(np.nonzero(ds.column("ObjVel") == 0)[0])
-    m = WordAffordanceModel().fit_structure(
+    m = WordAffordanceModel().fit_parameters(
         slow, ds_structure := WordAffordanceModel(non_stochastic=("Action",)).fit(ds).structure_
     )
     assert ds_structure.parents_of("rolls") == ("ObjVel",)
     post = m.posterior(["ObjVel"])
     np.testing.assert_array_equal(post.probabilities[0], [1.0, 0.0])
-    smooth = WordAffordanceModel(word_prior=Prior.dirichlet(1)).fit_structure(slow, ds_structure)
+    smooth = WordAffordanceModel(word_prior=Prior.dirichlet(1)).fit_parameters(slow, ds_structure)
     assert smooth.posterior(["ObjVel"]).probabilities[0, 1] > 0
 
 

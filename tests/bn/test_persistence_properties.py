@@ -30,7 +30,7 @@ def test_json_round_trip(ds, score, with_aff, word_prior):
     ).fit(ds)
     back = WordAffordanceModel.from_dict(json.loads(json.dumps(m.to_dict())))
     assert back.structure_ == m.structure_
-    assert back.get_params() == m.get_params()
+    assert back.settings_ == m.settings_  # the settings fit used (validated values)
     for n in m.structure_.nodes:
         np.testing.assert_array_equal(back.network_.cpts[n], m.network_.cpts[n])
     for words in ("grasps", "rolls the", ""):
@@ -45,7 +45,7 @@ def test_bif_text_lists_every_node_and_zero_rows():
     data = rng.integers(0, 2, size=(40, 5))
     data[:, 1] = 0  # ObjVel never fast: rows for ObjVel=fast are unseen
     data[:, 3] = data[:, 0]
-    m = WordAffordanceModel(non_stochastic=("Action",)).fit_structure(
+    m = WordAffordanceModel(non_stochastic=("Action",)).fit_parameters(
         Dataset(tiny_schema(), data),
         WordAffordanceModel(non_stochastic=("Action",)).fit(Dataset(tiny_schema(), data)).structure_,
     )

@@ -26,28 +26,85 @@ from langboot.errors import UnknownValueError
 
 @dataclass(frozen=True, eq=False)
 class Posterior:
-    """Posterior over ``targets`` for a batch of queries.
+    """Posterior over ``targets`` for a batch of queries, labelled with their states.
+
+    The arrays are read-only copies: changing what a posterior holds (or the arrays it
+    was built from) cannot change any later answer.
 
     Attributes
     ----------
     targets : tuple of str
     probabilities : ndarray of shape (n_queries, card(target_1), ..., card(target_k))
-        Normalised posterior; all zeros where the evidence is impossible.
+        Normalised posterior; all zeros where the evidence is impossible. Read-only.
     evidence_probability : ndarray of shape (n_queries,)
-        Probability of each query's evidence under the model (0 = impossible).
+        Probability of each query's evidence under the model (0 = impossible). Read-only.
+    labels : tuple of tuple of str
+        The state names of each target, in the order of its axis of ``probabilities``
+        (``labels[k][j]`` is state ``j`` of ``targets[k]``).
+
+    Examples
+    --------
+    >>> p = Posterior(("Size",), [[0.25, 0.75]], [0.5], (("small", "big"),))
+    >>> p.as_dict()
+    {'small': 0.25, 'big': 0.75}
+    >>> p.probabilities.flags.writeable
+    False
     """
 
     targets: tuple[str, ...]
     probabilities: np.ndarray
     evidence_probability: np.ndarray
+    labels: tuple[tuple[str, ...], ...] = ()
+
+    def __post_init__(self) -> None:
+        targets = tuple(str(t) for t in self.targets)
+        probs = _frozen_copy(self.probabilities)
+        z = _frozen_copy(self.evidence_probability)
+        labels = tuple(tuple(str(v) for v in lab) for lab in self.labels)
+        if z.ndim != 1 or probs.shape[:1] != z.shape or probs.ndim != 1 + len(targets):
+            raise ValueError(
+                f"a Posterior over {len(targets)} target(s) needs probabilities of shape (n_queries, ...) with "
+                f"{1 + len(targets)} axes and evidence_probability of shape (n_queries,); "
+                f"got {probs.shape} and {z.shape}"
+            )
+        if labels and tuple(len(lab) for lab in labels) != probs.shape[1:]:
+            raise ValueError(f"labels of a Posterior must match its axes {probs.shape[1:]}; got {labels}")
+        object.__setattr__(self, "targets", targets)
+        object.__setattr__(self, "probabilities", probs)
+        object.__setattr__(self, "evidence_probability", z)
+        object.__setattr__(self, "labels", labels)
+
+    def __reduce__(self):  # noqa: ANN204 - unpickled arrays come back writable: re-freeze them
+        return (type(self), (self.targets, self.probabilities, self.evidence_probability, self.labels))
 
     @property
     def impossible(self) -> np.ndarray:
         """Boolean per query: the evidence has probability zero (posterior undefined)."""
-        return self.evidence_probability == 0
+        out = self.evidence_probability == 0
+        out.flags.writeable = False
+        return out
+
+    def as_dict(self, query: int = 0) -> dict:
+        """One query's posterior by state name: ``{state: p}`` for one target, ``{(s1, s2, ...): p}`` for several."""
+        if len(self.labels) != len(self.targets):
+            raise ValueError("this Posterior has no state labels")
+        probs = self.probabilities[query]
+        if len(self.targets) == 1:
+            return {v: float(p) for v, p in zip(self.labels[0], probs, strict=True)}
+        return {
+            tuple(lab[i] for lab, i in zip(self.labels, idx, strict=True)): float(probs[idx])
+            for idx in np.ndindex(*probs.shape)
+        }
 
     def __len__(self) -> int:
         return self.probabilities.shape[0]
+
+
+def _frozen_copy(a) -> np.ndarray:
+    """A read-only float array that nobody else holds."""
+    out = np.array(a, dtype=np.float64, copy=True)
+    out.flags.writeable = False
+    return out
 
 
 class InferenceEngine:
@@ -106,6 +163,16 @@ class InferenceEngine:
             idx = np.asarray(values)
             if idx.dtype.kind in "US" or idx.dtype == object:
                 idx = np.array([-1 if v is None else var.encode(str(v)) for v in np.atleast_1d(idx)])
+            elif idx.dtype.kind not in "iub":
+                flat = np.atleast_1d(idx)
+                ok = np.zeros(flat.shape, bool)
+                if flat.dtype.kind == "f":
+                    ok = np.isfinite(flat) & (flat == np.round(flat))
+                if not ok.all():
+                    raise ValueError(
+                        f"hard evidence on {name!r} must be value indices (int, -1 = none) or value names; "
+                        f"got {flat[~ok][0].item()!r}"
+                    )
             idx = np.broadcast_to(np.atleast_1d(idx).astype(np.int64), (n_queries,))
             if ((idx < -1) | (idx >= var.cardinality)).any():
                 bad = int(idx[(idx < -1) | (idx >= var.cardinality)][0])
@@ -198,7 +265,7 @@ class InferenceEngine:
         shape = (B,) + tuple(1 for _ in targets)
         with np.errstate(invalid="ignore", divide="ignore"):
             probs = np.where(z.reshape(shape) > 0, unnorm / np.where(z > 0, z, 1.0).reshape(shape), 0.0)
-        return Posterior(targets, probs, z)
+        return Posterior(targets, probs, z, tuple(self.schema[t].values for t in targets))
 
     def _add_leaf(self, grouped, pids, shape, stacked, liks, B) -> None:
         """Sum leaves (CPTs stacked as (g, q, r)) out against their evidence, into ``grouped``."""
@@ -215,7 +282,7 @@ class InferenceEngine:
         soft_evidence: Mapping[str, Sequence[float] | np.ndarray] | None = None,
     ) -> Posterior:
         """One query; ``evidence`` maps node -> value name or index."""
-        ev = {k: np.array([v]) if isinstance(v, str) else np.array([int(v)]) for k, v in (evidence or {}).items()}
+        ev = {k: np.array([v]) for k, v in (evidence or {}).items()}
         soft = {k: np.asarray(v, dtype=np.float64)[None, :] for k, v in (soft_evidence or {}).items()}
         return self.query_batch(targets, ev, soft, n_queries=1)
 

@@ -7,10 +7,13 @@ import json
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 import langboot
+from langboot._estimator import EstimatorParams
+from langboot._frozen import FrozenMapping
 from langboot._io import write_text_atomic
 from langboot.bn.cpt import fit_cpts
 from langboot.bn.inference import InferenceEngine, Posterior
@@ -47,11 +50,14 @@ class WordEvidence:
 
 
 @functools.lru_cache(maxsize=64)
-def word_evidence(utterances: tuple[str | tuple[str, ...], ...], vocabulary: tuple[str, ...]) -> dict[str, np.ndarray]:
+def word_evidence(
+    utterances: tuple[str | tuple[str, ...], ...], vocabulary: tuple[str, ...]
+) -> Mapping[str, np.ndarray]:
     """Hard evidence per word node for a batch of utterances: 1 where said, -1 (none) elsewhere.
 
-    Only words said in at least one utterance appear. Cached (arrays read-only), because
-    evaluation asks for the same instructions after every training.
+    Only words said in at least one utterance appear. Cached, because evaluation asks
+    for the same instructions after every training; so the result is immutable (a
+    read-only mapping of read-only arrays): a caller cannot change a later answer.
     """
     pos = {w: k for k, w in enumerate(vocabulary)}
     present = np.zeros((len(utterances), len(vocabulary)), dtype=bool)
@@ -64,16 +70,23 @@ def word_evidence(utterances: tuple[str | tuple[str, ...], ...], vocabulary: tup
             col = np.where(present[:, k], 1, -1)
             col.flags.writeable = False
             out[w] = col
-    return out
+    return FrozenMapping(out)
 
 
-class WordAffordanceModel:
+class WordAffordanceModel(EstimatorParams):
     """Words linked to actions, object features and effects in one Bayesian network.
 
     Structure by K2 (METHOD section 3) in the schema's node order: the non-stochastic
     nodes (Action, Color, Shape, Size) get no parents; the other affordance nodes pick
     parents among earlier affordance nodes; each word picks parents among the affordance
     nodes only. Parameters by METHOD section 4.
+
+    A scikit-learn style estimator (see :mod:`langboot._estimator`): the constructor
+    only stores its keyword arguments; they are checked by :meth:`fit`, which records
+    the settings it used in ``settings_``; :func:`sklearn.base.clone`,
+    ``get_params``/``set_params`` and :func:`sklearn.utils.validation.check_is_fitted`
+    work. A fitted model is immutable in effect: every array it returns is read-only
+    and changing its parameters afterwards changes nothing until the next ``fit``.
 
     Parameters
     ----------
@@ -82,12 +95,14 @@ class WordAffordanceModel:
         affordance parent per word.
     score : {"bic", "bdeu", "k2"}
         Family score of the structure search (the paper: BIC).
-    affordance_prior : Prior
-        CPT prior of affordance nodes (the paper: BDeu, ESS 1).
-    word_prior : Prior
-        CPT prior of word nodes (the paper: maximum likelihood with all-zero rows for
-        unseen parent configurations; ``Prior.dirichlet(a)`` or ``Prior.bdeu(ess)``
-        smooth them).
+    affordance_prior : Prior or str
+        CPT prior of affordance nodes (the paper: BDeu, ESS 1). A string is read by
+        :meth:`Prior.parse` (``"bdeu:1"``, ``"ml"``, ``"dirichlet:0.5"``); strings as
+        defaults keep the constructor's defaults immutable values, as scikit-learn asks.
+    word_prior : Prior or str
+        CPT prior of word nodes (the paper: ``"ml"``, maximum likelihood with all-zero
+        rows for unseen parent configurations; ``Prior.dirichlet(a)`` or
+        ``Prior.bdeu(ess)`` smooth them).
     max_fan_in : int
         Fan-in limit of the affordance nodes and, with affordances, of the words.
     ess : float
@@ -97,9 +112,15 @@ class WordAffordanceModel:
 
     Attributes
     ----------
+    settings_ : mapping
+        The parameters ``fit`` used (validated; read-only). Saved with the model.
+    schema_ : Schema
     structure_ : Structure
     network_ : BayesNet
+        Read-only CPTs.
     n_examples_ : int
+    trained_on_confidences_ : bool
+        ``fit`` was given ``word_confidences``.
 
     Examples
     --------
@@ -112,8 +133,8 @@ class WordAffordanceModel:
         *,
         with_affordances: bool = True,
         score: str = "bic",
-        affordance_prior: Prior = PAPER_AFFORDANCE_PRIOR,
-        word_prior: Prior = PAPER_WORD_PRIOR,
+        affordance_prior: Prior | str = "bdeu:1",
+        word_prior: Prior | str = "ml",
         max_fan_in: int = 10,
         ess: float = 1.0,
         non_stochastic: Sequence[str] = NON_STOCHASTIC_NODES,
@@ -124,39 +145,74 @@ class WordAffordanceModel:
         self.word_prior = word_prior
         self.max_fan_in = max_fan_in
         self.ess = ess
-        self.non_stochastic = tuple(non_stochastic)
+        self.non_stochastic = non_stochastic
 
     # -- settings ---------------------------------------------------------------------
-    def _validate(self) -> None:
+    def _validated_params(self) -> dict[str, Any]:
+        """The parameters, checked (scikit-learn style: at fit time), as immutable values."""
         if self.score not in SCORES:
             raise ValueError(
                 f"the parameter score of WordAffordanceModel must be one of {', '.join(SCORES)}; "
                 f"got {self.score!r} instead"
             )
-        if not isinstance(self.max_fan_in, int) or self.max_fan_in < 0:
+        if isinstance(self.max_fan_in, bool) or not isinstance(self.max_fan_in, int) or self.max_fan_in < 0:
             raise ValueError(
                 "the parameter max_fan_in of WordAffordanceModel must be a non-negative int; "
                 f"got {self.max_fan_in!r} instead"
             )
+        priors = {}
         for name in ("affordance_prior", "word_prior"):
-            if not isinstance(getattr(self, name), Prior):
+            value = getattr(self, name)
+            try:
+                priors[name] = Prior.parse(value) if isinstance(value, str) else value
+            except ValueError as exc:
+                raise ValueError(f"the parameter {name} of WordAffordanceModel: {exc}") from None
+            if not isinstance(priors[name], Prior):
                 raise ValueError(
-                    f"the parameter {name} of WordAffordanceModel must be a Prior; got {getattr(self, name)!r} instead"
+                    f"the parameter {name} of WordAffordanceModel must be a Prior (or a string such as 'bdeu:1'); "
+                    f"got {value!r} instead"
                 )
-
-    def get_params(self) -> dict:
+        if not isinstance(self.with_affordances, bool | np.bool_):
+            raise ValueError(
+                "the parameter with_affordances of WordAffordanceModel must be a bool; "
+                f"got {self.with_affordances!r} instead"
+            )
+        if isinstance(self.ess, bool) or not isinstance(self.ess, int | float) or not 0 < self.ess < np.inf:
+            raise ValueError(
+                f"the parameter ess of WordAffordanceModel must be a positive finite number; got {self.ess!r} instead"
+            )
+        ns = self.non_stochastic
+        if isinstance(ns, str) or not isinstance(ns, Sequence) or not all(isinstance(n, str) for n in ns):
+            raise ValueError(
+                "the parameter non_stochastic of WordAffordanceModel must be a sequence of node names; "
+                f"got {ns!r} instead"
+            )
         return {
-            "with_affordances": self.with_affordances,
+            "with_affordances": bool(self.with_affordances),
             "score": self.score,
-            "affordance_prior": self.affordance_prior.to_dict(),
-            "word_prior": self.word_prior.to_dict(),
-            "max_fan_in": self.max_fan_in,
-            "ess": self.ess,
-            "non_stochastic": list(self.non_stochastic),
+            "affordance_prior": priors["affordance_prior"],
+            "word_prior": priors["word_prior"],
+            "max_fan_in": int(self.max_fan_in),
+            "ess": float(self.ess),
+            "non_stochastic": tuple(ns),
+        }
+
+    @staticmethod
+    def _params_to_dict(params: Mapping[str, Any]) -> dict:
+        """Validated parameters as JSON values (the ``settings`` of a model file)."""
+        return {
+            "with_affordances": params["with_affordances"],
+            "score": params["score"],
+            "affordance_prior": params["affordance_prior"].to_dict(),
+            "word_prior": params["word_prior"].to_dict(),
+            "max_fan_in": params["max_fan_in"],
+            "ess": params["ess"],
+            "non_stochastic": list(params["non_stochastic"]),
         }
 
     @classmethod
     def from_params(cls, params: Mapping) -> WordAffordanceModel:
+        """An unfitted model from JSON settings (as written in a model file's ``settings``)."""
         return cls(
             with_affordances=bool(params["with_affordances"]),
             score=params["score"],
@@ -168,23 +224,49 @@ class WordAffordanceModel:
         )
 
     def priors(self, schema: Schema) -> dict[str, Prior]:
-        return {v.name: self.affordance_prior if v.kind == "affordance" else self.word_prior for v in schema}
+        """CPT prior of every node of ``schema`` under the current parameters."""
+        return self._priors(schema, self._validated_params())
 
     def candidates(self, schema: Schema) -> tuple[dict[str, tuple[str, ...]], dict[str, int]]:
         """Candidate parents and fan-in limits of every node (METHOD section 3)."""
+        return self._candidates(schema, self._validated_params())
+
+    @staticmethod
+    def _priors(schema: Schema, params: Mapping[str, Any]) -> dict[str, Prior]:
+        aff, word = params["affordance_prior"], params["word_prior"]
+        return {v.name: aff if v.kind == "affordance" else word for v in schema}
+
+    @staticmethod
+    def _candidates(
+        schema: Schema, params: Mapping[str, Any]
+    ) -> tuple[dict[str, tuple[str, ...]], dict[str, int]]:
         aff = schema.affordance_names
+        with_aff, fan_in, fixed = params["with_affordances"], params["max_fan_in"], params["non_stochastic"]
         cands: dict[str, tuple[str, ...]] = {}
         fan: dict[str, int] = {}
         for i, name in enumerate(aff):
-            if self.with_affordances and name not in self.non_stochastic:
+            if with_aff and name not in fixed:
                 cands[name] = tuple(a for a in aff[:i] if a != name)
-                fan[name] = self.max_fan_in
+                fan[name] = fan_in
         for w in schema.word_names:
             cands[w] = aff
-            fan[w] = self.max_fan_in if self.with_affordances else 1
+            fan[w] = fan_in if with_aff else 1
         return cands, fan
 
     # -- fitting ----------------------------------------------------------------------
+    @staticmethod
+    def _check_dataset(dataset: Any, method: str) -> Dataset:
+        if not isinstance(dataset, Dataset):
+            raise ValueError(
+                f"the parameter dataset of WordAffordanceModel.{method} must be a langboot Dataset; "
+                f"got {type(dataset).__name__} instead"
+            )
+        if not dataset.schema.affordance_names:
+            raise ValueError("the dataset has no affordance nodes")
+        if len(dataset) == 0:
+            raise ValueError("cannot fit on an empty dataset")
+        return dataset
+
     def fit(self, dataset: Dataset, *, word_confidences: np.ndarray | None = None) -> WordAffordanceModel:
         """Learn structure and parameters.
 
@@ -194,14 +276,15 @@ class WordAffordanceModel:
         word_confidences : ndarray of shape (n_examples, n_words), optional
             Probability that each word was said (e.g. recognizer posteriors) used as soft
             observations of the word nodes instead of the dataset's 0/1 presence: counts
-            become expected counts.
+            become expected counts. Every value must be a number in [0, 1] (no NaN).
+
+        Returns
+        -------
+        self
         """
-        self._validate()
+        params = self._validated_params()
+        dataset = self._check_dataset(dataset, "fit")
         schema = dataset.schema
-        if not schema.affordance_names:
-            raise ValueError("the dataset has no affordance nodes")
-        if len(dataset) == 0:
-            raise ValueError("cannot fit on an empty dataset")
         soft = None
         if word_confidences is not None:
             conf = np.asarray(word_confidences, dtype=np.float64)
@@ -209,44 +292,70 @@ class WordAffordanceModel:
                 raise ValueError(
                     f"word_confidences must have shape {(len(dataset), len(schema.word_names))}; got {conf.shape}"
                 )
+            bad = ~np.isfinite(conf)
+            if bad.any():
+                r, c = (int(x[0]) for x in np.nonzero(bad))
+                more = int(bad.sum()) - 1
+                raise ValueError(
+                    "the parameter word_confidences of WordAffordanceModel.fit must be finite probabilities; "
+                    f"got {float(conf[r, c])} at row {r}, column {c} (word {schema.word_names[c]!r})"
+                    + (f" and {more} more" if more else "")
+                )
             if ((conf < 0) | (conf > 1)).any():
                 raise ValueError("word_confidences must lie in [0, 1]")
             soft = {w: np.stack([1 - conf[:, k], conf[:, k]], axis=1) for k, w in enumerate(schema.word_names)}
-        cands, fan = self.candidates(schema)
-        priors = self.priors(schema)
+        cands, fan = self._candidates(schema, params)
+        priors = self._priors(schema, params)
         structure = k2_search(
             dataset.data,
             schema,
             candidates=cands,
             max_fan_in=fan,
             priors=priors,
-            score=self.score,
-            ess=self.ess,
+            score=params["score"],
+            ess=params["ess"],
             soft=soft,
         )
         assert isinstance(structure, Structure)
         cpts = fit_cpts(dataset.data, schema, structure, priors, soft=soft)
-        self._set_network(BayesNet._from_fitted(schema, structure, cpts), len(dataset))
-        self.trained_on_confidences_ = soft is not None
+        self._set_network(BayesNet._from_fitted(schema, structure, cpts), len(dataset), params, soft is not None)
         return self
 
-    def fit_structure(self, dataset: Dataset, structure: Structure) -> WordAffordanceModel:
-        """Fit only the parameters, on a given structure."""
-        cpts = fit_cpts(dataset.data, dataset.schema, structure, self.priors(dataset.schema))
-        self._set_network(BayesNet(dataset.schema, structure, cpts), len(dataset))
-        self.trained_on_confidences_ = False
+    def fit_parameters(self, dataset: Dataset, structure: Structure) -> WordAffordanceModel:
+        """Fit only the parameters (CPTs), on a given structure; returns ``self``.
+
+        The structure search of :meth:`fit` is skipped, so ``with_affordances``,
+        ``score``, ``max_fan_in``, ``ess`` and ``non_stochastic`` play no part (they are
+        still recorded in ``settings_``); the priors do.
+        """
+        params = self._validated_params()
+        dataset = self._check_dataset(dataset, "fit_parameters")
+        if not isinstance(structure, Structure):
+            raise ValueError(
+                "the parameter structure of WordAffordanceModel.fit_parameters must be a Structure; "
+                f"got {type(structure).__name__} instead"
+            )
+        cpts = fit_cpts(dataset.data, dataset.schema, structure, self._priors(dataset.schema, params))
+        self._set_network(BayesNet(dataset.schema, structure, cpts), len(dataset), params, False)
         return self
 
-    def _set_network(self, net: BayesNet, n: int) -> None:
+    def _set_network(self, net: BayesNet, n: int, params: Mapping[str, Any], on_confidences: bool) -> None:
+        self.settings_ = FrozenMapping(params)
         self.network_ = net
         self.structure_ = net.structure
         self.schema_ = net.schema
         self.n_examples_ = n
+        self.trained_on_confidences_ = bool(on_confidences)
         self._engine = InferenceEngine(net)
 
     def _check_fitted(self) -> None:
         if not hasattr(self, "network_"):
-            raise NotFittedError("this WordAffordanceModel is not fitted yet; call fit(dataset) or load a model file")
+            raise NotFittedError(
+                f"this {type(self).__name__} is not fitted yet; call fit(dataset) or load a model file"
+            )
+
+    def __sklearn_is_fitted__(self) -> bool:
+        return hasattr(self, "network_")
 
     @property
     def engine(self) -> InferenceEngine:
@@ -271,7 +380,13 @@ class WordAffordanceModel:
         evidence: Mapping[str, str | int] | None = None,
         soft_evidence: Mapping[str, Sequence[float]] | None = None,
     ) -> Posterior:
-        """Posterior over ``targets`` given words said (hard evidence w = 1, METHOD §5)."""
+        """Posterior over ``targets`` given words said (hard evidence w = 1, METHOD §5).
+
+        Returns
+        -------
+        Posterior
+            One query; read-only arrays, labelled with the targets' values.
+        """
         self._check_fitted()
         ev: dict[str, str | int] = dict(evidence or {})
         for w in self.words(words).words:
@@ -302,6 +417,11 @@ class WordAffordanceModel:
             ``c`` the word was said (hard evidence w = 1), otherwise nothing is known of
             it (marginalised), which keeps the paper's convention that words not said
             are not evidence of absence (METHOD section 5). ``c = 1`` is the hard case.
+
+        Returns
+        -------
+        Posterior
+            B queries; read-only arrays, labelled with the targets' values.
         """
         self._check_fitted()
         B = len(utterances)
@@ -326,15 +446,16 @@ class WordAffordanceModel:
 
     # -- persistence ------------------------------------------------------------------
     def to_dict(self) -> dict:
+        """The fitted model as JSON values (its settings are the ones ``fit`` used)."""
         self._check_fitted()
         d = {
             "format": "langboot-model",
             "format_version": FORMAT_VERSION,
             "langboot_version": langboot.__version__,
-            "settings": self.get_params(),
+            "settings": self._params_to_dict(self.settings_),
             "training": {
                 "n_examples": self.n_examples_,
-                "word_confidences": bool(getattr(self, "trained_on_confidences_", False)),
+                "word_confidences": self.trained_on_confidences_,
             },
         }
         d.update(self.network_.to_dict())
@@ -352,8 +473,10 @@ class WordAffordanceModel:
         try:
             model = cls.from_params(d["settings"])
             net = BayesNet.from_dict(d)
-            model._set_network(net, int(d["training"]["n_examples"]))
-            model.trained_on_confidences_ = bool(d["training"].get("word_confidences", False))
+            model._set_network(
+                net, int(d["training"]["n_examples"]), model._validated_params(),
+                bool(d["training"].get("word_confidences", False)),
+            )
         except (KeyError, TypeError, ValueError) as exc:
             raise ModelFormatError(f"invalid model file: {exc}") from exc
         return model

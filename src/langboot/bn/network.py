@@ -7,6 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from langboot._frozen import FrozenMapping
 from langboot.bn.structure import Structure
 from langboot.data.schema import Schema
 
@@ -23,6 +24,7 @@ class BayesNet:
     cpts : mapping node -> ndarray
         Shape ``(card(parent_1), ..., card(parent_k), card(node))``; rows sum to 1, or
         to 0 for parent configurations never seen (maximum likelihood word CPTs).
+        Kept as a read-only mapping of read-only copies.
     """
 
     schema: Schema
@@ -48,7 +50,7 @@ class BayesNet:
                 raise ValueError(f"rows of the CPT of {node!r} must sum to 1 (or 0 if unseen)")
             cpt.flags.writeable = False
             cpts[node] = cpt
-        object.__setattr__(self, "cpts", cpts)
+        object.__setattr__(self, "cpts", FrozenMapping(cpts))
 
     @classmethod
     def _from_fitted(cls, schema: Schema, structure: Structure, cpts: Mapping[str, np.ndarray]) -> BayesNet:
@@ -56,8 +58,11 @@ class BayesNet:
         net = object.__new__(cls)
         object.__setattr__(net, "schema", schema)
         object.__setattr__(net, "structure", structure)
-        object.__setattr__(net, "cpts", dict(cpts))
+        object.__setattr__(net, "cpts", FrozenMapping(cpts))
         return net
+
+    def __reduce__(self):  # noqa: ANN204 - unpickled arrays come back writable: re-freeze them
+        return (type(self), (self.schema, self.structure, dict(self.cpts)))
 
     def cpt(self, node: str) -> np.ndarray:
         return self.cpts[node]

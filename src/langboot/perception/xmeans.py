@@ -41,11 +41,20 @@ import math
 import warnings
 
 import numpy as np
+from scipy import sparse
+from sklearn.base import BaseEstimator, ClusterMixin
 from sklearn.cluster import KMeans
 from sklearn.exceptions import ConvergenceWarning
+from sklearn.exceptions import NotFittedError as SklearnNotFittedError
+from sklearn.utils.validation import validate_data
 from threadpoolctl import threadpool_limits
 
+from langboot._frozen import FrozenMapping
 from langboot.errors import NotFittedError
+
+
+class XMeansNotFittedError(NotFittedError, SklearnNotFittedError):
+    """langboot's :class:`~langboot.errors.NotFittedError` that is scikit-learn's too."""
 
 
 def bic_score(X: np.ndarray, labels: np.ndarray, centers: np.ndarray, covariance: str = "full") -> float:
@@ -107,8 +116,8 @@ def _bic_full(X: np.ndarray, labels: np.ndarray, K: int, ridge: float = 1e-9) ->
     return loglik - n_params / 2 * math.log(R)
 
 
-class XMeans:
-    """k-means with k chosen by the BIC.
+class XMeans(ClusterMixin, BaseEstimator):
+    """k-means with k chosen by the BIC (a scikit-learn clusterer).
 
     Parameters
     ----------
@@ -117,7 +126,8 @@ class XMeans:
     n_init : int
         k-means restarts per k (the best objective is kept).
     random_state : int or numpy.random.Generator, optional
-        Seeds the k-means runs.
+        Seeds the k-means runs. A Generator is drawn from (so two fits differ); an int
+        gives the same result at every fit.
     covariance : {"full", "spherical"}
         The cluster model of the BIC (see :func:`bic_score`).
 
@@ -125,9 +135,12 @@ class XMeans:
     ----------
     n_clusters_ : int
     labels_ : ndarray of shape (n_samples,)
+        Read-only.
     cluster_centers_ : ndarray of shape (n_clusters_, n_features)
-    bic_ : dict of int -> float
-        BIC of each k tried.
+        Read-only (:meth:`predict` uses them).
+    bic_ : mapping of int -> float
+        BIC of each k tried (read-only).
+    n_features_in_ : int
 
     Examples
     --------
@@ -159,22 +172,36 @@ class XMeans:
             raise ValueError(
                 f"the parameter covariance of XMeans must be 'full' or 'spherical'; got {self.covariance!r} instead"
             )
+        rs = self.random_state
+        if not (rs is None or isinstance(rs, np.random.Generator)
+                or (isinstance(rs, int | np.integer) and not isinstance(rs, bool))):
+            raise ValueError(
+                "the parameter random_state of XMeans must be None, an int or a numpy Generator; "
+                f"got {rs!r} instead"
+            )
 
-    def fit(self, X: np.ndarray) -> XMeans:
-        """Cluster ``X`` of shape (n_samples, n_features) (or (n_samples,))."""
+    def _data(self, X, *, reset: bool, method: str) -> np.ndarray:
+        if not sparse.issparse(X):
+            X = np.asarray(X)
+            if X.dtype.kind in "fiub" and X.ndim != 1:  # 1-D: scikit-learn's "Reshape your data" error
+                if X.ndim != 2 or X.shape[0] < 1:
+                    raise ValueError(
+                        f"the parameter X of XMeans.{method} must be a non-empty 2-D array; got shape {X.shape}"
+                    )
+                if not np.isfinite(X).all():
+                    raise ValueError(f"the parameter X of XMeans.{method} must be finite; got NaN or infinity")
+        # scikit-learn's checks (dense numbers, n_features_in_) with its wording for the rest
+        return validate_data(self, X, reset=reset, dtype=np.float64)
+
+    def fit(self, X: np.ndarray, y: None = None) -> XMeans:
+        """Cluster ``X`` of shape (n_samples, n_features); ``y`` is ignored. Returns ``self``."""
         self._check()
-        X = np.asarray(X, dtype=float)
-        if X.ndim == 1:
-            X = X[:, None]
-        if X.ndim != 2 or X.shape[0] < 1:
-            raise ValueError(f"the parameter X of XMeans.fit must be a non-empty 2-D array; got shape {X.shape}")
-        if not np.isfinite(X).all():
-            raise ValueError("the parameter X of XMeans.fit must be finite; got NaN or infinity")
+        X = self._data(X, reset=True, method="fit")
         rs = self.random_state
         seed_rng = rs if isinstance(rs, np.random.Generator) else np.random.default_rng(rs)
         n_distinct = len(np.unique(X, axis=0))
         best: tuple[float, int, np.ndarray, np.ndarray] | None = None
-        self.bic_: dict[int, float] = {}
+        bic: dict[int, float] = {}
         for k in range(self.k_min, min(self.k_max, n_distinct) + 1):
             km = KMeans(n_clusters=k, n_init=self.n_init, random_state=int(seed_rng.integers(2**31 - 1)))
             # One BLAS/OpenMP thread: on a few hundred points the thread pools cost far
@@ -184,21 +211,25 @@ class XMeans:
                 km.fit(X)
             labels = km.labels_.astype(np.int64)
             score = bic_score(X, labels, km.cluster_centers_, self.covariance)
-            self.bic_[k] = score
+            bic[k] = score
             if best is None or score > best[0]:
                 best = (score, k, labels, km.cluster_centers_)
         if best is None:  # fewer distinct points than k_min
             best = (-math.inf, 1, np.zeros(X.shape[0], dtype=np.int64), X.mean(axis=0, keepdims=True))
-        _, self.n_clusters_, self.labels_, self.cluster_centers_ = best
-        self._fitted = True
+        _, n_clusters, labels, centers = best
+        labels, centers = np.array(labels, dtype=np.int64), np.array(centers, dtype=np.float64)
+        labels.flags.writeable = False
+        centers.flags.writeable = False
+        self.n_clusters_ = int(n_clusters)
+        self.labels_ = labels
+        self.cluster_centers_ = centers
+        self.bic_ = FrozenMapping(bic)
         return self
 
     def predict(self, X: np.ndarray) -> np.ndarray:
-        """Nearest centre of each point of ``X``."""
-        if not getattr(self, "_fitted", False):
-            raise NotFittedError("this XMeans instance is not fitted yet; call fit(X) first")
-        X = np.asarray(X, dtype=float)
-        if X.ndim == 1:
-            X = X[:, None]
+        """Nearest centre of each point of ``X``, shape (n_samples,)."""
+        if not hasattr(self, "cluster_centers_"):
+            raise XMeansNotFittedError("this XMeans instance is not fitted yet; call fit(X) first")
+        X = self._data(X, reset=False, method="predict")
         d = ((X[:, None, :] - self.cluster_centers_[None]) ** 2).sum(axis=2)
         return d.argmin(axis=1)
