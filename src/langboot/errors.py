@@ -77,3 +77,41 @@ class ExternalToolError(LangbootError, RuntimeError):
 
 class ImpossibleRequestError(LangbootError, ValueError):
     """The evidence has probability zero under the model."""
+
+
+class OutputPathError(LangbootError, ValueError):
+    """An output path that langboot refuses to write: it would lose or overwrite someone's files."""
+
+
+class LimitExceededError(LangbootError, ValueError):
+    """An input asks for more time or memory than a documented limit allows.
+
+    Attributes
+    ----------
+    limit : str
+        Name of the limit (a field of :class:`langboot.limits.Limits`).
+    value, maximum
+        What the input asked for, and the limit.
+    """
+
+    def __init__(
+        self,
+        message: str,
+        *,
+        limit: str,
+        value: object,
+        maximum: object,
+        path: str | Path | None = None,
+        below: bool = False,
+    ) -> None:
+        from langboot.limits import env_name
+
+        self.limit = limit
+        self.value = value
+        self.maximum = maximum
+        self.path = None if path is None else Path(path)
+        where = f"{path}: " if path is not None else ""
+        super().__init__(
+            f"{where}{message}: {value} {'is below' if below else 'exceeds'} the limit {limit} = {maximum} "
+            f"({'lower' if below else 'raise'} it with the environment variable {env_name(limit)}=N, or langboot.limits.override({limit}=N))"
+        )

@@ -127,7 +127,7 @@ def test_instructions(tmp_path):
     bad = write(tmp_path / "j.txt", "Instruction\tgrasp\tkick\nx\t1\t2\n")
     with pytest.raises(DataFormatError, match="line 1, column 3: column 'kick'"):
         read_instructions(bad, tiny_schema())
-    bad = write(tmp_path / "k.txt", "Instruction\tgrasp\tfast\nx\t1\t9\n")
+    bad = write(tmp_path / "k.txt", "Instruction\tgrasp\ttap\nx\t1\t9\n")
     with pytest.raises(DataFormatError, match="line 2, column 3: vote count 9 is outside 0..5"):
         read_instructions(bad, tiny_schema())
 

@@ -32,7 +32,10 @@ class Instructions:
     n_judges: int = 5
 
     def __post_init__(self) -> None:
-        votes = np.array(self.votes, dtype=np.int64, copy=True).reshape(len(self.texts), -1)
+        votes = np.array(self.votes, dtype=np.int64, copy=True)
+        if votes.size == 0:
+            votes = votes.reshape(len(self.texts), len(self.columns))
+        votes = votes.reshape(len(self.texts), -1)
         if votes.shape[1] != len(self.columns):
             raise ValueError(f"votes has {votes.shape[1]} columns, expected {len(self.columns)}")
         votes.flags.writeable = False
@@ -61,9 +64,18 @@ class Instructions:
         for node in nodes:
             var = schema[node]
             m = np.zeros((len(self), var.cardinality), dtype=bool)
+            judged = np.zeros(var.cardinality, dtype=int)
             for j, (n, value) in enumerate(self.columns):
                 if n == node:
                     m[:, var.encode(value)] = comp[:, j]
+                    judged[var.encode(value)] += 1
+            # A value judged twice or never would silently change every score.
+            if (judged != 1).any():
+                k = int(np.argmax(judged != 1))
+                raise ValueError(
+                    f"the judged columns must cover each value of {node!r} exactly once; "
+                    f"{var.values[k]!r} has {judged[k]} columns"
+                )
             per_node.append(m)
         out = per_node[0]
         for m in per_node[1:]:

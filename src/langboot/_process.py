@@ -1,0 +1,133 @@
+"""Processes: SIGTERM cleans up like Ctrl-C, and worker processes die with their parent.
+
+- :func:`terminate_on_sigterm` makes SIGTERM (and SIGHUP) raise :class:`Terminated` in the
+  main thread, so every ``with`` block unwinds exactly as for Ctrl-C: temporary outputs
+  are removed (:mod:`langboot._io`), joblib/loky stops its workers, and the process
+  exits with status 128 + the signal number. After the first signal the handler stays
+  in place but does nothing more, so the clean-up itself is not interrupted.
+- :func:`die_with_parent` (called first thing in every worker task) asks the kernel to
+  kill the worker when its parent dies (Linux ``PR_SET_PDEATHSIG``): even a SIGKILL of
+  the parent, which no handler sees, leaves no worker behind.
+- :func:`kill_children` kills the process's remaining child processes (on the way out).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import ctypes
+import ctypes.util
+import os
+import signal
+import threading
+from collections.abc import Iterator
+from pathlib import Path
+
+_PR_SET_PDEATHSIG = 1
+_pdeathsig_set_for: int | None = None
+
+
+class Terminated(SystemExit):
+    """Raised in the main thread when the process receives SIGTERM or SIGHUP.
+
+    A :class:`SystemExit` (exit status 128 + signal), so it passes through ``except
+    Exception`` and unwinds every ``with`` block and ``finally`` clause.
+    """
+
+    def __init__(self, signum: int) -> None:
+        self.signum = signum
+        super().__init__(128 + signum)
+
+
+def die_with_parent(sig: int = signal.SIGKILL) -> bool:
+    """Have the kernel send ``sig`` to this process when its parent exits (Linux).
+
+    Idempotent and cheap; returns False where it is not supported. If the parent is
+    already gone (re-parented to init), the process exits at once.
+    """
+    global _pdeathsig_set_for
+    pid = os.getpid()
+    if _pdeathsig_set_for == pid:
+        return True
+    name = ctypes.util.find_library("c")
+    try:
+        libc = ctypes.CDLL(name, use_errno=True) if name else None
+    except OSError:
+        libc = None
+    prctl = getattr(libc, "prctl", None) if libc is not None else None
+    if prctl is None:
+        return False
+    parent = os.getppid()
+    if prctl(_PR_SET_PDEATHSIG, int(sig), 0, 0, 0) != 0:
+        return False
+    _pdeathsig_set_for = pid
+    if os.getppid() != parent or parent == 1:  # the parent died before the call
+        os.kill(pid, sig)
+    return True
+
+
+def child_pids(pid: int | None = None) -> list[int]:
+    """Direct children of ``pid`` (default: this process), from ``/proc`` (Linux)."""
+    pid = os.getpid() if pid is None else pid
+    out = []
+    try:
+        tasks = os.listdir(f"/proc/{pid}/task")
+    except OSError:
+        return out
+    for t in tasks:
+        with contextlib.suppress(OSError):
+            out.extend(int(x) for x in Path(f"/proc/{pid}/task/{t}/children").read_text().split())
+    return sorted(set(out))
+
+
+def descendant_pids(pid: int | None = None) -> list[int]:
+    """All descendants of ``pid`` (default: this process)."""
+    seen: list[int] = []
+    todo = child_pids(pid)
+    while todo:
+        c = todo.pop()
+        if c in seen:
+            continue
+        seen.append(c)
+        todo.extend(child_pids(c))
+    return seen
+
+
+def kill_children(sig: int = signal.SIGKILL) -> list[int]:
+    """Send ``sig`` to every descendant process; returns their ids."""
+    pids = descendant_pids()
+    for p in pids:
+        with contextlib.suppress(ProcessLookupError, PermissionError):
+            os.kill(p, sig)
+    for p in pids:  # reap our own children, so none stays a zombie
+        with contextlib.suppress(ChildProcessError, OSError):
+            os.waitpid(p, os.WNOHANG)
+    return pids
+
+
+@contextlib.contextmanager
+def terminate_on_sigterm(signals: tuple[int, ...] = (signal.SIGTERM, signal.SIGHUP)) -> Iterator[None]:
+    """While the block runs, SIGTERM/SIGHUP raise :class:`Terminated` (like Ctrl-C).
+
+    On the way out after a signal (or Ctrl-C), remaining child processes are killed.
+    Does nothing outside the main thread (signal handlers can only be set there).
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    fired: list[int] = []
+
+    def handler(signum: int, frame: object) -> None:
+        if fired:
+            return  # already unwinding: let the clean-up finish
+        fired.append(signum)
+        raise Terminated(signum)
+
+    previous = {s: signal.signal(s, handler) for s in signals}
+    try:
+        yield
+    except (KeyboardInterrupt, Terminated):
+        kill_children()
+        raise
+    finally:
+        for s, h in previous.items():
+            signal.signal(s, h)
