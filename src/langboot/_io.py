@@ -71,11 +71,12 @@ def read_input_bytes(path: str | Path, *, what: str = "file", error: type[Except
         raise fail(f"{what} not found (a parent is not a folder)") from None
     except OSError as exc:
         raise fail(f"cannot read the {what} ({exc.strerror})") from None
+    article = "an" if what[:1] in "aeiou" else "a"
     if stat.S_ISDIR(st.st_mode):
-        raise fail(f"expected a {what}, found a folder")
+        raise fail(f"expected {article} {what}, found a directory")
     if not stat.S_ISREG(st.st_mode):
         kind = "a FIFO" if stat.S_ISFIFO(st.st_mode) else "a device or socket"
-        raise fail(f"expected a regular {what}, found {kind}: not read")
+        raise fail(f"expected {article} {what} (a regular file), found {kind}: not read")
     limits.check("max_file_bytes", st.st_size, f"size of the {what} in bytes", path=path)
     maximum = int(limits.get("max_file_bytes"))
     try:

@@ -106,6 +106,8 @@ class LimitExceededError(LangbootError, ValueError):
     ) -> None:
         from langboot.limits import env_name
 
+        self.what = message
+        self.below = below
         self.limit = limit
         self.value = value
         self.maximum = maximum
@@ -113,5 +115,12 @@ class LimitExceededError(LangbootError, ValueError):
         where = f"{path}: " if path is not None else ""
         super().__init__(
             f"{where}{message}: {value} {'is below' if below else 'exceeds'} the limit {limit} = {maximum} "
-            f"({'lower' if below else 'raise'} it with the environment variable {env_name(limit)}=N, or langboot.limits.override({limit}=N))"
+            f"({'lower' if below else 'raise'} it with the environment variable {env_name(limit)}=N, "
+            f"or langboot.limits.override({limit}=N))"
+        )
+
+    def at(self, path: str | Path) -> LimitExceededError:
+        """The same error, naming the file it came from."""
+        return LimitExceededError(
+            self.what, limit=self.limit, value=self.value, maximum=self.maximum, path=path, below=self.below
         )

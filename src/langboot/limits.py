@@ -70,7 +70,7 @@ class Limits:
     max_table_size: int = 2**25
     max_json_depth: int = 64
     max_audio_seconds: float = 60.0
-    max_lattice_seconds: float = 12.0
+    max_lattice_seconds: float = 10.0
     min_sample_rate: int = 4_000
     max_sample_rate: int = 384_000
     max_audio_channels: int = 64

@@ -22,8 +22,10 @@ def test_reproduce_json_is_one_object(shared_data):
     r = run("reproduce", "--data", shared_data, "--json")
     assert r.exit_code == 0, r.output
     d = json.loads(r.stdout)
-    assert list(d) == ["table6"]
+    assert list(d) == ["table6", "sources"]
     assert set(d["table6"]) == {"labeled", "recognized"}
+    assert d["sources"]["labeled"].endswith("sent-1-5_lab_aff_bag.txt")
+    assert d["sources"]["recognized"].endswith("sent-all_mllr3_aff_bag.txt")
     for data in d["table6"].values():
         assert set(data) == {"with_affordances", "without_affordances"}
         for cell in data.values():

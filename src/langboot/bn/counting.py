@@ -7,6 +7,13 @@ from collections.abc import Sequence
 import numpy as np
 
 
+def _check_table(size: int) -> None:
+    """Refuse a count table over the ``max_table_size`` limit before allocating it."""
+    from langboot import limits
+
+    limits.check("max_table_size", size, "entries of a count table (parent configurations x child values)")
+
+
 def parent_configurations(data: np.ndarray, parent_cols: Sequence[int], cards: Sequence[int]) -> tuple[np.ndarray, int]:
     """Index of each example's parent configuration (row-major over ``parent_cols``).
 
@@ -127,6 +134,7 @@ class CompressedData:
         """Counts of shape (m, q, r) for one parent set (columns in any order)."""
         cfg, q = self._configs(parent_cols)
         k = stats.shape[1]
+        _check_table(q * k)
         # Weighted bincount rather than a one-hot matrix product: exact integer sums and
         # no BLAS threads (which slow these tiny products down on a busy machine).
         idx = (cfg[:, None] * k + np.arange(k)[None, :]).ravel()
@@ -148,6 +156,7 @@ class CompressedData:
         cfg, q = self._configs(parent_cols)
         ecards = np.array([self.cards[c] for c in extra_cols], dtype=np.int64)
         qmax = q * int(ecards.max())
+        _check_table(len(extra_cols) * qmax * stats.shape[1])
         ext = cfg[None, :] * ecards[:, None] + self.uniq[:, [self.pos[c] for c in extra_cols]].T
         ext = ext + (np.arange(len(extra_cols)) * qmax)[:, None]  # (n_extra, u), offset per candidate
         k = stats.shape[1]

@@ -202,7 +202,11 @@ class InferenceEngine:
 
     def _add_leaf(self, grouped, pids, shape, stacked, liks, B) -> None:
         """Sum leaves (CPTs stacked as (g, q, r)) out against their evidence, into ``grouped``."""
+        from langboot import limits
+
         r = stacked.shape[-1]
+        limits.check("max_table_size", stacked.shape[0] * stacked.shape[1] * max(B, r),
+                     "entries of a leaf factor of exact inference (leaves x parent configurations x batch)")
         L = np.stack([np.ones((B, r)) if x is None else x for x in liks])  # (g, B, r)
         f = np.matmul(stacked, L.transpose(0, 2, 1)).prod(axis=0).reshape(shape + (B,))
         key = pids + (self._batch_id,)
@@ -226,6 +230,15 @@ class InferenceEngine:
         key = (eq, shapes)
         expr = self._exprs.get(key)
         if expr is None:
-            expr = oe.contract_expression(eq, *shapes, optimize="auto")
+            from langboot import limits
+
+            # The cost of exact inference is the largest intermediate factor: refuse a
+            # network (or batch) that would need more than the limit before allocating.
+            path, info = oe.contract_path(eq, *shapes, shapes=True, optimize="auto")
+            limits.check(
+                "max_table_size", int(info.largest_intermediate),
+                "entries of the largest factor of exact inference (batch x joint configurations)",
+            )
+            expr = oe.contract_expression(eq, *shapes, optimize=path)
             self._exprs[key] = expr
         return np.asarray(expr(*operands))  # type: ignore[operator]

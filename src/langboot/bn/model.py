@@ -22,7 +22,7 @@ from langboot.bn.structure import Structure
 from langboot.data.dataset import Dataset
 from langboot.data.schema import NON_STOCHASTIC_NODES, Schema
 from langboot.data.vocabulary import tokenize
-from langboot.errors import ModelFormatError, NotFittedError
+from langboot.errors import LimitExceededError, ModelFormatError, NotFittedError
 
 FORMAT_VERSION = 1
 #: The paper's priors (METHOD section 4). Priors are frozen, so sharing them is safe.
@@ -347,15 +347,36 @@ class WordAffordanceModel:
         version = d.get("format_version")
         if version != FORMAT_VERSION:
             raise ModelFormatError(
-                f"unsupported model format_version {version!r} (this langboot reads {FORMAT_VERSION})"
+                f"unsupported model format_version {str(version)[:40]} (this langboot reads {FORMAT_VERSION})"
             )
         try:
-            model = cls.from_params(d["settings"])
+            for key, kind in (("settings", Mapping), ("training", Mapping), ("schema", list),
+                              ("structure", Mapping), ("cpts", Mapping)):
+                if not isinstance(d.get(key), kind):
+                    what = "an object" if kind is Mapping else "a list"
+                    got = "missing" if key not in d else f"a {type(d[key]).__name__}"
+                    raise ModelFormatError(f"{key!r} must be {what}; got {got}")
+            settings = d["settings"]
+            fan = settings.get("max_fan_in")
+            if isinstance(fan, bool) or not isinstance(fan, int) or fan < 0:
+                raise ModelFormatError(f"settings.max_fan_in must be a non-negative integer; got {str(fan)[:40]}")
+            ess = settings.get("ess", 1.0)
+            if isinstance(ess, bool) or not isinstance(ess, (int, float)) or not 0 < ess < float("inf"):
+                raise ModelFormatError(f"settings.ess must be a finite number > 0; got {str(ess)[:40]}")
+            model = cls.from_params(settings)
+            model._validate()
             net = BayesNet.from_dict(d)
-            model._set_network(net, int(d["training"]["n_examples"]))
+            n = d["training"]["n_examples"]
+            if isinstance(n, bool) or not isinstance(n, int) or n < 0:
+                raise ModelFormatError(f"training.n_examples must be a non-negative integer; got {str(n)[:40]}")
+            model._set_network(net, n)
             model.trained_on_confidences_ = bool(d["training"].get("word_confidences", False))
-        except (KeyError, TypeError, ValueError) as exc:
-            raise ModelFormatError(f"invalid model file: {exc}") from exc
+        except (ModelFormatError, LimitExceededError):
+            raise
+        except KeyError as exc:
+            raise ModelFormatError(f"invalid model file: missing key {exc}") from None
+        except (TypeError, ValueError, OverflowError, AttributeError, RecursionError) as exc:
+            raise ModelFormatError(f"invalid model file: {str(exc)[:300]}") from None
         return model
 
     def save(self, path: str | Path) -> None:
@@ -364,14 +385,50 @@ class WordAffordanceModel:
 
     @classmethod
     def load(cls, path: str | Path) -> WordAffordanceModel:
+        """Read a model file written by :meth:`save` (JSON; never unpickled or evaluated).
+
+        Raises
+        ------
+        ModelFormatError
+            For a missing, non-regular, non-JSON or invalid file.
+        LimitExceededError
+            For a file, nesting depth or network over a :mod:`langboot.limits` limit.
+        """
+        from langboot import limits
+        from langboot._io import read_input_text
+
         path = Path(path)
+        text = read_input_text(path, what="model file", error=ModelFormatError)
         try:
-            d = json.loads(path.read_text(encoding="utf-8"))
-        except FileNotFoundError:
-            raise ModelFormatError(f"{path}: model file not found") from None
-        except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+            d = json.loads(text)
+        except RecursionError:
+            raise LimitExceededError(
+                "JSON nesting depth", limit="max_json_depth", value="hundreds of levels",
+                maximum=limits.get("max_json_depth"), path=path,
+            ) from None
+        except json.JSONDecodeError as exc:
             raise ModelFormatError(f"{path}: not valid JSON ({exc})") from None
+        except ValueError as exc:  # e.g. an integer of thousands of digits
+            raise ModelFormatError(f"{path}: not a valid model file ({str(exc)[:200]})") from None
+        limits.check("max_json_depth", json_depth(d), "JSON nesting depth", path=path)
         try:
             return cls.from_dict(d)
         except ModelFormatError as exc:
             raise ModelFormatError(f"{path}: {exc}") from None
+        except LimitExceededError as exc:
+            raise exc.at(path) from None
+
+
+def json_depth(obj: object) -> int:
+    """Nesting depth of parsed JSON (iterative: no recursion on deep input)."""
+    depth = 0
+    stack: list[tuple[object, int]] = [(obj, 1)]
+    while stack:
+        o, k = stack.pop()
+        if isinstance(o, dict):
+            depth = max(depth, k)
+            stack.extend((v, k + 1) for v in o.values())
+        elif isinstance(o, list):
+            depth = max(depth, k)
+            stack.extend((v, k + 1) for v in o)
+    return depth

@@ -36,6 +36,8 @@ class BayesNet:
         cpts = {}
         for node, ps in self.structure:
             cpt = np.asarray(self.cpts[node], dtype=np.float64)
+            if not np.isfinite(cpt).all():
+                raise ValueError(f"CPT of {node!r} has NaN or infinite entries")
             if cpt.flags.writeable or not cpt.flags.c_contiguous:
                 cpt = np.array(cpt, copy=True)  # never share a caller's mutable array
             want = tuple(self.schema[p].cardinality for p in ps) + (self.schema[node].cardinality,)
@@ -71,7 +73,22 @@ class BayesNet:
 
     @classmethod
     def from_dict(cls, d: Mapping) -> BayesNet:
+        from langboot import limits
+
         schema = Schema.from_dict(d["schema"])
+        limits.check_schema({v.name: v.cardinality for v in schema}, list(schema.affordance_names))
         structure = Structure.from_dict(d["structure"])
-        cpts = {n: np.asarray(v, dtype=np.float64) for n, v in d["cpts"].items()}
+        if not isinstance(d["cpts"], Mapping):
+            raise TypeError(f"cpts must map each node to its table; got a {type(d['cpts']).__name__}")
+        missing = [n for n in structure.nodes if n not in d["cpts"]]
+        if missing:
+            raise ValueError(f"no CPT for node(s) {', '.join(map(repr, missing[:5]))}")
+        cpts = {}
+        for n, v in d["cpts"].items():
+            if n in schema and n in structure.parents:
+                size = schema[n].cardinality
+                for p in structure.parents[n]:
+                    size *= schema[p].cardinality if p in schema else 1
+                limits.check("max_table_size", size, f"entries of the CPT of {n!r}")
+            cpts[n] = np.asarray(v, dtype=np.float64)
         return cls(schema, structure, cpts)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Literal
 
@@ -28,8 +29,8 @@ class Prior:
     def __post_init__(self) -> None:
         if self.kind not in ("ml", "bdeu", "dirichlet"):
             raise ValueError(f"the parameter kind of Prior must be 'ml', 'bdeu' or 'dirichlet'; got {self.kind!r}")
-        if self.kind != "ml" and not self.strength > 0:
-            raise ValueError(f"the parameter strength of Prior must be > 0; got {self.strength!r}")
+        if self.kind != "ml" and not (isinstance(self.strength, (int, float)) and 0 < self.strength < math.inf):
+            raise ValueError(f"the parameter strength of Prior must be a finite number > 0; got {self.strength!r}")
 
     @classmethod
     def ml(cls) -> Prior:
@@ -59,6 +60,8 @@ class Prior:
 
     @classmethod
     def from_dict(cls, d: dict) -> Prior:
+        if not isinstance(d, dict):
+            raise TypeError(f"a prior must be an object with kind and strength; got {str(d)[:60]}")
         return cls(d["kind"], float(d.get("strength", 0.0)))
 
     @classmethod

@@ -70,25 +70,34 @@ class Structure:
         return iter(self.families)
 
     def topological_order(self) -> tuple[str, ...]:
+        """Nodes, parents before children (iterative: a long parent chain cannot
+        exhaust the call stack); raises ``ValueError`` naming a directed cycle."""
         parents = dict(self.families)
         order: list[str] = []
-        state: dict[str, int] = {}
-
-        def visit(n: str, path: tuple[str, ...]) -> None:
-            s = state.get(n, 0)
-            if s == 2:
-                return
-            if s == 1:
-                cycle = " -> ".join(path[path.index(n) :] + (n,))
-                raise ValueError(f"structure has a directed cycle: {cycle}")
-            state[n] = 1
-            for p in parents[n]:
-                visit(p, path + (n,))
-            state[n] = 2
-            order.append(n)
-
-        for n in parents:
-            visit(n, ())
+        state: dict[str, int] = {}  # 1: on the current path, 2: done
+        for root in parents:
+            if state.get(root):
+                continue
+            path = [root]
+            stack = [iter(parents[root])]
+            state[root] = 1
+            while stack:
+                p = next(stack[-1], None)
+                if p is None:
+                    stack.pop()
+                    n = path.pop()
+                    state[n] = 2
+                    order.append(n)
+                    continue
+                s = state.get(p, 0)
+                if s == 2:
+                    continue
+                if s == 1:
+                    cycle = " -> ".join(path[path.index(p) :] + [p])
+                    raise ValueError(f"structure has a directed cycle: {cycle}")
+                state[p] = 1
+                path.append(p)
+                stack.append(iter(parents[p]))
         return tuple(order)
 
     def to_dict(self) -> dict[str, list[str]]:
@@ -96,4 +105,9 @@ class Structure:
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Iterable[str]]) -> Structure:
+        if not isinstance(data, Mapping):
+            raise TypeError(f"a structure must map each node to its list of parents; got a {type(data).__name__}")
+        for n, ps in data.items():
+            if not isinstance(ps, (list, tuple)) or not all(isinstance(p, str) for p in ps):
+                raise TypeError(f"the parents of {n!r} must be a list of node names; got {str(ps)[:60]}")
         return cls(tuple((n, tuple(ps)) for n, ps in data.items()))

@@ -160,4 +160,13 @@ class Schema:
 
     @classmethod
     def from_dict(cls, data: list[dict]) -> Schema:
-        return cls(tuple(Variable(d["name"], d["kind"], tuple(d["values"])) for d in data))
+        if not isinstance(data, list):
+            raise TypeError(f"a schema must be a list of variables; got a {type(data).__name__}")
+        out = []
+        for d in data:
+            if not isinstance(d, dict) or not isinstance(d.get("values"), list):
+                raise TypeError(f"a variable must be an object with name, kind and a list of values; got {str(d)[:60]}")
+            if not isinstance(d.get("name"), str) or not all(isinstance(v, str) and v for v in d["values"]):
+                raise TypeError(f"variable names and values must be non-empty strings; got {str(d)[:60]}")
+            out.append(Variable(d["name"], d["kind"], tuple(d["values"])))
+        return cls(tuple(out))

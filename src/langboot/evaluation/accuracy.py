@@ -109,13 +109,20 @@ def reproduce(
     Returns
     -------
     dict
-        ``{"table6": {data: {condition: {"soft": s, "hard": h}}}}``.
+        ``{"table6": {data: {condition: {"soft": s, "hard": h}}}, "sources": {part: file}}``:
+        the scores and the files they came from (:meth:`Corpus.sources`).
     """
     if corpus.instructions is None:
         raise ValueError(f"{corpus.root}: no instructions (data/instructions_judgement.txt)")
     sets: dict[str, Dataset] = {"labeled": corpus.labeled}
     if corpus.recognized_name is not None:
         sets["recognized"] = corpus.recognized
+    for name in extra or {}:
+        if name in sets:
+            raise ValueError(
+                f"an extra description set named {name!r} would replace the corpus's own {name} descriptions "
+                f"({corpus.file_of(name)}); give it another name"
+            )
     sets.update(extra or {})
     table: dict[str, dict[str, dict[str, float]]] = {}
     for name, ds in sets.items():
@@ -123,4 +130,4 @@ def reproduce(
         for cond, with_aff in CONDITIONS:
             model = WordAffordanceModel(with_affordances=with_aff, **model_params).fit(ds)
             table[name][cond] = evaluate(model, corpus.instructions).to_dict()
-    return {"table6": table}
+    return {"table6": table, "sources": corpus.sources()}

@@ -253,7 +253,8 @@ def word_histogram(counts: Mapping[str, int], path_stem: str | Path, *, n_exampl
     fig = _figure(max(6.0, 0.17 * len(words) + 1), 3.4)
     ax = fig.add_subplot()
     ax.bar(range(len(words)), [counts[w] for w in words], color="#4a78b5")
-    ax.set_xticks(range(len(words)), words, rotation=90, fontsize=8)
+    # Words are data: "$" must not start matplotlib's math mode.
+    ax.set_xticks(range(len(words)), words, rotation=90, fontsize=8, parse_math=False)
     ax.set_xlim(-0.7, len(words) - 0.3)
     ax.set_ylabel("descriptions containing the word")
     ax.set_title(title + (f" ({n_examples} descriptions)" if n_examples else ""))

@@ -124,6 +124,7 @@ def write_report(
     without_affordances_staged: bool = False,
     renderer: F.GraphRenderer | None = None,
     title: str | None = None,
+    force: bool = False,
 ) -> Path:
     """Write the results report of ``corpus`` to ``out_dir/index.html``.
 
@@ -150,6 +151,9 @@ def write_report(
         Also run the staged experiment without affordances (twice the time).
     renderer : GraphRenderer, optional
         Graph renderer (default: Graphviz's ``dot``).
+    force : bool
+        Move a folder at ``out_dir`` that is not an earlier report aside (to
+        ``NAME.orig``) instead of refusing; nothing but an earlier report is deleted.
 
     Returns
     -------
@@ -167,14 +171,16 @@ def write_report(
         if progress is not None:
             progress(name, done, total)
 
-    with atomic_directory(out_dir) as tmp:
-        tmp.chmod(0o755)  # mkdtemp makes it private; a report is meant to be read (and served)
+    # Refuses, before any work, an output that is or holds the data folder, or a folder
+    # holding anything but an earlier report (see langboot._io.check_output).
+    with atomic_directory(out_dir, kind="report", inputs=(corpus.root,), force=force) as tmp:
         figs = tmp / "figures"
         data_dir = tmp / "data"
         figs.mkdir()
         data_dir.mkdir()
         doc = _Doc()
-        summary: dict = {"langboot_version": langboot.__version__, "data": str(corpus.root), "seed": seed}
+        summary: dict = {"langboot_version": langboot.__version__, "data": str(corpus.root), "seed": seed,
+                         "sources": corpus.sources()}
 
         # -- models -------------------------------------------------------------------
         step("learning the networks", 0, 1)

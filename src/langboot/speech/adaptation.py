@@ -141,7 +141,7 @@ def prepare_model(model_dir: str | Path, out: str | Path) -> Path:
     model_dir, out = Path(model_dir), Path(out)
     if (out / "mixture_weights").exists() and (out / "mdef.txt").exists():
         return out
-    with atomic_directory(out) as tmp:
+    with atomic_directory(out, kind="acoustic-model") as tmp:
         for name in ("means", "variances", "transition_matrices", "noisedict", "feat.params"):
             shutil.copyfile(model_dir / name, tmp / name)
         _run([_tool("pocketsphinx_mdef_convert"), "-text", str(model_dir / "mdef"), str(tmp / "mdef.txt")],

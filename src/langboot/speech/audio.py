@@ -39,6 +39,10 @@ def resample(samples: np.ndarray, rate: int, target: int = SAMPLE_RATE) -> np.nd
     """
     if rate <= 0:
         raise ValueError(f"the parameter rate of resample must be a positive integer; got {rate}")
+    from langboot import limits
+
+    out = int(np.ceil(np.size(samples) * target / rate))
+    limits.check("max_table_size", out, "samples after resampling")
     if rate == target:
         return np.asarray(samples, dtype=np.float64)
     from scipy.signal import resample_poly
@@ -73,6 +77,36 @@ def check_audio(samples: np.ndarray, *, source: str | Path | None = None) -> np.
     return x
 
 
+def check_header(rate: int, channels: int, frames: int, *, source: str | Path | None = None) -> None:
+    """Check what an audio header claims before any sample is read or resampled.
+
+    A header claiming 1 Hz would be resampled to hundreds of millions of samples; one
+    claiming hours of audio would be decoded for hours. Raises
+    :class:`~langboot.errors.LimitExceededError` (naming the limit) for a sample rate,
+    channel count or duration outside :mod:`langboot.limits`.
+    """
+    from langboot import limits
+
+    limits.check_at_least("min_sample_rate", rate, "sample rate (Hz) in the audio header", path=source)
+    limits.check("max_sample_rate", rate, "sample rate (Hz) in the audio header", path=source)
+    limits.check("max_audio_channels", channels, "channels in the audio header", path=source)
+    seconds = frames / rate
+    limits.check("max_audio_seconds", round(seconds, 2), "duration of the audio in seconds", path=source)
+
+
+def _read(source, name: str | Path) -> tuple[np.ndarray, int]:
+    import soundfile as sf
+
+    try:
+        with sf.SoundFile(source) as f:
+            check_header(f.samplerate, f.channels, f.frames, source=name)
+            samples = f.read(dtype="float64", always_2d=True)
+            rate = f.samplerate
+    except (sf.LibsndfileError, RuntimeError, TypeError) as exc:
+        raise AudioError(f"not a readable WAV/FLAC file ({exc})", path=name) from None
+    return samples, rate
+
+
 def load_audio(path: str | Path) -> np.ndarray:
     """Read a WAV or FLAC file (any sample rate, any channel count) as 16 kHz mono.
 
@@ -81,32 +115,21 @@ def load_audio(path: str | Path) -> np.ndarray:
     AudioError
         If the file is missing, not audio, corrupt, empty or silent.
     """
-    import soundfile as sf
+    from langboot._io import read_input_bytes
 
     path = Path(path)
-    if not path.exists():
-        raise AudioError("audio file not found", path=path)
-    if path.is_dir():
-        raise AudioError("expected an audio file, found a directory", path=path)
-    if path.stat().st_size == 0:
+    data = read_input_bytes(path, what="audio file", error=AudioError)
+    if not data:
         raise AudioError("the audio file is empty (0 bytes)", path=path)
-    try:
-        samples, rate = sf.read(str(path), dtype="float64", always_2d=True)
-    except (sf.LibsndfileError, RuntimeError, TypeError) as exc:
-        raise AudioError(f"not a readable WAV/FLAC file ({exc})", path=path) from None
+    samples, rate = _read(io.BytesIO(data), path)
     return check_audio(resample(to_mono(samples), rate), source=path)
 
 
 def decode_audio_bytes(data: bytes, *, source: str = "<bytes>") -> np.ndarray:
     """Like :func:`load_audio`, for the bytes of a WAV/FLAC file."""
-    import soundfile as sf
-
     if not data:
         raise AudioError("the audio data is empty (0 bytes)", path=source)
-    try:
-        samples, rate = sf.read(io.BytesIO(data), dtype="float64", always_2d=True)
-    except (sf.LibsndfileError, RuntimeError, TypeError) as exc:
-        raise AudioError(f"not readable WAV/FLAC data ({exc})", path=source) from None
+    samples, rate = _read(io.BytesIO(data), source)
     return check_audio(resample(to_mono(samples), rate), source=source)
 
 

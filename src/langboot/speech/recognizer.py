@@ -126,12 +126,16 @@ class Recognition:
         None when the lattice was not used (or the search made none).
     duration : float
         Length of the audio in seconds.
+    note : str or None
+        Why the lattice was not used although it was asked for (the recording is longer
+        than the ``max_lattice_seconds`` limit), or None.
     """
 
     words: tuple[str, ...]
     nbest: list[tuple[tuple[str, ...], float]] = field(default_factory=list)
     confidences: dict[str, float] | None = None
     duration: float = 0.0
+    note: str | None = None
 
     @property
     def text(self) -> str:
@@ -142,12 +146,15 @@ class Recognition:
         return frozenset(self.words)
 
     def to_dict(self) -> dict[str, Any]:
-        return {
+        d = {
             "words": list(self.words),
             "nbest": [{"words": list(w), "prob": p} for w, p in self.nbest],
             "confidences": self.confidences,
             "duration": self.duration,
         }
+        if self.note is not None:
+            d["note"] = self.note
+        return d
 
     @classmethod
     def from_dict(cls, d: Mapping[str, Any]) -> Recognition:
@@ -156,6 +163,7 @@ class Recognition:
             nbest=[(tuple(h["words"]), float(h["prob"])) for h in d["nbest"]],
             confidences=None if d.get("confidences") is None else dict(d["confidences"]),
             duration=float(d.get("duration", 0.0)),
+            note=d.get("note"),
         )
 
 
@@ -293,8 +301,24 @@ class PocketsphinxRecognizer:
         return state
 
     def recognize(self, samples: np.ndarray) -> Recognition:
-        """Recognize 16 kHz mono samples (float in [-1, 1], shape (n,))."""
+        """Recognize 16 kHz mono samples (float in [-1, 1], shape (n,)).
+
+        Recordings longer than the ``max_audio_seconds`` limit are refused
+        (:class:`~langboot.errors.LimitExceededError`); for recordings longer than
+        ``max_lattice_seconds`` the lattice is skipped (its cost grows about
+        quadratically with the length) and :attr:`Recognition.note` says so.
+        """
+        from langboot import limits
+
         x = check_audio(samples)
+        duration = x.size / SAMPLE_RATE
+        limits.check("max_audio_seconds", round(duration, 2), "duration of the audio in seconds")
+        use_lattice = self.lattice and duration <= limits.get("max_lattice_seconds")
+        note = None
+        if self.lattice and not use_lattice:
+            note = (f"no lattice (N-best list, word confidences): the audio is {duration:.1f} s long, over the "
+                    f"limit max_lattice_seconds = {limits.get('max_lattice_seconds')} "
+                    f"(raise it with {limits.env_name('max_lattice_seconds')}=N)")
         d = self._get_decoder()
         # Every utterance starts from the same state, so that its result does not depend
         # on the utterances decoded before it (noise statistics of the front end, and the
@@ -311,9 +335,8 @@ class PocketsphinxRecognizer:
         d.end_utt()
         hyp = d.hyp()
         words = tuple(hyp.hypstr.split()) if hyp is not None and hyp.hypstr else ()
-        duration = x.size / SAMPLE_RATE
-        if not self.lattice or hyp is None:
-            return Recognition(words, [(words, 1.0)], None, duration)
+        if not use_lattice or hyp is None:
+            return Recognition(words, [(words, 1.0)], None, duration, note)
         lat = self._read_lattice(d)
         if lat is None:
             return Recognition(words, [(words, 1.0)], None, duration)

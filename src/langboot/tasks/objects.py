@@ -37,11 +37,22 @@ class TableObject:
         for t in tokens:
             node, _, value = t.partition("=")
             if value:  # explicit "Color=green2"
+                if node not in nodes:
+                    raise ValueError(
+                        f"object {text!r}: {node!r} is not an object feature; an object is described by "
+                        f"{', '.join(nodes)} (the action is what the robot chooses)"
+                    )
                 schema[node].encode(value)
                 n = node
                 t = value
             elif t in owner:
                 n = owner[t]
+            elif any(t in schema[a].values for a in schema.affordance_names if a not in nodes):
+                other = next(a for a in schema.affordance_names if a not in nodes and t in schema[a].values)
+                raise ValueError(
+                    f"object {text!r}: {t!r} is a value of {other}, not an object feature "
+                    f"({', '.join(nodes)})"
+                )
             else:
                 raise UnknownValueError("object feature", t, list(owner), context=f"in object {text!r}")
             if n in got:

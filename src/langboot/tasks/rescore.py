@@ -108,7 +108,10 @@ def rescore(
     """Score each hypothesis by sum_o [prod_{w in W^j} p(w | X_o)] * p(W^j) (eq. 3).
 
     Out-of-vocabulary words cannot be evidence: they are reported per hypothesis and
-    left out of the product.
+    left out of the product. A hypothesis with no vocabulary word at all has nothing the
+    context could confirm; its empty product would be 1 and let it beat every real
+    hypothesis on its recognizer probability alone, so it scores 0 instead (and its
+    words are reported as out of vocabulary).
     """
     objs = tuple(o if isinstance(o, TableObject) else TableObject.parse(o, model.schema_) for o in objects)
     if not objs:
@@ -129,7 +132,7 @@ def rescore(
     col = {w: k for k, w in enumerate(vocab)}
     scored = []
     for h, e in zip(hyps, evs, strict=True):
-        prod = np.prod(pw[:, [col[w] for w in e.words]], axis=1) if e.words else np.ones(len(objs))
+        prod = np.prod(pw[:, [col[w] for w in e.words]], axis=1) if e.words else np.zeros(len(objs))
         scored.append(
             ScoredHypothesis(
                 h, e.words, e.out_of_vocabulary, tuple(map(float, prod)), float(prod.sum() * h.probability)
