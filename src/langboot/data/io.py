@@ -420,7 +420,12 @@ class Corpus:
 
     def resolve(self, which: str) -> str:
         """The bag-file name behind ``"labeled"``, ``"recognized"`` or a name."""
-        name = {"labeled": self.labeled_name, "recognized": self.recognized_name}.get(which, which)
+        if which == "labeled":
+            name = self.labeled_name
+        elif which == "recognized":
+            name = self.recognized_name
+        else:
+            name = which
         if name is None or name not in self.descriptions:
             have = ", ".join(sorted(self.descriptions)) or "none"
             raise DataFormatError(f"no {which!r} descriptions (bag files found: {have})", path=self.root / DATA_DIR)
