@@ -9,7 +9,7 @@ STAMP  := $(VENV)/.installed-stamp
 APT_PACKAGES := espeak-ng graphviz chromium sox sphinxtrain sphinxbase-utils pocketsphinx
 SHARED := ../shared/AffordancesAndSpeech/bayesian_net
 
-.PHONY: demo test test-fast bench lint system-deps install clean
+.PHONY: demo test test-fast bench lint fuzz system-deps install clean
 
 install: $(STAMP)
 
@@ -42,6 +42,15 @@ bench: system-deps $(STAMP)
 	$(BIN)/python benchmarks/run.py
 	$(BIN)/python benchmarks/bench_staged.py
 	$(BIN)/python benchmarks/bench_speech.py
+
+# Fuzz every reader (issue 9): 15,000 Hypothesis cases per reader (>= 100,000 in all);
+# prints the cases run and the crashes found (any crash fails the run).
+FUZZ_EXAMPLES ?= 15000
+fuzz: $(STAMP)
+	rm -f .fuzz-report.jsonl
+	LANGBOOT_FUZZ_EXAMPLES=$(FUZZ_EXAMPLES) LANGBOOT_FUZZ_REPORT=$(CURDIR)/.fuzz-report.jsonl \
+	  $(BIN)/python -m pytest -n 2 -q -p no:cacheprovider tests/fuzz; rc=$$?; \
+	$(BIN)/python tests/fuzz/summary.py .fuzz-report.jsonl $$rc; exit $$rc
 
 lint: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks

@@ -252,11 +252,13 @@ def write_descriptors(descriptors: Descriptors, ids: Sequence[str], path: str | 
 
 def read_descriptors(path: str | Path) -> tuple[tuple[str, ...], Descriptors]:
     """Read a table written by :func:`write_descriptors`; returns (ids, descriptors)."""
+    from langboot import limits
+    from langboot._io import read_input_text
+
     path = Path(path)
-    try:
-        lines = path.read_text(encoding="utf-8").splitlines()
-    except FileNotFoundError:
-        raise DataFormatError("file not found", path=path) from None
+    lines = read_input_text(path, what="descriptors file").splitlines()
+    while lines and not lines[-1].strip():
+        lines.pop()
     if not lines:
         raise DataFormatError("file is empty", path=path)
     expected = ("Exp",) + tuple(f"{n}.{c}" for n in PERCEIVED_NODES for c in COLUMNS[n])
@@ -264,15 +266,23 @@ def read_descriptors(path: str | Path) -> tuple[tuple[str, ...], Descriptors]:
     if header != expected:
         raise DataFormatError(f"header must be {' '.join(expected[:3])} ...; got {' '.join(header[:3])} ...",
                               path=path, line=1)
+    limits.check("max_table_size", (len(lines) - 1) * len(expected), "cells of the table (rows x columns)", path=path)
     ids, rows = [], []
     for n, line in enumerate(lines[1:], start=2):
         f = line.split("\t")
         if len(f) != len(expected):
             raise DataFormatError(f"{len(f)} columns, expected {len(expected)}", path=path, line=n)
-        try:
-            rows.append([float(x) for x in f[1:]])
-        except ValueError as exc:
-            raise DataFormatError(f"not a number: {exc}", path=path, line=n) from None
+        row = []
+        for j, x in enumerate(f[1:], start=2):
+            try:
+                v = float(x)
+            except ValueError:
+                shown = repr(x) if len(x) <= 40 else repr(x[:40]) + f"... ({len(x)} characters)"
+                raise DataFormatError(f"not a number: {shown}", path=path, line=n, column=j) from None
+            if not np.isfinite(v):
+                raise DataFormatError(f"not a finite number: {x!r}", path=path, line=n, column=j)
+            row.append(v)
+        rows.append(row)
         ids.append(f[0])
     m = np.asarray(rows, dtype=float).reshape(len(rows), len(expected) - 1)
     feats, j = {}, 0
