@@ -5,25 +5,23 @@
   are removed (:mod:`langboot._io`), joblib/loky stops its workers, and the process
   exits with status 128 + the signal number. After the first signal the handler stays
   in place but does nothing more, so the clean-up itself is not interrupted.
-- :func:`die_with_parent` (called first thing in every worker task) asks the kernel to
-  kill the worker when its parent dies (Linux ``PR_SET_PDEATHSIG``): even a SIGKILL of
-  the parent, which no handler sees, leaves no worker behind.
+- :func:`die_with_parent` (called first thing in every worker task) ends the worker
+  within a quarter second of its parent's death: even a SIGKILL of the parent, which no
+  handler sees, leaves no worker behind.
 - :func:`kill_children` kills the process's remaining child processes (on the way out).
 """
 
 from __future__ import annotations
 
 import contextlib
-import ctypes
-import ctypes.util
 import os
 import signal
 import threading
+import time
 from collections.abc import Iterator
 from pathlib import Path
 
-_PR_SET_PDEATHSIG = 1
-_pdeathsig_set_for: int | None = None
+_watched_pid: int | None = None
 
 
 class Terminated(SystemExit):
@@ -38,30 +36,32 @@ class Terminated(SystemExit):
         super().__init__(128 + signum)
 
 
-def die_with_parent(sig: int = signal.SIGKILL) -> bool:
-    """Have the kernel send ``sig`` to this process when its parent exits (Linux).
+def die_with_parent(poll: float = 0.25) -> bool:
+    """Make this (worker) process exit soon after its parent dies, however it died.
 
-    Idempotent and cheap; returns False where it is not supported. If the parent is
-    already gone (re-parented to init), the process exits at once.
+    A daemon thread checks the parent every ``poll`` seconds and ends the process when
+    it has been re-parented (the parent exited, even by SIGKILL). Linux's
+    ``PR_SET_PDEATHSIG`` would be immediate but fires when the parent *thread* that
+    started the worker exits, which for a reusable loky pool is any feeder thread.
+    Idempotent: call it first thing in every task a worker runs. Returns False in the
+    process that started the watch (or in a process without a parent).
     """
-    global _pdeathsig_set_for
+    global _watched_pid
     pid = os.getpid()
-    if _pdeathsig_set_for == pid:
+    if _watched_pid == pid:
         return True
-    name = ctypes.util.find_library("c")
-    try:
-        libc = ctypes.CDLL(name, use_errno=True) if name else None
-    except OSError:
-        libc = None
-    prctl = getattr(libc, "prctl", None) if libc is not None else None
-    if prctl is None:
-        return False
     parent = os.getppid()
-    if prctl(_PR_SET_PDEATHSIG, int(sig), 0, 0, 0) != 0:
+    if parent <= 1:
         return False
-    _pdeathsig_set_for = pid
-    if os.getppid() != parent or parent == 1:  # the parent died before the call
-        os.kill(pid, sig)
+    _watched_pid = pid
+
+    def watch() -> None:
+        while True:
+            time.sleep(poll)
+            if os.getppid() != parent:
+                os._exit(128 + signal.SIGTERM)
+
+    threading.Thread(target=watch, name="langboot-parent-watch", daemon=True).start()
     return True
 
 

@@ -20,5 +20,12 @@ from langboot.cli import world as _world  # noqa: E402,F401
 
 
 def main() -> None:
-    """Entry point of the ``langboot`` script."""
-    app()
+    """Entry point of the ``langboot`` script.
+
+    SIGTERM (and SIGHUP) clean up exactly like Ctrl-C: temporary outputs are removed,
+    worker processes are stopped, and the old output stays as it was (issue 9).
+    """
+    from langboot._process import terminate_on_sigterm
+
+    with terminate_on_sigterm():
+        app()

@@ -172,6 +172,14 @@ def _run_chunk(
     return out, os.getpid(), time.process_time() - cpu0
 
 
+def _worker_chunk(*args) -> tuple[list[StagedRun], int, float]:
+    """:func:`_run_chunk` in a worker process, which dies with its parent (issue 9)."""
+    from langboot._process import die_with_parent
+
+    die_with_parent()
+    return _run_chunk(*args)
+
+
 def _chunks(specs: Sequence[Spec], workers: int) -> list[list[Spec]]:
     """Guided schedule: chunks shrink as the work runs out, so the processes finish together.
 
@@ -216,7 +224,7 @@ def _run_parallel(chunks, workers, data, instructions, seed, model_params, colle
     def feed() -> None:
         try:
             while (c := take()) is not None:
-                out = executor.submit(_run_chunk, data, instructions, c, seed, model_params).result()
+                out = executor.submit(_worker_chunk, data, instructions, c, seed, model_params).result()
                 with lock:
                     collect(*out)
         except BaseException as exc:  # noqa: BLE001 - handed to the main thread and re-raised there

@@ -165,6 +165,14 @@ def _work(job: tuple[int, str, str, BuildSettings]) -> tuple[int, dict[str, Any]
     return index, result.to_dict(), time.perf_counter() - t0
 
 
+def _worker_work(job: tuple[int, str, str, BuildSettings]) -> tuple[int, dict[str, Any], float]:
+    """:func:`_work` in a worker process, which dies with its parent (issue 9)."""
+    from langboot._process import die_with_parent
+
+    die_with_parent()
+    return _work(job)
+
+
 # -- the builder ---------------------------------------------------------------------
 
 
@@ -275,7 +283,7 @@ def _recognition_pass(
             queue = iter(todo)
             pending: set[Any] = set()
             for i in queue:
-                pending.add(pool.submit(_work, (i, texts[i], voices[i], settings)))
+                pending.add(pool.submit(_worker_work, (i, texts[i], voices[i], settings)))
                 if len(pending) >= 4 * n_jobs:
                     break
             while pending:
@@ -285,7 +293,7 @@ def _recognition_pass(
                     store(i, rec)
                     nxt = next(queue, None)
                     if nxt is not None:
-                        pending.add(pool.submit(_work, (nxt, texts[nxt], voices[nxt], settings)))
+                        pending.add(pool.submit(_worker_work, (nxt, texts[nxt], voices[nxt], settings)))
     utterances = [
         Utterance(i, voices[i], texts[i], Recognition.from_dict(results[i]), keys[i]) for i in range(total)
     ]
