@@ -22,6 +22,8 @@ from collections.abc import Iterator
 from pathlib import Path
 
 _watched_pid: int | None = None
+#: Environment variable naming the process whose workers should die with it.
+PARENT_ENV = "LANGBOOT_PARENT_PID"
 
 
 class Terminated(SystemExit):
@@ -43,15 +45,17 @@ def die_with_parent(poll: float = 0.25) -> bool:
     it has been re-parented (the parent exited, even by SIGKILL). Linux's
     ``PR_SET_PDEATHSIG`` would be immediate but fires when the parent *thread* that
     started the worker exits, which for a reusable loky pool is any feeder thread.
-    Idempotent: call it first thing in every task a worker runs. Returns False in the
-    process that started the watch (or in a process without a parent).
+    Only a direct child of the process named by ``LANGBOOT_PARENT_PID`` (set by
+    :func:`langboot._parallel.run_tasks` before it starts workers) is watched, so the
+    main process, threads and remote (Dask) workers are left alone. Idempotent: call it
+    first thing in every task. Returns whether this process is watched.
     """
     global _watched_pid
     pid = os.getpid()
     if _watched_pid == pid:
         return True
     parent = os.getppid()
-    if parent <= 1:
+    if parent <= 1 or os.environ.get(PARENT_ENV) != str(parent):
         return False
     _watched_pid = pid
 

@@ -12,7 +12,8 @@ from langboot.data import read_corpus
 from langboot.data.io import read_bag_dataset, read_instructions, read_schema, write_corpus
 from langboot.data.schema import Schema
 from langboot.errors import DataFormatError, LimitExceededError
-from langboot.evaluation.accuracy import evaluate, reproduce
+from langboot.evaluation.accuracy import evaluate
+from langboot.experiments.conditions import paper_conditions
 from tests.conftest import tiny_dataset, tiny_schema
 
 JUDGED = "grasp\ttap\ttouch\tgreen1\tgreen2\tyellow\tblue\tcircle\tbox\tsmall\tmedium\tbig"
@@ -68,15 +69,16 @@ def test_a_stray_bag_file_never_silently_becomes_the_recognized_set(tmp_path):
                                               r"\(asr_aff_bag.txt, copy_aff_bag.txt\)"):
         _ = c.recognized
     with pytest.raises(DataFormatError, match="langboot will not guess"):
-        reproduce(c)
+        paper_conditions(c)
     (root / "data" / "copy_aff_bag.txt").unlink()
     sources = read_corpus(root).sources()
     assert sources["recognized"].endswith("asr_aff_bag.txt") and sources["labeled"].endswith("sent-lab_aff_bag.txt")
+    assert paper_conditions(read_corpus(root)).sources == sources  # every result says where it came from
 
 
 def test_extra_sets_cannot_replace_the_real_columns(corpus):
     with pytest.raises(ValueError, match="would replace the corpus's own labeled descriptions"):
-        reproduce(corpus, extra={"labeled": corpus.recognized})
+        paper_conditions(corpus, extra={"labeled": corpus.recognized})
 
 
 @pytest.fixture(scope="module")
