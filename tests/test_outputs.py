@@ -170,3 +170,28 @@ def test_leftovers_of_a_killed_process_are_removed_by_the_next_run(tmp_path):
     with atomic_write(tmp_path / "m.json") as fh:
         fh.write("{}")
     assert not stale_file.exists() and alive.exists()
+
+
+def test_earlier_langboot_files_are_recognized(tmp_path, labeled_model):
+    from functools import partial
+
+    from langboot._io import MODEL_FILE, STAGED_CSV, starts_with
+    from langboot.speech.audio import is_langboot_wav, write_wav
+
+    model = tmp_path / "m.json"
+    labeled_model.save(model)
+    assert check_output(model, kind="file", recognize=partial(starts_with, pattern=MODEL_FILE)).existing == "earlier"
+    bag = tmp_path / "b.txt"
+    bag.write_text("Action\tColor\n")
+    for pattern in (MODEL_FILE, STAGED_CSV):
+        with pytest.raises(OutputPathError, match="langboot did not write"):
+            check_output(bag, kind="file", recognize=partial(starts_with, pattern=pattern))
+    wav = tmp_path / "a.wav"
+    import numpy as np
+
+    write_wav(wav, 0.1 * np.ones(1600))
+    assert is_langboot_wav(wav) and not is_langboot_wav(bag)
+    import soundfile as sf
+
+    sf.write(tmp_path / "theirs.wav", np.zeros(1600), 16000)
+    assert not is_langboot_wav(tmp_path / "theirs.wav")

@@ -359,6 +359,30 @@ def check_output(
     return OutputPlan(p, kind, "earlier")
 
 
+def starts_with(path: str | Path, pattern: str) -> bool:
+    """True if the first 4 KB of a regular file match the regular expression ``pattern``
+    (bytes, at the start): how an earlier langboot output file is recognized."""
+    import re
+
+    p = Path(path)
+    try:
+        if not p.is_file():
+            return False
+        with open(p, "rb") as fh:
+            head = fh.read(4096)
+    except OSError:
+        return False
+    if head.startswith(b"\xef\xbb\xbf"):
+        head = head[3:]
+    return re.match(pattern.encode(), head) is not None
+
+
+#: Patterns of the start of langboot's output files (for ``check_output(recognize=...)``).
+MODEL_FILE = r'\s*\{\s*"format"\s*:\s*"langboot-model"'
+BIF_FILE = r"network langboot\b"
+STAGED_CSV = r"dataset,topology,size,repetition,"
+
+
 def is_marked_output(path: str | Path, kind: str | None = None) -> bool:
     """True for a folder langboot wrote as a whole (of ``kind``, when given)."""
     m = read_marker(path)

@@ -143,10 +143,26 @@ def write_wav(path: str | Path, samples: np.ndarray, rate: int = SAMPLE_RATE) ->
     """Write 16-bit PCM WAV (atomically), e.g. to listen to a synthesized utterance."""
     import soundfile as sf
 
+    import langboot
+
     buf = io.BytesIO()
-    sf.write(buf, np.clip(np.asarray(samples, dtype=np.float64), -1, 1), rate,
-             subtype="PCM_16", format="WAV")
+    x = np.clip(np.asarray(samples, dtype=np.float64), -1, 1)
+    with sf.SoundFile(buf, "w", rate, 1 if x.ndim == 1 else x.shape[1], "PCM_16", format="WAV") as f:
+        # The software tag marks the file as langboot's: an output that may be replaced.
+        f.software = f"langboot {langboot.__version__}"
+        f.write(x)
     write_bytes_atomic(path, buf.getvalue())
+
+
+def is_langboot_wav(path: str | Path) -> bool:
+    """True for a WAV file that :func:`write_wav` wrote (its software tag says langboot)."""
+    import soundfile as sf
+
+    try:
+        with sf.SoundFile(str(path)) as f:
+            return (f.software or "").startswith("langboot ")
+    except (sf.LibsndfileError, RuntimeError, TypeError, OSError):
+        return False
 
 
 def pink_noise(n: int, rng: np.random.Generator) -> np.ndarray:
