@@ -147,7 +147,7 @@ def remove_stale(path: str | Path) -> list[Path]:
     """
     path = Path(path)
     prefix = _tmp_prefix(path)
-    removed = []
+    removed: list[Path] = []
     try:
         entries = list(os.scandir(path.parent))
     except OSError:
@@ -349,7 +349,8 @@ def check_output(
         return OutputPlan(p, kind, "empty")
     marker = read_marker(p)
     if marker is None:
-        return foreign(f"is a folder holding {len(entries)} entries that langboot did not write (e.g. {sorted(entries)[0]})")
+        first = sorted(entries)[0]
+        return foreign(f"is a folder holding {len(entries)} entries that langboot did not write (e.g. {first})")
     if marker_kind is not None and marker.get("kind") != marker_kind:
         return foreign(f"holds a langboot {marker.get('kind')!r} output, not a {marker_kind!r} one")
     extra = _foreign_entries(p, marker)
@@ -413,7 +414,7 @@ def atomic_write(path: str | Path, mode: str = "w", encoding: str | None = "utf-
     fd, tmp = tempfile.mkstemp(prefix=f"{_tmp_prefix(path)}{os.getpid()}-", suffix=".tmp", dir=path.parent)
     try:
         os.fchmod(fd, file_mode())
-        kwargs = {} if "b" in mode else {"encoding": encoding, "newline": ""}
+        kwargs: dict = {} if "b" in mode else {"encoding": encoding, "newline": ""}
         with os.fdopen(fd, mode, **kwargs) as fh:
             yield fh
             fh.flush()
@@ -466,7 +467,7 @@ def exchange(a: str | Path, b: str | Path) -> bool:
 
 
 def _manifest(folder: Path) -> list[str]:
-    out = []
+    out: list[str] = []
     for dirpath, dirnames, filenames in os.walk(folder):
         rel = Path(dirpath).relative_to(folder)
         out.extend((rel / n).as_posix() for n in dirnames + filenames)

@@ -72,7 +72,7 @@ def die_with_parent(poll: float = 0.25) -> bool:
 def child_pids(pid: int | None = None) -> list[int]:
     """Direct children of ``pid`` (default: this process), from ``/proc`` (Linux)."""
     pid = os.getpid() if pid is None else pid
-    out = []
+    out: list[int] = []
     try:
         tasks = os.listdir(f"/proc/{pid}/task")
     except OSError:

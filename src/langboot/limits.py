@@ -110,7 +110,7 @@ def get(name: str) -> int | float:
 
 def current() -> Limits:
     """All limits as they apply now."""
-    return Limits(**{n: get(n) for n in _NAMES})
+    return Limits(**{n: get(n) for n in _NAMES})  # type: ignore[arg-type]
 
 
 @contextlib.contextmanager
@@ -136,25 +136,30 @@ def override(**values: int | float) -> Iterator[Limits]:
                     os.environ[env_name(n)] = old
 
 
-def check(name: str, value: int | float, what: str, *, path: object = None) -> None:
+def check(name: str, value: int | float, what: str, *, path: str | os.PathLike | None = None) -> None:
     """Raise :class:`~langboot.errors.LimitExceededError` if ``value`` exceeds limit ``name``."""
     maximum = get(name)
     if value > maximum:
         from langboot.errors import LimitExceededError
 
-        raise LimitExceededError(what, limit=name, value=value, maximum=maximum, path=path)
+        where = None if path is None else os.fspath(path)
+        raise LimitExceededError(what, limit=name, value=value, maximum=maximum, path=where)
 
 
-def check_at_least(name: str, value: int | float, what: str, *, path: object = None) -> None:
+def check_at_least(name: str, value: int | float, what: str, *, path: str | os.PathLike | None = None) -> None:
     """Raise :class:`~langboot.errors.LimitExceededError` if ``value`` is below limit ``name``."""
     minimum = get(name)
     if value < minimum:
         from langboot.errors import LimitExceededError
 
-        raise LimitExceededError(what, limit=name, value=value, maximum=minimum, path=path, below=True)
+        raise LimitExceededError(
+            what, limit=name, value=value, maximum=minimum, path=None if path is None else os.fspath(path), below=True
+        )
 
 
-def check_schema(cardinalities: dict[str, int], affordance: list[str], *, path: object = None) -> None:
+def check_schema(
+    cardinalities: dict[str, int], affordance: list[str], *, path: str | os.PathLike | None = None
+) -> None:
     """Check a schema's size: node count, each cardinality, and the joint affordance size."""
     check("max_nodes", len(cardinalities), "number of nodes", path=path)
     for name, card in cardinalities.items():

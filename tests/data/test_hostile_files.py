@@ -22,8 +22,8 @@ JUDGED = "grasp\ttap\ttouch\tgreen1\tgreen2\tyellow\tblue\tcircle\tbox\tsmall\tm
 def paper_corpus(tmp_path, n=60):
     """A small corpus in the authors' layout, written by langboot itself."""
     from langboot.data import Corpus, Dataset
-    from langboot.world import make_instructions, simulate
     from langboot.language.describer import describe_experiments
+    from langboot.world import make_instructions, simulate
 
     schema = Schema.paper()
     sim = simulate(n, seed=np.random.default_rng(0))

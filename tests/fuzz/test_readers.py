@@ -261,7 +261,8 @@ model_inputs = st.one_of(
     inputs("model"),
     st.tuples(st.sampled_from(MODEL_PATHS), json_values).map(
         lambda pv: json.dumps(_set(MODEL, pv[0], pv[1])).encode()),
-    st.tuples(st.sampled_from(MODEL_PATHS), st.sampled_from(["1e999", "-1e999", "NaN", "9" * 5000, "[" * 200 + "]" * 200]))
+    st.tuples(st.sampled_from(MODEL_PATHS),
+              st.sampled_from(["1e999", "-1e999", "NaN", "9" * 5000, "[" * 200 + "]" * 200]))
     .map(lambda pv: json.dumps(_set(MODEL, pv[0], "@@")).replace('"@@"', pv[1]).encode()),
 )
 
