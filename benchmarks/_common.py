@@ -127,19 +127,23 @@ class Result:
     soft: float
     hard: float
     seconds: dict[str, float] = field(default_factory=dict)
+    cpu_seconds: dict[str, float] = field(default_factory=dict)
 
 
 class Stopwatch:
-    """Accumulates wall-clock time per named phase."""
+    """Accumulates wall-clock and CPU time (this process) per named phase."""
 
     def __init__(self) -> None:
         self.seconds: dict[str, float] = {}
+        self.cpu_seconds: dict[str, float] = {}
         self._t = time.perf_counter()
+        self._c = time.process_time()
 
     def lap(self, name: str) -> None:
-        now = time.perf_counter()
+        now, cnow = time.perf_counter(), time.process_time()
         self.seconds[name] = self.seconds.get(name, 0.0) + now - self._t
-        self._t = now
+        self.cpu_seconds[name] = self.cpu_seconds.get(name, 0.0) + cnow - self._c
+        self._t, self._c = now, cnow
 
 
 def canonical(structure: dict[str, tuple[str, ...]] | object, names: tuple[str, ...]) -> dict[str, tuple[str, ...]]:

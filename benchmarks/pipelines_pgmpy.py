@@ -210,4 +210,4 @@ def run(inputs: Inputs, with_affordances: bool = True) -> Result:
     post = posteriors(inputs, model, needs_virtual)
     soft, hard = accuracies(post, inputs.compatible)
     sw.lap("evaluation")
-    return Result(structure, post, soft, hard, sw.seconds)
+    return Result(structure, post, soft, hard, sw.seconds, sw.cpu_seconds)

@@ -45,7 +45,7 @@ def run_langboot(inputs: Inputs, with_affordances: bool = True) -> Result:
     sw.lap("training")
     ev = evaluate(model, inputs.instructions)
     sw.lap("evaluation")
-    return Result(dict(model.structure_), ev.posteriors, ev.soft, ev.hard, sw.seconds)
+    return Result(dict(model.structure_), ev.posteriors, ev.soft, ev.hard, sw.seconds, sw.cpu_seconds)
 
 
 def pipeline(name: str):
@@ -85,14 +85,28 @@ def check(inputs: Inputs, name: str, reference: Result, with_affordances: bool) 
     }
 
 
-def timed(fn, inputs: Inputs) -> tuple[float, float, dict[str, float]]:
+#: The phases that make up "training" (structure + parameters) in each pipeline.
+TRAINING_PHASES = {
+    "langboot": ("training",),
+    "pgmpy": ("structure", "parameters"),
+    "pyagrum": ("structure", "parameters"),
+}
+#: Goals of issue 13, as (numerator, what, at least).
+GOALS = (
+    ("pyagrum", "training", 10.0),
+    ("pyagrum", "total", 30.0),
+    ("pgmpy", "total", 300.0),
+)
+
+
+def timed(fn, inputs: Inputs) -> tuple[float, float, dict[str, float], dict[str, float]]:
     """Wall-clock and CPU time (this process, all threads) of one run, and its phases."""
     gc.collect()
     c = time.process_time()
     t = time.perf_counter()
     res = fn(inputs, True)
     wall = time.perf_counter() - t
-    return wall, time.process_time() - c, res.seconds
+    return wall, time.process_time() - c, res.seconds, res.cpu_seconds
 
 
 def _status_kib(field: str) -> int | None:
@@ -214,14 +228,17 @@ def main(argv: list[str] | None = None) -> int:
     times: dict[str, list[float]] = {n: [] for n in PIPELINES}
     cpu: dict[str, list[float]] = {n: [] for n in PIPELINES}
     phases: dict[str, list[dict[str, float]]] = {n: [] for n in PIPELINES}
+    cpu_phases: dict[str, list[dict[str, float]]] = {n: [] for n in PIPELINES}
+    load_before = os.getloadavg()
     for r in range(args.repeat):
         for name in PIPELINES:
             if name == "pgmpy" and r >= pg_repeat:
                 continue
-            t, c, ph = timed(fns[name], inputs)
+            t, c, ph, cph = timed(fns[name], inputs)
             times[name].append(t)
             cpu[name].append(c)
             phases[name].append(ph)
+            cpu_phases[name].append(cph)
     side = {n: summary(v) for n, v in times.items()}
     for n in PIPELINES:
         side[n]["cpu_median_s"] = statistics.median(cpu[n])
@@ -232,6 +249,28 @@ def main(argv: list[str] | None = None) -> int:
     ratios = {f"{n}/langboot": side[n]["median_s"] / base for n in ("pgmpy", "pyagrum")}
     cpu_base = side["langboot"]["cpu_median_s"]
     cpu_ratios = {f"{n}/langboot": side[n]["cpu_median_s"] / cpu_base for n in ("pgmpy", "pyagrum")}
+    # Training alone (structure + parameters), per round, wall-clock and CPU.
+    training: dict[str, dict[str, float]] = {}
+    for n in PIPELINES:
+        keys = TRAINING_PHASES[n]
+        training[n] = {
+            "median_s": statistics.median(sum(p[k] for k in keys) for p in phases[n]),
+            "cpu_median_s": statistics.median(sum(p[k] for k in keys) for p in cpu_phases[n]),
+        }
+    training_ratios = {
+        f"{n}/langboot": training[n]["median_s"] / training["langboot"]["median_s"] for n in ("pgmpy", "pyagrum")
+    }
+    training_cpu_ratios = {
+        f"{n}/langboot": training[n]["cpu_median_s"] / training["langboot"]["cpu_median_s"]
+        for n in ("pgmpy", "pyagrum")
+    }
+    goals = []
+    for ref, what, target in GOALS:
+        wall = (training_ratios if what == "training" else ratios)[f"{ref}/langboot"]
+        cpu_r = (training_cpu_ratios if what == "training" else cpu_ratios)[f"{ref}/langboot"]
+        goals.append({"reference": ref, "what": what, "at_least": target, "wall_ratio": wall, "cpu_ratio": cpu_r,
+                      "met_wall": wall >= target, "met_cpu": cpu_r >= target})
+    load_after = os.getloadavg()
 
     # 3. langboot alone, many repeats.
     alone, alone_cpu = [], []
@@ -275,6 +314,11 @@ def main(argv: list[str] | None = None) -> int:
         "side_by_side": side,
         "ratios": ratios,
         "cpu_ratios": cpu_ratios,
+        "training": training,
+        "training_ratios": training_ratios,
+        "training_cpu_ratios": training_cpu_ratios,
+        "goals": goals,
+        "load_average": {"before": load_before, "after": load_after},
         "langboot_alone": alone_s,
         "memory": memory,
     }
@@ -291,6 +335,19 @@ def main(argv: list[str] | None = None) -> int:
             f"  cpu {s['cpu_median_s'] * 1e3:.1f} ms  (n={s['n']}; phases ms: {ph})")
     for k, v in ratios.items():
         say(f"  ratio {k}: {v:.1f}x wall-clock, {cpu_ratios[k]:.1f}x CPU time")
+    say("  training alone (structure + parameters), median ms wall / CPU: " + ", ".join(
+        f"{n} {training[n]['median_s'] * 1e3:.1f} / {training[n]['cpu_median_s'] * 1e3:.1f}" for n in PIPELINES))
+    for k, v in training_ratios.items():
+        say(f"  training ratio {k}: {v:.1f}x wall-clock, {training_cpu_ratios[k]:.1f}x CPU time")
+    say()
+    say("goals (issue 13), measured side by side in this run:")
+    for g in goals:
+        what = "training alone" if g["what"] == "training" else "training + evaluation"
+        say(f"  {what:22s} vs {g['reference']:8s} >= {g['at_least']:5.0f}x: {g['wall_ratio']:7.1f}x wall "
+            f"({'met' if g['met_wall'] else 'NOT met'}), {g['cpu_ratio']:7.1f}x CPU "
+            f"({'met' if g['met_cpu'] else 'NOT met'})")
+    say(f"  load average (1, 5, 15 min) before {', '.join(f'{x:.2f}' for x in load_before)}; "
+        f"after {', '.join(f'{x:.2f}' for x in load_after)} on {os.cpu_count()} CPUs")
     say()
     say(f"langboot alone, {alone_s['n']} repeats: median {alone_s['median_s'] * 1e3:.2f} ms per "
         f"training + evaluation (min {alone_s['min_s'] * 1e3:.2f}, p90 {alone_s['p90_s'] * 1e3:.2f}; "

@@ -159,21 +159,85 @@ def test_other_scores_learn_sensible_structures(corpus, score):
 
 
 def test_compressed_counts_equal_plain_counts(corpus):
-    from langboot.bn.counting import CompressedData
+    from langboot.bn.counting import CompressedData, compact_labels, extension_counts
 
     ds = corpus.labeled
     cards = ds.schema.cardinalities
     words = [ds.schema.index(w) for w in ds.schema.word_names]
     key = list(range(8))
     c = CompressedData(ds.data, key, cards)
+    assert c.weights.sum() == len(ds)
     stats = c.stats(words, 2)
     for parents in ([], [0], [4, 1], [0, 2, 3], [7, 6, 5, 4]):
         plain = family_counts(ds.data, words, parents, cards, 2)
         np.testing.assert_array_equal(c.counts(stats, len(words), 2, parents), plain)
-    ext, qs = c.extension_counts(stats, len(words), 2, [0], [1, 6])
-    for k, extra in enumerate([1, 6]):
-        plain = family_counts(ds.data, words, [0, extra], cards, 2)
-        q = plain.shape[1]
-        assert qs[k] == q
-        np.testing.assert_array_equal(ext[k][:, :q], plain)
-        assert not ext[k][:, q:].any()  # padding
+    # Extensions of each word's own parent set: word 0 has {Action}, word 1 {Shape, Size}.
+    labels = np.stack([
+        compact_labels(c.column(0)[None, :])[0],
+        compact_labels((c.column(2) * cards[3] + c.column(3))[None, :])[0],
+    ])
+    extra = np.stack([c.column(1), c.column(6)])
+    ecards = np.array([cards[1], cards[6]])
+    two = stats.reshape(c.n_rows, len(words), 2)[:, :2].transpose(1, 0, 2)
+    ext = extension_counts(two, labels, extra, ecards)
+    for k, base in enumerate([[0], [2, 3]]):
+        for j, col in enumerate([1, 6]):
+            plain = family_counts(ds.data, [words[k]], base + [col], cards, 2)[0]
+            got = ext[k, j]
+            rows = got[got.sum(axis=1) > 0]
+            want = plain[plain.sum(axis=1) > 0]
+            # Same non-empty configurations with the same counts, in the same order.
+            np.testing.assert_array_equal(rows, want)
+
+
+def test_count_table_chunked_equals_whole(corpus, monkeypatch):
+    """Counting in chunks of rows (large data) gives exactly the counts of one pass."""
+    from langboot.bn import counting
+
+    ds = corpus.labeled
+    cards = ds.schema.cardinalities
+    words = [ds.schema.index(w) for w in ds.schema.word_names]
+    whole = counting.CompressedData(ds.data, range(8), cards)
+    rng = np.random.default_rng(3)
+    soft = rng.random((len(ds), len(words), 2))
+    want_hard, want_soft = whole.stats(words, 2), whole.stats(words, 2, soft)
+    monkeypatch.setattr(counting, "CHUNK_ELEMENTS", 1000)
+    chunked = counting.CompressedData(ds.data, range(8), cards)
+    np.testing.assert_array_equal(chunked.stats(words, 2), want_hard)
+    np.testing.assert_allclose(chunked.stats(words, 2, soft), want_soft, rtol=1e-12)
+    m = WordAffordanceModel().fit(ds)
+    assert m.structure_ == WordAffordanceModel().fit(ds).structure_
+
+
+def test_count_table_sparse_joint_space_equals_dense():
+    """A joint space far larger than the data groups by sorting: same table."""
+    from langboot.bn.counting import CompressedData
+
+    rng = np.random.default_rng(5)
+    cards = [7] * 12 + [2]
+    data = np.column_stack([rng.integers(0, 7, (300, 12)), rng.integers(0, 2, 300)])
+    c = CompressedData(data, range(12), cards)  # 7**12 >> 4 * 300: the sort path
+    uniq, inv = np.unique(data[:, :12], axis=0, return_inverse=True)
+    np.testing.assert_array_equal(c.uniq, uniq)
+    np.testing.assert_array_equal(c.inv, inv.reshape(-1))
+    small = CompressedData(data[:, [0, 1, 12]], [0, 1], [7, 7, 2])  # dense path
+    u2, i2 = np.unique(data[:, :2], axis=0, return_inverse=True)
+    np.testing.assert_array_equal(small.uniq, u2)
+    np.testing.assert_array_equal(small.inv, i2.reshape(-1))
+
+
+def test_k2_score_adds_no_parent_that_changes_nothing():
+    """With the K2 score a parent that splits no configuration seen leaves the score
+    unchanged in exact arithmetic: it must not be added on rounding noise."""
+    ds = tiny_dataset(n=500)
+    data = np.array(ds.data)
+    data[:, 1] = data[:, 0]  # ObjVel copies Action: given Action it splits nothing
+    cards = ds.schema.cardinalities
+    one = family_score(family_counts(data, [2], [0], cards, 2), "k2")[0]
+    two = family_score(family_counts(data, [2], [0, 1], cards, 2), "k2")[0]
+    assert two == pytest.approx(one, rel=1e-13)  # equal up to rounding
+    s = k2_search(data, ds.schema, candidates={"grasps": ("Action", "ObjVel")}, max_fan_in=2, score="k2")
+    assert s.parents_of("grasps") == ("Action",)
+    # ... and the tie between the two (identical) candidates goes to the earliest.
+    s = k2_search(data, ds.schema, candidates={"grasps": ("ObjVel", "Action")}, max_fan_in=2, score="k2")
+    assert s.parents_of("grasps") == ("ObjVel",)

@@ -33,8 +33,13 @@ def fit_cpts(
     structure: Structure,
     priors: Mapping[str, Prior],
     soft: Mapping[str, np.ndarray] | None = None,
+    table: CompressedData | None = None,
 ) -> dict[str, np.ndarray]:
     """Estimate every CPT of ``structure``.
+
+    ``table`` (optional) is a :class:`CompressedData` of ``data`` whose key columns
+    include every parent, e.g. the one :func:`~langboot.bn.k2.k2_search` counted on:
+    the CPTs are then reductions of the same table, without another pass over the data.
 
     Returns
     -------
@@ -49,7 +54,10 @@ def fit_cpts(
     for node, ps in structure:
         groups.setdefault((ps, cards[schema.index(node)], node in soft), []).append(node)
     key_cols = sorted({schema.index(p) for _, ps in structure for p in ps})
-    compressed = CompressedData(data, key_cols, cards)
+    if table is not None and set(key_cols) <= set(table.key_cols):
+        compressed = table
+    else:
+        compressed = CompressedData(data, key_cols, cards)
     # Statistics of all hard-observed nodes of one cardinality in one count.
     hard: dict[int, tuple[np.ndarray, dict[str, int]]] = {}
     for r in {r for (_, r, sf) in groups if not sf}:

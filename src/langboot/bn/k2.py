@@ -7,11 +7,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from langboot.bn.counting import CompressedData
+from langboot.bn.counting import CHUNK_ELEMENTS, CompressedData, compact_labels, extension_counts
 from langboot.bn.priors import Prior
-from langboot.bn.scores import family_score
+from langboot.bn.scores import family_score, xlogx_table
 from langboot.bn.structure import Structure
 from langboot.data.schema import Schema
+
+#: Relative size of score differences treated as rounding. Family scores are sums of a
+#: few hundred terms, so different summation orders differ by ~1e-14 relative; a parent
+#: that does not split any configuration seen in the data leaves the K2 score exactly
+#: unchanged in exact arithmetic, and must neither be added nor win a tie on rounding.
+TIE_RTOL = 1e-10
 
 
 @dataclass(frozen=True)
@@ -32,17 +38,24 @@ def k2_search(
     ess: float = 1.0,
     soft: Mapping[str, np.ndarray] | None = None,
     return_trace: bool = False,
+    table: CompressedData | None = None,
 ) -> Structure | tuple[Structure, K2Trace]:
     """Greedy K2 search of each node's parents.
 
     Each node starts without parents and repeatedly adds the single candidate that most
     increases its family score, while the score strictly increases and the fan-in limit
     allows. Candidates are tried in the given order and an exact tie goes to the earliest
-    (as MATLAB's ``max`` did in the reference implementation).
+    (as MATLAB's ``max`` did in the reference implementation); scores that differ by
+    rounding only (``TIE_RTOL``) count as tied, and an addition must improve the score
+    by more than rounding.
 
-    Nodes whose candidate lists, cardinality, prior and fan-in are identical (the word
-    nodes) are searched together: the family scores of all of them for one parent set
-    come from a single vectorised count, and are cached by parent set.
+    The whole search runs on one table of counts (:class:`CompressedData`): the distinct
+    joint configurations of all candidate parents against the counts of every child's
+    values, built in one pass over the data. Nodes whose candidate lists, cardinality,
+    prior and fan-in are identical (the word nodes) are searched together, level by
+    level: one weighted bincount over the table gives the counts of every (node,
+    candidate) extension of every node still searching, and one vectorised score call
+    scores them all. Each node still follows exactly its own greedy K2 path.
 
     Parameters
     ----------
@@ -57,95 +70,145 @@ def k2_search(
     score : {"bic", "bdeu", "k2"}
     soft : mapping node -> ndarray of shape (n_examples, r), optional
         Expected value indicators for nodes observed softly.
+    table : CompressedData, optional
+        A table of ``data`` whose key columns include every candidate (reused by
+        :func:`~langboot.bn.cpt.fit_cpts`); built here when not given.
     """
     cards = schema.cardinalities
     priors = dict(priors or {})
     soft = dict(soft or {})
     fan = (lambda node: max_fan_in) if isinstance(max_fan_in, int) else (lambda node: max_fan_in.get(node, 10))
 
-    # Group nodes searched together.
-    groups: dict[tuple, list[str]] = {}
+    # Group nodes searched together: same cardinality, prior, fan-in and kind of
+    # observation. A group's candidate list is the union of its members' lists, each
+    # member restricted to its own (K2 on the affordance nodes: each may take parents
+    # among the nodes before it); lists whose orders disagree stay in separate groups.
+    groups: dict[tuple, tuple[list[str], list[str]]] = {}
+    no_prior = Prior.ml()
     for node, cands in candidates.items():
-        prior = priors.get(node, Prior.ml())
-        key = (tuple(cands), cards[schema.index(node)], prior, fan(node), node in soft)
-        groups.setdefault(key, []).append(node)
-
-    # Count once per distinct configuration of all columns any parent can come from.
-    key_cols = sorted({schema.index(c) for cands in candidates.values() for c in cands})
-    compressed = CompressedData(data, key_cols, cards)
-    index = {name: i for i, name in enumerate(schema.names)}
+        prior = priors.get(node, no_prior)
+        base = (cards[schema.index(node)], prior, fan(node), node in soft)
+        k = 0
+        while True:
+            key = base + (k,)
+            union, members = groups.setdefault(key, ([], []))
+            merged = _merge_order(union, list(cands))
+            if merged is not None:
+                union[:] = merged
+                members.append(node)
+                break
+            k += 1
+    key_cols = sorted(schema.index(c) for c in set().union(*map(set, {tuple(c) for c in candidates.values()})))
+    if table is None or not set(key_cols) <= set(table.key_cols):
+        table = CompressedData(data, key_cols, cards)
+    n = data.shape[0]
     parents: dict[str, tuple[str, ...]] = {name: () for name in schema.names}
     trace: dict[str, tuple[tuple[str | None, float], ...]] = {}
-    for (cands, r, prior, limit, is_soft), members in groups.items():
+    for (r, prior, limit, is_soft, _), (union, members) in groups.items():
         child_cols = [schema.index(m) for m in members]
         soft_block = np.stack([soft[m] for m in members], axis=1) if is_soft else None
-        scores_for = _GroupScorer(compressed, index, child_cols, r, prior, soft_block, score, ess, data.shape[0])
-
-        # Level-synchronous greedy search: members that share their current parent set
-        # are extended together (one count and one score array for all of them). Each
-        # member still follows exactly its own greedy K2 path.
-        current: list[frozenset[str]] = [frozenset()] * len(members)
-        chosen: list[list[str]] = [[] for _ in members]
-        best = scores_for(frozenset()).astype(np.float64).copy()
-        steps: list[list[tuple[str | None, float]]] = [[(None, float(b))] for b in best]
-        active = np.ones(len(members), dtype=bool) if limit > 0 else np.zeros(len(members), dtype=bool)
-        while active.any():
-            by_set: dict[frozenset[str], list[int]] = {}
-            for k in np.nonzero(active)[0].tolist():
-                by_set.setdefault(current[k], []).append(k)
-            for cur, ks in by_set.items():
-                pool = [c for c in cands if c not in cur]
-                if not pool:
-                    active[ks] = False
-                    continue
-                vals = scores_for.extensions(cur, pool)[:, ks]  # (n_pool, len(ks))
-                j = np.argmax(vals, axis=0)  # first maximum wins ties
-                top = vals[j, np.arange(len(ks))]
-                for k, jj, v in zip(ks, j.tolist(), top.tolist(), strict=True):
-                    if not v > best[k]:
-                        active[k] = False
-                        continue
-                    best[k] = v
-                    chosen[k].append(pool[jj])
-                    current[k] = cur | {pool[jj]}
-                    steps[k].append((pool[jj], v))
-                    if len(chosen[k]) >= limit:
-                        active[k] = False
-        for k, node in enumerate(members):
-            parents[node] = tuple(chosen[k])
-            trace[node] = tuple(steps[k])
+        col = {c: j for j, c in enumerate(union)}
+        allowed = np.zeros((len(members), len(union)), dtype=bool)
+        rows: dict[tuple[str, ...], list[int]] = {}
+        for k, mname in enumerate(members):
+            rows.setdefault(tuple(candidates[mname]), []).append(k)
+        for cl, ks in rows.items():
+            allowed[np.ix_(ks, [col[c] for c in cl])] = True
+        chosen = _search_group(
+            table, schema, child_cols, union, allowed, r, prior, limit, soft_block, score, ess, n
+        )
+        for node, steps in zip(members, chosen, strict=True):
+            parents[node] = tuple(p for p, _ in steps[1:] if p is not None)
+            trace[node] = steps
     structure = Structure.from_parents(parents, schema)
     return (structure, K2Trace(trace)) if return_trace else structure
 
 
-class _GroupScorer:
-    """Family scores of a group of children for parent sets, cached by parent set."""
+def _merge_order(union: list[str], cands: list[str]) -> list[str] | None:
+    """``union`` extended by ``cands`` if both orders agree on their common elements."""
+    if not union or cands == union:
+        return list(cands)
+    pos = {c: i for i, c in enumerate(union)}
+    common = [pos[c] for c in cands if c in pos]
+    if common != sorted(common):
+        return None
+    out = list(union)
+    last = -1
+    for c in cands:
+        if c in pos:
+            last = out.index(c)
+        else:
+            out.insert(last + 1, c)
+            last += 1
+    return out
 
-    def __init__(self, compressed, index, child_cols, r, prior, soft_block, score, ess, n) -> None:
-        self.c = compressed
-        self.m, self.r = len(child_cols), r
-        self.prior, self.score, self.ess, self.n = prior, score, ess, n
-        self.index = index
-        self.stats = compressed.stats(child_cols, r, soft_block)
-        self.cache: dict[frozenset[str], np.ndarray] = {}
 
-    def _score(self, counts: np.ndarray, q) -> np.ndarray:
-        return family_score(counts, self.score, n_examples=self.n, prior=self.prior, ess=self.ess, q=q)
+def _search_group(
+    table: CompressedData,
+    schema: Schema,
+    child_cols: list[int],
+    cands: list[str],
+    allowed: np.ndarray,
+    r: int,
+    prior: Prior,
+    limit: int,
+    soft_block: np.ndarray | None,
+    score: str,
+    ess: float,
+    n: int,
+) -> list[tuple[tuple[str | None, float], ...]]:
+    """K2 for children sharing candidates, cardinality, prior and fan-in; their traces."""
+    m, u = len(child_cols), table.n_rows
+    stats2d = table.stats(child_cols, r, soft_block)  # (u, m * r)
+    stats = np.ascontiguousarray(stats2d.reshape(u, m, r).transpose(1, 0, 2))  # (m, u, r)
 
-    def extensions(self, current: frozenset[str], pool: list[str]) -> np.ndarray:
-        """Scores of ``current | {c}`` for each candidate ``c`` in ``pool``: (len(pool), m)."""
-        todo = [c for c in pool if current | {c} not in self.cache]
-        if todo:
-            pcols = [self.index[p] for p in current]
-            counts, qs = self.c.extension_counts(self.stats, self.m, self.r, pcols, [self.index[c] for c in todo])
-            got = self._score(counts, qs[:, None])
-            for c, row in zip(todo, got, strict=True):
-                self.cache[current | {c}] = row
-        return np.stack([self.cache[current | {c}] for c in pool])
+    # Hard counts are integers: BIC with maximum likelihood looks k log k up.
+    lut = xlogx_table(n) if soft_block is None and score == "bic" and prior.kind == "ml" else None
 
-    def __call__(self, ps: frozenset[str]) -> np.ndarray:
-        got = self.cache.get(ps)
-        if got is None:
-            got = self._score(self.c.counts(self.stats, self.m, self.r, [self.index[p] for p in ps]), None)
-            self.cache[ps] = got
-        return got
+    def scored(counts: np.ndarray, q) -> np.ndarray:
+        return family_score(counts, score, n_examples=n, prior=prior, ess=ess, q=q, xlogx=lut)
+
+    best = np.array(scored(table.counts(stats2d, m, r, []), None), dtype=np.float64)
+    steps: list[list[tuple[str | None, float]]] = [[(None, float(b))] for b in best]
+    if limit <= 0 or not cands or m == 0:
+        return [tuple(s) for s in steps]
+    C = len(cands)
+    ccols = [schema.index(c) for c in cands]
+    extra = np.stack([table.column(c) for c in ccols])  # (C, u)
+    ecards = np.array([table.cards[c] for c in ccols], dtype=np.int64)
+    labels = np.zeros((m, u), dtype=np.int64)  # compact configuration of each child's parents
+    q = np.ones(m)  # true number of parent configurations
+    taken = ~allowed  # (m, C): candidates a child may not (or no longer) take
+    n_chosen = np.zeros(m, dtype=np.int64)
+    active = np.ones(m, dtype=bool)
+    # Children per bincount, so that its index array stays below CHUNK_ELEMENTS.
+    per_chunk = max(1, CHUNK_ELEMENTS // max(1, C * u * int(ecards.max()) * r))
+    while active.any():
+        act = np.flatnonzero(active)
+        vals = np.empty((len(act), C))
+        for a in range(0, len(act), per_chunk):
+            ks = act[a : a + per_chunk]
+            counts = extension_counts(stats[ks], labels[ks], extra, ecards)
+            vals[a : a + len(ks)] = scored(counts, q[ks, None] * ecards[None, :])
+        vals[taken[act]] = -np.inf
+        # The earliest candidate within rounding of the best wins (an exact tie in exact
+        # arithmetic must not be decided by the summation order), and it must improve
+        # on the current score by more than rounding.
+        vmax = vals.max(axis=1)
+        tol = TIE_RTOL * np.maximum(1.0, np.abs(best[act]))
+        j = np.argmax(vals >= (vmax - tol)[:, None], axis=1)
+        top = vals[np.arange(len(act)), j]
+        better = top > best[act] + tol
+        active[act[~better]] = False
+        ks, jj = act[better], j[better]
+        if not len(ks):
+            break
+        best[ks] = top[better]
+        taken[ks, jj] = True
+        n_chosen[ks] += 1
+        q[ks] *= ecards[jj]
+        labels[ks] = compact_labels(labels[ks] * ecards[jj, None] + extra[jj])
+        for k, c, v in zip(ks.tolist(), jj.tolist(), top[better].tolist(), strict=True):
+            steps[k].append((cands[c], v))
+        active[ks[n_chosen[ks] >= limit]] = False
+    return [tuple(s) for s in steps]

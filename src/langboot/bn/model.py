@@ -12,6 +12,7 @@ import numpy as np
 
 import langboot
 from langboot._io import write_text_atomic
+from langboot.bn.counting import CompressedData
 from langboot.bn.cpt import fit_cpts
 from langboot.bn.inference import InferenceEngine, Posterior
 from langboot.bn.k2 import k2_search
@@ -214,6 +215,9 @@ class WordAffordanceModel:
             soft = {w: np.stack([1 - conf[:, k], conf[:, k]], axis=1) for k, w in enumerate(schema.word_names)}
         cands, fan = self.candidates(schema)
         priors = self.priors(schema)
+        # One table of counts (affordance configurations x every node's values) for the
+        # whole structure search and every CPT.
+        table = CompressedData(dataset.data, schema.indices(schema.affordance_names), schema.cardinalities)
         structure = k2_search(
             dataset.data,
             schema,
@@ -223,9 +227,10 @@ class WordAffordanceModel:
             score=self.score,
             ess=self.ess,
             soft=soft,
+            table=table,
         )
         assert isinstance(structure, Structure)
-        cpts = fit_cpts(dataset.data, schema, structure, priors, soft=soft)
+        cpts = fit_cpts(dataset.data, schema, structure, priors, soft=soft, table=table)
         self._set_network(BayesNet._from_fitted(schema, structure, cpts), len(dataset))
         self.trained_on_confidences_ = soft is not None
         return self

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import functools
+
 from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 from typing import Literal
@@ -118,15 +120,15 @@ class Schema:
     def __getitem__(self, name: str) -> Variable:
         return self.variables[self.index(name)]
 
-    @property
+    @functools.cached_property  # immutable: computed once (hot in training)
     def names(self) -> tuple[str, ...]:
         return tuple(v.name for v in self.variables)
 
-    @property
+    @functools.cached_property  # immutable: computed once (hot in training)
     def affordance_names(self) -> tuple[str, ...]:
         return tuple(v.name for v in self.variables if v.kind == "affordance")
 
-    @property
+    @functools.cached_property  # immutable: computed once (hot in training)
     def word_names(self) -> tuple[str, ...]:
         return tuple(v.name for v in self.variables if v.kind == "word")
 
@@ -135,7 +137,7 @@ class Schema:
         """The words of the word nodes, in schema order."""
         return self.word_names
 
-    @property
+    @functools.cached_property  # immutable: computed once (hot in training)
     def cardinalities(self) -> tuple[int, ...]:
         return tuple(v.cardinality for v in self.variables)
 
