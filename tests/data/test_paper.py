@@ -311,33 +311,9 @@ def test_structure_checks_can_fail(paper):
                                                                                     "ball": ("Shape",)}) == ()
 
 
-@pytest.mark.slow
-def test_staged_observations(paper, corpus):
-    """Sizes, no variation at the full size, and how flat the curves are above 300.
-
-    The size-300 samples are those of the full 50-repetition run (each run's sample
-    depends only on the seed, data set, size and repetition), so the medians below are
-    the ones of ``langboot staged --seed 0``.
-    """
-    from langboot.evaluation.staged import default_sizes, staged_learning
+def test_staged_sizes(paper, corpus):
+    """The sizes are ours by default; the medians are checked in tests/experiments/test_paper.py."""
+    from langboot.evaluation.staged import default_sizes
 
     assert default_sizes(len(corpus.labeled)) == paper.staged.sizes
-    data = {"labeled": corpus.labeled, "recognized": corpus.recognized}
-    at_300 = staged_learning(data, corpus.instructions, sizes=(300,), repetitions=paper.staged.repetitions,
-                             seed=0, n_jobs=1)
-    full = staged_learning(data, corpus.instructions, sizes=(1270,), repetitions=3, seed=0, n_jobs=1)
-    medians = {}
-    for d in data:
-        for m in ("soft", "hard"):
-            whole = full.scores(d, "with_affordances", 1270, m)
-            assert np.ptp(whole) == 0, "1270 of 1270 examples: one possible sample, no variation"
-            medians[(d, m)] = (f"{np.median(at_300.scores(d, 'with_affordances', 300, m)):.2f}", f"{whole[0]:.2f}")
-    diff = paper.difference("staged.flat-above-300")
-    assert diff is not None
-    # The documented medians (300 vs 1270): labeled flat, recognized still rising.
-    assert medians == {
-        ("labeled", "soft"): ("0.84", "0.90"), ("labeled", "hard"): ("0.94", "0.94"),
-        ("recognized", "soft"): ("0.51", "0.64"), ("recognized", "hard"): ("0.69", "0.81"),
-    }
-    for (d, m), (at, end) in medians.items():
-        assert f"{at}" in diff.why and f"{end}" in diff.why, (d, m)
+    assert paper.staged.repetitions == 50

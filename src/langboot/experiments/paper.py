@@ -1,0 +1,285 @@
+"""Our figures beside the paper's (docs/paper.md).
+
+Each ``compare_*`` function takes one of our results and returns, per published figure,
+a :class:`FigureComparison`: ours, printed at the paper's precision, the paper's figure,
+the difference, whether the two agree as printed, and the documented reason when they
+do not (``langboot.data.paper``). :func:`comparison_frame` is the pandas view the CLI
+and the report render; ``to_dict`` of each comparison goes into the JSON documents.
+
+Examples
+--------
+>>> from langboot.experiments.paper import compare_figure
+>>> c = compare_figure("table6.labeled.with_affordances.soft", 0.9008580263514055)
+>>> c.ours_text, c.paper_text, round(c.difference, 4), c.agrees
+('0.90', '0.90', 0.0009, True)
+>>> compare_figure("table6.labeled.without_affordances.hard", 38 / 53).note[:32]
+'38 of the 53 judged instructions'
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import asdict, dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from langboot.data.paper import Paper, Printed, load_paper
+
+if TYPE_CHECKING:
+    import pandas as pd
+
+    from langboot.evaluation.staged import StagedResult
+    from langboot.evaluation.statistics import ScoreStatistics
+    from langboot.experiments.conditions import ConditionsResult
+    from langboot.speech.scoring import BagScores
+
+__all__ = [
+    "FigureComparison", "FindingComparison", "compare_accuracy", "compare_figure", "compare_recognizer",
+    "compare_staged", "compare_statistics", "compare_structure", "comparison_frame",
+]
+
+
+@dataclass(frozen=True)
+class FigureComparison:
+    """One published figure and ours.
+
+    Attributes
+    ----------
+    key : str
+        Dotted name, e.g. ``"table6.labeled.with_affordances.soft"`` (the keys of
+        ``Paper.differences``).
+    label : str
+        For people, e.g. ``"labeled, with affordances, soft"``.
+    ours : float or None
+        Our figure (``None``: not computable from this input).
+    ours_text, paper_text : str
+        Both printed the way the paper prints its figure.
+    paper : float
+    difference : float or None
+        ``ours - paper``.
+    agrees : bool
+        Whether the two print the same.
+    note : str
+        Why they differ, when the difference is documented (else empty).
+    source : str
+        Where in the paper the figure is.
+    """
+
+    key: str
+    label: str
+    ours: float | None
+    ours_text: str
+    paper: float
+    paper_text: str
+    difference: float | None
+    agrees: bool
+    note: str
+    source: str
+
+    def to_dict(self) -> dict:
+        """JSON-ready fields."""
+        return asdict(self)
+
+
+def compare_figure(key: str, ours: float | None, *, printed: Printed | None = None, label: str = "",
+                   source: str = "", paper: Paper | None = None) -> FigureComparison:
+    """Compare one of our figures with the paper's figure ``key``.
+
+    ``printed`` is the paper's figure; by default it is looked up by ``key`` in Table VI
+    (``table6.<data>.<topology>.<measure>``) or the recognizer figures
+    (``recognizer.<name>``).
+    """
+    paper = paper or load_paper()
+    if printed is None:
+        section, _, rest = key.partition(".")
+        if section == "table6":
+            printed = paper.accuracy(*rest.split("."))
+            source = source or paper.table6_source
+        elif section == "recognizer":
+            printed = paper.recognizer.figures()[rest]
+            source = source or paper.recognizer.source
+        else:
+            raise KeyError(f"no printed figure {key!r}: pass printed=")
+    diff = paper.difference(key)
+    if ours is None or not np.isfinite(ours):
+        text, delta, agrees = "n/a", None, False
+    else:
+        text, delta = printed.format(ours), printed.difference(ours)
+        agrees = text == printed.text
+    note = diff.why if diff is not None and not agrees else ""
+    return FigureComparison(key, label or key, None if ours is None else float(ours), text, printed.value,
+                            printed.text, delta, agrees, note, source)
+
+
+def compare_accuracy(result: ConditionsResult, paper: Paper | None = None) -> tuple[FigureComparison, ...]:
+    """Table VI: each of our (descriptions, topology, soft/hard) cells that the paper has."""
+    paper = paper or load_paper()
+    out = []
+    for s in result.scores:
+        for measure in ("soft", "hard"):
+            cell = (s.descriptions, s.topology.value, measure)
+            if cell not in paper.table6:
+                continue  # e.g. an extra training set of our own
+            out.append(compare_figure(
+                "table6." + ".".join(cell), getattr(s, measure), printed=paper.table6[cell],
+                label=f"{s.descriptions}, {s.topology.label}, {measure}", source=paper.table6_source, paper=paper))
+    return tuple(out)
+
+
+def compare_statistics(stats: ScoreStatistics, paper: Paper | None = None) -> tuple[FigureComparison, ...]:
+    """The paper's p-values (and the verdict where it prints none) beside ours.
+
+    Where the paper gives only a verdict ("not significant"), the comparison's
+    ``paper_text`` is the verdict and ``agrees`` says whether ours reaches the same one.
+    """
+    paper = paper or load_paper()
+    out = []
+    for t in paper.statistics:
+        ours = getattr(stats, t.response).p_value(t.term)
+        key = f"statistics.{t.response}.{t.term}"
+        label = f"{t.response} accuracy: {t.term}"
+        if t.p is not None:
+            c = compare_figure(key, ours, printed=t.p, label=label, source=t.source, paper=paper)
+            out.append(FigureComparison(**{**asdict(c), "agrees": t.agrees(ours)}))
+        else:
+            verdict = "not significant" if not t.significant else f"p < {t.alpha:g}"
+            ours_verdict = f"{ours:.3g}"
+            out.append(FigureComparison(key, label, float(ours), ours_verdict, float("nan"), verdict, None,
+                                        t.agrees(ours), "", t.source))
+    return tuple(out)
+
+
+def compare_recognizer(bags: BagScores, word_accuracy: float | None = None,
+                       paper: Paper | None = None) -> tuple[FigureComparison, ...]:
+    """The recognizer's scores (Sec. V-C) beside ours.
+
+    Parameters
+    ----------
+    bags : BagScores
+        Our bag-of-words rates (``langboot.speech.scoring.bag_scores``).
+    word_accuracy : float, optional
+        Our alignment word accuracy; ``None`` where the recognized data has no word order
+        (the authors' bag files).
+    """
+    paper = paper or load_paper()
+    v = bags.vocabulary_size
+    per_fa = 1 / (bags.vocabulary_false_acceptance * v) if bags.vocabulary_false_acceptance > 0 else float("inf")
+    per_fr = 1 / (bags.vocabulary_false_rejection * v) if bags.vocabulary_false_rejection > 0 else float("inf")
+    ours = {
+        "word_accuracy": word_accuracy, "bag_correct": bags.correct, "bag_false_rejection": bags.false_rejection,
+        "bag_false_acceptance": bags.false_acceptance, "vocabulary_correct": bags.vocabulary_accuracy,
+        "vocabulary_false_rejection": bags.vocabulary_false_rejection,
+        "vocabulary_false_acceptance": bags.vocabulary_false_acceptance,
+        "utterances_per_false_acceptance": per_fa, "utterances_per_false_rejection": per_fr,
+    }
+    return tuple(compare_figure(f"recognizer.{k}", ours[k], label=k.replace("_", " "), paper=paper)
+                 for k in paper.recognizer.figures())
+
+
+@dataclass(frozen=True)
+class FindingComparison:
+    """One structure finding of the paper (Sec. VI-A) held against our networks.
+
+    ``expected`` are the words the finding names, ``held`` those for which it holds in
+    ours (for data findings: the finding's words when it holds, else none).
+    """
+
+    id: str
+    data: str
+    quote: str
+    expected: tuple[str, ...]
+    held: tuple[str, ...]
+    holds: bool
+    note: str
+    source: str
+
+    def to_dict(self) -> dict:
+        """JSON-ready fields."""
+        return asdict(self)
+
+
+def compare_structure(parents: Mapping[str, Mapping[str, Sequence[str]]], datasets: Mapping | None = None,
+                      paper: Paper | None = None) -> tuple[FindingComparison, ...]:
+    """The paper's structure findings held against our networks.
+
+    Parameters
+    ----------
+    parents : mapping name -> (mapping node -> parents)
+        Our networks, by training set (``"labeled"``, ``"recognized"``); findings about
+        a network that is absent are left out.
+    datasets : mapping name -> Dataset, optional
+        For the findings about the data (word counts, HandVel only when grasping).
+    """
+    paper = paper or load_paper()
+    out = []
+    for f in paper.structure:
+        names = ("labeled", "recognized") if f.data == "both" else (f.data,)
+        if f.about_data:
+            if datasets is None or any(n not in datasets for n in names):
+                continue
+            ok = all(f.holds_in(datasets[n]) for n in names)
+            out.append(FindingComparison(f.id, f.data, f.quote, f.words, f.words if ok else (), ok, "", f.source))
+            continue
+        if any(n not in parents for n in names) or (f.check in ("same_in_both", "swapped")
+                                                     and "labeled" not in parents):
+            continue
+        held = tuple(w for n in names for w in f.holds_for(parents[n], labeled=parents.get("labeled")))
+        want = tuple(w for _ in names for w in f.expected())
+        diff = paper.difference(f"structure.{f.id}")
+        ok = held == want
+        out.append(FindingComparison(f.id, f.data, f.quote, f.expected(), held, ok,
+                                     diff.why if diff is not None and not ok else "", f.source))
+    return tuple(out)
+
+
+#: The paper calls the staged curves "relatively flat" above 300 examples without a
+#: number. We call a curve flat there when the median at 300 has reached at least this
+#: share of the gain from 100 examples to the full set (seed 0 on the authors' data:
+#: labeled 74% soft and 100% hard, recognized 40% and 54%).
+FLAT_SHARE = 2 / 3
+
+
+def compare_staged(result: StagedResult, paper: Paper | None = None) -> tuple[FigureComparison, ...]:
+    """The staged-learning setup and the medians behind the paper's "flat above 300".
+
+    Besides the sizes and repetitions, one comparison per (data set, measure) when the
+    sizes 100 and 300 were run: ours is the share of the median's gain from 100 examples
+    to the largest size that is reached at 300 (see :data:`FLAT_SHARE`).
+    """
+    paper = paper or load_paper()
+    src = paper.staged.source
+    out = [
+        FigureComparison("staged.sizes", "training sizes", None, " ".join(map(str, result.sizes)), float("nan"),
+                         " ".join(map(str, paper.staged.sizes)), None, tuple(result.sizes) == paper.staged.sizes,
+                         "", src),
+        FigureComparison("staged.repetitions", "repetitions per size", float(result.repetitions),
+                         str(result.repetitions), float(paper.staged.repetitions), str(paper.staged.repetitions),
+                         float(result.repetitions - paper.staged.repetitions),
+                         result.repetitions == paper.staged.repetitions, "", src),
+    ]
+    full = max(result.sizes)
+    if not {100, 300} <= set(result.sizes) or full <= 300:
+        return tuple(out)
+    diff = paper.difference("staged.flat-above-300")
+    for d in result.datasets:
+        for measure in ("soft", "hard"):
+            m100, m300, end = (float(np.median(result.scores(d, "with_affordances", n, measure)))
+                               for n in (100, 300, full))
+            share = 1.0 if end == m100 else (m300 - m100) / (end - m100)
+            flat = share >= FLAT_SHARE
+            out.append(FigureComparison(
+                f"staged.flat-above-300.{d}.{measure}", f"{d} {measure}: medians at 100 / 300 / {full}",
+                share, f"{m100:.2f} / {m300:.2f} / {end:.2f}", FLAT_SHARE, "relatively flat above 300", None, flat,
+                diff.why if diff is not None and not flat else "", src))
+    return tuple(out)
+
+
+def comparison_frame(items: Iterable[FigureComparison]) -> pd.DataFrame:
+    """One row per figure: label, ours, paper, difference, agrees, note (index: key)."""
+    import pandas as pd
+
+    rows = [{"key": c.key, "label": c.label, "ours": c.ours_text, "paper": c.paper_text,
+             "difference": c.difference, "agrees": c.agrees, "note": c.note} for c in items]
+    return pd.DataFrame(rows, columns=["key", "label", "ours", "paper", "difference", "agrees", "note"]).set_index(
+        "key")
