@@ -32,11 +32,13 @@ if TYPE_CHECKING:
     from langboot.evaluation.staged import StagedResult
     from langboot.evaluation.statistics import ScoreStatistics
     from langboot.experiments.conditions import ConditionsResult
+    from langboot.experiments.examples import ExampleTables
     from langboot.speech.scoring import BagScores
 
 __all__ = [
-    "FigureComparison", "FindingComparison", "compare_accuracy", "compare_figure", "compare_recognizer",
-    "compare_staged", "compare_statistics", "compare_structure", "comparison_frame",
+    "FLAT_SHARE", "FigureComparison", "FindingComparison", "compare_accuracy", "compare_figure",
+    "compare_recognizer", "compare_staged", "compare_statistics", "compare_structure", "compare_table4",
+    "compare_table5", "comparison_frame", "paper_table4_frame", "paper_table5_frame",
 ]
 
 
@@ -273,6 +275,95 @@ def compare_staged(result: StagedResult, paper: Paper | None = None) -> tuple[Fi
                 share, f"{m100:.2f} / {m300:.2f} / {end:.2f}", FLAT_SHARE, "relatively flat above 300", None, flat,
                 diff.why if diff is not None and not flat else "", src))
     return tuple(out)
+
+
+def compare_table4(tables: ExampleTables, paper: Paper | None = None) -> tuple[FigureComparison, ...]:
+    """Table IV cell by cell: our best action and probability per (input, object) beside the paper's.
+
+    Only the networks the paper has (``labeled``, ``recognized``) and its own objects and
+    inputs are compared; ``ours`` is our probability, printed the paper's way (a dash when
+    it prints as 0.00). A bold (best) cell that differs counts as a difference too.
+    """
+    paper = paper or load_paper()
+    out = []
+    for name, entries in tables.table4.items():
+        if name not in paper.table4:
+            continue
+        t = paper.table4[name]
+        for e in entries:
+            if e.input not in t.inputs:
+                continue
+            best = None if e.best is None else e.best.object
+            for r in e.rows:
+                if r.object not in t.objects:
+                    continue
+                cell = t.cell(r.object, e.input)
+                ours_best = best == r.object
+                ours_text = cell.format(r.action, r.p) + ("*" if ours_best else "")
+                paper_text = ("-" if cell.p is None else f"{cell.action} {cell.p.text}") + ("*" if cell.best else "")
+                agrees = ours_text == paper_text
+                out.append(FigureComparison(
+                    f"table4.{name}.{e.input}.{r.object}", f"{name}: {e.input!r}, {r.object}", float(r.p), ours_text,
+                    0.0 if cell.p is None else cell.p.value, paper_text,
+                    None if cell.p is None else cell.p.difference(r.p), agrees, "", t.source))
+    return tuple(out)
+
+
+def compare_table5(tables: ExampleTables, paper: Paper | None = None) -> tuple[FigureComparison, ...]:
+    """Table V: each product prod_w p(w | X_o) and each final score beside the paper's."""
+    paper = paper or load_paper()
+    out = []
+    for name, table in tables.table5.items():
+        if name not in paper.table5:
+            continue
+        t = paper.table5[name]
+        for h in table.hypotheses:
+            if h.words not in t.hypotheses:
+                continue
+            j = t.hypotheses.index(h.words)
+            for o in h.per_object:
+                if o.object not in t.objects:
+                    continue
+                printed = t.cells[t.objects.index(o.object)][j]
+                out.append(compare_figure(f"table5.{name}.{h.words}.{o.object}", o.p, printed=printed,
+                                          label=f"{name}: {h.words!r}, {o.object}", source=t.source, paper=paper))
+            c = compare_figure(f"table5.{name}.{h.words}.score", h.score, printed=t.scores[j],
+                               label=f"{name}: {h.words!r}, score", source=t.source, paper=paper)
+            won, paper_won = table.best == h.words, t.best == h.words
+            out.append(FigureComparison(**{**asdict(c), "ours_text": c.ours_text + ("*" if won else ""),
+                                           "paper_text": c.paper_text + ("*" if paper_won else ""),
+                                           "agrees": c.agrees and won == paper_won}))
+    return tuple(out)
+
+
+def paper_table4_frame(name: str, paper: Paper | None = None) -> pd.DataFrame:
+    """The paper's Table IV (a) or (b) in the layout of ``ExampleTables.table4_frame``.
+
+    Objects (data names) as rows, inputs as columns, cells as printed; ``attrs["best"]``
+    lists the (object, input) cells printed in bold.
+    """
+    import pandas as pd
+
+    t = (paper or load_paper()).table4[name]
+    cells = {text: ["-" if row[j].p is None else f"{row[j].action} {row[j].p.text}" for row in t.cells]
+             for j, text in enumerate(t.inputs)}
+    frame = pd.DataFrame(cells, index=pd.Index(t.objects, name="object"))
+    frame.attrs["best"] = [(o, text) for text in t.inputs if (o := t.best(text)) is not None]
+    return frame
+
+
+def paper_table5_frame(name: str, paper: Paper | None = None) -> pd.DataFrame:
+    """The paper's Table V (a) or (b) in the layout of ``ExampleTables.table5_frame`` (values)."""
+    import pandas as pd
+
+    t = (paper or load_paper()).table5[name]
+    rows = {h: {"p(W)": t.recognizer_p[j].value,
+                **{o: t.cells[i][j].value for i, o in enumerate(t.objects)}, "score": t.scores[j].value}
+            for j, h in enumerate(t.hypotheses)}
+    frame = pd.DataFrame.from_dict(rows, orient="index")
+    frame.index.name = "hypothesis"
+    frame.attrs["best"] = t.best
+    return frame
 
 
 def comparison_frame(items: Iterable[FigureComparison]) -> pd.DataFrame:

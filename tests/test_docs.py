@@ -1,0 +1,45 @@
+"""The documentation in docs/: anchors that the code points to exist, and nothing points outside.
+
+The source code cites the method as ``docs/method.md#anchor``; a renamed or deleted
+section must fail here rather than leave a dangling reference.
+"""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+DOCS = ROOT / "docs"
+ANCHOR = re.compile(r'<a id="([a-z0-9-]+)"></a>')
+REFERENCE = re.compile(r"docs/([a-z-]+\.md)#([a-z0-9-]+)")
+
+
+def anchors(name: str) -> list[str]:
+    return ANCHOR.findall((DOCS / name).read_text(encoding="utf-8"))
+
+
+def test_anchors_are_unique():
+    for page in DOCS.glob("*.md"):
+        found = anchors(page.name)
+        assert len(found) == len(set(found)), page.name
+
+
+def test_every_reference_in_the_code_resolves():
+    refs = []
+    for path in (ROOT / "src" / "langboot").rglob("*.py"):
+        for m in REFERENCE.finditer(path.read_text(encoding="utf-8")):
+            refs.append((path.relative_to(ROOT), m.group(1), m.group(2)))
+    for path, page, anchor in refs:
+        assert (DOCS / page).is_file(), f"{path}: no docs/{page}"
+        assert anchor in anchors(page), f"{path}: docs/{page} has no anchor #{anchor}"
+
+
+def test_internal_links_resolve():
+    for page in DOCS.glob("*.md"):
+        text = page.read_text(encoding="utf-8")
+        for target, anchor in re.findall(r"\]\(([a-z-]*\.md)?#([a-z0-9-]+)\)", text):
+            assert anchor in anchors(target or page.name), f"{page.name}: link to {target}#{anchor}"
+        for target in re.findall(r"\]\(([a-z-]+\.md)\)", text):
+            assert (DOCS / target).is_file(), f"{page.name}: link to {target}"
+
