@@ -1,4 +1,4 @@
-"""Conditional probability tables from counts (METHOD section 4)."""
+"""Conditional probability tables from counts (docs/method.md#parameters)."""
 
 from __future__ import annotations
 

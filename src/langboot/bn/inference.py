@@ -2,7 +2,7 @@
 
 The engine never prunes unobserved leaves: with maximum-likelihood word CPTs a parent
 configuration never seen in training has an all-zero row, and summing such a leaf out
-gives a factor that is 0 there, not 1 (METHOD section 4). Pruning barren nodes, as
+gives a factor that is 0 there, not 1 (docs/method.md#zero-rows). Pruning barren nodes, as
 pgmpy and pyAgrum do by default, would silently change the answers.
 
 Leaves that are not queried are summed out first (each against its evidence, all batch

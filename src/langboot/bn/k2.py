@@ -1,4 +1,4 @@
-"""K2 structure search (Cooper & Herskovits 1992) as pinned down in METHOD section 3."""
+"""K2 structure search (Cooper & Herskovits 1992) as pinned down in docs/method.md#k2."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Parameter priors of a node's CPT (METHOD section 4)."""
+"""Parameter priors of a node's CPT (docs/method.md#parameters)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Decomposable family scores (METHOD section 3).
+"""Decomposable family scores (docs/method.md#k2).
 
 Every function takes counts of shape ``(..., q, r)`` (leading axes = several children
 or several candidate parent sets scored at once) and returns one score per leading
@@ -89,7 +89,7 @@ def family_score(
     n_examples : int
         Training examples N (BIC penalty); defaults to the total of the counts.
     prior : Prior
-        The node's own CPT prior, for the BIC log-likelihood (METHOD section 3).
+        The node's own CPT prior, for the BIC log-likelihood (docs/method.md#scores).
     ess : float
         Equivalent sample size of the BDeu score.
     q : int or ndarray, optional

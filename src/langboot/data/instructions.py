@@ -1,4 +1,4 @@
-"""Verbal instructions with human compatibility judgements (METHOD section 7)."""
+"""Verbal instructions with human compatibility judgements (docs/method.md#evaluation)."""
 
 from __future__ import annotations
 
@@ -54,7 +54,7 @@ class Instructions:
         Returns
         -------
         ndarray of shape (n_instructions, card(nodes[0]), ..., card(nodes[-1]))
-            Outer product of the compatible values of each node (METHOD section 7).
+            Outer product of the compatible values of each node (docs/method.md#evaluation).
         """
         comp = self.compatible
         per_node = []

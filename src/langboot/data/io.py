@@ -1,6 +1,6 @@
 """Readers and writers of the authors' layout (``bayesian_net/``).
 
-The layout (METHOD section 2)::
+The layout (docs/method.md#data-layout)::
 
     config/networkDefinition.txt   one line per node: name, then its value names
     config/affdata.txt             Exp id + the affordance values of each experiment

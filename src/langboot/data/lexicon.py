@@ -1,4 +1,4 @@
-"""The one lexicon of the description grammar (METHOD section 9).
+"""The one lexicon of the description grammar (docs/method.md#descriptions).
 
 Every module that says, reads or judges descriptions derives its words from here: the
 describer and its parser (:mod:`langboot.language.describer`), the sentence builder
@@ -85,7 +85,7 @@ NON_REFERENTIAL: frozenset[str] = frozenset({"the", "robot", "he", "baltazar", "
 
 # -- effect concepts ----------------------------------------------------------------
 
-#: Effect concepts a description can name (METHOD section 9, EFFECT).
+#: Effect concepts a description can name (docs/method.md#descriptions, EFFECT).
 CONCEPTS: tuple[str, ...] = ("still", "rises", "falls", "rolls", "slides")
 #: The concepts each action usually brings; any other concept gets "but".
 USUAL_EFFECT: Mapping[str, frozenset[str]] = _frozen({

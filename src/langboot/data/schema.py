@@ -13,7 +13,7 @@ Kind = Literal["affordance", "word"]
 #: Value name of an absent word in the authors' layout.
 ABSENT = "-"
 
-#: The affordance nodes of the paper, in K2 order (METHOD section 1).
+#: The affordance nodes of the paper, in K2 order (docs/method.md#k2-order).
 AFFORDANCE_NODES: tuple[str, ...] = (
     "Action",
     "Color",
@@ -24,11 +24,11 @@ AFFORDANCE_NODES: tuple[str, ...] = (
     "HandVel",
     "Contact",
 )
-#: The nodes chosen by the robot or the experimenter (no parents, METHOD section 3).
+#: The nodes chosen by the robot or the experimenter (no parents, docs/method.md#candidates).
 NON_STOCHASTIC_NODES: tuple[str, ...] = ("Action", "Color", "Shape", "Size")
-#: Object features F_o (METHOD section 6).
+#: Object features F_o (docs/method.md#eq2).
 OBJECT_FEATURES: tuple[str, ...] = ("Color", "Shape", "Size")
-#: Nodes over which instructions are scored (METHOD section 7).
+#: Nodes over which instructions are scored (docs/method.md#evaluation).
 QUERY_NODES: tuple[str, ...] = ("Action", "Color", "Shape", "Size")
 
 
@@ -99,7 +99,7 @@ class Schema:
 
     @classmethod
     def paper(cls, vocabulary: Sequence[str] | None = None) -> Schema:
-        """The paper's schema (METHOD section 1), optionally with another vocabulary."""
+        """The paper's schema (docs/method.md#variables), optionally with another vocabulary."""
         from langboot.data.vocabulary import PAPER_AFFORDANCE_VALUES, PAPER_VOCABULARY
 
         words = PAPER_VOCABULARY if vocabulary is None else tuple(vocabulary)

@@ -1,4 +1,4 @@
-"""Sentences from bags of words and back (METHOD section 9).
+"""Sentences from bags of words and back (docs/method.md#descriptions).
 
 The authors' descriptions follow one pattern::
 
@@ -49,7 +49,7 @@ _PASTS = frozenset(f.past for f in lexicon.INFLECTIONS.values())
 
 
 class NotADescriptionError(LangbootError, ValueError):
-    """A bag of words that the description pattern of METHOD section 9 cannot produce."""
+    """A bag of words that the description pattern of docs/method.md#descriptions cannot produce."""
 
 
 def _one(bag: frozenset[str], choices: Iterable[str], slot: str, *, optional: bool = False) -> str | None:

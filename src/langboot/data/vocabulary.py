@@ -1,4 +1,4 @@
-"""The paper's variables and vocabulary (METHOD section 1) and word-to-concept groups."""
+"""The paper's variables and vocabulary (docs/method.md#variables) and word-to-concept groups."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Evaluation on judged instructions (METHOD section 7)."""
+"""Evaluation on judged instructions (docs/method.md#evaluation)."""
 
 from langboot.evaluation.accuracy import Evaluation, evaluate, score_posteriors
 

@@ -1,4 +1,4 @@
-"""Staged learning: accuracy as a function of the amount of training data (METHOD §7).
+"""Staged learning: accuracy as a function of the amount of training data (docs/method.md#staged).
 
 For each training size and repetition, a sample is drawn without replacement from the
 descriptions, a model (structure and parameters) is learned on it and scored on the
@@ -34,7 +34,7 @@ from langboot.data.dataset import Dataset
 from langboot.data.instructions import Instructions
 from langboot.evaluation.accuracy import evaluate
 
-#: The paper's training sizes (METHOD §7) for its 1270 descriptions.
+#: The paper's training sizes (docs/method.md#staged) for its 1270 descriptions.
 PAPER_SIZES: tuple[int, ...] = (100, 300, 500, 700, 900, 1100, 1270)
 #: Topology names, as in the accuracy table.
 TOPOLOGIES: dict[str, bool] = {"with_affordances": True, "without_affordances": False}
@@ -183,7 +183,7 @@ def staged_learning(
     progress: Callable[[int, int], None] | None = None,
     **model_params,
 ) -> StagedResult:
-    """Learn on random subsets of growing size and score every model (METHOD §7).
+    """Learn on random subsets of growing size and score every model (docs/method.md#staged).
 
     Parameters
     ----------

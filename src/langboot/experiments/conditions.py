@@ -30,7 +30,7 @@ ConditionsProgress = Callable[[int, int], None]
 
 @dataclass(frozen=True)
 class ConditionScore:
-    """Soft and hard accuracy of the network learned in one condition (METHOD section 7)."""
+    """Soft and hard accuracy of the network learned in one condition (docs/method.md#evaluation)."""
 
     descriptions: str
     topology: Topology

@@ -1,1 +1,1 @@
-"""Language: the description grammar (METHOD section 9), sentences and bags of words."""
+"""Language: the description grammar (docs/method.md#descriptions), sentences and bags of words."""

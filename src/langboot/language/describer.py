@@ -1,4 +1,4 @@
-"""Verbal descriptions of experiments (METHOD section 9) and their parser.
+"""Verbal descriptions of experiments (docs/method.md#descriptions) and their parser.
 
 Each description follows one pattern, AGENT ACTION OBJECT CONJ OBJECT EFFECT::
 
@@ -56,7 +56,7 @@ from langboot.errors import LangbootError
 
 
 class DescriptionSyntaxError(LangbootError, ValueError):
-    """A sentence does not follow the description grammar (METHOD section 9)."""
+    """A sentence does not follow the description grammar (docs/method.md#descriptions)."""
 
 
 class BalancedChooser:
@@ -233,7 +233,7 @@ def describe_experiments(
     *,
     seed: int | np.random.Generator | None = 0,
 ) -> Descriptions:
-    """Describe every experiment ``n_descriptions`` times (METHOD section 9).
+    """Describe every experiment ``n_descriptions`` times (docs/method.md#descriptions).
 
     Parameters
     ----------

@@ -4,7 +4,7 @@ The chain of the paper's "recognized" condition, rebuilt with real components:
 descriptions (:mod:`langboot.data.sentences`) are spoken by synthetic speakers
 (:mod:`.synthesis`), recognized with a word-loop grammar (:mod:`.recognizer`), and
 flattened to bags of words (:mod:`.corpus`); :mod:`.scoring` measures the recognizer
-as in METHOD section 8.
+as in docs/method.md#speech.
 """
 
 from langboot.speech.audio import AudioError, add_noise, load_audio, pink_noise, write_wav

@@ -1,4 +1,4 @@
-"""Unsupervised MLLR speaker adaptation, as in the paper (METHOD section 8).
+"""Unsupervised MLLR speaker adaptation, as in the paper (docs/method.md#recognizer).
 
 One transform per speaker, estimated from the recognizer's own first-pass hypotheses
 (no transcripts), then used for re-decoding (pocketsphinx's ``mllr`` setting); iterate

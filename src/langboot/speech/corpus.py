@@ -1,7 +1,7 @@
 """Building a recognized corpus: speak every labeled description, recognize it, bag it.
 
 :func:`build_corpus` takes a labeled dataset (the authors' 1270 descriptions or the
-project's own), rebuilds each description's sentence (METHOD section 9, see
+project's own), rebuilds each description's sentence (docs/method.md#descriptions, see
 :mod:`langboot.data.sentences`), has it said by one of the speakers (see
 :func:`assign_voices`: the speakers take turns over the descriptions of each
 experiment, so that both describe every experiment),
@@ -178,7 +178,7 @@ def assign_voices(n_rows: int, voices: Sequence[str], n_experiments: int | None 
     """The speaker of each row.
 
     The authors' labeled file is description-major: row ``i`` is description
-    ``i // n_experiments`` of experiment ``i % n_experiments`` (METHOD section 8). Row
+    ``i // n_experiments`` of experiment ``i % n_experiments`` (docs/method.md#pairing). Row
     ``i`` is said by ``voices[(i % n_experiments + i // n_experiments) % len(voices)]``:
     the speakers take turns over the descriptions of each experiment (with two voices
     and five descriptions, every experiment is described by both, 3 + 2) and split the

@@ -1,6 +1,6 @@
 """The recognizer: pocketsphinx with a plain word-loop grammar over the vocabulary.
 
-As in the paper (METHOD section 8): HMM phone models (the en-us acoustic model that
+As in the paper (docs/method.md#recognizer): HMM phone models (the en-us acoustic model that
 the pocketsphinx wheel ships), a dictionary of the vocabulary only (pronunciations
 taken from the shipped CMU dictionary, plus one for "baltazar" as espeak-ng says it),
 and a JSGF grammar that is a plain loop of the vocabulary words, any number of times

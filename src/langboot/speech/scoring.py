@@ -1,13 +1,13 @@
-"""Scoring the recognizer as in the paper (METHOD section 8).
+"""Scoring the recognizer as in the paper (docs/method.md#speech-scoring).
 
 * Word accuracy A = (N - D - S - I) / N, after a dynamic-programming alignment of the
   reference and the recognized word sequences (``jiwer``).
 * Bag-of-words rates per utterance: false rejections (reference words missing from the
   recognized bag) and false acceptances (recognized words not in the reference bag),
   normalised by the number of unique words in the union of the two bags (this is the
-  normalisation that reproduces the authors' own files best, METHOD section 8). The
+  normalisation that reproduces the authors' own files best, docs/method.md#speech-scoring). The
   headline rates are *pooled*: counts summed over utterances divided by the summed
-  union sizes (this gives 82.3% / 9.2% / 8.5% on the authors' paired files, as METHOD
+  union sizes (this gives 82.3% / 9.2% / 8.5% on the authors' paired files, as docs/paper.md
   reports); the means of the per-utterance ratios are given too. Over the vocabulary,
   the counts are normalised by the vocabulary size (49).
 * The authors' labeled and recognized files list the descriptions in different row
@@ -107,7 +107,7 @@ class BagScores:
 def bag_scores(
     references: Sequence[frozenset[str]], hypotheses: Sequence[frozenset[str]], vocabulary_size: int = 49
 ) -> BagScores:
-    """Bag-of-words rates (METHOD section 8) of paired reference and recognized bags."""
+    """Bag-of-words rates (docs/method.md#speech-scoring) of paired reference and recognized bags."""
     if len(references) != len(hypotheses):
         raise ValueError(f"got {len(references)} reference bags but {len(hypotheses)} recognized bags")
     if not references:

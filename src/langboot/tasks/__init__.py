@@ -1,4 +1,4 @@
-"""Uses of the learned model: instruction following and N-best rescoring (METHOD §6)."""
+"""Uses of the learned model: instruction following and N-best rescoring (docs/method.md#tasks)."""
 
 from langboot.tasks.instruct import (
     ActionChoice,

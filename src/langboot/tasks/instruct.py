@@ -1,4 +1,4 @@
-"""Instruction following in context (paper eq. 2, METHOD section 6)."""
+"""Instruction following in context (paper eq. 2, docs/method.md#eq2)."""
 
 from __future__ import annotations
 
@@ -73,7 +73,7 @@ def action_object_table(
     """p(a, F_o | W_s) for every utterance, object and action, in one batched query.
 
     The posterior is normalised over all actions and all feature configurations, not
-    over the objects on the table (METHOD section 6).
+    over the objects on the table (docs/method.md#eq2).
 
     Returns
     -------

@@ -1,11 +1,11 @@
 """Built-in verbal instructions whose ground truth follows from the world's rules.
 
-The paper evaluates its model on instructions judged by five people (METHOD section 7).
+The paper evaluates its model on instructions judged by five people (docs/method.md#evaluation).
 For the simulated world the judgement is derived from the rules instead, so that it
 can be trusted without judges: :func:`ground_truth` turns an instruction into the set
 of compatible values of Action, Color, Shape and Size:
 
-1. Words constrain their node directly: a verb its action (METHOD section 9: grasp,
+1. Words constrain their node directly: a verb its action (docs/method.md#descriptions: grasp,
    pick -> grasp; tap, push -> tap; touch, poke -> touch), "green" both greens,
    "small"/"big" their size, a noun its shape. Several words of one node (a
    contradictory instruction such as "taps the small big") allow each of them.

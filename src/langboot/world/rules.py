@@ -38,7 +38,7 @@ data holds the kind of ambiguity real perception has.
 The verbal *effect concept* of an experiment (what a describer says happened) is a
 function of the action, the shape and the effect readings, :func:`effect_concept`;
 :data:`USUAL_EFFECT` says which concepts each action usually brings (anything else is
-reported with "but", METHOD section 9).
+reported with "but", docs/method.md#descriptions).
 """
 
 from __future__ import annotations
