@@ -78,12 +78,23 @@ class Dataset:
 
     @property
     def n_examples(self) -> int:
+        """Number of examples (rows)."""
         return self.data.shape[0]
 
     def column(self, name: str) -> np.ndarray:
+        """Value indices of one variable, shape (n_examples,).
+
+        Examples
+        --------
+        >>> from langboot.data import Schema, Variable
+        >>> schema = Schema((Variable("Action", "affordance", ("grasp", "tap")), Variable.word("rolls")))
+        >>> Dataset(schema, [[0, 0], [1, 1], [1, 0]]).column("Action").tolist()
+        [0, 1, 1]
+        """
         return self.data[:, self.schema.index(name)]
 
     def columns(self, names: Iterable[str]) -> np.ndarray:
+        """Value indices of several variables, shape (n_examples, n_names), in the order given."""
         return self.data[:, list(self.schema.indices(names))]
 
     @property
@@ -92,6 +103,15 @@ class Dataset:
         return self.columns(self.schema.word_names)
 
     def subset(self, rows: Sequence[int] | np.ndarray) -> Dataset:
+        """The examples at ``rows`` (in that order, repetitions allowed), as a new dataset.
+
+        Examples
+        --------
+        >>> from langboot.data import Schema, Variable
+        >>> schema = Schema((Variable("Action", "affordance", ("grasp", "tap")), Variable.word("rolls")))
+        >>> Dataset(schema, [[0, 0], [1, 1], [1, 0]]).subset([2, 0]).data.tolist()
+        [[1, 0], [0, 0]]
+        """
         return Dataset(self.schema, self.data[np.asarray(rows, dtype=np.int64)])
 
     def records(self) -> list[list[str]]:

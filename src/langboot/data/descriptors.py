@@ -77,6 +77,7 @@ class Descriptors:
 
     @property
     def header(self) -> tuple[str, ...]:
+        """Column names of :meth:`matrix`: ``"<node>.<descriptor>"`` for every perceived node."""
         return tuple(f"{node}.{c}" for node in PERCEIVED_NODES for c in COLUMNS[node])
 
     def matrix(self) -> np.ndarray:

@@ -94,10 +94,12 @@ class StagedResult:
 
     @property
     def datasets(self) -> tuple[str, ...]:
+        """The training sets, in the order they were given."""
         return tuple(dict.fromkeys(r.dataset for r in self.runs))
 
     @property
     def topologies(self) -> tuple[str, ...]:
+        """The topologies (``with_affordances``, ``without_affordances``) that were run."""
         return tuple(dict.fromkeys(r.topology for r in self.runs))
 
     def scores(self, dataset: str, topology: str, size: int, measure: str = "soft") -> np.ndarray:
@@ -128,6 +130,7 @@ class StagedResult:
         return out
 
     def to_csv(self) -> str:
+        """Every run as CSV text, one row per run (columns :data:`CSV_COLUMNS`); floats exactly (``repr``)."""
         buf = io.StringIO()
         w = csv.writer(buf, lineterminator="\n")
         w.writerow(CSV_COLUMNS)

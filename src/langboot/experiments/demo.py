@@ -93,10 +93,12 @@ class DemoResult:
 
     @property
     def models(self) -> Mapping[tuple[str, str], WordAffordanceModel]:
+        """The fitted networks by (descriptions, topology)."""
         return self.conditions.models
 
     @property
     def evaluations(self) -> Mapping[tuple[str, str], Evaluation]:
+        """The per-instruction evaluations by (descriptions, topology)."""
         return self.conditions.evaluations
 
     def accuracy_by_kind(self, data: str = "labeled") -> dict[str, dict[str, dict[str, float]]]:

@@ -108,6 +108,7 @@ class Description:
 
     @property
     def text(self) -> str:
+        """The sentence as a string, words separated by single spaces."""
         return " ".join(self.tokens)
 
     @property
@@ -206,6 +207,7 @@ class Descriptions:
 
     @property
     def texts(self) -> tuple[str, ...]:
+        """Every sentence as a string, in order."""
         return tuple(s.text for s in self.sentences)
 
     def dataset(self, schema: Schema | None = None, records: Sequence[Mapping[str, str]] | None = None) -> Dataset:
@@ -290,6 +292,7 @@ class ParsedDescription:
 
     @property
     def bag(self) -> frozenset[str]:
+        """The sentence's bag of words (order and repetitions dropped)."""
         return frozenset(self.tokens)
 
 

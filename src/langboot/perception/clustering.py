@@ -146,9 +146,11 @@ class ClusterReport:
 
     @property
     def ari(self) -> dict[str, float]:
+        """Adjusted Rand index of the discovered clusters against the true categories, per node."""
         return {s.node: s.ari for s in self.scores}
 
     def to_dict(self) -> dict[str, dict[str, float | int]]:
+        """Per node: true and found numbers of categories, adjusted Rand index and agreement."""
         return {s.node: {"n_true": s.n_true, "n_found": s.n_found, "ari": s.ari, "agreement": s.agreement}
                 for s in self.scores}
 

@@ -64,10 +64,12 @@ class Lattice:
 
     @property
     def n_nodes(self) -> int:
+        """Number of nodes (word hypotheses, including the start and end nodes)."""
         return len(self.words)
 
     @property
     def n_links(self) -> int:
+        """Number of links between nodes."""
         return int(self.sources.size)
 
     def link_order(self) -> np.ndarray:

@@ -125,6 +125,7 @@ class EspeakSynthesizer:
 
     @property
     def name(self) -> str:
+        """A name for caches and file tags: engine, voice, rate and noise settings."""
         noise = "clean" if self.snr_db is None else f"pink{self.snr_db:g}dB-seed{self.seed}"
         return f"espeak-ng:{self.voice}:{self.wpm}wpm:{noise}"
 
@@ -141,6 +142,18 @@ class EspeakSynthesizer:
         return decode_audio_bytes(proc.stdout, source=f"espeak-ng -v {self.voice}")
 
     def synthesize(self, text: str) -> np.ndarray:
+        """The speech of ``text``, 16 kHz mono, with pink noise at ``snr_db`` (none when ``None``).
+
+        The noise is drawn from a generator seeded by (``seed``, voice, text), so the same
+        sentence always gets the same noise.
+
+        Raises
+        ------
+        ValueError
+            If ``text`` is empty.
+        ExternalToolError
+            If espeak-ng is missing or fails.
+        """
         x = self.clean(text)
         if self.snr_db is None:
             return x

@@ -38,20 +38,25 @@ class InstructionResult:
 
     @property
     def inconsistent(self) -> bool:
+        """Whether the words themselves have probability 0 under the model (whatever is on the table)."""
         return self.evidence_probability == 0
 
     @property
     def impossible(self) -> bool:
+        """Whether no (action, object) pair on the table has a positive probability."""
         return not self.choices or self.choices[0].probability == 0
 
     @property
     def best(self) -> ActionChoice | None:
+        """The most probable pair, or ``None`` when the request is impossible."""
         return None if self.impossible else self.choices[0]
 
     def k_best(self, k: int) -> tuple[ActionChoice, ...]:
+        """The ``k`` most probable pairs with a positive probability (fewer if there are not ``k``)."""
         return tuple(c for c in self.choices[:k] if c.probability > 0)
 
     def to_dict(self) -> dict:
+        """JSON-ready fields: words, out-of-vocabulary words, verdicts and the ranked choices."""
         return {
             "words": list(self.words),
             "out_of_vocabulary": list(self.out_of_vocabulary),
