@@ -112,8 +112,16 @@ class InferenceEngine:
 
     Examples
     --------
-    >>> engine = InferenceEngine(net)                               # doctest: +SKIP
-    >>> engine.query(["Action"], {"rises": "rises"}).probabilities  # doctest: +SKIP
+    >>> from langboot.bn import WordAffordanceModel
+    >>> from langboot.data import Dataset, Schema, Variable
+    >>> schema = Schema((Variable("Action", "affordance", ("grasp", "tap")),
+    ...                  Variable("ObjVel", "affordance", ("slow", "fast")), Variable.word("rolls")))
+    >>> rows = [[0, 0, 0]] * 40 + [[1, 1, 1]] * 40 + [[1, 0, 0]] * 20
+    >>> engine = InferenceEngine(WordAffordanceModel().fit(Dataset(schema, rows)).network_)
+    >>> engine.query(["Action"], {"rolls": "rolls"}).probabilities.round(3)
+    array([[0.006, 0.994]])
+    >>> engine.query(["ObjVel"], {"Action": "grasp", "rolls": "rolls"}).evidence_probability.round(4)
+    array([0.0025])
     """
 
     def __init__(self, net: BayesNet) -> None:

@@ -124,8 +124,18 @@ class WordAffordanceModel(EstimatorParams):
 
     Examples
     --------
-    >>> model = WordAffordanceModel().fit(corpus.labeled)           # doctest: +SKIP
-    >>> model.posterior(["Action"], words="rises yellow")            # doctest: +SKIP
+    Two actions; tapping makes the object move, and the descriptions say so:
+
+    >>> from langboot.data import Dataset, Schema, Variable
+    >>> schema = Schema((Variable("Action", "affordance", ("grasp", "tap")),
+    ...                  Variable("ObjVel", "affordance", ("slow", "fast")),
+    ...                  Variable.word("grasps"), Variable.word("rolls")))
+    >>> rows = [[0, 0, 1, 0]] * 40 + [[1, 1, 0, 1]] * 40 + [[1, 0, 0, 0]] * 20
+    >>> model = WordAffordanceModel().fit(Dataset(schema, rows))
+    >>> model.structure_.parents_of("rolls"), model.structure_.parents_of("grasps")
+    (('ObjVel',), ('Action',))
+    >>> model.posterior(["Action"], words="the ball rolls").probabilities.round(3)
+    array([[0.006, 0.994]])
     """
 
     def __init__(
