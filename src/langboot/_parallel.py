@@ -67,6 +67,26 @@ def run_tasks(tasks: Iterable[Any], n_jobs: int | None, *, prefer: str | None = 
     (an exception in the consumer, e.g. a progress callback) cancels the tasks not yet
     started.
     """
+    import os
+
     import joblib
 
+    from langboot._process import PARENT_ENV
+
+    # Workers started from here exit when this process dies, even by SIGKILL (issue 9).
+    os.environ[PARENT_ENV] = str(os.getpid())
+    tasks = ((_DieWithParent(f), args, kwargs) for f, args, kwargs in tasks)
     yield from joblib.Parallel(n_jobs=n_jobs, prefer=prefer, return_as="generator")(tasks)
+
+
+class _DieWithParent:
+    """A task function that first makes its worker process die with its parent."""
+
+    def __init__(self, fn: Any) -> None:
+        self.fn = fn
+
+    def __call__(self, *args: Any, **kwargs: Any) -> Any:
+        from langboot._process import die_with_parent
+
+        die_with_parent()
+        return self.fn(*args, **kwargs)

@@ -52,6 +52,9 @@ class ConditionsResult:
         The structure score and word CPT prior the networks were learned with.
     models, evaluations : mapping (descriptions, topology) -> WordAffordanceModel / Evaluation
         Not part of the JSON view.
+    sources : mapping part -> file
+        The files the scores came from (schema, each training set, instructions), so
+        that no result is ever separated from its data (:meth:`Corpus.sources`).
     """
 
     scores: tuple[ConditionScore, ...]
@@ -60,6 +63,7 @@ class ConditionsResult:
     word_prior: str
     models: Mapping[tuple[str, str], WordAffordanceModel] = field(repr=False, metadata={"json": False})
     evaluations: Mapping[tuple[str, str], Evaluation] = field(repr=False, metadata={"json": False})
+    sources: Mapping[str, str] = field(default_factory=dict)
 
     @property
     def descriptions(self) -> tuple[str, ...]:
@@ -105,6 +109,7 @@ def run_conditions(
     score: str = "bic",
     word_prior: str | Prior = "ml",
     progress: ConditionsProgress | None = None,
+    sources: Mapping[str, str] | None = None,
 ) -> ConditionsResult:
     """Learn (K2 + CPTs) and evaluate one network per training set and topology.
 
@@ -121,6 +126,8 @@ def run_conditions(
     word_prior : str or Prior
         Word CPT prior: ``"ml"`` (the paper), ``"dirichlet:A"`` or ``"bdeu:ESS"``.
     progress : callable (done, total), optional
+    sources : mapping part -> file, optional
+        Where the training sets and instructions came from (kept in the result).
     """
     prior = word_prior if isinstance(word_prior, Prior) else Prior.parse(word_prior)
     tops = tuple(Topology(t) for t in topologies)
@@ -140,7 +147,7 @@ def run_conditions(
     prior_text = word_prior if isinstance(word_prior, str) else (
         prior.kind if prior.kind == "ml" else f"{prior.kind}:{prior.strength:g}")
     return ConditionsResult(tuple(scores), len(instructions), score, prior_text, MappingProxyType(models),
-                            MappingProxyType(evaluations))
+                            MappingProxyType(evaluations), MappingProxyType(dict(sources or {})))
 
 
 def corpus_datasets(corpus: Corpus, extra: Mapping[str, Dataset] | None = None) -> dict[str, Dataset]:
@@ -148,6 +155,12 @@ def corpus_datasets(corpus: Corpus, extra: Mapping[str, Dataset] | None = None) 
     sets: dict[str, Dataset] = {LABELED: corpus.labeled}
     if corpus.recognized_name is not None:
         sets[RECOGNIZED] = corpus.recognized
+    for name in extra or {}:
+        if name in sets:  # silently replacing the real column would change the table (issue 9)
+            raise ValueError(
+                f"an extra description set named {name!r} would replace the corpus's own {name} descriptions "
+                f"({corpus.file_of(name)}); give it another name"
+            )
     sets.update(extra or {})
     return sets
 
@@ -167,4 +180,4 @@ def paper_conditions(
     if corpus.instructions is None:
         raise ValueError(f"{corpus.root}: no instructions (data/instructions_judgement.txt)")
     return run_conditions(corpus_datasets(corpus, extra), corpus.instructions, score=score, word_prior=word_prior,
-                          progress=progress)
+                          progress=progress, sources=corpus.sources())
