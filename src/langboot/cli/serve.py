@@ -1,0 +1,56 @@
+"""``langboot serve``: the web app (FastAPI under uvicorn)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from langboot.cli import app
+from langboot.cli._common import console, handle_errors
+from langboot.errors import ExternalToolError
+
+
+@app.command()
+@handle_errors
+def serve(
+    model: Annotated[
+        list[str] | None,
+        typer.Option("--model", "-m", help="NAME=PATH of a model file written by 'langboot learn' (repeatable)."),
+    ] = None,
+    data: Annotated[
+        Path | None, typer.Option("--data", help="Learn at start-up from a bayesian_net/ folder (all four models).")
+    ] = None,
+    host: Annotated[str, typer.Option(help="Address to listen on (127.0.0.1: this machine only).")] = "127.0.0.1",
+    port: Annotated[int, typer.Option(min=0, max=65535, help="Port to listen on.")] = 8000,
+    seed: Annotated[int, typer.Option(min=0, help="Seed of the embedded demo world (without --model/--data).")] = 0,
+    asr_workers: Annotated[int, typer.Option(min=1, help="Recognizer worker processes.")] = 1,
+) -> None:
+    """Serve the page and JSON API: put objects on the table, type or say an instruction, explore words.
+
+    With neither --model nor --data it learns the embedded demo world at start-up.
+    """
+    try:
+        import uvicorn
+
+        from langboot.service import ModelRegistry, create_app
+        from langboot.service.recognition import RecognitionPool
+        from langboot.service.registry import demo_models, models_from_data, models_from_files
+    except ImportError as exc:
+        raise ExternalToolError(f"the web service needs its extra ({exc}); install it with: "
+                                "pip install 'langboot[web]'") from None
+    with console.status("loading models"):
+        served = []
+        if data is not None:
+            served += models_from_data(data)
+        served += models_from_files(model or [])
+        if not served:
+            served = demo_models(seed=seed)
+        registry = ModelRegistry(served)
+    for m in registry.values():
+        console.print(f"model [bold]{m.name}[/]: {m.description}", highlight=False)
+    web = create_app(registry, recognition=RecognitionPool(n_workers=asr_workers), warm_recognizer=True)
+    console.print(f"serving on http://{host}:{port}/  (API docs: http://{host}:{port}/docs; Ctrl-C stops)",
+                  highlight=False)
+    uvicorn.run(web, host=host, port=port, log_level="warning")

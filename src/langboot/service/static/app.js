@@ -1,0 +1,361 @@
+// langboot's page: the table, instructions (typed and spoken), what words mean.
+// Plain JavaScript over the JSON API; nothing is loaded from elsewhere.
+"use strict";
+
+const $ = (id) => document.getElementById(id);
+const state = { model: null, info: null, objects: [], limits: null, lastInstruction: "" };
+
+function showError(message) {
+  const box = $("error");
+  box.textContent = message;
+  box.hidden = !message;
+}
+
+async function api(path, options = {}) {
+  const response = await fetch(path, options);
+  const type = response.headers.get("content-type") || "";
+  const body = type.includes("application/json") ? await response.json() : await response.text();
+  if (!response.ok) {
+    const message = body && body.error ? body.error.message : `${response.status} ${response.statusText}`;
+    throw new Error(message);
+  }
+  return body;
+}
+
+function postJSON(path, data) {
+  return api(path, { method: "POST", headers: { "Content-Type": "application/json" }, body: JSON.stringify(data) });
+}
+
+function el(tag, text, attrs = {}) {
+  const node = document.createElement(tag);
+  if (text !== undefined && text !== null) node.textContent = text;
+  for (const [k, v] of Object.entries(attrs)) node.setAttribute(k, v);
+  return node;
+}
+
+function fillSelect(select, values, selected) {
+  select.replaceChildren(...values.map((v) => el("option", v, { value: v })));
+  if (selected !== undefined && values.includes(selected)) select.value = selected;
+}
+
+function fmt(p) {
+  if (p === 0) return "0";
+  if (p < 0.001) return p.toExponential(1);
+  return p.toFixed(3);
+}
+
+const modelPath = (rest) => `/api/models/${encodeURIComponent(state.model)}${rest}`;
+
+// -- models ------------------------------------------------------------------------
+async function loadModels() {
+  const [models, limits] = await Promise.all([api("/api/models"), api("/api/limits")]);
+  state.limits = limits;
+  state.models = models;
+  const names = models.map((m) => m.name);
+  fillSelect($("model"), names);
+  fillSelect($("compare-first"), names, names[0]);
+  fillSelect($("compare-second"), names, names[1] || names[0]);
+  $("random-n").max = String(limits.max_random_objects);
+  $("instruction").maxLength = limits.max_instruction;
+  await selectModel(names[0]);
+}
+
+async function selectModel(name) {
+  state.model = name;
+  state.info = await api(modelPath(""));
+  $("model-description").textContent = state.info.description;
+  const f = state.info.features;
+  fillSelect($("pick-color"), f.Color, $("pick-color").value);
+  fillSelect($("pick-size"), f.Size, $("pick-size").value);
+  fillSelect($("pick-shape"), f.Shape, $("pick-shape").value);
+  fillSelect($("word"), state.info.vocabulary, $("word").value);
+  // Objects of another model may not exist here: keep only the ones this model knows.
+  state.objects = state.objects.filter((o) => Object.entries(o).every(([k, v]) => (f[k] || []).includes(v)));
+  if (state.objects.length === 0) await randomScene();
+  else await renderTable();
+  $("network-figure").hidden = true;
+  $("word-detail").hidden = true;
+}
+
+// -- the table ---------------------------------------------------------------------
+const objectName = (o) => `${o.Color} ${o.Size} ${o.Shape}`;
+
+async function renderTable(highlight = null, action = null) {
+  const list = $("objects");
+  list.replaceChildren();
+  state.objects.forEach((o, i) => {
+    const item = el("li");
+    item.append(el("span", objectName(o)));
+    const remove = el("button", "remove", { type: "button", "aria-label": `Remove object ${i + 1}: ${objectName(o)}` });
+    remove.addEventListener("click", () => { state.objects.splice(i, 1); renderTable(); });
+    item.append(" ", remove);
+    list.append(item);
+  });
+  if (state.objects.length === 0) {
+    $("scene").removeAttribute("src");
+    $("scene").alt = "An empty table";
+    $("scene-caption").textContent = "The table is empty: add objects or draw a random scene.";
+    return;
+  }
+  const body = { objects: state.objects };
+  if (highlight !== null) { body.highlight = highlight; body.action = action; }
+  const scene = await postJSON(modelPath("/scene"), body);
+  $("scene").src = scene.image;
+  $("scene").alt = scene.alt;
+  $("scene-caption").textContent = scene.alt;
+}
+
+async function randomScene() {
+  const n = Math.max(1, Math.min(Number($("random-n").value) || 5, state.limits.max_random_objects));
+  const scene = await api(modelPath(`/random-scene?n=${n}`));
+  state.objects = scene.objects.map((o) => o.features);
+  await renderTable();
+}
+
+async function addObject() {
+  if (state.objects.length >= state.limits.max_objects) {
+    throw new Error(`at most ${state.limits.max_objects} objects fit on the table`);
+  }
+  state.objects.push({ Color: $("pick-color").value, Shape: $("pick-shape").value, Size: $("pick-size").value });
+  await renderTable();
+}
+
+// -- instructions ------------------------------------------------------------------
+function showInstruction(result) {
+  $("instruct-result").hidden = false;
+  const verdict = $("verdict");
+  if (result.impossible) {
+    verdict.textContent = `Impossible in this context: ${result.reason}.`;
+    verdict.className = "verdict impossible";
+  } else {
+    const b = result.best;
+    verdict.textContent = `The robot will ${b.action} the ${b.object} (object ${b.object_index + 1}), p = ${fmt(b.p)}.`;
+    verdict.className = "verdict chosen";
+  }
+  $("used-words").textContent = result.words.length ? result.words.join(" ") : "none";
+  $("oov-words").textContent = result.out_of_vocabulary.length ? result.out_of_vocabulary.join(" ") : "none";
+  const rows = result.choices.slice(0, 12).map((c) => {
+    const tr = el("tr");
+    if (!result.impossible && c.rank === 1) tr.className = "best";
+    tr.append(el("td", String(c.rank)), el("td", c.action), el("td", `${c.object_index + 1}: ${c.object}`));
+    const td = el("td");
+    const bar = el("span", "", { class: "bar", "aria-hidden": "true" });
+    bar.style.width = `${Math.round(100 * c.p)}px`;
+    td.append(bar, el("span", fmt(c.p)));
+    tr.append(td);
+    return tr;
+  });
+  $("ranking").tBodies[0].replaceChildren(...rows);
+  const best = result.best;
+  return renderTable(best ? best.object_index : null, best ? best.action : null);
+}
+
+async function follow(event) {
+  event.preventDefault();
+  const instruction = $("instruction").value;
+  state.lastInstruction = instruction;
+  const result = await postJSON(modelPath("/instruct"), { objects: state.objects, instruction });
+  $("speech-result").hidden = true;
+  await showInstruction(result);
+}
+
+function showSpeech(result) {
+  $("speech-result").hidden = false;
+  $("heard").textContent = result.recognition.words.length ? result.recognition.words.join(" ") : "(nothing)";
+  $("heard-duration").textContent = `(${result.recognition.duration.toFixed(1)} s of audio)`;
+  const rows = result.rescored.map((h) => {
+    const tr = el("tr");
+    if (h.words === result.winner) tr.className = "best";
+    tr.append(el("td", String(h.rank)), el("td", h.words), el("td", fmt(h.asr_p)), el("td", fmt(h.score)),
+      el("td", fmt(h.p_context)));
+    return tr;
+  });
+  $("nbest").tBodies[0].replaceChildren(...rows);
+  $("winner").textContent = result.winner || "none fits the table";
+  $("winner-note").textContent = result.changed_by_context ? "(the table changed the recognizer's choice)" : "";
+  if (result.instruction) {
+    $("instruction").value = result.winner;
+    return showInstruction(result.instruction);
+  }
+  $("instruct-result").hidden = true;
+  return null;
+}
+
+async function sendAudio(blob, filename) {
+  $("record-status").textContent = "Recognizing…";
+  const form = new FormData();
+  form.append("audio", blob, filename);
+  form.append("objects", JSON.stringify(state.objects));
+  const result = await api(modelPath("/speech"), { method: "POST", body: form });
+  $("record-status").textContent = "Done.";
+  await showSpeech(result);
+}
+
+// -- recording: WebAudio samples -> 16-bit PCM WAV ------------------------------------
+const recorder = { context: null, stream: null, node: null, chunks: [], timer: null };
+
+function encodeWav(chunks, rate) {
+  const n = chunks.reduce((s, c) => s + c.length, 0);
+  const buffer = new ArrayBuffer(44 + 2 * n);
+  const v = new DataView(buffer);
+  const text = (o, s) => { for (let i = 0; i < s.length; i++) v.setUint8(o + i, s.charCodeAt(i)); };
+  text(0, "RIFF"); v.setUint32(4, 36 + 2 * n, true); text(8, "WAVE");
+  text(12, "fmt "); v.setUint32(16, 16, true); v.setUint16(20, 1, true); v.setUint16(22, 1, true);
+  v.setUint32(24, rate, true); v.setUint32(28, 2 * rate, true); v.setUint16(32, 2, true); v.setUint16(34, 16, true);
+  text(36, "data"); v.setUint32(40, 2 * n, true);
+  let o = 44;
+  for (const c of chunks) {
+    for (let i = 0; i < c.length; i++, o += 2) {
+      const s = Math.max(-1, Math.min(1, c[i]));
+      v.setInt16(o, s < 0 ? s * 0x8000 : s * 0x7fff, true);
+    }
+  }
+  return new Blob([buffer], { type: "audio/wav" });
+}
+
+async function startRecording() {
+  const stream = await navigator.mediaDevices.getUserMedia({
+    audio: { channelCount: 1, echoCancellation: false, noiseSuppression: false, autoGainControl: false },
+  });
+  const context = new AudioContext();
+  await context.audioWorklet.addModule("/static/recorder-worklet.js");
+  const source = context.createMediaStreamSource(stream);
+  const node = new AudioWorkletNode(context, "recorder-processor");
+  const mute = context.createGain();
+  mute.gain.value = 0;
+  Object.assign(recorder, { context, stream, node, chunks: [] });
+  node.port.onmessage = (e) => recorder.chunks.push(e.data);
+  source.connect(node).connect(mute).connect(context.destination);
+  $("record").setAttribute("aria-pressed", "true");
+  $("record").textContent = "Stop and send";
+  $("record-status").textContent = "Recording… speak now.";
+  const seconds = state.limits.max_audio_seconds - 0.5;
+  recorder.timer = setTimeout(() => run(stopRecording), seconds * 1000);
+}
+
+async function stopRecording() {
+  if (!recorder.context) return;
+  clearTimeout(recorder.timer);
+  const { context, stream, node, chunks } = recorder;
+  Object.assign(recorder, { context: null, stream: null, node: null, chunks: [] });
+  node.port.onmessage = null;
+  stream.getTracks().forEach((t) => t.stop());
+  const rate = context.sampleRate;
+  await context.close();
+  $("record").setAttribute("aria-pressed", "false");
+  $("record").textContent = "Record instruction";
+  await sendAudio(encodeWav(chunks, rate), "recording.wav");
+}
+
+function toggleRecording() {
+  return recorder.context ? stopRecording() : startRecording();
+}
+
+// -- what words mean ---------------------------------------------------------------
+async function exploreWord() {
+  const word = $("word").value;
+  const info = await api(modelPath(`/words/${encodeURIComponent(word)}`));
+  $("word-detail").hidden = false;
+  $("word-name").textContent = info.word;
+  $("word-parents").textContent = info.parents.length ? info.parents.join(", ") : "none";
+  $("word-usage").textContent = `${(100 * info.usage).toFixed(1)}%`;
+  const head = el("tr");
+  head.append(el("th", info.parents.length > 1 ? info.parents.slice(0, -1).join(", ") : "", { scope: "col" }));
+  info.columns.forEach((c) => head.append(el("th", info.parents.length ? `${info.parents.at(-1)}=${c}` : c,
+    { scope: "col" })));
+  $("heatmap").tHead.replaceChildren(head);
+  const rows = info.matrix.map((row, i) => {
+    const tr = el("tr");
+    tr.append(el("th", info.rows[i], { scope: "row" }));
+    row.forEach((p) => {
+      const td = el("td", p === null ? "unseen" : p.toFixed(2));
+      if (p === null) td.className = "unseen";
+      else {
+        td.style.backgroundColor = `rgba(31, 95, 191, ${p.toFixed(3)})`;
+        td.style.color = p > 0.55 ? "white" : "black";
+      }
+      tr.append(td);
+    });
+    return tr;
+  });
+  $("heatmap").tBodies[0].replaceChildren(...rows);
+}
+
+function showNetwork() {
+  $("network-figure").hidden = false;
+  $("network").src = modelPath("/network.svg");
+  $("network").alt = `The network learned by model ${state.model}`;
+}
+
+async function sideRanking(model, container) {
+  container.replaceChildren();
+  if (!state.lastInstruction.trim()) {
+    container.append(el("p", "Type an instruction above to see both models follow it.", { class: "muted" }));
+    return;
+  }
+  const r = await postJSON(`/api/models/${encodeURIComponent(model)}/instruct`,
+    { objects: state.objects, instruction: state.lastInstruction });
+  container.append(el("p", r.impossible ? `impossible: ${r.reason}` :
+    `${r.best.action} the ${r.best.object} (p = ${fmt(r.best.p)})`, { class: r.impossible ? "impossible" : "" }));
+  const list = el("ol");
+  r.choices.slice(0, 5).forEach((c) => list.append(el("li", `${c.action} ${c.object}: ${fmt(c.p)}`)));
+  container.append(list);
+}
+
+async function compare() {
+  const first = $("compare-first").value;
+  const second = $("compare-second").value;
+  const q = `first=${encodeURIComponent(first)}&second=${encodeURIComponent(second)}`;
+  const r = await api(`/api/compare?${q}`);
+  $("compare-result").hidden = false;
+  $("compare-summary").textContent = `${r.arcs_both.length} arcs in both, ${r.arcs_only_first.length} only in ` +
+    `${first}, ${r.arcs_only_second.length} only in ${second}.`;
+  $("cw-first").textContent = first;
+  $("cw-second").textContent = second;
+  $("side-first-title").textContent = first;
+  $("side-second-title").textContent = second;
+  const differ = r.words.filter((w) => !w.same);
+  const rows = differ.map((w) => {
+    const tr = el("tr");
+    tr.append(el("td", w.word), el("td", w.first.join(", ") || "none"), el("td", w.second.join(", ") || "none"));
+    return tr;
+  });
+  if (!rows.length) {
+    const tr = el("tr");
+    tr.append(el("td", "every word has the same parents", { colspan: "3" }));
+    rows.push(tr);
+  }
+  $("compare-words").tBodies[0].replaceChildren(...rows);
+  $("compare-graph").src = `/api/compare.svg?${q}`;
+  $("compare-graph").alt = `Arcs of ${first} and ${second}`;
+  await Promise.all([sideRanking(first, $("side-first")), sideRanking(second, $("side-second"))]);
+}
+
+// -- wiring ------------------------------------------------------------------------
+async function run(fn, ...args) {
+  try {
+    showError("");
+    await fn(...args);
+  } catch (err) {
+    showError(err.message || String(err));
+    if (recorder.context === null) $("record-status").textContent = "";
+  }
+}
+
+document.addEventListener("DOMContentLoaded", () => {
+  $("model").addEventListener("change", (e) => run(selectModel, e.target.value));
+  $("add-object").addEventListener("click", () => run(addObject));
+  $("random-scene").addEventListener("click", () => run(randomScene));
+  $("clear-table").addEventListener("click", () => { state.objects = []; run(renderTable); });
+  $("instruct-form").addEventListener("submit", (e) => run(follow, e));
+  $("record").addEventListener("click", () => run(toggleRecording));
+  $("upload").addEventListener("change", (e) => {
+    const file = e.target.files[0];
+    if (file) run(sendAudio, file, file.name);
+    e.target.value = "";
+  });
+  $("explore").addEventListener("click", () => run(exploreWord));
+  $("show-network").addEventListener("click", showNetwork);
+  $("compare").addEventListener("click", () => run(compare));
+  run(loadModels).then(() => document.body.setAttribute("data-ready", "true"));
+});
