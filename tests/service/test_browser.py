@@ -1,0 +1,216 @@
+"""The page in a real browser: Debian's headless Chromium driven by Playwright.
+
+``langboot serve`` runs for real (the embedded demo world, the real recognizer); the
+microphone is Chromium's fake capture device playing a WAV that ``langboot speech say``
+wrote, so the recording goes through getUserMedia, WebAudio and the WAV encoder of the
+page exactly as a user's voice would. No console errors are allowed, and every control
+must have an accessible name (from Chromium's own accessibility tree).
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import httpx
+import pytest
+
+from tests.conftest import IN_CI
+from tests.service.conftest import require
+
+pytestmark = pytest.mark.slow
+
+CHROMIUM = "/usr/bin/chromium"
+# Flags that work in this sandbox (no GPU, no network but loopback, no first-run UI).
+FLAGS = [
+    "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run", "--disable-background-networking",
+    "--disable-component-update", "--disable-sync", "--autoplay-policy=no-user-gesture-required",
+]
+LANGBOOT = str(Path(sys.executable).with_name("langboot"))
+SENTENCE = "the robot picks the small ball"
+CONTROL_ROLES = {"button", "textbox", "combobox", "spinbutton", "checkbox", "radio", "slider", "listbox", "link"}
+
+
+def _chromium() -> str:
+    path = CHROMIUM if Path(CHROMIUM).exists() else shutil.which("chromium")
+    if path is None:
+        msg = "Debian's chromium is needed for the browser tests: apt-get install chromium"
+        if IN_CI:
+            pytest.fail(msg)
+        pytest.skip(msg)
+    return path
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.fixture(scope="module")
+def server(web_extra, tmp_path_factory):
+    """``langboot serve`` on a free loopback port (the embedded demo world)."""
+    port = _free_port()
+    log = tmp_path_factory.mktemp("serve") / "serve.log"
+    with open(log, "wb") as out:
+        proc = subprocess.Popen([LANGBOOT, "serve", "--port", str(port)], stdout=out, stderr=subprocess.STDOUT,
+                                env={**os.environ, "COLUMNS": "200"})
+    url = f"http://127.0.0.1:{port}"
+    try:
+        deadline = time.monotonic() + 90
+        while True:
+            if proc.poll() is not None:
+                pytest.fail(f"langboot serve exited with {proc.returncode}:\n{log.read_text()}")
+            try:
+                if httpx.get(f"{url}/api/health", timeout=2).status_code == 200:
+                    break
+            except httpx.TransportError:
+                pass
+            if time.monotonic() > deadline:
+                pytest.fail(f"langboot serve did not start in 90 s:\n{log.read_text()}")
+            time.sleep(0.3)
+        yield url
+    finally:
+        proc.terminate()
+        proc.wait(timeout=30)
+
+
+@pytest.fixture(scope="module")
+def spoken_instruction(tmp_path_factory) -> tuple[Path, float]:
+    """The WAV the fake microphone plays, written by ``langboot speech say``."""
+    require(shutil.which("espeak-ng") is not None, "espeak-ng", "apt-get install espeak-ng")
+    path = tmp_path_factory.mktemp("mic") / "instruction.wav"
+    subprocess.run([LANGBOOT, "speech", "say", SENTENCE, "-o", str(path)], check=True, capture_output=True)
+    import soundfile as sf
+
+    return path, sf.info(str(path)).duration
+
+
+@pytest.fixture(scope="module")
+def browser(tmp_path_factory, spoken_instruction):
+    try:
+        from playwright.sync_api import sync_playwright
+    except ImportError:
+        if IN_CI:
+            pytest.fail("CI needs playwright (pip install playwright)")
+        pytest.skip("playwright is not installed")
+    wav, _ = spoken_instruction
+    flags = FLAGS + ["--use-fake-device-for-media-stream", "--use-fake-ui-for-media-stream",
+                     f"--use-file-for-fake-audio-capture={wav}"]
+    with sync_playwright() as p:
+        # A fresh profile (user data dir) for every run.
+        context = p.chromium.launch_persistent_context(
+            str(tmp_path_factory.mktemp("profile")), executable_path=_chromium(), headless=True, args=flags,
+            viewport={"width": 1400, "height": 1000},
+        )
+        yield context
+        context.close()
+
+
+@pytest.fixture
+def page(browser, server):
+    page = browser.new_page()
+    problems: list[str] = []
+    page.on("console", lambda m: problems.append(f"console {m.type}: {m.text}") if m.type == "error" else None)
+    page.on("pageerror", lambda e: problems.append(f"page error: {e}"))
+    page.on("response", lambda r: problems.append(f"HTTP {r.status} {r.url}") if r.status >= 400 else None)
+    page.goto(server, wait_until="load")
+    page.wait_for_selector("body[data-ready=true]", timeout=30000)
+    yield page
+    assert problems == []
+    assert page.locator("#error").is_hidden(), page.locator("#error").text_content()
+    page.close()
+
+
+def _set_table(page, objects: list[tuple[str, str, str]]) -> None:
+    page.get_by_role("button", name="Clear table").click()
+    for color, size, shape in objects:
+        page.get_by_label("Colour").select_option(color)
+        page.get_by_label("Size").select_option(size)
+        page.get_by_label("Shape").select_option(shape)
+        page.get_by_role("button", name="Add object").click()
+    page.wait_for_function(f"document.querySelectorAll('#objects li').length === {len(objects)}")
+
+
+def _unnamed_controls(page) -> tuple[list[dict], int]:
+    """Controls without an accessible name in Chromium's accessibility tree, and the number checked."""
+    cdp = page.context.new_cdp_session(page)
+    nodes = cdp.send("Accessibility.getFullAXTree")["nodes"]
+    controls = [n for n in nodes if not n.get("ignored") and n.get("role", {}).get("value") in CONTROL_ROLES]
+    unnamed = [{"role": n["role"]["value"], "id": n.get("backendDOMNodeId")} for n in controls
+               if not (n.get("name", {}).get("value") or "").strip()]
+    return unnamed, len(controls)
+
+
+def test_type_an_instruction_impossible_words_network_compare(page):
+    _set_table(page, [("yellow", "small", "circle"), ("green2", "small", "box"), ("blue", "big", "box")])
+    page.get_by_label("Instruction").fill("the robot picks the ball please")
+    page.get_by_role("button", name="Follow").click()
+    page.wait_for_selector("#ranking tbody tr")
+    rows = page.locator("#ranking tbody tr")
+    assert rows.count() == 9
+    first = rows.nth(0).locator("td")
+    assert first.nth(1).text_content() == "grasp" and first.nth(2).text_content() == "1: yellow small circle"
+    assert page.locator("#verdict").text_content().startswith("The robot will grasp the yellow small circle")
+    assert page.locator("#oov-words").text_content() == "please"
+    page.wait_for_function("document.getElementById('scene').alt.includes('The robot will grasp object 1')")
+    assert page.evaluate("document.getElementById('scene').naturalWidth") > 0
+
+    # Impossible in this context: a ball is asked for and only boxes are on the table.
+    _set_table(page, [("green2", "small", "box"), ("blue", "big", "box")])
+    page.get_by_label("Instruction").fill("grasps the ball")
+    page.get_by_role("button", name="Follow").click()
+    page.wait_for_function("document.getElementById('verdict').textContent.startsWith('Impossible')")
+    assert "Impossible in this context" in page.locator("#verdict").text_content()
+
+    # The word explorer: parents and the CPT heatmap.
+    page.get_by_label("Word", exact=True).select_option("ball")
+    page.get_by_role("button", name="Explore word").click()
+    page.wait_for_selector("#word-detail:not([hidden])")
+    assert page.locator("#word-parents").text_content() == "Shape"
+    heads = page.locator("#heatmap thead th").all_text_contents()
+    assert heads[1:] == ["Shape=circle", "Shape=box"]
+    cells = page.locator("#heatmap tbody td").all_text_contents()
+    assert len(cells) == 2 and float(cells[1]) == 0.0 and float(cells[0]) > 0.3
+
+    # The network as SVG, and two models side by side.
+    page.get_by_role("button", name="Show the network").click()
+    page.wait_for_function("document.getElementById('network').complete && "
+                           "document.getElementById('network').naturalWidth > 0")
+    page.get_by_label("Second model").select_option("demo-no-affordances")
+    page.get_by_role("button", name="Compare").click()
+    page.wait_for_selector("#compare-result:not([hidden])")
+    page.wait_for_function("document.getElementById('compare-graph').complete && "
+                           "document.getElementById('compare-graph').naturalWidth > 0")
+    assert page.locator("#compare-words tbody tr").count() >= 1
+    assert "impossible" in page.locator("#side-first").text_content()
+
+    unnamed, checked = _unnamed_controls(page)
+    assert checked >= 15 and unnamed == []
+
+
+def test_speak_through_the_microphone(page, spoken_instruction):
+    _, duration = spoken_instruction
+    _set_table(page, [("yellow", "small", "circle"), ("green1", "medium", "box"), ("blue", "big", "box")])
+    record = page.get_by_role("button", name="Record instruction")
+    record.click()
+    page.wait_for_function("document.getElementById('record').getAttribute('aria-pressed') === 'true'")
+    page.wait_for_timeout(int((duration + 0.6) * 1000))
+    page.get_by_role("button", name="Stop and send").click()
+    page.wait_for_selector("#speech-result:not([hidden])", timeout=60000)
+    heard = page.locator("#heard").text_content().split()
+    assert {"small", "ball"} <= set(heard)
+    assert page.locator("#nbest tbody tr").count() >= 2
+    winner = page.locator("#winner").text_content()
+    assert "ball" in winner.split()
+    assert page.locator("#nbest tbody tr.best td").nth(1).text_content() == winner
+    # The chosen action: the only ball on the table.
+    page.wait_for_selector("#instruct-result:not([hidden])")
+    assert page.locator("#verdict").text_content().startswith("The robot will")
+    assert "yellow small circle" in page.locator("#verdict").text_content()
+    assert page.get_by_label("Instruction").input_value() == winner
