@@ -311,6 +311,11 @@ def create_app(
         docs_url=None, redoc_url=None, lifespan=lifespan,
     )
     app.state.service = service
+    try:
+        RecognitionPool.check_available()
+        speech_available = True
+    except ExternalToolError:
+        speech_available = False
     app.add_middleware(BodyLimitMiddleware, limits=limits)
 
     @app.exception_handler(ApiError)
@@ -357,13 +362,8 @@ def create_app(
 
     # -- service ----------------------------------------------------------------------
     @app.get("/api/health", response_model=S.Health, tags=["service"])
-    def health() -> S.Health:
-        speech = True
-        try:
-            RecognitionPool.check_available()
-        except ExternalToolError:
-            speech = False
-        return S.Health(status="ok", models=list(registry), speech=speech, renderer=service.renderer.name)
+    async def health() -> S.Health:
+        return S.Health(status="ok", models=list(registry), speech=speech_available, renderer=service.renderer.name)
 
     @app.get("/api/limits", tags=["service"])
     def get_limits() -> dict:
@@ -419,12 +419,15 @@ def create_app(
     # -- instructions -----------------------------------------------------------------
     @app.post("/api/models/{model}/instruct", response_model=S.InstructResponse, responses=ERRORS,
               tags=["instructions"], dependencies=[json_body])
-    def instruct(model: ModelName, body: S.InstructRequest) -> S.InstructResponse:
+    async def instruct(model: ModelName, body: S.InstructRequest) -> Response:
         """Rank every (action, object) pair on the table for a typed instruction (eq. 2)."""
+        # Run on the event loop, not in a thread: the limits bound this work to a few
+        # milliseconds, and a thread hand-off would cost about as much as the work itself.
         served = service.model(model)
         text = service.instruction(body.instruction)
         objects = service.objects(served, body.objects)
-        return service.follow(served, objects, text)
+        # Built (and validated) once as the response model, serialized once.
+        return Response(service.follow(served, objects, text).model_dump_json(), media_type="application/json")
 
     @app.post("/api/models/{model}/speech", response_model=S.SpeechResponse, responses=ERRORS,
               tags=["instructions"], dependencies=[upload_body])

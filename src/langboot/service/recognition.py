@@ -13,6 +13,7 @@ from __future__ import annotations
 import asyncio
 import io
 import multiprocessing
+import os
 import re
 from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor
@@ -48,6 +49,11 @@ def audio_info(data: bytes) -> tuple[float, int]:
     if info.samplerate <= 0:
         raise AudioError("the audio header has no sample rate", path="upload")
     return info.frames / info.samplerate, int(info.samplerate)
+
+
+def _init_worker(nice: int) -> None:
+    if nice and hasattr(os, "nice"):
+        os.nice(nice)
 
 
 def _recognizer(vocabulary: tuple[str, ...], n_best: int) -> Any:
@@ -89,15 +95,20 @@ class RecognitionPool:
         Worker processes (each holds its own decoder).
     n_best : int
         Hypotheses in the N-best list.
+    nice : int
+        Niceness added to the workers: a recognition (about a second of CPU) then
+        yields the processor to typed instructions (milliseconds each), which keep their
+        latency while recordings wait a little longer.
     """
 
-    def __init__(self, *, n_workers: int = 1, n_best: int = 10) -> None:
+    def __init__(self, *, n_workers: int = 1, n_best: int = 10, nice: int = 5) -> None:
         if isinstance(n_workers, bool) or not isinstance(n_workers, int) or n_workers < 1:
             raise ValueError(
                 f"the parameter n_workers of RecognitionPool must be a positive integer; got {n_workers!r}"
             )
         self.n_workers = n_workers
         self.n_best = n_best
+        self.nice = nice
         self._executor: ProcessPoolExecutor | None = None
 
     @staticmethod
@@ -112,7 +123,8 @@ class RecognitionPool:
     def _pool(self) -> ProcessPoolExecutor:
         if self._executor is None:
             # spawn: the web process has threads; a forked child could inherit a held lock.
-            self._executor = ProcessPoolExecutor(self.n_workers, mp_context=multiprocessing.get_context("spawn"))
+            self._executor = ProcessPoolExecutor(self.n_workers, mp_context=multiprocessing.get_context("spawn"),
+                                                 initializer=_init_worker, initargs=(self.nice,))
         return self._executor
 
     def warm(self, vocabularies: Sequence[tuple[str, ...]]) -> None:
