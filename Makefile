@@ -9,7 +9,7 @@ STAMP  := $(VENV)/.installed-stamp
 APT_PACKAGES := espeak-ng graphviz chromium sox sphinxtrain sphinxbase-utils pocketsphinx
 SHARED := ../shared/AffordancesAndSpeech/bayesian_net
 
-.PHONY: demo test test-fast bench lint system-deps install clean
+.PHONY: demo test test-fast bench lint system-deps install clean serve
 
 install: $(STAMP)
 
@@ -31,6 +31,9 @@ system-deps:
 
 demo: system-deps $(STAMP)
 	$(BIN)/langboot demo
+
+serve: system-deps $(STAMP)
+	$(BIN)/langboot serve
 
 test: system-deps $(STAMP)
 	$(BIN)/python -m pytest -n 2 -q -rs

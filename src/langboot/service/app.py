@@ -39,7 +39,7 @@ from langboot.tasks.instruct import InstructionResult
 STATIC = resources.files("langboot.service") / "static"
 JSON_TYPES = ("application/json",)
 UPLOAD_TYPES = ("multipart/form-data",)
-ERRORS = {
+ERRORS: dict[int | str, dict[str, Any]] = {
     400: {"model": S.ErrorResponse, "description": "Malformed request (e.g. JSON that does not parse)."},
     404: {"model": S.ErrorResponse, "description": "Unknown model or word."},
     413: {"model": S.ErrorResponse, "description": "Request body over the size limit."},
