@@ -69,10 +69,13 @@ class Tally:
 
 
 def _tables(n: int, seed: int) -> list[list[str]]:
-    from langboot.world.rules import COLORS, SHAPES, SIZES
+    from langboot.data.vocabulary import PAPER_AFFORDANCE_VALUES as V
 
     rng = np.random.default_rng(seed)
-    return [[f"{rng.choice(COLORS)} {rng.choice(SIZES)} {rng.choice(SHAPES)}" for _ in range(5)] for _ in range(n)]
+    def obj() -> str:
+        return f"{rng.choice(V['Color'])} {rng.choice(V['Size'])} {rng.choice(V['Shape'])}"
+
+    return [[obj() for _ in range(5)] for _ in range(n)]
 
 
 def _check(kind: str, response: httpx.Response) -> str | None:

@@ -13,8 +13,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from langboot.bn.model import WordAffordanceModel
+from langboot.data.conditions import LABELED, Topology
 from langboot.data.schema import OBJECT_FEATURES
-from langboot.errors import LangbootError, UnknownValueError
+from langboot.errors import UnknownValueError
 
 #: What a model name may look like (it appears in URLs).
 NAME_PATTERN = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,39}$")
@@ -109,6 +110,10 @@ def models_from_files(specs: Sequence[str]) -> list[ServedModel]:
     return out
 
 
+def _name(descriptions: str, topology: Topology) -> str:
+    return descriptions if topology.with_affordances else f"{descriptions}-no-affordances"
+
+
 def models_from_data(root: str | Path) -> list[ServedModel]:
     """Learn, at start-up, every condition a corpus folder allows.
 
@@ -116,36 +121,28 @@ def models_from_data(root: str | Path) -> list[ServedModel]:
     each with and without affordances (the paper's four models).
     """
     from langboot.data import read_corpus
+    from langboot.experiments.conditions import corpus_datasets
 
     corpus = read_corpus(root)
     out = []
-    for which in ("labeled", "recognized"):
-        try:
-            dataset = corpus.get(which)
-        except LangbootError:
-            continue
-        for with_aff in (True, False):
-            name = which if with_aff else f"{which}-no-affordances"
-            model = WordAffordanceModel(with_affordances=with_aff).fit(dataset)
-            kind = "with" if with_aff else "without"
-            out.append(ServedModel(name, model, f"{which} descriptions of {corpus.root}: {len(dataset)} examples, "
-                                               f"{kind} affordances"))
-    if not out:
-        raise LangbootError(f"{corpus.root} has no descriptions to learn from")
+    for descriptions, dataset in corpus_datasets(corpus).items():
+        for topology in Topology:
+            model = WordAffordanceModel(with_affordances=topology.with_affordances).fit(dataset)
+            out.append(ServedModel(_name(descriptions, topology), model,
+                                   f"{descriptions} descriptions of {corpus.root}: {len(dataset)} examples, "
+                                   f"{topology.label}"))
     return out
 
 
 def demo_models(*, seed: int = 0, n_experiments: int = 254, n_descriptions: int = 5) -> list[ServedModel]:
     """The embedded demo world: simulate, describe, learn with and without affordances."""
-    from langboot.world.demo import run_demo
+    from langboot.experiments.demo import run_demo
 
     result = run_demo(seed=seed, n_experiments=n_experiments, n_descriptions=n_descriptions)
     out = []
-    for (data, cond), model in result.models.items():
-        name = "demo" if cond == "with_affordances" else "demo-no-affordances"
-        if data != "labeled":
-            name = f"{name}-{data}"
-        kind = "with" if cond == "with_affordances" else "without"
+    for (descriptions, topology), model in result.models.items():
+        t = Topology(topology)
+        name = _name("demo", t) if descriptions == LABELED else _name(f"demo-{descriptions}", t)
         out.append(ServedModel(name, model, f"demo world (seed {seed}): {n_experiments} simulated experiments x "
-                                            f"{n_descriptions} descriptions, {kind} affordances"))
+                                            f"{n_descriptions} descriptions, {t.label}"))
     return out

@@ -21,17 +21,17 @@ from pathlib import Path
 
 import numpy as np
 
+from langboot._parallel import check_n_jobs
 from langboot.bn.model import WordAffordanceModel
 from langboot.data.dataset import Dataset
 from langboot.data.instructions import Instructions
 from langboot.evaluation.accuracy import evaluate
 from langboot.speech.corpus import (
     BuildSettings,
-    Cache,
     ProgressCallback,
     Utterance,
-    _recognition_pass,
     confidence_matrix,
+    recognize_texts,
 )
 from langboot.speech.scoring import word_accuracy
 
@@ -41,21 +41,21 @@ def hear_instructions(
     settings: BuildSettings,
     *,
     cache_dir: str | Path | None = None,
-    n_jobs: int = 1,
+    n_jobs: int | None = -1,
     progress: ProgressCallback | None = None,
 ) -> list[Utterance]:
     """Every instruction spoken by every voice of ``settings`` and recognized (cached).
 
     Returns utterances voice-major: all instructions by the first voice, then the next.
-    ``settings.lattice`` must be true (confidences are needed).
+    ``settings.lattice`` must be true (confidences are needed). ``n_jobs``: joblib's
+    convention (:mod:`langboot._parallel`), -1 = all cores.
     """
+    n_jobs = check_n_jobs(n_jobs, "hear_instructions")
     if not settings.lattice:
         raise ValueError("hearing instructions for soft evidence needs lattices: BuildSettings(lattice=True)")
     texts = [t for _ in settings.voices for t in instructions.texts]
     voices = [v for v in settings.voices for _ in instructions.texts]
-    cache = Cache(cache_dir) if cache_dir is not None else None
-    utterances, _, _ = _recognition_pass(texts, voices, settings, cache, n_jobs, progress)
-    return utterances
+    return recognize_texts(texts, voices, settings, cache_dir=cache_dir, n_jobs=n_jobs, progress=progress)
 
 
 def _tile(instructions: Instructions, texts: Sequence[str], times: int) -> Instructions:
