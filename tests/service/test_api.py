@@ -133,6 +133,14 @@ def test_impossible_in_this_context(client, registry):
                            json={"objects": TABLE, "instruction": "grasps the ball"}).json()["impossible"]
 
 
+def test_contradictory_words_are_impossible(client, registry):
+    # In this demo world balls never slide: the words have probability 0 under the model.
+    body = client.post("/api/models/demo/instruct", json={"objects": TABLE, "instruction": "the ball slides"}).json()
+    assert body["impossible"] and body["evidence_probability"] == 0
+    assert "contradict" in body["reason"]
+    assert follow_instruction(registry["demo"].model, TABLE, "the ball slides").inconsistent
+
+
 def test_no_known_word_is_impossible(client):
     body = client.post("/api/models/demo/instruct", json={"objects": TABLE, "instruction": "fetch coffee"}).json()
     assert body["impossible"] and body["choices"] == [] and body["words"] == []
@@ -355,3 +363,31 @@ def test_compare_two_models(client, registry):
     assert svg.status_code == 200 and ET.fromstring(svg.content).tag == f"{SVG}svg"
     error_of(client.get("/api/compare?first=demo&second=zz"), 404, "unknown_model")
     error_of(client.get("/api/compare?first=demo"), 422, "invalid_field")
+
+
+def test_recordings_beyond_the_queue_limit_are_refused(registry, spoken_wav):
+    import asyncio
+
+    import httpx
+
+    from langboot.service import ServiceLimits, create_app
+
+    app = create_app(registry, limits=ServiceLimits(max_pending_audio=1))
+
+    async def send_three():
+        transport = httpx.ASGITransport(app=app)
+        async with httpx.AsyncClient(transport=transport, base_url="http://test") as c:
+            def one():
+                return c.post("/api/models/demo/speech",
+                              files={"audio": ("i.wav", spoken_wav.read_bytes(), "audio/wav")},
+                              data={"objects": json.dumps(TABLE)})
+            return await asyncio.gather(one(), one(), one())
+
+    try:
+        responses = asyncio.run(send_three())
+    finally:
+        app.state.service.recognition.close()
+    statuses = sorted(r.status_code for r in responses)
+    assert statuses[0] == 200 and 503 in statuses
+    busy = next(r for r in responses if r.status_code == 503)
+    assert busy.headers["retry-after"] == "5" and busy.json()["error"]["code"] == "busy"

@@ -45,6 +45,7 @@ ERRORS: dict[int | str, dict[str, Any]] = {
     413: {"model": S.ErrorResponse, "description": "Request body over the size limit."},
     415: {"model": S.ErrorResponse, "description": "Wrong content type."},
     422: {"model": S.ErrorResponse, "description": "Invalid field, unknown value, or over a limit."},
+    503: {"model": S.ErrorResponse, "description": "Too many recordings waiting, or the recognizer is missing."},
 }
 
 
@@ -57,7 +58,8 @@ class ApiError(Exception):
 
     def response(self) -> JSONResponse:
         body = {"error": {"status": self.status, "code": self.code, "message": self.message, "field": self.field}}
-        return JSONResponse(body, status_code=self.status)
+        headers = {"Retry-After": "5"} if self.status == 503 else None
+        return JSONResponse(body, status_code=self.status, headers=headers)
 
 
 class BodyLimitMiddleware:
@@ -146,6 +148,7 @@ class Service:
         self.limits = limits
         self.recognition = recognition
         self.renderer = renderer
+        self.pending_audio = 0
 
     def model(self, name: str) -> ServedModel:
         try:
@@ -457,10 +460,16 @@ def create_app(
         if duration > limits.max_audio_seconds:
             raise ApiError(422, "audio_too_long",
                            f"audio: {duration:.1f} s of audio; the limit is {limits.max_audio_seconds:g} s", "audio")
+        if service.pending_audio >= limits.max_pending_audio:
+            raise ApiError(503, "busy", f"{service.pending_audio} recordings are waiting for the recognizer (the "
+                           f"limit is {limits.max_pending_audio}); try again in a few seconds")
+        service.pending_audio += 1  # one event loop: no lock needed
         try:
             rec = await recognition.recognize(data, served.model.vocabulary)
         except AudioError as exc:
             raise ApiError(422, "bad_audio", f"audio: {exc}", "audio") from None
+        finally:
+            service.pending_audio -= 1
         import anyio.to_thread
 
         return await anyio.to_thread.run_sync(_speech_response, service, served, table, rec)

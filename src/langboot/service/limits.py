@@ -12,6 +12,8 @@ limit                  default    what happens beyond it
 ``max_objects``        20         422 (objects on the table of one request)
 ``max_instruction``    300 chars  422 (a typed instruction)
 ``max_random_objects`` 12         422 (objects of a random scene)
+``max_pending_audio``  32         503 with ``Retry-After`` (recordings waiting for the
+                                  recognizer), instead of an ever longer queue
 =====================  =========  ========================================================
 
 A 15 s, 48 kHz, 16-bit mono WAV (what a browser records) is 1.4 MB, well inside
@@ -33,6 +35,7 @@ class ServiceLimits:
     max_objects: int = 20
     max_instruction: int = 300
     max_random_objects: int = 12
+    max_pending_audio: int = 32
 
     def __post_init__(self) -> None:
         for name, value in asdict(self).items():
