@@ -78,6 +78,33 @@ def _tables(n: int, seed: int) -> list[list[str]]:
     return [[obj() for _ in range(5)] for _ in range(n)]
 
 
+def _cpu_seconds(pid: int) -> float:
+    """User + system CPU seconds of a process so far (Linux /proc); 0 if it is gone."""
+    try:
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    except OSError:
+        return 0.0
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def _children(pid: int) -> list[int]:
+    """Every descendant process (each thread has its own list of the children it started)."""
+    out = []
+    for task in Path(f"/proc/{pid}/task").glob("*"):
+        try:
+            kids = [int(c) for c in (task / "children").read_text().split()]
+        except OSError:
+            continue
+        for k in kids:
+            out += [k, *_children(k)]
+    return out
+
+
+def _cpu(server_pid: int) -> dict[str, float]:
+    """CPU seconds of the web process and of its worker processes (the recognizer)."""
+    return {"server": _cpu_seconds(server_pid), "workers": sum(_cpu_seconds(c) for c in _children(server_pid))}
+
+
 def _check(kind: str, response: httpx.Response) -> str | None:
     if response.status_code != 200:
         return f"{kind}: HTTP {response.status_code} {response.text[:200]}"
@@ -118,7 +145,7 @@ async def _client(kind: str, url: str, until: float, tally: Tally, rng: np.rando
                 await asyncio.sleep(pause)
 
 
-async def _phase(url: str, n_clients: int, audio_share: float, duration: float, seed: int,
+async def _phase(url: str, server_pid: int, n_clients: int, audio_share: float, duration: float, seed: int,
                  tables: list[list[str]], audio: list[tuple[bytes, list[str]]]) -> dict:
     n_audio = round(n_clients * audio_share)
     tally = Tally()
@@ -126,11 +153,13 @@ async def _phase(url: str, n_clients: int, audio_share: float, duration: float, 
     t0 = time.perf_counter()
     until = time.monotonic() + duration
     load0 = os.getloadavg()
+    cpu0, client0 = _cpu(server_pid), time.process_time()
     tasks = [_client("audio" if k < n_audio else "text", url, until, tally, rngs[k], tables, audio)
              for k in range(n_clients)]
     tasks.append(_client("health", url, until, tally, rngs[-1], tables, audio, pause=0.1))
     await asyncio.gather(*tasks)
     elapsed = time.perf_counter() - t0
+    cpu1, client1 = _cpu(server_pid), time.process_time()
     answered = {k: len(v) for k, v in tally.latencies.items()}
     out = {
         "clients": n_clients, "text_clients": n_clients - n_audio, "audio_clients": n_audio,
@@ -139,6 +168,10 @@ async def _phase(url: str, n_clients: int, audio_share: float, duration: float, 
         "lost": sum(tally.sent.values()) - sum(answered.values()) - len(tally.errors),
         "sent": dict(tally.sent), "answered": answered,
         "requests_per_s": (answered["text"] + answered["audio"]) / elapsed,
+        # CPU time does not depend on how busy the machine is (wall-clock latency does).
+        "server_cpu_ms_per_request": 1000 * (cpu1["server"] - cpu0["server"]) / max(1, sum(answered.values())),
+        "worker_cpu_ms_per_audio": 1000 * (cpu1["workers"] - cpu0["workers"]) / max(1, answered["audio"]),
+        "client_cpu_ms_per_request": 1000 * (client1 - client0) / max(1, sum(answered.values())),
     }
     for kind in ("text", "audio", "health"):
         lat = tally.latencies[kind]
@@ -219,11 +252,10 @@ def main(argv: list[str] | None = None) -> int:
     proc, url, log = _start_server(args.asr_workers)
     try:
         # Warm-up: every kind of request once (the recognizer is warmed at start-up).
-        asyncio.run(_phase(url, 2, 0.5, 3.0, args.seed, tables, audio))
-        phases = [asyncio.run(_phase(url, args.goal_clients, args.audio_share, args.goal_duration, args.seed + 1,
-                                     tables, audio)),
-                  asyncio.run(_phase(url, args.clients, args.audio_share, args.duration, args.seed + 2,
-                                     tables, audio))]
+        asyncio.run(_phase(url, proc.pid, 2, 0.5, 3.0, args.seed, tables, audio))
+        phases = [asyncio.run(_phase(url, proc.pid, n, args.audio_share, duration, args.seed + k, tables, audio))
+                  for k, (n, duration) in enumerate(((args.goal_clients, args.goal_duration),
+                                                     (args.clients, args.duration)), start=1)]
     finally:
         proc.terminate()
         proc.wait(timeout=30)
@@ -244,6 +276,9 @@ def main(argv: list[str] | None = None) -> int:
         for name, s in (("text", t), ("audio", a), ("health", h)):
             print(f"  {name:<7} n={s['n']:<6} {s['per_s']:7.1f}/s   p50 {s['p50_ms']:8.1f} ms   "
                   f"p95 {s['p95_ms']:8.1f} ms   max {s['max_ms']:8.1f} ms")
+        print(f"  CPU per request: web process {p['server_cpu_ms_per_request']:.2f} ms, client "
+              f"{p['client_cpu_ms_per_request']:.2f} ms; recognizer worker per recording "
+              f"{p['worker_cpu_ms_per_audio']:.0f} ms")
         print(f"  text p50 / library p50 = {t['p50_ms'] / library['p50_ms']:.1f}x;  "
               f"text p50 / health p50 = {t['p50_ms'] / h['p50_ms']:.2f}x")
         for e in p["error_examples"]:
