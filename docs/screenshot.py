@@ -2,7 +2,9 @@
 
 Run from the repository root: ``.venv/bin/python docs/screenshot.py``. It starts
 ``langboot serve`` (the embedded demo world) on a free loopback port, puts three objects
-on the table, types an instruction, opens the word explorer and saves the page.
+on the table, sends a spoken instruction (a WAV from ``langboot speech say``, through the
+page's file input: the same upload as a recording), opens the word explorer and the
+side-by-side view, and saves the page.
 """
 
 from __future__ import annotations
@@ -29,6 +31,10 @@ def main() -> None:
     proc = subprocess.Popen([str(Path(sys.executable).with_name("langboot")), "serve", "--port", str(port)],
                             stdout=subprocess.DEVNULL)
     url = f"http://127.0.0.1:{port}"
+    tmp = tempfile.TemporaryDirectory()
+    wav = Path(tmp.name) / "instruction.wav"
+    subprocess.run([str(Path(sys.executable).with_name("langboot")), "speech", "say", "the robot taps the blue ball",
+                    "-o", str(wav)], check=True, stdout=subprocess.DEVNULL)
     try:
         for _ in range(300):
             try:
@@ -49,18 +55,20 @@ def main() -> None:
                 page.get_by_label("Size").select_option(size)
                 page.get_by_label("Shape").select_option(shape)
                 page.get_by_role("button", name="Add object").click()
-            page.get_by_label("Instruction").fill("the robot taps the blue ball")
-            page.get_by_role("button", name="Follow").click()
-            page.wait_for_selector("#ranking tbody tr")
+            page.get_by_label("or send a WAV file").set_input_files(str(wav))
+            page.wait_for_selector("#instruct-result:not([hidden])", timeout=60000)
             page.get_by_label("Word", exact=True).select_option("rolls")
             page.get_by_role("button", name="Explore word").click()
             page.wait_for_selector("#word-detail:not([hidden])")
+            page.get_by_role("button", name="Compare").click()
+            page.wait_for_selector("#compare-result:not([hidden])")
             page.wait_for_timeout(300)
             page.screenshot(path=str(OUT), full_page=True)
             ctx.close()
     finally:
         proc.terminate()
         proc.wait(timeout=30)
+        tmp.cleanup()
     print(f"wrote {OUT}")
 
 

@@ -185,6 +185,7 @@ def test_type_an_instruction_impossible_words_network_compare(page):
     page.get_by_label("Second model").select_option("demo-no-affordances")
     page.get_by_role("button", name="Compare").click()
     page.wait_for_selector("#compare-result:not([hidden])")
+    page.get_by_text("The arcs of both networks in one drawing").click()
     page.wait_for_function("document.getElementById('compare-graph').complete && "
                            "document.getElementById('compare-graph').naturalWidth > 0")
     assert page.locator("#compare-words tbody tr").count() >= 1

@@ -175,6 +175,7 @@ function showSpeech(result) {
   $("winner-note").textContent = result.changed_by_context ? "(the table changed the recognizer's choice)" : "";
   if (result.instruction) {
     $("instruction").value = result.winner;
+    state.lastInstruction = result.winner;
     return showInstruction(result.instruction);
   }
   $("instruct-result").hidden = true;
