@@ -391,3 +391,25 @@ def test_recordings_beyond_the_queue_limit_are_refused(registry, spoken_wav):
     assert statuses[0] == 200 and 503 in statuses
     busy = next(r for r in responses if r.status_code == 503)
     assert busy.headers["retry-after"] == "5" and busy.json()["error"]["code"] == "busy"
+
+
+def test_a_dead_recognizer_worker_is_replaced(registry, spoken_wav):
+    import os
+    import signal
+
+    from fastapi.testclient import TestClient
+
+    from langboot.service import create_app
+
+    app = create_app(registry)
+    files = {"audio": ("i.wav", spoken_wav.read_bytes(), "audio/wav")}
+    with TestClient(app) as c:
+        first = c.post("/api/models/demo/speech", files=files, data={"objects": json.dumps(TABLE)})
+        assert first.status_code == 200
+        pool = app.state.service.recognition._executor
+        for pid in list(pool._processes):
+            os.kill(pid, signal.SIGKILL)
+        dead = c.post("/api/models/demo/speech", files=files, data={"objects": json.dumps(TABLE)})
+        assert error_of(dead, 503, "tool_unavailable")["message"].startswith("the recognizer's worker process died")
+        again = c.post("/api/models/demo/speech", files=files, data={"objects": json.dumps(TABLE)})
+        assert again.status_code == 200 and again.json()["winner"] == first.json()["winner"]

@@ -1,5 +1,11 @@
 """The FastAPI application: a JSON API over served models, and one page.
 
+Every inference (instructions, rescoring, a word's prior) runs on the event loop's
+thread: the limits bound each to a few milliseconds, and a model's inference engine
+(with its caches of contraction paths) is then never used by two threads at once. Slow
+work that does not touch the engine (Graphviz drawings, scene pictures) runs in the
+thread pool; recognition runs in worker processes.
+
 The app only converts requests, calls langboot and renders the answers:
 instruction following (eq. 2, :func:`langboot.tasks.follow_instruction`), recognition
 and N-best rescoring in context (eq. 3, :func:`langboot.tasks.rescore`), the learned
@@ -470,9 +476,8 @@ def create_app(
             raise ApiError(422, "bad_audio", f"audio: {exc}", "audio") from None
         finally:
             service.pending_audio -= 1
-        import anyio.to_thread
-
-        return await anyio.to_thread.run_sync(_speech_response, service, served, table, rec)
+        # Rescoring is bounded by the limits (N-best x objects) like a typed instruction: on the loop too.
+        return _speech_response(service, served, table, rec)
 
     # -- what words mean --------------------------------------------------------------
     @app.get("/api/models/{model}/words", response_model=list[S.WordSummary], responses=ERRORS, tags=["words"])
@@ -483,7 +488,7 @@ def create_app(
         return [S.WordSummary(word=w, parents=list(st.parents_of(w))) for w in served.model.vocabulary]
 
     @app.get("/api/models/{model}/words/{word}", response_model=S.WordInfo, responses=ERRORS, tags=["words"])
-    def word(model: ModelName, word: Annotated[str, Path(max_length=64)]) -> S.WordInfo:
+    async def word(model: ModelName, word: Annotated[str, Path(max_length=64)]) -> S.WordInfo:
         """A word's parents and its CPT p(word said | parents), laid out as a heatmap."""
         return _word_info(service.model(model), word)
 

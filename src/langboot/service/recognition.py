@@ -17,6 +17,7 @@ import os
 import re
 from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
 from typing import Any
 
 from langboot.errors import ExternalToolError
@@ -147,8 +148,15 @@ class RecognitionPool:
         from langboot.speech.audio import AudioError
 
         self.check_available()
-        fut = self._pool().submit(_recognize, data, tuple(vocabulary), self.n_best)
-        status, payload = await asyncio.wrap_future(fut)
+        pool = self._pool()
+        try:
+            status, payload = await asyncio.wrap_future(pool.submit(_recognize, data, tuple(vocabulary), self.n_best))
+        except BrokenProcessPool:
+            # A worker died (e.g. killed): this request fails, the next ones get a new pool.
+            if self._executor is pool:
+                self._executor = None
+                pool.shutdown(wait=False, cancel_futures=True)
+            raise ExternalToolError("the recognizer's worker process died; try again") from None
         if status == "audio":
             raise AudioError(payload)
         if status != "ok":
