@@ -131,7 +131,7 @@ def plan(action: str, position: np.ndarray, half_height: float, half_width: floa
         above = top + FINGER_HALF_HEIGHT + 0.05
         lift = gz + params["lift_height"]
         return [
-            Waypoint((gx, gy, max(above, gz + 0.05)), 0.5, FINGERS_OPEN, name="reach"),
+            Waypoint((gx, gy, max(above, gz + 0.05)), 0.8, FINGERS_OPEN, name="reach"),
             Waypoint((gx, gy, gz), 0.2, FINGERS_OPEN, hold=0.05, name="descend"),
             Waypoint((gx, gy, gz), 1.0, FINGERS_CLOSED, hold=params["close_time"], act=True, name="close"),
             Waypoint((gx, gy, lift), params["lift_speed"], FINGERS_CLOSED, hold=params["hold_time"], act=True,
@@ -144,7 +144,7 @@ def plan(action: str, position: np.ndarray, half_height: float, half_width: floa
         start_x = x - half_width - face - 0.05
         end_x = x - half_width - face + params["follow_through"]
         return [
-            Waypoint((start_x, gy, top + FINGER_HALF_HEIGHT + 0.05), 0.5, FINGERS_CLOSED, name="reach"),
+            Waypoint((start_x, gy, top + FINGER_HALF_HEIGHT + 0.05), 0.8, FINGERS_CLOSED, name="reach"),
             Waypoint((start_x, gy, gz), 0.2, FINGERS_CLOSED, hold=0.1, name="descend"),
             Waypoint((end_x, gy, gz), params["speed"], FINGERS_CLOSED, hold=0.05, act=True, name="strike"),
             Waypoint((start_x, gy, gz), 0.2, FINGERS_CLOSED, hold=params["watch_time"], act=True, name="withdraw"),
@@ -154,7 +154,7 @@ def plan(action: str, position: np.ndarray, half_height: float, half_width: floa
         start_z = top + FINGER_HALF_HEIGHT + 0.03
         deepest = max(top + FINGER_HALF_HEIGHT - 0.015, HAND_Z_MIN)
         return [
-            Waypoint((tx, ty, start_z + 0.03), 0.5, FINGERS_CLOSED, name="reach"),
+            Waypoint((tx, ty, start_z + 0.03), 0.8, FINGERS_CLOSED, name="reach"),
             Waypoint((tx, ty, start_z), 0.2, FINGERS_CLOSED, hold=0.05, name="descend"),
             Waypoint((tx, ty, deepest), params["speed"], FINGERS_CLOSED, hold=params["hold_time"], act=True,
                      until_touch=params["threshold"], press=params["press"], name="touch"),

@@ -13,7 +13,6 @@
   <option timestep="0.002" integrator="implicitfast" cone="elliptic" impratio="5"/>
   <visual>
     <global offwidth="640" offheight="480"/>
-    <quality shadowsize="1024"/>
     <headlight ambient="0.35 0.35 0.35" diffuse="0.4 0.4 0.4" specular="0.05 0.05 0.05"/>
   </visual>
 
@@ -33,7 +32,7 @@
   </default>
 
   <worldbody>
-    <light name="key" pos="0.25 -0.6 1.3" dir="-0.2 0.5 -1" diffuse="0.75 0.75 0.75" castshadow="true"/>
+    <light name="key" pos="0.25 -0.6 1.3" dir="-0.2 0.5 -1" diffuse="0.75 0.75 0.75" castshadow="false"/>
     <light name="fill" pos="-0.6 0.3 1.0" dir="0.5 -0.2 -1" diffuse="0.25 0.25 0.25" castshadow="false"/>
     <geom name="floor" type="plane" pos="0 0 -0.74" size="3 3 0.05" material="floor"/>
     <!-- The table top: its surface is z = 0. -->

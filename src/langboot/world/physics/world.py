@@ -201,6 +201,9 @@ class PhysicsWorld:
         else:
             r.disable_segmentation_rendering()
         r.update_scene(self.data, camera=self._cam)
+        if segmentation:  # shadows and reflections do not change which geom a pixel shows
+            r.scene.flags[self._mj.mjtRndFlag.mjRND_SHADOW] = False
+            r.scene.flags[self._mj.mjtRndFlag.mjRND_REFLECTION] = False
         img = r.render()
         if segmentation:
             ids = img[:, :, 0].astype(np.int64)

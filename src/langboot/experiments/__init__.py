@@ -1,0 +1,1 @@
+"""The application layer: pipelines that cross domain packages."""

@@ -1,0 +1,216 @@
+"""The robot's vision: descriptors from camera images, masks, tracks and touch readings.
+
+Works on arrays only (any camera, any simulator): an RGB image with the object's
+segmentation mask gives its colour, shape and size; masks over frames give its
+trajectory; the hand's trajectory comes from the robot's own state and the contact
+duration from the fingers' touch sensors. The descriptors are those the paper's robot
+used (its section IV-A), in the layout of :data:`COLUMNS`, ready for X-means:
+
+=============  ==============================================================  =====
+node           descriptor                                                      dims
+=============  ==============================================================  =====
+Color          histogram of the hue of the object's pixels, 16 bins, 0-360 deg   16
+Shape          convexity (area / convex hull area), eccentricity (of the         5
+               ellipse with the same second moments), compactness (4 pi A /
+               P^2), roundness (4 A / (pi major axis^2)), squareness (A / area
+               of the smallest enclosing rectangle)
+Size           sides of the smallest enclosing rectangle (pixels, long first)    2
+ObjVel         slope of the least-squares line of the path length the object     1
+               travelled, over frames (pixels per frame)
+ObjHandVel     the same for the object's position relative to the hand's         1
+HandVel        the same for the hand's position                                  1
+Contact        seconds the touch sensors felt more than a threshold              1
+=============  ==============================================================  =====
+
+Region measurements are scikit-image's (``skimage.measure.regionprops``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from types import MappingProxyType
+
+import numpy as np
+
+from langboot.errors import LangbootError
+
+N_HUE_BINS = 16
+SHAPE_DESCRIPTORS: tuple[str, ...] = ("convexity", "eccentricity", "compactness", "roundness", "squareness")
+NODES: tuple[str, ...] = ("Color", "Shape", "Size", "ObjVel", "ObjHandVel", "HandVel", "Contact")
+COLUMNS: Mapping[str, tuple[str, ...]] = MappingProxyType({
+    "Color": tuple(f"hue{i:02d}" for i in range(N_HUE_BINS)),
+    "Shape": SHAPE_DESCRIPTORS,
+    "Size": ("major_axis", "minor_axis"),
+    "ObjVel": ("object_slope",),
+    "ObjHandVel": ("object_hand_slope",),
+    "HandVel": ("hand_slope",),
+    "Contact": ("contact_duration",),
+})
+
+
+class VisionError(LangbootError, ValueError):
+    """The image holds nothing to measure (an empty mask, mismatched shapes)."""
+
+
+def _check_mask(mask: np.ndarray, what: str = "mask") -> np.ndarray:
+    mask = np.asarray(mask, dtype=bool)
+    if mask.ndim != 2:
+        raise VisionError(f"the {what} must be a 2-D boolean array; got shape {mask.shape}")
+    if not mask.any():
+        raise VisionError(f"the {what} holds no pixel of the object: it is not in view")
+    return mask
+
+
+def hue_histogram(image: np.ndarray, mask: np.ndarray, bins: int = N_HUE_BINS) -> np.ndarray:
+    """Normalised histogram of the hue (degrees) of the masked pixels, shape (bins,).
+
+    Parameters
+    ----------
+    image : ndarray of shape (h, w, 3)
+        RGB, uint8 or floats in [0, 1].
+    mask : ndarray of shape (h, w), bool
+    """
+    from skimage.color import rgb2hsv
+
+    image = np.asarray(image)
+    mask = _check_mask(mask)
+    if image.shape[:2] != mask.shape or image.ndim != 3 or image.shape[2] < 3:
+        raise VisionError(f"image of shape {image.shape} does not match mask of shape {mask.shape}")
+    rgb = image[..., :3].astype(float)
+    if image.dtype == np.uint8:
+        rgb /= 255.0
+    hue = rgb2hsv(rgb[mask][None])[0, :, 0] * 360.0  # only the object's pixels
+    hist, _ = np.histogram(hue, bins=bins, range=(0.0, 360.0))
+    return hist / hist.sum()
+
+
+def _largest_region(mask: np.ndarray):
+    from skimage.measure import label, regionprops
+
+    regions = regionprops(label(mask, connectivity=2))
+    return max(regions, key=lambda r: r.area)
+
+
+def min_area_rectangle(points: np.ndarray, steps: int = 90) -> tuple[float, float]:
+    """Sides (long, short) of the smallest rectangle enclosing ``points`` (n, 2).
+
+    Rotations over a quarter turn in ``steps`` steps (pixel-level precision needs no
+    more); pixels count as unit squares, hence the + 1.
+    """
+    pts = np.asarray(points, dtype=float)
+    best = (np.inf, 0.0, 0.0)
+    for a in np.linspace(0.0, np.pi / 2, steps, endpoint=False):
+        c, s = np.cos(a), np.sin(a)
+        u = pts @ np.array([c, s])
+        v = pts @ np.array([-s, c])
+        w, h = np.ptp(u) + 1.0, np.ptp(v) + 1.0
+        if w * h < best[0]:
+            best = (w * h, max(w, h), min(w, h))
+    return best[1], best[2]
+
+
+def shape_descriptors(mask: np.ndarray) -> np.ndarray:
+    """Convexity, eccentricity, compactness, roundness, squareness of the largest region."""
+    mask = _check_mask(mask)
+    r = _largest_region(mask)
+    area = float(r.area)
+    perimeter = max(float(r.perimeter), 1.0)
+    major = max(float(r.axis_major_length), 1.0)
+    long_side, short_side = min_area_rectangle(r.coords)
+    return np.array([
+        area / float(r.area_convex),
+        float(r.eccentricity),
+        min(1.0, 4 * np.pi * area / perimeter**2),
+        min(1.0, 4 * area / (np.pi * major**2)),
+        min(1.0, area / (long_side * short_side)),
+    ])
+
+
+def size_descriptors(mask: np.ndarray) -> np.ndarray:
+    """Sides of the smallest rectangle enclosing the largest region, long first (pixels)."""
+    mask = _check_mask(mask)
+    return np.array(min_area_rectangle(_largest_region(mask).coords))
+
+
+def track(masks: np.ndarray) -> np.ndarray:
+    """Centroid (column, row) of the object in each frame, shape (n_frames, 2); NaN where
+    the object is out of view."""
+    masks = np.asarray(masks, dtype=bool)
+    if masks.ndim != 3:
+        raise VisionError(f"the masks must have shape (n_frames, h, w); got {masks.shape}")
+    out = np.full((masks.shape[0], 2), np.nan)
+    rows, cols = np.arange(masks.shape[1]), np.arange(masks.shape[2])
+    for i, m in enumerate(masks):
+        n = m.sum()
+        if n:
+            out[i] = (m.sum(axis=0) @ cols / n, m.sum(axis=1) @ rows / n)
+    return out
+
+
+def path_slope(positions: np.ndarray) -> float:
+    """Slope (per frame) of the least-squares line of the path length travelled so far.
+
+    The paper's robot took the slope of a regression on the trajectory; on the path
+    length it is the mean speed, and it stays meaningful for a hand that strikes and
+    comes back. Frames with NaN (not seen) are left out; fewer than two seen frames give 0.
+    """
+    p = np.asarray(positions, dtype=float)
+    seen = ~np.isnan(p).any(axis=1)
+    if seen.sum() < 2:
+        return 0.0
+    t = np.flatnonzero(seen).astype(float)
+    q = p[seen]
+    path = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(q, axis=0), axis=1))])
+    return float(np.polyfit(t - t[0], path, 1)[0])
+
+
+def contact_duration(touch: np.ndarray, dt: float, threshold: float = 0.05) -> float:
+    """Seconds during which the touch sensors (n_ticks, n_sensors) felt more than ``threshold`` N."""
+    t = np.asarray(touch, dtype=float)
+    if t.ndim == 1:
+        t = t[:, None]
+    return float((t.sum(axis=1) > threshold).sum() * dt)
+
+
+def describe(
+    image: np.ndarray,
+    mask: np.ndarray,
+    masks: np.ndarray,
+    hand_pixels: np.ndarray,
+    touch: np.ndarray,
+    touch_dt: float,
+) -> dict[str, np.ndarray]:
+    """Every descriptor of one experiment (see the module docstring).
+
+    Parameters
+    ----------
+    image : ndarray of shape (H, W, 3)
+        The still picture before the action.
+    mask : ndarray of shape (H, W), bool
+        The object's pixels in it.
+    masks : ndarray of shape (n_frames, h, w), bool
+        The object's mask in each tracking frame.
+    hand_pixels : ndarray of shape (n_frames, 2)
+        The hand's position in the tracking frames (from the robot's state).
+    touch : ndarray of shape (n_ticks, n_sensors)
+        Touch sensor readings (N).
+    touch_dt : float
+        Seconds between touch readings.
+
+    Returns
+    -------
+    dict of node -> ndarray of shape (len(COLUMNS[node]),)
+    """
+    obj = track(masks)
+    hand = np.asarray(hand_pixels, dtype=float)
+    if hand.shape != obj.shape:
+        raise VisionError(f"hand track of shape {hand.shape} does not match object track of shape {obj.shape}")
+    return {
+        "Color": hue_histogram(image, mask),
+        "Shape": shape_descriptors(mask),
+        "Size": size_descriptors(mask),
+        "ObjVel": np.array([path_slope(obj)]),
+        "ObjHandVel": np.array([path_slope(obj - hand)]),
+        "HandVel": np.array([path_slope(hand)]),
+        "Contact": np.array([contact_duration(touch, touch_dt)]),
+    }
