@@ -91,12 +91,30 @@ def demo(
         int, typer.Option(min=1, help="Staged-learning repetitions per training size in the report (paper: 50).")
     ] = 3,
     jobs: Annotated[int, typer.Option("--jobs", "-j", min=1, help="Worker processes (speech, report).")] = 2,
+    world: Annotated[
+        str, typer.Option(help="symbolic (fast, the default) or physics (MuJoCo: the robot learns from its own "
+                               "camera, joints and touch sensors; needs langboot[physics]).")
+    ] = "symbolic",
+    cache: Annotated[
+        Path | None, typer.Option(help="Cache of simulated physics experiments (default ~/.cache/langboot/physics).")
+    ] = None,
 ) -> None:
     """The whole idea on a simulated robot: experiments, descriptions, learning, instructions.
 
     Needs no robot and no data: langboot makes the world, its descriptions and the instructions' ground truth.
     """
     from rich.progress import Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
+
+    if world not in ("symbolic", "physics"):
+        raise typer.BadParameter(f"--world must be symbolic or physics; got {world!r}")
+    if world == "physics":
+        from langboot.cli.physics import DEFAULT_CACHE, physics_demo
+
+        pipeline = _speech_pipeline(output / "speech-cache", jobs, lambda d, n: None) if speech else None
+        physics_demo(seed=seed, experiments=experiments, descriptions_per_experiment=descriptions_per_experiment,
+                     speech_pipeline=pipeline, output=output, jobs=jobs,
+                     cache_dir=DEFAULT_CACHE if cache is None else cache)
+        return
 
     from langboot.world.demo import run_demo, write_demo_corpus
 
@@ -201,8 +219,24 @@ def simulate_cmd(
         bool, typer.Option("--descriptors/--no-descriptors", help="Also write the continuous sensory "
                                                                   "descriptors (OUTPUT/perception/descriptors.txt).")
     ] = False,
+    engine: Annotated[
+        str, typer.Option(help="symbolic (rules, fast, the default) or physics (MuJoCo; writes descriptors when "
+                               "the camera is on, and OUTPUT/physics/outcomes.json).")
+    ] = "symbolic",
+    camera: Annotated[bool, typer.Option("--camera/--no-camera", help="physics: render the robot's camera.")] = True,
+    jobs: Annotated[int, typer.Option("--jobs", "-j", min=1, help="physics: worker processes.")] = 2,
+    cache: Annotated[Path | None, typer.Option(help="physics: cache of simulated experiments.")] = None,
 ) -> None:
     """Simulate experiments and write them, described, with the built-in instructions."""
+    if engine not in ("symbolic", "physics"):
+        raise typer.BadParameter(f"--engine must be symbolic or physics; got {engine!r}")
+    if engine == "physics":
+        from langboot.cli.physics import DEFAULT_CACHE, physics_simulate
+
+        physics_simulate(output=output, seed=seed, experiments=experiments,
+                         descriptions_per_experiment=descriptions_per_experiment, jobs=jobs, camera=camera,
+                         cache_dir=DEFAULT_CACHE if cache is None else cache)
+        return
     import numpy as np
 
     from langboot._io import write_text_atomic

@@ -188,18 +188,31 @@ def _world(scene: str | None, camera: bool, noise: float):
 def run_one(world, action: str, obj: PhysicalObject, rng: np.random.Generator, *, video: bool = False):
     """One experiment: put ``obj`` near the table centre, act, perceive. Returns
     (episode, outcome, descriptors or None)."""
-    from langboot.perception.vision import describe
-    from langboot.world.physics.outcome import outcome
     from langboot.world.physics.world import CENTRE, Placement
 
     n = world.noise
-    place = Placement(obj, x=CENTRE[0] + rng.normal(0.0, 0.01 * n), y=CENTRE[1] + rng.normal(0.0, 0.01 * n),
-                      yaw=float(rng.uniform(0.0, math.pi / 2)) if n > 0 else 0.0)
-    ep = world.run(action, [place], rng=rng, video=video)
+    place = Placement(obj, x=CENTRE[0] + rng.normal(0.0, 0.025 * n), y=CENTRE[1] + rng.normal(0.0, 0.025 * n),
+                      yaw=float(rng.normal(0.0, 0.25 * n)))  # people set a box roughly square to them
+    return run_one_on_table(world, action, [place], 0, rng, video=video)
+
+
+def run_one_on_table(world, action: str, placements, target: int, rng: np.random.Generator, *,
+                     video: bool = False, strict: bool = True):
+    """Execute ``action`` on ``placements[target]``; returns (episode, outcome, descriptors
+    or None without camera). With ``strict=False`` an object the camera cannot see (hidden
+    behind another) gives None descriptors instead of a VisionError."""
+    from langboot.perception.vision import VisionError, describe
+    from langboot.world.physics.outcome import outcome
+
+    ep = world.run(action, list(placements), target, rng=rng, video=video)
     out = outcome(ep)
     desc = None
     if world.camera:
-        desc = describe(ep.still_image, ep.still_mask, ep.masks, ep.hand_pixels, ep.touch, ep.touch_dt)
+        try:
+            desc = describe(ep.still_image, ep.still_mask, ep.masks, ep.hand_pixels, ep.touch, ep.touch_dt)
+        except VisionError:
+            if strict:
+                raise
     return ep, out, desc
 
 

@@ -134,16 +134,21 @@ def size_descriptors(mask: np.ndarray) -> np.ndarray:
 
 def track(masks: np.ndarray) -> np.ndarray:
     """Centroid (column, row) of the object in each frame, shape (n_frames, 2); NaN where
-    the object is out of view."""
+    the object is out of view. Each frame's largest connected region is tracked, so
+    specks of segmentation noise elsewhere do not move it."""
+    from scipy import ndimage
+
     masks = np.asarray(masks, dtype=bool)
     if masks.ndim != 3:
         raise VisionError(f"the masks must have shape (n_frames, h, w); got {masks.shape}")
     out = np.full((masks.shape[0], 2), np.nan)
-    rows, cols = np.arange(masks.shape[1]), np.arange(masks.shape[2])
     for i, m in enumerate(masks):
-        n = m.sum()
-        if n:
-            out[i] = (m.sum(axis=0) @ cols / n, m.sum(axis=1) @ rows / n)
+        lab, n = ndimage.label(m)
+        if n == 0:
+            continue
+        sizes = np.bincount(lab.ravel())[1:]
+        rows, cols = np.nonzero(lab == 1 + int(sizes.argmax()))
+        out[i] = (cols.mean(), rows.mean())
     return out
 
 

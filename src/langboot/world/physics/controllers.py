@@ -35,7 +35,7 @@ import numpy as np
 ACTIONS: tuple[str, ...] = ("grasp", "tap", "touch")
 
 #: Finger joint positions (the right finger's; the left mirrors it).
-FINGERS_OPEN = 0.047
+FINGERS_OPEN = 0.039
 FINGERS_CLOSED = 0.008
 FINGER_HALF_THICKNESS = 0.006
 FINGER_HALF_HEIGHT = 0.06
@@ -65,7 +65,7 @@ class Waypoint:
 #: Nominal value and standard deviation of each action parameter (our own choices).
 PARAMETERS: Mapping[str, Mapping[str, tuple[float, float]]] = MappingProxyType({
     "grasp": MappingProxyType({
-        "offset_x": (0.0, 0.006), "offset_y": (0.0, 0.006),  # approach point error, m
+        "offset_x": (0.0, 0.003), "offset_y": (0.0, 0.003),  # approach point error, m
         "height": (0.0, 0.004),       # grasp height relative to the object's middle, m
         "close_time": (0.35, 0.05),   # s
         "grip_force": (3.0, 0.8),     # N per finger

@@ -12,10 +12,11 @@ green2    hard plastic      400     0.40      0.00006 m
 blue      foam              250     0.70      0.00018 m
 ========  ==============  =======  ========  =================================
 
-Sizes (sphere diameter / cube side): small 40 / 35 mm, medium 60 / 55 mm, big
-100 / 100 mm. The robot's fingers open to 82 mm: big objects do not fit its hand.
-Masses follow from density and volume (a small plastic ball weighs 13 g, a big
-rubber cube 900 g). Each experiment perturbs the mass and the friction of its object
+Sizes (sphere diameter / cube side): small 40 / 31 mm, medium 60 / 45 mm, big
+100 / 75 mm. A cube seen from the robot's head shows two faces, so these cubes look
+as big as the spheres of their size. The robot's fingers open to 66 mm: big objects
+do not fit its hand. Masses follow from density and volume (a small plastic cube
+weighs 12 g, a big rubber ball 470 g). Each experiment perturbs the mass and the friction of its object
 by a few percent (seeded): no two experiments are quite alike.
 """
 
@@ -34,8 +35,9 @@ COLORS: tuple[str, ...] = PAPER_AFFORDANCE_VALUES["Color"]
 SHAPES: tuple[str, ...] = PAPER_AFFORDANCE_VALUES["Shape"]
 SIZES: tuple[str, ...] = PAPER_AFFORDANCE_VALUES["Size"]
 
-#: Hue of each colour's paint (degrees); the same hues as the symbolic world's sensors.
-HUE = MappingProxyType({"yellow": 55.0, "green1": 95.0, "green2": 140.0, "blue": 225.0})
+#: Hue of each colour's paint (degrees): close to the symbolic world's, each in the middle of
+#: a bin of the 16-bin hue histogram (a hue on a bin edge splits its objects in two clusters).
+HUE = MappingProxyType({"yellow": 56.0, "green1": 101.0, "green2": 146.0, "blue": 214.0})
 #: colour -> (density kg/m^3, sliding friction, rolling friction m)
 MATERIAL = MappingProxyType({
     "yellow": (650.0, 0.55, 0.00010),
@@ -46,7 +48,7 @@ MATERIAL = MappingProxyType({
 #: Sphere diameters and cube sides (metres).
 EXTENT = MappingProxyType({
     "circle": {"small": 0.040, "medium": 0.060, "big": 0.100},
-    "box": {"small": 0.035, "medium": 0.055, "big": 0.100},
+    "box": {"small": 0.031, "medium": 0.045, "big": 0.075},
 })
 #: What each shape is called in words (for object names such as "small yellow ball").
 SHAPE_NOUN = MappingProxyType({"circle": "ball", "box": "box"})

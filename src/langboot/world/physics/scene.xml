@@ -44,27 +44,28 @@
     <!-- The robot: a torso behind the table (at y < 0), looking at the table. -->
     <body name="torso" pos="0 -0.55 0.2" childclass="robot">
       <geom name="torso" type="box" size="0.12 0.08 0.2" material="metal" contype="0" conaffinity="0"/>
-      <body name="head" pos="0 0 0.32">
+      <geom name="neck" type="capsule" fromto="0 0.1 0.2 0 0.22 0.62" size="0.025" material="metal" contype="0" conaffinity="0"/>
+      <body name="head" pos="0 0.25 0.7">
         <geom name="head" type="sphere" size="0.07" material="metal" contype="0" conaffinity="0"/>
-        <!-- The robot's eye: looks down at the table centre. -->
-        <camera name="eye" pos="0 0.06 0" xyaxes="1 0 0 0 0.62 0.78" fovy="42"/>
+        <!-- The robot's eye: looks down (66 degrees) at the middle of the table. -->
+        <camera name="eye" pos="0 0.03 -0.02" xyaxes="1 0 0 0 0.914 0.406" fovy="38"/>
       </body>
       <!-- The hand moves in the torso's frame: joint zero is the home pose. -->
-      <body name="hand" pos="0 0.45 0.12" gravcomp="1">
+      <body name="hand" pos="0 0.35 0.12" gravcomp="1">
         <joint name="hand_x" type="slide" axis="1 0 0" range="-0.4 0.4"/>
-        <joint name="hand_y" type="slide" axis="0 1 0" range="-0.1 0.7"/>
+        <joint name="hand_y" type="slide" axis="0 1 0" range="-0.1 0.8"/>
         <joint name="hand_z" type="slide" axis="0 0 1" range="-0.31 0.3"/>
         <inertial pos="0 0 0" mass="0.6" diaginertia="0.002 0.002 0.002"/>
         <geom name="palm" type="box" pos="0 0 0.072" size="0.06 0.022 0.012" material="metal"/>
         <site name="hand" pos="0 0 0" size="0.005"/>
         <body name="finger_left" pos="0 0 0" gravcomp="1">
-          <joint name="finger_left" type="slide" axis="1 0 0" range="-0.047 -0.008" damping="4"/>
+          <joint name="finger_left" type="slide" axis="1 0 0" range="-0.039 -0.008" damping="4"/>
           <inertial pos="0 0 0" mass="0.05" diaginertia="1e-5 1e-5 1e-5"/>
           <geom name="finger_left" type="box" size="0.006 0.018 0.06" material="pad"/>
           <site name="touch_left" type="box" size="0.0075 0.0195 0.0615" rgba="0 0 0 0"/>
         </body>
         <body name="finger_right" pos="0 0 0" gravcomp="1">
-          <joint name="finger_right" type="slide" axis="1 0 0" range="0.008 0.047" damping="4"/>
+          <joint name="finger_right" type="slide" axis="1 0 0" range="0.008 0.039" damping="4"/>
           <inertial pos="0 0 0" mass="0.05" diaginertia="1e-5 1e-5 1e-5"/>
           <geom name="finger_right" type="box" size="0.006 0.018 0.06" material="pad"/>
           <site name="touch_right" type="box" size="0.0075 0.0195 0.0615" rgba="0 0 0 0"/>

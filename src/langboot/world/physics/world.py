@@ -60,6 +60,13 @@ class CameraSettings:
     frame_every: int = 10
     video: tuple[int, int] = (240, 320)
     video_every: int = 4
+    #: Sensor noise of the colour image (standard deviation, of 255).
+    pixel_noise: float = 3.0
+    #: The segmenter's imperfection: the exact mask is blurred by this many pixels (of the
+    #: still; tracking frames scale it), disturbed per pixel, and cut at a random level
+    #: in 0.4-0.6, so object outlines grow, shrink and fray a little, as real segmentation does.
+    segmentation_blur: float = 1.2
+    segmentation_noise: float = 0.15
 
 
 @dataclass(frozen=True, eq=False)
@@ -211,6 +218,23 @@ class PhysicsWorld:
             return ids
         return img.copy()
 
+    def _noisy_image(self, img: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        sd = self.camera_settings.pixel_noise * self.noise
+        if sd <= 0:
+            return img
+        return np.clip(img + rng.normal(0.0, sd, img.shape), 0, 255).astype(np.uint8)
+
+    def _segment(self, exact: np.ndarray, rng: np.random.Generator, scale: float = 1.0) -> np.ndarray:
+        from scipy.ndimage import gaussian_filter
+
+        cs = self.camera_settings
+        blur = cs.segmentation_blur * scale * self.noise
+        if blur <= 0:
+            return exact
+        soft = gaussian_filter(exact.astype(float), blur) + rng.normal(0.0, cs.segmentation_noise * self.noise,
+                                                                        exact.shape)
+        return soft > rng.uniform(0.4, 0.6)
+
     def project(self, points: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
         """Pixel coordinates (column, row) of world points in an image of ``shape`` (h, w)."""
         h, w = shape
@@ -322,12 +346,12 @@ class PhysicsWorld:
         cs = self.camera_settings
         still_image = still_mask = None
         if self.camera:
-            still_image = self.render(cs.still)
-            still_mask = self.render(cs.still, segmentation=True) == gid
+            still_image = self._noisy_image(self.render(cs.still), rng)
+            still_mask = self._segment(self.render(cs.still, segmentation=True) == gid, rng)
         if params is None:
             params = sample_parameters(action, rng, noise=self.noise)
         # The robot's estimate of the object's position and size (a few mm off).
-        est = self.object_position(obj)[:2] + rng.normal(0.0, 0.003 * self.noise, 2)
+        est = self.object_position(obj)[:2] + rng.normal(0.0, 0.002 * self.noise, 2)
         est_half = obj.half_height * math.exp(rng.normal(0.0, 0.03 * self.noise))
         width = obj.extent / 2 if obj.shape == "circle" else obj.extent / 2 * (
             abs(math.cos(placements[target].yaw)) + abs(math.sin(placements[target].yaw)))
@@ -353,7 +377,8 @@ class PhysicsWorld:
                     hand.append(self.hand_position())
                     obj_pos.append(self.object_position(obj))
                     if self.camera:
-                        masks.append(self.render(cs.track, segmentation=True) == gid)
+                        masks.append(self._segment(self.render(cs.track, segmentation=True) == gid, rng,
+                                                   scale=cs.track[0] / cs.still[0]))
                 tick += 1
             if video and (len(frames) == 0 or self._video_tick % cs.video_every == 0):
                 frames.append(self.render(cs.video))

@@ -1,0 +1,264 @@
+"""CLI of the physics world (registered on import): ``act``, ``world physics-stats`` and the
+physics variants of ``demo`` and ``world simulate`` (called from :mod:`langboot.cli.world`)."""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+from rich.table import Table
+
+from langboot.cli import app
+from langboot.cli._common import console, err_console, handle_errors, print_json
+from langboot.cli.world import world_app
+
+DEFAULT_CACHE = Path.home() / ".cache" / "langboot" / "physics"
+
+
+def _bar() -> Progress:
+    return Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+                    console=err_console, transient=True)
+
+
+def physics_demo(*, seed: int, experiments: int, descriptions_per_experiment: int, speech_pipeline, output: Path,
+                 jobs: int, cache_dir: Path | None, json_out: bool = False) -> None:
+    """``langboot demo --world physics``: learn from MuJoCo experience, report like the demo."""
+    from langboot.cli.core import accuracy_table
+    from langboot.cli.world import _word_meaning_table
+    from langboot.experiments.physics import PhysicsSettings
+    from langboot.experiments.physics_demo import run_physics_demo
+    from langboot.world.demo import DEMO_TABLE, run_demo, summary, write_demo_corpus
+
+    t0 = time.perf_counter()
+    settings = PhysicsSettings(n_experiments=experiments, seed=seed)
+    with _bar() as bar:
+        task = bar.add_task("physics experiments", total=experiments)
+
+        def on_sim(done: int, total: int) -> None:
+            bar.update(task, completed=done, total=total)
+
+        def step(name: str) -> None:
+            bar.update(task, description=name)
+
+        result, run = run_physics_demo(settings, n_descriptions=descriptions_per_experiment, speech=speech_pipeline,
+                                       cache_dir=cache_dir, n_jobs=jobs, progress=step, simulation_progress=on_sim)
+        step("the symbolic world, for comparison")
+        symbolic = run_demo(seed=seed, n_experiments=experiments, n_descriptions=descriptions_per_experiment,
+                            perception=True)
+        step("writing the data")
+        data_dir = write_demo_corpus(result, output / "data")
+        model_path = output / "model.json"
+        result.models[("labeled", "with_affordances")].save(model_path)
+    elapsed = time.perf_counter() - t0
+    if json_out:
+        print_json({"physics": summary(result), "symbolic": summary(symbolic), "events": _counts(run.events),
+                    "data": str(data_dir), "model": str(model_path), "seconds": elapsed})
+        return
+    console.print(f"[bold]Physics world (MuJoCo)[/]: {len(run)} experiments x {descriptions_per_experiment} "
+                  f"descriptions = {len(result.descriptions)} examples (seed {seed})")
+    ev = _counts(run.events)
+    console.print("  what happened: " + ", ".join(f"{k} {v}" for k, v in ev.items()))
+    for s in result.descriptions.sentences[:3]:
+        console.print(f"  [italic]{s.text}[/]")
+    t = Table(title="Perception: X-means clusters of the robot's own senses against the physics' truth")
+    for col in ("node", "true values", "clusters found", "adjusted Rand index", "named correctly",
+                "symbolic world: ARI"):
+        t.add_column(col, justify="right" if col != "node" else "left")
+    sym = symbolic.cluster_report
+    assert result.cluster_report is not None and sym is not None
+    for sc in result.cluster_report.scores:
+        t.add_row(sc.node, str(sc.n_true), str(sc.n_found), f"{sc.ari:.3f}", f"{100 * sc.agreement:.1f}%",
+                  f"{sym[sc.node].ari:.3f}")
+    console.print(t)
+    both = {"table6": {"physics " + k: v for k, v in result.table["table6"].items()}
+            | {"symbolic " + k: v for k, v in symbolic.table["table6"].items()}}
+    console.print(accuracy_table(both, f"Prediction accuracy on {len(result.instructions)} built-in instructions "
+                                 "(physics: ground truth from measured physics)", digits=3))
+    t = Table(title="Soft accuracy by kind of instruction (labeled descriptions)")
+    for col in ("kind", "instructions", "physics: with", "physics: without", "symbolic: with", "symbolic: without"):
+        t.add_column(col, justify="left" if col == "kind" else "right")
+    pk, sk = result.accuracy_by_kind("labeled"), symbolic.accuracy_by_kind("labeled")
+    for kind, cells in pk.items():
+        t.add_row(kind, str(cells["with_affordances"]["n"]), f"{cells['with_affordances']['soft']:.3f}",
+                  f"{cells['without_affordances']['soft']:.3f}", f"{sk[kind]['with_affordances']['soft']:.3f}",
+                  f"{sk[kind]['without_affordances']['soft']:.3f}")
+    console.print(t)
+    console.print(_word_meaning_table(result.models[("labeled", "with_affordances")]))
+    t = Table(title="Following instructions; on the table: " + ", ".join(str(o) for o in DEMO_TABLE))
+    t.add_column("instruction")
+    t.add_column("the robot would")
+    t.add_column("p(a, F_o | W)", justify="right")
+    for ex in result.examples:
+        if ex.impossible:
+            t.add_row(ex.instruction, "[yellow]nothing: impossible here[/]", "0")
+        else:
+            t.add_row(ex.instruction, f"{ex.action} the {ex.object}", f"{ex.probability:.3f}")
+    console.print(t)
+    console.print(f"data (authors' layout, perceived symbols, descriptors in perception/): {data_dir}")
+    console.print(f"model: {model_path}  [dim](langboot act --model {model_path} --experience {data_dir} "
+                  f"--object 'small yellow ball' \"rolls the ball\")[/]")
+    console.print(f"[dim]done in {elapsed:.1f} s; simulated experiments are cached in {cache_dir}[/]")
+
+
+def _counts(items) -> dict[str, int]:
+    out: dict[str, int] = {}
+    for e in items:
+        out[e] = out.get(e, 0) + 1
+    return dict(sorted(out.items(), key=lambda kv: -kv[1]))
+
+
+def physics_simulate(*, output: Path, seed: int, experiments: int, descriptions_per_experiment: int,
+                     jobs: int, camera: bool, cache_dir: Path | None) -> None:
+    """``langboot world simulate --engine physics``: physics experiments in the authors' layout."""
+    from langboot._io import write_text_atomic
+    from langboot.data import Corpus, Schema, write_corpus
+    from langboot.experiments.physics import (
+        PhysicsSettings,
+        describing_records,
+        physics_rules,
+        simulate_physics,
+    )
+    from langboot.language.describer import describe_experiments
+    from langboot.world import make_instructions, write_descriptors
+    from langboot.world.demo import LABELED_NAME
+
+    settings = PhysicsSettings(n_experiments=experiments, seed=seed, camera=camera)
+    with _bar() as bar:
+        task = bar.add_task("physics experiments", total=experiments)
+        run = simulate_physics(settings, cache_dir=cache_dir, n_jobs=jobs,
+                               progress=lambda d, n: bar.update(task, completed=d, total=n))
+    import numpy as np
+
+    language_rng = np.random.default_rng(seed).spawn(2)[0]
+    desc = describe_experiments(describing_records(run), descriptions_per_experiment, seed=language_rng)
+    schema = Schema.paper()
+    corpus = Corpus(output, schema, {LABELED_NAME: desc.dataset(schema, run.truth)}, run.experiments(schema=schema),
+                    make_instructions(rules=physics_rules()))
+    write_corpus(corpus, output)
+    write_text_atomic(output / "data" / "sentences.txt", "".join(t + "\n" for t in desc.texts))
+    write_text_atomic(output / "physics" / "outcomes.json", json.dumps(
+        {"events": list(run.events), "concepts": list(run.concepts),
+         "measures": {k: v.tolist() for k, v in run.measures.items()}, "params": [dict(p) for p in run.params]}))
+    if run.descriptors is not None:
+        write_descriptors(run.descriptors, run.ids, output / "perception" / "descriptors.txt")
+    console.print(f"wrote {len(run)} physics experiments (true categories), {len(desc)} descriptions and "
+                  f"{len(corpus.instructions)} instructions to {output}"
+                  + ("" if camera else " [dim](no camera: no descriptors)[/]"))
+
+
+@world_app.command("physics-stats")
+@handle_errors
+def physics_stats(
+    measure: Annotated[int, typer.Option(min=0, help="Measure anew with N episodes per action, shape and size "
+                                                     "(0: show the table shipped with langboot).")] = 0,
+    seed: Annotated[int, typer.Option(min=0)] = 0,
+    json_out: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
+) -> None:
+    """What each action does to each shape and size in the physics world (effect statistics)."""
+    from langboot.experiments.physics import STATISTICS_FILE, effect_statistics
+
+    if measure:
+        with _bar() as bar:
+            task = bar.add_task("episodes", total=measure * 18)
+            stats = effect_statistics(measure, seed=seed, progress=lambda d, n: bar.update(task, completed=d))
+    else:
+        stats = json.loads(STATISTICS_FILE.read_text(encoding="utf-8"))
+    if json_out:
+        print_json(stats)
+        return
+    t = Table(title=f"Effects in the physics world ({stats['n_per_cell']} episodes per row)")
+    for col in ("action", "shape", "size", "events", "travel (cm)", "rise (cm)", "contact (s)"):
+        t.add_column(col, justify="right" if "(" in col else "left")
+    for key, cell in stats["cells"].items():
+        a, s, z = key.split("/")
+        events = ", ".join(f"{e} {100 * p:.0f}%" for e, p in sorted(cell["events"].items(), key=lambda kv: -kv[1]))
+        t.add_row(a, s, z, events, f"{100 * cell['travel']:.1f}", f"{100 * cell['rise']:.1f}",
+                  f"{cell['contact']:.2f}")
+    console.print(t)
+
+
+@app.command("act")
+@handle_errors
+def act_cmd(
+    instruction: Annotated[str, typer.Argument(help="What to do, e.g. \"rolls the ball\".")],
+    model: Annotated[Path, typer.Option("--model", "-m", help="A model file (langboot learn, or the physics "
+                                                              "demo's model.json).")],
+    objects: Annotated[list[str], typer.Option("--object", "-O", help="An object on the table, e.g. 'small yellow "
+                                                                      "ball' (repeatable, up to 7).")],
+    experience: Annotated[Path | None, typer.Option(help="The data folder of the physics demo (its perceived "
+                                                         "experiments): the robot then reports what it saw.")] = None,
+    video: Annotated[Path | None, typer.Option(help="Write the executed action as a GIF or MP4.")] = None,
+    still: Annotated[Path | None, typer.Option(help="Write a still of the scene (PNG).")] = None,
+    scene: Annotated[Path | None, typer.Option(help="An MJCF scene file (default: langboot's own).")] = None,
+    seed: Annotated[int, typer.Option(min=0)] = 0,
+    camera: Annotated[bool, typer.Option("--camera/--no-camera", help="Render the robot's camera.")] = True,
+    json_out: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
+) -> None:
+    """Carry out an instruction in the physics world and check whether it worked."""
+    from langboot.bn import WordAffordanceModel
+    from langboot.experiments.act import EffectPerceiver, act
+    from langboot.world.physics.errors import SceneError
+    from langboot.world.physics.objects import PhysicalObject
+    from langboot.world.physics.world import PhysicsWorld
+
+    table = [PhysicalObject.parse(o) for o in objects or []]
+    if not table:
+        raise SceneError("a scene needs at least one object on the table; give --object (e.g. 'small yellow ball')")
+    if (video or still or experience) and not camera:
+        raise typer.BadParameter("--video, --still and --experience need the camera (drop --no-camera)")
+    m = WordAffordanceModel.load(model)
+    perceiver = None
+    if experience is not None:
+        from langboot.data import read_corpus
+        from langboot.world.sensors import read_descriptors
+
+        corpus = read_corpus(experience)
+        ids, desc = read_descriptors(experience / "perception" / "descriptors.txt")
+        recs = corpus.experiments.dataset.records() if hasattr(corpus.experiments.dataset, "records") else None
+        if recs is None:
+            ds = corpus.experiments.dataset
+            recs = [{n: ds.schema[n].values[int(v)] for n, v in zip(ds.schema.names, row, strict=True)}
+                    for row in ds.data]
+        perceiver = EffectPerceiver(desc, tuple(recs))
+    world = PhysicsWorld(scene, camera=camera)
+    r = act(m, table, instruction, world=world, perceiver=perceiver, seed=seed, video=video is not None)
+    if video is not None and r.video is not None:
+        from langboot.world.physics.media import write_animation
+
+        write_animation(r.video, video, frame_dt=r.video_dt)
+    if still is not None:
+        from langboot.world.physics.media import write_still
+        from langboot.world.physics.world import CameraSettings
+
+        if r.still is not None:
+            write_still(r.still, still)
+        else:  # refused: show the scene as it is
+            import numpy as np
+
+            from langboot.experiments.act import placements
+
+            world.reset(placements(table), np.random.default_rng(seed))
+            write_still(world.render(CameraSettings().still), still)
+    if json_out:
+        print_json(r.to_dict())
+        return
+    console.print("on the table: " + ", ".join(str(o) for o in table))
+    if r.refused:
+        console.print(f"[yellow]{instruction!r}: impossible here[/] — the robot does nothing")
+    else:
+        console.print(f"{instruction!r}: the robot {r.action}s the {r.object} (p = {r.probability:.3f})")
+        if r.requested:
+            asked = " or ".join(sorted(r.requested))
+            seen = "" if r.perceived_effect is None else f"; it saw: {r.perceived_effect}"
+            verdict = "[green]it happened[/]" if r.achieved else "[red]it did not happen[/]"
+            console.print(f"asked for: {asked}; what happened: {r.true_effect} ({r.event}){seen} -> {verdict}")
+        else:
+            console.print(f"what happened: {r.true_effect} ({r.event})")
+    if video is not None:
+        console.print(f"video: {video}")
+    if still is not None:
+        console.print(f"still: {still}")

@@ -1,0 +1,286 @@
+"""Closing the loop: choose with the learned model, execute in MuJoCo, perceive, check.
+
+Given objects on the table and a verbal instruction, :func:`act`
+
+1. chooses (action, object) with the learned model (paper eq. 2,
+   :func:`langboot.tasks.follow_instruction`); an instruction the model finds impossible
+   on this table is answered as impossible and not executed;
+2. executes the action on that object in the physics world;
+3. perceives the outcome with the robot's own senses: the episode's descriptors
+   (:mod:`langboot.perception.vision`) take the symbol of the nearest experience the
+   robot perceived while learning (its X-means symbols), and the effect it saw follows
+   from them as a describer would put it (:func:`langboot.world.rules.effect_concept`);
+4. reports whether the effect the instruction asked for happened (by what the robot
+   perceived, and by the simulator's truth).
+
+:func:`closed_loop_study` runs every built-in instruction that asks for an effect on a
+table and reports the share of possible requests whose effect happened and how well
+impossible requests were refused.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from langboot.data import tokenize
+from langboot.experiments.physics import run_one_on_table
+from langboot.perception.clustering import transform
+from langboot.world.lexicon import EFFECT_WORD_CONCEPTS
+from langboot.world.physics.objects import PhysicalObject
+from langboot.world.physics.world import Placement
+from langboot.world.rules import effect_concept
+from langboot.world.sensors import Descriptors
+
+EFFECT_NODES = ("ObjVel", "ObjHandVel", "HandVel", "Contact")
+
+#: Where the objects of a table go (x, y), in order: front row left to right, then back row.
+TABLE_SLOTS: tuple[tuple[float, float], ...] = ((-0.2, 0.0), (0.0, 0.0), (0.2, 0.0), (-0.1, 0.2), (0.1, 0.2),
+                                                 (-0.25, 0.2), (0.25, 0.2))
+
+#: The table of the closed-loop study (our own choice: both shapes in every size).
+STUDY_TABLE: tuple[PhysicalObject, ...] = (
+    PhysicalObject("yellow", "circle", "small"), PhysicalObject("green2", "box", "small"),
+    PhysicalObject("blue", "circle", "medium"), PhysicalObject("green1", "box", "medium"),
+    PhysicalObject("yellow", "box", "big"), PhysicalObject("green1", "circle", "big"),
+)
+
+
+@dataclass(frozen=True)
+class EffectPerceiver:
+    """Names the effect readings of a new episode by its nearest perceived experience.
+
+    Parameters
+    ----------
+    descriptors : Descriptors
+        The descriptors of the experiences the robot learned from.
+    records : sequence of dict
+        What it perceived in each (its X-means symbols).
+    """
+
+    descriptors: Descriptors
+    records: tuple[Mapping[str, str], ...]
+    _scaled: dict = field(default_factory=dict, compare=False, repr=False)
+
+    def __post_init__(self) -> None:
+        for node in EFFECT_NODES:
+            X = transform(node, self.descriptors[node])
+            sd = X.std(axis=0)
+            self._scaled[node] = (X, np.where(sd > 0, sd, 1.0))
+
+    def readings(self, descriptors: Mapping[str, np.ndarray]) -> dict[str, str]:
+        """The effect symbol of each effect node for one episode's descriptors."""
+        out = {}
+        for node in EFFECT_NODES:
+            X, sd = self._scaled[node]
+            x = transform(node, np.atleast_2d(descriptors[node]))
+            i = int((((X - x) / sd) ** 2).sum(axis=1).argmin())
+            out[node] = self.records[i][node]
+        return out
+
+
+@dataclass(frozen=True)
+class ActResult:
+    """What the robot did with one instruction.
+
+    Attributes
+    ----------
+    instruction : str
+    table : tuple of PhysicalObject
+    refused : bool
+        The model found the request impossible on this table: nothing was executed.
+    action : str or None
+    object : PhysicalObject or None
+    probability : float
+        p(action, F_o | W) of the choice.
+    requested : frozenset of str
+        The effect concepts the instruction asks for (empty: no effect word).
+    perceived_effect, true_effect : str or None
+        What the robot perceived happened, and what really happened.
+    event : str or None
+        The simulator's event (lift, drop, roll, ...).
+    video : ndarray or None
+        Frames of the action (with ``video=True``).
+    """
+
+    instruction: str
+    table: tuple[PhysicalObject, ...]
+    refused: bool
+    action: str | None
+    object: PhysicalObject | None
+    probability: float
+    requested: frozenset[str]
+    perceived_effect: str | None = None
+    true_effect: str | None = None
+    event: str | None = None
+    ranking: tuple[tuple[str, str, float], ...] = ()
+    video: np.ndarray | None = None
+    video_dt: float = 0.0
+    still: np.ndarray | None = None
+
+    @property
+    def achieved(self) -> bool | None:
+        """Whether the requested effect really happened (None: nothing requested or refused)."""
+        if self.refused or not self.requested:
+            return None
+        return self.true_effect in self.requested
+
+    @property
+    def perceived_achieved(self) -> bool | None:
+        """Whether the robot saw the requested effect happen."""
+        if self.refused or not self.requested:
+            return None
+        return self.perceived_effect in self.requested
+
+    def to_dict(self) -> dict:
+        return {
+            "instruction": self.instruction, "table": [str(o) for o in self.table], "refused": self.refused,
+            "action": self.action, "object": None if self.object is None else str(self.object),
+            "probability": self.probability, "requested": sorted(self.requested),
+            "perceived_effect": self.perceived_effect, "true_effect": self.true_effect, "event": self.event,
+            "achieved": self.achieved, "perceived_achieved": self.perceived_achieved,
+            "ranking": [list(r) for r in self.ranking],
+        }
+
+
+def requested_effects(text: str) -> frozenset[str]:
+    """The effect concepts an instruction asks for (its effect words)."""
+    out: frozenset[str] = frozenset()
+    for w in tokenize(text):
+        if w in EFFECT_WORD_CONCEPTS:
+            out |= EFFECT_WORD_CONCEPTS[w]
+    return out
+
+
+def placements(table: Sequence[PhysicalObject]) -> tuple[Placement, ...]:
+    """The objects put on the table's slots in order (:data:`TABLE_SLOTS`)."""
+    from langboot.world.physics.errors import SceneError
+
+    if len(table) == 0:
+        raise SceneError("a scene needs at least one object on the table; got none")
+    if len(table) > len(TABLE_SLOTS):
+        raise SceneError(f"at most {len(TABLE_SLOTS)} objects fit on the table; got {len(table)}")
+    return tuple(Placement(o, x, y) for o, (x, y) in zip(table, TABLE_SLOTS, strict=False))
+
+
+def act(
+    model,
+    table: Sequence[PhysicalObject],
+    instruction: str,
+    *,
+    world,
+    perceiver: EffectPerceiver | None = None,
+    seed: int | np.random.Generator | None = 0,
+    video: bool = False,
+) -> ActResult:
+    """Follow ``instruction`` on ``table`` in ``world`` (see the module docstring).
+
+    Parameters
+    ----------
+    model : WordAffordanceModel
+        Fitted.
+    table : sequence of PhysicalObject
+        The objects on the table (each kind at most once).
+    instruction : str
+    world : PhysicsWorld
+    perceiver : EffectPerceiver, optional
+        Needed to report what the robot perceived (and a camera); without it only the
+        truth is reported.
+    seed : int or numpy.random.Generator
+    video : bool
+        Keep the frames of the executed action.
+    """
+    from langboot.tasks import TableObject, follow_instruction
+
+    table = tuple(table)
+    places = placements(table)
+    objects = [TableObject.from_mapping(o.features()) for o in table]
+    r = follow_instruction(model, objects, instruction)
+    requested = requested_effects(instruction)
+    ranking = tuple((c.action, str(table[c.object_index]), c.probability) for c in r.choices[:3])
+    if r.impossible or r.best is None:
+        return ActResult(instruction, table, True, None, None, 0.0, requested, ranking=ranking)
+    best = r.best
+    rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
+    ep, out, desc = run_one_on_table(world, best.action, places, best.object_index, rng, video=video,
+                                    strict=False)
+    perceived = None
+    if perceiver is not None and desc is not None:
+        readings = perceiver.readings(desc)
+        perceived = effect_concept(best.action, table[best.object_index].shape, readings)
+    return ActResult(instruction, table, False, best.action, table[best.object_index], best.probability, requested,
+                     perceived_effect=perceived, true_effect=out.concept, event=out.event, ranking=ranking,
+                     video=ep.video, video_dt=ep.video_dt, still=ep.still_image)
+
+
+def possible_on_table(text: str, table: Sequence[PhysicalObject], rules) -> bool:
+    """Whether some object on ``table`` that fits the instruction's words can show the
+    requested effect under some allowed action (``rules``: measured physics)."""
+    from langboot.world.instructions import ground_truth
+
+    words = tokenize(text)
+    base_text = " ".join(w for w in words if w not in EFFECT_WORD_CONCEPTS)
+    if base_text:
+        base = ground_truth(base_text, rules)
+    else:
+        from langboot.data.schema import QUERY_NODES
+        from langboot.data.vocabulary import PAPER_AFFORDANCE_VALUES
+
+        base = {n: frozenset(PAPER_AFFORDANCE_VALUES[n]) for n in QUERY_NODES}
+    concepts = requested_effects(text)
+    return any(
+        rules.possible(a, o.shape, o.size, c)
+        for o in table if o.color in base["Color"] and o.shape in base["Shape"] and o.size in base["Size"]
+        for a in base["Action"] for c in concepts
+    )
+
+
+@dataclass(frozen=True)
+class ClosedLoopReport:
+    """The closed-loop study.
+
+    Attributes
+    ----------
+    results : tuple of ActResult
+    possible : tuple of bool
+        Whether each instruction is possible on the table (measured physics).
+    """
+
+    results: tuple[ActResult, ...]
+    possible: tuple[bool, ...]
+
+    def summary(self) -> dict:
+        pos = [r for r, p in zip(self.results, self.possible, strict=True) if p]
+        imp = [r for r, p in zip(self.results, self.possible, strict=True) if not p]
+        executed = [r for r in pos if not r.refused]
+        return {
+            "n_possible": len(pos),
+            "n_impossible": len(imp),
+            "achieved_share": sum(bool(r.achieved) for r in pos) / max(1, len(pos)),
+            "perceived_share": sum(bool(r.perceived_achieved) for r in pos) / max(1, len(pos)),
+            "achieved_share_of_executed": sum(bool(r.achieved) for r in executed) / max(1, len(executed)),
+            "possible_refused": sum(r.refused for r in pos),
+            "impossible_refused": sum(r.refused for r in imp),
+            "impossible_refused_share": sum(r.refused for r in imp) / max(1, len(imp)),
+            "perception_agrees": sum(r.perceived_effect == r.true_effect for r in self.results if not r.refused)
+            / max(1, sum(not r.refused for r in self.results)),
+        }
+
+
+def closed_loop_study(model, *, world, perceiver: EffectPerceiver | None, rules, table=STUDY_TABLE,
+                      instructions: Sequence[str] | None = None, seed: int = 0, progress=None) -> ClosedLoopReport:
+    """Run every built-in instruction that asks for an effect on ``table``."""
+    from langboot.world.instructions import BUILTIN_INSTRUCTIONS
+
+    if instructions is None:
+        instructions = [t for t, _ in BUILTIN_INSTRUCTIONS if requested_effects(t)]
+    seqs = np.random.SeedSequence(seed).spawn(len(instructions))
+    results, possible = [], []
+    for i, (text, sq) in enumerate(zip(instructions, seqs, strict=True)):
+        results.append(act(model, table, text, world=world, perceiver=perceiver, seed=np.random.default_rng(sq)))
+        possible.append(possible_on_table(text, table, rules))
+        if progress:
+            progress(i + 1, len(instructions))
+    return ClosedLoopReport(tuple(results), tuple(possible))
