@@ -31,7 +31,7 @@ def physics_demo(*, seed: int, experiments: int, descriptions_per_experiment: in
     from langboot.cli.world import _word_meaning_table
     from langboot.experiments.physics import PhysicsSettings
     from langboot.experiments.physics_demo import run_physics_demo
-    from langboot.world.demo import DEMO_TABLE, run_demo, summary, write_demo_corpus
+    from langboot.experiments.demo import DEMO_TABLE, run_demo, summary, write_demo_corpus
 
     t0 = time.perf_counter()
     settings = PhysicsSettings(n_experiments=experiments, seed=seed)
@@ -52,7 +52,7 @@ def physics_demo(*, seed: int, experiments: int, descriptions_per_experiment: in
         step("writing the data")
         data_dir = write_demo_corpus(result, output / "data")
         model_path = output / "model.json"
-        result.models[("labeled", "with_affordances")].save(model_path)
+        result.conditions.model("labeled").save(model_path)
     elapsed = time.perf_counter() - t0
     if json_out:
         print_json({"physics": summary(result), "symbolic": summary(symbolic), "events": _counts(run.events),
@@ -74,8 +74,11 @@ def physics_demo(*, seed: int, experiments: int, descriptions_per_experiment: in
         t.add_row(sc.node, str(sc.n_true), str(sc.n_found), f"{sc.ari:.3f}", f"{100 * sc.agreement:.1f}%",
                   f"{sym[sc.node].ari:.3f}")
     console.print(t)
-    both = {"table6": {"physics " + k: v for k, v in result.table["table6"].items()}
-            | {"symbolic " + k: v for k, v in symbolic.table["table6"].items()}}
+    import dataclasses
+
+    both = dataclasses.replace(result.conditions, models={}, evaluations={}, scores=tuple(
+        dataclasses.replace(sc, descriptions=f"{world} {sc.descriptions}")
+        for world, res in (("physics", result), ("symbolic", symbolic)) for sc in res.conditions.scores))
     console.print(accuracy_table(both, f"Prediction accuracy on {len(result.instructions)} built-in instructions "
                                  "(physics: ground truth from measured physics)", digits=3))
     t = Table(title="Soft accuracy by kind of instruction (labeled descriptions)")
@@ -87,7 +90,7 @@ def physics_demo(*, seed: int, experiments: int, descriptions_per_experiment: in
                   f"{cells['without_affordances']['soft']:.3f}", f"{sk[kind]['with_affordances']['soft']:.3f}",
                   f"{sk[kind]['without_affordances']['soft']:.3f}")
     console.print(t)
-    console.print(_word_meaning_table(result.models[("labeled", "with_affordances")]))
+    console.print(_word_meaning_table(result.conditions.model("labeled")))
     t = Table(title="Following instructions; on the table: " + ", ".join(str(o) for o in DEMO_TABLE))
     t.add_column("instruction")
     t.add_column("the robot would")
@@ -123,8 +126,9 @@ def physics_simulate(*, output: Path, seed: int, experiments: int, descriptions_
         simulate_physics,
     )
     from langboot.language.describer import describe_experiments
-    from langboot.world import make_instructions, write_descriptors
-    from langboot.world.demo import LABELED_NAME
+    from langboot.data.descriptors import write_descriptors
+    from langboot.world import make_instructions
+    from langboot.experiments.demo import LABELED_NAME
 
     settings = PhysicsSettings(n_experiments=experiments, seed=seed, camera=camera)
     with _bar() as bar:
@@ -214,7 +218,7 @@ def act_cmd(
     perceiver = None
     if experience is not None:
         from langboot.data import read_corpus
-        from langboot.world.sensors import read_descriptors
+        from langboot.data.descriptors import read_descriptors
 
         corpus = read_corpus(experience)
         ids, desc = read_descriptors(experience / "perception" / "descriptors.txt")

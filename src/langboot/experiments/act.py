@@ -9,7 +9,7 @@ Given objects on the table and a verbal instruction, :func:`act`
 3. perceives the outcome with the robot's own senses: the episode's descriptors
    (:mod:`langboot.perception.vision`) take the symbol of the nearest experience the
    robot perceived while learning (its X-means symbols), and the effect it saw follows
-   from them as a describer would put it (:func:`langboot.world.rules.effect_concept`);
+   from them as a describer would put it (:func:`langboot.data.lexicon.effect_concept`);
 4. reports whether the effect the instruction asked for happened (by what the robot
    perceived, and by the simulator's truth).
 
@@ -26,13 +26,12 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from langboot.data import tokenize
+from langboot.data.descriptors import Descriptors
+from langboot.data.lexicon import EFFECT_WORD_CONCEPTS, effect_concept
 from langboot.experiments.physics import run_one_on_table
 from langboot.perception.clustering import transform
-from langboot.world.lexicon import EFFECT_WORD_CONCEPTS
 from langboot.world.physics.objects import PhysicalObject
 from langboot.world.physics.world import Placement
-from langboot.world.rules import effect_concept
-from langboot.world.sensors import Descriptors
 
 EFFECT_NODES = ("ObjVel", "ObjHandVel", "HandVel", "Contact")
 

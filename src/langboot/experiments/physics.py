@@ -36,7 +36,7 @@ from langboot import __version__
 from langboot._io import write_text_atomic
 from langboot.data import Experiments, Schema
 from langboot.world.physics.objects import ALL_OBJECTS, PhysicalObject
-from langboot.world.sensors import PERCEIVED_NODES, Descriptors
+from langboot.data.descriptors import PERCEIVED_NODES, Descriptors
 
 ACTIONS = ("grasp", "tap", "touch")
 #: How often the experimenter has the robot grasp, tap or touch (as in the symbolic world).
@@ -333,7 +333,8 @@ class PhysicsNaming:
         from scipy.stats import norm
 
         from langboot.data.vocabulary import PAPER_AFFORDANCE_VALUES
-        from langboot.perception.vision import N_HUE_BINS, shape_descriptors
+        from langboot.data.descriptors import N_HUE_BINS
+        from langboot.perception.vision import shape_descriptors
         from langboot.world.physics.objects import HUE
 
         values = PAPER_AFFORDANCE_VALUES[node]
@@ -366,16 +367,16 @@ def perceive_physics(experiments: PhysicsExperiments, *, random_state: int | np.
         from langboot.world.physics.errors import RenderingUnavailableError
 
         raise RenderingUnavailableError("perception needs the camera's descriptors; this run had camera=False")
+    naming = PhysicsNaming(experiments.descriptors)
     return perceive(experiments.descriptors, list(experiments.actions),
-                    sensors=PhysicsNaming(experiments.descriptors),  # type: ignore[arg-type]
-                    random_state=random_state)
+                    prototypes={n: naming.prototypes(n) for n in PERCEIVED_NODES}, random_state=random_state)
 
 
 def describing_records(experiments: PhysicsExperiments) -> tuple[dict[str, str], ...]:
     """Records for the describer whose effect concept is what really happened.
 
     The describer names the effect from an experiment's readings
-    (:func:`langboot.world.rules.effect_concept`); people describe what they saw, so each
+    (:func:`langboot.data.lexicon.effect_concept`); people describe what they saw, so each
     record's ObjVel and Contact are set to the readings that the event's concept implies
     (long contact for a lift, a still object for a miss, ...). Everything else is the truth.
     """

@@ -5,7 +5,7 @@ them with X-means, has each described five times by what really happened, learns
 word-affordance network with and without affordances, and scores it on the built-in
 instructions whose ground truth comes from the measured physics
 (:func:`~langboot.experiments.physics.physics_rules`). It returns the same
-:class:`~langboot.world.demo.DemoResult` as the symbolic demo, so everything that shows
+:class:`~langboot.experiments.demo.DemoResult` as the symbolic demo, so everything that shows
 or writes a demo (tables, the authors' layout, the report) works on it unchanged.
 """
 
@@ -18,6 +18,9 @@ from pathlib import Path
 import numpy as np
 
 from langboot.data import Corpus, Dataset, Schema
+from langboot.data.conditions import LABELED, RECOGNIZED, Topology
+from langboot.experiments.conditions import run_conditions
+from langboot.experiments.demo import LABELED_NAME, RECOGNIZED_NAME, DemoResult, follow_examples
 from langboot.experiments.physics import (
     PhysicsExperiments,
     PhysicsSettings,
@@ -27,7 +30,6 @@ from langboot.experiments.physics import (
     simulate_physics,
 )
 from langboot.language.describer import describe_experiments
-from langboot.world.demo import LABELED_NAME, RECOGNIZED_NAME, DemoResult, follow_examples
 from langboot.world.instructions import make_instructions
 from langboot.world.rules import WorldObject
 from langboot.world.simulator import Simulation, records_experiments
@@ -43,23 +45,6 @@ def as_simulation(run: PhysicsExperiments) -> Simulation:
         objects=tuple(WorldObject(r["Color"], r["Shape"], r["Size"]) for r in run.truth),
         descriptors=run.descriptors, rules=physics_rules(),
     )
-
-
-def learn_and_score(datasets: dict[str, Dataset], instructions) -> tuple[dict, dict, dict]:
-    """Learn with and without affordances on each dataset; score on ``instructions``."""
-    from langboot.bn import WordAffordanceModel
-    from langboot.evaluation import evaluate
-
-    table: dict = {}
-    models, evaluations = {}, {}
-    for name, ds in datasets.items():
-        table[name] = {}
-        for cond, with_aff in (("with_affordances", True), ("without_affordances", False)):
-            model = WordAffordanceModel(with_affordances=with_aff).fit(ds)
-            models[(name, cond)] = model
-            evaluations[(name, cond)] = evaluate(model, instructions)
-            table[name][cond] = evaluations[(name, cond)].to_dict()
-    return table, models, evaluations
 
 
 def run_physics_demo(
@@ -106,24 +91,24 @@ def run_physics_demo(
     step("describing experiments")
     desc = describe_experiments(describing_records(run), n_descriptions, seed=language_rng)
     schema = Schema.paper()
-    datasets: dict[str, Dataset] = {"labeled": desc.dataset(schema, perceived.records)}
+    datasets: dict[str, Dataset] = {LABELED: desc.dataset(schema, perceived.records)}
     rules = physics_rules()
     instructions = make_instructions(rules=rules)
     experiments = records_experiments(run.ids, perceived.records, schema)
-    corpus = Corpus(Path("."), schema, {LABELED_NAME: datasets["labeled"]}, experiments, instructions)
+    corpus = Corpus(Path("."), schema, {LABELED_NAME: datasets[LABELED]}, experiments, instructions)
     lap("describe")
     if speech is not None:
         step("speaking and recognizing descriptions")
-        datasets["recognized"] = speech(datasets["labeled"], corpus)
-        corpus = Corpus(Path("."), schema, {LABELED_NAME: datasets["labeled"],
-                                            RECOGNIZED_NAME: datasets["recognized"]}, experiments, instructions)
+        datasets[RECOGNIZED] = speech(datasets[LABELED], corpus)
+        corpus = Corpus(Path("."), schema, {LABELED_NAME: datasets[LABELED],
+                                            RECOGNIZED_NAME: datasets[RECOGNIZED]}, experiments, instructions)
         lap("speech")
     step("learning and evaluating")
-    table, models, evaluations = learn_and_score(datasets, instructions)
+    conditions = run_conditions(datasets, instructions)
     lap("learn")
     step("following instructions")
-    examples = follow_examples(models[("labeled", "with_affordances")])
+    examples = follow_examples(conditions.model(LABELED, Topology.WITH_AFFORDANCES))
     lap("follow")
-    result = DemoResult(as_simulation(run), desc, datasets, instructions, {"table6": table}, models, report,
-                        examples, corpus, timings, evaluations)
+    result = DemoResult(as_simulation(run), desc, datasets, instructions, conditions, report, examples, corpus,
+                        timings)
     return result, run

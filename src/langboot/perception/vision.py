@@ -27,26 +27,13 @@ Region measurements are scikit-image's (``skimage.measure.regionprops``).
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-from types import MappingProxyType
-
 import numpy as np
 
+from langboot.data.descriptors import COLUMNS, N_HUE_BINS, SHAPE_DESCRIPTORS
 from langboot.errors import LangbootError
 
-N_HUE_BINS = 16
-SHAPE_DESCRIPTORS: tuple[str, ...] = ("convexity", "eccentricity", "compactness", "roundness", "squareness")
-NODES: tuple[str, ...] = ("Color", "Shape", "Size", "ObjVel", "ObjHandVel", "HandVel", "Contact")
-COLUMNS: Mapping[str, tuple[str, ...]] = MappingProxyType({
-    "Color": tuple(f"hue{i:02d}" for i in range(N_HUE_BINS)),
-    "Shape": SHAPE_DESCRIPTORS,
-    "Size": ("major_axis", "minor_axis"),
-    "ObjVel": ("object_slope",),
-    "ObjHandVel": ("object_hand_slope",),
-    "HandVel": ("hand_slope",),
-    "Contact": ("contact_duration",),
-})
-
+__all__ = ["COLUMNS", "N_HUE_BINS", "SHAPE_DESCRIPTORS", "VisionError", "contact_duration", "describe",
+           "hue_histogram", "path_slope", "shape_descriptors", "size_descriptors", "track"]
 
 class VisionError(LangbootError, ValueError):
     """The image holds nothing to measure (an empty mask, mismatched shapes)."""
