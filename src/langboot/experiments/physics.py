@@ -92,12 +92,18 @@ class PhysicsSettings:
         return tuple(PhysicalObject.parse(o) for o in self.objects)
 
     def key(self) -> str:
-        """A digest of the settings, the scene file's content and langboot's version."""
+        """A digest of the settings, the scene file's content, the source of the code that
+        simulates and perceives (so a changed world is never read from an old cache) and
+        langboot's version."""
+        import langboot.perception.vision as vision
+        import langboot.world.physics as physics_pkg
         from langboot.world.physics.scene import DEFAULT_SCENE
 
         scene = Path(self.scene) if self.scene else DEFAULT_SCENE
         h = hashlib.sha256(json.dumps(asdict(self), sort_keys=True).encode())
         h.update(scene.read_bytes() if scene.is_file() else b"missing")
+        for src in sorted(Path(physics_pkg.__file__).parent.glob("*.py")) + [Path(vision.__file__), Path(__file__)]:
+            h.update(src.read_bytes())
         h.update(f"{__version__}/{CACHE_VERSION}".encode())
         return h.hexdigest()[:16]
 

@@ -60,6 +60,8 @@ class Waypoint:
     until_touch: float | None = None
     press: float = 0.0
     name: str = ""
+    #: "linear": constant speed (a strike); "smooth": minimum-jerk start and stop.
+    profile: str = "smooth"
 
 
 #: Nominal value and standard deviation of each action parameter (our own choices).
@@ -68,7 +70,7 @@ PARAMETERS: Mapping[str, Mapping[str, tuple[float, float]]] = MappingProxyType({
         "offset_x": (0.0, 0.003), "offset_y": (0.0, 0.003),  # approach point error, m
         "height": (0.0, 0.004),       # grasp height relative to the object's middle, m
         "close_time": (0.35, 0.05),   # s
-        "grip_force": (3.0, 0.8),     # N per finger
+        "grip_force": (1.3, 0.6),     # N per finger
         "lift_speed": (0.30, 0.06),   # m/s
         "lift_height": (0.12, 0.01),  # m
         "hold_time": (0.7, 0.1),      # s
@@ -90,7 +92,7 @@ PARAMETERS: Mapping[str, Mapping[str, tuple[float, float]]] = MappingProxyType({
 })
 
 #: Lower bounds that keep a drawn parameter physical.
-_MIN = {"close_time": 0.1, "grip_force": 0.5, "lift_speed": 0.05, "lift_height": 0.05, "hold_time": 0.2,
+_MIN = {"close_time": 0.1, "grip_force": 0.3, "lift_speed": 0.05, "lift_height": 0.05, "hold_time": 0.2,
         "speed": 0.02, "follow_through": 0.0, "watch_time": 0.3, "threshold": 0.05, "press": 0.0}
 
 
@@ -146,7 +148,8 @@ def plan(action: str, position: np.ndarray, half_height: float, half_width: floa
         return [
             Waypoint((start_x, gy, top + FINGER_HALF_HEIGHT + 0.05), 0.8, FINGERS_CLOSED, name="reach"),
             Waypoint((start_x, gy, gz), 0.2, FINGERS_CLOSED, hold=0.1, name="descend"),
-            Waypoint((end_x, gy, gz), params["speed"], FINGERS_CLOSED, hold=0.05, act=True, name="strike"),
+            Waypoint((end_x, gy, gz), params["speed"], FINGERS_CLOSED, hold=0.05, act=True, name="strike",
+                     profile="linear"),
             Waypoint((start_x, gy, gz), 0.2, FINGERS_CLOSED, hold=params["watch_time"], act=True, name="withdraw"),
         ]
     if action == "touch":
@@ -157,7 +160,7 @@ def plan(action: str, position: np.ndarray, half_height: float, half_width: floa
             Waypoint((tx, ty, start_z + 0.03), 0.8, FINGERS_CLOSED, name="reach"),
             Waypoint((tx, ty, start_z), 0.2, FINGERS_CLOSED, hold=0.05, name="descend"),
             Waypoint((tx, ty, deepest), params["speed"], FINGERS_CLOSED, hold=params["hold_time"], act=True,
-                     until_touch=params["threshold"], press=params["press"], name="touch"),
+                     until_touch=params["threshold"], press=params["press"], name="touch", profile="linear"),
             Waypoint((tx, ty, start_z + 0.03), 0.12, FINGERS_CLOSED, hold=0.1, act=True, name="withdraw"),
         ]
     raise ValueError(f"the parameter action must be one of {', '.join(ACTIONS)}; got {action!r} instead")

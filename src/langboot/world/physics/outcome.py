@@ -10,8 +10,9 @@ Events (from the object's true trajectory and the finger contacts):
 event    action  definition
 =======  ======  ==========================================================================
 lift     grasp   the object ends at least 5 cm above where it was: held by friction
-drop     grasp   it rose at least 1.5 cm but did not stay up: it slipped and fell
-miss     grasp   it never rose 1.5 cm (a big object that does not fit the hand, a bad approach)
+drop     grasp   it rose at least 5 mm but did not stay up: it slipped and fell
+miss     grasp   it never rose 5 mm (a big object that does not fit the hand, a bad approach,
+                 a grip too weak to lift it at all)
 roll     tap     a ball travelled at least 3 cm
 slide    tap     a cube travelled at least 3 cm
 stay     tap     the object travelled less than 3 cm
@@ -98,7 +99,7 @@ def outcome(episode: Episode) -> Outcome:
     contact = float(episode.true_contact.sum() * episode.touch_dt)
     a = episode.action
     if a == "grasp":
-        event = "lift" if end_rise >= 0.05 else "drop" if rise >= 0.015 else "miss"
+        event = "lift" if end_rise >= 0.05 else "drop" if rise >= 0.005 else "miss"
     elif a == "tap":
         event = ("roll" if episode.target.shape == "circle" else "slide") if travel >= 0.03 else "stay"
     else:

@@ -388,12 +388,15 @@ class PhysicsWorld:
         for wp in waypoints:
             goal = np.asarray(wp.target, dtype=float)
             dist = float(np.linalg.norm(goal - target_pos))
+            # A smooth move keeps ``speed`` as its mean speed.
             n = max(1, math.ceil(dist / max(wp.speed, 1e-6) / dt))
             start = target_pos.copy()
             f0 = fingers_now
             touched = False
             for k in range(1, n + 1):
                 s = k / n
+                if wp.profile == "smooth":  # minimum jerk: zero velocity and acceleration at both ends
+                    s = s**3 * (10 - 15 * s + 6 * s**2)
                 target_pos = start + s * (goal - start)
                 fingers_now = f0 + min(1.0, 3 * s) * (wp.fingers - f0)
                 self._set_ctrl(target_pos, fingers_now)
