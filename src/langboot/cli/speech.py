@@ -41,6 +41,11 @@ def build(
         bool, typer.Option("--lattice/--no-lattice", help="N-best lists and word confidences from lattices (slower).")
     ] = False,
     n_best: Annotated[int, typer.Option("--n-best", help="Distinct hypotheses per utterance (with --lattice).")] = 10,
+    lattice_wbeam: Annotated[
+        float | None,
+        typer.Option("--lattice-wbeam", help="pocketsphinx word-exit beam of the lattice pass (default 7e-29; "
+                                             "1e-20 makes lattices ~3x faster)."),
+    ] = None,
     limit: Annotated[int, typer.Option(help="Only the first N labeled rows (0: all).")] = 0,
     cache: Annotated[Path | None, typer.Option(help="Utterance cache folder (default OUT/cache).")] = None,
     mllr_iterations: Annotated[
@@ -67,6 +72,7 @@ def build(
         settings = BuildSettings(
             voices=tuple(v.strip() for v in voices.split(",") if v.strip()),
             wpm=wpm, snr_db=None if clean else snr, seed=seed, n_best=n_best, lattice=lattice,
+            lattice_wbeam=lattice_wbeam,
         )
         with Progress(
             TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),

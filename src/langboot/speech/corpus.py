@@ -77,6 +77,13 @@ class BuildSettings:
         Compute N-best lists and word confidences from lattices (about 6x slower).
     mllr : dict of str to str, optional
         voice -> MLLR transform file.
+    lattice_wbeam : float, optional
+        pocketsphinx's word-exit beam (``-wbeam``) of the lattice passes only (None: its
+        default, 7e-29). pocketsphinx builds a grammar search's lattice from every word
+        exit kept, in time that grows faster than their number: 1e-20 makes a lattice
+        pass about 3x faster (6.1 s -> 1.9 s per utterance on a loaded machine, with
+        the same 1-best on the sentence we timed). It applies to the search itself, so
+        the 1-best of a lattice pass can differ from the plain pass's.
     """
 
     voices: tuple[str, ...] = DEFAULT_VOICES
@@ -86,21 +93,30 @@ class BuildSettings:
     n_best: int = 10
     lattice: bool = False
     mllr: dict[str, str] = field(default_factory=dict)
+    lattice_wbeam: float | None = None
 
     def __post_init__(self) -> None:
         if not self.voices:
             raise ValueError("the parameter voices of BuildSettings must name at least one voice")
+        if self.lattice_wbeam is not None and not 0 < self.lattice_wbeam < 1:
+            raise ValueError(
+                f"the parameter lattice_wbeam of BuildSettings must be in (0, 1); got {self.lattice_wbeam!r} instead"
+            )
 
     def synthesizer(self, voice: str) -> EspeakSynthesizer:
         return EspeakSynthesizer(voice=voice, wpm=self.wpm, snr_db=self.snr_db, seed=self.seed)
 
     def recognizer(self, voice: str) -> PocketsphinxRecognizer:
-        return PocketsphinxRecognizer(n_best=self.n_best, lattice=self.lattice, mllr=self.mllr.get(voice))
+        config = {"wbeam": self.lattice_wbeam} if self.lattice and self.lattice_wbeam is not None else None
+        return PocketsphinxRecognizer(
+            n_best=self.n_best, lattice=self.lattice, mllr=self.mllr.get(voice), config=config
+        )
 
     def to_dict(self) -> dict[str, Any]:
         return {
             "voices": list(self.voices), "wpm": self.wpm, "snr_db": self.snr_db, "seed": self.seed,
             "n_best": self.n_best, "lattice": self.lattice, "mllr": dict(self.mllr),
+            "lattice_wbeam": self.lattice_wbeam,
         }
 
 
