@@ -1,0 +1,162 @@
+"""Iterative context rescoring on a small simulated corpus with hand-made N-best lists.
+
+The N-best lists are a fixture: each description of the demo world is heard as its true
+bag and four confusions of it, where a word is swapped for another of its own kind
+(taps <-> pokes, ball <-> box, ...: the confusions only the context can settle), with
+random recognizer posteriors that often put a confusion first. The real speech
+pipeline is exercised on a real build in ``test_iterate_speech.py``.
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from langboot.data import read_corpus
+from langboot.experiments.iterate import (
+    ITERATED_NAME,
+    IterateSettings,
+    SpokenCorpus,
+    derangement,
+    experiment_ids,
+    impossible_instructions,
+    iterate,
+    select_lambda,
+    transcript_quality,
+    write_iterated,
+)
+from langboot.tasks.context import NBest
+
+KINDS = (
+    ("grasps", "taps", "touches", "pokes", "pushes", "picks"),
+    ("green", "yellow", "blue"),
+    ("ball", "box", "cube", "sphere", "square"),
+    ("small", "big"),
+    ("rises", "rolls", "slides", "falls", "moves", "still", "inert"),
+)
+
+
+def confusable(word: str) -> tuple[str, ...]:
+    for group in KINDS:
+        if word in group:
+            return tuple(w for w in group if w != word)
+    return ()
+
+
+@pytest.fixture(scope="module")
+def spoken() -> SpokenCorpus:
+    from langboot.world.demo import run_demo
+
+    demo = run_demo(seed=1, n_experiments=60)
+    lab = demo.datasets["labeled"]
+    words = lab.schema.word_names
+    rng = np.random.default_rng(7)
+    refs, hyps, nbs, one = [], [], [], []
+    for bag in lab.bags():
+        true = tuple(sorted(bag, key=words.index))
+        swappable = [j for j, w in enumerate(true) if confusable(w)]
+        cands = [true]
+        for _ in range(4):
+            h = list(true)
+            for j in rng.choice(swappable, size=min(2, len(swappable)), replace=False):
+                alt = confusable(h[j])
+                h[j] = alt[rng.integers(len(alt))]
+            cands.append(tuple(h))
+        p = rng.dirichlet(np.full(len(cands), 2.0))
+        order = np.argsort(-p)
+        cands = [cands[i] for i in order]
+        refs.append(true)
+        hyps.append(tuple(cands))
+        one.append(0)
+        nbs.append(NBest.from_hypotheses(list(zip(cands, p[order], strict=True)), words))
+    return SpokenCorpus(lab, tuple(refs), tuple(hyps), tuple(nbs), np.array(one),
+                        experiment_ids(lab, 60), demo.instructions, demo.corpus)
+
+
+@pytest.fixture(scope="module")
+def real(spoken):
+    return iterate(spoken, IterateSettings(rounds=3, lam=2.0))
+
+
+@pytest.fixture(scope="module")
+def control(spoken):
+    return iterate(spoken, IterateSettings(rounds=3, lam=2.0, control=True))
+
+
+def test_context_repairs_transcripts_and_the_control_does_not(real, control):
+    first = real.first.transcripts.bag_errors
+    assert control.first.transcripts.bag_errors == first
+    assert real.last.transcripts.bag_errors < 0.7 * first
+    # Swaps within a word's kind are invisible to a context of the wrong experiment.
+    assert control.last.transcripts.bag_errors > real.last.transcripts.bag_errors
+    # Measured: 908 -> 272 (real) and 720 (control: word frequencies alone still help a little).
+    assert control.last.transcripts.bag_errors > 2 * real.last.transcripts.bag_errors
+    assert real.last.learning.with_affordances["soft"] > control.last.learning.with_affordances["soft"]
+
+
+def test_rounds_are_recorded_from_the_one_best(spoken, real):
+    r0 = real.first
+    assert r0.round == 0 and r0.lam == 0.0
+    assert r0.lock_in.fixed == r0.lock_in.broken == r0.lock_in.changed == 0
+    assert r0.transcripts == transcript_quality(spoken, spoken.one_best)
+    assert [r.round for r in real.rounds] == list(range(len(real.rounds)))
+    assert 2 <= len(real.rounds) <= 4
+    if real.converged:
+        assert real.last.lock_in.changed == 0
+    # the bag errors split into what was fixed and what was broken
+    wrong0 = sum(1 for nb, c, t in zip(spoken.nbests, spoken.one_best, spoken.labeled.word_matrix, strict=True)
+                 if (nb.presence[c] != t.astype(bool)).any())
+    wrong_last = round((1 - real.last.transcripts.bag_exact) * len(spoken))
+    assert wrong_last == wrong0 - real.last.lock_in.fixed + real.last.lock_in.broken
+    assert real.reference.refusals.n == len(impossible_instructions())
+
+
+def test_soft_weights_are_expected_counts(spoken):
+    res = iterate(spoken, IterateSettings(rounds=1, lam=2.0, soft=True))
+    assert len(res.rounds) == 2
+    for w in res.weights:
+        assert w.sum() == pytest.approx(1.0)
+    exp = res.last.transcripts.expected_bag_errors
+    assert 0 < exp and exp != res.last.transcripts.bag_errors
+
+
+def test_in_sample_rescoring_trusts_its_own_errors_more(spoken, real):
+    ins = iterate(spoken, IterateSettings(rounds=3, lam=2.0, folds=1))
+    assert ins.last.lock_in.wrong_weight >= real.last.lock_in.wrong_weight
+
+
+def test_lambda_is_chosen_on_training_experiments(spoken):
+    lam, scores = select_lambda(spoken, IterateSettings(lambdas=(0.0, 1.0, 4.0)))
+    assert set(scores) == {0.0, 1.0, 4.0}
+    assert lam == max(scores, key=scores.get)
+    # the context predicts held-out evidence better than the 1-best bags alone
+    assert scores[1.0] > scores[0.0]
+
+
+def test_derangement_has_no_fixed_point():
+    p = derangement(10, np.random.default_rng(0))
+    assert sorted(p.tolist()) == list(range(10)) and not (p == np.arange(10)).any()
+    with pytest.raises(ValueError, match="at least 2 experiments"):
+        derangement(1, np.random.default_rng(0))
+
+
+def test_settings_are_checked():
+    with pytest.raises(ValueError, match="asr_floor of IterateSettings must be in"):
+        IterateSettings(asr_floor=2.0)
+    with pytest.raises(ValueError, match="rounds of IterateSettings"):
+        IterateSettings(rounds=-1)
+    assert IterateSettings(anneal=4).lam_at(2.0, 1) == pytest.approx(0.5)
+
+
+def test_written_corpus_works_with_data(spoken, real, tmp_path):
+    out = write_iterated(real, spoken, tmp_path / "it")
+    corpus = read_corpus(out)
+    assert corpus.recognized_name == ITERATED_NAME
+    assert corpus.recognized.bags() == real.dataset.bags()
+    assert corpus.labeled.bags() == spoken.labeled.bags()
+    rounds = json.loads((out / "iterate" / "result.json").read_text())["rounds"]
+    assert len(rounds) == len(real.rounds)
+    lines = (out / "iterate" / "weights.jsonl").read_text().splitlines()
+    assert len(lines) == len(spoken)
