@@ -338,3 +338,143 @@ def say(
     except (LangbootError, ValueError, OSError) as exc:
         raise _fail(exc) from None
     _console.print(f"{len(audio) / 16000:.2f} s of speech ({voice}) -> {output}")
+
+
+@speech_app.command("iterate")
+def iterate_cmd(
+    build_dir: Annotated[
+        Path, typer.Option("--build", help="A `langboot speech build --lattice` folder (N-best lists).")
+    ],
+    out: Annotated[Path, typer.Option("-o", "--output", help="Folder for the iterated corpus (authors' layout).")],
+    rounds: Annotated[int, typer.Option(min=0, help="At most this many rescoring rounds.")] = 5,
+    soft: Annotated[bool, typer.Option("--soft", help="Learn from the weights as expected counts.")] = False,
+    lam: Annotated[
+        float | None, typer.Option("--lambda", help="Context weight (default: chosen by held-out likelihood).")
+    ] = None,
+    folds: Annotated[int, typer.Option(help="Cross-fitting folds of experiments (1: in-sample).")] = 5,
+    asr_floor: Annotated[float, typer.Option("--asr-floor", help="Weight kept by the recognizer's posterior.")] = 0.0,
+    anneal: Annotated[int, typer.Option(min=0, help="Rounds over which lambda grows to its value.")] = 0,
+    control: Annotated[
+        bool, typer.Option("--control", help="Rescore with the affordances of a random other experiment.")
+    ] = False,
+    seed: Annotated[int, typer.Option(help="Seed of the fold split and the control.")] = 0,
+    study: Annotated[
+        bool, typer.Option("--study", help="Also run the whole study: soft and hard, controls, in-sample, "
+                                           "ASR floor, 5 seeds (written to OUT/iterate/study.json).")
+    ] = False,
+    impossible_build: Annotated[
+        Path | None, typer.Option("--impossible-build", help="With --study: a lattice build of the demo world, "
+                                                             "iterated too, for the impossible requests.")
+    ] = None,
+    jobs: Annotated[int, typer.Option("-j", "--jobs", min=1, help="Processes for --study.")] = 1,
+    as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
+) -> None:
+    """Rescore the training descriptions' N-best lists with what the robot did and saw, relearn, repeat."""
+    import json
+
+    from langboot._io import write_text_atomic
+    from langboot.experiments.iterate import (
+        IterateSettings,
+        iterate,
+        iterate_study,
+        load_spoken_corpus,
+        write_iterated,
+    )
+
+    try:
+        spoken = load_spoken_corpus(build_dir)
+        settings = IterateSettings(rounds=rounds, soft=soft, lam=lam, folds=folds, asr_floor=asr_floor,
+                                   anneal=anneal, control=control, seed=seed)
+        with _err.status("iterating") as status:
+            result = iterate(spoken, settings, progress=lambda s: status.update(s))
+            write_iterated(result, spoken, out)
+            st = None
+            if study:
+                other = None if impossible_build is None else load_spoken_corpus(impossible_build)
+                st = iterate_study(spoken, rounds=rounds, impossible_spoken=other, n_jobs=jobs,
+                                   progress=lambda s: status.update(f"study: {s}"))
+                write_text_atomic(out / "iterate" / "study.json", json.dumps(st.to_dict(), indent=1) + "\n")
+    except (LangbootError, ValueError, OSError) as exc:
+        raise _fail(exc) from None
+    if as_json:
+        d = result.to_dict()
+        if st is not None:
+            d["study"] = st.to_dict()
+        typer.echo(json.dumps(d))
+        return
+    for table in rounds_tables(result, title=f"Iterated context rescoring ({'soft' if soft else 'hard'})"):
+        _console.print(table)
+    if result.lambda_scores:
+        _console.print("lambda by held-out log-likelihood on training experiments: " + ", ".join(
+            f"{k:g}: {v:.1f}" for k, v in result.lambda_scores.items()) + f" -> {result.lam:g}", soft_wrap=True)
+    if st is not None:
+        _console.print(study_table(st))
+    _console.print(f"iterated corpus written to {out} (use it with --data {out})", soft_wrap=True)
+
+
+def _acc_cells(le) -> list[str]:
+    if le is None:
+        return ["n/a"] * 4
+    return [f"{d[m]:.3f}" for d in (le.with_affordances, le.without_affordances) for m in ("soft", "hard")]
+
+
+def _refused(rf) -> str:
+    return "n/a" if rf is None else f"{rf.refused}/{rf.n}; {rf.possible_refused}/{rf.possible_n}"
+
+
+def rounds_tables(result, title: str) -> tuple[Table, Table]:
+    """Per round: the transcripts against the truth, then what was learned from them."""
+    t = Table(title=f"{title}: transcripts", caption="bag err = false rejections + false acceptances (words); "
+              "fixed/broken: bags against the 1-best's; locked: wrong bags kept with weight >= 0.9")
+    for col in ("round", "lambda", "word acc", "bag ok", "FR", "FA", "exact", "bag err", "changed", "fixed",
+                "broken", "locked"):
+        t.add_column(col, justify="right")
+    for r in result.rounds:
+        q, lk = r.transcripts, r.lock_in
+        t.add_row("1-best" if r.round == 0 else str(r.round), f"{r.lam:g}", _pct(q.word_accuracy),
+                  _pct(q.bag_correct), _pct(q.false_rejection), _pct(q.false_acceptance), _pct(q.bag_exact),
+                  str(q.bag_errors), str(lk.changed), str(lk.fixed), str(lk.broken), str(lk.locked))
+    u = Table(title=f"{title}: learning", caption="accuracy on the judged instructions; refused: impossible or "
+              "contradictory requests answered 'impossible' (and, after the slash, possible ones refused too); struct: word parent sets that differ from the "
+              "transcriptions' network")
+    for col in ("round", "soft", "hard", "soft w/o aff", "hard w/o aff", "refused", "struct", "arcs"):
+        u.add_column(col, justify="right")
+    for r in result.rounds:
+        rf = r.refusals
+        u.add_row("1-best" if r.round == 0 else str(r.round), *_acc_cells(r.learning),
+                  _refused(rf), str(len(r.structure_differences)), str(r.n_arcs))
+    ref = result.reference
+    u.add_row("transcriptions", *_acc_cells(ref.learning),
+              _refused(ref.refusals), "0", str(ref.n_arcs))
+    return t, u
+
+
+def study_table(study) -> Table:
+    """Last round of every run of the study, and the seed spread."""
+    t = Table(title="Study: last round of each run (seed 0) and the spread over seeds")
+    for col in ("run", "lambda", "rounds", "bag err", "vs 1-best", "word acc", "soft", "hard", "refused", "locked"):
+        t.add_column(col, justify="right" if col != "run" else "left")
+    for name, r in study.runs.items():
+        first, last = r.first.transcripts, r.last.transcripts
+        le = r.last.learning
+        t.add_row(name, f"{r.lam:g}", str(r.last.round), str(last.bag_errors),
+                  f"{100 * (last.bag_errors / first.bag_errors - 1):+.1f}%" if first.bag_errors else "n/a",
+                  _pct(last.word_accuracy),
+                  "n/a" if le is None else f"{le.with_affordances['soft']:.3f}",
+                  "n/a" if le is None else f"{le.with_affordances['hard']:.3f}",
+                  _refused(r.last.refusals), str(r.last.lock_in.locked))
+    for name, s in study.seeds.items():
+        cells = [f"{s.mean(k):.3f} ± {s.std(k):.3f}" if k in s.values else "n/a" for k in ("soft", "hard")]
+        t.add_row(f"{name}, {len(s.seeds)} seeds", f"{s.mean('lam'):.2f}", f"{s.mean('rounds'):.1f}",
+                  f"{s.mean('bag_errors'):.0f} ± {s.std('bag_errors'):.0f}", "",
+                  _pct(s.mean("word_accuracy")), *cells, "", "")
+    for name, r in study.impossible_corpus.items():
+        t.add_row(f"demo world {name}: 1-best", "", "0", str(r.first.transcripts.bag_errors), "",
+                  _pct(r.first.transcripts.word_accuracy), "", "", _refused(r.first.refusals),
+                  "")
+        t.add_row(f"demo world {name}: iterated", f"{r.lam:g}", str(r.last.round), str(r.last.transcripts.bag_errors),
+                  "", _pct(r.last.transcripts.word_accuracy), "", "",
+                  _refused(r.last.refusals), "")
+        t.add_row(f"demo world {name}: transcriptions", "", "", "0", "", "", "", "",
+                  _refused(r.reference.refusals), "")
+    return t

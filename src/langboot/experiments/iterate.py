@@ -305,7 +305,10 @@ class Refusals:
     """Impossible and contradictory requests (the demo world's built-in ones).
 
     ``refused``: instructions whose evidence the model gives probability 0 (it would
-    answer *impossible*); ``soft``/``hard``: accuracy against the world's ground truth.
+    answer *impossible*); ``soft``/``hard``: accuracy against the world's ground truth;
+    ``possible_refused`` of ``possible_n``: the built-in instructions of the other kinds
+    (all possible) that the model refuses all the same (a model that refuses everything
+    is no better at noticing impossible requests).
     """
 
     n: int
@@ -313,6 +316,8 @@ class Refusals:
     soft: float
     hard: float
     refused_texts: tuple[str, ...]
+    possible_n: int = 0
+    possible_refused: int = 0
 
 
 @dataclass(frozen=True)
@@ -414,8 +419,12 @@ def _fit(dataset: Dataset, presence: np.ndarray, soft: bool, with_affordances: b
 
 
 def _folds(experiment: np.ndarray, k: int, rng: np.random.Generator) -> list[np.ndarray]:
-    """Row indices of each fold; experiments are dealt to folds in a random order."""
+    """Row indices of each fold; experiments are dealt to folds in a random order.
+
+    At most one fold per experiment (fewer experiments than ``k``: one each).
+    """
     groups = np.unique(experiment)
+    k = min(k, len(groups))
     order = rng.permutation(groups)
     fold_of = np.empty(groups.max() + 1, dtype=np.int64)
     fold_of[order] = np.arange(len(order)) % k
@@ -562,19 +571,31 @@ def _learning(model: WordAffordanceModel, baseline: WordAffordanceModel, ins: In
     return Learning(evaluate(model, ins).to_dict(), evaluate(baseline, ins).to_dict())
 
 
-def impossible_instructions() -> Instructions:
-    """The demo world's built-in impossible and contradictory instructions, with ground truth."""
+_REFUSABLE = ("impossible", "contradictory")
+
+
+def impossible_instructions(*, possible: bool = False) -> Instructions:
+    """The demo world's built-in impossible and contradictory instructions, with ground truth.
+
+    ``possible=True``: the built-in instructions of every other kind instead.
+    """
     from langboot.world.instructions import BUILTIN_INSTRUCTIONS, make_instructions
 
-    return make_instructions(tuple(t for t, k in BUILTIN_INSTRUCTIONS if k in ("impossible", "contradictory")))
+    return make_instructions(tuple(t for t, k in BUILTIN_INSTRUCTIONS if (k in _REFUSABLE) != possible))
 
 
-def refusals(model: WordAffordanceModel, ins: Instructions) -> Refusals:
-    """How many of ``ins`` the model refuses (evidence of probability 0), and its accuracy."""
+def refusals(model: WordAffordanceModel, ins: Instructions, possible: Instructions | None = None) -> Refusals:
+    """How many of ``ins`` the model refuses (evidence of probability 0), and its accuracy.
+
+    ``possible``: requests that should not be refused (default: the other built-in ones).
+    """
     ev = evaluate(model, ins)
+    pos = impossible_instructions(possible=True) if possible is None else possible
+    pev = evaluate(model, pos)
     return Refusals(
         n=len(ins), refused=int(ev.impossible.sum()), soft=ev.soft, hard=ev.hard,
         refused_texts=tuple(t for t, r in zip(ins.texts, ev.impossible, strict=True) if r),
+        possible_n=len(pos), possible_refused=int(pev.impossible.sum()),
     )
 
 

@@ -306,6 +306,8 @@ def rescore_training(
         if nb.presence.shape[1] != n_words:
             raise ValueError(f"N-best list {u} has {nb.presence.shape[1]} word columns; the schema has {n_words}")
     n = len(nbests)
+    if n == 0:
+        return TrainingRescore([], [], np.empty(0))
     sizes = np.array([len(nb) for nb in nbests], dtype=np.int64)
     m = int(sizes.max()) if n else 0
     # All utterances at once: N-best lists padded to the longest (padding has p_ASR = 0).
