@@ -47,7 +47,7 @@ def confusable(word: str) -> tuple[str, ...]:
 
 @pytest.fixture(scope="module")
 def spoken() -> SpokenCorpus:
-    from langboot.world.demo import run_demo
+    from langboot.experiments.demo import run_demo
 
     demo = run_demo(seed=1, n_experiments=60)
     lab = demo.datasets["labeled"]

@@ -435,8 +435,8 @@ def rounds_tables(result, title: str) -> tuple[Table, Table]:
                   _pct(q.bag_correct), _pct(q.false_rejection), _pct(q.false_acceptance), _pct(q.bag_exact),
                   str(q.bag_errors), str(lk.changed), str(lk.fixed), str(lk.broken), str(lk.locked))
     u = Table(title=f"{title}: learning", caption="accuracy on the judged instructions; refused: impossible or "
-              "contradictory requests answered 'impossible' (and, after the slash, possible ones refused too); struct: word parent sets that differ from the "
-              "transcriptions' network")
+              "contradictory requests answered 'impossible'; then possible ones refused too; struct: word parent "
+              "sets that differ from the transcriptions' network")
     for col in ("round", "soft", "hard", "soft w/o aff", "hard w/o aff", "refused", "struct", "arcs"):
         u.add_column(col, justify="right")
     for r in result.rounds:
