@@ -60,6 +60,11 @@ def reproduce(
             help="[NAME=]FILE: another *_aff_bag.txt (e.g. your own recognized corpus) to add as a column.",
         ),
     ] = None,
+    iterated: Annotated[
+        Path | None,
+        typer.Option("--iterated", help="An output folder of `langboot speech iterate`: adds the columns "
+                                        "'ours, 1-best' and 'ours, iterated'."),
+    ] = None,
 ) -> None:
     """Reproduce the paper's accuracy table on the authors' (or your own) data."""
     from langboot.data import read_bag_dataset
@@ -71,6 +76,10 @@ def reproduce(
         name, sep, file = spec.partition("=")
         p = Path(file if sep else spec)
         extras[name if sep else p.name.removesuffix("_aff_bag.txt")] = read_bag_dataset(p, corpus.schema)
+    if iterated is not None:
+        from langboot.experiments.iterate import reproduce_extras
+
+        extras.update(reproduce_extras(iterated, corpus.schema))
     result = paper_conditions(corpus, extra=extras, score=score, word_prior=word_prior)
     if json_out:
         from langboot.experiments.demo import table6

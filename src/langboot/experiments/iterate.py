@@ -63,6 +63,8 @@ from langboot.tasks.context import (
 DEFAULT_LAMBDAS: tuple[float, ...] = (0.0, 0.25, 0.5, 1.0, 2.0, 4.0, 8.0)
 #: Name of the iterated bag file in an output corpus (``data/<name>_aff_bag.txt``).
 ITERATED_NAME = "sent-all_langboot_iterated"
+#: The 1-best bags in an output corpus (``OUT/iterate/...``).
+ONE_BEST_FILE = "sent-all_langboot_1best_aff_bag.txt"
 #: A chosen hypothesis with at least this weight and a wrong bag counts as locked in.
 LOCK_IN_WEIGHT = 0.9
 
@@ -719,8 +721,53 @@ class IterateStudy:
     seeds: dict[str, SeedSummary]
     impossible_corpus: dict[str, IterateResult] = field(default_factory=dict)
 
+    def goals(self) -> dict[str, Any]:
+        """Issue 12's goals, measured on the last round of each run (never the best one).
+
+        ``bag_error_reduction``: 1 - bag errors / the 1-best's (goal >= 0.30);
+        ``soft_gap_recovered``: (iterated - 1-best) / (transcriptions - 1-best) soft
+        accuracy (goal >= 0.5); ``hard_not_lower``: iterated hard >= 1-best hard;
+        ``refuses_as_well``: refused impossible requests >= the transcriptions' model's;
+        ``control_bag_errors`` / ``control_soft``: the control's (must not help).
+        """
+        out: dict[str, Any] = {}
+        for name, r in self.runs.items():
+            f, last, ref = r.first, r.last, r.reference
+            g: dict[str, Any] = {
+                "rounds": last.round,
+                "bag_errors": [f.transcripts.bag_errors, last.transcripts.bag_errors],
+                "bag_error_reduction": 1 - last.transcripts.bag_errors / f.transcripts.bag_errors
+                if f.transcripts.bag_errors else None,
+            }
+            if last.learning is not None and f.learning is not None and ref.learning is not None:
+                s0, s1 = f.learning.with_affordances["soft"], last.learning.with_affordances["soft"]
+                sr = ref.learning.with_affordances["soft"]
+                g["soft"] = [s0, s1, sr]
+                g["hard"] = [f.learning.with_affordances["hard"], last.learning.with_affordances["hard"],
+                             ref.learning.with_affordances["hard"]]
+                g["soft_gap_recovered"] = (s1 - s0) / (sr - s0) if sr != s0 else None
+                g["hard_not_lower"] = g["hard"][1] >= g["hard"][0]
+            if last.refusals is not None and ref.refusals is not None:
+                g["refused"] = [f.refusals.refused if f.refusals else None, last.refusals.refused,
+                                ref.refusals.refused, last.refusals.n]
+                g["refuses_as_well"] = last.refusals.refused >= ref.refusals.refused
+            out[name] = g
+        for name, r in self.impossible_corpus.items():
+            last, ref = r.last, r.reference
+            if last.refusals is not None and ref.refusals is not None and r.first.refusals is not None:
+                out[f"demo-world-{name}"] = {
+                    "refused": [r.first.refusals.refused, last.refusals.refused, ref.refusals.refused,
+                                last.refusals.n],
+                    "possible_refused": [r.first.refusals.possible_refused, last.refusals.possible_refused,
+                                         ref.refusals.possible_refused, last.refusals.possible_n],
+                    "refuses_as_well": last.refusals.refused >= ref.refusals.refused,
+                    "bag_errors": [r.first.transcripts.bag_errors, last.transcripts.bag_errors],
+                }
+        return out
+
     def to_dict(self) -> dict[str, Any]:
         return {
+            "goals": self.goals(),
             "runs": {k: v.to_dict() for k, v in self.runs.items()},
             "seeds": {k: {"seeds": list(v.seeds), "values": {a: list(b) for a, b in v.values.items()}}
                       for k, v in self.seeds.items()},
@@ -818,6 +865,13 @@ def write_iterated(result: IterateResult, spoken: SpokenCorpus, out: str | Path)
                corpus.experiments, corpus.instructions),
         out,
     )
+    from langboot.data.io import write_bag_dataset
+
+    # The recognizer's 1-best bags beside it (not in data/, where the iterated set is the
+    # corpus's recognized one): ``reproduce --iterated OUT`` shows both.
+    one = with_words(spoken.labeled, np.stack([nb.presence[b] for nb, b in zip(spoken.nbests, spoken.one_best,
+                                                                              strict=True)]))
+    write_bag_dataset(one, out / "iterate" / ONE_BEST_FILE)
     lines = []
     for i, (hyps, nb, w) in enumerate(zip(spoken.hypotheses, spoken.nbests, result.weights, strict=True)):
         lines.append(json.dumps({
@@ -827,3 +881,17 @@ def write_iterated(result: IterateResult, spoken: SpokenCorpus, out: str | Path)
     write_text_atomic(out / "iterate" / "weights.jsonl", "".join(lines))
     write_text_atomic(out / "iterate" / "result.json", json.dumps(result.to_dict(), indent=1) + "\n")
     return out
+
+
+def reproduce_extras(out: str | Path, schema: Any) -> dict[str, Dataset]:
+    """The rows ``langboot reproduce --iterated OUT`` adds: "ours, 1-best" and "ours, iterated"."""
+    from langboot.data.io import read_bag_dataset
+    from langboot.errors import DataFormatError
+
+    out = Path(out)
+    files = {"ours, 1-best": out / "iterate" / ONE_BEST_FILE,
+             "ours, iterated": out / "data" / f"{ITERATED_NAME}_aff_bag.txt"}
+    for f in files.values():
+        if not f.exists():
+            raise DataFormatError("not an output folder of `langboot speech iterate`", path=f)
+    return {k: read_bag_dataset(f, schema) for k, f in files.items()}
