@@ -800,7 +800,8 @@ def iterate_study(
     lam chosen by :func:`select_lambda`, seed ``seeds[0]``); ``hard-control`` and
     ``soft-control`` (the same lam, context of a random other experiment);
     ``hard-in-sample`` (no cross-fitting, the same lam: lock-in without the guard);
-    ``hard-floor`` (cross-fitted with an ASR floor of 0.2). :attr:`IterateStudy.seeds`
+    ``hard-floor`` (cross-fitted with an ASR floor of 0.2); ``hard-asr-only`` (lam = 0:
+    the N-best list's own best, no context at all). :attr:`IterateStudy.seeds`
     summarises ``hard`` and ``soft`` over ``seeds`` (fold split and lam choice).
     With ``impossible_spoken`` (e.g. the demo world's spoken corpus), ``hard`` and
     ``soft`` are also run on it (:attr:`IterateStudy.impossible_corpus`).
@@ -821,6 +822,7 @@ def iterate_study(
         "soft-control": replace(base, soft=True, lam=lam["soft"], control=True),
         "hard-in-sample": replace(base, lam=lam["hard"], folds=1),
         "hard-floor": replace(base, lam=lam["hard"], asr_floor=0.2),
+        "hard-asr-only": replace(base, lam=0.0),
     }
     out = Parallel(n_jobs=n_jobs)(delayed(iterate)(spoken, s) for s in variants.values())
     runs.update(dict(zip(variants, out, strict=True)))
