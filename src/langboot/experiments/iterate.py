@@ -39,7 +39,7 @@ import json
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -58,6 +58,9 @@ from langboot.tasks.context import (
     rescoring_network,
     with_words,
 )
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 #: Candidate context weights of :func:`select_lambda`.
 DEFAULT_LAMBDAS: tuple[float, ...] = (0.0, 0.25, 0.5, 1.0, 2.0, 4.0, 8.0)
@@ -387,6 +390,32 @@ class IterateResult:
     def last(self) -> RoundRecord:
         return self.rounds[-1]
 
+    def rounds_frame(self) -> pd.DataFrame:
+        """One row per round (and one for the transcriptions' model): transcripts, lock-in, learning."""
+        import pandas as pd
+
+        rows = []
+        for r in self.rounds:
+            q, lk, le, rf = r.transcripts, r.lock_in, r.learning, r.refusals
+            rows.append({
+                "round": "1-best" if r.round == 0 else str(r.round), "lambda": r.lam,
+                "word accuracy": q.word_accuracy, "bag correct": q.bag_correct, "FR": q.false_rejection,
+                "FA": q.false_acceptance, "bags exact": q.bag_exact, "bag errors": q.bag_errors,
+                "changed": lk.changed, "fixed": lk.fixed, "broken": lk.broken, "locked": lk.locked,
+                **_learning_cells(le),
+                "refused": None if rf is None else f"{rf.refused}/{rf.n}",
+                "possible refused": None if rf is None else f"{rf.possible_refused}/{rf.possible_n}",
+                "parent sets differing": len(r.structure_differences), "arcs": r.n_arcs,
+            })
+        ref = self.reference
+        rows.append({"round": "transcriptions", "word accuracy": 1.0, "bag correct": 1.0, "FR": 0.0, "FA": 0.0,
+                     "bags exact": 1.0, "bag errors": 0, **_learning_cells(ref.learning),
+                     "refused": None if ref.refusals is None else f"{ref.refusals.refused}/{ref.refusals.n}",
+                     "possible refused": None if ref.refusals is None
+                     else f"{ref.refusals.possible_refused}/{ref.refusals.possible_n}",
+                     "parent sets differing": 0, "arcs": ref.n_arcs})
+        return pd.DataFrame(rows)
+
     def to_dict(self) -> dict[str, Any]:
         return {
             "settings": self.settings.to_dict(),
@@ -396,6 +425,14 @@ class IterateResult:
             "reference": _plain(self.reference),
             "rounds": [_plain(r) for r in self.rounds],
         }
+
+
+def _learning_cells(le: Learning | None) -> dict[str, float | None]:
+    keys = ("soft", "hard", "soft w/o aff", "hard w/o aff")
+    if le is None:
+        return dict.fromkeys(keys)
+    return dict(zip(keys, (le.with_affordances["soft"], le.with_affordances["hard"],
+                           le.without_affordances["soft"], le.without_affordances["hard"]), strict=True))
 
 
 def _plain(obj: Any) -> Any:
@@ -720,6 +757,41 @@ class IterateStudy:
     runs: dict[str, IterateResult]
     seeds: dict[str, SeedSummary]
     impossible_corpus: dict[str, IterateResult] = field(default_factory=dict)
+
+    def runs_frame(self) -> pd.DataFrame:
+        """The last round of every run (seed of the study), and the spread over seeds."""
+        import pandas as pd
+
+        rows = []
+        for name, r in self.runs.items():
+            f, last = r.first.transcripts, r.last.transcripts
+            rows.append({
+                "run": name, "lambda": r.lam, "rounds": r.last.round, "converged": r.converged,
+                "bag errors": last.bag_errors, "vs 1-best": last.bag_errors / f.bag_errors - 1 if f.bag_errors else None,
+                "word accuracy": last.word_accuracy, **_learning_cells(r.last.learning),
+                "refused": None if r.last.refusals is None else f"{r.last.refusals.refused}/{r.last.refusals.n}",
+                "locked": r.last.lock_in.locked, "broken": r.last.lock_in.broken,
+            })
+        for name, sm in self.seeds.items():
+            rows.append({
+                "run": f"{name}, {len(sm.seeds)} seeds (mean ± sd)", "lambda": f"{sm.mean('lam'):.2f}",
+                "bag errors": f"{sm.mean('bag_errors'):.0f} ± {sm.std('bag_errors'):.0f}",
+                "word accuracy": f"{sm.mean('word_accuracy'):.4f} ± {sm.std('word_accuracy'):.4f}",
+                **({"soft": f"{sm.mean('soft'):.3f} ± {sm.std('soft'):.3f}",
+                    "hard": f"{sm.mean('hard'):.3f} ± {sm.std('hard'):.3f}"} if "soft" in sm.values else {}),
+            })
+        for name, r in self.impossible_corpus.items():
+            for label, rec in (("1-best", r.first), ("iterated", r.last)):
+                rf = rec.refusals
+                rows.append({"run": f"demo world, {name}: {label}", "lambda": r.lam if label == "iterated" else 0.0,
+                             "rounds": rec.round, "bag errors": rec.transcripts.bag_errors,
+                             "word accuracy": rec.transcripts.word_accuracy, **_learning_cells(rec.learning),
+                             "refused": None if rf is None else f"{rf.refused}/{rf.n}"})
+            rf = r.reference.refusals
+            rows.append({"run": f"demo world, {name}: transcriptions", "bag errors": 0,
+                         **_learning_cells(r.reference.learning),
+                         "refused": None if rf is None else f"{rf.refused}/{rf.n}"})
+        return pd.DataFrame(rows)
 
     def goals(self) -> dict[str, Any]:
         """Issue 12's goals, measured on the last round of each run (never the best one).
