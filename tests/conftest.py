@@ -22,10 +22,9 @@ def corpus(shared_data):
 
 
 @pytest.fixture(scope="session")
-def labeled_model(corpus):
-    from langboot.bn import WordAffordanceModel
-
-    return WordAffordanceModel().fit(corpus.labeled)
+def labeled_model(conditions):
+    """The network with affordances learned on the labeled descriptions."""
+    return conditions.model("labeled", "with_affordances")
 
 
 @pytest.fixture(scope="session")
@@ -55,3 +54,19 @@ def demo_results():
         return cache[perception]
 
     return get
+
+
+@pytest.fixture(scope="session")
+def simulation():
+    """254 simulated experiments (seed 0), with continuous descriptors."""
+    from langboot.world import simulate
+
+    return simulate(254, seed=0, descriptors=True)
+
+
+@pytest.fixture(scope="session")
+def descriptions(simulation):
+    """Five descriptions of each simulated experiment (seed 0)."""
+    from langboot.language.describer import describe_experiments
+
+    return describe_experiments(simulation.records, 5, seed=0)

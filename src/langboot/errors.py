@@ -104,6 +104,8 @@ EXTRA_OF_MODULE: dict[str, str] = {
     "matplotlib": "report", "graphviz": "report", "statsmodels": "report", "jinja2": "report",
     "markupsafe": "report", "tabulate": "report",
     "pgmpy": "oracles", "pyagrum": "oracles",
+    "fastapi": "web", "uvicorn": "web", "multipart": "web", "httpx": "web",
+    "mujoco": "physics", "gymnasium": "physics", "imageio": "physics", "PIL": "physics", "skimage": "physics",
 }
 
 
@@ -126,3 +128,50 @@ def require_extra(extra: str, *modules: str, needed_by: str = "this") -> None:
     for m in modules:
         if importlib.util.find_spec(m) is None:
             raise MissingExtraError(extra, m, needed_by=needed_by)
+
+
+class OutputPathError(LangbootError, ValueError):
+    """An output path that langboot refuses to write: it would lose or overwrite someone's files."""
+
+
+class LimitExceededError(LangbootError, ValueError):
+    """An input asks for more time or memory than a documented limit allows.
+
+    Attributes
+    ----------
+    limit : str
+        Name of the limit (a field of :class:`langboot.limits.Limits`).
+    value, maximum
+        What the input asked for, and the limit.
+    """
+
+    def __init__(
+        self,
+        message: str,
+        *,
+        limit: str,
+        value: object,
+        maximum: object,
+        path: str | Path | None = None,
+        below: bool = False,
+    ) -> None:
+        # LANGBOOT_<NAME>: langboot.limits.env_name, spelled here so that errors imports nothing
+        env_name = f"LANGBOOT_{limit.upper()}"
+        self.what = message
+        self.below = below
+        self.limit = limit
+        self.value = value
+        self.maximum = maximum
+        self.path = None if path is None else Path(path)
+        where = f"{path}: " if path is not None else ""
+        super().__init__(
+            f"{where}{message}: {value} {'is below' if below else 'exceeds'} the limit {limit} = {maximum} "
+            f"({'lower' if below else 'raise'} it with the environment variable {env_name}=N, "
+            f"or langboot.limits.override({limit}=N))"
+        )
+
+    def at(self, path: str | Path) -> LimitExceededError:
+        """The same error, naming the file it came from."""
+        return LimitExceededError(
+            self.what, limit=self.limit, value=self.value, maximum=self.maximum, path=path, below=self.below
+        )

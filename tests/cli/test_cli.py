@@ -25,6 +25,8 @@ def test_reproduce_json_is_one_document(shared_data, conditions):
     for got, want in zip(d["scores"], conditions.scores, strict=True):
         assert (got["soft"], got["hard"]) == (want.soft, want.hard)
     assert d["score"] == "bic" and d["word_prior"] == "ml" and d["n_instructions"] == 53
+    assert d["sources"]["labeled"].endswith("sent-1-5_lab_aff_bag.txt")
+    assert d["sources"]["recognized"].endswith("sent-all_mllr3_aff_bag.txt")
 
 
 def test_reproduce_table_text(shared_data):

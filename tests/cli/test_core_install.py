@@ -102,6 +102,10 @@ def _commands(shared: Path, tmp: Path) -> list[list]:
         ["speech", "score", "--data", shared],
         ["speech", "evidence", "--data", shared, "--build", tmp / "asr"],
         ["instruct", "--model", tmp / "m.json", "-O", "green2 small box", "--audio", wav],
+        ["act", "rolls the ball", "--model", tmp / "m.json", "-O", "small yellow ball"],
+        ["demo", "--experiments", "4", "--world", "physics", "-o", tmp / "demo4"],
+        ["world", "physics-stats"],
+        ["serve", "--port", "0"],
     ]
 
 
@@ -132,4 +136,7 @@ def test_every_command_works_or_names_its_extra(core_python, shared_data, tmp_pa
         "world simulate --experiments 10 -o": "works", "speech say hello -o": "speech", "listen": "speech",
         "speech build --data -o --limit 2": "speech", "speech score --data": "works",  # scoring needs no recognizer
         "speech evidence --data --build": "speech", "instruct --model -O green2 small box --audio": "speech",
+        "act rolls the ball --model -O small yellow ball": "physics",
+        "demo --experiments 4 --world physics -o": "physics", "world physics-stats": "works",
+        "serve --port 0": "web",
     }, outcomes

@@ -85,16 +85,8 @@ def test_deviance_first_term_is_the_likelihood_ratio_g_test():
     assert sum(t.statistic for t in res.terms) == pytest.approx(null - res.residual, rel=1e-7)
 
 
-def test_analyse_scores_on_the_papers_four_networks(corpus):
-    from langboot.bn import WordAffordanceModel
-    from langboot.evaluation import evaluate
-
-    evs = {}
-    for name in ("labeled", "recognized"):
-        for topo, wa in (("with_affordances", True), ("without_affordances", False)):
-            evs[(name, topo)] = evaluate(WordAffordanceModel(with_affordances=wa).fit(corpus.get(name)),
-                                         corpus.instructions)
-    stats = analyse_scores(evs)
+def test_analyse_scores_on_the_papers_four_networks(conditions):
+    stats = analyse_scores(conditions.evaluations)
     assert stats.soft.n == stats.hard.n == 4 * 53
     for res in (stats.soft, stats.hard):
         assert [t.term for t in res.terms] == ["data", "topology", "data:topology"]

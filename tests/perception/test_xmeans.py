@@ -34,6 +34,8 @@ def test_recovers_k_on_well_separated_data(k, d, covariance):
     assert xm.n_clusters_ == k
     from sklearn.metrics import adjusted_rand_score
 
+    # centres 10 standard deviations apart: a point nearer another centre has probability
+    # below 1e-6 per point, so exact recovery is what X-means must give, whatever the seed
     assert adjusted_rand_score(lab, xm.labels_) == 1.0
     assert set(xm.bic_) == set(range(1, 9))
 

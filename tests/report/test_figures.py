@@ -25,11 +25,12 @@ class FakeRenderer:
 
 
 @pytest.fixture(scope="module")
-def models(corpus):
+def models(corpus, conditions):
+    """The session's networks, plus one learned on every 13th description (a sparse structure)."""
     return {
-        "labeled": WordAffordanceModel().fit(corpus.labeled),
-        "recognized": WordAffordanceModel().fit(corpus.recognized),
-        "baseline": WordAffordanceModel(with_affordances=False).fit(corpus.labeled),
+        "labeled": conditions.model("labeled", "with_affordances"),
+        "recognized": conditions.model("recognized", "with_affordances"),
+        "baseline": conditions.model("labeled", "without_affordances"),
         "small": WordAffordanceModel().fit(corpus.labeled.subset(np.arange(0, 1270, 13))),
     }
 

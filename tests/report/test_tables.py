@@ -15,13 +15,6 @@ from langboot.tasks import TableObject, action_object_table, rescore
 
 
 @pytest.fixture(scope="module")
-def models(corpus):
-    from langboot.bn import WordAffordanceModel
-
-    return {n: WordAffordanceModel().fit(corpus.get(n)) for n in ("labeled", "recognized")}
-
-
-@pytest.fixture(scope="module")
 def cli_json(shared_data):
     result = CliRunner().invoke(app, ["tables", "--data", str(shared_data), "--json"])
     assert result.exit_code == 0, result.output

@@ -46,7 +46,9 @@ def _options(
 
 # Each module registers its commands on ``app`` when imported.
 from langboot.cli import core as _core  # noqa: E402,F401
+from langboot.cli import physics as _physics  # noqa: E402,F401
 from langboot.cli import report as _report  # noqa: E402,F401
+from langboot.cli import serve as _serve  # noqa: E402,F401
 from langboot.cli import speech as _speech  # noqa: E402,F401
 from langboot.cli import world as _world  # noqa: E402,F401
 
@@ -55,11 +57,15 @@ def main() -> None:
     """Entry point of the ``langboot`` script (and of ``python -m langboot``).
 
     Usage errors (an unknown option, a bad value) follow the one error policy too:
-    one line naming the option, exit status 2.
+    one line naming the option, exit status 2. SIGTERM (and SIGHUP) clean up exactly
+    like Ctrl-C: temporary outputs are removed, worker processes are stopped, and the
+    old output stays as it was (issue 9).
     """
     import sys
 
     from rich.markup import escape
+
+    from langboot._process import terminate_on_sigterm
 
     try:  # typer >= 0.25 ships its own copy of click
         from typer._click.exceptions import UsageError
@@ -69,7 +75,8 @@ def main() -> None:
     from langboot.cli._common import err_console
 
     try:
-        code = app(standalone_mode=False)
+        with terminate_on_sigterm():
+            code = app(standalone_mode=False)
     except UsageError as exc:
         if not exc.format_message().strip():  # no arguments: the help was printed
             sys.exit(2)

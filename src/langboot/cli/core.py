@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated
 
 import typer
+from rich.markup import escape
 from rich.table import Table
 
 from langboot.cli import app
@@ -65,6 +67,11 @@ def reproduce(
             help="[NAME=]FILE: another *_aff_bag.txt (e.g. your own recognized corpus) to add as a column.",
         ),
     ] = None,
+    iterated: Annotated[
+        Path | None,
+        typer.Option("--iterated", help="An output folder of `langboot speech iterate`: adds the columns "
+                                        "'ours, 1-best' and 'ours, iterated'."),
+    ] = None,
 ) -> None:
     """Reproduce the paper's accuracy table on the authors' (or your own) data."""
     from langboot.data import read_bag_dataset, read_corpus
@@ -72,13 +79,21 @@ def reproduce(
 
     corpus = read_corpus(data)
     extras = {}
+    extra_files: dict[str, str] = {}
     for spec in extra or []:
         name, sep, file = spec.partition("=")
         p = Path(file if sep else spec)
-        extras[name if sep else p.name.removesuffix("_aff_bag.txt")] = read_bag_dataset(p, corpus.schema)
+        key = name if sep else p.name.removesuffix("_aff_bag.txt")
+        extras[key] = read_bag_dataset(p, corpus.schema)
+        extra_files[key] = str(p)
+    if iterated is not None:
+        from langboot.experiments.iterate import reproduce_extras
+
+        extras.update(reproduce_extras(iterated, corpus.schema))
     with progress_bar() as update:
         result = paper_conditions(corpus, extra=extras, score=score.value, word_prior=word_prior,
                                   progress=lambda d, t: update("learning the networks", d, t))
+    result = dataclasses.replace(result, sources={**result.sources, **extra_files})
     if json_out:
         emit_json("reproduce", result, output)
         return
@@ -88,6 +103,8 @@ def reproduce(
             f"[dim]{result.n_instructions} instructions; learned with K2/{result.score.upper()}, "
             f"word CPTs {result.word_prior}; data: {corpus.root}[/]"
         )
+        console.print("[dim]files: " + escape("; ".join(f"{k} {v}" for k, v in result.sources.items())) + "[/]",
+                      soft_wrap=True)
 
 
 @dataclass(frozen=True)

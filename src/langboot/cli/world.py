@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import enum
 import time
 from pathlib import Path
 from typing import Annotated
@@ -25,6 +26,14 @@ from langboot.cli._common import (
 )
 from langboot.cli.core import accuracy_table
 from langboot.errors import MissingExtraError, missing_extra
+
+
+class WorldKind(enum.StrEnum):
+    """Which simulated world: the documented rules, or MuJoCo physics."""
+
+    symbolic = "symbolic"
+    physics = "physics"
+
 
 world_app = typer.Typer(
     name="world",
@@ -89,12 +98,28 @@ def demo(
     ] = 3,
     jobs: JobsOpt = DEFAULT_JOBS,
     json_out: JsonOpt = False,
+    world: Annotated[
+        WorldKind, typer.Option(help="symbolic (fast, the default) or physics (MuJoCo: the robot learns from its "
+                                     "own camera, joints and touch sensors; needs langboot[physics]).")
+    ] = WorldKind.symbolic,
+    cache: Annotated[
+        Path | None, typer.Option(help="Cache of simulated physics experiments (default ~/.cache/langboot/physics).")
+    ] = None,
 ) -> None:
     """The whole idea on a simulated robot: experiments, descriptions, learning, instructions.
 
     Needs no robot and no data: langboot makes the world, its descriptions and the instructions' ground truth.
     """
     from rich.progress import Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
+
+    if world == WorldKind.physics:
+        from langboot.cli.physics import DEFAULT_CACHE, physics_demo
+
+        pipeline = _speech_pipeline(output / "speech-cache", n_jobs(jobs), lambda d, n: None) if speech else None
+        physics_demo(seed=seed, experiments=experiments, descriptions_per_experiment=descriptions_per_experiment,
+                     speech_pipeline=pipeline, output=output, jobs=n_jobs(jobs),
+                     cache_dir=DEFAULT_CACHE if cache is None else cache, json_out=json_out)
+        return
 
     from langboot.experiments.demo import run_demo, write_demo_corpus
 
@@ -211,8 +236,22 @@ def simulate_cmd(
                                                                   "descriptors (OUTPUT/perception/descriptors.txt).")
     ] = False,
     json_out: JsonOpt = False,
+    engine: Annotated[
+        WorldKind, typer.Option("--world", "--engine", help="symbolic (rules, fast, the default) or physics "
+                                "(MuJoCo; writes descriptors when the camera is on, and OUTPUT/physics/outcomes.json).")
+    ] = WorldKind.symbolic,
+    camera: Annotated[bool, typer.Option("--camera/--no-camera", help="physics: render the robot's camera.")] = True,
+    jobs: JobsOpt = DEFAULT_JOBS,
+    cache: Annotated[Path | None, typer.Option(help="physics: cache of simulated experiments.")] = None,
 ) -> None:
     """Simulate experiments and write them, described, with the built-in instructions."""
+    if engine == WorldKind.physics:
+        from langboot.cli.physics import DEFAULT_CACHE, physics_simulate
+
+        physics_simulate(output=output, seed=seed, experiments=experiments,
+                         descriptions_per_experiment=descriptions_per_experiment, jobs=n_jobs(jobs), camera=camera,
+                         cache_dir=DEFAULT_CACHE if cache is None else cache)
+        return
     import numpy as np
 
     from langboot._io import write_text_atomic

@@ -85,6 +85,7 @@ class ReportData:
 
     langboot_version: str
     data: str
+    sources: Mapping[str, str]
     seed: int
     repetitions: int
     n_affordance_nodes: int
@@ -252,7 +253,8 @@ def compute_report(
 
     schema = corpus.schema
     return ReportData(
-        langboot_version=langboot.__version__, data=str(corpus.root), seed=seed, repetitions=repetitions,
+        langboot_version=langboot.__version__, data=str(corpus.root), sources=corpus.sources(), seed=seed,
+        repetitions=repetitions,
         n_affordance_nodes=len(schema.affordance_names), n_word_nodes=len(schema.word_names),
         n_experiments=len(corpus.experiments.ids) if corpus.experiments else None,
         n_instructions=len(corpus.instructions) if corpus.instructions else None,

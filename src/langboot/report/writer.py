@@ -113,25 +113,33 @@ def write_report(
     without_affordances_staged: bool = False,
     renderer: F.GraphRenderer | None = None,
     title: str | None = None,
+    force: bool = False,
 ) -> Path:
     """Compute and write the results report of ``corpus`` to ``out_dir/index.html``.
 
     Parameters are those of :func:`langboot.experiments.report.compute_report`, plus
     ``out_dir`` (replaced atomically when the report is complete), ``renderer`` (graph
-    renderer; default Graphviz's ``dot``) and ``title``.
+    renderer; default Graphviz's ``dot``), ``title`` and ``force`` (move a folder at
+    ``out_dir`` that is not an earlier report aside, to ``NAME.orig``, instead of
+    refusing; nothing but an earlier report is deleted).
 
     Returns
     -------
     Path
         ``out_dir/index.html``.
     """
+    from langboot._io import check_output
+
     renderer = renderer or F.GraphvizRenderer()
     if isinstance(renderer, F.GraphvizRenderer):
         renderer.check()
     t_start = time.perf_counter()
+    # Refuses, before any work, an output that is or holds the data folder, or a folder
+    # holding anything but an earlier report (see langboot._io.check_output).
+    plan = check_output(out_dir, kind="dir", inputs=(corpus.root,), force=force, marker_kind="report")
     data = compute_report(corpus, seed=seed, n_jobs=n_jobs, repetitions=repetitions,
                           without_affordances_staged=without_affordances_staged, progress=progress)
-    return render_report(data, out_dir, renderer=renderer, title=title, t_start=t_start)
+    return render_report(data, out_dir, renderer=renderer, title=title, t_start=t_start, plan=plan)
 
 
 def render_report(
@@ -141,13 +149,14 @@ def render_report(
     renderer: F.GraphRenderer | None = None,
     title: str | None = None,
     t_start: float | None = None,
+    force: bool = False,
+    plan=None,
 ) -> Path:
     """Render computed :class:`ReportData` into ``out_dir`` (figures, tables, templates, data files)."""
     out_dir = Path(out_dir)
     renderer = renderer or F.GraphvizRenderer()
     t_start = time.perf_counter() if t_start is None else t_start
-    with atomic_directory(out_dir) as tmp:
-        tmp.chmod(0o755)  # mkdtemp makes it private; a report is meant to be read (and served)
+    with atomic_directory(out_dir, kind="report", inputs=(data.data,), force=force, plan=plan) as tmp:
         figs, data_dir = tmp / "figures", tmp / "data"
         figs.mkdir()
         data_dir.mkdir()

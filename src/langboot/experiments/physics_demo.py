@@ -1,0 +1,114 @@
+"""The demo on the physics world: the robot learns from its own MuJoCo experience.
+
+:func:`run_physics_demo` runs (or reads from the cache) the physics experiments, perceives
+them with X-means, has each described five times by what really happened, learns the
+word-affordance network with and without affordances, and scores it on the built-in
+instructions whose ground truth comes from the measured physics
+(:func:`~langboot.experiments.physics.physics_rules`). It returns the same
+:class:`~langboot.experiments.demo.DemoResult` as the symbolic demo, so everything that shows
+or writes a demo (tables, the authors' layout, the report) works on it unchanged.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+from langboot.data import Corpus, Dataset, Schema
+from langboot.data.conditions import LABELED, RECOGNIZED, Topology
+from langboot.experiments.conditions import run_conditions
+from langboot.experiments.demo import LABELED_NAME, RECOGNIZED_NAME, DemoResult, follow_examples
+from langboot.experiments.physics import (
+    PhysicsExperiments,
+    PhysicsSettings,
+    describing_records,
+    perceive_physics,
+    physics_rules,
+    simulate_physics,
+)
+from langboot.language.describer import describe_experiments
+from langboot.world.instructions import make_instructions
+from langboot.world.rules import WorldObject
+from langboot.world.simulator import Simulation, records_experiments
+
+Step = Callable[[str], None]
+
+
+def as_simulation(run: PhysicsExperiments) -> Simulation:
+    """A physics run seen as a :class:`~langboot.world.Simulation` (true records, events,
+    objects, descriptors), for code written for the symbolic world."""
+    return Simulation(
+        ids=run.ids, records=run.truth, events=run.events,
+        objects=tuple(WorldObject(r["Color"], r["Shape"], r["Size"]) for r in run.truth),
+        descriptors=run.descriptors, rules=physics_rules(),
+    )
+
+
+def run_physics_demo(
+    settings: PhysicsSettings | None = None,
+    *,
+    n_descriptions: int = 5,
+    speech: Callable[[Dataset, Corpus], Dataset] | None = None,
+    cache_dir: str | Path | None = None,
+    n_jobs: int = 1,
+    progress: Step | None = None,
+    simulation_progress: Callable[[int, int], None] | None = None,
+) -> tuple[DemoResult, PhysicsExperiments]:
+    """Run the physics demo (see the module docstring).
+
+    Returns
+    -------
+    result : DemoResult
+        As the symbolic demo's (perception always on: the robot only has its senses).
+    run : PhysicsExperiments
+        The physics experiments themselves (events, physical measures).
+    """
+    settings = PhysicsSettings() if settings is None else settings
+    if isinstance(n_descriptions, bool) or not isinstance(n_descriptions, int) or n_descriptions < 1:
+        raise ValueError(f"the parameter n_descriptions of run_physics_demo must be a positive integer; "
+                         f"got {n_descriptions!r} instead")
+    step = progress or (lambda _: None)
+    timings: dict[str, float] = {}
+    t = time.perf_counter()
+
+    def lap(name: str) -> None:
+        nonlocal t
+        now = time.perf_counter()
+        timings[name] = now - t
+        t = now
+
+    language_rng, perception_rng = np.random.default_rng(settings.seed).spawn(2)
+    step("simulating physics experiments")
+    run = simulate_physics(settings, cache_dir=cache_dir, n_jobs=n_jobs, progress=simulation_progress)
+    lap("simulate")
+    step("clustering descriptors (X-means)")
+    perceived = perceive_physics(run, random_state=perception_rng)
+    report = perceived.report(run.truth)
+    lap("perceive")
+    step("describing experiments")
+    desc = describe_experiments(describing_records(run), n_descriptions, seed=language_rng)
+    schema = Schema.paper()
+    datasets: dict[str, Dataset] = {LABELED: desc.dataset(schema, perceived.records)}
+    rules = physics_rules()
+    instructions = make_instructions(rules=rules)
+    experiments = records_experiments(run.ids, perceived.records, schema)
+    corpus = Corpus(Path("."), schema, {LABELED_NAME: datasets[LABELED]}, experiments, instructions)
+    lap("describe")
+    if speech is not None:
+        step("speaking and recognizing descriptions")
+        datasets[RECOGNIZED] = speech(datasets[LABELED], corpus)
+        corpus = Corpus(Path("."), schema, {LABELED_NAME: datasets[LABELED],
+                                            RECOGNIZED_NAME: datasets[RECOGNIZED]}, experiments, instructions)
+        lap("speech")
+    step("learning and evaluating")
+    conditions = run_conditions(datasets, instructions)
+    lap("learn")
+    step("following instructions")
+    examples = follow_examples(conditions.model(LABELED, Topology.WITH_AFFORDANCES))
+    lap("follow")
+    result = DemoResult(as_simulation(run), desc, datasets, instructions, conditions, report, examples, corpus,
+                        timings)
+    return result, run
