@@ -2,36 +2,33 @@
 
 What is checked, and how each oracle is kept from its known pitfalls (METHOD §10):
 
-* **Posteriors, pgmpy.** The BIF export of the network learned on the authors' labeled
-  (and recognized) descriptions is read by ``pgmpy.readwrite.BIFReader``; pgmpy's exact
+* **Posteriors, pgmpy.** The BIF export (``langboot.bn.bif``) of the network learned
+  on the authors' labeled (and recognized) descriptions is read by
+  ``pgmpy.readwrite.BIFReader``; ``check_model()`` must pass, and pgmpy's stock exact
   ``VariableElimination`` must give the posteriors over (Action, Color, Shape, Size) of
-  the 53 instructions that ``evaluate(...).posteriors`` gives, to 1e-9.
-  Two pitfalls. (1) ``check_model``, which every pgmpy engine calls, refuses CPTs with
-  all-zero rows (unseen parent configurations of maximum-likelihood word CPTs, METHOD
-  §4) although they are part of the model: the engine here is built without that check,
-  and the test first asserts that the CPTs pgmpy read are exactly langboot's.
-  (2) pgmpy prunes the network to the ancestors of the query and evidence nodes, so the
-  words not said (unobserved leaves) are dropped. Summing such a leaf out gives its row
-  sums, which are 0 (not 1) at unseen parent configurations: dropping it changes the
-  answer. Every word not said is therefore entered as virtual evidence with likelihood
-  [1, 1] (METHOD §5 marginalises it: the likelihood of "no information"), through
-  pgmpy's own ``virtual_evidence=``: pgmpy adds to each such word a binary child with
-  P(child = 0 | word) = 1 for both word values and observes it (Mrad et al. 2012); the
-  word is then an ancestor of evidence, nothing is pruned, and the child contributes
-  exactly the factor [1, 1]. (With the stock engine this fails too: pgmpy rebuilds the
-  engine on the extended network through ``check_model``, pitfall 1.) A control test
-  shows that plain pgmpy (pruning allowed) gets different numbers on the same export.
-  Impossible evidence (probability 0) comes out of pgmpy as 0/0 = NaN; langboot reports
-  it as an all-zero posterior with ``impossible`` set: both are checked.
-* **Posteriors, pyAgrum.** Exact ``LazyPropagation`` with barren-node pruning off and
-  every tensor kept (``setFindBarrenNodesType(0)``, ``setRelevantTensorsFinderType(0)``:
-  by default pyAgrum drops barren nodes, the same pitfall as pgmpy's pruning), one
-  thread (the default of 2 stalls on this machine). pyAgrum raises
+  the 53 instructions that ``evaluate(...).posteriors`` gives, to 1e-9, with the
+  evidence the export documents (``bif_evidence``: every constraint node ``seen_X`` =
+  ``seen``). The all-zero rows of maximum-likelihood word CPTs (unseen parent
+  configurations, METHOD §4) are written as those constraint nodes: the exported
+  network is a proper Bayesian network, so pgmpy's pruning of unobserved leaves (words
+  not said) is exact there. The CPTs pgmpy read are checked against langboot's (the
+  constrained node's CPT times the constraint's ``seen`` column is langboot's CPT,
+  exactly). A control test shows that without the documented evidence the numbers
+  differ. Impossible evidence (probability 0) comes out of pgmpy as 0/0 = NaN; langboot
+  reports it as an all-zero posterior with ``impossible`` set: both are checked.
+* **Posteriors, pyAgrum.** Exact ``LazyPropagation``, one thread (the default of 2
+  stalls on this machine). (a) The network built in pyAgrum from langboot's own arrays
+  (all-zero rows kept), with barren-node pruning off and every tensor kept
+  (``setFindBarrenNodesType(0)``, ``setRelevantTensorsFinderType(0)``: pruning would
+  drop words with zero rows, which is not exact there): posteriors to 1e-9. (b) The BIF
+  export through ``pyagrum.loadBN``, default pruning, documented evidence: same
+  variables, labels and arcs; but pyAgrum 3.3.1's file readers (BIF, and also BIFXML,
+  .net, .dsl) parse probabilities in single precision (relative errors ~6e-8 although
+  the file has 17 significant digits), so through the file the posteriors agree to
+  single precision (1e-6); with the loaded network's CPTs refilled with the file's
+  numbers in double precision (as pgmpy parsed them), to 1e-9. pyAgrum raises
   ``IncompatibleEvidence`` on evidence of probability 0; that must be exactly where
-  langboot says impossible. The BIF file through ``pyagrum.loadBN`` gives the same
-  network, but pyAgrum's BIF reader parses probabilities in single precision, so the
-  1e-9 comparison uses the same network built in pyAgrum from langboot's arrays, and the
-  loaded file is compared to single precision (1e-6 on posteriors).
+  langboot says impossible.
 * **K2/BIC structure.** A deliberately slow, straightforward K2 with the BIC score
   written below from METHOD §3 alone (plain loops and dict counting on the rows read
   from the authors' files with ``csv``), on the labeled and recognized data, with
@@ -59,7 +56,7 @@ import pandas as pd
 import pytest
 
 from langboot.bn import Prior, WordAffordanceModel, family_score, k2_search
-from langboot.bn.bif import write_bif
+from langboot.bn.bif import constraint_nodes, write_bif
 from langboot.bn.counting import family_counts
 from langboot.data import Dataset, Schema, Variable
 from langboot.evaluation import evaluate
@@ -72,7 +69,6 @@ with warnings.catch_warnings():
     from pgmpy.estimators import BIC as PgmpyBIC
     from pgmpy.estimators import K2 as PgmpyK2
     from pgmpy.estimators import BDeu as PgmpyBDeu
-    from pgmpy.factors.discrete import TabularCPD
     from pgmpy.inference import VariableElimination
     from pgmpy.readwrite import BIFReader
 
@@ -92,7 +88,7 @@ def learned(request, corpus, tmp_path_factory):
     model = WordAffordanceModel(with_affordances=True, score="bic").fit(corpus.get(request.param))
     ev = evaluate(model, corpus.instructions)
     path = tmp_path_factory.mktemp("bif") / f"{request.param}.bif"
-    write_bif(model.network_, path)
+    write_bif(model, path)
     words = [model.words(t).words for t in corpus.instructions.texts]
     return model, ev, path, words
 
@@ -109,20 +105,20 @@ def bif_label(value: str) -> str:
 
 
 def bif_labels(model, node: str) -> list[str]:
+    if node in constraint_nodes(model):
+        return ["seen", "unseen"]
     return [bif_label(v) for v in model.schema_[node].values]
+
+
+def bif_parents(model, node: str) -> list[str]:
+    """Parents in the export: a constraint node has the parents of the node it marks."""
+    constraints = constraint_nodes(model)
+    return list(model.structure_.parents_of(constraints.get(node, node)))
 
 
 # ---------------------------------------------------------------------------------------
 # pgmpy
 # ---------------------------------------------------------------------------------------
-class UncheckedVariableElimination(VariableElimination):
-    """pgmpy's exact engine without ``check_model`` (which refuses all-zero CPT rows)."""
-
-    def __init__(self, model) -> None:  # deliberately skips Inference.__init__'s check
-        self.model = model
-        self.variables = model.nodes()
-
-
 def read_bif_pgmpy(path):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
@@ -132,7 +128,7 @@ def read_bif_pgmpy(path):
 def pgmpy_cpt(pg_model, node: str, model) -> np.ndarray:
     """pgmpy's CPT of ``node`` as langboot's layout: (parent cards..., card), schema values."""
     cpd = pg_model.get_cpds(node)
-    parents = list(model.structure_.parents_of(node))
+    parents = bif_parents(model, node)
     arr = np.asarray(cpd.get_values(), dtype=float)  # (card, product of evidence cards)
     ev = list(cpd.variables[1:])
     arr = arr.reshape([cpd.variable_card] + [cpd.cardinality[1 + k] for k in range(len(ev))])
@@ -143,28 +139,16 @@ def pgmpy_cpt(pg_model, node: str, model) -> np.ndarray:
     return arr
 
 
-def pgmpy_posteriors(pg_model, model, instruction_words, *, virtual: bool) -> np.ndarray:
-    """Joint posteriors over QUERY, shape (n_instructions, 3, 4, 2, 3); NaN where 0/0.
-
-    With ``virtual``, every word not said is entered through pgmpy's ``virtual_evidence``
-    with likelihood [1, 1], so that pgmpy does not prune it.
-    """
-    engine = UncheckedVariableElimination(pg_model)  # its model is replaced, not mutated
-    words_all = model.schema_.word_names
+def pgmpy_posteriors(pg_model, model, instruction_words, *, documented_evidence: bool = True) -> np.ndarray:
+    """Joint posteriors over QUERY by pgmpy's stock engine, shape (n_instructions, 3, 4, 2, 3); NaN where 0/0."""
+    engine = VariableElimination(pg_model)  # runs check_model
+    extra = model.bif_evidence() if documented_evidence else {}
     out = []
     for words in instruction_words:
-        evidence = {w: w for w in words}  # hard evidence w = present (METHOD §5)
-        unsaid = [
-            TabularCPD(w, 2, [[1.0], [1.0]], state_names={w: bif_labels(model, w)})
-            for w in words_all
-            if w not in words
-        ]
+        evidence = {w: w for w in words} | extra  # hard evidence w = present (METHOD §5)
         with warnings.catch_warnings(), np.errstate(invalid="ignore", divide="ignore"):
             warnings.simplefilter("ignore")
-            f = engine.query(
-                list(QUERY), evidence=evidence, virtual_evidence=unsaid if virtual else None,
-                joint=True, show_progress=False,
-            )
+            f = engine.query(list(QUERY), evidence=evidence, joint=True, show_progress=False)
         vals = np.transpose(np.asarray(f.values, dtype=float), [f.variables.index(q) for q in QUERY])
         for axis, q in enumerate(QUERY):
             vals = np.take(vals, [f.state_names[q].index(v) for v in bif_labels(model, q)], axis=axis)
@@ -172,31 +156,44 @@ def pgmpy_posteriors(pg_model, model, instruction_words, *, virtual: bool) -> np
     return np.stack(out)
 
 
-def test_pgmpy_reads_the_bif_export_exactly(learned, pgmpy_read):
+def test_pgmpy_reads_the_bif_export_and_its_check_model_passes(learned, pgmpy_read):
     model = learned[0]
     pg_model = pgmpy_read
-    assert set(pg_model.nodes()) == set(model.schema_.names)
-    assert set(pg_model.edges()) == set(model.structure_.arcs)
+    constraints = constraint_nodes(model)
+    # The network has unseen configurations (all-zero rows), so constraint nodes are written.
+    assert constraints and all(c.startswith("seen_") for c in constraints)
+    assert model.bif_evidence() == {c: "seen" for c in constraints}
+    assert pg_model.check_model()
+    assert set(pg_model.nodes()) == set(model.schema_.names) | set(constraints)
+    assert set(pg_model.edges()) == set(model.structure_.arcs) | {
+        (p, c) for c, x in constraints.items() for p in model.structure_.parents_of(x)
+    }
+    marked = {x: c for c, x in constraints.items()}
     for node in model.schema_.names:
-        np.testing.assert_array_equal(pgmpy_cpt(pg_model, node, model), model.network_.cpts[node], err_msg=node)
-    # The export keeps the all-zero rows (unseen parent configurations) of word CPTs.
-    assert any((model.network_.cpts[w].sum(axis=-1) == 0).any() for w in model.schema_.word_names)
+        got = pgmpy_cpt(pg_model, node, model)
+        np.testing.assert_allclose(got.sum(axis=-1), 1.0, rtol=0, atol=1e-12, err_msg=node)  # normalised
+        if node in marked:
+            seen = pgmpy_cpt(pg_model, marked[node], model)
+            assert set(np.unique(seen)) == {0.0, 1.0}
+            np.testing.assert_array_equal(seen[..., 0] == 0, model.network_.cpts[node].sum(axis=-1) == 0)
+            got = got * seen[..., :1]
+        np.testing.assert_array_equal(got, model.network_.cpts[node], err_msg=node)
 
 
 def test_pgmpy_exact_inference_gives_langboot_posteriors(learned, pgmpy_read):
     model, ev, _, words = learned
-    got = pgmpy_posteriors(pgmpy_read, model, words, virtual=True)
+    got = pgmpy_posteriors(pgmpy_read, model, words)
     nan = np.isnan(got).any(axis=(1, 2, 3, 4))
     np.testing.assert_array_equal(nan, ev.impossible, err_msg="impossible instructions differ")
     assert np.all(ev.posteriors[ev.impossible] == 0)
     np.testing.assert_allclose(got[~nan], ev.posteriors[~nan], rtol=0, atol=TOL)
 
 
-def test_pgmpy_pruning_unobserved_leaves_changes_the_answer(learned, pgmpy_read):
-    """Control: without the virtual evidence, pgmpy prunes words with all-zero rows and
-    the posteriors change, so the precaution above is needed (METHOD §4, §10)."""
+def test_pgmpy_without_the_documented_evidence_differs(learned, pgmpy_read):
+    """Control: the constraint evidence is needed (without it the unseen configurations
+    keep their mass, METHOD §4, §10)."""
     model, ev, _, words = learned
-    naive = pgmpy_posteriors(pgmpy_read, model, words, virtual=False)
+    naive = pgmpy_posteriors(pgmpy_read, model, words, documented_evidence=False)
     ok = ~np.isnan(naive).any(axis=(1, 2, 3, 4)) & ~ev.impossible
     assert np.abs(naive[ok] - ev.posteriors[ok]).max() > 1e-3
 
@@ -212,35 +209,40 @@ def pyagrum_from_langboot(model) -> gum.BayesNet:
     for node, parents in model.structure_:
         for p in parents:
             bn.addArc(p, node)
-    for node, parents in model.structure_:
-        cpt = bn.cpt(node)
-        axes = [*parents, node]  # langboot's layout; pyAgrum stores reversed(cpt.names)
-        flat = np.transpose(model.network_.cpts[node], [axes.index(x) for x in list(cpt.names)[::-1]])
-        cpt.fillWith(flat.ravel().tolist())
+    for node, _parents in model.structure_:
+        fill_pyagrum_cpt(bn, node, model.network_.cpts[node], bif_parents(model, node))
     return bn
+
+
+def fill_pyagrum_cpt(bn, node: str, cpt: np.ndarray, parents: list[str]) -> None:
+    """Fill pyAgrum's CPT of ``node`` from an array in langboot's layout (parents..., node)."""
+    p = bn.cpt(node)
+    axes = [*parents, node]  # pyAgrum stores reversed(p.names)
+    p.fillWith(np.transpose(cpt, [axes.index(x) for x in list(p.names)[::-1]]).ravel().tolist())
 
 
 def pyagrum_cpt(bn, node: str, model) -> np.ndarray:
     p = bn.cpt(node)
     arr = np.asarray(p.toarray(), dtype=float)  # axes: reversed(p.names)
     names = list(p.names)[::-1]
-    return np.transpose(arr, [names.index(x) for x in [*model.structure_.parents_of(node), node]])
+    return np.transpose(arr, [names.index(x) for x in [*bif_parents(model, node), node]])
 
 
-def pyagrum_posteriors(bn, instruction_words) -> tuple[np.ndarray, np.ndarray]:
-    """Joint posteriors over QUERY by LazyPropagation without pruning; and which raised
+def pyagrum_posteriors(bn, instruction_words, extra=None, *, prune: bool) -> tuple[np.ndarray, np.ndarray]:
+    """Joint posteriors over QUERY by LazyPropagation; and which raised
     ``IncompatibleEvidence`` (evidence of probability 0)."""
     gum.setNumberOfThreads(1)
     ie = gum.LazyPropagation(bn)
     ie.setNumberOfThreads(1)
-    ie.setFindBarrenNodesType(0)  # FIND_NO_BARREN_NODES
-    ie.setRelevantTensorsFinderType(0)  # FIND_ALL
+    if not prune:
+        ie.setFindBarrenNodesType(0)  # FIND_NO_BARREN_NODES
+        ie.setRelevantTensorsFinderType(0)  # FIND_ALL
     ie.addJointTarget(set(QUERY))
     out = np.zeros((len(instruction_words), 3, 4, 2, 3))
     incompatible = np.zeros(len(instruction_words), dtype=bool)
     for i, ws in enumerate(instruction_words):
         ie.eraseAllEvidence()
-        ie.setEvidence({w: w for w in ws})  # hard evidence w = present
+        ie.setEvidence({w: w for w in ws} | dict(extra or {}))  # hard evidence w = present
         try:
             ie.makeInference()
             p = ie.jointPosterior(set(QUERY))
@@ -254,37 +256,41 @@ def pyagrum_posteriors(bn, instruction_words) -> tuple[np.ndarray, np.ndarray]:
 
 
 def test_pyagrum_lazy_propagation_gives_langboot_posteriors(learned):
-    """The network built in pyAgrum from the same doubles: posteriors to 1e-9."""
+    """The network built in pyAgrum from the same doubles (zero rows, no pruning): 1e-9."""
     model, ev, _, words = learned
     bn = pyagrum_from_langboot(model)
     for node in model.schema_.names:
         np.testing.assert_array_equal(pyagrum_cpt(bn, node, model), model.network_.cpts[node], err_msg=node)
-    got, incompatible = pyagrum_posteriors(bn, words)
+    got, incompatible = pyagrum_posteriors(bn, words, prune=False)
     np.testing.assert_array_equal(incompatible, ev.impossible, err_msg="impossible instructions differ")
     np.testing.assert_allclose(got, ev.posteriors, rtol=0, atol=TOL)
 
 
-def test_pyagrum_loads_the_bif_export(learned):
-    """``pyagrum.loadBN`` reads the export: same variables, values, arcs; posteriors agree.
-
-    pyAgrum 3.3.1's BIF reader parses probabilities in single precision (relative errors
-    of ~6e-8 in the CPTs although the file has 17 significant digits), so through the file
-    the comparison can only be to single-precision accuracy; the 1e-9 comparison is the
-    test above, on the same network built from the arrays.
-    """
+def test_pyagrum_loads_the_bif_export_and_agrees(learned, pgmpy_read):
+    """``pyagrum.loadBN`` reads the export (constraint nodes and all); with the documented
+    evidence and pyAgrum's default pruning its posteriors are langboot's, to single
+    precision through pyAgrum's reader and to 1e-9 with the file's numbers in double."""
     model, ev, path, words = learned
     bn = gum.loadBN(str(path))
-    for node in model.schema_.names:
+    constraints = constraint_nodes(model)
+    assert set(bn.names()) == set(model.schema_.names) | set(constraints)
+    for node in bn.names():
         var = bn.variable(node)
         assert [var.label(i) for i in range(var.domainSize())] == bif_labels(model, node)
-        assert {bn.variable(p).name() for p in bn.parents(node)} == set(model.structure_.parents_of(node))
-        want = model.network_.cpts[node]
+        assert {bn.variable(p).name() for p in bn.parents(node)} == set(bif_parents(model, node))
+        want = pgmpy_cpt(pgmpy_read, node, model)  # the file's numbers, parsed in double
         got = pyagrum_cpt(bn, node, model)
-        np.testing.assert_array_equal(got == 0, want == 0, err_msg=node)  # zero rows kept
-        np.testing.assert_allclose(got, want, rtol=2e-7, atol=0, err_msg=node)
-    got, incompatible = pyagrum_posteriors(bn, words)
+        np.testing.assert_array_equal(got == 0, want == 0, err_msg=node)
+        np.testing.assert_allclose(got, want, rtol=2e-7, atol=0, err_msg=node)  # single precision
+    evidence = model.bif_evidence()
+    got, incompatible = pyagrum_posteriors(bn, words, evidence, prune=True)
     np.testing.assert_array_equal(incompatible, ev.impossible, err_msg="impossible instructions differ")
     np.testing.assert_allclose(got, ev.posteriors, rtol=0, atol=1e-6)
+    for node in bn.names():  # the same loaded network, its CPTs in double precision
+        fill_pyagrum_cpt(bn, node, pgmpy_cpt(pgmpy_read, node, model), bif_parents(model, node))
+    got, incompatible = pyagrum_posteriors(bn, words, evidence, prune=True)
+    np.testing.assert_array_equal(incompatible, ev.impossible, err_msg="impossible instructions differ")
+    np.testing.assert_allclose(got, ev.posteriors, rtol=0, atol=TOL)
 
 
 # ---------------------------------------------------------------------------------------

@@ -1,60 +1,544 @@
-"""Export to the Bayesian Interchange Format (BIF 0.15), readable by pgmpy and pyAgrum."""
+"""The Bayesian Interchange Format (BIF 0.15): export for pgmpy and pyAgrum, and import.
+
+**Unseen parent configurations as constraint nodes.** With maximum-likelihood word CPTs
+(the paper's, METHOD section 4) a parent configuration never seen in training has an
+all-zero CPT row: the joint is 0 there, whatever the word's value. Such a network is
+not a Bayesian network in the strict sense (pgmpy's ``check_model`` refuses it, and
+engines that prune unobserved leaves give other answers). The export therefore writes,
+for every node ``X`` with all-zero rows:
+
+- ``X``'s CPT with those rows replaced by the uniform distribution (any normalised row
+  would do: see below), and
+- a binary *constraint node* ``seen_X`` with the same parents and the deterministic
+  CPT ``P(seen_X = seen | u) = 1`` if row ``u`` of ``X`` was non-zero, ``0`` otherwise.
+
+Observing ``seen_X = seen`` multiplies the joint by the indicator of the seen rows, so
+for every configuration ``x``::
+
+    P'(x) * prod_X 1[seen_X = seen | pa_X(x)]  =  P(x)       (langboot's joint)
+
+and every posterior given any evidence ``e`` *and the constraint evidence* equals
+langboot's (whose rows were zero exactly where the indicator is). The exported
+network is a proper Bayesian network (every row sums to 1): ``check_model()`` passes,
+and pruning barren nodes is again exact (an unobserved word is a leaf whose rows sum
+to 1). **The evidence to set in every query** is ``{seen_X: "seen"}`` for every
+constraint node: :func:`bif_evidence` returns it, and the file lists it in a comment
+and in the network's ``langboot_evidence`` property. Evidence of probability 0 under
+langboot (``Posterior.impossible``) has probability 0 there too.
+
+Names are written as BIF identifiers (letters, digits, ``_``); the absent value ``-``
+of word nodes is written ``absent``. Each variable carries ``property kind = ...``
+(``affordance``, ``word`` or ``constraint``), so :func:`read_bif` restores the schema;
+files from other tools (pgmpy, pyAgrum, the BIF repositories) are read too, with every
+node an affordance node unless its values are ``absent, <its name>``.
+"""
 
 from __future__ import annotations
 
 import itertools
 import re
+from collections.abc import Iterator, Mapping
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
+from langboot._frozen import FrozenMapping
 from langboot._io import write_text_atomic
 from langboot.bn.network import BayesNet
+from langboot.bn.structure import Structure
+from langboot.data.schema import ABSENT, Schema, Variable
+from langboot.errors import DataFormatError
 
 _SAFE = re.compile(r"[^A-Za-z0-9_]")
+#: Values of a constraint node; ``seen`` is the evidence to set.
+CONSTRAINT_VALUES = ("seen", "unseen")
+CONSTRAINT_PREFIX = "seen_"
+BIF_ABSENT = "absent"
 
 
 def _ident(name: str) -> str:
     """BIF identifiers: letters, digits and underscores; ``-`` (absent word) -> ``absent``."""
-    if name == "-":
-        return "absent"
+    if name == ABSENT:
+        return BIF_ABSENT
     s = _SAFE.sub("_", name)
     return s if s and not s[0].isdigit() else f"v_{s}"
 
 
-def to_bif(net: BayesNet, name: str = "langboot") -> str:
-    """BIF text of ``net``.
+def _unique(names, what: str) -> list[str]:
+    out = [_ident(n) for n in names]
+    if len(set(out)) != len(out):
+        clash = next(o for o in out if out.count(o) > 1)
+        raise ValueError(f"two {what} are written as the same BIF identifier {clash!r}; rename one")
+    return out
 
-    Value ``-`` of word nodes is written ``absent``. All-zero CPT rows (parent
-    configurations never seen, with maximum-likelihood word CPTs) are written as they
-    are: they are part of the model.
+
+def _network(model_or_net: Any) -> tuple[BayesNet, dict[str, str]]:
+    """The network, and langboot properties (settings) when given a fitted model."""
+    net = getattr(model_or_net, "network_", model_or_net)
+    if not isinstance(net, BayesNet):
+        raise ValueError(
+            f"the BIF export needs a BayesNet or a fitted WordAffordanceModel; got {type(model_or_net).__name__}"
+        )
+    props: dict[str, str] = {}
+    settings = getattr(model_or_net, "settings_", None)
+    if settings is not None:
+        for key, value in model_or_net._params_to_dict(settings).items():
+            if isinstance(value, dict):  # a prior: Prior.parse's notation
+                value = "ml" if value["kind"] == "ml" else f"{value['kind']}:{value['strength']!r}"
+            elif isinstance(value, list):
+                value = " ".join(value)
+            props[f"langboot_{key}"] = str(value)
+        props["langboot_n_examples"] = str(model_or_net.n_examples_)
+        props["langboot_word_confidences"] = str(model_or_net.trained_on_confidences_)
+    return net, props
+
+
+def _zero_rows(net: BayesNet) -> dict[str, np.ndarray]:
+    """Node -> boolean array over its parent configurations: the row is all zeros."""
+    out = {}
+    for node, _ in net.structure:
+        zero = net.cpts[node].sum(axis=-1) == 0
+        if np.any(zero):
+            out[node] = np.asarray(zero)
+    return out
+
+
+def constraint_nodes(model_or_net: Any) -> dict[str, str]:
+    """Constraint node -> the node whose unseen rows it marks, as :func:`to_bif` writes them."""
+    net, _ = _network(model_or_net)
+    taken = set(_unique(net.schema.names, "nodes"))
+    out = {}
+    for node in _zero_rows(net):
+        name = CONSTRAINT_PREFIX + _ident(node)
+        while name in taken:
+            name += "_"
+        taken.add(name)
+        out[name] = node
+    return out
+
+
+def bif_evidence(model_or_net: Any) -> dict[str, str]:
+    """The evidence to add to every query of the exported network: ``{seen_X: "seen"}``."""
+    return {c: CONSTRAINT_VALUES[0] for c in constraint_nodes(model_or_net)}
+
+
+def _num(x: float) -> str:
+    return repr(float(x))  # shortest repr: parses back to the same double
+
+
+def to_bif(model_or_net: Any, name: str = "langboot") -> str:
+    """BIF text of a :class:`BayesNet` or a fitted ``WordAffordanceModel`` (module docstring).
+
+    A model's settings are written as ``langboot_*`` network properties, so that
+    ``WordAffordanceModel.from_bif`` restores them.
     """
-    lines = [f"network {_ident(name)} {{", "}"]
-    for v in net.schema:
-        vals = ", ".join(_ident(x) for x in v.values)
-        lines += [
-            f"variable {_ident(v.name)} {{",
-            f"  type discrete [ {v.cardinality} ] {{ {vals} }};",
-            "}",
-        ]
-    for node, ps in net.structure:
-        cpt = net.cpts[node]
-        if not ps:
-            lines += [
-                f"probability ( {_ident(node)} ) {{",
-                "  table " + ", ".join(repr(float(x)) for x in cpt) + ";",
-                "}",
-            ]
-            continue
-        lines.append(f"probability ( {_ident(node)} | {', '.join(_ident(p) for p in ps)} ) {{")
-        pvals = [net.schema[p].values for p in ps]
+    net, props = _network(model_or_net)
+    schema = net.schema
+    ids = dict(zip(schema.names, _unique(schema.names, "nodes"), strict=True))
+    for v in schema:
+        _unique(v.values, f"values of node {v.name!r}")
+    constraints = constraint_nodes(net)
+    zero = _zero_rows(net)
+    evidence = ", ".join(f"{c} = {CONSTRAINT_VALUES[0]}" for c in constraints)
+    lines = [
+        "// BIF 0.15, written by langboot.",
+        "// Parent configurations never seen in training (all-zero CPT rows) are marked by the",
+        "// constraint nodes seen_X (kind = constraint); their rows of X are written uniform.",
+        "// To get langboot's posteriors, add this evidence to every query:",
+        f"//   {evidence or '(none: this network has no unseen configurations)'}",
+        f"network {_ident(name)} {{",
+        "  property langboot_format = 1 ;",
+        f"  property langboot_evidence = {' '.join(constraints) or 'none'} ;",
+    ]
+    lines += [f"  property {k} = {v} ;" for k, v in props.items()]
+    lines.append("}")
+
+    def variable(ident: str, values, kind: str, extra: tuple[str, ...] = ()) -> None:
+        vals = ", ".join(values)
+        lines.extend([f"variable {ident} {{", f"  type discrete [ {len(values)} ] {{ {vals} }};",
+                      f"  property kind = {kind} ;", *extra, "}"])
+
+    for v in schema:
+        variable(ids[v.name], [_ident(x) for x in v.values], v.kind)
+    for c, node in constraints.items():
+        variable(c, CONSTRAINT_VALUES, "constraint", (f"  property constrains = {ids[node]} ;",))
+
+    def probability(ident: str, parents: tuple[str, ...], table: np.ndarray) -> None:
+        if not parents:
+            lines.extend([f"probability ( {ident} ) {{", "  table " + ", ".join(map(_num, table)) + ";", "}"])
+            return
+        lines.append(f"probability ( {ident} | {', '.join(ids[p] for p in parents)} ) {{")
+        pvals = [schema[p].values for p in parents]
         for combo in itertools.product(*(range(len(v)) for v in pvals)):
-            row = cpt[combo]
             labels = ", ".join(_ident(pvals[k][i]) for k, i in enumerate(combo))
-            lines.append(f"  ({labels}) " + ", ".join(repr(float(x)) for x in np.asarray(row)) + ";")
+            lines.append(f"  ({labels}) " + ", ".join(map(_num, table[combo])) + ";")
         lines.append("}")
+
+    for node, ps in net.structure:
+        cpt = np.array(net.cpts[node])
+        if node in zero:
+            cpt[zero[node]] = 1.0 / cpt.shape[-1]
+        probability(ids[node], ps, cpt)
+    for c, node in constraints.items():
+        seen = (~zero[node]).astype(np.float64)
+        probability(c, net.structure.parents_of(node), np.stack([seen, 1.0 - seen], axis=-1))
     return "\n".join(lines) + "\n"
 
 
-def write_bif(net: BayesNet, path: str | Path, name: str = "langboot") -> None:
-    write_text_atomic(path, to_bif(net, name))
+def write_bif(model_or_net: Any, path: str | Path, name: str = "langboot") -> None:
+    """Write :func:`to_bif` to ``path`` (atomically)."""
+    write_text_atomic(path, to_bif(model_or_net, name))
+
+
+# -- import ----------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class BifDocument:
+    """A parsed BIF file: the network (constraint nodes folded back) and its properties.
+
+    Attributes
+    ----------
+    network : BayesNet
+        With all-zero rows where the file's constraint nodes mark unseen configurations.
+    properties : mapping of str to str
+        The network block's ``property key = value ;`` entries.
+    """
+
+    network: BayesNet
+    properties: Mapping[str, str]
+
+
+_TOKEN = re.compile(r'\s+|"[^"\n]*"|[{}\[\]()|,;=]|[^\s{}\[\]()|,;="]+')
+
+
+@dataclass
+class _Tok:
+    text: str
+    line: int
+
+
+class _Parser:
+    def __init__(self, text: str, path: str | Path | None) -> None:
+        self.path = path
+        self.text = _strip_comments(text)
+        self.toks = list(self._tokens())
+        self.i = 0
+
+    def error(self, message: str, line: int | None = None) -> DataFormatError:
+        if line is None:
+            line = self.toks[min(self.i, len(self.toks) - 1)].line if self.toks else 1
+        return DataFormatError(f"BIF: {message}", path=self.path, line=line)
+
+    def _tokens(self) -> Iterator[_Tok]:
+        line, pos, text = 1, 0, self.text
+        while pos < len(text):
+            m = _TOKEN.match(text, pos)
+            assert m is not None  # the pattern matches any character
+            tok = m.group(0)
+            if tok == "property":  # raw text up to ';'
+                end = text.find(";", m.end())
+                if end < 0:
+                    raise DataFormatError("BIF: property without ';'", path=self.path, line=line)
+                yield _Tok("property", line)
+                yield _Tok(text[m.end():end].strip(), line)
+                line += text.count("\n", pos, end)
+                pos = end  # the ';' comes next
+                continue
+            if not tok.isspace():
+                yield _Tok(tok[1:-1] if tok.startswith('"') else tok, line)
+            line += tok.count("\n")
+            pos = m.end()
+
+    # -- token helpers
+    def peek(self) -> str | None:
+        return self.toks[self.i].text if self.i < len(self.toks) else None
+
+    def next(self, what: str) -> _Tok:
+        if self.i >= len(self.toks):
+            last = self.toks[-1].line if self.toks else 1
+            raise self.error(f"unexpected end of file; expected {what}", line=last)
+        tok = self.toks[self.i]
+        self.i += 1
+        return tok
+
+    def expect(self, text: str) -> _Tok:
+        tok = self.next(repr(text))
+        if tok.text != text:
+            self.i -= 1
+            raise self.error(f"expected {text!r}, got {tok.text!r}")
+        return tok
+
+    def name(self, what: str) -> _Tok:
+        tok = self.next(what)
+        if tok.text in "{}[]()|,;=":
+            self.i -= 1
+            raise self.error(f"expected {what}, got {tok.text!r}")
+        return tok
+
+    def number(self) -> float:
+        tok = self.next("a probability")
+        try:
+            x = float(tok.text)
+        except ValueError:
+            self.i -= 1
+            raise self.error(f"expected a probability, got {tok.text!r}") from None
+        if not (np.isfinite(x) and 0.0 <= x <= 1.0):
+            self.i -= 1
+            raise self.error(f"probabilities must lie in [0, 1]; got {tok.text}")
+        return x
+
+    def numbers(self) -> list[float]:
+        out = []
+        while self.peek() not in (";", None):
+            out.append(self.number())
+            if self.peek() == ",":
+                self.i += 1
+        self.expect(";")
+        return out
+
+    def properties(self, out: dict[str, str]) -> None:
+        while self.peek() == "property":
+            line = self.next("property").line
+            raw = self.next("a property").text
+            key, eq, value = raw.partition("=")
+            out[key.strip() if eq else raw] = value.strip() if eq else ""
+            if not raw:
+                raise self.error("empty property", line=line)
+            self.expect(";")
+
+    # -- grammar
+    def parse(self) -> tuple[dict, dict, dict]:
+        net_props: dict[str, str] = {}
+        variables: dict[str, tuple[tuple[str, ...], dict[str, str], int]] = {}
+        tables: dict[str, tuple[tuple[str, ...], dict, int]] = {}
+        seen_network = False
+        while self.peek() is not None:
+            kw = self.name("'network', 'variable' or 'probability'")
+            if kw.text == "network":
+                if seen_network:
+                    raise self.error("a second network block", line=kw.line)
+                seen_network = True
+                self.name("the network name")
+                self.expect("{")
+                self.properties(net_props)
+                self.expect("}")
+            elif kw.text == "variable":
+                self.variable(kw, variables)
+            elif kw.text == "probability":
+                self.probability(kw, variables, tables)
+            else:
+                self.i -= 1
+                raise self.error(f"expected 'network', 'variable' or 'probability', got {kw.text!r}")
+        if not seen_network:
+            raise self.error("no network block", line=1)
+        if not variables:
+            raise self.error("no variables", line=1)
+        for v, (_, _, line) in variables.items():
+            if v not in tables:
+                raise self.error(f"variable {v!r} has no probability block", line=line)
+        return net_props, variables, tables
+
+    def variable(self, kw: _Tok, variables: dict) -> None:
+        name = self.name("a variable name")
+        if name.text in variables:
+            raise self.error(f"variable {name.text!r} is declared twice", line=name.line)
+        self.expect("{")
+        props: dict[str, str] = {}
+        self.properties(props)
+        t = self.name("'type'")
+        if t.text != "type":
+            self.i -= 1
+            raise self.error(f"expected 'type', got {t.text!r}")
+        if self.name("'discrete'").text != "discrete":
+            self.i -= 1
+            raise self.error("only discrete variables are supported")
+        self.expect("[")
+        n_tok = self.name("the number of values")
+        self.expect("]")
+        self.expect("{")
+        values: list[str] = []
+        while self.peek() != "}":
+            values.append(self.name("a value name").text)
+            if self.peek() == ",":
+                self.i += 1
+        self.expect("}")
+        self.expect(";")
+        self.properties(props)
+        self.expect("}")
+        if not n_tok.text.isdigit() or int(n_tok.text) != len(values):
+            raise self.error(f"variable {name.text!r} declares [{n_tok.text}] values but lists {len(values)}",
+                             line=n_tok.line)
+        if len(set(values)) != len(values) or len(values) < 2:
+            raise self.error(f"variable {name.text!r} needs at least 2 distinct values; got {values}",
+                             line=n_tok.line)
+        variables[name.text] = (tuple(values), props, name.line)
+
+    def probability(self, kw: _Tok, variables: dict, tables: dict) -> None:
+        self.expect("(")
+        node = self.name("a variable name")
+        parents: list[_Tok] = []
+        if self.peek() == "|":
+            self.i += 1
+            while self.peek() != ")":
+                parents.append(self.name("a parent name"))
+                if self.peek() == ",":
+                    self.i += 1
+        self.expect(")")
+        for tok in (node, *parents):
+            if tok.text not in variables:
+                raise self.error(f"probability of an undeclared variable {tok.text!r}", line=tok.line)
+        if node.text in tables:
+            raise self.error(f"second probability block for {node.text!r}", line=node.line)
+        pnames = tuple(p.text for p in parents)
+        if len(set(pnames)) != len(pnames) or node.text in pnames:
+            raise self.error(f"repeated parent in the probability block of {node.text!r}", line=node.line)
+        self.expect("{")
+        card = len(variables[node.text][0])
+        pvals = [variables[p][0] for p in pnames]
+        shape = tuple(len(v) for v in pvals) + (card,)
+        table = np.full(shape, np.nan)
+        default = None
+        self.properties({})
+        while self.peek() != "}":
+            tok = self.next("a table row")
+            if tok.text == "table":
+                if pnames:
+                    raise self.error(
+                        f"'table' in the probability block of {node.text!r}, which has parents: "
+                        "write one row per parent configuration", line=tok.line)
+                table[...] = self._row(node.text, card, tok.line)
+            elif tok.text == "default":
+                default = self._row(node.text, card, tok.line)
+            elif tok.text == "(":
+                combo: list[int] = []
+                while self.peek() != ")":
+                    v = self.name("a parent value")
+                    k = len(combo)
+                    if k >= len(pnames):
+                        raise self.error(f"too many parent values for {node.text!r}", line=v.line)
+                    if v.text not in pvals[k]:
+                        raise self.error(f"unknown value {v.text!r} of parent {pnames[k]!r} (known: "
+                                         f"{', '.join(pvals[k])})", line=v.line)
+                    combo.append(pvals[k].index(v.text))
+                    if self.peek() == ",":
+                        self.i += 1
+                self.expect(")")
+                if len(combo) != len(pnames):
+                    raise self.error(f"row of {node.text!r} names {len(combo)} parent values, expected "
+                                     f"{len(pnames)}", line=tok.line)
+                table[tuple(combo)] = self._row(node.text, card, tok.line)
+            else:
+                self.i -= 1
+                raise self.error(f"expected '(', 'table' or 'default' in the probability block of "
+                                 f"{node.text!r}, got {tok.text!r}")
+            self.properties({})
+        self.expect("}")
+        missing = np.isnan(table[..., 0])
+        if missing.any():
+            if default is None:
+                first = tuple(int(i) for i in np.argwhere(missing)[0])
+                combo_names = ", ".join(pvals[k][i] for k, i in enumerate(first))
+                raise self.error(f"the probability block of {node.text!r} has no row for ({combo_names}) "
+                                 "and no default", line=node.line)
+            table[missing] = default
+        sums = table.sum(axis=-1)
+        bad = ~((np.abs(sums - 1) <= 1e-6) | (sums == 0))
+        if bad.any():
+            first = tuple(int(i) for i in np.argwhere(bad)[0])
+            combo_names = ", ".join(pvals[k][i] for k, i in enumerate(first))
+            raise self.error(f"a row of {node.text!r} ({combo_names or 'its table'}) sums to "
+                             f"{sums[first]:.6g}, not 1", line=node.line)
+        # Files written in single precision (pyAgrum's) have rows off by ~1e-7: renormalise
+        # those; rows within 1e-9 of 1 (langboot's, pgmpy's) are kept bit for bit.
+        off = (np.abs(sums - 1) > 1e-9) & (sums > 0)
+        table[off] /= sums[off][..., None]
+        tables[node.text] = (pnames, table, node.line)
+
+    def _row(self, node: str, card: int, line: int) -> np.ndarray:
+        row = self.numbers()
+        if len(row) != card:
+            raise self.error(f"a row of {node!r} has {len(row)} probabilities, expected {card}", line=line)
+        return np.array(row)
+
+
+def _strip_comments(text: str) -> str:
+    """Blank out // and /* */ comments, keeping line breaks (for line numbers)."""
+    def blank(m: re.Match) -> str:
+        return re.sub(r"[^\n]", " ", m.group(0))
+
+    return re.sub(r"/\*.*?\*/|//[^\n]*", blank, text, flags=re.DOTALL)
+
+
+def parse_bif(text: str, path: str | Path | None = None) -> BifDocument:
+    """Parse BIF text (see the module docstring); ``path`` only names the file in errors.
+
+    Raises
+    ------
+    DataFormatError
+        With the file and line of the first problem.
+    """
+    p = _Parser(text, path)
+    net_props, variables, tables = p.parse()
+    constraints = {v for v, (_, props, _) in variables.items() if props.get("kind") == "constraint"}
+    nodes = [v for v in variables if v not in constraints]
+
+    def err(message: str, line: int) -> DataFormatError:
+        return DataFormatError(f"BIF: {message}", path=path, line=line)
+
+    vars_out = []
+    for v in nodes:
+        values, props, line = variables[v]
+        kind = props.get("kind")
+        if kind is None:
+            kind = "word" if values == (BIF_ABSENT, v) else "affordance"
+        if kind not in ("affordance", "word"):
+            raise err(f"variable {v!r} has unknown kind {kind!r} (known: affordance, word, constraint)", line)
+        if kind == "word":
+            if values != (BIF_ABSENT, v):
+                raise err(f"word variable {v!r} must have the values {{ {BIF_ABSENT}, {v} }}; got {values}", line)
+            vars_out.append(Variable.word(v))
+        else:
+            vars_out.append(Variable(v, "affordance", values))
+    # langboot's order: affordance nodes, then words (each in file order)
+    vars_out.sort(key=lambda var: var.kind == "word")
+    schema = Schema(tuple(vars_out))
+    cpts = {v: tables[v][1] for v in nodes}
+    parents = {v: tables[v][0] for v in nodes}
+    for c in constraints:
+        values, props, line = variables[c]
+        target = props.get("constrains")
+        if target not in cpts:
+            raise err(f"constraint node {c!r} must name the node it constrains (property constrains = X)", line)
+        pnames, table, tline = tables[c]
+        if values != CONSTRAINT_VALUES or pnames != parents[target]:
+            raise err(f"constraint node {c!r} must have the values {{ seen, unseen }} and the parents of "
+                      f"{target!r} {parents[target]}", line)
+        seen = table[..., 0]
+        if not np.all((seen == 0) | (seen == 1)):
+            raise err(f"constraint node {c!r} must be deterministic (rows 1, 0 or 0, 1)", tline)
+        cpts[target] = np.where((seen == 1)[..., None], cpts[target], 0.0)
+    for v in nodes:
+        for p in parents[v]:
+            if p in constraints:
+                raise err(f"a constraint node ({p!r}) cannot be a parent of {v!r}", tables[v][2])
+    try:
+        structure = Structure(tuple((v.name, parents[v.name]) for v in schema))
+        net = BayesNet(schema, structure, cpts)
+    except ValueError as exc:
+        raise DataFormatError(f"BIF: {exc}", path=path) from None
+    return BifDocument(net, FrozenMapping(net_props))
+
+
+def read_bif(path: str | Path) -> BifDocument:
+    """Read a BIF file (:func:`parse_bif`)."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise DataFormatError("BIF file not found", path=path) from None
+    except UnicodeDecodeError as exc:
+        raise DataFormatError(f"BIF file is not UTF-8 text ({exc.reason})", path=path) from None
+    return parse_bif(text, path)

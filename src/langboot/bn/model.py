@@ -481,6 +481,70 @@ class WordAffordanceModel(EstimatorParams):
             raise ModelFormatError(f"invalid model file: {exc}") from exc
         return model
 
+    def to_bif(self, name: str = "langboot") -> str:
+        """The network as BIF text, for pgmpy and pyAgrum (see :mod:`langboot.bn.bif`).
+
+        Unseen parent configurations become constraint nodes: add
+        :meth:`bif_evidence` to every query there to get this model's posteriors.
+        """
+        from langboot.bn.bif import to_bif
+
+        self._check_fitted()
+        return to_bif(self, name)
+
+    def bif_evidence(self) -> dict[str, str]:
+        """The evidence that the BIF export needs in every query (constraint node -> ``"seen"``)."""
+        from langboot.bn.bif import bif_evidence
+
+        self._check_fitted()
+        return bif_evidence(self)
+
+    def write_bif(self, path: str | Path, name: str = "langboot") -> None:
+        """Write :meth:`to_bif` to ``path`` (atomically)."""
+        write_text_atomic(path, self.to_bif(name))
+
+    @classmethod
+    def from_bif(cls, path: str | Path) -> WordAffordanceModel:
+        """A fitted model from a BIF file (:func:`langboot.bn.bif.read_bif`).
+
+        The settings, number of examples and confidence flag come from the
+        ``langboot_*`` properties that :meth:`to_bif` writes; a file from another tool
+        has none, and gets the constructor's defaults as settings and
+        ``n_examples_ = 0``.
+
+        Raises
+        ------
+        DataFormatError
+            Malformed file (with file and line) or invalid langboot property.
+        """
+        from langboot.bn.bif import read_bif
+        from langboot.errors import DataFormatError
+
+        doc = read_bif(path)
+        props = {k[len("langboot_"):]: v for k, v in doc.properties.items() if k.startswith("langboot_")}
+        params: dict[str, Any] = {}
+        try:
+            if "with_affordances" in props:
+                if props["with_affordances"] not in ("True", "False"):
+                    raise ValueError(f"with_affordances must be True or False; got {props['with_affordances']!r}")
+                params["with_affordances"] = props["with_affordances"] == "True"
+            for key in ("score", "affordance_prior", "word_prior"):
+                if key in props:
+                    params[key] = props[key]
+            if "max_fan_in" in props:
+                params["max_fan_in"] = int(props["max_fan_in"])
+            if "ess" in props:
+                params["ess"] = float(props["ess"])
+            if "non_stochastic" in props:
+                params["non_stochastic"] = tuple(props["non_stochastic"].split())
+            n_examples = int(props.get("n_examples", 0))
+            model = cls(**params)
+            settings = model._validated_params()
+        except ValueError as exc:
+            raise DataFormatError(f"BIF: invalid langboot property ({exc})", path=path) from None
+        model._set_network(doc.network, n_examples, settings, props.get("word_confidences") == "True")
+        return model
+
     def save(self, path: str | Path) -> None:
         """Write the model as JSON (atomically)."""
         write_text_atomic(path, json.dumps(self.to_dict(), indent=1) + "\n")
