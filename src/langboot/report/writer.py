@@ -22,10 +22,12 @@ import numpy as np
 import langboot
 from langboot._io import atomic_directory
 from langboot.bn.model import WordAffordanceModel
+from langboot.data.conditions import Topology
 from langboot.data.dataset import Dataset
 from langboot.data.io import Corpus
 from langboot.errors import LangbootError
-from langboot.evaluation.accuracy import CONDITIONS, Evaluation, evaluate
+from langboot.evaluation.accuracy import Evaluation
+from langboot.experiments.conditions import ConditionsResult, corpus_datasets, run_conditions
 from langboot.report import figures as F
 from langboot.report import tables as T
 
@@ -124,6 +126,7 @@ def write_report(
     without_affordances_staged: bool = False,
     renderer: F.GraphRenderer | None = None,
     title: str | None = None,
+    force: bool = False,
 ) -> Path:
     """Write the results report of ``corpus`` to ``out_dir/index.html``.
 
@@ -150,6 +153,9 @@ def write_report(
         Also run the staged experiment without affordances (twice the time).
     renderer : GraphRenderer, optional
         Graph renderer (default: Graphviz's ``dot``).
+    force : bool
+        Move a folder at ``out_dir`` that is not an earlier report aside (to
+        ``NAME.orig``) instead of refusing; nothing but an earlier report is deleted.
 
     Returns
     -------
@@ -167,27 +173,28 @@ def write_report(
         if progress is not None:
             progress(name, done, total)
 
-    with atomic_directory(out_dir) as tmp:
-        tmp.chmod(0o755)  # mkdtemp makes it private; a report is meant to be read (and served)
+    # Refuses, before any work, an output that is or holds the data folder, or a folder
+    # holding anything but an earlier report (see langboot._io.check_output).
+    with atomic_directory(out_dir, kind="report", inputs=(corpus.root,), force=force) as tmp:
         figs = tmp / "figures"
         data_dir = tmp / "data"
         figs.mkdir()
         data_dir.mkdir()
         doc = _Doc()
-        summary: dict = {"langboot_version": langboot.__version__, "data": str(corpus.root), "seed": seed}
+        summary: dict = {"langboot_version": langboot.__version__, "data": str(corpus.root), "seed": seed,
+                         "sources": corpus.sources()}
 
         # -- models -------------------------------------------------------------------
         step("learning the networks", 0, 1)
         t0 = time.perf_counter()
-        sets: dict[str, Dataset] = {"labeled": corpus.labeled}
+        sets: dict[str, Dataset] = corpus_datasets(corpus)
         has_recognized = corpus.recognized_name is not None
-        if has_recognized:
-            sets["recognized"] = corpus.recognized
-        models: dict[tuple[str, str], WordAffordanceModel] = {}
-        for name, ds in sets.items():
-            for cond, with_aff in CONDITIONS:
-                models[(name, cond)] = WordAffordanceModel(with_affordances=with_aff).fit(ds)
-        full = {name: models[(name, "with_affordances")] for name in sets}
+        conditions: ConditionsResult | None = None
+        if corpus.instructions is not None:
+            conditions = run_conditions(sets, corpus.instructions)
+            full = {name: conditions.model(name, Topology.WITH_AFFORDANCES) for name in sets}
+        else:
+            full = {name: WordAffordanceModel().fit(ds) for name, ds in sets.items()}
         for name, m in full.items():
             m.save(data_dir / f"model-{name}.json")
         timings["learning"] = time.perf_counter() - t0
@@ -332,16 +339,16 @@ def write_report(
         t0 = time.perf_counter()
         evaluations: dict[tuple[str, str], Evaluation] = {}
         doc.section("accuracy")
-        if corpus.instructions is None:
+        if conditions is None or corpus.instructions is None:
             doc.note("No judged instructions in this data folder (data/instructions_judgement.txt).")
         else:
-            for key, m in models.items():
-                evaluations[key] = evaluate(m, corpus.instructions)
-            table6 = {n: {c: evaluations[(n, c)].to_dict() for c, _ in CONDITIONS} for n in sets}
+            evaluations = dict(conditions.evaluations)
+            table6 = {n: {t.value: {"soft": conditions.get(n, t).soft, "hard": conditions.get(n, t).hard}
+                          for t in Topology} for n in sets}
             summary["table6"] = table6
             heads = "".join(f"<th>{n} soft</th><th>{n} hard</th>" for n in sets)
             body = ""
-            for c, _ in CONDITIONS:
+            for c in Topology:
                 cells = "".join(f"<td>{table6[n][c]['soft']:.2f}</td><td>{table6[n][c]['hard']:.2f}</td>"
                                 for n in sets)
                 body += f"<tr><th>{c.replace('_', ' ')}</th>{cells}</tr>"
