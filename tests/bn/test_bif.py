@@ -146,6 +146,7 @@ probability ( b | a ) {
         ("kind = word", "kind = noun", 3, "variable 'b' has unknown kind 'noun'"),
         ("table 0.25, 0.75;", "(p) 0.25, 0.75;", 4, "too many parent values for 'a'"),
         ("network x { }\n", "", 1, "no network block"),
+        ("network x", 'network "x', 1, "unterminated quoted name"),
         ("  (q) 0.1, 0.9;\n}\n", "  (q) 0.1, 0.9;\n", 7, "unexpected end of file"),
     ],
 )

@@ -48,6 +48,15 @@ def model_file(shared_data, tmp_path_factory):
     return out
 
 
+def test_learn_bif_export_is_the_same_model(model_file):
+    from langboot.bn import WordAffordanceModel
+
+    saved = WordAffordanceModel.load(model_file)
+    back = WordAffordanceModel.from_bif(model_file.with_suffix(".bif"))
+    assert back.to_dict() == saved.to_dict()  # settings, training size and CPTs (zero rows too)
+    assert back.bif_evidence() and "seen_" in model_file.with_suffix(".bif").read_text()
+
+
 def test_learn_structure_instruct_rescore(model_file):
     r = run("structure", "--model", model_file, "--json")
     assert r.exit_code == 0, r.output

@@ -72,6 +72,7 @@ def _seeds() -> dict[str, bytes]:
     from tests.conftest import tiny_dataset
 
     WordAffordanceModel().fit(tiny_dataset(n=40)).save(root / "model.json")
+    WordAffordanceModel().fit(tiny_dataset(n=40)).write_bif(root / "model.bif")
     t = np.arange(3200) / 16000
     write_wav(root / "a.wav", 0.3 * np.sin(2 * np.pi * 440 * t))
     return {
@@ -81,6 +82,7 @@ def _seeds() -> dict[str, bytes]:
         "instructions": (root / "data" / "instructions_judgement.txt").read_bytes(),
         "descriptors": (root / "descriptors.txt").read_bytes(),
         "model": (root / "model.json").read_bytes(),
+        "bif": (root / "model.bif").read_bytes(),
         "audio": (root / "a.wav").read_bytes(),
     }
 
@@ -280,6 +282,20 @@ def test_model_reader(data):
         m.posterior([m.schema_.affordance_names[0]], words=" ".join(m.vocabulary[:2]))
 
     _run("model JSON", run)
+
+
+@FUZZ
+@given(inputs("bif"))
+def test_bif_reader(data):
+    from langboot.bn import WordAffordanceModel
+
+    p = _path("model.bif", data)
+
+    def run():
+        m = WordAffordanceModel.from_bif(p)
+        m.posterior([m.schema_.affordance_names[0]], words=" ".join(m.vocabulary[:2]))
+
+    _run("BIF", run)
 
 
 @FUZZ

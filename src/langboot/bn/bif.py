@@ -36,6 +36,7 @@ node an affordance node unless its values are ``absent, <its name>``.
 from __future__ import annotations
 
 import itertools
+import math
 import re
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
@@ -44,6 +45,7 @@ from typing import Any
 
 import numpy as np
 
+from langboot import limits
 from langboot._frozen import FrozenMapping
 from langboot._io import write_text_atomic
 from langboot.bn.network import BayesNet
@@ -236,7 +238,9 @@ class _Parser:
         line, pos, text = 1, 0, self.text
         while pos < len(text):
             m = _TOKEN.match(text, pos)
-            assert m is not None  # the pattern matches any character
+            if m is None:  # only an unterminated quote matches nothing
+                raise DataFormatError('BIF: unterminated quoted name (no closing " on this line)',
+                                      path=self.path, line=line)
             tok = m.group(0)
             if tok == "property":  # raw text up to ';'
                 end = text.find(";", m.end())
@@ -371,6 +375,8 @@ class _Parser:
         if not n_tok.text.isdigit() or int(n_tok.text) != len(values):
             raise self.error(f"variable {name.text!r} declares [{n_tok.text}] values but lists {len(values)}",
                              line=n_tok.line)
+        limits.check("max_cardinality", len(values), f"variable {name.text!r} has too many values", path=self.path)
+        limits.check("max_nodes", len(variables) + 1, "number of BIF variables", path=self.path)
         if len(set(values)) != len(values) or len(values) < 2:
             raise self.error(f"variable {name.text!r} needs at least 2 distinct values; got {values}",
                              line=n_tok.line)
@@ -399,6 +405,7 @@ class _Parser:
         card = len(variables[node.text][0])
         pvals = [variables[p][0] for p in pnames]
         shape = tuple(len(v) for v in pvals) + (card,)
+        limits.check("max_table_size", math.prod(shape), f"CPT of {node.text!r} (entries)", path=self.path)
         table = np.full(shape, np.nan)
         default = None
         self.properties({})
@@ -534,11 +541,7 @@ def parse_bif(text: str, path: str | Path | None = None) -> BifDocument:
 
 def read_bif(path: str | Path) -> BifDocument:
     """Read a BIF file (:func:`parse_bif`)."""
+    from langboot._io import read_input_text
+
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise DataFormatError("BIF file not found", path=path) from None
-    except UnicodeDecodeError as exc:
-        raise DataFormatError(f"BIF file is not UTF-8 text ({exc.reason})", path=path) from None
-    return parse_bif(text, path)
+    return parse_bif(read_input_text(path, what="BIF file", error=DataFormatError), path)

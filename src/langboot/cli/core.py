@@ -102,7 +102,8 @@ def learn(
     without_affordances: Annotated[bool, typer.Option(help="The paper's baseline topology.")] = False,
     score: Annotated[str, typer.Option(help="Structure score: bic, bdeu or k2.")] = "bic",
     word_prior: Annotated[str, typer.Option(help="Word CPT prior: ml (paper), dirichlet:A or bdeu:ESS.")] = "ml",
-    bif: Annotated[Path | None, typer.Option(help="Also export the network as BIF (pgmpy, pyAgrum).")] = None,
+    bif: Annotated[Path | None, typer.Option(
+        help="Also export the network as BIF for pgmpy/pyAgrum (its seen_* nodes: see the file).")] = None,
 ) -> None:
     """Learn structure and parameters and save the model as JSON."""
     corpus = read_corpus(data)
@@ -110,9 +111,7 @@ def learn(
     model = model_from_options(not without_affordances, score, word_prior).fit(dataset)
     model.save(output)
     if bif is not None:
-        from langboot.bn.bif import write_bif
-
-        write_bif(model.network_, bif)
+        model.write_bif(bif)  # with its settings; unseen configurations as constraint nodes
     n_arcs = len(model.structure_.arcs)
     console.print(f"learned from {len(dataset)} examples ({descriptions}): {n_arcs} arcs -> {output}")
 

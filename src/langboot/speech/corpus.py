@@ -293,10 +293,14 @@ def recognize_texts(
     settings: BuildSettings,
     *,
     cache_dir: str | Path | None = None,
-    n_jobs: int = 1,
+    n_jobs: int | None = -1,
     progress: ProgressCallback | None = None,
 ) -> list[Utterance]:
-    """Speak each text with its voice and recognize it (one pass, cached in ``cache_dir``)."""
+    """Speak each text with its voice and recognize it (one pass, cached in ``cache_dir``).
+
+    ``n_jobs``: joblib's convention (:mod:`langboot._parallel`), -1 = all cores.
+    """
+    n_jobs = check_n_jobs(n_jobs, "recognize_texts")
     cache = Cache(cache_dir) if cache_dir is not None else None
     utterances, _, _ = _recognition_pass(list(texts), list(voices), settings, cache, n_jobs, progress)
     return utterances
