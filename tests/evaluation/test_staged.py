@@ -111,3 +111,17 @@ def test_a_failing_worker_is_reported(sets, corpus):
     # an invalid model parameter fails inside the worker processes and in this one
     with pytest.raises(ValueError, match="score of WordAffordanceModel"):
         staged_learning(sets, corpus.instructions, sizes=(50,), repetitions=8, n_jobs=2, score="nope")
+
+
+def test_seed_0_runs_are_the_numbers_recorded_before_joblib(sets, corpus):
+    """tests/golden/before_refactor.json ``staged_seed0_r3`` was recorded with the
+    hand-written scheduler (before joblib, issue 8 item 5): every run, bit for bit."""
+    import json
+    from pathlib import Path
+
+    golden = json.loads((Path(__file__).parents[1] / "golden" / "before_refactor.json").read_text())
+    res = staged_learning(sets, corpus.instructions, repetitions=3, seed=0, n_jobs=2,
+                          topologies=("with_affordances", "without_affordances"))
+    got = [dict(r.__dict__) for r in res.runs]
+    key = lambda r: (r["dataset"], r["topology"], r["size"], r["repetition"])  # noqa: E731
+    assert sorted(got, key=key) == sorted(golden["staged_seed0_r3"], key=key)
