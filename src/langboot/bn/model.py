@@ -15,6 +15,7 @@ import langboot
 from langboot._estimator import EstimatorParams
 from langboot._frozen import FrozenMapping
 from langboot._io import write_text_atomic
+from langboot.bn.counting import CompressedData
 from langboot.bn.cpt import fit_cpts
 from langboot.bn.inference import InferenceEngine, Posterior
 from langboot.bn.k2 import k2_search
@@ -124,8 +125,18 @@ class WordAffordanceModel(EstimatorParams):
 
     Examples
     --------
-    >>> model = WordAffordanceModel().fit(corpus.labeled)           # doctest: +SKIP
-    >>> model.posterior(["Action"], words="rises yellow")            # doctest: +SKIP
+    Two actions; tapping makes the object move, and the descriptions say so:
+
+    >>> from langboot.data import Dataset, Schema, Variable
+    >>> schema = Schema((Variable("Action", "affordance", ("grasp", "tap")),
+    ...                  Variable("ObjVel", "affordance", ("slow", "fast")),
+    ...                  Variable.word("grasps"), Variable.word("rolls")))
+    >>> rows = [[0, 0, 1, 0]] * 40 + [[1, 1, 0, 1]] * 40 + [[1, 0, 0, 0]] * 20
+    >>> model = WordAffordanceModel().fit(Dataset(schema, rows))
+    >>> model.structure_.parents_of("rolls"), model.structure_.parents_of("grasps")
+    (('ObjVel',), ('Action',))
+    >>> model.posterior(["Action"], words="the ball rolls").probabilities.round(3)
+    array([[0.006, 0.994]])
     """
 
     def __init__(
@@ -306,6 +317,9 @@ class WordAffordanceModel(EstimatorParams):
             soft = {w: np.stack([1 - conf[:, k], conf[:, k]], axis=1) for k, w in enumerate(schema.word_names)}
         cands, fan = self._candidates(schema, params)
         priors = self._priors(schema, params)
+        # One table of counts (affordance configurations x every node's values) for the
+        # whole structure search and every CPT.
+        table = CompressedData(dataset.data, schema.indices(schema.affordance_names), schema.cardinalities)
         structure = k2_search(
             dataset.data,
             schema,
@@ -315,9 +329,10 @@ class WordAffordanceModel(EstimatorParams):
             score=params["score"],
             ess=params["ess"],
             soft=soft,
+            table=table,
         )
         assert isinstance(structure, Structure)
-        cpts = fit_cpts(dataset.data, schema, structure, priors, soft=soft)
+        cpts = fit_cpts(dataset.data, schema, structure, priors, soft=soft, table=table)
         self._set_network(BayesNet._from_fitted(schema, structure, cpts), len(dataset), params, soft is not None)
         return self
 
