@@ -57,4 +57,13 @@ def to_bif(net: BayesNet, name: str = "langboot") -> str:
 
 
 def write_bif(net: BayesNet, path: str | Path, name: str = "langboot") -> None:
+    """Write ``net`` as a BIF file (see :func:`to_bif`), atomically.
+
+    Parameters
+    ----------
+    net : BayesNet
+    path : path-like
+    name : str
+        The network's name in the file.
+    """
     write_text_atomic(path, to_bif(net, name))

@@ -67,9 +67,11 @@ class BayesNet:
         return (type(self), (self.schema, self.structure, dict(self.cpts)))
 
     def cpt(self, node: str) -> np.ndarray:
+        """The CPT of ``node``: shape (card(parent_1), ..., card(parent_k), card(node)), read-only."""
         return self.cpts[node]
 
     def to_dict(self) -> dict:
+        """Schema, structure and CPTs as JSON-ready lists (the network part of a model file)."""
         return {
             "schema": self.schema.to_dict(),
             "structure": self.structure.to_dict(),
@@ -78,6 +80,13 @@ class BayesNet:
 
     @classmethod
     def from_dict(cls, d: Mapping) -> BayesNet:
+        """The network of :meth:`to_dict`, checked (size limits, every CPT present and well-formed).
+
+        Raises
+        ------
+        TypeError, ValueError
+            If a field has the wrong type or shape.
+        """
         from langboot import limits
 
         schema = Schema.from_dict(d["schema"])

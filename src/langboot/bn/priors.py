@@ -34,14 +34,17 @@ class Prior:
 
     @classmethod
     def ml(cls) -> Prior:
+        """No prior: maximum likelihood (the paper's word CPTs, with all-zero rows for unseen configurations)."""
         return cls("ml", 0.0)
 
     @classmethod
     def bdeu(cls, ess: float = 1.0) -> Prior:
+        """BDeu, equivalent sample size ``ess``: pseudo count ``ess / (q * r)`` per cell (paper: affordance CPTs)."""
         return cls("bdeu", float(ess))
 
     @classmethod
     def dirichlet(cls, alpha: float = 1.0) -> Prior:
+        """A pseudo count ``alpha`` in every cell (Laplace smoothing for ``alpha = 1``)."""
         return cls("dirichlet", float(alpha))
 
     def pseudo_count(self, q, r: int):
@@ -56,10 +59,18 @@ class Prior:
         return self.strength
 
     def to_dict(self) -> dict:
+        """``{"kind", "strength"}``, as stored in model files."""
         return {"kind": self.kind, "strength": self.strength}
 
     @classmethod
     def from_dict(cls, d: dict) -> Prior:
+        """The prior of :meth:`to_dict`.
+
+        Examples
+        --------
+        >>> Prior.from_dict(Prior.bdeu(1.0).to_dict()) == Prior.bdeu(1.0)
+        True
+        """
         if not isinstance(d, dict):
             raise TypeError(f"a prior must be an object with kind and strength; got {str(d)[:60]}")
         return cls(d["kind"], float(d.get("strength", 0.0)))

@@ -45,20 +45,32 @@ class Structure:
 
     @classmethod
     def empty(cls, names: Iterable[str]) -> Structure:
+        """The structure with no arcs over ``names``."""
         return cls(tuple((n, ()) for n in names))
 
     @property
     def nodes(self) -> tuple[str, ...]:
+        """Every node, in the structure's order."""
         return tuple(n for n, _ in self.families)
 
     @property
     def parents(self) -> dict[str, tuple[str, ...]]:
+        """Node -> its parents, as a new dict (changing it does not change the structure)."""
         return dict(self.families)
 
     def parents_of(self, node: str) -> tuple[str, ...]:
+        """The parents of ``node``, in schema order.
+
+        Examples
+        --------
+        >>> s = Structure.from_dict({"Action": [], "ObjVel": ["Action"], "rolls": ["ObjVel"]})
+        >>> s.parents_of("rolls"), s.children_of("Action")
+        (('ObjVel',), ('ObjVel',))
+        """
         return self.parents[node]
 
     def children_of(self, node: str) -> tuple[str, ...]:
+        """The nodes that have ``node`` among their parents."""
         return tuple(n for n, ps in self.families if node in ps)
 
     @property
@@ -101,10 +113,18 @@ class Structure:
         return tuple(order)
 
     def to_dict(self) -> dict[str, list[str]]:
+        """Node -> list of parents, as stored in model files."""
         return {n: list(ps) for n, ps in self.families}
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Iterable[str]]) -> Structure:
+        """The structure of :meth:`to_dict`.
+
+        Raises
+        ------
+        TypeError
+            If ``data`` is not a mapping of node names to lists of names.
+        """
         if not isinstance(data, Mapping):
             raise TypeError(f"a structure must map each node to its list of parents; got a {type(data).__name__}")
         for n, ps in data.items():

@@ -115,6 +115,7 @@ def read_schema(path: str | Path) -> Schema:
 
 
 def write_schema(schema: Schema, path: str | Path) -> None:
+    """Write ``config/networkDefinition.txt``: one node per line, its name then its values (atomically)."""
     with atomic_write(path) as fh:
         for v in schema:
             fh.write("\t".join((v.name,) + v.values) + "\n")
@@ -199,6 +200,7 @@ def read_experiments(path: str | Path, schema: Schema) -> Experiments:
 
 
 def write_experiments(experiments: Experiments, path: str | Path) -> None:
+    """Write ``config/affdata.txt``: a header, then each experiment's id and affordance values (atomically)."""
     ds = experiments.dataset
     with atomic_write(path) as fh:
         fh.write("\t".join(("Exp",) + ds.schema.names) + "\n")
@@ -322,6 +324,7 @@ def read_instructions(
 
 
 def write_instructions(instructions: Instructions, path: str | Path) -> None:
+    """Write ``data/instructions_judgement.txt``: each instruction and its judges' votes per value (atomically)."""
     with atomic_write(path) as fh:
         fh.write("\t".join(["Instruction"] + [v for _, v in instructions.columns]) + "\n")
         for text, row in zip(instructions.texts, instructions.votes.tolist(), strict=True):
@@ -343,12 +346,14 @@ class Descriptions(Mapping[str, Dataset]):
 
     @classmethod
     def of(cls, datasets: Mapping[str, Dataset]) -> Descriptions:
+        """A collection of datasets already in memory (named as if read from ``<name>_aff_bag.txt``)."""
         out = cls({}, Schema(()))
         out._loaded = dict(datasets)
         out._paths = {n: Path(f"{n}{BAG_SUFFIX}") for n in datasets}
         return out
 
     def path(self, name: str) -> Path:
+        """The bag file of description set ``name``."""
         return self._paths[name]
 
     def __getitem__(self, name: str) -> Dataset:
@@ -399,18 +404,34 @@ class Corpus:
 
     @property
     def labeled_name(self) -> str | None:
+        """Name of the transcribed descriptions' bag file (the one containing ``lab``), if any.
+
+        Raises
+        ------
+        DataFormatError
+            If more than one bag file could be it.
+        """
         return self._one("labeled", sorted(n for n in self.descriptions if "lab" in n))
 
     @property
     def recognized_name(self) -> str | None:
+        """Name of the recognized descriptions' bag file (the one without ``lab``), if any.
+
+        Raises
+        ------
+        DataFormatError
+            If more than one bag file could be it.
+        """
         return self._one("recognized", sorted(n for n in self.descriptions if "lab" not in n))
 
     @property
     def labeled(self) -> Dataset:
+        """The transcribed descriptions ("labeled speech")."""
         return self.get("labeled")
 
     @property
     def recognized(self) -> Dataset:
+        """The recognizer's descriptions ("recognized speech")."""
         return self.get("recognized")
 
     def get(self, which: str) -> Dataset:

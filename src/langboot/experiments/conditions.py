@@ -72,6 +72,7 @@ class ConditionsResult:
 
     @property
     def topologies(self) -> tuple[Topology, ...]:
+        """The topologies, in order (with affordances first by default)."""
         return tuple(dict.fromkeys(s.topology for s in self.scores))
 
     def get(self, descriptions: str, topology: str) -> ConditionScore:
@@ -82,6 +83,7 @@ class ConditionsResult:
         raise KeyError(f"no condition ({descriptions!r}, {topology!r}); have {self.descriptions}")
 
     def model(self, descriptions: str, topology: str = Topology.WITH_AFFORDANCES) -> WordAffordanceModel:
+        """The network learned on ``descriptions`` with ``topology``."""
         return self.models[(descriptions, str(topology))]
 
     def frame(self) -> pd.DataFrame:

@@ -52,6 +52,13 @@ def _pocketsphinx() -> Any:
 
 
 def pocketsphinx_version() -> str:
+    """The installed pocketsphinx version (part of cache keys).
+
+    Raises
+    ------
+    ExternalToolError
+        If pocketsphinx is not installed (the message names the extra to install).
+    """
     _pocketsphinx()
     return importlib.metadata.version("pocketsphinx")
 
@@ -139,13 +146,16 @@ class Recognition:
 
     @property
     def text(self) -> str:
+        """The 1-best words joined by spaces."""
         return " ".join(self.words)
 
     @property
     def bag(self) -> frozenset[str]:
+        """The 1-best words as a bag (the paper flattens the recognizer's output so)."""
         return frozenset(self.words)
 
     def to_dict(self) -> dict[str, Any]:
+        """JSON-ready fields (words, N-best list, confidences, duration, note)."""
         d = {
             "words": list(self.words),
             "nbest": [{"words": list(w), "prob": p} for w, p in self.nbest],
@@ -158,6 +168,7 @@ class Recognition:
 
     @classmethod
     def from_dict(cls, d: Mapping[str, Any]) -> Recognition:
+        """The recognition of :meth:`to_dict` (cached results are read back so)."""
         return cls(
             words=tuple(d["words"]),
             nbest=[(tuple(h["words"]), float(h["prob"])) for h in d["nbest"]],
@@ -176,7 +187,9 @@ class Recognizer(Protocol):
         """Everything that changes the output (part of cache keys)."""
         ...
 
-    def recognize(self, samples: np.ndarray) -> Recognition: ...
+    def recognize(self, samples: np.ndarray) -> Recognition:
+        """Recognize ``samples`` (float, 16 kHz mono)."""
+        ...
 
 
 class PocketsphinxRecognizer:
@@ -246,6 +259,7 @@ class PocketsphinxRecognizer:
 
     @property
     def settings(self) -> dict[str, Any]:
+        """Everything that changes the output: engine and model versions, vocabulary, MLLR digest, options."""
         mllr_digest = None
         if self.mllr is not None:
             import hashlib

@@ -65,9 +65,11 @@ class TableObject:
 
     @classmethod
     def from_mapping(cls, values: Mapping[str, str], nodes: Sequence[str] = OBJECT_FEATURES) -> TableObject:
+        """An object from node -> value (e.g. one row of a dataset's records)."""
         return cls(tuple((n, values[n]) for n in nodes))
 
     def value(self, node: str) -> str:
+        """The object's value of feature ``node``."""
         return dict(self.features)[node]
 
     def __str__(self) -> str:

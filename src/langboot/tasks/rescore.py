@@ -37,6 +37,19 @@ class Hypothesis:
 
 @dataclass(frozen=True)
 class ScoredHypothesis:
+    """One hypothesis rescored with the objects in context (eq. 3).
+
+    Attributes
+    ----------
+    hypothesis : Hypothesis
+        The recognizer's words and probability p(W).
+    words, out_of_vocabulary : tuple of str
+        Its vocabulary words (the evidence) and the others (left out of the product).
+    per_object : tuple of float
+        prod_{w in W} p(w | X_o) for each object on the table.
+    score : float
+        p(W) times the sum of ``per_object``.
+    """
     hypothesis: Hypothesis
     words: tuple[str, ...]
     out_of_vocabulary: tuple[str, ...]
@@ -46,6 +59,7 @@ class ScoredHypothesis:
 
 @dataclass(frozen=True)
 class RescoreResult:
+    """An N-best list rescored in context: the objects and each hypothesis' scores."""
     objects: tuple[TableObject, ...]
     hypotheses: tuple[ScoredHypothesis, ...]
 
@@ -58,6 +72,7 @@ class RescoreResult:
         return best if best.score > 0 else None
 
     def to_dict(self) -> dict:
+        """JSON-ready fields: per hypothesis its words, p(W), unknown words, per-object products, score; the winner."""
         b = self.best
         return {
             "hypotheses": [
