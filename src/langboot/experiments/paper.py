@@ -36,9 +36,9 @@ if TYPE_CHECKING:
     from langboot.speech.scoring import BagScores
 
 __all__ = [
-    "FLAT_SHARE", "FigureComparison", "FindingComparison", "compare_accuracy", "compare_figure",
-    "compare_recognizer", "compare_staged", "compare_statistics", "compare_structure", "compare_table4",
-    "compare_table5", "comparison_frame", "paper_table4_frame", "paper_table5_frame",
+    "FLAT_SHARE", "FigureComparison", "FindingComparison", "PaperComparison", "beside_paper", "compare_accuracy",
+    "compare_figure", "compare_recognizer", "compare_staged", "compare_statistics", "compare_structure",
+    "compare_table4", "compare_table5", "comparison_frame", "paper_table4_frame", "paper_table5_frame",
 ]
 
 
@@ -364,6 +364,50 @@ def paper_table5_frame(name: str, paper: Paper | None = None) -> pd.DataFrame:
     frame.index.name = "hypothesis"
     frame.attrs["best"] = t.best
     return frame
+
+
+@dataclass(frozen=True)
+class PaperComparison:
+    """Comparisons with the paper and its citation: the ``"paper"`` part of a JSON document.
+
+    Attributes
+    ----------
+    citation : str
+        The full reference.
+    doi : str
+    figures : tuple of FigureComparison
+    findings : tuple of FindingComparison
+        Structure findings, where the command compares them.
+    """
+
+    citation: str
+    doi: str
+    figures: tuple[FigureComparison, ...] = ()
+    findings: tuple[FindingComparison, ...] = ()
+
+    @property
+    def n_agree(self) -> int:
+        """How many figures and findings agree with the paper."""
+        return sum(c.agrees for c in self.figures) + sum(f.holds for f in self.findings)
+
+    @property
+    def n_compared(self) -> int:
+        """How many figures and findings were compared."""
+        return len(self.figures) + len(self.findings)
+
+
+def beside_paper(figures: Iterable[FigureComparison] = (), findings: Iterable[FindingComparison] = (),
+                 paper: Paper | None = None) -> PaperComparison:
+    """Bundle comparisons with the citation (see :class:`PaperComparison`).
+
+    Examples
+    --------
+    >>> b = beside_paper([compare_figure("table6.labeled.with_affordances.soft", 0.9009)])
+    >>> b.doi, b.n_agree, b.n_compared
+    ('10.1109/TSMCB.2011.2172420', 1, 1)
+    """
+    paper = paper or load_paper()
+    return PaperComparison(str(paper.citation), paper.citation.doi, tuple(figures), tuple(findings))
 
 
 def comparison_frame(items: Iterable[FigureComparison]) -> pd.DataFrame:
