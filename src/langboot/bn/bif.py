@@ -190,7 +190,15 @@ def to_bif(model_or_net: Any, name: str = "langboot") -> str:
 
 
 def write_bif(model_or_net: Any, path: str | Path, name: str = "langboot") -> None:
-    """Write :func:`to_bif` to ``path`` (atomically)."""
+    """Write ``model_or_net`` as a BIF file (see :func:`to_bif`), atomically.
+
+    Parameters
+    ----------
+    model_or_net : WordAffordanceModel or BayesNet
+    path : path-like
+    name : str
+        The network's name in the file.
+    """
     write_text_atomic(path, to_bif(model_or_net, name))
 
 
