@@ -353,7 +353,9 @@ def check_output(
         return foreign(f"is a folder holding {len(entries)} entries that langboot did not write (e.g. {first})")
     if marker_kind is not None and marker.get("kind") != marker_kind:
         return foreign(f"holds a langboot {marker.get('kind')!r} output, not a {marker_kind!r} one")
-    extra = _foreign_entries(p, marker)
+    # A folder langboot fills in place is marked unfinished before the work: whatever it
+    # holds then came from the run that was interrupted.
+    extra = [] if marker.get("complete") is False else _foreign_entries(p, marker)
     if extra:
         shown = ", ".join(extra[:3]) + (", ..." if len(extra) > 3 else "")
         return foreign(f"holds an earlier langboot output plus {len(extra)} entries langboot did not write ({shown})")
