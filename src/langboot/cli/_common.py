@@ -25,13 +25,13 @@ def fail(exc: BaseException) -> typer.Exit:
 
 
 def handle_errors(fn: Callable[..., Any]) -> Callable[..., Any]:
-    """Turn langboot's errors (and ValueError) into a one-line message and exit code 2."""
+    """Turn langboot's errors (and ValueError, OSError) into a one-line message and exit code 2."""
 
     @functools.wraps(fn)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
         try:
             return fn(*args, **kwargs)
-        except (LangbootError, ValueError, FileNotFoundError) as exc:
+        except (LangbootError, ValueError, OSError) as exc:
             raise fail(exc) from None
 
     return wrapper

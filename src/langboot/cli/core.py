@@ -17,6 +17,10 @@ from langboot.experiments import ConditionsResult
 DataOpt = Annotated[
     Path, typer.Option("--data", help="A bayesian_net/ folder in the authors' layout (config/, data/).")
 ]
+ForceOpt = Annotated[
+    bool, typer.Option("--force", help="Move an existing file or folder that langboot did not write aside "
+                                       "(to NAME.orig) instead of refusing; nothing is ever deleted.")
+]
 ModelOpt = Annotated[Path, typer.Option("--model", "-m", help="A model file written by 'langboot learn'.")]
 ObjectOpt = Annotated[
     list[str],
@@ -103,8 +107,14 @@ def learn(
     score: Annotated[str, typer.Option(help="Structure score: bic, bdeu or k2.")] = "bic",
     word_prior: Annotated[str, typer.Option(help="Word CPT prior: ml (paper), dirichlet:A or bdeu:ESS.")] = "ml",
     bif: Annotated[Path | None, typer.Option(help="Also export the network as BIF (pgmpy, pyAgrum).")] = None,
+    force: ForceOpt = False,
 ) -> None:
     """Learn structure and parameters and save the model as JSON."""
+    from langboot.cli._outputs import output_file
+
+    output_file(output, "model", inputs=[data], force=force)  # before the work (issue 9)
+    if bif is not None:
+        output_file(bif, "bif", inputs=[data, output], force=force, option="--bif")
     corpus = read_corpus(data)
     dataset = corpus.get(descriptions)
     model = model_from_options(not without_affordances, score, word_prior).fit(dataset)
@@ -176,6 +186,11 @@ def instruct(
     audio: Annotated[
         Path | None, typer.Option("--audio", help="A spoken instruction (WAV/FLAC) instead of typed words.")
     ] = None,
+    lattice: Annotated[
+        bool, typer.Option("--lattice/--no-lattice", help="With --audio: rescore the lattice's N-best list (default; "
+                                                          "only for audio up to max_lattice_seconds) or the 1-best.")
+    ] = True,
+    n_best: Annotated[int, typer.Option("--n-best", min=1, help="With --audio: hypotheses to rescore.")] = 10,
     k: Annotated[int, typer.Option("--k", "-k", help="How many (action, object) pairs to show.")] = 5,
     json_out: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
 ) -> None:
@@ -192,7 +207,7 @@ def instruct(
     if audio is not None:
         from langboot.cli._audio import interpret_audio
 
-        instruction, extra = interpret_audio(m, objs, audio)
+        instruction, extra = interpret_audio(m, objs, audio, lattice=lattice, n_best=n_best)
     if instruction is None or not instruction.strip():
         raise ValueError("the instruction is empty: say what to do, e.g. 'grasp the ball'")
     result = follow_instruction(m, objs, instruction)
@@ -204,6 +219,10 @@ def instruct(
         for h in extra["rescored"]["hypotheses"]:
             console.print(f"  {h['asr_p']:.3f} -> {h['score']:.3g}  {h['words']}")
         console.print(f"[bold]using[/] {instruction!r}")
+    if extra.get("note"):
+        from rich.markup import escape
+
+        console.print(f"[yellow]{escape(extra['note'])}[/]", soft_wrap=True)
     if result.out_of_vocabulary:
         console.print(f"[yellow]not in the vocabulary (ignored):[/] {' '.join(result.out_of_vocabulary)}")
     if not result.words:

@@ -28,6 +28,10 @@ WithoutOpt = Annotated[
     bool, typer.Option("--without-affordances", help="Also run staged learning without affordances.")
 ]
 QuietOpt = Annotated[bool, typer.Option("--quiet", "-q", help="No progress display.")]
+ForceOpt = Annotated[
+    bool, typer.Option("--force", help="Move an existing file or folder that langboot did not write aside "
+                                       "(to NAME.orig) instead of refusing; nothing is ever deleted.")
+]
 
 
 @contextlib.contextmanager
@@ -97,10 +101,13 @@ def staged(
     ] = None,
     plot: Annotated[Path | None, typer.Option(help="Also draw the box plots (.svg or .png).")] = None,
     quiet: QuietOpt = False,
+    force: ForceOpt = False,
 ) -> None:
     """Staged learning (METHOD §7): accuracy against the number of training examples."""
+    from langboot.cli._outputs import output_file
     from langboot.evaluation.staged import staged_learning
 
+    output_file(output, "staged-csv", inputs=[data], force=force)  # before the work (issue 9)
     corpus = read_corpus(data)
     if corpus.instructions is None:
         raise ValueError(f"{data}: no judged instructions (data/instructions_judgement.txt)")
@@ -150,13 +157,20 @@ def report(
     repetitions: RepsOpt = 50,
     without_affordances: WithoutOpt = False,
     quiet: QuietOpt = False,
+    force: ForceOpt = False,
 ) -> None:
-    """Write the results report: structures, example tables, accuracy, staged learning, statistics."""
+    """Write the results report: structures, example tables, accuracy, staged learning, statistics.
+
+    OUTPUT must be a new or empty folder or an earlier report; it is replaced in one
+    atomic step when the report is complete.
+    """
+    from langboot.cli._outputs import output_folder
     from langboot.report import write_report
 
+    output_folder(output, "report", inputs=[data], force=force)  # fails before the work (issue 9)
     corpus = read_corpus(data)
     t0 = time.perf_counter()
     with _progress_bar(not quiet) as update:
         index = write_report(corpus, output, seed=seed, n_jobs=jobs, repetitions=repetitions,
-                             progress=update, without_affordances_staged=without_affordances)
+                             progress=update, without_affordances_staged=without_affordances, force=force)
     console.print(f"report written in {time.perf_counter() - t0:.1f} s: {index}")

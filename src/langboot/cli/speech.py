@@ -6,6 +6,7 @@ from pathlib import Path
 from typing import Annotated
 
 import typer
+from rich.markup import escape
 from rich.table import Table
 
 from langboot.cli import app
@@ -73,13 +74,16 @@ def build(
             TimeRemainingColumn(), console=_err, transient=False,
         ) as bar:
             task = bar.add_task("recognizing", total=len(labeled))
-            result = build_corpus(
-                labeled, out, settings=settings, n_jobs=jobs, cache_dir=cache, corpus=corpus,
-                mllr_iterations=mllr_iterations,
-                progress=lambda done, total: bar.update(task, completed=done, total=total),
-                on_stage=lambda text: bar.update(task, description=text, completed=0),
-            )
-    except (LangbootError, ValueError, FileNotFoundError) as exc:
+            from langboot.cli._outputs import folder_in_place
+
+            with folder_in_place(out, "speech-build", inputs=[data], option="--out"):
+                result = build_corpus(
+                    labeled, out, settings=settings, n_jobs=jobs, cache_dir=cache, corpus=corpus,
+                    mllr_iterations=mllr_iterations,
+                    progress=lambda done, total: bar.update(task, completed=done, total=total),
+                    on_stage=lambda text: bar.update(task, description=text, completed=0),
+                )
+    except (LangbootError, ValueError, OSError) as exc:
         raise _fail(exc) from None
     refs, hyps = transcripts(result.utterances)
     acc = word_accuracy(refs, hyps)
@@ -210,7 +214,7 @@ def score(
 @app.command("listen")
 def listen(
     audio: Annotated[Path, typer.Argument(help="A WAV or FLAC file (any rate, any channels).")],
-    n_best: Annotated[int, typer.Option("--n-best", help="Distinct hypotheses to show.")] = 5,
+    n_best: Annotated[int, typer.Option("--n-best", min=1, help="Distinct hypotheses to show.")] = 5,
     lattice: Annotated[
         bool, typer.Option("--lattice/--no-lattice", help="N-best list and word confidences from the lattice.")
     ] = True,
@@ -222,8 +226,10 @@ def listen(
 
     try:
         r = recognize_file(audio, n_best=n_best, lattice=lattice, mllr=mllr)
-    except (LangbootError, FileNotFoundError) as exc:
+    except (LangbootError, ValueError, OSError) as exc:
         raise _fail(exc) from None
+    if r.note:
+        _console.print(f"[yellow]{escape(r.note)}[/]", soft_wrap=True)
     _console.print(f"[bold]heard:[/] {r.text or '(nothing)'}   ({r.duration:.2f} s of audio)",
                    soft_wrap=True)
     if lattice:
@@ -320,11 +326,15 @@ def say(
     wpm: Annotated[int, typer.Option(help="Speaking rate, words per minute.")] = 150,
     snr: Annotated[float | None, typer.Option(help="Add pink noise at this SNR in dB.")] = None,
     seed: Annotated[int, typer.Option(help="Noise seed.")] = 0,
+    force: Annotated[bool, typer.Option("--force", help="Move an existing WAV that langboot did not write aside "
+                                                        "(to NAME.orig) instead of refusing.")] = False,
 ) -> None:
     """Speak a text with an espeak-ng voice into a WAV file (to listen to, or to `listen`/`instruct --audio`)."""
+    from langboot.cli._outputs import output_file
     from langboot.speech import EspeakSynthesizer, write_wav
 
     try:
+        output_file(output, "wav", force=force)
         if not text.strip():
             raise LangbootError("nothing to say: the text is empty")
         audio = EspeakSynthesizer(voice=voice, wpm=wpm, snr_db=snr, seed=seed).synthesize(text)

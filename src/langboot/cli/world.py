@@ -83,6 +83,8 @@ def demo(
         int, typer.Option(min=1, help="Staged-learning repetitions per training size in the report (paper: 50).")
     ] = 3,
     jobs: Annotated[int, typer.Option("--jobs", "-j", min=1, help="Worker processes (speech, report).")] = 2,
+    force: Annotated[bool, typer.Option("--force", help="Move an existing OUTPUT that langboot did not write aside "
+                                                        "(to NAME.orig) instead of refusing.")] = False,
 ) -> None:
     """The whole idea on a simulated robot: experiments, descriptions, learning, instructions.
 
@@ -90,11 +92,13 @@ def demo(
     """
     from rich.progress import Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
 
+    from langboot.cli._outputs import folder_in_place
     from langboot.experiments.demo import run_demo, write_demo_corpus
 
     t0 = time.perf_counter()
-    with Progress(SpinnerColumn(), TextColumn("{task.description}"), TimeElapsedColumn(),
-                  console=err_console, transient=True) as bar:
+    with folder_in_place(output, "demo", force=force), Progress(
+            SpinnerColumn(), TextColumn("{task.description}"), TimeElapsedColumn(),
+            console=err_console, transient=True) as bar:
         task = bar.add_task("starting", total=None)
 
         def step(name: str) -> None:
@@ -193,6 +197,8 @@ def simulate_cmd(
         bool, typer.Option("--descriptors/--no-descriptors", help="Also write the continuous sensory "
                                                                   "descriptors (OUTPUT/perception/descriptors.txt).")
     ] = False,
+    force: Annotated[bool, typer.Option("--force", help="Move an existing OUTPUT that langboot did not write aside "
+                                                        "(to NAME.orig) instead of refusing.")] = False,
 ) -> None:
     """Simulate experiments and write them, described, with the built-in instructions."""
     import numpy as np
@@ -210,9 +216,12 @@ def simulate_cmd(
     schema = Schema.paper()
     corpus = Corpus(output, schema, {LABELED_NAME: desc.dataset(schema)}, sim.experiments(schema),
                     make_instructions())
-    write_corpus(corpus, output)
-    write_text_atomic(output / "data" / "sentences.txt", "".join(t + "\n" for t in desc.texts))
-    if sim.descriptors is not None:
-        write_descriptors(sim.descriptors, sim.ids, output / "perception" / "descriptors.txt")
+    from langboot.cli._outputs import folder_in_place
+
+    with folder_in_place(output, "corpus", force=force):
+        write_corpus(corpus, output)
+        write_text_atomic(output / "data" / "sentences.txt", "".join(t + "\n" for t in desc.texts))
+        if sim.descriptors is not None:
+            write_descriptors(sim.descriptors, sim.ids, output / "perception" / "descriptors.txt")
     console.print(f"wrote {len(sim)} experiments, {len(desc)} descriptions and {len(corpus.instructions)} "
                   f"instructions to {output}")
