@@ -64,3 +64,22 @@ def test_bad_audio_is_a_clear_error(model_file, tmp_path):
     r = runner.invoke(app, ["instruct", "--model", str(model_file), "-O", "green2 small box",
                             "--audio", str(bad), "grasps"])
     assert r.exit_code == 2 and "not both" in r.output
+
+
+def test_lattice_control_and_long_audio(espeak, pocketsphinx, model_file, tmp_path):
+    """``--no-lattice`` answers from the 1-best; audio over max_lattice_seconds gets no lattice and says so,
+    and a recording over max_audio_seconds is refused at once (issue 9)."""
+    import numpy as np
+
+    wav = speak(tmp_path, "the robot rises the yellow ball")
+    args = ["instruct", "--model", str(model_file), "-O", "yellow medium circle", "--audio", str(wav), "--json"]
+    d = json.loads(runner.invoke(app, args + ["--no-lattice"]).stdout)
+    assert len(d["nbest"]) == 1 and "note" not in d
+    r = runner.invoke(app, args, env={"LANGBOOT_MAX_LATTICE_SECONDS": "0.5"})
+    d = json.loads(r.stdout)
+    assert len(d["nbest"]) == 1 and "max_lattice_seconds" in d["note"]
+    audio = EspeakSynthesizer(voice="en-us+m3").synthesize("the robot rises the yellow ball")
+    long = tmp_path / "long.wav"
+    write_wav(long, np.tile(audio, int(np.ceil(180 * 16000 / audio.size)))[: 180 * 16000])
+    r = runner.invoke(app, args[:-2] + [str(long)])
+    assert r.exit_code == 2 and "max_audio_seconds" in r.output
