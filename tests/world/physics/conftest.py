@@ -9,6 +9,8 @@ import pytest
 
 from tests.conftest import IN_CI
 
+os.environ.setdefault("MUJOCO_GL", "egl")  # before mujoco is imported: headless rendering
+
 
 def _need(module: str):
     try:

@@ -335,6 +335,8 @@ class PhysicsWorld:
         """
         if action not in ACTIONS:
             raise ValueError(f"the parameter action must be one of {', '.join(ACTIONS)}; got {action!r} instead")
+        if len(placements) == 0:
+            raise SceneError("a scene needs at least one object on the table; got none")
         if not 0 <= target < len(placements):
             raise SceneError(f"the target index {target} is not one of the {len(placements)} objects on the table")
         if video and not self.camera:

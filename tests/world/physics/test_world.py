@@ -1,0 +1,102 @@
+"""The physics world's scene, episodes and bad input."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from langboot.errors import LangbootError
+from langboot.world.physics import PhysicalObject, SceneError, UnknownObjectError
+from langboot.world.physics.world import Placement
+
+
+def test_objects_have_their_own_mass_and_friction():
+    from langboot.world.physics import ALL_OBJECTS
+
+    assert len(ALL_OBJECTS) == 24
+    masses = {str(o): o.mass for o in ALL_OBJECTS}
+    assert len(set(masses.values())) == 24
+    assert len({o.friction for o in ALL_OBJECTS}) == 4
+    small, big = PhysicalObject("yellow", "circle", "small"), PhysicalObject("yellow", "circle", "big")
+    assert big.mass == pytest.approx(small.mass * (100 / 40) ** 3)
+
+
+def test_parse_objects_and_unknown_ones():
+    assert PhysicalObject.parse("small yellow ball") == PhysicalObject("yellow", "circle", "small")
+    assert PhysicalObject.parse("cube big green2") == PhysicalObject("green2", "box", "big")
+    with pytest.raises(UnknownObjectError, match="unknown word 'yelow'.*did you mean 'yellow'"):
+        PhysicalObject.parse("small yelow ball")
+    with pytest.raises(UnknownObjectError, match="does not name its size"):
+        PhysicalObject.parse("yellow ball")
+    assert issubclass(UnknownObjectError, LangbootError)
+
+
+def test_a_scene_needs_objects(physics_world):
+    with pytest.raises(SceneError, match="at least one object"):
+        physics_world.run("tap", [], rng=np.random.default_rng(0))
+    obj = PhysicalObject("blue", "box", "small")
+    with pytest.raises(SceneError, match="once"):
+        physics_world.reset([Placement(obj), Placement(obj, 0.1)], np.random.default_rng(0))
+    with pytest.raises(SceneError, match="outside the table"):
+        physics_world.reset([Placement(obj, 2.0)], np.random.default_rng(0))
+
+
+def test_mjcf_that_fails_to_load(tmp_path, physics_world):
+    from langboot.world.physics.scene import load_scene
+
+    bad = tmp_path / "bad.xml"
+    bad.write_text("<mujoco>\n  <worldbody>\n    <geom type='sphere'\n</mujoco>\n")
+    with pytest.raises(SceneError, match=r"bad\.xml: the MJCF model fails to load"):
+        load_scene(bad)
+    norobot = tmp_path / "norobot.xml"
+    norobot.write_text("<mujoco><worldbody><geom type='plane' size='1 1 0.1'/></worldbody></mujoco>")
+    with pytest.raises(SceneError, match="must define a joint named 'hand_x'"):
+        load_scene(norobot)
+    with pytest.raises(SceneError, match="not found"):
+        load_scene(tmp_path / "missing.xml")
+
+
+def test_an_episode_records_the_senses(camera_world):
+    from langboot.world.physics.outcome import outcome
+
+    obj = PhysicalObject("green1", "circle", "medium")
+    ep = camera_world.run("touch", [Placement(obj)], rng=np.random.default_rng(0), video=True)
+    n = len(ep.hand_pos)
+    assert n > 5 and ep.masks.shape[0] == n and ep.hand_pixels.shape == (n, 2)
+    assert ep.still_image.dtype == np.uint8 and ep.still_mask.sum() > 100
+    assert ep.touch.shape[1] == 2 and ep.touch.max() > 0.1  # the fingers felt the object
+    assert ep.video.ndim == 4 and ep.video.shape[-1] == 3
+    # the object is seen where the simulator has it: its mask's centre is the projection of its centre
+    proj = camera_world.project(ep.true_object_pos[:1], camera_world.camera_settings.track)[0]
+    rows, cols = np.nonzero(ep.masks[0])
+    assert np.hypot(cols.mean() - proj[0], rows.mean() - proj[1]) < 2.0
+    out = outcome(ep)
+    assert out.event == "rest" and out.readings["Contact"] == "long"
+
+
+def test_the_same_seed_gives_the_same_episode(physics_world):
+    obj = PhysicalObject("yellow", "box", "small")
+    a = physics_world.run("tap", [Placement(obj)], rng=np.random.default_rng(5))
+    b = physics_world.run("tap", [Placement(obj)], rng=np.random.default_rng(5))
+    np.testing.assert_array_equal(a.true_object_pos, b.true_object_pos)
+    c = physics_world.run("tap", [Placement(obj)], rng=np.random.default_rng(6))
+    assert a.params != c.params
+
+
+def test_rendering_unavailable_says_how_to_enable_egl():
+    # No display and the GLX backend: no GL context can be made, the error says what to do.
+    code = ("import os; os.environ.pop('DISPLAY', None); os.environ['MUJOCO_GL']='glx'\n"
+            "from langboot.world.physics.world import PhysicsWorld\n"
+            "from langboot.world.physics.errors import RenderingUnavailableError\n"
+            "try:\n    PhysicsWorld(camera=True)\nexcept RenderingUnavailableError as e:\n    print('ERR', e)\n"
+            "w = PhysicsWorld(camera=False); print('NOCAM OK', w.camera)\n")
+    env = {k: v for k, v in __import__("os").environ.items() if k != "DISPLAY"}
+    env["MUJOCO_GL"] = "glx"
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=120)
+    out = p.stdout + p.stderr
+    assert "ERR the robot's camera cannot render here" in out, out
+    assert "MUJOCO_GL=egl" in out and "libegl1" in out and "camera=False" in out
+    assert "NOCAM OK False" in out
