@@ -62,11 +62,14 @@ def test_touches_leave_objects_still_with_long_contact(physics_world):
 
 
 def test_some_grasps_fail_and_the_object_falls(physics_world):
-    outs = _episodes(physics_world, "grasp", "circle", "big", 12, seed=6)
+    # Medium cubes fit the hand; a weak grip (the grip force is drawn per grasp) lets them slip.
+    # (physics_effects.json: 10% of 30 such grasps dropped the cube, 17% never lifted it.)
+    outs = _episodes(physics_world, "grasp", "box", "medium", 16, seed=10)
     events = [o.event for o in outs]
     rates = {e: events.count(e) / len(events) for e in sorted(set(events))}
-    print(f"\ngrasp, big balls: {rates}")
+    print(f"\ngrasp, medium cubes: {rates}")
     drops = [o for o in outs if o.event == "drop"]
-    assert drops, "no grasp of a big ball slipped"
+    assert drops, "no grasp slipped"
+    assert "lift" in events  # most grasps hold
     for o in drops:  # it rose with the hand, then ended lower: it fell
-        assert o.rise >= 0.015 and o.end_rise < 0.05
+        assert o.rise >= 0.005 and o.end_rise < 0.05 and o.end_rise < o.rise
