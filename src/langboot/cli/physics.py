@@ -191,8 +191,9 @@ def act_cmd(
     instruction: Annotated[str, typer.Argument(help="What to do, e.g. \"rolls the ball\".")],
     model: Annotated[Path, typer.Option("--model", "-m", help="A model file (langboot learn, or the physics "
                                                               "demo's model.json).")],
-    objects: Annotated[list[str], typer.Option("--object", "-O", help="An object on the table, e.g. 'small yellow "
-                                                                      "ball' (repeatable, up to 7).")],
+    objects: Annotated[list[str] | None, typer.Option("--object", "-O", help="An object on the table, e.g. 'small "
+                                                                             "yellow ball' (repeatable, up to 7).")
+                       ] = None,
     experience: Annotated[Path | None, typer.Option(help="The data folder of the physics demo (its perceived "
                                                          "experiments): the robot then reports what it saw.")] = None,
     video: Annotated[Path | None, typer.Option(help="Write the executed action as a GIF or MP4.")] = None,
@@ -212,6 +213,8 @@ def act_cmd(
     table = [PhysicalObject.parse(o) for o in objects or []]
     if not table:
         raise SceneError("a scene needs at least one object on the table; give --object (e.g. 'small yellow ball')")
+    if video is not None and video.suffix.lower() not in (".gif", ".mp4", ".m4v", ".mov"):
+        raise ValueError(f"the video file must end in .gif or .mp4; got {video.name!r}")
     if (video or still or experience) and not camera:
         raise typer.BadParameter("--video, --still and --experience need the camera (drop --no-camera)")
     m = WordAffordanceModel.load(model)
