@@ -44,8 +44,9 @@ def physics_demo(*, seed: int, experiments: int, descriptions_per_experiment: in
         def step(name: str) -> None:
             bar.update(task, description=name)
 
-        result, run = run_physics_demo(settings, n_descriptions=descriptions_per_experiment, speech=speech_pipeline,
-                                       cache_dir=cache_dir, n_jobs=jobs, progress=step, simulation_progress=on_sim)
+        result, run, loop = run_physics_demo(settings, n_descriptions=descriptions_per_experiment,
+                                             speech=speech_pipeline, cache_dir=cache_dir, n_jobs=jobs, progress=step,
+                                             simulation_progress=on_sim, closed_loop=True)
         step("the symbolic world, for comparison")
         symbolic = run_demo(seed=seed, n_experiments=experiments, n_descriptions=descriptions_per_experiment,
                             perception=True)
@@ -56,6 +57,7 @@ def physics_demo(*, seed: int, experiments: int, descriptions_per_experiment: in
     elapsed = time.perf_counter() - t0
     if json_out:
         print_json({"physics": summary(result), "symbolic": summary(symbolic), "events": _counts(run.events),
+                    "closed_loop": loop.summary(), "closed_loop_results": [r.to_dict() for r in loop.results],
                     "data": str(data_dir), "model": str(model_path), "seconds": elapsed})
         return
     console.print(f"[bold]Physics world (MuJoCo)[/]: {len(run)} experiments x {descriptions_per_experiment} "
@@ -101,10 +103,33 @@ def physics_demo(*, seed: int, experiments: int, descriptions_per_experiment: in
         else:
             t.add_row(ex.instruction, f"{ex.action} the {ex.object}", f"{ex.probability:.3f}")
     console.print(t)
+    _closed_loop_table(loop)
     console.print(f"data (authors' layout, perceived symbols, descriptors in perception/): {data_dir}")
     console.print(f"model: {model_path}  [dim](langboot act --model {model_path} --experience {data_dir} "
                   f"--object 'small yellow ball' \"rolls the ball\")[/]")
     console.print(f"[dim]done in {elapsed:.1f} s; simulated experiments are cached in {cache_dir}[/]")
+
+
+def _closed_loop_table(loop) -> None:
+    from langboot.experiments.act import STUDY_TABLE
+
+    s = loop.summary()
+    t = Table(title="Closing the loop on " + ", ".join(str(o) for o in STUDY_TABLE))
+    for col in ("instruction", "possible here", "the robot", "asked for", "happened", "it saw", "ok"):
+        t.add_column(col)
+    for r, possible in zip(loop.results, loop.possible, strict=True):
+        did = "refused" if r.refused else f"{r.action} the {r.object}"
+        ok = ("[green]yes[/]" if r.achieved else "[red]no[/]") if not r.refused else (
+            "[green]refused[/]" if not possible else "[red]refused[/]")
+        t.add_row(r.instruction, "yes" if possible else "[yellow]no[/]", did, "/".join(sorted(r.requested)),
+                  r.true_effect or "", r.perceived_effect or "", ok)
+    console.print(t)
+    console.print(
+        f"possible requests: {s['n_possible']}; the requested effect happened in "
+        f"[bold]{100 * s['achieved_share']:.0f}%[/] ({100 * s['achieved_share_of_executed']:.0f}% of those executed; "
+        f"{s['possible_refused']} wrongly refused); impossible requests: {s['n_impossible']}, refused "
+        f"[bold]{100 * s['impossible_refused_share']:.0f}%[/]; the robot's perception of the effect agreed with "
+        f"the physics in {100 * s['perception_agrees']:.0f}% of the executed actions")
 
 
 def _counts(items) -> dict[str, int]:

@@ -56,7 +56,8 @@ def run_physics_demo(
     n_jobs: int = 1,
     progress: Step | None = None,
     simulation_progress: Callable[[int, int], None] | None = None,
-) -> tuple[DemoResult, PhysicsExperiments]:
+    closed_loop: bool = False,
+):
     """Run the physics demo (see the module docstring).
 
     Returns
@@ -65,6 +66,10 @@ def run_physics_demo(
         As the symbolic demo's (perception always on: the robot only has its senses).
     run : PhysicsExperiments
         The physics experiments themselves (events, physical measures).
+    loop : ClosedLoopReport or None
+        With ``closed_loop``: every built-in effect instruction carried out on
+        :data:`~langboot.experiments.act.STUDY_TABLE` with the learned model
+        (:func:`~langboot.experiments.act.closed_loop_study`).
     """
     settings = PhysicsSettings() if settings is None else settings
     if isinstance(n_descriptions, bool) or not isinstance(n_descriptions, int) or n_descriptions < 1:
@@ -111,4 +116,16 @@ def run_physics_demo(
     lap("follow")
     result = DemoResult(as_simulation(run), desc, datasets, instructions, conditions, report, examples, corpus,
                         timings)
-    return result, run
+    loop = None
+    if closed_loop:
+        from langboot.experiments.act import EffectPerceiver, closed_loop_study
+        from langboot.experiments.physics import _world
+
+        step("closing the loop: carrying out instructions")
+        assert run.descriptors is not None
+        world = _world(settings.scene, True, settings.noise)
+        loop = closed_loop_study(conditions.model(LABELED, Topology.WITH_AFFORDANCES), world=world,
+                                 perceiver=EffectPerceiver(run.descriptors, perceived.records), rules=rules,
+                                 seed=settings.seed)
+        lap("closed loop")
+    return result, run, loop
