@@ -29,9 +29,9 @@ def physics_demo(*, seed: int, experiments: int, descriptions_per_experiment: in
     """``langboot demo --world physics``: learn from MuJoCo experience, report like the demo."""
     from langboot.cli.core import accuracy_table
     from langboot.cli.world import _word_meaning_table
+    from langboot.experiments.demo import DEMO_TABLE, run_demo, summary, write_demo_corpus
     from langboot.experiments.physics import PhysicsSettings
     from langboot.experiments.physics_demo import run_physics_demo
-    from langboot.experiments.demo import DEMO_TABLE, run_demo, summary, write_demo_corpus
 
     t0 = time.perf_counter()
     settings = PhysicsSettings(n_experiments=experiments, seed=seed)
@@ -144,6 +144,8 @@ def physics_simulate(*, output: Path, seed: int, experiments: int, descriptions_
     """``langboot world simulate --engine physics``: physics experiments in the authors' layout."""
     from langboot._io import write_text_atomic
     from langboot.data import Corpus, Schema, write_corpus
+    from langboot.data.descriptors import write_descriptors
+    from langboot.experiments.demo import LABELED_NAME
     from langboot.experiments.physics import (
         PhysicsSettings,
         describing_records,
@@ -151,9 +153,7 @@ def physics_simulate(*, output: Path, seed: int, experiments: int, descriptions_
         simulate_physics,
     )
     from langboot.language.describer import describe_experiments
-    from langboot.data.descriptors import write_descriptors
     from langboot.world import make_instructions
-    from langboot.experiments.demo import LABELED_NAME
 
     settings = PhysicsSettings(n_experiments=experiments, seed=seed, camera=camera)
     with _bar() as bar:

@@ -35,8 +35,8 @@ import numpy as np
 from langboot import __version__
 from langboot._io import write_text_atomic
 from langboot.data import Experiments, Schema
-from langboot.world.physics.objects import ALL_OBJECTS, PhysicalObject
 from langboot.data.descriptors import PERCEIVED_NODES, Descriptors
+from langboot.world.physics.objects import ALL_OBJECTS, PhysicalObject
 
 ACTIONS = ("grasp", "tap", "touch")
 #: How often the experimenter has the robot grasp, tap or touch (as in the symbolic world).
@@ -338,8 +338,8 @@ class PhysicsNaming:
     def prototypes(self, node: str) -> np.ndarray:
         from scipy.stats import norm
 
-        from langboot.data.vocabulary import PAPER_AFFORDANCE_VALUES
         from langboot.data.descriptors import N_HUE_BINS
+        from langboot.data.vocabulary import PAPER_AFFORDANCE_VALUES
         from langboot.perception.vision import shape_descriptors
         from langboot.world.physics.objects import HUE
 

@@ -70,13 +70,14 @@ class TabletopEnv(gym.Env):
         self.n_objects = n_objects
         self.goal = goal
         self.render_mode = render_mode
-        self.image_shape = tuple(image_shape)
+        self.image_shape: tuple[int, int] = (int(image_shape[0]), int(image_shape[1]))
         self.world = PhysicsWorld(scene, camera=True, camera_settings=CameraSettings(track=(30, 40)))
         h, w = self.image_shape
+        self._proprio_space = spaces.Box(np.array([-1.0, -1.0, -1.0, 0.0, 0.0, 0.0, 0.0]),
+                                         np.array([1.0, 1.0, 1.5, 0.1, 0.1, 1e4, 1e4]), dtype=np.float64)
         self.observation_space = spaces.Dict({
             "image": spaces.Box(0, 255, (h, w, 3), dtype=np.uint8),
-            "proprio": spaces.Box(np.array([-1.0, -1.0, -1.0, 0.0, 0.0, 0.0, 0.0]),
-                                  np.array([1.0, 1.0, 1.5, 0.1, 0.1, 1e4, 1e4]), dtype=np.float64),
+            "proprio": self._proprio_space,
         })
         self.action_space = spaces.Dict({
             "action": spaces.Discrete(len(ACTIONS)),
@@ -91,7 +92,8 @@ class TabletopEnv(gym.Env):
         fingers = [d.qpos[w._jnt["finger_left"]], d.qpos[w._jnt["finger_right"]]]
         touch = [d.sensordata[a] for a in w._touch_adr]
         proprio = np.concatenate([w.hand_position(), np.abs(fingers), touch]).astype(np.float64)
-        proprio = np.clip(proprio, self.observation_space["proprio"].low, self.observation_space["proprio"].high)
+        box = self._proprio_space
+        proprio = np.clip(proprio, box.low, box.high)
         return {"image": w.render(self.image_shape), "proprio": proprio}
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):

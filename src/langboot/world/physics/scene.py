@@ -12,6 +12,7 @@ from __future__ import annotations
 import os
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -61,7 +62,7 @@ class SceneModel:
         Free-joint pose of each object when not in use.
     """
 
-    model: object
+    model: Any
     path: Path
     objects: tuple[PhysicalObject, ...]
     body_ids: dict

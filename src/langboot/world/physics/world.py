@@ -17,6 +17,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -33,6 +34,8 @@ from langboot.world.physics.scene import SceneModel, import_mujoco, load_scene
 
 #: Control period: the controllers set the actuators every 5 physics steps (10 ms).
 CONTROL_STEPS = 5
+#: Physics steps (0.2 s) in which objects settle on the table before an action.
+SETTLE_STEPS = 100
 #: Table region where objects may be put (x range, y range), metres.
 TABLE_AREA = ((-0.3, 0.3), (-0.05, 0.25))
 #: Where the experimenter puts the object of a single-object experiment.
@@ -120,6 +123,8 @@ class Episode:
     video: np.ndarray | None = None
     video_dt: float = 0.0
     placements: tuple[Placement, ...] = field(default=())
+    #: Physics steps simulated (settling included).
+    steps: int = 0
 
 
 def _quat_z(yaw: float) -> np.ndarray:
@@ -178,7 +183,7 @@ class PhysicsWorld:
         mj.mj_resetData(m, self.data)
         mj.mj_forward(m, self.data)
         self.home = self.data.xpos[self._hand_body].copy()
-        self._renderers: dict[tuple[int, int], object] = {}
+        self._renderers: dict[tuple[int, int], Any] = {}
         if self.camera:
             self._renderer(self.camera_settings.track)  # fail now, not in the middle of a run
 
@@ -296,7 +301,7 @@ class PhysicsWorld:
         d.qpos[self._jnt["finger_right"]] = FINGERS_OPEN
         self._set_ctrl(self.home, FINGERS_OPEN)
         mj.mj_forward(m, d)
-        mj.mj_step(m, d, nstep=100)  # 0.2 s: objects settle on the table
+        mj.mj_step(m, d, nstep=SETTLE_STEPS)  # objects settle on the table
 
     def _set_ctrl(self, hand_target: np.ndarray, fingers: float) -> None:
         c = self.data.ctrl
@@ -363,7 +368,12 @@ class PhysicsWorld:
         waypoints = plan(action, est, est_half, width, params, self.home)
 
         dt = m.opt.timestep * CONTROL_STEPS
-        hand, hand_px, masks, obj_pos, touch, contact, frames = [], [], [], [], [], [], []
+        hand: list = []
+        masks: list = []
+        obj_pos: list = []
+        touch: list = []
+        contact: list = []
+        frames: list = []
         start_pos = self.object_position(obj)
         tick = 0
         target_pos = self.home.copy()
@@ -387,6 +397,7 @@ class PhysicsWorld:
             self._video_tick += 1
 
         self._video_tick = 0
+        steps = SETTLE_STEPS
         for wp in waypoints:
             goal = np.asarray(wp.target, dtype=float)
             dist = float(np.linalg.norm(goal - target_pos))
@@ -403,6 +414,7 @@ class PhysicsWorld:
                 fingers_now = f0 + min(1.0, 3 * s) * (wp.fingers - f0)
                 self._set_ctrl(target_pos, fingers_now)
                 mj.mj_step(m, d, nstep=CONTROL_STEPS)
+                steps += CONTROL_STEPS
                 record(wp)
                 if wp.until_touch is not None and sum(d.sensordata[a] for a in self._touch_adr) > wp.until_touch:
                     touched = True
@@ -413,6 +425,7 @@ class PhysicsWorld:
             self._set_ctrl(target_pos, fingers_now)
             for _ in range(int(round(wp.hold / dt))):
                 mj.mj_step(m, d, nstep=CONTROL_STEPS)
+                steps += CONTROL_STEPS
                 record(wp)
         shape = cs.track
         hand_arr = np.asarray(hand).reshape(-1, 3)
@@ -428,6 +441,7 @@ class PhysicsWorld:
             video=np.asarray(frames, dtype=np.uint8) if video else None,
             video_dt=dt * cs.video_every,
             placements=tuple(placements),
+            steps=steps,
         )
 
     def _touching(self, gid: int) -> bool:
