@@ -14,10 +14,10 @@ app = typer.Typer(
 
 # Each module registers its commands on ``app`` when imported.
 from langboot.cli import core as _core  # noqa: E402,F401
+from langboot.cli import physics as _physics  # noqa: E402,F401
 from langboot.cli import report as _report  # noqa: E402,F401
 from langboot.cli import speech as _speech  # noqa: E402,F401
 from langboot.cli import world as _world  # noqa: E402,F401
-from langboot.cli import physics as _physics  # noqa: E402,F401
 
 
 def main() -> None:

@@ -90,6 +90,7 @@ def demo(
     cache: Annotated[
         Path | None, typer.Option(help="Cache of simulated physics experiments (default ~/.cache/langboot/physics).")
     ] = None,
+    json_out: Annotated[bool, typer.Option("--json", help="physics: print one JSON object.")] = False,
 ) -> None:
     """The whole idea on a simulated robot: experiments, descriptions, learning, instructions.
 
@@ -105,7 +106,7 @@ def demo(
         pipeline = _speech_pipeline(output / "speech-cache", jobs, lambda d, n: None) if speech else None
         physics_demo(seed=seed, experiments=experiments, descriptions_per_experiment=descriptions_per_experiment,
                      speech_pipeline=pipeline, output=output, jobs=jobs,
-                     cache_dir=DEFAULT_CACHE if cache is None else cache)
+                     cache_dir=DEFAULT_CACHE if cache is None else cache, json_out=json_out)
         return
 
     from langboot.experiments.demo import run_demo, write_demo_corpus
