@@ -194,6 +194,13 @@ def test_type_an_instruction_impossible_words_network_compare(page):
     unnamed, checked = _unnamed_controls(page)
     assert checked >= 15 and unnamed == []
 
+    # Switching models: the page now asks the model without affordances.
+    page.get_by_label("Model", exact=True).select_option("demo-no-affordances")
+    page.wait_for_function("document.getElementById('model-description').textContent.includes('without')")
+    with page.expect_response(lambda r: "/api/models/demo-no-affordances/instruct" in r.url) as answer:
+        page.get_by_role("button", name="Follow").click()
+    assert answer.value.json()["model"] == "demo-no-affordances"
+
 
 def test_speak_through_the_microphone(page, spoken_instruction):
     _, duration = spoken_instruction
