@@ -767,7 +767,8 @@ class IterateStudy:
             f, last = r.first.transcripts, r.last.transcripts
             rows.append({
                 "run": name, "lambda": r.lam, "rounds": r.last.round, "converged": r.converged,
-                "bag errors": last.bag_errors, "vs 1-best": last.bag_errors / f.bag_errors - 1 if f.bag_errors else None,
+                "bag errors": last.bag_errors,
+                "vs 1-best": last.bag_errors / f.bag_errors - 1 if f.bag_errors else None,
                 "word accuracy": last.word_accuracy, **_learning_cells(r.last.learning),
                 "refused": None if r.last.refusals is None else f"{r.last.refusals.refused}/{r.last.refusals.n}",
                 "locked": r.last.lock_in.locked, "broken": r.last.lock_in.broken,
