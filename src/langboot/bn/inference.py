@@ -2,7 +2,7 @@
 
 The engine never prunes unobserved leaves: with maximum-likelihood word CPTs a parent
 configuration never seen in training has an all-zero row, and summing such a leaf out
-gives a factor that is 0 there, not 1 (METHOD section 4). Pruning barren nodes, as
+gives a factor that is 0 there, not 1 (docs/method.md#zero-rows). Pruning barren nodes, as
 pgmpy and pyAgrum do by default, would silently change the answers.
 
 Leaves that are not queried are summed out first (each against its evidence, all batch
@@ -112,8 +112,16 @@ class InferenceEngine:
 
     Examples
     --------
-    >>> engine = InferenceEngine(net)                               # doctest: +SKIP
-    >>> engine.query(["Action"], {"rises": "rises"}).probabilities  # doctest: +SKIP
+    >>> from langboot.bn import WordAffordanceModel
+    >>> from langboot.data import Dataset, Schema, Variable
+    >>> schema = Schema((Variable("Action", "affordance", ("grasp", "tap")),
+    ...                  Variable("ObjVel", "affordance", ("slow", "fast")), Variable.word("rolls")))
+    >>> rows = [[0, 0, 0]] * 40 + [[1, 1, 1]] * 40 + [[1, 0, 0]] * 20
+    >>> engine = InferenceEngine(WordAffordanceModel().fit(Dataset(schema, rows)).network_)
+    >>> engine.query(["Action"], {"rolls": "rolls"}).probabilities.round(3)
+    array([[0.006, 0.994]])
+    >>> engine.query(["ObjVel"], {"Action": "grasp", "rolls": "rolls"}).evidence_probability.round(4)
+    array([0.0025])
     """
 
     def __init__(self, net: BayesNet) -> None:
@@ -269,7 +277,11 @@ class InferenceEngine:
 
     def _add_leaf(self, grouped, pids, shape, stacked, liks, B) -> None:
         """Sum leaves (CPTs stacked as (g, q, r)) out against their evidence, into ``grouped``."""
+        from langboot import limits
+
         r = stacked.shape[-1]
+        limits.check("max_table_size", stacked.shape[0] * stacked.shape[1] * max(B, r),
+                     "entries of a leaf factor of exact inference (leaves x parent configurations x batch)")
         L = np.stack([np.ones((B, r)) if x is None else x for x in liks])  # (g, B, r)
         f = np.matmul(stacked, L.transpose(0, 2, 1)).prod(axis=0).reshape(shape + (B,))
         key = pids + (self._batch_id,)
@@ -293,6 +305,15 @@ class InferenceEngine:
         key = (eq, shapes)
         expr = self._exprs.get(key)
         if expr is None:
-            expr = oe.contract_expression(eq, *shapes, optimize="auto")
+            from langboot import limits
+
+            # The cost of exact inference is the largest intermediate factor: refuse a
+            # network (or batch) that would need more than the limit before allocating.
+            path, info = oe.contract_path(eq, *shapes, shapes=True, optimize="auto")
+            limits.check(
+                "max_table_size", int(info.largest_intermediate),
+                "entries of the largest factor of exact inference (batch x joint configurations)",
+            )
+            expr = oe.contract_expression(eq, *shapes, optimize=path)
             self._exprs[key] = expr
         return np.asarray(expr(*operands))  # type: ignore[operator]

@@ -72,10 +72,13 @@ def reproduce(
 
     corpus = read_corpus(data)
     extras = {}
+    extra_files: dict[str, str] = {}
     for spec in extra or []:
         name, sep, file = spec.partition("=")
         p = Path(file if sep else spec)
-        extras[name if sep else p.name.removesuffix("_aff_bag.txt")] = read_bag_dataset(p, corpus.schema)
+        key = name if sep else p.name.removesuffix("_aff_bag.txt")
+        extras[key] = read_bag_dataset(p, corpus.schema)
+        extra_files[key] = str(p)
     if iterated is not None:
         from langboot.experiments.iterate import reproduce_extras
 
@@ -84,13 +87,17 @@ def reproduce(
     if json_out:
         from langboot.experiments.demo import table6
 
-        print_json({"table6": table6(result)})
+        print_json({"table6": table6(result), "sources": {**result.sources, **extra_files}})
         return
     console.print(accuracy_table(result))
     console.print(
         f"[dim]{len(corpus.instructions or ())} instructions; learned with K2/{score.upper()}, "
         f"word CPTs {word_prior}; data: {corpus.root}[/]"
     )
+    from rich.markup import escape
+
+    files = {**result.sources, **extra_files}
+    console.print("[dim]files: " + escape("; ".join(f"{k} {v}" for k, v in files.items())) + "[/]", soft_wrap=True)
 
 
 @app.command()
