@@ -69,7 +69,7 @@ def family_counts(
 #: Largest temporary index array (elements) a counting step builds at once: large
 #: inputs are processed in chunks of rows or members, so memory stays bounded while the
 #: cost stays linear in the data.
-CHUNK_ELEMENTS = 1 << 22
+CHUNK_ELEMENTS = 1 << 20
 
 
 class CompressedData:
