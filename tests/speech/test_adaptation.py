@@ -89,3 +89,18 @@ def test_build_with_mllr_iterations_is_cached(espeak, adaptation_tools, corpus, 
     again = build_corpus(small, None, n_jobs=1, cache_dir=tmp_path, mllr_iterations=1)
     assert (again.n_computed, again.n_cached) == (0, 16)
     assert [u.to_dict() for u in again.utterances] == [u.to_dict() for u in first.utterances]
+
+
+@pytest.mark.slow
+@pytest.mark.shared
+def test_mllr_from_a_subset_recognizes_only_it_before_the_last_pass(espeak, adaptation_tools, corpus, tmp_path):
+    from langboot.speech.corpus import build_corpus, mllr_subset_rows
+
+    small = corpus.labeled.subset(range(8))
+    res = build_corpus(small, None, n_jobs=1, cache_dir=tmp_path, mllr_iterations=1, mllr_subset=2)
+    # Pass 0 feeds the transform: 2 utterances per voice; the last pass: all 8.
+    assert [p.n_utterances for p in res.passes] == [4, 8]
+    assert res.n_computed == 12
+    assert len(res.utterances) == 8 and [u.index for u in res.utterances] == list(range(8))
+    voices = [u.voice for u in res.utterances]
+    assert len(mllr_subset_rows(voices, 2)) == 4

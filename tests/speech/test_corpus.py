@@ -101,5 +101,24 @@ def test_damaged_cache_entry_is_recomputed(tmp_path):
 def test_build_settings_are_validated():
     with pytest.raises(ValueError, match="at least one voice"):
         BuildSettings(voices=())
+    with pytest.raises(ValueError, match="decoder of BuildSettings takes beam, .*; got 'bogus'"):
+        BuildSettings(decoder={"bogus": 1.0})
+    with pytest.raises(ValueError, match="decoder setting beam must be a positive number; got -1"):
+        BuildSettings(decoder={"beam": -1})
+    assert BuildSettings(decoder={"beam": 1e-40, "maxhmmpf": 3000}).recognizer("en-us+m3").config == {
+        "beam": 1e-40, "maxhmmpf": 3000
+    }
+
+
+def test_mllr_subset_rows_spread_evenly_over_each_voice():
+    from langboot.speech.corpus import mllr_subset_rows
+
+    voices = ["a", "b"] * 10
+    rows = mllr_subset_rows(voices, 3)
+    assert rows == [0, 1, 8, 9, 18, 19]  # first, middle, last of each voice's rows
+    assert mllr_subset_rows(voices, 50) == list(range(20))  # more than there are: all
+    assert mllr_subset_rows(voices, None) == list(range(20))
+    with pytest.raises(ValueError, match="mllr_subset must be >= 1; got 0"):
+        mllr_subset_rows(voices, 0)
     with pytest.raises(ValueError, match="n_jobs of build_corpus"):
         build_corpus(None, None, n_jobs=0)  # type: ignore[arg-type]

@@ -16,6 +16,7 @@ app = typer.Typer(
 from langboot.cli import core as _core  # noqa: E402,F401
 from langboot.cli import report as _report  # noqa: E402,F401
 from langboot.cli import speech as _speech  # noqa: E402,F401
+from langboot.cli import sweep as _sweep  # noqa: E402,F401
 from langboot.cli import world as _world  # noqa: E402,F401
 
 

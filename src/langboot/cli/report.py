@@ -16,6 +16,7 @@ import typer
 
 from langboot.cli import app
 from langboot.cli._common import console, err_console, handle_errors, print_json
+from langboot.cli.sweep import DaskWorkersOpt, SchedulerOpt
 from langboot.data import read_corpus
 
 DataOpt = Annotated[
@@ -97,8 +98,11 @@ def staged(
     ] = None,
     plot: Annotated[Path | None, typer.Option(help="Also draw the box plots (.svg or .png).")] = None,
     quiet: QuietOpt = False,
+    scheduler: SchedulerOpt = None,
+    dask_workers: DaskWorkersOpt = None,
 ) -> None:
     """Staged learning (METHOD §7): accuracy against the number of training examples."""
+    from langboot.cli.sweep import backend
     from langboot.evaluation.staged import staged_learning
 
     corpus = read_corpus(data)
@@ -115,10 +119,11 @@ def staged(
             raise ValueError(f"--sizes must be comma-separated integers; got {sizes!r}") from None
     topologies = ("with_affordances", "without_affordances") if without_affordances else ("with_affordances",)
     t0 = time.perf_counter()
-    with _progress_bar(not quiet) as update:
+    ctx, n_jobs = backend(scheduler, dask_workers, jobs)
+    with ctx, _progress_bar(not quiet) as update:
         result = staged_learning(
             sets, corpus.instructions, sizes=size_list, repetitions=repetitions, topologies=topologies,
-            seed=seed, n_jobs=jobs,
+            seed=seed, n_jobs=n_jobs,
             progress=None if update is None else (lambda d, t: update("staged learning", d, t)),
         )
     elapsed = time.perf_counter() - t0

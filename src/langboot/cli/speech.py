@@ -12,6 +12,7 @@ from langboot.cli import app
 from langboot.cli._common import console as _console
 from langboot.cli._common import err_console as _err
 from langboot.cli._common import fail as _fail
+from langboot.cli.sweep import DaskWorkersOpt, SchedulerOpt
 from langboot.errors import LangbootError
 
 speech_app = typer.Typer(
@@ -51,6 +52,24 @@ def build(
             "sphinxbase-utils and pocketsphinx packages).",
         ),
     ] = 0,
+    mllr_subset: Annotated[
+        int,
+        typer.Option(
+            "--mllr-subset",
+            help="Estimate each MLLR transform from N utterances per voice (the passes before the last "
+            "recognize only those); 0 = all.",
+        ),
+    ] = 0,
+    decoder: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--decoder",
+            help="NAME=VALUE pocketsphinx search setting (beam, wbeam, pbeam, lpbeam, lponlybeam, maxhmmpf, "
+            "maxwpf, topn); repeatable.",
+        ),
+    ] = None,
+    scheduler: SchedulerOpt = None,
+    dask_workers: DaskWorkersOpt = None,
 ) -> None:
     """Speak and recognize every labeled description; write a recognized corpus."""
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
@@ -64,18 +83,31 @@ def build(
         labeled = corpus.labeled
         if limit:
             labeled = labeled.subset(range(min(limit, len(labeled))))
+        search: dict[str, float] = {}
+        for item in decoder or []:
+            name, sep, value = item.partition("=")
+            try:
+                search[name.strip()] = float(value)
+            except ValueError:
+                sep = ""
+            if not sep:
+                raise ValueError(f"--decoder takes NAME=VALUE with a number (e.g. beam=1e-40); got {item!r}")
         settings = BuildSettings(
             voices=tuple(v.strip() for v in voices.split(",") if v.strip()),
             wpm=wpm, snr_db=None if clean else snr, seed=seed, n_best=n_best, lattice=lattice,
+            decoder=search,
         )
-        with Progress(
+        from langboot.cli.sweep import backend
+
+        ctx, n_jobs = backend(scheduler, dask_workers, jobs)
+        with ctx, Progress(
             TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
             TimeRemainingColumn(), console=_err, transient=False,
         ) as bar:
             task = bar.add_task("recognizing", total=len(labeled))
             result = build_corpus(
-                labeled, out, settings=settings, n_jobs=jobs, cache_dir=cache, corpus=corpus,
-                mllr_iterations=mllr_iterations,
+                labeled, out, settings=settings, n_jobs=n_jobs, cache_dir=cache, corpus=corpus,
+                mllr_iterations=mllr_iterations, mllr_subset=mllr_subset or None,
                 progress=lambda done, total: bar.update(task, completed=done, total=total),
                 on_stage=lambda text: bar.update(task, description=text, completed=0),
             )
@@ -99,6 +131,7 @@ def build(
         _console.print(
             "word accuracy by pass: "
             + ", ".join(f"{'no MLLR' if p.index == 0 else f'MLLR {p.index}'} {_pct(p.word_accuracy)}"
+                        + (f" ({p.n_utterances} utterances)" if p.n_utterances != len(result.utterances) else "")
                         for p in result.passes),
             soft_wrap=True,
         )

@@ -79,6 +79,10 @@ class BuildSettings:
         Compute N-best lists and word confidences from lattices (about 6x slower).
     mllr : dict of str to str, optional
         voice -> MLLR transform file.
+    decoder : dict of str to float, optional
+        pocketsphinx search settings (``beam``, ``wbeam``, ``pbeam``, ``maxhmmpf``, ...)
+        over its defaults; the accuracy/time trade-off is measured in
+        ``benchmarks/bench_speech.py``.
     """
 
     voices: tuple[str, ...] = DEFAULT_VOICES
@@ -88,22 +92,61 @@ class BuildSettings:
     n_best: int = 10
     lattice: bool = False
     mllr: dict[str, str] = field(default_factory=dict)
+    decoder: dict[str, float] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         if not self.voices:
             raise ValueError("the parameter voices of BuildSettings must name at least one voice")
+        for name, value in self.decoder.items():
+            if name not in DECODER_SETTINGS:
+                raise ValueError(
+                    f"the parameter decoder of BuildSettings takes {', '.join(DECODER_SETTINGS)}; got {name!r}"
+                )
+            if not (isinstance(value, int | float) and value > 0):
+                raise ValueError(f"decoder setting {name} must be a positive number; got {value!r}")
 
     def synthesizer(self, voice: str) -> EspeakSynthesizer:
         return EspeakSynthesizer(voice=voice, wpm=self.wpm, snr_db=self.snr_db, seed=self.seed)
 
     def recognizer(self, voice: str) -> PocketsphinxRecognizer:
-        return PocketsphinxRecognizer(n_best=self.n_best, lattice=self.lattice, mllr=self.mllr.get(voice))
+        return PocketsphinxRecognizer(
+            n_best=self.n_best, lattice=self.lattice, mllr=self.mllr.get(voice),
+            config={k: (int(v) if k in _INT_SETTINGS else float(v)) for k, v in self.decoder.items()},
+        )
 
     def to_dict(self) -> dict[str, Any]:
         return {
             "voices": list(self.voices), "wpm": self.wpm, "snr_db": self.snr_db, "seed": self.seed,
             "n_best": self.n_best, "lattice": self.lattice, "mllr": dict(self.mllr),
+            "decoder": dict(self.decoder),
         }
+
+
+#: pocketsphinx search settings a build may change (beams are probabilities; the
+#: ``max*`` limits counts of active HMMs / words per frame).
+DECODER_SETTINGS = ("beam", "wbeam", "pbeam", "lpbeam", "lponlybeam", "maxhmmpf", "maxwpf", "topn")
+_INT_SETTINGS = ("maxhmmpf", "maxwpf", "topn")
+
+
+def mllr_subset_rows(voices: Sequence[str], per_voice: int | None) -> list[int]:
+    """The rows whose hypotheses estimate the MLLR transforms: ``per_voice`` per voice.
+
+    Evenly spaced over each voice's rows (so over the experiments and descriptions);
+    all rows when ``per_voice`` is None or at least the voice's count.
+    """
+    if per_voice is None:
+        return list(range(len(voices)))
+    if per_voice < 1:
+        raise ValueError(f"the parameter mllr_subset must be >= 1; got {per_voice}")
+    rows: list[int] = []
+    for v in dict.fromkeys(voices):
+        mine = [i for i, x in enumerate(voices) if x == v]
+        if per_voice >= len(mine):
+            rows += mine
+        else:
+            pick = np.unique(np.round(np.linspace(0, len(mine) - 1, per_voice)).astype(int))
+            rows += [mine[j] for j in pick]
+    return sorted(rows)
 
 
 def cache_key(text: str, synthesizer: Synthesizer, recognizer: Recognizer) -> str:
@@ -220,10 +263,12 @@ class PassSummary:
     n_cached: int
     word_accuracy: float
     mllr: dict[str, str]
+    n_utterances: int = 0  # recognized in this pass (a subset before the last, see mllr_subset)
 
     def to_dict(self) -> dict[str, Any]:
         return {"pass": self.index, "seconds": self.seconds, "computed": self.n_computed,
-                "cached": self.n_cached, "word_accuracy": self.word_accuracy, "mllr": dict(self.mllr)}
+                "cached": self.n_cached, "word_accuracy": self.word_accuracy, "mllr": dict(self.mllr),
+                "utterances": self.n_utterances}
 
 
 @dataclass(frozen=True)
@@ -349,6 +394,7 @@ def build_corpus(
     cache_dir: str | Path | None = None,
     corpus: Corpus | None = None,
     mllr_iterations: int = 0,
+    mllr_subset: int | None = None,
     progress: ProgressCallback | None = None,
     on_stage: Callable[[str], None] | None = None,
 ) -> BuildResult:
@@ -375,6 +421,10 @@ def build_corpus(
         pass, one transform per voice is estimated from that pass's hypotheses, and the
         next pass re-decodes with it. The result is the last pass's; only the last pass
         uses lattices when ``settings.lattice`` is set.
+    mllr_subset : int, optional
+        Estimate each transform from this many utterances per voice
+        (:func:`mllr_subset_rows`); the passes before the last then recognize only
+        those, and the last pass recognizes everything. None: all utterances.
     progress : callable(done, total), optional
         Called after each utterance (the count restarts with each pass).
     on_stage : callable(str), optional
@@ -404,6 +454,7 @@ def build_corpus(
     passes: list[PassSummary] = []
     utterances: list[Utterance] = []
     computed = cached = 0
+    subset = mllr_subset_rows(voices, mllr_subset)
     for k in range(mllr_iterations + 1):
         if k > 0:
             if on_stage:
@@ -414,12 +465,18 @@ def build_corpus(
         if on_stage:
             on_stage("recognizing" if k == 0 else f"recognizing with MLLR {k}/{mllr_iterations}")
         # Adaptation needs only the 1-best: lattices (N-best, confidences) for the last pass.
-        pass_settings = settings if k == mllr_iterations else replace(settings, lattice=False)
+        last = k == mllr_iterations
+        pass_settings = settings if last else replace(settings, lattice=False)
+        # Passes that only feed the next transform recognize only its subset.
+        rows = range(len(texts)) if last else subset
         tp = time.perf_counter()
-        utterances, n_comp, n_hit = _recognition_pass(texts, voices, pass_settings, cache, n_jobs, progress)
+        utterances, n_comp, n_hit = _recognition_pass(
+            [texts[i] for i in rows], [voices[i] for i in rows], pass_settings, cache, n_jobs, progress
+        )
         computed, cached = computed + n_comp, cached + n_hit
         acc = word_accuracy([u.reference for u in utterances], [u.recognition.words for u in utterances])
-        passes.append(PassSummary(k, time.perf_counter() - tp, n_comp, n_hit, acc.accuracy, dict(settings.mllr)))
+        passes.append(PassSummary(k, time.perf_counter() - tp, n_comp, n_hit, acc.accuracy, dict(settings.mllr),
+                                  len(utterances)))
 
     schema = labeled.schema
     aff_names = schema.affordance_names
