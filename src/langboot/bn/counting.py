@@ -7,6 +7,13 @@ from collections.abc import Sequence
 import numpy as np
 
 
+def _check_table(size: int) -> None:
+    """Refuse a count table over the ``max_table_size`` limit before allocating it."""
+    from langboot import limits
+
+    limits.check("max_table_size", size, "entries of a count table (parent configurations x child values)")
+
+
 def parent_configurations(data: np.ndarray, parent_cols: Sequence[int], cards: Sequence[int]) -> tuple[np.ndarray, int]:
     """Index of each example's parent configuration (row-major over ``parent_cols``).
 
@@ -213,6 +220,7 @@ class CompressedData:
         """Counts of shape (m, q, r) for one parent set (columns in any order)."""
         cfg, q = self._configs(parent_cols)
         k = stats.shape[1]
+        _check_table(q * k)
         # Weighted bincount rather than a one-hot matrix product: exact integer sums and
         # no BLAS threads (which slow these tiny products down on a busy machine).
         idx = (cfg[:, None] * k + np.arange(k)[None, :]).ravel()
@@ -273,6 +281,7 @@ def extension_counts(
     a, u, r = stats.shape
     C = len(extra_cards)
     bins = (int(labels.max()) + 1 if labels.size else 1) * int(extra_cards.max())
+    _check_table(a * C * bins * r)
     key = labels[:, None, :] * extra_cards[:, None]  # (a, C, u): refined configuration
     key += extra
     key += (np.arange(a * C, dtype=np.int64) * bins).reshape(a, C, 1)  # one block per pair

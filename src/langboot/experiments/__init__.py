@@ -5,7 +5,9 @@
 - :mod:`.examples`: the paper's example tables (IV, V);
 - :mod:`.structure`: word groups and arcs of a learned structure;
 - :mod:`.demo`: the whole method on a simulated robot (``langboot demo``);
-- :mod:`.speech_evidence`: word confidences as soft evidence (``langboot speech evidence``).
+- :mod:`.speech_evidence`: word confidences as soft evidence (``langboot speech evidence``);
+- :mod:`.physics`, :mod:`.physics_demo`, :mod:`.act`: the MuJoCo world's experiments through
+  vision and X-means, its demo, and the closed loop (``langboot act``).
 
 Domain packages (tasks, evaluation, world, language, perception, speech) never import
 each other; what needs several of them lives here. Library code here prints nothing.

@@ -1,4 +1,4 @@
-"""Verbal descriptions of experiments (METHOD section 9) and their parser.
+"""Verbal descriptions of experiments (docs/method.md#descriptions) and their parser.
 
 Each description follows one pattern, AGENT ACTION OBJECT CONJ OBJECT EFFECT::
 
@@ -56,7 +56,7 @@ from langboot.errors import LangbootError
 
 
 class DescriptionSyntaxError(LangbootError, ValueError):
-    """A sentence does not follow the description grammar (METHOD section 9)."""
+    """A sentence does not follow the description grammar (docs/method.md#descriptions)."""
 
 
 class BalancedChooser:
@@ -108,6 +108,7 @@ class Description:
 
     @property
     def text(self) -> str:
+        """The sentence as a string, words separated by single spaces."""
         return " ".join(self.tokens)
 
     @property
@@ -206,6 +207,7 @@ class Descriptions:
 
     @property
     def texts(self) -> tuple[str, ...]:
+        """Every sentence as a string, in order."""
         return tuple(s.text for s in self.sentences)
 
     def dataset(self, schema: Schema | None = None, records: Sequence[Mapping[str, str]] | None = None) -> Dataset:
@@ -233,7 +235,7 @@ def describe_experiments(
     *,
     seed: int | np.random.Generator | None = 0,
 ) -> Descriptions:
-    """Describe every experiment ``n_descriptions`` times (METHOD section 9).
+    """Describe every experiment ``n_descriptions`` times (docs/method.md#descriptions).
 
     Parameters
     ----------
@@ -290,6 +292,7 @@ class ParsedDescription:
 
     @property
     def bag(self) -> frozenset[str]:
+        """The sentence's bag of words (order and repetitions dropped)."""
         return frozenset(self.tokens)
 
 

@@ -1,7 +1,7 @@
 """Building a recognized corpus: speak every labeled description, recognize it, bag it.
 
 :func:`build_corpus` takes a labeled dataset (the authors' 1270 descriptions or the
-project's own), rebuilds each description's sentence (METHOD section 9, see
+project's own), rebuilds each description's sentence (docs/method.md#descriptions, see
 :mod:`langboot.data.sentences`), has it said by one of the speakers (see
 :func:`assign_voices`: the speakers take turns over the descriptions of each
 experiment, so that both describe every experiment),
@@ -82,7 +82,14 @@ class BuildSettings:
     decoder : dict of str to float, optional
         pocketsphinx search settings (``beam``, ``wbeam``, ``pbeam``, ``maxhmmpf``, ...)
         over its defaults; the accuracy/time trade-off is measured in
-        ``benchmarks/bench_speech.py``.
+        ``benchmarks/bench_decoder.py``.
+    lattice_wbeam : float, optional
+        pocketsphinx's word-exit beam (``-wbeam``) of the lattice passes only (None: its
+        default, 7e-29). pocketsphinx builds a grammar search's lattice from every word
+        exit kept, in time that grows faster than their number: 1e-20 makes a lattice
+        pass about 3x faster (6.1 s -> 1.9 s per utterance on a loaded machine, with
+        the same 1-best on the sentence we timed). It applies to the search itself, so
+        the 1-best of a lattice pass can differ from the plain pass's.
     """
 
     voices: tuple[str, ...] = DEFAULT_VOICES
@@ -93,6 +100,7 @@ class BuildSettings:
     lattice: bool = False
     mllr: dict[str, str] = field(default_factory=dict)
     decoder: dict[str, float] = field(default_factory=dict)
+    lattice_wbeam: float | None = None
 
     def __post_init__(self) -> None:
         if not self.voices:
@@ -104,14 +112,20 @@ class BuildSettings:
                 )
             if not (isinstance(value, int | float) and value > 0):
                 raise ValueError(f"decoder setting {name} must be a positive number; got {value!r}")
+        if self.lattice_wbeam is not None and not 0 < self.lattice_wbeam < 1:
+            raise ValueError(
+                f"the parameter lattice_wbeam of BuildSettings must be in (0, 1); got {self.lattice_wbeam!r} instead"
+            )
 
     def synthesizer(self, voice: str) -> EspeakSynthesizer:
         return EspeakSynthesizer(voice=voice, wpm=self.wpm, snr_db=self.snr_db, seed=self.seed)
 
     def recognizer(self, voice: str) -> PocketsphinxRecognizer:
+        config = {k: (int(v) if k in _INT_SETTINGS else float(v)) for k, v in self.decoder.items()}
+        if self.lattice and self.lattice_wbeam is not None:
+            config["wbeam"] = self.lattice_wbeam  # the lattice passes' own word-exit beam wins
         return PocketsphinxRecognizer(
-            n_best=self.n_best, lattice=self.lattice, mllr=self.mllr.get(voice),
-            config={k: (int(v) if k in _INT_SETTINGS else float(v)) for k, v in self.decoder.items()},
+            n_best=self.n_best, lattice=self.lattice, mllr=self.mllr.get(voice), config=config or None,
         )
 
     def to_dict(self) -> dict[str, Any]:
@@ -119,6 +133,7 @@ class BuildSettings:
             "voices": list(self.voices), "wpm": self.wpm, "snr_db": self.snr_db, "seed": self.seed,
             "n_best": self.n_best, "lattice": self.lattice, "mllr": dict(self.mllr),
             "decoder": dict(self.decoder),
+            "lattice_wbeam": self.lattice_wbeam,
         }
 
 
@@ -221,7 +236,7 @@ def assign_voices(n_rows: int, voices: Sequence[str], n_experiments: int | None 
     """The speaker of each row.
 
     The authors' labeled file is description-major: row ``i`` is description
-    ``i // n_experiments`` of experiment ``i % n_experiments`` (METHOD section 8). Row
+    ``i // n_experiments`` of experiment ``i % n_experiments`` (docs/method.md#pairing). Row
     ``i`` is said by ``voices[(i % n_experiments + i // n_experiments) % len(voices)]``:
     the speakers take turns over the descriptions of each experiment (with two voices
     and five descriptions, every experiment is described by both, 3 + 2) and split the
