@@ -58,9 +58,21 @@ JsonOpt = Annotated[bool, typer.Option("--json", help="Print exactly one JSON do
 OutputOpt = Annotated[
     Path | None, typer.Option("--output", "-o", help="Also write what is printed (text or JSON) to this file.")
 ]
+def _nonzero_jobs(value: int) -> int:
+    if value == 0:
+        raise typer.BadParameter("--jobs must not be 0 (-1 = all cores, 1 = no worker processes)")
+    return value
+
+
 #: One --jobs convention everywhere: -1 = all cores (joblib's).
-JobsOpt = Annotated[int, typer.Option("--jobs", "-j", help="Worker processes (-1 = all cores).")]
+JobsOpt = Annotated[
+    int, typer.Option("--jobs", "-j", callback=_nonzero_jobs, help="Worker processes (-1 = all cores).")
+]
 DEFAULT_JOBS = -1
+ForceOpt = Annotated[
+    bool, typer.Option("--force", help="Move an existing file or folder that langboot did not write aside "
+                                       "(to NAME.orig) instead of refusing; nothing is ever deleted.")
+]
 SeedOpt = Annotated[int, typer.Option("--seed", min=0, help="Seed of every random choice.")]
 ScoreOpt = Annotated[Score, typer.Option("--score", help="Structure score of K2.")]
 PriorOpt = Annotated[str, typer.Option("--word-prior", help="Word CPT prior: ml (paper), dirichlet:A or bdeu:ESS.")]

@@ -14,6 +14,7 @@ from rich.table import Table
 from langboot.cli import app
 from langboot.cli._common import (
     DataOpt,
+    ForceOpt,
     JsonOpt,
     ModelOpt,
     OutputOpt,
@@ -131,22 +132,26 @@ def learn(
     ] = True,
     score: ScoreOpt = Score.bic,
     word_prior: PriorOpt = "ml",
-    bif: Annotated[Path | None, typer.Option(help="Also export the network as BIF (pgmpy, pyAgrum).")] = None,
+    bif: Annotated[Path | None, typer.Option(
+        help="Also export the network as BIF for pgmpy/pyAgrum (its seen_* nodes: see the file).")] = None,
+    force: ForceOpt = False,
     json_out: JsonOpt = False,
 ) -> None:
     """Learn structure and parameters and save the model as JSON."""
     from langboot.bn import Prior, WordAffordanceModel
+    from langboot.cli._outputs import output_file
     from langboot.data import read_corpus
 
+    output_file(output, "model", inputs=[data], force=force)  # before the work (issue 9)
+    if bif is not None:
+        output_file(bif, "bif", inputs=[data, output], force=force, option="--bif")
     corpus = read_corpus(data)
     dataset = corpus.get(descriptions)
     model = WordAffordanceModel(with_affordances=affordances, score=score.value,
                                 word_prior=Prior.parse(word_prior)).fit(dataset)
     model.save(output)
     if bif is not None:
-        from langboot.bn.bif import write_bif
-
-        write_bif(model.network_, bif)
+        model.write_bif(bif)  # with its settings; unseen configurations as constraint nodes
     summary = LearnSummary(descriptions, len(dataset), len(model.structure_.arcs), affordances, str(output),
                            None if bif is None else str(bif))
     if json_out:
@@ -203,6 +208,11 @@ def instruct(
     audio: Annotated[
         Path | None, typer.Option("--audio", help="A spoken instruction (WAV/FLAC) instead of typed words.")
     ] = None,
+    lattice: Annotated[
+        bool, typer.Option("--lattice/--no-lattice", help="With --audio: rescore the lattice's N-best list (default; "
+                                                          "only for audio up to max_lattice_seconds) or the 1-best.")
+    ] = True,
+    n_best: Annotated[int, typer.Option("--n-best", min=1, help="With --audio: hypotheses to rescore.")] = 10,
     k: Annotated[int, typer.Option("--k", "-k", min=1, help="How many (action, object) pairs to show.")] = 5,
     json_out: JsonOpt = False,
     output: OutputOpt = None,
@@ -219,7 +229,7 @@ def instruct(
     if audio is not None:
         from langboot.experiments.spoken import interpret_audio
 
-        spoken = interpret_audio(m, objs, audio)
+        spoken = interpret_audio(m, objs, audio, lattice=lattice, n_best=n_best)
         instruction = spoken.text
     if instruction is None or not instruction.strip():
         raise ValueError("the instruction is empty: say what to do, e.g. 'grasp the ball'")
@@ -239,6 +249,8 @@ def _print_instruction(result, spoken, instruction: str, k: int) -> None:
         for h in spoken.rescored["hypotheses"]:
             console.print(f"  {h['asr_p']:.3f} -> {h['score']:.3g}  {h['words']}")
         console.print(f"[bold]using[/] {instruction!r}")
+        if spoken.note:
+            console.print(f"[yellow]{escape(spoken.note)}[/]", soft_wrap=True)
     if result.out_of_vocabulary:
         console.print(f"[yellow]not in the vocabulary (ignored):[/] {' '.join(result.out_of_vocabulary)}")
     if not result.words:

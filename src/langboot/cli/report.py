@@ -14,6 +14,7 @@ from langboot.cli import app
 from langboot.cli._common import (
     DEFAULT_JOBS,
     DataOpt,
+    ForceOpt,
     JobsOpt,
     JsonOpt,
     OutputOpt,
@@ -25,6 +26,7 @@ from langboot.cli._common import (
     progress_bar,
     recording,
 )
+from langboot.cli.sweep import DaskWorkersOpt, SchedulerOpt
 
 RepsOpt = Annotated[int, typer.Option("--repetitions", min=1, help="Random samples per training size (paper: 50).")]
 BaselineOpt = Annotated[
@@ -96,15 +98,21 @@ def staged(
         str | None, typer.Option(help="Comma-separated training sizes (default 100, 300, ..., all).")
     ] = None,
     plot: Annotated[Path | None, typer.Option(help="Also draw the box plots (.svg or .png).")] = None,
+    force: ForceOpt = False,
+    scheduler: SchedulerOpt = None,
+    dask_workers: DaskWorkersOpt = None,
     json_out: JsonOpt = False,
 ) -> None:
     """Staged learning (METHOD §7): accuracy against the number of training examples."""
+    from langboot.cli._outputs import output_file
+    from langboot.cli.sweep import backend
     from langboot.data import read_corpus
     from langboot.data.conditions import Topology
     from langboot.evaluation.staged import staged_learning
     from langboot.experiments.conditions import corpus_datasets
     from langboot.experiments.report import staged_frame
 
+    output_file(output, "staged-csv", inputs=[data], force=force)  # before the work (issue 9)
     corpus = read_corpus(data)
     if corpus.instructions is None:
         raise ValueError(f"{data}: no judged instructions (data/instructions_judgement.txt)")
@@ -116,10 +124,11 @@ def staged(
             raise ValueError(f"--sizes must be comma-separated integers; got {sizes!r}") from None
     topologies = tuple(t.value for t in Topology) if baseline else (Topology.WITH_AFFORDANCES.value,)
     t0 = time.perf_counter()
-    with progress_bar() as update:
+    ctx, workers = backend(scheduler, dask_workers, n_jobs(jobs))
+    with ctx, progress_bar() as update:
         result = staged_learning(
             corpus_datasets(corpus), corpus.instructions, sizes=size_list, repetitions=repetitions,
-            topologies=topologies, seed=seed, n_jobs=n_jobs(jobs),
+            topologies=topologies, seed=seed, n_jobs=workers,
             progress=lambda d, t: update("staged learning", d, t),
         )
     elapsed = time.perf_counter() - t0
@@ -160,17 +169,24 @@ def report(
     jobs: JobsOpt = DEFAULT_JOBS,
     repetitions: RepsOpt = 50,
     baseline: BaselineOpt = False,
+    force: ForceOpt = False,
     json_out: JsonOpt = False,
 ) -> None:
-    """Write the results report: structures, example tables, accuracy, staged learning, statistics."""
+    """Write the results report: structures, example tables, accuracy, staged learning, statistics.
+
+    OUTPUT must be a new or empty folder or an earlier report; it is replaced in one
+    atomic step when the report is complete.
+    """
+    from langboot.cli._outputs import output_folder
     from langboot.data import read_corpus
     from langboot.report import write_report
 
+    output_folder(output, "report", inputs=[data], force=force)  # fails before the work (issue 9)
     corpus = read_corpus(data)
     t0 = time.perf_counter()
     with progress_bar() as update:
         index = write_report(corpus, output, seed=seed, n_jobs=n_jobs(jobs), repetitions=repetitions,
-                             progress=update, without_affordances_staged=baseline)
+                             progress=update, without_affordances_staged=baseline, force=force)
     done = ReportWritten(str(index), time.perf_counter() - t0)
     if json_out:
         emit_json("report", done)

@@ -6,12 +6,14 @@ from pathlib import Path
 from typing import Annotated
 
 import typer
+from rich.markup import escape
 from rich.table import Table
 
 from langboot.cli import app
 from langboot.cli._common import (
     DEFAULT_JOBS,
     DataOpt,
+    ForceOpt,
     JobsOpt,
     JsonOpt,
     OutputOpt,
@@ -23,6 +25,7 @@ from langboot.cli._common import (
 )
 from langboot.cli._common import console as _console
 from langboot.cli._common import err_console as _err
+from langboot.cli.sweep import DaskWorkersOpt, SchedulerOpt
 from langboot.errors import LangbootError, require_extra
 
 SPEECH_MODULES = ("pocketsphinx", "soundfile", "jiwer")
@@ -72,6 +75,24 @@ def build(
             "sphinxbase-utils and pocketsphinx packages).",
         ),
     ] = 0,
+    mllr_subset: Annotated[
+        int,
+        typer.Option(
+            "--mllr-subset", min=0,
+            help="Estimate each MLLR transform from N utterances per voice (the passes before the last "
+            "recognize only those); 0 = all.",
+        ),
+    ] = 0,
+    decoder: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--decoder",
+            help="NAME=VALUE pocketsphinx search setting (beam, wbeam, pbeam, lpbeam, lponlybeam, maxhmmpf, "
+            "maxwpf, topn); repeatable.",
+        ),
+    ] = None,
+    scheduler: SchedulerOpt = None,
+    dask_workers: DaskWorkersOpt = None,
     json_out: JsonOpt = False,
 ) -> None:
     """Speak and recognize every labeled description; write a recognized corpus."""
@@ -86,23 +107,36 @@ def build(
     labeled = corpus.labeled
     if limit:
         labeled = labeled.subset(range(min(limit, len(labeled))))
+    search: dict[str, float] = {}
+    for item in decoder or []:
+        name, sep, value = item.partition("=")
+        try:
+            search[name.strip()] = float(value)
+        except ValueError:
+            sep = ""
+        if not sep:
+            raise ValueError(f"--decoder takes NAME=VALUE with a number (e.g. beam=1e-40); got {item!r}")
     settings = BuildSettings(
         voices=tuple(v.strip() for v in voices.split(",") if v.strip()),
         wpm=wpm, snr_db=snr if noise else None, seed=seed, n_best=n_best, lattice=lattice,
-        lattice_wbeam=lattice_wbeam,
+        decoder=search, lattice_wbeam=lattice_wbeam,
     )
-    workers = n_jobs(jobs)
-    with Progress(
+    from langboot.cli._outputs import folder_in_place
+    from langboot.cli.sweep import backend
+
+    ctx, workers = backend(scheduler, dask_workers, n_jobs(jobs))
+    with ctx, Progress(
         TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
         TimeRemainingColumn(), console=_err, transient=False, disable=State.quiet,
     ) as bar:
         task = bar.add_task("recognizing", total=len(labeled))
-        result = build_corpus(
-            labeled, out, settings=settings, n_jobs=workers, cache_dir=cache, corpus=corpus,
-            mllr_iterations=mllr_iterations,
-            progress=lambda done, total: bar.update(task, completed=done, total=total),
-            on_stage=lambda text: bar.update(task, description=text, completed=0),
-        )
+        with folder_in_place(out, "speech-build", inputs=[data], option="--output"):
+            result = build_corpus(
+                labeled, out, settings=settings, n_jobs=workers, cache_dir=cache, corpus=corpus,
+                mllr_iterations=mllr_iterations, mllr_subset=mllr_subset or None,
+                progress=lambda done, total: bar.update(task, completed=done, total=total),
+                on_stage=lambda text: bar.update(task, description=text, completed=0),
+            )
     refs, hyps = transcripts(result.utterances)
     acc = word_accuracy(refs, hyps)
     bags = bag_scores([frozenset(r) for r in refs], result.recognized.bags())
@@ -128,6 +162,7 @@ def build(
         _console.print(
             "word accuracy by pass: "
             + ", ".join(f"{'no MLLR' if p.index == 0 else f'MLLR {p.index}'} {_pct(p.word_accuracy)}"
+                        + (f" ({p.n_utterances} utterances)" if p.n_utterances != len(result.utterances) else "")
                         for p in result.passes),
             soft_wrap=True,
         )
@@ -193,7 +228,7 @@ def _print_scores(rows, calib, data, build_dir) -> None:
 @handle_errors
 def listen(
     audio: Annotated[Path, typer.Argument(help="A WAV or FLAC file (any rate, any channels).")],
-    n_best: Annotated[int, typer.Option("--n-best", help="Distinct hypotheses to show.")] = 5,
+    n_best: Annotated[int, typer.Option("--n-best", min=1, help="Distinct hypotheses to show.")] = 5,
     lattice: Annotated[
         bool, typer.Option("--lattice/--no-lattice", help="N-best list and word confidences from the lattice.")
     ] = True,
@@ -215,6 +250,8 @@ def listen(
 
 
 def _print_heard(r, lattice: bool, min_confidence: float) -> None:
+    if r.note:
+        _console.print(f"[yellow]{escape(r.note)}[/]", soft_wrap=True)
     _console.print(f"[bold]heard:[/] {r.text or '(nothing)'}   ({r.duration:.2f} s of audio)",
                    soft_wrap=True)
     if lattice:
@@ -319,12 +356,15 @@ def say(
     wpm: Annotated[int, typer.Option(help="Speaking rate, words per minute.")] = 150,
     snr: Annotated[float | None, typer.Option(help="Add pink noise at this SNR in dB.")] = None,
     seed: Annotated[int, typer.Option(min=0, help="Noise seed.")] = 0,
+    force: ForceOpt = False,
     json_out: JsonOpt = False,
 ) -> None:
     """Speak a text with an espeak-ng voice into a WAV file (to listen to, or to `listen`/`instruct --audio`)."""
     require_extra("speech", *SPEECH_MODULES)
+    from langboot.cli._outputs import output_file
     from langboot.speech import EspeakSynthesizer, write_wav
 
+    output_file(output, "wav", force=force)
     if not text.strip():
         raise LangbootError("nothing to say: the text is empty")
     audio = EspeakSynthesizer(voice=voice, wpm=wpm, snr_db=snr, seed=seed).synthesize(text)

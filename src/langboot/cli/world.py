@@ -14,6 +14,7 @@ from rich.table import Table
 from langboot.cli import app
 from langboot.cli._common import (
     DEFAULT_JOBS,
+    ForceOpt,
     JobsOpt,
     JsonOpt,
     SeedOpt,
@@ -105,6 +106,7 @@ def demo(
     cache: Annotated[
         Path | None, typer.Option(help="Cache of simulated physics experiments (default ~/.cache/langboot/physics).")
     ] = None,
+    force: ForceOpt = False,
 ) -> None:
     """The whole idea on a simulated robot: experiments, descriptions, learning, instructions.
 
@@ -116,17 +118,22 @@ def demo(
         from langboot.cli.physics import DEFAULT_CACHE, physics_demo
 
         pipeline = _speech_pipeline(output / "speech-cache", n_jobs(jobs), lambda d, n: None) if speech else None
-        physics_demo(seed=seed, experiments=experiments, descriptions_per_experiment=descriptions_per_experiment,
-                     speech_pipeline=pipeline, output=output, jobs=n_jobs(jobs),
-                     cache_dir=DEFAULT_CACHE if cache is None else cache, json_out=json_out)
+        from langboot.cli._outputs import folder_in_place
+
+        with folder_in_place(output, "demo", force=force):
+            physics_demo(seed=seed, experiments=experiments, descriptions_per_experiment=descriptions_per_experiment,
+                         speech_pipeline=pipeline, output=output, jobs=n_jobs(jobs),
+                         cache_dir=DEFAULT_CACHE if cache is None else cache, json_out=json_out)
         return
 
+    from langboot.cli._outputs import folder_in_place
     from langboot.experiments.demo import run_demo, write_demo_corpus
 
     t0 = time.perf_counter()
     workers = n_jobs(jobs)
-    with Progress(SpinnerColumn(), TextColumn("{task.description}"), TimeElapsedColumn(),
-                  console=err_console, transient=True, disable=State.quiet) as bar:
+    with folder_in_place(output, "demo", force=force), Progress(
+            SpinnerColumn(), TextColumn("{task.description}"), TimeElapsedColumn(),
+            console=err_console, transient=True, disable=State.quiet) as bar:
         task = bar.add_task("starting", total=None)
 
         def step(name: str) -> None:
@@ -243,14 +250,17 @@ def simulate_cmd(
     camera: Annotated[bool, typer.Option("--camera/--no-camera", help="physics: render the robot's camera.")] = True,
     jobs: JobsOpt = DEFAULT_JOBS,
     cache: Annotated[Path | None, typer.Option(help="physics: cache of simulated experiments.")] = None,
+    force: ForceOpt = False,
 ) -> None:
     """Simulate experiments and write them, described, with the built-in instructions."""
     if engine == WorldKind.physics:
+        from langboot.cli._outputs import folder_in_place
         from langboot.cli.physics import DEFAULT_CACHE, physics_simulate
 
-        physics_simulate(output=output, seed=seed, experiments=experiments,
-                         descriptions_per_experiment=descriptions_per_experiment, jobs=n_jobs(jobs), camera=camera,
-                         cache_dir=DEFAULT_CACHE if cache is None else cache)
+        with folder_in_place(output, "corpus", force=force):
+            physics_simulate(output=output, seed=seed, experiments=experiments,
+                             descriptions_per_experiment=descriptions_per_experiment, jobs=n_jobs(jobs), camera=camera,
+                             cache_dir=DEFAULT_CACHE if cache is None else cache)
         return
     import numpy as np
 
@@ -267,10 +277,13 @@ def simulate_cmd(
     schema = Schema.paper()
     corpus = Corpus(output, schema, {LABELED_NAME: desc.dataset(schema)}, sim.experiments(schema),
                     make_instructions())
-    write_corpus(corpus, output)
-    write_text_atomic(output / "data" / "sentences.txt", "".join(t + "\n" for t in desc.texts))
-    if sim.descriptors is not None:
-        write_descriptors(sim.descriptors, sim.ids, output / "perception" / "descriptors.txt")
+    from langboot.cli._outputs import folder_in_place
+
+    with folder_in_place(output, "corpus", force=force):
+        write_corpus(corpus, output)
+        write_text_atomic(output / "data" / "sentences.txt", "".join(t + "\n" for t in desc.texts))
+        if sim.descriptors is not None:
+            write_descriptors(sim.descriptors, sim.ids, output / "perception" / "descriptors.txt")
     n_instructions = len(corpus.instructions or ())
     if json_out:
         emit_json("world simulate", {"output": str(output), "n_experiments": len(sim), "n_descriptions": len(desc),

@@ -8,6 +8,7 @@ draws the figures and renders the page from it.
 
 from __future__ import annotations
 
+import logging
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
@@ -185,6 +186,8 @@ def compute_report(
     timings: dict[str, float] = {}
 
     def step(name: str, done: int = 1, total: int = 1) -> None:
+        if done == total:
+            logging.getLogger(__name__).info("report: %s done", name)
         if progress is not None:
             progress(name, done, total)
 
