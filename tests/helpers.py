@@ -41,15 +41,21 @@ def run_cli(*args: Any):
     return CliRunner().invoke(app, [str(a) for a in args])
 
 
-def cli_json(*args: Any) -> Any:
+def cli_document(*args: Any) -> dict[str, Any]:
     """Run ``langboot ARGS --json``; check it printed exactly one JSON document of the
-    common shape and return its ``result``."""
+    common shape (``command``, ``langboot_version``, ``result``, and ``paper`` where the
+    command compares with the paper) and return it."""
     r = run_cli(*args, "--json")
     assert r.exit_code == 0, r.output
     doc, end = json.JSONDecoder().raw_decode(r.stdout)
     assert r.stdout[end:].strip() == "", f"more than one JSON document: {r.stdout[end:][:200]!r}"
-    assert set(doc) == {"command", "langboot_version", "result"}, sorted(doc)
-    return doc["result"]
+    assert set(doc) - {"paper"} == {"command", "langboot_version", "result"}, sorted(doc)
+    return doc
+
+
+def cli_json(*args: Any) -> Any:
+    """The ``result`` of :func:`cli_document`."""
+    return cli_document(*args)["result"]
 
 
 def tiny_schema() -> Schema:

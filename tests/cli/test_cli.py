@@ -33,7 +33,8 @@ def test_reproduce_table_text(shared_data):
     r = run("reproduce", "--data", shared_data)
     assert r.exit_code == 0, r.output
     assert "with affordances" in r.stdout and "without affordances" in r.stdout
-    lines = [ln for ln in r.stdout.splitlines() if "affordances" in ln]
+    ours = r.stdout.split("beside the paper")[0]  # the comparison with the paper follows the table
+    lines = [ln for ln in ours.splitlines() if "affordances" in ln]
     assert len(lines) == 2 and all(len([c for c in ln.split() if c[0].isdigit()]) == 4 for ln in lines)
 
 

@@ -168,15 +168,14 @@ def test_unreadable_file(tmp_path):
 
 
 @pytest.fixture(scope="module")
-def models(conditions):
-    return dict(conditions.models)
+def networks(conditions):
+    """The four networks by (descriptions, topology), from the session fixture."""
+    return conditions.models
 
 
 @pytest.fixture(scope="module")
-def evaluations(models, corpus):
-    from langboot.evaluation import evaluate
-
-    return {key: evaluate(m, corpus.instructions) for key, m in models.items()}
+def evaluations(conditions):
+    return dict(conditions.evaluations)
 
 
 def test_dataset_facts(paper, corpus):
@@ -195,11 +194,11 @@ def test_table6(paper, evaluations):
     assert evaluations[("labeled", "without_affordances")].hard_scores.sum() == 38
 
 
-def test_table4(paper, models):
+def test_table4(paper, networks):
     from langboot.tasks import TableObject, action_object_table
 
     for data, table in paper.table4.items():
-        model = models[(data, "with_affordances")]
+        model = networks[(data, "with_affordances")]
         objects = [TableObject.parse(o, model.schema_) for o in table.objects]
         probs, _ = action_object_table(model, objects, list(table.inputs))  # (inputs, objects, actions)
         actions = model.schema_["Action"].values
@@ -213,11 +212,11 @@ def test_table4(paper, models):
             assert ours == table.best(text), (data, text)
 
 
-def test_table5(paper, models):
+def test_table5(paper, networks):
     from langboot.tasks import rescore
 
     for data, table in paper.table5.items():
-        result = rescore(models[(data, "with_affordances")], list(table.objects), list(table.nbest))
+        result = rescore(networks[(data, "with_affordances")], list(table.objects), list(table.nbest))
         for j, h in enumerate(result.hypotheses):
             for i, p in enumerate(h.per_object):
                 assert table.cells[i][j].agrees(p), (data, h.words, table.objects[i], p)
@@ -275,8 +274,8 @@ def _parents(model) -> dict[str, tuple[str, ...]]:
     return {n: model.structure_.parents_of(n) for n in model.schema_.names}
 
 
-def test_structure_findings(paper, models, corpus):
-    parents = {d: _parents(models[(d, "with_affordances")]) for d in ("labeled", "recognized")}
+def test_structure_findings(paper, networks, corpus):
+    parents = {d: _parents(networks[(d, "with_affordances")]) for d in ("labeled", "recognized")}
     for f in paper.structure:
         datas = ("labeled", "recognized") if f.data == "both" else (f.data,)
         if f.about_data:

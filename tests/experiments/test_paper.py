@@ -28,11 +28,6 @@ from langboot.experiments.paper import (
 PAPER = load_paper()
 
 
-@pytest.fixture(scope="module")
-def conditions(corpus):
-    return paper_conditions(corpus)
-
-
 def test_accuracy_comparison(conditions):
     rows = {c.key: c for c in compare_accuracy(conditions)}
     assert len(rows) == 8
@@ -95,13 +90,15 @@ def test_recognizer_comparison(corpus):
 def test_structure_comparison(conditions, corpus):
     parents = {d: {n: conditions.model(d).structure_.parents_of(n) for n in conditions.model(d).schema_.names}
                for d in ("labeled", "recognized")}
-    rows = {c.id: c for c in compare_structure(parents, {"labeled": corpus.labeled,
-                                                         "recognized": corpus.recognized})}
-    assert set(rows) == {f.id for f in PAPER.structure}
-    failing = {i for i, c in rows.items() if not c.holds}
+    rows = compare_structure(parents, {"labeled": corpus.labeled, "recognized": corpus.recognized})
+    assert {c.id for c in rows} == {f.id for f in PAPER.structure}
+    # a finding about both networks is held against each
+    both = [c for c in rows if c.id == "grasp-words-on-handvel"]
+    assert [(c.data, c.holds) for c in both] == [("labeled", True), ("recognized", False)]
+    assert "picking" not in both[1].held and both[1].note.startswith('In our recognized network "picking"')
+    failing = {c.id for c in rows if not c.holds}
     assert failing == {k.removeprefix("structure.") for k in PAPER.differences if k.startswith("structure.")}
-    assert rows["grasp-words-on-handvel"].held.count("picking") == 1  # labeled yes, recognized no
-    assert all(c.note for i, c in rows.items() if i in failing)
+    assert all(c.note for c in rows if not c.holds) and not any(c.note for c in rows if c.holds)
     # only the labeled network: the findings about the recognized one are left out
     only = compare_structure({"labeled": parents["labeled"]})
     assert {c.data for c in only} == {"labeled"} and all(c.holds for c in only)

@@ -118,22 +118,66 @@ def handle_errors(fn: Callable[..., Any]) -> Callable[..., Any]:
 
 # -- output ------------------------------------------------------------------------------
 
-def json_document(command: str, result: Any) -> str:
-    """The one JSON shape of every command: ``{"command", "langboot_version", "result"}``."""
+def json_document(command: str, result: Any, paper: Any = None) -> str:
+    """The one JSON shape of every command: ``{"command", "langboot_version", "result"}``,
+    plus ``"paper"`` (the published figures beside ours, with the citation) where the
+    command compares with the paper."""
     from langboot._json import to_jsonable
 
-    return json.dumps({"command": command, "langboot_version": langboot.__version__,
-                       "result": to_jsonable(result)})
+    doc = {"command": command, "langboot_version": langboot.__version__, "result": to_jsonable(result)}
+    if paper is not None:
+        doc["paper"] = to_jsonable(paper)
+    return json.dumps(doc)
 
 
-def emit_json(command: str, result: Any, output: Path | None = None) -> None:
+def emit_json(command: str, result: Any, output: Path | None = None, paper: Any = None) -> None:
     """Print exactly one JSON document (and write it to ``output``)."""
-    doc = json_document(command, result)
+    doc = json_document(command, result, paper)
     if output is not None:
         from langboot._io import write_text_atomic
 
         write_text_atomic(output, doc + "\n")
     sys.stdout.write(doc + "\n")
+
+
+def paper_table(comparison: Any, title: str = "Beside the paper") -> Any:
+    """A rich table of a :class:`langboot.experiments.paper.PaperComparison`: each figure,
+    ours, the paper's, the difference; a mark on the figures whose difference is documented
+    (the notes follow the table, see :func:`print_paper`)."""
+    from rich.table import Table
+
+    from langboot.experiments.paper import format_difference
+
+    t = Table(title=title, title_justify="left")
+    t.add_column("figure")
+    t.add_column("ours", justify="right")
+    t.add_column("paper", justify="right")
+    t.add_column("difference", justify="right")
+    t.add_column("")
+    notes: dict[str, int] = {}
+    for c in comparison.figures:
+        delta = format_difference(c.difference, percent=c.paper_text.endswith("%"))
+        mark = "" if c.agrees else "≠"
+        if c.note:
+            mark += f" [{notes.setdefault(c.note, len(notes) + 1)}]"
+        t.add_row(escape(c.label), escape(c.ours_text), escape(c.paper_text), delta, mark)
+    return t, notes
+
+
+def print_paper(comparison: Any, title: str = "Beside the paper") -> None:
+    """Print the comparison table, the documented reasons, and the citation."""
+    table, notes = paper_table(comparison, title)
+    if comparison.figures:
+        console.print(table)
+    for f in comparison.findings:
+        verdict = "holds" if f.holds else f"differs (ours: {' '.join(f.held) or 'none'})"
+        console.print(f"[bold]{escape(f.id)}[/] ({f.data}): {verdict}", soft_wrap=False)
+        if f.note:
+            notes.setdefault(f.note, len(notes) + 1)
+    for note, k in notes.items():
+        console.print(f"[dim][{k}] {escape(note)}[/]")
+    console.print(f"[dim]{comparison.n_agree} of {comparison.n_compared} agree with the paper: "
+                  f"{escape(comparison.short)}, doi:{comparison.doi}[/]")
 
 
 @contextlib.contextmanager

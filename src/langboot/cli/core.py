@@ -24,6 +24,7 @@ from langboot.cli._common import (
     console,
     emit_json,
     handle_errors,
+    print_paper,
     progress_bar,
     recording,
 )
@@ -95,11 +96,15 @@ def reproduce(
         result = paper_conditions(corpus, extra=extras, score=score.value, word_prior=word_prior,
                                   progress=lambda d, t: update("learning the networks", d, t))
     result = dataclasses.replace(result, sources={**result.sources, **extra_files})
+    from langboot.experiments.paper import beside_paper, compare_accuracy
+
+    paper = beside_paper(compare_accuracy(result))
     if json_out:
-        emit_json("reproduce", result, output)
+        emit_json("reproduce", result, output, paper=paper)
         return
     with recording(output):
         console.print(accuracy_table(result))
+        print_paper(paper, "Table VI beside the paper")
         console.print(
             f"[dim]{result.n_instructions} instructions; learned with K2/{result.score.upper()}, "
             f"word CPTs {result.word_prior}; data: {corpus.root}[/]"

@@ -60,7 +60,9 @@ def tables(
     corpus = read_corpus(data)
     result = example_tables({n: WordAffordanceModel().fit(ds) for n, ds in corpus_datasets(corpus).items()})
     if json_out:
-        emit_json("tables", result, output)
+        from langboot.experiments.paper import beside_paper, compare_table4, compare_table5
+
+        emit_json("tables", result, output, paper=beside_paper(compare_table4(result) + compare_table5(result)))
         return
     from langboot.report import tables as T
 

@@ -21,6 +21,7 @@ from langboot.cli._common import (
     emit_json,
     handle_errors,
     n_jobs,
+    print_paper,
     recording,
 )
 from langboot.cli._common import console as _console
@@ -181,17 +182,21 @@ def score(
 ) -> None:
     """Word accuracy and bag-of-words rates (METHOD section 8), next to the paper's."""
     from langboot.data import read_corpus
-    from langboot.experiments.speech_scores import score_recognizers
+    from langboot.experiments.speech_scores import recognizer_comparison, score_recognizers
 
-    rows, calib = score_recognizers(read_corpus(data), build_dir)
+    corpus = read_corpus(data)
+    rows, calib = score_recognizers(corpus, build_dir)
+    paper = recognizer_comparison(rows, len(corpus.schema.word_names))
     if as_json:
         d: dict[str, object] = {k.strip(): v for k, v in rows.items()}
         if calib is not None:
             d["confidence_calibration"] = calib
-        emit_json("speech score", d, output)
+        emit_json("speech score", d, output, paper=paper)
         return
     with recording(output):
         _print_scores(rows, calib, data, build_dir)
+        if paper.figures:
+            print_paper(paper, "Beside the paper (Sec. V-C)")
 
 
 def _print_scores(rows, calib, data, build_dir) -> None:

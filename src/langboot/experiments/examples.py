@@ -47,8 +47,10 @@ PAPER_INPUTS: tuple[str, ...] = (
 PAPER_NBEST: tuple[tuple[str, float], ...] = (
     ("tapping small sliding", 0.100), ("tapping box slides", 0.070), ("tapped ball rolls", 0.010),
 )
-#: Probabilities below this are shown as a dash (as in the paper's Table IV).
-DASH_BELOW = 0.01
+#: Probabilities below this are shown as a dash: the paper's Table IV dashes
+#: "probabilities that are below the two-digit precision shown", i.e. those that would
+#: print as 0.00 (0.0079 prints as 0.01, as in the paper).
+DASH_BELOW = 0.005
 
 
 @dataclass(frozen=True)

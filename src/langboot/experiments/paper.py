@@ -36,9 +36,10 @@ if TYPE_CHECKING:
     from langboot.speech.scoring import BagScores
 
 __all__ = [
-    "FLAT_SHARE", "FigureComparison", "FindingComparison", "PaperComparison", "beside_paper", "compare_accuracy",
-    "compare_figure", "compare_recognizer", "compare_staged", "compare_statistics", "compare_structure",
-    "compare_table4", "compare_table5", "comparison_frame", "paper_table4_frame", "paper_table5_frame",
+    "FLAT_SHARE", "FigureComparison", "FindingComparison", "PaperComparison", "ReportPaper", "beside_paper",
+    "compare_accuracy", "compare_dataset", "compare_figure", "compare_recognizer", "compare_staged",
+    "compare_statistics", "compare_structure", "compare_table4", "compare_table5", "comparison_frame",
+    "format_difference", "paper_table4_frame", "paper_table5_frame", "report_comparisons",
 ]
 
 
@@ -152,37 +153,74 @@ def compare_statistics(stats: ScoreStatistics, paper: Paper | None = None) -> tu
     return tuple(out)
 
 
-def compare_recognizer(bags: BagScores, word_accuracy: float | None = None,
+def compare_recognizer(bags: BagScores | Mapping[str, float | None], word_accuracy: float | None = None, *,
+                       label: str = "", documented: bool = True, vocabulary_size: int | None = None,
                        paper: Paper | None = None) -> tuple[FigureComparison, ...]:
     """The recognizer's scores (Sec. V-C) beside ours.
 
     Parameters
     ----------
-    bags : BagScores
-        Our bag-of-words rates (``langboot.speech.scoring.bag_scores``).
+    bags : BagScores or mapping
+        Our bag-of-words rates (``langboot.speech.scoring.bag_scores``), or a row of
+        ``langboot.experiments.speech_scores.score_recognizers`` (keys ``bag_correct``,
+        ``false_rejection``, ``false_acceptance``, ``vocabulary_accuracy``,
+        ``vocabulary_false_rejection``, ``vocabulary_false_acceptance``, ``word_accuracy``).
     word_accuracy : float, optional
         Our alignment word accuracy; ``None`` where the recognized data has no word order
-        (the authors' bag files).
+        (the authors' bag files). Taken from the row when ``bags`` is one.
+    label : str
+        Prefix of the labels (e.g. ``"langboot build"``).
+    documented : bool
+        Attach the documented reasons of ``paper.toml``; they are about the authors' files,
+        so pass ``False`` for another recognizer.
+    vocabulary_size : int, optional
+        For a row: the vocabulary size its "over the vocabulary" rates divide by (default:
+        the paper's 49).
     """
     paper = paper or load_paper()
-    v = bags.vocabulary_size
-    per_fa = 1 / (bags.vocabulary_false_acceptance * v) if bags.vocabulary_false_acceptance > 0 else float("inf")
-    per_fr = 1 / (bags.vocabulary_false_rejection * v) if bags.vocabulary_false_rejection > 0 else float("inf")
-    ours = {
-        "word_accuracy": word_accuracy, "bag_correct": bags.correct, "bag_false_rejection": bags.false_rejection,
-        "bag_false_acceptance": bags.false_acceptance, "vocabulary_correct": bags.vocabulary_accuracy,
-        "vocabulary_false_rejection": bags.vocabulary_false_rejection,
-        "vocabulary_false_acceptance": bags.vocabulary_false_acceptance,
-        "utterances_per_false_acceptance": per_fa, "utterances_per_false_rejection": per_fr,
-    }
-    return tuple(compare_figure(f"recognizer.{k}", ours[k], label=k.replace("_", " "), paper=paper)
-                 for k in paper.recognizer.figures())
+    if isinstance(bags, Mapping):
+        row = bags
+        fr, fa = row.get("vocabulary_false_rejection"), row.get("vocabulary_false_acceptance")
+        ours = {"word_accuracy": row.get("word_accuracy", word_accuracy), "bag_correct": row.get("bag_correct"),
+                "bag_false_rejection": row.get("false_rejection"),
+                "bag_false_acceptance": row.get("false_acceptance"),
+                "vocabulary_correct": row.get("vocabulary_accuracy"),
+                "vocabulary_false_rejection": fr, "vocabulary_false_acceptance": fa}
+        v = vocabulary_size or paper.dataset.vocabulary_size
+    else:
+        fr, fa, v = bags.vocabulary_false_rejection, bags.vocabulary_false_acceptance, bags.vocabulary_size
+        ours = {"word_accuracy": word_accuracy, "bag_correct": bags.correct,
+                "bag_false_rejection": bags.false_rejection, "bag_false_acceptance": bags.false_acceptance,
+                "vocabulary_correct": bags.vocabulary_accuracy, "vocabulary_false_rejection": fr,
+                "vocabulary_false_acceptance": fa}
+    ours["utterances_per_false_acceptance"] = None if not fa else 1 / (float(fa) * v)
+    ours["utterances_per_false_rejection"] = None if not fr else 1 / (float(fr) * v)
+    out = []
+    for k in paper.recognizer.figures():
+        name = _RECOGNIZER_LABELS.get(k, k.replace("_", " "))
+        value = ours[k]
+        c = compare_figure(f"recognizer.{k}", None if value is None else float(value),
+                           label=f"{label}: {name}" if label else name, paper=paper)
+        out.append(c if documented else FigureComparison(**{**asdict(c), "note": ""}))
+    return tuple(out)
+
+
+_RECOGNIZER_LABELS = {
+    "bag_correct": "bags: correct", "bag_false_rejection": "bags: false rejections",
+    "bag_false_acceptance": "bags: false acceptances", "vocabulary_correct": "vocabulary: correct",
+    "vocabulary_false_rejection": "vocabulary: false rejections",
+    "vocabulary_false_acceptance": "vocabulary: false acceptances",
+    "utterances_per_false_acceptance": "utterances per false acceptance",
+    "utterances_per_false_rejection": "utterances per false rejection",
+}
 
 
 @dataclass(frozen=True)
 class FindingComparison:
-    """One structure finding of the paper (Sec. VI-A) held against our networks.
+    """One structure finding of the paper (Sec. VI-A) held against one of our networks.
 
+    ``data`` is the network (``labeled``/``recognized``; a finding the paper makes about
+    both gives one comparison per network; ``both`` for findings about the data of both);
     ``expected`` are the words the finding names, ``held`` those for which it holds in
     ours (for data findings: the finding's words when it holds, else none).
     """
@@ -223,15 +261,19 @@ def compare_structure(parents: Mapping[str, Mapping[str, Sequence[str]]], datase
             ok = all(f.holds_in(datasets[n]) for n in names)
             out.append(FindingComparison(f.id, f.data, f.quote, f.words, f.words if ok else (), ok, "", f.source))
             continue
-        if any(n not in parents for n in names) or (f.check in ("same_in_both", "swapped")
-                                                     and "labeled" not in parents):
-            continue
-        held = tuple(w for n in names for w in f.holds_for(parents[n], labeled=parents.get("labeled")))
-        want = tuple(w for _ in names for w in f.expected())
+        if f.check in ("same_in_both", "swapped"):
+            if "labeled" not in parents or "recognized" not in parents:
+                continue
+            names = ("recognized",)  # held against the labeled network
+        # A finding about both networks is held against each of them separately.
         diff = paper.difference(f"structure.{f.id}")
-        ok = held == want
-        out.append(FindingComparison(f.id, f.data, f.quote, f.expected(), held, ok,
-                                     diff.why if diff is not None and not ok else "", f.source))
+        for n in names:
+            if n not in parents:
+                continue
+            held = f.holds_for(parents[n], labeled=parents.get("labeled"))
+            ok = held == f.expected()
+            out.append(FindingComparison(f.id, f.data if f.data != "both" else n, f.quote, f.expected(), held, ok,
+                                         diff.why if diff is not None and not ok else "", f.source))
     return tuple(out)
 
 
@@ -376,6 +418,8 @@ class PaperComparison:
     ----------
     citation : str
         The full reference.
+    short : str
+        First author, journal and year.
     doi : str
     figures : tuple of FigureComparison
     findings : tuple of FindingComparison
@@ -383,6 +427,7 @@ class PaperComparison:
     """
 
     citation: str
+    short: str
     doi: str
     figures: tuple[FigureComparison, ...] = ()
     findings: tuple[FindingComparison, ...] = ()
@@ -409,7 +454,82 @@ def beside_paper(figures: Iterable[FigureComparison] = (), findings: Iterable[Fi
     ('10.1109/TSMCB.2011.2172420', 1, 1)
     """
     paper = paper or load_paper()
-    return PaperComparison(str(paper.citation), paper.citation.doi, tuple(figures), tuple(findings))
+    return PaperComparison(str(paper.citation), paper.citation.short, paper.citation.doi, tuple(figures),
+                           tuple(findings))
+
+
+def compare_dataset(*, experiments: int | None, descriptions: int | None, vocabulary_size: int | None,
+                    instructions: int | None, paper: Paper | None = None) -> tuple[FigureComparison, ...]:
+    """The sizes of the data set (Sec. V) beside ours; ``None`` leaves a figure out."""
+    paper = paper or load_paper()
+    d = paper.dataset
+    ours = {"experiments": experiments, "descriptions": descriptions, "vocabulary_size": vocabulary_size,
+            "instructions": instructions}
+    out = []
+    for key, value in ours.items():
+        if value is None:
+            continue
+        published = getattr(d, key)
+        diff = paper.difference(f"dataset.{key}")
+        agrees = value == published
+        out.append(FigureComparison(f"dataset.{key}", key.replace("_", " "), float(value), str(value),
+                                    float(published), str(published), float(value - published), agrees,
+                                    diff.why if diff is not None and not agrees else "", d.source))
+    return tuple(out)
+
+
+@dataclass(frozen=True)
+class ReportPaper:
+    """The paper's figures beside ours, per section of the report (section id -> comparison)."""
+
+    sections: Mapping[str, PaperComparison]
+
+
+#: Report section of each kind of structure finding.
+_FINDING_SECTION = {"word_counts": "histogram", "no_affordance_arcs": "affordance-network",
+                    "no_parents": "networks"}
+
+
+def report_comparisons(*, dataset: Sequence[FigureComparison] = (), findings: Sequence[FindingComparison] = (),
+                       tables: Sequence[FigureComparison] = (), accuracy: Sequence[FigureComparison] = (),
+                       staged: Sequence[FigureComparison] = (), statistics: Sequence[FigureComparison] = (),
+                       recognizer: Sequence[FigureComparison] = (), paper: Paper | None = None) -> ReportPaper:
+    """Sort comparisons into the report's sections (``summary``, ``histogram``, ...)."""
+    paper = paper or load_paper()
+    kind = {f.id: f.check for f in paper.structure}
+    by_section: dict[str, list[FindingComparison]] = {}
+    for f in findings:
+        by_section.setdefault(_FINDING_SECTION.get(kind[f.id], "word-groups"), []).append(f)
+    parts: dict[str, tuple[Sequence[FigureComparison], Sequence[FindingComparison]]] = {
+        "summary": (dataset, ()),
+        "histogram": ((), by_section.get("histogram", [])),
+        "affordance-network": ((), by_section.get("affordance-network", [])),
+        "networks": ((), by_section.get("networks", [])),
+        "word-groups": ((), by_section.get("word-groups", [])),
+        "table4": ([c for c in tables if c.key.startswith("table4.")], ()),
+        "table5": ([c for c in tables if c.key.startswith("table5.")], ()),
+        "accuracy": (accuracy, ()),
+        "staged": (staged, ()),
+        "statistics": (statistics, ()),
+        "recognizer": (recognizer, ()),
+    }
+    return ReportPaper({sid: beside_paper(figs, finds, paper=paper) for sid, (figs, finds) in parts.items()
+                        if figs or finds})
+
+
+def format_difference(d: float | None, *, percent: bool = False) -> str:
+    """A difference for display: 4 decimals, scientific notation when tiny, or percentage points.
+
+    >>> format_difference(0.00698), format_difference(-1.2e-9), format_difference(None)
+    ('+0.0070', '-1.20e-09', '')
+    >>> format_difference(-0.0037, percent=True)
+    '-0.37 pt'
+    """
+    if d is None or not np.isfinite(d):
+        return ""
+    if percent:
+        return f"{100 * d:+.2f} pt"
+    return f"{d:+.4f}" if d == 0 or abs(d) >= 1e-3 else f"{d:+.2e}"
 
 
 def comparison_frame(items: Iterable[FigureComparison]) -> pd.DataFrame:

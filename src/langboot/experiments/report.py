@@ -18,9 +18,11 @@ import langboot
 from langboot.bn.model import WordAffordanceModel
 from langboot.data.conditions import LABELED, Topology
 from langboot.data.io import Corpus
+from langboot.data.paper import load_paper
 from langboot.errors import LangbootError
 from langboot.experiments.conditions import ConditionsResult, corpus_datasets, run_conditions
 from langboot.experiments.examples import ExampleTables, example_tables
+from langboot.experiments.paper import ReportPaper
 from langboot.experiments.structure import StructureSummary, summarize_structure
 
 if TYPE_CHECKING:
@@ -69,6 +71,7 @@ class RecognizerScores:
     n_utterances: int
     vocabulary_size: int
     rows: tuple[RecognizerRow, ...]
+    bags: Any = field(default=None, repr=False, metadata={"json": False})  # the BagScores behind the rows
 
     def frame(self) -> pd.DataFrame:
         import pandas as pd
@@ -108,6 +111,8 @@ class ReportData:
     timings: dict[str, float]
     models: Mapping[str, WordAffordanceModel] = field(repr=False, metadata={"json": False})
     staged: StagedResult | None = field(default=None, repr=False, metadata={"json": False})
+    #: The paper's figures beside ours, per section (docs/paper.md).
+    paper: ReportPaper | None = None
 
 
 def staged_frame(staged: StagedResult) -> pd.DataFrame:
@@ -130,14 +135,7 @@ def recognizer_scores(corpus: Corpus) -> tuple[RecognizerScores | None, str | No
     if corpus.recognized_name is None:
         return None, "No recognized descriptions in this data folder."
     try:
-        from langboot.speech.scoring import (
-            PAPER_BAG_CORRECT,
-            PAPER_BAG_FALSE_ACCEPTANCE,
-            PAPER_BAG_FALSE_REJECTION,
-            PAPER_VOCABULARY_ACCURACY,
-            bag_scores,
-            pair_rows,
-        )
+        from langboot.speech.scoring import bag_scores, pair_rows
     except ImportError as exc:  # the speech part is optional
         return None, f"Recognizer scoring needs langboot.speech ({exc}): pip install 'langboot[speech]'"
     lab, rec = corpus.labeled, corpus.recognized
@@ -147,13 +145,36 @@ def recognizer_scores(corpus: Corpus) -> tuple[RecognizerScores | None, str | No
         return None, f"The labeled and recognized descriptions cannot be paired: {exc}"
     rec_bags = rec.bags()
     s = bag_scores(lab.bags(), [rec_bags[j] for j in pairing], vocabulary_size=len(lab.schema.word_names))
+    fig = load_paper().recognizer
     rows = (
-        RecognizerRow("correct", s.correct, PAPER_BAG_CORRECT),
-        RecognizerRow("false rejections", s.false_rejection, PAPER_BAG_FALSE_REJECTION),
-        RecognizerRow("false acceptances", s.false_acceptance, PAPER_BAG_FALSE_ACCEPTANCE),
-        RecognizerRow("accuracy over the vocabulary", s.vocabulary_accuracy, PAPER_VOCABULARY_ACCURACY),
+        RecognizerRow("correct", s.correct, fig.bag_correct.value),
+        RecognizerRow("false rejections", s.false_rejection, fig.bag_false_rejection.value),
+        RecognizerRow("false acceptances", s.false_acceptance, fig.bag_false_acceptance.value),
+        RecognizerRow("accuracy over the vocabulary", s.vocabulary_accuracy, fig.vocabulary_correct.value),
     )
-    return RecognizerScores(s.n_utterances, s.vocabulary_size, rows), None
+    return RecognizerScores(s.n_utterances, s.vocabulary_size, rows, s), None
+
+
+def _paper_comparisons(corpus: Corpus, models: Mapping[str, WordAffordanceModel], tables: ExampleTables | None,
+                       conditions: ConditionsResult | None, staged: StagedResult | None,
+                       stats: ScoreStatistics | None, recognizer: RecognizerScores | None) -> ReportPaper:
+    """The paper's figures beside ours, for every section of the report."""
+    from langboot.experiments import paper as P
+
+    parents = {name: {n: m.structure_.parents_of(n) for n in m.schema_.names} for name, m in models.items()}
+    sets = {name: corpus.get(name) for name in models}
+    return P.report_comparisons(
+        dataset=P.compare_dataset(
+            experiments=len(corpus.experiments.ids) if corpus.experiments else None,
+            descriptions=len(corpus.labeled), vocabulary_size=len(corpus.schema.word_names),
+            instructions=len(corpus.instructions) if corpus.instructions is not None else None),
+        findings=P.compare_structure(parents, sets),
+        tables=() if tables is None else P.compare_table4(tables) + P.compare_table5(tables),
+        accuracy=() if conditions is None else P.compare_accuracy(conditions),
+        staged=() if staged is None else P.compare_staged(staged),
+        statistics=() if stats is None else P.compare_statistics(stats),
+        recognizer=() if recognizer is None or recognizer.bags is None else P.compare_recognizer(recognizer.bags),
+    )
 
 
 def compute_report(
@@ -255,6 +276,7 @@ def compute_report(
     step("recognizer scoring")
 
     schema = corpus.schema
+    paper = _paper_comparisons(corpus, full, tables, conditions, staged, stats, recognizer)
     return ReportData(
         langboot_version=langboot.__version__, data=str(corpus.root), sources=corpus.sources(), seed=seed,
         repetitions=repetitions,
@@ -265,7 +287,7 @@ def compute_report(
         datasets=tuple(datasets), structures=structures, arc_differences=diff, tables=tables,
         tables_note=tables_note, conditions=conditions, staged_summary=summary, statistics=stats,
         statistics_note=stats_note, recognizer=recognizer, recognizer_note=recognizer_note, timings=timings,
-        models=full, staged=staged,
+        models=full, staged=staged, paper=paper,
     )
 
 

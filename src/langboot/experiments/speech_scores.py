@@ -1,10 +1,12 @@
-"""The recognizer's scores beside the paper's (``langboot speech score``, METHOD section 8)."""
+"""The recognizer's scores beside the paper's (``langboot speech score``, docs/method.md#speech-scoring)."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
 from langboot.data.io import Corpus
+from langboot.data.paper import load_paper
+from langboot.experiments.paper import FigureComparison, PaperComparison, beside_paper, compare_recognizer
 from langboot.speech import scoring as sc
 from langboot.speech.corpus import read_utterances, transcripts
 
@@ -25,12 +27,15 @@ def score_recognizers(
         Brier score and expected calibration error of the build's word confidences.
     """
 
+    published = load_paper()
+    fig = published.recognizer
     rows: dict[str, dict[str, float | int | None]] = {
         "paper": {
-            "n": 1270, "word_accuracy": sc.PAPER_WORD_ACCURACY, "bag_correct": sc.PAPER_BAG_CORRECT,
-            "false_rejection": sc.PAPER_BAG_FALSE_REJECTION,
-            "false_acceptance": sc.PAPER_BAG_FALSE_ACCEPTANCE,
-            "vocabulary_accuracy": sc.PAPER_VOCABULARY_ACCURACY,
+            "n": published.dataset.descriptions, "word_accuracy": fig.word_accuracy.value,
+            "bag_correct": fig.bag_correct.value, "false_rejection": fig.bag_false_rejection.value,
+            "false_acceptance": fig.bag_false_acceptance.value, "vocabulary_accuracy": fig.vocabulary_correct.value,
+            "vocabulary_false_rejection": fig.vocabulary_false_rejection.value,
+            "vocabulary_false_acceptance": fig.vocabulary_false_acceptance.value,
         }
     }
 
@@ -72,3 +77,19 @@ def score_recognizers(
                 sc.word_accuracy([refs[i] for i in idx], [hyps[i] for i in idx]).accuracy,
                 sc.bag_scores([ref_bags[i] for i in idx], [hyp_bags[i] for i in idx], vsize))
     return rows, calib
+
+
+def recognizer_comparison(rows: dict[str, Row], vocabulary_size: int) -> PaperComparison:
+    """The rows of :func:`score_recognizers` beside the paper's figures.
+
+    The authors' recognized file is held to the paper with the documented differences
+    (``docs/paper.md``); a ``langboot speech build`` is another recognizer (espeak-ng
+    voices, pocketsphinx), compared for information only.
+    """
+    figures: list[FigureComparison] = []
+    if "authors" in rows:
+        figures += compare_recognizer(rows["authors"], label="authors", vocabulary_size=vocabulary_size)
+    if "langboot" in rows:
+        figures += compare_recognizer(rows["langboot"], label="langboot", documented=False,
+                                      vocabulary_size=vocabulary_size)
+    return beside_paper(figures)

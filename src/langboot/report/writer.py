@@ -62,6 +62,10 @@ img{max-width:100%;height:auto;border:1px solid #eee}
 .note{color:#8a5a00;background:#fff6e0;padding:.4em .8em;border-left:3px solid #e0a020}
 code,pre{background:#f5f5f5}pre{padding:.6em;overflow-x:auto}
 .files a{margin-right:1em}
+.paper{border-left:3px solid #7a9cc6;padding:.1em 1em;margin:1em 0;background:#f6f9fd}
+.paper h3{margin:.4em 0;font-size:1.05em}.paper tr.differs td{color:#a33}.paper li.differs{color:#a33}
+.paper .source{color:#777;font-size:.85em}.paper-summary{font-size:.9em;color:#555}
+.paper-note{font-size:.9em;color:#555;border-left:2px solid #bbb;padding-left:.6em}
 """
 
 
@@ -77,6 +81,12 @@ def _html(frame: pd.DataFrame, *, classes: str = "", caption: str | None = None,
     if caption is not None:
         html = html.replace(">", f"><caption>{Markup.escape(caption)}</caption>", 1)
     return Markup(html)
+
+
+def _paper_difference(c) -> str:
+    from langboot.experiments.paper import format_difference
+
+    return format_difference(c.difference, percent=c.paper_text.endswith("%"))
 
 
 def _pval(p: float) -> str:
@@ -168,9 +178,12 @@ def render_report(
         _data_files(data, data_dir)
         files.links.append("data/report.json")
         bodies = {}
+        beside = _ENV.get_template("_paper.html.j2")
         for sid in SECTIONS:
             tpl = _ENV.get_template(f"{sid}.html.j2")
-            bodies[sid] = Markup(tpl.render(r=data, figures=figures, tables=tables, nbest=PAPER_NBEST))
+            paper = None if data.paper is None else data.paper.sections.get(sid)
+            bodies[sid] = Markup(tpl.render(r=data, figures=figures, tables=tables, nbest=PAPER_NBEST)
+                                 + beside.render(c=paper, diff=_paper_difference))
         files.links += [r for r in _linked_data_files(data)]
         seconds = time.perf_counter() - t_start
         page = _ENV.get_template("page.html.j2").render(

@@ -25,13 +25,6 @@ import numpy as np
 
 from langboot.data.dataset import Dataset
 
-#: The paper's numbers (Salvi et al. 2012, section on the speech recognizer).
-PAPER_WORD_ACCURACY = 0.839
-PAPER_BAG_CORRECT = 0.827
-PAPER_BAG_FALSE_REJECTION = 0.089
-PAPER_BAG_FALSE_ACCEPTANCE = 0.083
-PAPER_VOCABULARY_ACCURACY = 0.968
-
 
 @dataclass(frozen=True)
 class WordAccuracy:
