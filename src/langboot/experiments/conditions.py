@@ -10,7 +10,6 @@ the demo, the report and the tests all call it. It returns a frozen
 from __future__ import annotations
 
 import logging
-
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
