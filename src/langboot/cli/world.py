@@ -262,32 +262,14 @@ def simulate_cmd(
                              descriptions_per_experiment=descriptions_per_experiment, jobs=n_jobs(jobs), camera=camera,
                              cache_dir=DEFAULT_CACHE if cache is None else cache)
         return
-    import numpy as np
-
-    from langboot._io import write_text_atomic
-    from langboot.data import Corpus, Schema, write_corpus
-    from langboot.data.descriptors import write_descriptors
-    from langboot.experiments.demo import LABELED_NAME
-    from langboot.language.describer import describe_experiments
-    from langboot.world import make_instructions, simulate
-
-    world_rng, language_rng = np.random.default_rng(seed).spawn(2)
-    sim = simulate(experiments, seed=world_rng, descriptors=descriptors)
-    desc = describe_experiments(sim.records, descriptions_per_experiment, seed=language_rng)
-    schema = Schema.paper()
-    corpus = Corpus(output, schema, {LABELED_NAME: desc.dataset(schema)}, sim.experiments(schema),
-                    make_instructions())
     from langboot.cli._outputs import folder_in_place
+    from langboot.experiments.demo import simulate_corpus
 
     with folder_in_place(output, "corpus", force=force):
-        write_corpus(corpus, output)
-        write_text_atomic(output / "data" / "sentences.txt", "".join(t + "\n" for t in desc.texts))
-        if sim.descriptors is not None:
-            write_descriptors(sim.descriptors, sim.ids, output / "perception" / "descriptors.txt")
-    n_instructions = len(corpus.instructions or ())
+        written = simulate_corpus(output, seed=seed, n_experiments=experiments,
+                                  n_descriptions=descriptions_per_experiment, descriptors=descriptors)
     if json_out:
-        emit_json("world simulate", {"output": str(output), "n_experiments": len(sim), "n_descriptions": len(desc),
-                                     "n_instructions": n_instructions, "descriptors": descriptors})
+        emit_json("world simulate", written)
         return
-    console.print(f"wrote {len(sim)} experiments, {len(desc)} descriptions and {n_instructions} "
-                  f"instructions to {output}")
+    console.print(f"wrote {written.n_experiments} experiments, {written.n_descriptions} descriptions and "
+                  f"{written.n_instructions} instructions to {output}")

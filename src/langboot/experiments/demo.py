@@ -329,3 +329,36 @@ def speech_pipeline(cache_dir: Path, jobs: int, progress: Callable[[int, int], N
                             progress=progress).recognized
 
     return run
+
+
+@dataclass(frozen=True)
+class SimulatedCorpus:
+    """What :func:`simulate_corpus` wrote."""
+
+    output: str
+    n_experiments: int
+    n_descriptions: int
+    n_instructions: int
+    descriptors: bool
+
+
+def simulate_corpus(
+    root: str | Path, *, seed: int = 0, n_experiments: int = 254, n_descriptions: int = 5, descriptors: bool = False
+) -> SimulatedCorpus:
+    """Simulate experiments, describe them and write them with the built-in instructions
+    in the authors' layout (``langboot world simulate``); plus ``data/sentences.txt`` and,
+    with ``descriptors``, ``perception/descriptors.txt``."""
+    from langboot._io import write_text_atomic
+    from langboot.data.descriptors import write_descriptors
+
+    root = Path(root)
+    world_rng, language_rng = np.random.default_rng(seed).spawn(2)
+    sim = simulate(n_experiments, seed=world_rng, descriptors=descriptors)
+    desc = describe_experiments(sim.records, n_descriptions, seed=language_rng)
+    schema = Schema.paper()
+    corpus = Corpus(root, schema, {LABELED_NAME: desc.dataset(schema)}, sim.experiments(schema), make_instructions())
+    write_corpus(corpus, root)
+    write_text_atomic(root / "data" / "sentences.txt", "".join(t + "\n" for t in desc.texts))
+    if sim.descriptors is not None:
+        write_descriptors(sim.descriptors, sim.ids, root / "perception" / "descriptors.txt")
+    return SimulatedCorpus(str(root), len(sim), len(desc), len(corpus.instructions or ()), descriptors)
