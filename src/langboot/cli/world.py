@@ -199,7 +199,7 @@ def _print_demo(result, seed, descriptions_per_experiment, data_dir, report_path
         w, wo = cells["with_affordances"], cells["without_affordances"]
         t.add_row(kind, str(w["n"]), f"{w['soft']:.3f}", f"{wo['soft']:.3f}")
     console.print(t)
-    console.print(_word_meaning_table(result.models[("labeled", "with_affordances")]))
+    console.print(_word_meaning_table(result.conditions.model("labeled", "with_affordances")))
     from langboot.experiments.demo import DEMO_TABLE
 
     t = Table(title="Following instructions; on the table: " + ", ".join(str(o) for o in DEMO_TABLE))

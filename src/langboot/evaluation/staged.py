@@ -30,6 +30,7 @@ from joblib import delayed
 from langboot._io import write_text_atomic
 from langboot._parallel import check_n_jobs, run_tasks
 from langboot.bn.model import WordAffordanceModel
+from langboot.data.conditions import TOPOLOGIES as _TOPOLOGIES
 from langboot.data.dataset import Dataset
 from langboot.data.instructions import Instructions
 from langboot.evaluation.accuracy import evaluate
@@ -37,7 +38,7 @@ from langboot.evaluation.accuracy import evaluate
 #: The paper's training sizes (docs/method.md#staged) for its 1270 descriptions.
 PAPER_SIZES: tuple[int, ...] = (100, 300, 500, 700, 900, 1100, 1270)
 #: Topology names, as in the accuracy table.
-TOPOLOGIES: dict[str, bool] = {"with_affordances": True, "without_affordances": False}
+TOPOLOGIES = _TOPOLOGIES  # the one spelling: langboot.data.conditions
 
 CSV_COLUMNS = ("dataset", "topology", "size", "repetition", "soft", "hard", "impossible")
 

@@ -18,6 +18,7 @@ from typing import Protocol
 
 from langboot.bn.model import WordAffordanceModel
 from langboot.bn.structure import Structure
+from langboot.data.conditions import Topology
 from langboot.data.schema import Schema
 from langboot.errors import ExternalToolError
 from langboot.experiments.structure import word_groups
@@ -259,7 +260,7 @@ def staged_boxplots(result, path_stem: str | Path, *, formats: Sequence[str] = (
     datasets, topologies, sizes = result.datasets, result.topologies, result.sizes
     fig = _figure(4.2 * len(datasets) + 0.5, 6.2)
     axes = fig.subplots(2, len(datasets), squeeze=False, sharey="row")
-    colors = {"with_affordances": "#4a78b5", "without_affordances": "#e08a2c"}
+    colors = {Topology.WITH_AFFORDANCES.value: "#4a78b5", Topology.WITHOUT_AFFORDANCES.value: "#e08a2c"}
     width = 0.8 / len(topologies)
     for j, d in enumerate(datasets):
         for i, measure in enumerate(("soft", "hard")):
