@@ -39,6 +39,10 @@ def test_the_callers_backend_is_used():
     with joblib.parallel_config(backend="threading", n_jobs=2):
         out = list(run_tasks((delayed(_square_and_pid)(x) for x in range(10)), None))
     assert out == [(x * x, os.getpid()) for x in range(10)]  # threads of this process
+    # a backend that cannot stream results (multiprocessing) gives them all, in order
+    with joblib.parallel_config(backend="multiprocessing", n_jobs=2):
+        out = list(run_tasks((delayed(_square_and_pid)(x) for x in range(10)), None))
+    assert [v for v, _ in out] == [x * x for x in range(10)] and os.getpid() not in {p for _, p in out}
 
 
 def test_prefer_threads_is_only_a_hint():

@@ -63,9 +63,10 @@ def run_tasks(tasks: Iterable[Any], n_jobs: int | None, *, prefer: str | None = 
 
     Yields
     ------
-    The result of each task, in the order of ``tasks``. Closing the generator early
-    (an exception in the consumer, e.g. a progress callback) cancels the tasks not yet
-    started.
+    The result of each task, in the order of ``tasks``, as soon as it is known (with a
+    backend that cannot stream results, such as ``"multiprocessing"``, all at the end).
+    Closing the generator early (an exception in the consumer, e.g. a progress
+    callback) cancels the tasks not yet started.
     """
     import os
 
@@ -76,7 +77,13 @@ def run_tasks(tasks: Iterable[Any], n_jobs: int | None, *, prefer: str | None = 
     # Workers started from here exit when this process dies, even by SIGKILL (issue 9).
     os.environ[PARENT_ENV] = str(os.getpid())
     tasks = ((_DieWithParent(f), args, kwargs) for f, args, kwargs in tasks)
-    yield from joblib.Parallel(n_jobs=n_jobs, prefer=prefer, return_as="generator")(tasks)
+    # Results as they come where the backend can (loky, threads, Dask); the
+    # multiprocessing backend cannot, and then they come all at the end.
+    from joblib.parallel import get_active_backend
+
+    backend, _ = get_active_backend(prefer=prefer)
+    streams = bool(getattr(backend, "supports_return_generator", False))
+    yield from joblib.Parallel(n_jobs=n_jobs, prefer=prefer, return_as="generator" if streams else "list")(tasks)
 
 
 class _DieWithParent:

@@ -93,18 +93,20 @@ def test_more_data_helps_on_average(sets, corpus):
     assert np.allclose(full, evaluate(WordAffordanceModel().fit(sets["labeled"]), corpus.instructions).soft)
 
 
-def test_a_backend_chosen_by_the_caller_gives_the_same_numbers(sets, corpus):
+@pytest.mark.parametrize("backend", ["threading", "multiprocessing"])
+def test_a_backend_chosen_by_the_caller_gives_the_same_numbers(sets, corpus, backend):
     # joblib.parallel_config(backend=...) is honoured (a Dask backend plugs in the same
-    # way); n_jobs=None takes the caller's n_jobs too.
+    # way); n_jobs=None takes the caller's n_jobs too. The multiprocessing backend ships
+    # tasks with plain pickle: every task is a module-level function on picklable data.
     import joblib
 
     kw = dict(sizes=(60,), repetitions=3, topologies=("with_affordances", "without_affordances"), seed=5)
     serial = staged_learning(sets, corpus.instructions, n_jobs=1, **kw)
-    with joblib.parallel_config(backend="threading", n_jobs=2):
-        threaded = staged_learning(sets, corpus.instructions, n_jobs=None, **kw)
-    assert threaded.runs == serial.runs
-    # the threads all ran in this process
-    assert set(threaded.worker_cpu_s) == set(serial.worker_cpu_s)
+    with joblib.parallel_config(backend=backend, n_jobs=2):
+        other = staged_learning(sets, corpus.instructions, n_jobs=None, **kw)
+    assert other.runs == serial.runs
+    # threads run in this process; the multiprocessing backend's workers are other processes
+    assert (set(other.worker_cpu_s) == set(serial.worker_cpu_s)) == (backend == "threading")
 
 
 def test_a_failing_worker_is_reported(sets, corpus):

@@ -322,6 +322,33 @@ def recognize_texts(
     return utterances
 
 
+def _adapt_voice(
+    voice: str, mine: Sequence[Utterance], settings: BuildSettings, cache_dir: Path, model: Path
+) -> tuple[str, str]:
+    """One task: the MLLR transform of one voice (a module-level function, so that any
+    joblib backend can ship it)."""
+    import tempfile
+
+    from langboot.speech import adaptation
+    from langboot.speech.recognizer import pocketsphinx_version
+
+    rec = settings.recognizer(voice)
+    key = adaptation.adaptation_key(
+        voice, [(u.text, u.recognition.words) for u in mine],
+        {"synthesizer": settings.synthesizer(voice).name, "espeak": espeak_version(),
+         "pocketsphinx": pocketsphinx_version(), "recognizer": json.dumps(rec.settings, sort_keys=True),
+         "format": CACHE_FORMAT},
+    )
+    out = cache_dir / "mllr" / key[:2] / f"{key}.mllr"
+    if not out.exists():
+        syn = settings.synthesizer(voice)
+        audio = [syn.synthesize(u.text) for u in mine]
+        with tempfile.TemporaryDirectory(prefix="langboot-mllr-") as tmp:
+            adaptation.estimate_mllr(audio, [u.recognition.words for u in mine],
+                                     rec._dictionary, model, Path(tmp), out)
+    return voice, str(out)
+
+
 def _adapt(
     utterances: Sequence[Utterance],
     settings: BuildSettings,
@@ -330,34 +357,15 @@ def _adapt(
 ) -> dict[str, str]:
     """One MLLR transform per voice from the utterances' hypotheses (cached by content)."""
     from langboot.speech import adaptation
-    from langboot.speech.recognizer import model_dir, pocketsphinx_version
+    from langboot.speech.recognizer import model_dir
 
     model = adaptation.prepare_model(model_dir() / "en-us", cache_dir / "mllr" / "model")
-
-    def one(voice: str) -> tuple[str, str]:
-        mine = [u for u in utterances if u.voice == voice]
-        rec = settings.recognizer(voice)
-        key = adaptation.adaptation_key(
-            voice, [(u.text, u.recognition.words) for u in mine],
-            {"synthesizer": settings.synthesizer(voice).name, "espeak": espeak_version(),
-             "pocketsphinx": pocketsphinx_version(), "recognizer": json.dumps(rec.settings, sort_keys=True),
-             "format": CACHE_FORMAT},
-        )
-        out = cache_dir / "mllr" / key[:2] / f"{key}.mllr"
-        if not out.exists():
-            import tempfile
-
-            syn = settings.synthesizer(voice)
-            audio = [syn.synthesize(u.text) for u in mine]
-            with tempfile.TemporaryDirectory(prefix="langboot-mllr-") as tmp:
-                adaptation.estimate_mllr(audio, [u.recognition.words for u in mine],
-                                         rec._dictionary, model, Path(tmp), out)
-        return voice, str(out)
-
     voices = list(dict.fromkeys(u.voice for u in utterances))
+    tasks = (delayed(_adapt_voice)(v, [u for u in utterances if u.voice == v], settings, cache_dir, model)
+             for v in voices)
     # bw and espeak-ng are subprocesses: threads run them in parallel (unless the caller
     # chose a backend with joblib.parallel_config).
-    return dict(run_tasks((delayed(one)(v) for v in voices), n_jobs, prefer="threads"))
+    return dict(run_tasks(tasks, n_jobs, prefer="threads"))
 
 
 def build_corpus(
