@@ -90,6 +90,9 @@ def demo(
     cache: Annotated[
         Path | None, typer.Option(help="Cache of simulated physics experiments (default ~/.cache/langboot/physics).")
     ] = None,
+    force: Annotated[bool, typer.Option("--force", help="Move an existing OUTPUT that langboot did not write aside "
+                                                        "(to NAME.orig) instead of refusing.")] = False,
+    json_out: Annotated[bool, typer.Option("--json", help="physics: print one JSON object.")] = False,
 ) -> None:
     """The whole idea on a simulated robot: experiments, descriptions, learning, instructions.
 
@@ -103,16 +106,21 @@ def demo(
         from langboot.cli.physics import DEFAULT_CACHE, physics_demo
 
         pipeline = _speech_pipeline(output / "speech-cache", jobs, lambda d, n: None) if speech else None
-        physics_demo(seed=seed, experiments=experiments, descriptions_per_experiment=descriptions_per_experiment,
-                     speech_pipeline=pipeline, output=output, jobs=jobs,
-                     cache_dir=DEFAULT_CACHE if cache is None else cache)
+        from langboot.cli._outputs import folder_in_place
+
+        with folder_in_place(output, "demo", force=force):
+            physics_demo(seed=seed, experiments=experiments, descriptions_per_experiment=descriptions_per_experiment,
+                         speech_pipeline=pipeline, output=output, jobs=jobs,
+                         cache_dir=DEFAULT_CACHE if cache is None else cache, json_out=json_out)
         return
 
+    from langboot.cli._outputs import folder_in_place
     from langboot.experiments.demo import run_demo, write_demo_corpus
 
     t0 = time.perf_counter()
-    with Progress(SpinnerColumn(), TextColumn("{task.description}"), TimeElapsedColumn(),
-                  console=err_console, transient=True) as bar:
+    with folder_in_place(output, "demo", force=force), Progress(
+            SpinnerColumn(), TextColumn("{task.description}"), TimeElapsedColumn(),
+            console=err_console, transient=True) as bar:
         task = bar.add_task("starting", total=None)
 
         def step(name: str) -> None:
@@ -218,16 +226,20 @@ def simulate_cmd(
     camera: Annotated[bool, typer.Option("--camera/--no-camera", help="physics: render the robot's camera.")] = True,
     jobs: Annotated[int, typer.Option("--jobs", "-j", min=1, help="physics: worker processes.")] = 2,
     cache: Annotated[Path | None, typer.Option(help="physics: cache of simulated experiments.")] = None,
+    force: Annotated[bool, typer.Option("--force", help="Move an existing OUTPUT that langboot did not write aside "
+                                                        "(to NAME.orig) instead of refusing.")] = False,
 ) -> None:
     """Simulate experiments and write them, described, with the built-in instructions."""
     if engine not in ("symbolic", "physics"):
         raise typer.BadParameter(f"--engine must be symbolic or physics; got {engine!r}")
     if engine == "physics":
+        from langboot.cli._outputs import folder_in_place
         from langboot.cli.physics import DEFAULT_CACHE, physics_simulate
 
-        physics_simulate(output=output, seed=seed, experiments=experiments,
-                         descriptions_per_experiment=descriptions_per_experiment, jobs=jobs, camera=camera,
-                         cache_dir=DEFAULT_CACHE if cache is None else cache)
+        with folder_in_place(output, "corpus", force=force):
+            physics_simulate(output=output, seed=seed, experiments=experiments,
+                             descriptions_per_experiment=descriptions_per_experiment, jobs=jobs, camera=camera,
+                             cache_dir=DEFAULT_CACHE if cache is None else cache)
         return
     import numpy as np
 
@@ -244,9 +256,12 @@ def simulate_cmd(
     schema = Schema.paper()
     corpus = Corpus(output, schema, {LABELED_NAME: desc.dataset(schema)}, sim.experiments(schema),
                     make_instructions())
-    write_corpus(corpus, output)
-    write_text_atomic(output / "data" / "sentences.txt", "".join(t + "\n" for t in desc.texts))
-    if sim.descriptors is not None:
-        write_descriptors(sim.descriptors, sim.ids, output / "perception" / "descriptors.txt")
+    from langboot.cli._outputs import folder_in_place
+
+    with folder_in_place(output, "corpus", force=force):
+        write_corpus(corpus, output)
+        write_text_atomic(output / "data" / "sentences.txt", "".join(t + "\n" for t in desc.texts))
+        if sim.descriptors is not None:
+            write_descriptors(sim.descriptors, sim.ids, output / "perception" / "descriptors.txt")
     console.print(f"wrote {len(sim)} experiments, {len(desc)} descriptions and {len(corpus.instructions)} "
                   f"instructions to {output}")
