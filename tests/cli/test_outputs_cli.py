@@ -76,7 +76,8 @@ def test_learn_output_paths(tmp_path, shared_data, monkeypatch):
     assert r.exit_code == 2 and "lies inside the input" in r.output
     (tmp_path / "sub").mkdir()
     for bad, match in ((bag, "langboot did not write"), (tmp_path / "sub", "is a folder"),
-                       (bag / "x.json", "is a file, not a folder"), ("", "is empty|current folder"), (".", "current folder"),
+                       (bag / "x.json", "is a file, not a folder"), ("", "is empty|current folder"),
+                       (".", "current folder"),
                        ("/proc/langboot/m.json", "cannot create|not writable")):
         r = run("learn", "--data", shared_data, "-o", bad)
         assert r.exit_code == 2 and "error:" in r.output, (bad, r.output)
