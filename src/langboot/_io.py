@@ -195,7 +195,7 @@ def _foreign_entries(folder: Path, marker: dict) -> list[str]:
         rel = Path(dirpath).relative_to(folder)
         for name in dirnames + filenames:
             r = (rel / name).as_posix()
-            if r not in listed:
+            if r not in listed and name != MARKER:  # nested outputs carry their own marker
                 foreign.append(r)
         dirnames[:] = [d for d in dirnames if (rel / d).as_posix() in listed]
     return sorted(foreign)

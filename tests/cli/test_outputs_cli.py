@@ -6,7 +6,7 @@ import os
 
 import pytest
 
-from langboot._io import MARKER, read_marker
+from langboot._io import MARKER, atomic_directory, read_marker
 from langboot.cli._outputs import folder_in_place, output_file
 from langboot.errors import OutputPathError
 
@@ -20,6 +20,10 @@ def test_a_folder_filled_in_place_is_marked_and_can_be_rerun(tmp_path):
     assert read_marker(out) == {**read_marker(out), "complete": True, "entries": ["data", "data/x.txt"]}
     with folder_in_place(out, "demo") as folder:
         (folder / "data" / "x.txt").write_text("y")
+        with atomic_directory(folder / "report", kind="report") as tmp:  # a nested output, as the demo's report
+            (tmp / "index.html").write_text("r")
+    with folder_in_place(out, "demo"):
+        pass
     (out / "mine.txt").write_text("mine")
     with pytest.raises(OutputPathError, match="mine.txt"), folder_in_place(out, "demo"):
         pass
