@@ -92,6 +92,7 @@ def demo(
     ] = None,
     force: Annotated[bool, typer.Option("--force", help="Move an existing OUTPUT that langboot did not write aside "
                                                         "(to NAME.orig) instead of refusing.")] = False,
+    json_out: Annotated[bool, typer.Option("--json", help="physics: print one JSON object.")] = False,
 ) -> None:
     """The whole idea on a simulated robot: experiments, descriptions, learning, instructions.
 
@@ -110,7 +111,7 @@ def demo(
         with folder_in_place(output, "demo", force=force):
             physics_demo(seed=seed, experiments=experiments, descriptions_per_experiment=descriptions_per_experiment,
                          speech_pipeline=pipeline, output=output, jobs=jobs,
-                         cache_dir=DEFAULT_CACHE if cache is None else cache)
+                         cache_dir=DEFAULT_CACHE if cache is None else cache, json_out=json_out)
         return
 
     from langboot.cli._outputs import folder_in_place
