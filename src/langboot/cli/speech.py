@@ -416,6 +416,7 @@ def iterate_cmd(
     import json
 
     from langboot._io import write_text_atomic
+    from langboot.cli._outputs import folder_in_place
     from langboot.experiments.iterate import (
         IterateSettings,
         iterate,
@@ -425,18 +426,20 @@ def iterate_cmd(
     )
 
     try:
-        spoken = load_spoken_corpus(build_dir)
-        settings = IterateSettings(rounds=rounds, soft=soft, lam=lam, folds=folds, asr_floor=asr_floor,
-                                   anneal=anneal, control=control, seed=seed)
-        with _err.status("iterating") as status:
-            result = iterate(spoken, settings, progress=lambda s: status.update(s))
-            write_iterated(result, spoken, out)
-            st = None
-            if study:
-                other = None if impossible_build is None else load_spoken_corpus(impossible_build)
-                st = iterate_study(spoken, rounds=rounds, impossible_spoken=other, n_jobs=jobs,
-                                   progress=lambda s: status.update(f"study: {s}"))
-                write_text_atomic(out / "iterate" / "study.json", json.dumps(st.to_dict(), indent=1) + "\n")
+        # Checked before the work (issue 9); marked complete when written.
+        with folder_in_place(out, "iterated-corpus", inputs=[build_dir, impossible_build]):
+            spoken = load_spoken_corpus(build_dir)
+            settings = IterateSettings(rounds=rounds, soft=soft, lam=lam, folds=folds, asr_floor=asr_floor,
+                                       anneal=anneal, control=control, seed=seed)
+            with _err.status("iterating") as status:
+                result = iterate(spoken, settings, progress=lambda s: status.update(s))
+                write_iterated(result, spoken, out)
+                st = None
+                if study:
+                    other = None if impossible_build is None else load_spoken_corpus(impossible_build)
+                    st = iterate_study(spoken, rounds=rounds, impossible_spoken=other, n_jobs=jobs,
+                                       progress=lambda s: status.update(f"study: {s}"))
+                    write_text_atomic(out / "iterate" / "study.json", json.dumps(st.to_dict(), indent=1) + "\n")
     except (LangbootError, ValueError, OSError) as exc:
         raise _fail(exc) from None
     if as_json:

@@ -74,6 +74,9 @@ def sweep(
 
     if output.suffix.lower() not in (".csv", ".json"):
         raise ValueError(f"--output must end in .csv or .json; got {output}")
+    from langboot.cli._outputs import output_file
+
+    output_file(output, "sweep", inputs=[data])  # before the work (issue 9)
     corpus = read_corpus(data)
     if corpus.instructions is None:
         raise ValueError(f"{data}: no judged instructions (data/instructions_judgement.txt)")
