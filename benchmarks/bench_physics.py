@@ -68,6 +68,7 @@ def main() -> None:
     m, d = world.model, mujoco.MjData(world.model)
     world.reset([Placement(ALL_OBJECTS[0])], rng)  # one object on the table, as in an experiment
     d.qpos[:] = world.data.qpos
+    d.ctrl[:] = world.data.ctrl  # the hand holds its home pose, the fingers open
     n = int(steps / 6 * args.experiments)
     t = time.perf_counter()
     mujoco.mj_step(m, d, nstep=n)

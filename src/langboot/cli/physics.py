@@ -250,11 +250,11 @@ def act_cmd(
 
         corpus = read_corpus(experience)
         ids, desc = read_descriptors(experience / "perception" / "descriptors.txt")
-        recs = corpus.experiments.dataset.records() if hasattr(corpus.experiments.dataset, "records") else None
-        if recs is None:
-            ds = corpus.experiments.dataset
-            recs = [{n: ds.schema[n].values[int(v)] for n, v in zip(ds.schema.names, row, strict=True)}
-                    for row in ds.data]
+        ds = corpus.experiments.dataset
+        recs = [dict(zip(ds.schema.names, row, strict=True)) for row in ds.records()]
+        if list(ids) != list(corpus.experiments.ids):
+            raise ValueError(f"{experience}: perception/descriptors.txt and config/affdata.txt list different "
+                             f"experiments")
         perceiver = EffectPerceiver(desc, tuple(recs))
     world = PhysicsWorld(scene, camera=camera)
     r = act(m, table, instruction, world=world, perceiver=perceiver, seed=seed, video=video is not None)
