@@ -294,3 +294,51 @@ def act_cmd(
         console.print(f"video: {video}")
     if still is not None:
         console.print(f"still: {still}")
+
+
+@world_app.command("physics-curve")
+@handle_errors
+def physics_curve(
+    experiments: Annotated[int, typer.Option(min=2, help="Physics experiments simulated (10x the paper: 2540).")] = 2540,
+    sizes: Annotated[str, typer.Option(help="Training sizes in experiments, comma-separated.")] = "254,635,1270,2540",
+    repetitions: Annotated[int, typer.Option(min=1, help="Random draws per size below the full run.")] = 3,
+    seed: Annotated[int, typer.Option(min=0)] = 0,
+    speech: Annotated[bool, typer.Option("--speech/--no-speech", help="Also the spoken curve (espeak-ng + "
+                                                                      "pocketsphinx; slow, cached).")] = False,
+    jobs: Annotated[int, typer.Option("--jobs", "-j", min=1)] = 2,
+    cache: Annotated[Path | None, typer.Option(help="Cache of simulated physics experiments.")] = None,
+    json_out: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
+) -> None:
+    """Learning curves on physics experience: does more data close the gap between the models?"""
+    from langboot.experiments.physics import PhysicsSettings, simulate_physics
+    from langboot.experiments.physics_curves import learning_curve
+
+    size_list = [int(s) for s in sizes.split(",") if s.strip()]
+    pipeline = None
+    if speech:
+        from langboot.cli.world import _speech_pipeline
+
+        pipeline = _speech_pipeline((cache or DEFAULT_CACHE) / "speech", jobs, lambda d, n: None)
+    with _bar() as bar:
+        task = bar.add_task("physics experiments", total=experiments)
+        run = simulate_physics(PhysicsSettings(n_experiments=experiments, seed=seed),
+                               cache_dir=cache or DEFAULT_CACHE, n_jobs=jobs,
+                               progress=lambda d, n: bar.update(task, completed=d, total=n))
+        bar.update(task, description="learning", completed=0, total=None)
+        rows = learning_curve(run, size_list, repetitions=repetitions, seed=seed, speech=pipeline,
+                              progress=lambda d, n: bar.update(task, completed=d, total=n))
+    if json_out:
+        print_json({"rows": rows})
+        return
+    t = Table(title="Learning curve on physics experience (mean soft / hard accuracy, built-in instructions)")
+    for col in ("experiments", "descriptions", "with affordances", "without affordances", "gap (soft)"):
+        t.add_column(col, justify="right")
+    for size in size_list:
+        for d in dict.fromkeys(r["descriptions"] for r in rows):
+            cell = {}
+            for top in ("with_affordances", "without_affordances"):
+                sel = [r for r in rows if r["experiments"] == size and r["descriptions"] == d and r["topology"] == top]
+                cell[top] = (sum(r["soft"] for r in sel) / len(sel), sum(r["hard"] for r in sel) / len(sel))
+            w, wo = cell["with_affordances"], cell["without_affordances"]
+            t.add_row(str(size), d, f"{w[0]:.3f} / {w[1]:.3f}", f"{wo[0]:.3f} / {wo[1]:.3f}", f"{w[0] - wo[0]:+.3f}")
+    console.print(t)
