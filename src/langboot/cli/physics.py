@@ -299,7 +299,7 @@ def act_cmd(
 @world_app.command("physics-curve")
 @handle_errors
 def physics_curve(
-    experiments: Annotated[int, typer.Option(min=2, help="Physics experiments simulated (10x the paper: 2540).")] = 2540,
+    experiments: Annotated[int, typer.Option(min=2, help="Physics experiments simulated (10x the paper).")] = 2540,
     sizes: Annotated[str, typer.Option(help="Training sizes in experiments, comma-separated.")] = "254,635,1270,2540",
     repetitions: Annotated[int, typer.Option(min=1, help="Random draws per size below the full run.")] = 3,
     seed: Annotated[int, typer.Option(min=0)] = 0,
