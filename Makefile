@@ -45,6 +45,7 @@ bench: system-deps $(STAMP)
 	$(BIN)/python benchmarks/run.py
 	$(BIN)/python benchmarks/bench_staged.py
 	$(BIN)/python benchmarks/bench_speech.py
+	$(BIN)/python benchmarks/bench_physics.py
 	$(BIN)/python benchmarks/bench_web.py
 
 # Fuzz every reader (issue 9): 15,000 Hypothesis cases per reader (>= 100,000 in all);
