@@ -84,3 +84,10 @@ def test_act_with_an_mjcf_that_fails_to_load(tmp_path, model_file, physics_world
             "rolls the ball")
     assert r.exit_code == 2
     assert "scene.xml: the MJCF model fails to load" in r.output
+
+
+def test_without_the_physics_extra_a_one_line_message(model_file, monkeypatch):
+    monkeypatch.setitem(__import__("sys").modules, "mujoco", None)  # as if mujoco were not installed
+    r = run("act", "--model", model_file, "--object", "small yellow ball", "rolls the ball")
+    assert r.exit_code == 2
+    assert "pip install 'langboot[physics]'" in r.output and "Traceback" not in r.output
