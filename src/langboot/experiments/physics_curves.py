@@ -26,7 +26,7 @@ from langboot.world.instructions import make_instructions
 from langboot.world.simulator import records_experiments
 
 
-def subset(run: PhysicsExperiments, index: Sequence[int]) -> PhysicsExperiments:
+def subset(run: PhysicsExperiments, index: Sequence[int] | np.ndarray) -> PhysicsExperiments:
     """The experiments of ``run`` at ``index`` (renumbered 1..n)."""
     from langboot.data.descriptors import PERCEIVED_NODES, Descriptors
 
