@@ -36,7 +36,8 @@ def wav_bytes(samples: np.ndarray, rate: int = 16000) -> bytes:
 
 def test_health_limits_and_models(client, registry):
     h = client.get("/api/health").json()
-    assert h == {"status": "ok", "models": ["demo", "demo-no-affordances"], "speech": True, "renderer": "svg"}
+    assert h == {"status": "ok", "models": ["demo", "demo-no-affordances"], "speech": True, "physics": False,
+                 "renderer": "svg"}
     limits = client.get("/api/limits").json()
     assert limits["max_objects"] == 20 and limits["max_instruction"] == 300 and limits["max_audio_seconds"] == 15
     models = client.get("/api/models").json()
@@ -282,6 +283,7 @@ def test_random_scene_is_seeded(client, registry):
     a = client.get("/api/models/demo/random-scene?n=7&seed=42").json()
     assert a == client.get("/api/models/demo/random-scene?n=7&seed=42").json()
     assert a["seed"] == 42 and len(a["objects"]) == 7
+    assert len({o["name"] for o in a["objects"]}) == 7  # distinct objects
     values = registry["demo"].feature_values
     for o in a["objects"]:
         assert all(o["features"][f] in values[f] for f in values)

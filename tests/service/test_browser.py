@@ -160,6 +160,13 @@ def test_type_an_instruction_impossible_words_network_compare(page):
     assert page.locator("#oov-words").text_content() == "please"
     page.wait_for_function("document.getElementById('scene').alt.includes('The robot will grasp object 1')")
     assert page.evaluate("document.getElementById('scene').naturalWidth") > 0
+    # The physics world (installed in CI): the camera's picture, then the executed action.
+    assert page.locator("#scene").get_attribute("src").startswith("data:image/png")
+    page.get_by_role("button", name="Do it in the physics world").click()
+    page.wait_for_selector("#physics-result:not([hidden])", timeout=90000)
+    page.wait_for_function("document.getElementById('animation').complete && "
+                           "document.getElementById('animation').naturalWidth > 0")
+    assert page.locator("#physics-verdict").text_content().startswith("The robot did grasp the yellow small circle")
 
     # Impossible in this context: a ball is asked for and only boxes are on the table.
     _set_table(page, [("green2", "small", "box"), ("blue", "big", "box")])

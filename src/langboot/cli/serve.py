@@ -26,6 +26,10 @@ def serve(
     port: Annotated[int, typer.Option(min=0, max=65535, help="Port to listen on.")] = 8000,
     seed: Annotated[int, typer.Option(min=0, help="Seed of the embedded demo world (without --model/--data).")] = 0,
     asr_workers: Annotated[int, typer.Option(min=1, help="Recognizer worker processes.")] = 1,
+    scene: Annotated[
+        str, typer.Option(help="How the table is shown: auto (the physics world's camera when installed, else "
+                               "a drawing), physics, or svg.")
+    ] = "auto",
 ) -> None:
     """Serve the page and JSON API: put objects on the table, type or say an instruction, explore words.
 
@@ -50,7 +54,39 @@ def serve(
         registry = ModelRegistry(served)
     for m in registry.values():
         console.print(f"model [bold]{m.name}[/]: {m.description}", highlight=False)
-    web = create_app(registry, recognition=RecognitionPool(n_workers=asr_workers), warm_recognizer=True)
+    renderer, actor = _scene(scene)
+    web = create_app(registry, recognition=RecognitionPool(n_workers=asr_workers), renderer=renderer, actor=actor,
+                     warm_recognizer=True)
     console.print(f"serving on http://{host}:{port}/  (API docs: http://{host}:{port}/docs; Ctrl-C stops)",
                   highlight=False)
     uvicorn.run(web, host=host, port=port, log_level="warning")
+
+
+def _scene(kind: str):
+    """(renderer, actor) for ``--scene``: the physics world's, or the SVG drawing's (no actor)."""
+    from langboot.service.physics import (
+        PHYSICS_INSTALL,
+        PhysicsActor,
+        PhysicsSceneRenderer,
+        SharedWorld,
+        physics_available,
+    )
+
+    if kind not in ("auto", "physics", "svg"):
+        raise typer.BadParameter(f"must be auto, physics or svg; got {kind!r}", param_hint="'--scene'")
+    if kind == "svg":
+        return None, None
+    if not physics_available():
+        if kind == "physics":
+            raise ExternalToolError(f"--scene physics needs the physics world; install it with {PHYSICS_INSTALL}")
+        return None, None
+    world = SharedWorld()
+    try:
+        with console.status("starting the physics world"):
+            world.start()
+    except ExternalToolError as exc:
+        if kind == "physics":
+            raise
+        console.print(f"[yellow]the scene is drawn instead:[/] {exc}", highlight=False)
+        return None, None
+    return PhysicsSceneRenderer(world), PhysicsActor(world)

@@ -1,10 +1,10 @@
 """The FastAPI application: a JSON API over served models, and one page.
 
-Every inference (instructions, rescoring, a word's prior) runs on the event loop's
-thread: the limits bound each to a few milliseconds, and a model's inference engine
-(with its caches of contraction paths) is then never used by two threads at once. Slow
-work that does not touch the engine (Graphviz drawings, scene pictures) runs in the
-thread pool; recognition runs in worker processes.
+Short inference (typed instructions, rescoring, a word's prior) runs on the event
+loop's thread: the limits bound each to a few milliseconds, less than a hand-off to a
+thread would cost. Slow work runs in the thread pool (Graphviz drawings, scene pictures,
+actions executed in the physics world, one at a time behind the world's lock) and
+recognition in worker processes.
 
 The app only converts requests, calls langboot and renders the answers:
 instruction following (eq. 2, :func:`langboot.tasks.follow_instruction`), recognition
@@ -15,6 +15,7 @@ network (:mod:`langboot.report.figures`). Every request is checked against
 
 from __future__ import annotations
 
+import base64
 import contextlib
 import itertools
 import json
@@ -36,6 +37,7 @@ import langboot
 from langboot.errors import ExternalToolError, UnknownValueError
 from langboot.service import schemas as S
 from langboot.service.limits import ServiceLimits
+from langboot.service.physics import PHYSICS_INSTALL, PhysicsActor
 from langboot.service.recognition import RecognitionPool, audio_info
 from langboot.service.registry import ModelRegistry, ServedModel, UnknownModelError
 from langboot.service.scene import SceneRenderer, SvgSceneRenderer
@@ -155,6 +157,7 @@ class Service:
         self.recognition = recognition
         self.renderer = renderer
         self.pending_audio = 0
+        self.pending_act = 0
 
     def model(self, name: str) -> ServedModel:
         try:
@@ -283,6 +286,7 @@ def create_app(
     limits: ServiceLimits | None = None,
     recognition: RecognitionPool | None = None,
     renderer: SceneRenderer | None = None,
+    actor: PhysicsActor | None = None,
     warm_recognizer: bool = False,
 ) -> FastAPI:
     """The web application serving ``registry``'s models.
@@ -295,7 +299,11 @@ def create_app(
     recognition : RecognitionPool, optional
         Recognizer workers; by default one pocketsphinx worker process.
     renderer : SceneRenderer, optional
-        Draws the table (default: :class:`SvgSceneRenderer`).
+        Draws the table (default: :class:`SvgSceneRenderer`; ``langboot serve`` uses
+        the physics world's camera when it is installed).
+    actor : PhysicsActor, optional
+        Executes instructions in the physics world (``POST .../act``); without it that
+        endpoint answers 503.
     warm_recognizer : bool
         Start the recognizer workers at start-up instead of on the first recording.
     """
@@ -311,6 +319,10 @@ def create_app(
             await anyio.to_thread.run_sync(recognition.warm, sorted({m.model.vocabulary for m in registry.values()}))
         yield
         recognition.close()
+        for part in (service.renderer, actor):
+            close = getattr(part, "close", None)
+            if close is not None:
+                close()
 
     app = FastAPI(
         title="langboot",
@@ -372,7 +384,8 @@ def create_app(
     # -- service ----------------------------------------------------------------------
     @app.get("/api/health", response_model=S.Health, tags=["service"])
     async def health() -> S.Health:
-        return S.Health(status="ok", models=list(registry), speech=speech_available, renderer=service.renderer.name)
+        return S.Health(status="ok", models=list(registry), speech=speech_available, physics=actor is not None,
+                        renderer=service.renderer.name)
 
     @app.get("/api/limits", tags=["service"])
     def get_limits() -> dict:
@@ -398,7 +411,7 @@ def create_app(
         n: Annotated[int, Query(ge=1, description="Number of objects.")] = 5,
         seed: Annotated[int | None, Query(ge=0, lt=2**63, description="Seed; drawn and returned if absent.")] = None,
     ) -> S.RandomScene:
-        """Objects drawn uniformly from the model's feature values (seeded)."""
+        """Distinct objects drawn uniformly from the model's feature combinations (seeded)."""
         if n > limits.max_random_objects:
             raise ApiError(422, "too_many_objects",
                            f"n: {n} objects; a random scene has at most {limits.max_random_objects}", "n")
@@ -406,7 +419,9 @@ def create_app(
         seed = secrets.randbits(63) if seed is None else seed
         rng = np.random.default_rng(seed)
         values = served.feature_values
-        objs = [TableObject(tuple((f, str(vs[rng.integers(len(vs))])) for f, vs in values.items())) for _ in range(n)]
+        kinds = list(itertools.product(*values.values()))
+        picked = rng.choice(len(kinds), size=min(n, len(kinds)), replace=False)
+        objs = [TableObject(tuple(zip(values, kinds[int(k)], strict=True))) for k in picked]
         return S.RandomScene(seed=seed, objects=[_object_name(o) for o in objs])
 
     @app.post("/api/models/{model}/scene", response_model=S.SceneResponse, responses=ERRORS, tags=["table"],
@@ -478,6 +493,43 @@ def create_app(
             service.pending_audio -= 1
         # Rescoring is bounded by the limits (N-best x objects) like a typed instruction: on the loop too.
         return _speech_response(service, served, table, rec)
+
+    @app.post("/api/models/{model}/act", response_model=S.ActResponse, responses=ERRORS, tags=["instructions"],
+              dependencies=[json_body])
+    async def execute(model: ModelName, body: S.ActRequest) -> S.ActResponse:
+        """Follow a typed instruction in the physics world: choose, execute, check the requested effect."""
+        served = service.model(model)
+        text = service.instruction(body.instruction)
+        objects = service.objects(served, body.objects)
+        if actor is None:
+            raise ApiError(503, "physics_unavailable", f"this service has no physics world; install it with "
+                           f"{PHYSICS_INSTALL} and start langboot serve with --scene physics (or auto)")
+        from langboot.service.physics import physical_table
+
+        try:
+            physical_table(objects)
+        except ValueError as exc:
+            raise ApiError(422, "invalid_table", f"objects: {exc}", "objects") from None
+        if service.pending_act >= limits.max_pending_act:
+            raise ApiError(503, "busy", f"{service.pending_act} actions are waiting for the physics world (the "
+                           f"limit is {limits.max_pending_act}); try again in a few seconds")
+        import anyio.to_thread
+
+        service.pending_act += 1
+        try:
+            done = await anyio.to_thread.run_sync(lambda: actor.act(served.model, objects, text, seed=body.seed))
+        finally:
+            service.pending_act -= 1
+        r = done.result
+        index = None if r.object is None else r.table.index(r.object)
+        return S.ActResponse(
+            model=served.name, instruction=text, refused=r.refused, action=r.action,
+            object=None if index is None else str(objects[index]), object_index=index, p=r.probability,
+            requested=sorted(r.requested), true_effect=r.true_effect, event=r.event, achieved=r.achieved,
+            animation=None if done.animation is None else
+            f"data:image/gif;base64,{base64.b64encode(done.animation).decode('ascii')}",
+            frames=done.frames,
+        )
 
     # -- what words mean --------------------------------------------------------------
     @app.get("/api/models/{model}/words", response_model=list[S.WordSummary], responses=ERRORS, tags=["words"])

@@ -14,6 +14,8 @@ limit                  default    what happens beyond it
 ``max_random_objects`` 12         422 (objects of a random scene)
 ``max_pending_audio``  32         503 with ``Retry-After`` (recordings waiting for the
                                   recognizer), instead of an ever longer queue
+``max_pending_act``    4          503 with ``Retry-After`` (actions waiting for the physics
+                                  world, a few seconds each)
 =====================  =========  ========================================================
 
 A 15 s, 48 kHz, 16-bit mono WAV (what a browser records) is 1.4 MB, well inside
@@ -36,6 +38,7 @@ class ServiceLimits:
     max_instruction: int = 300
     max_random_objects: int = 12
     max_pending_audio: int = 32
+    max_pending_act: int = 4
 
     def __post_init__(self) -> None:
         for name, value in asdict(self).items():

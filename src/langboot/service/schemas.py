@@ -32,6 +32,13 @@ class InstructRequest(_Strict):
                              examples=["grasp the ball"])
 
 
+class ActRequest(_Strict):
+    objects: list[ObjectIn] = Field(description="The objects on the table (the physics world has one of each kind, "
+                                                "at most 7).")
+    instruction: str
+    seed: int = Field(0, ge=0, lt=2**63, description="Seeds the executed action's noise.")
+
+
 class SceneRequest(_Strict):
     objects: list[ObjectIn]
     highlight: int | None = Field(None, description="0-based index of the object to mark (the robot's choice).")
@@ -62,6 +69,23 @@ class InstructResponse(BaseModel):
     objects: list[TableObjectOut]
     choices: list[ChoiceOut] = Field(description="Every (action, object) pair, best first.")
     best: ChoiceOut | None
+
+
+class ActResponse(BaseModel):
+    model: str
+    instruction: str
+    refused: bool = Field(description="The model found the request impossible on this table: nothing was executed.")
+    action: str | None
+    object: str | None
+    object_index: int | None
+    p: float = Field(description="p(action, object | words) of the executed choice.")
+    requested: list[str] = Field(description="The effects the instruction asks for (its effect words).")
+    true_effect: str | None = Field(description="What really happened, as a describer would say it.")
+    event: str | None = Field(description="The simulator's event (lift, drop, roll, slide, ...).")
+    achieved: bool | None = Field(description="Whether the requested effect happened (None: none requested, "
+                                              "or refused).")
+    animation: str | None = Field(description="The executed action as an animated GIF (data: URL).")
+    frames: int
 
 
 class HypothesisOut(BaseModel):
@@ -161,4 +185,5 @@ class Health(BaseModel):
     status: str
     models: list[str]
     speech: bool
+    physics: bool
     renderer: str

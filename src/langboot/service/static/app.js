@@ -48,8 +48,9 @@ const modelPath = (rest) => `/api/models/${encodeURIComponent(state.model)}${res
 
 // -- models ------------------------------------------------------------------------
 async function loadModels() {
-  const [models, limits] = await Promise.all([api("/api/models"), api("/api/limits")]);
+  const [models, limits, health] = await Promise.all([api("/api/models"), api("/api/limits"), api("/api/health")]);
   state.limits = limits;
+  state.physics = health.physics;
   state.models = models;
   const names = models.map((m) => m.name);
   fillSelect($("model"), names);
@@ -146,6 +147,8 @@ function showInstruction(result) {
     return tr;
   });
   $("ranking").tBodies[0].replaceChildren(...rows);
+  $("physics-controls").hidden = !state.physics || result.impossible;
+  $("physics-result").hidden = true;
   const best = result.best;
   return renderTable(best ? best.object_index : null, best ? best.action : null);
 }
@@ -190,6 +193,35 @@ async function sendAudio(blob, filename) {
   const result = await api(modelPath("/speech"), { method: "POST", body: form });
   $("record-status").textContent = "Done.";
   await showSpeech(result);
+}
+
+// -- the physics world ----------------------------------------------------------------
+async function execute() {
+  $("execute-status").textContent = "The robot is acting…";
+  $("execute").disabled = true;
+  try {
+    const r = await postJSON(modelPath("/act"), { objects: state.objects, instruction: state.lastInstruction });
+    $("physics-result").hidden = false;
+    const verdict = $("physics-verdict");
+    if (r.refused) {
+      verdict.textContent = "Nothing was done: the request is impossible on this table.";
+      verdict.className = "verdict impossible";
+    } else {
+      const asked = r.requested.length ? `asked for: ${r.requested.join(" or ")}; ` : "";
+      const outcome = r.achieved === null ? "" : r.achieved ? " The requested effect happened." :
+        " The requested effect did not happen.";
+      verdict.textContent = `The robot did ${r.action} the ${r.object}: ${asked}what happened: ` +
+        `${r.true_effect} (${r.event}).${outcome}`;
+      verdict.className = r.achieved === false ? "verdict impossible" : "verdict chosen";
+    }
+    if (r.animation) {
+      $("animation").src = r.animation;
+      $("animation").alt = `The robot doing ${r.action} on the ${r.object} in the physics world`;
+    }
+  } finally {
+    $("execute-status").textContent = "";
+    $("execute").disabled = false;
+  }
 }
 
 // -- recording: WebAudio samples -> 16-bit PCM WAV ------------------------------------
@@ -358,5 +390,6 @@ document.addEventListener("DOMContentLoaded", () => {
   $("explore").addEventListener("click", () => run(exploreWord));
   $("show-network").addEventListener("click", showNetwork);
   $("compare").addEventListener("click", () => run(compare));
+  $("execute").addEventListener("click", () => run(execute));
   run(loadModels).then(() => document.body.setAttribute("data-ready", "true"));
 });
