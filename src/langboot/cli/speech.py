@@ -6,12 +6,14 @@ from pathlib import Path
 from typing import Annotated
 
 import typer
+from rich.markup import escape
 from rich.table import Table
 
 from langboot.cli import app
 from langboot.cli._common import console as _console
 from langboot.cli._common import err_console as _err
 from langboot.cli._common import fail as _fail
+from langboot.cli.sweep import DaskWorkersOpt, SchedulerOpt
 from langboot.errors import LangbootError
 
 speech_app = typer.Typer(
@@ -56,6 +58,24 @@ def build(
             "sphinxbase-utils and pocketsphinx packages).",
         ),
     ] = 0,
+    mllr_subset: Annotated[
+        int,
+        typer.Option(
+            "--mllr-subset",
+            help="Estimate each MLLR transform from N utterances per voice (the passes before the last "
+            "recognize only those); 0 = all.",
+        ),
+    ] = 0,
+    decoder: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--decoder",
+            help="NAME=VALUE pocketsphinx search setting (beam, wbeam, pbeam, lpbeam, lponlybeam, maxhmmpf, "
+            "maxwpf, topn); repeatable.",
+        ),
+    ] = None,
+    scheduler: SchedulerOpt = None,
+    dask_workers: DaskWorkersOpt = None,
 ) -> None:
     """Speak and recognize every labeled description; write a recognized corpus."""
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
@@ -69,23 +89,39 @@ def build(
         labeled = corpus.labeled
         if limit:
             labeled = labeled.subset(range(min(limit, len(labeled))))
+        search: dict[str, float] = {}
+        for item in decoder or []:
+            name, sep, value = item.partition("=")
+            try:
+                search[name.strip()] = float(value)
+            except ValueError:
+                sep = ""
+            if not sep:
+                raise ValueError(f"--decoder takes NAME=VALUE with a number (e.g. beam=1e-40); got {item!r}")
         settings = BuildSettings(
             voices=tuple(v.strip() for v in voices.split(",") if v.strip()),
             wpm=wpm, snr_db=None if clean else snr, seed=seed, n_best=n_best, lattice=lattice,
+            decoder=search,
             lattice_wbeam=lattice_wbeam,
         )
-        with Progress(
+        from langboot.cli.sweep import backend
+
+        ctx, n_jobs = backend(scheduler, dask_workers, jobs)
+        with ctx, Progress(
             TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
             TimeRemainingColumn(), console=_err, transient=False,
         ) as bar:
             task = bar.add_task("recognizing", total=len(labeled))
-            result = build_corpus(
-                labeled, out, settings=settings, n_jobs=jobs, cache_dir=cache, corpus=corpus,
-                mllr_iterations=mllr_iterations,
-                progress=lambda done, total: bar.update(task, completed=done, total=total),
-                on_stage=lambda text: bar.update(task, description=text, completed=0),
-            )
-    except (LangbootError, ValueError, FileNotFoundError) as exc:
+            from langboot.cli._outputs import folder_in_place
+
+            with folder_in_place(out, "speech-build", inputs=[data], option="--out"):
+                result = build_corpus(
+                    labeled, out, settings=settings, n_jobs=n_jobs, cache_dir=cache, corpus=corpus,
+                    mllr_iterations=mllr_iterations, mllr_subset=mllr_subset or None,
+                    progress=lambda done, total: bar.update(task, completed=done, total=total),
+                    on_stage=lambda text: bar.update(task, description=text, completed=0),
+                )
+    except (LangbootError, ValueError, OSError) as exc:
         raise _fail(exc) from None
     refs, hyps = transcripts(result.utterances)
     acc = word_accuracy(refs, hyps)
@@ -105,6 +141,7 @@ def build(
         _console.print(
             "word accuracy by pass: "
             + ", ".join(f"{'no MLLR' if p.index == 0 else f'MLLR {p.index}'} {_pct(p.word_accuracy)}"
+                        + (f" ({p.n_utterances} utterances)" if p.n_utterances != len(result.utterances) else "")
                         for p in result.passes),
             soft_wrap=True,
         )
@@ -216,7 +253,7 @@ def score(
 @app.command("listen")
 def listen(
     audio: Annotated[Path, typer.Argument(help="A WAV or FLAC file (any rate, any channels).")],
-    n_best: Annotated[int, typer.Option("--n-best", help="Distinct hypotheses to show.")] = 5,
+    n_best: Annotated[int, typer.Option("--n-best", min=1, help="Distinct hypotheses to show.")] = 5,
     lattice: Annotated[
         bool, typer.Option("--lattice/--no-lattice", help="N-best list and word confidences from the lattice.")
     ] = True,
@@ -228,8 +265,10 @@ def listen(
 
     try:
         r = recognize_file(audio, n_best=n_best, lattice=lattice, mllr=mllr)
-    except (LangbootError, FileNotFoundError) as exc:
+    except (LangbootError, ValueError, OSError) as exc:
         raise _fail(exc) from None
+    if r.note:
+        _console.print(f"[yellow]{escape(r.note)}[/]", soft_wrap=True)
     _console.print(f"[bold]heard:[/] {r.text or '(nothing)'}   ({r.duration:.2f} s of audio)",
                    soft_wrap=True)
     if lattice:
@@ -326,11 +365,15 @@ def say(
     wpm: Annotated[int, typer.Option(help="Speaking rate, words per minute.")] = 150,
     snr: Annotated[float | None, typer.Option(help="Add pink noise at this SNR in dB.")] = None,
     seed: Annotated[int, typer.Option(help="Noise seed.")] = 0,
+    force: Annotated[bool, typer.Option("--force", help="Move an existing WAV that langboot did not write aside "
+                                                        "(to NAME.orig) instead of refusing.")] = False,
 ) -> None:
     """Speak a text with an espeak-ng voice into a WAV file (to listen to, or to `listen`/`instruct --audio`)."""
+    from langboot.cli._outputs import output_file
     from langboot.speech import EspeakSynthesizer, write_wav
 
     try:
+        output_file(output, "wav", force=force)
         if not text.strip():
             raise LangbootError("nothing to say: the text is empty")
         audio = EspeakSynthesizer(voice=voice, wpm=wpm, snr_db=snr, seed=seed).synthesize(text)
