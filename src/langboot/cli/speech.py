@@ -386,13 +386,17 @@ def iterate_cmd(
         settings = IterateSettings(rounds=rounds, soft=soft, lam=lam, folds=folds, asr_floor=asr_floor,
                                    anneal=anneal, control=control, seed=seed)
         with _err.status("iterating") as status:
-            result = iterate(spoken, settings, progress=lambda s: status.update(s))
-            write_iterated(result, spoken, out)
             st = None
             if study:
                 other = None if impossible_build is None else load_spoken_corpus(impossible_build)
-                st = iterate_study(spoken, rounds=rounds, impossible_spoken=other, n_jobs=jobs,
-                                   progress=lambda s: status.update(f"study: {s}"))
+                st = iterate_study(spoken, rounds=rounds, seeds=tuple(range(seed, seed + 5)), impossible_spoken=other,
+                                   n_jobs=jobs, progress=lambda s: status.update(f"study: {s}"))
+            # The study's main runs use the default settings: reuse them when they match.
+            same = st is not None and settings == IterateSettings(rounds=rounds, soft=soft, seed=seed)
+            result = st.runs["soft" if soft else "hard"] if same and st is not None else \
+                iterate(spoken, settings, progress=lambda s: status.update(s))
+            write_iterated(result, spoken, out)
+            if st is not None:
                 write_text_atomic(out / "iterate" / "study.json", json.dumps(st.to_dict(), indent=1) + "\n")
     except (LangbootError, ValueError, OSError) as exc:
         raise _fail(exc) from None
