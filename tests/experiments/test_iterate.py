@@ -160,3 +160,29 @@ def test_written_corpus_works_with_data(spoken, real, tmp_path):
     assert len(rounds) == len(real.rounds)
     lines = (out / "iterate" / "weights.jsonl").read_text().splitlines()
     assert len(lines) == len(spoken)
+
+
+def test_study_tables_goals_and_report_round_trip(real, control, tmp_path):
+    from langboot.experiments.iterate import IterateStudy, SeedSummary, read_iterate_report
+
+    study = IterateStudy({"hard": real, "hard-control": control},
+                         {"hard": SeedSummary((0, 1), {"bag_errors": (10.0, 14.0), "lam": (2.0, 2.0),
+                                                       "word_accuracy": (0.9, 0.8), "rounds": (3.0, 3.0)})})
+    goals = study.goals()
+    g = goals["hard"]
+    assert g["bag_errors"] == [real.first.transcripts.bag_errors, real.last.transcripts.bag_errors]
+    assert g["bag_error_reduction"] == pytest.approx(1 - g["bag_errors"][1] / g["bag_errors"][0])
+    s0, s1, sr = g["soft"]
+    assert g["soft_gap_recovered"] == pytest.approx((s1 - s0) / (sr - s0))
+    assert goals["hard-control"]["bag_errors"][1] > g["bag_errors"][1]
+    assert study.seeds["hard"].std("bag_errors") == pytest.approx(np.std([10, 14], ddof=1))
+    path = tmp_path / "study.json"
+    path.write_text(json.dumps(study.to_dict()))
+    rep = read_iterate_report(path)
+    assert rep.goals == json.loads(json.dumps(goals))
+    assert list(rep.tables["rounds_hard"]["round"])[0] == "1-best"
+    assert list(rep.tables["rounds_hard"]["round"])[-1] == "transcriptions"
+    assert len(rep.tables["runs"]) == 3
+    with pytest.raises(Exception, match="not a study"):
+        path.write_text("{}")
+        read_iterate_report(path)

@@ -435,6 +435,12 @@ def _learning_cells(le: Learning | None) -> dict[str, float | None]:
                            le.without_affordances["soft"], le.without_affordances["hard"]), strict=True))
 
 
+def _records(frame: pd.DataFrame) -> list[dict[str, Any]]:
+    """Rows as JSON-able dicts (missing cells None, not NaN)."""
+    return [{k: (None if isinstance(v, float) and v != v else _plain(v)) for k, v in row.items()}
+            for row in frame.to_dict("records")]
+
+
 def _plain(obj: Any) -> Any:
     if hasattr(obj, "__dataclass_fields__"):
         return {k: _plain(v) for k, v in asdict(obj).items()}
@@ -838,9 +844,16 @@ class IterateStudy:
                 }
         return out
 
+    def tables(self) -> dict[str, pd.DataFrame]:
+        """What the report shows: the rounds of the hard and soft runs, and all runs."""
+        out = {f"rounds_{k}": self.runs[k].rounds_frame() for k in ("hard", "soft") if k in self.runs}
+        out["runs"] = self.runs_frame()
+        return out
+
     def to_dict(self) -> dict[str, Any]:
         return {
             "goals": self.goals(),
+            "tables": {k: _records(f) for k, f in self.tables().items()},
             "runs": {k: v.to_dict() for k, v in self.runs.items()},
             "seeds": {k: {"seeds": list(v.seeds), "values": {a: list(b) for a, b in v.values.items()}}
                       for k, v in self.seeds.items()},
@@ -970,3 +983,45 @@ def reproduce_extras(out: str | Path, schema: Any) -> dict[str, Dataset]:
         if not f.exists():
             raise DataFormatError("not an output folder of `langboot speech iterate`", path=f)
     return {k: read_bag_dataset(f, schema) for k, f in files.items()}
+
+
+@dataclass(frozen=True, eq=False)
+class IterateReport:
+    """The report's iterative-learning section: tables and goals of one study.
+
+    Attributes
+    ----------
+    source : str
+        The ``study.json`` it was read from (or ``"computed"``).
+    goals : dict
+        :meth:`IterateStudy.goals`.
+    tables : dict of str to DataFrame
+        ``rounds_hard``, ``rounds_soft`` and ``runs`` (:meth:`IterateStudy.tables`).
+    """
+
+    source: str
+    goals: dict[str, Any]
+    tables: dict[str, pd.DataFrame]
+
+    @classmethod
+    def from_study(cls, study: IterateStudy, source: str = "computed") -> IterateReport:
+        return cls(source, study.goals(), study.tables())
+
+
+def read_iterate_report(out: str | Path) -> IterateReport:
+    """Read ``OUT/iterate/study.json`` (written by ``langboot speech iterate --study``)."""
+    import pandas as pd
+
+    from langboot.errors import DataFormatError
+
+    out = Path(out)
+    path = out / "iterate" / "study.json" if out.is_dir() else out
+    try:
+        doc = json.loads(path.read_text(encoding="utf-8"))
+        tables = {k: pd.DataFrame(v) for k, v in doc["tables"].items()}
+        goals = dict(doc["goals"])
+    except FileNotFoundError:
+        raise DataFormatError("no study (run `langboot speech iterate --study` first)", path=path) from None
+    except (json.JSONDecodeError, KeyError, TypeError, AttributeError) as exc:
+        raise DataFormatError(f"not a study of `langboot speech iterate --study` ({exc})", path=path) from None
+    return IterateReport(str(path), goals, tables)
