@@ -335,7 +335,7 @@ def physics_curve(
         rows = learning_curve(run, size_list, repetitions=repetitions, seed=seed, speech=pipeline,
                               progress=lambda d, n: bar.update(task, completed=d, total=n))
     if json_out:
-        print_json({"rows": rows})
+        emit_json("world physics-curve", {"rows": rows})
         return
     t = Table(title="Learning curve on physics experience (mean soft / hard accuracy, built-in instructions)")
     for col in ("experiments", "descriptions", "with affordances", "without affordances", "gap (soft)"):

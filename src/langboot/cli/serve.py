@@ -9,7 +9,7 @@ import typer
 
 from langboot.cli import app
 from langboot.cli._common import console, handle_errors
-from langboot.errors import MissingExtraError
+from langboot.errors import ExternalToolError, MissingExtraError
 
 
 @app.command()
