@@ -414,6 +414,7 @@ def iterate_cmd(
     import json
 
     from langboot._io import write_text_atomic
+    from langboot.cli._outputs import folder_in_place
     from langboot.experiments.iterate import (
         IterateSettings,
         iterate,
@@ -422,18 +423,24 @@ def iterate_cmd(
         write_iterated,
     )
 
-    spoken = load_spoken_corpus(build_dir)
-    settings = IterateSettings(rounds=rounds, soft=soft, lam=lam, folds=folds, asr_floor=asr_floor,
-                               anneal=anneal, control=control, seed=seed)
-    with _err.status("iterating") as status:
-        result = iterate(spoken, settings, progress=lambda s: status.update(s))
-        write_iterated(result, spoken, out)
-        st = None
-        if study:
-            other = None if impossible_build is None else load_spoken_corpus(impossible_build)
-            st = iterate_study(spoken, rounds=rounds, impossible_spoken=other, n_jobs=n_jobs(jobs),
-                               progress=lambda s: status.update(f"study: {s}"))
-            write_text_atomic(out / "iterate" / "study.json", json.dumps(st.to_dict(), indent=1) + "\n")
+    # Checked before the work (issue 9); marked complete when written.
+    with folder_in_place(out, "iterated-corpus", inputs=[build_dir, impossible_build]):
+        spoken = load_spoken_corpus(build_dir)
+        settings = IterateSettings(rounds=rounds, soft=soft, lam=lam, folds=folds, asr_floor=asr_floor,
+                                   anneal=anneal, control=control, seed=seed)
+        with _err.status("iterating") as status:
+            st = None
+            if study:
+                other = None if impossible_build is None else load_spoken_corpus(impossible_build)
+                st = iterate_study(spoken, rounds=rounds, seeds=tuple(range(seed, seed + 5)), impossible_spoken=other,
+                                   n_jobs=n_jobs(jobs), progress=lambda s: status.update(f"study: {s}"))
+            # The study's main runs use the default settings: reuse them when they match.
+            same = st is not None and settings == IterateSettings(rounds=rounds, soft=soft, seed=seed)
+            result = st.runs["soft" if soft else "hard"] if same and st is not None else \
+                iterate(spoken, settings, progress=lambda s: status.update(s))
+            write_iterated(result, spoken, out)
+            if st is not None:
+                write_text_atomic(out / "iterate" / "study.json", json.dumps(st.to_dict(), indent=1) + "\n")
     if as_json:
         d = result.to_dict()
         if st is not None:
