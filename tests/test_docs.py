@@ -27,7 +27,7 @@ def test_anchors_are_unique():
 
 def test_every_reference_in_the_code_resolves():
     refs = []
-    for path in (ROOT / "src" / "langboot").rglob("*.py"):
+    for path in (p for p in (ROOT / "src" / "langboot").rglob("*") if p.suffix in (".py", ".j2")):
         for m in REFERENCE.finditer(path.read_text(encoding="utf-8")):
             refs.append((path.relative_to(ROOT), m.group(1), m.group(2)))
     for path, page, anchor in refs:
@@ -43,3 +43,10 @@ def test_internal_links_resolve():
         for target in re.findall(r"\]\(([a-z-]+\.md)\)", text):
             assert (DOCS / target).is_file(), f"{page.name}: link to {target}"
 
+
+
+def test_no_reference_to_the_outside_method_document():
+    """The method lives in docs/method.md; "METHOD §N" pointed to a file outside the repository."""
+    files = [p for p in (ROOT / "src" / "langboot").rglob("*") if p.suffix in (".py", ".j2", ".toml")]
+    stale = [str(p.relative_to(ROOT)) for p in files if re.search(r"METHOD (§|section)", p.read_text(encoding="utf-8"))]
+    assert stale == []

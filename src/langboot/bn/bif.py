@@ -1,7 +1,7 @@
 """The Bayesian Interchange Format (BIF 0.15): export for pgmpy and pyAgrum, and import.
 
 **Unseen parent configurations as constraint nodes.** With maximum-likelihood word CPTs
-(the paper's, METHOD section 4) a parent configuration never seen in training has an
+(the paper's, docs/method.md#zero-rows) a parent configuration never seen in training has an
 all-zero CPT row: the joint is 0 there, whatever the word's value. Such a network is
 not a Bayesian network in the strict sense (pgmpy's ``check_model`` refuses it, and
 engines that prune unobserved leaves give other answers). The export therefore writes,

@@ -29,7 +29,7 @@ from langboot.data.vocabulary import tokenize
 from langboot.errors import LimitExceededError, ModelFormatError, NotFittedError
 
 FORMAT_VERSION = 1
-#: The paper's priors (METHOD section 4). Priors are frozen, so sharing them is safe.
+#: The paper's priors (docs/method.md#priors). Priors are frozen, so sharing them is safe.
 PAPER_AFFORDANCE_PRIOR = Prior.bdeu(1.0)
 PAPER_WORD_PRIOR = Prior.ml()
 
@@ -77,10 +77,10 @@ def word_evidence(
 class WordAffordanceModel(EstimatorParams):
     """Words linked to actions, object features and effects in one Bayesian network.
 
-    Structure by K2 (METHOD section 3) in the schema's node order: the non-stochastic
+    Structure by K2 (docs/method.md#k2) in the schema's node order: the non-stochastic
     nodes (Action, Color, Shape, Size) get no parents; the other affordance nodes pick
     parents among earlier affordance nodes; each word picks parents among the affordance
-    nodes only. Parameters by METHOD section 4.
+    nodes only. Parameters by docs/method.md#parameters.
 
     A scikit-learn style estimator (see :mod:`langboot._estimator`): the constructor
     only stores its keyword arguments; they are checked by :meth:`fit`, which records
@@ -239,7 +239,7 @@ class WordAffordanceModel(EstimatorParams):
         return self._priors(schema, self._validated_params())
 
     def candidates(self, schema: Schema) -> tuple[dict[str, tuple[str, ...]], dict[str, int]]:
-        """Candidate parents and fan-in limits of every node (METHOD section 3)."""
+        """Candidate parents and fan-in limits of every node (docs/method.md#candidates)."""
         return self._candidates(schema, self._validated_params())
 
     @staticmethod
@@ -395,7 +395,7 @@ class WordAffordanceModel(EstimatorParams):
         evidence: Mapping[str, str | int] | None = None,
         soft_evidence: Mapping[str, Sequence[float]] | None = None,
     ) -> Posterior:
-        """Posterior over ``targets`` given words said (hard evidence w = 1, METHOD §5).
+        """Posterior over ``targets`` given words said (hard evidence w = 1, docs/method.md#evidence).
 
         Returns
         -------
@@ -431,7 +431,7 @@ class WordAffordanceModel(EstimatorParams):
             enters as soft evidence with likelihood ``[1 - c, 1]``: with probability
             ``c`` the word was said (hard evidence w = 1), otherwise nothing is known of
             it (marginalised), which keeps the paper's convention that words not said
-            are not evidence of absence (METHOD section 5). ``c = 1`` is the hard case.
+            are not evidence of absence (docs/method.md#soft-evidence). ``c = 1`` is the hard case.
 
         Returns
         -------

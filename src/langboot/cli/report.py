@@ -105,7 +105,7 @@ def staged(
     dask_workers: DaskWorkersOpt = None,
     json_out: JsonOpt = False,
 ) -> None:
-    """Staged learning (METHOD §7): accuracy against the number of training examples."""
+    """Staged learning (docs/method.md#staged): accuracy against the number of training examples."""
     from langboot.cli._outputs import output_file
     from langboot.cli.sweep import backend
     from langboot.data import read_corpus

@@ -180,7 +180,7 @@ def score(
     as_json: JsonOpt = False,
     output: OutputOpt = None,
 ) -> None:
-    """Word accuracy and bag-of-words rates (METHOD section 8), next to the paper's."""
+    """Word accuracy and bag-of-words rates (docs/method.md#speech-scoring), next to the paper's."""
     from langboot.data import read_corpus
     from langboot.experiments.speech_scores import recognizer_comparison, score_recognizers
 

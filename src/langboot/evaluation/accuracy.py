@@ -1,4 +1,4 @@
-"""Soft and hard prediction accuracy on judged instructions (METHOD section 7)."""
+"""Soft and hard prediction accuracy on judged instructions (docs/method.md#evaluation)."""
 
 from __future__ import annotations
 
@@ -22,7 +22,7 @@ class Evaluation:
     hard_scores : ndarray of shape (n_instructions,)
         1 if the most probable cell is in C.
     impossible : ndarray of shape (n_instructions,), bool
-        Evidence of probability zero (all-zero posterior, METHOD section 5).
+        Evidence of probability zero (all-zero posterior, docs/method.md#impossible).
     posteriors : ndarray of shape (n_instructions, 3, 4, 2, 3)
     """
 

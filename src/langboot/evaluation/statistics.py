@@ -1,4 +1,4 @@
-"""Two-way analysis of the per-instruction scores (METHOD §7).
+"""Two-way analysis of the per-instruction scores (docs/method.md#statistics).
 
 Factors: training data (e.g. labeled / recognized) x topology (with / without
 affordances). Soft accuracy: a linear model and its ANOVA table. Hard accuracy (0/1
@@ -158,7 +158,7 @@ def score_frame(evaluations: Mapping[tuple[str, str], Evaluation]):
 
 @dataclass(frozen=True)
 class ScoreStatistics:
-    """The two analyses of METHOD §7."""
+    """The two analyses of docs/method.md#statistics."""
 
     soft: TwoWayResult
     hard: TwoWayResult

@@ -1,4 +1,4 @@
-"""The paper's two example tables (METHOD §6), computed with the core inference.
+"""The paper's two example tables (docs/method.md#examples), computed with the core inference.
 
 (Rendered by :mod:`langboot.report.tables`.)
 
@@ -33,7 +33,7 @@ __all__ = [
     "table5",
 ]
 
-#: Objects of Tables IV and V, as "color size shape" (METHOD §6).
+#: Objects of Tables IV and V, as "color size shape" (docs/method.md#examples).
 PAPER_OBJECTS: tuple[str, ...] = (
     "green1 big circle", "yellow medium circle", "green2 small box",
     "blue medium box", "blue big box", "green2 small circle",

@@ -264,7 +264,7 @@ class TranscriptQuality:
 
     ``word_accuracy``: (N - D - S - I) / N of the chosen hypotheses' word sequences;
     ``bag_correct``, ``false_rejection``, ``false_acceptance``: pooled bag rates
-    (METHOD section 8); ``bag_exact``: utterances whose bag is exactly right;
+    (docs/method.md#speech-scoring); ``bag_exact``: utterances whose bag is exactly right;
     ``bag_errors``: false rejections + false acceptances, counted in words;
     ``expected_bag_errors``: the same, expected under the weights (soft; equals
     ``bag_errors`` for hard transcripts).

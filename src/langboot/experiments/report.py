@@ -66,7 +66,7 @@ class RecognizerRow:
 
 @dataclass(frozen=True)
 class RecognizerScores:
-    """Bag-of-words scores of the recognized descriptions against the labels (METHOD section 8)."""
+    """Bag-of-words scores of the recognized descriptions against the labels (docs/method.md#speech-scoring)."""
 
     n_utterances: int
     vocabulary_size: int

@@ -11,7 +11,7 @@ places it can enter:
   each word as soft evidence ``[1 - c, 1]`` (said with probability ``c``, otherwise
   not evidence, the paper's convention for words not said) instead of the 1-best words.
 
-Both are scored with the soft and hard accuracy of METHOD section 7.
+Both are scored with the soft and hard accuracy of docs/method.md#evaluation.
 """
 
 from __future__ import annotations
@@ -39,7 +39,7 @@ from langboot.speech.scoring import word_accuracy
 
 @dataclass(frozen=True)
 class Accuracy:
-    """Soft and hard accuracy on the judged instructions (METHOD section 7)."""
+    """Soft and hard accuracy on the judged instructions (docs/method.md#evaluation)."""
 
     soft: float
     hard: float
