@@ -35,11 +35,12 @@ demo: system-deps $(STAMP)
 serve: system-deps $(STAMP)
 	$(BIN)/langboot serve
 
+# --doctest-modules src/langboot: the docstring examples run too (none is skipped).
 test: system-deps $(STAMP)
-	$(BIN)/python -m pytest -n 2 -q -rs
+	$(BIN)/python -m pytest -n 2 -q -rs --doctest-modules src/langboot tests
 
 test-fast: $(STAMP)
-	$(BIN)/python -m pytest -n 2 -q -m "not slow"
+	$(BIN)/python -m pytest -n 2 -q -m "not slow" --doctest-modules src/langboot tests
 
 bench: system-deps $(STAMP)
 	$(BIN)/python benchmarks/run.py

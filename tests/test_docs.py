@@ -50,3 +50,35 @@ def test_no_reference_to_the_outside_method_document():
     files = [p for p in (ROOT / "src" / "langboot").rglob("*") if p.suffix in (".py", ".j2", ".toml")]
     stale = [str(p.relative_to(ROOT)) for p in files if re.search(r"METHOD (§|section)", p.read_text(encoding="utf-8"))]
     assert stale == []
+
+
+def test_no_docstring_example_is_skipped():
+    """`make test` runs the examples with --doctest-modules; none may opt out."""
+    skipping = [str(p.relative_to(ROOT)) for p in (ROOT / "src" / "langboot").rglob("*.py")
+                if re.search(r"doctest:.*\+SKIP", p.read_text(encoding="utf-8"))]
+    assert skipping == []
+
+
+def test_every_public_function_and_class_has_a_docstring():
+    """Public = not under a name starting with "_" (module, class or function)."""
+    import ast
+
+    missing = []
+    for path in sorted((ROOT / "src" / "langboot").rglob("*.py")):
+        tree = ast.parse(path.read_text(encoding="utf-8"))
+        rel = path.relative_to(ROOT / "src")
+        if not ast.get_docstring(tree):
+            missing.append(f"{rel}: module")
+        private_module = any(part.startswith("_") and part != "__init__.py" for part in rel.parts)
+
+        def visit(node, prefix: str, private: bool, where=rel) -> None:
+            for n in ast.iter_child_nodes(node):
+                if isinstance(n, ast.FunctionDef | ast.AsyncFunctionDef | ast.ClassDef):
+                    hidden = private or n.name.startswith("_")
+                    if not hidden and not ast.get_docstring(n):
+                        missing.append(f"{where}:{n.lineno} {prefix}{n.name}")
+                    if isinstance(n, ast.ClassDef):
+                        visit(n, f"{prefix}{n.name}.", hidden, where)
+
+        visit(tree, "", private_module)
+    assert missing == []

@@ -43,6 +43,14 @@ class WordEvidence:
 
     @classmethod
     def from_text(cls, text: str | Sequence[str], vocabulary: Sequence[str]) -> WordEvidence:
+        """Split an utterance (text or words) into vocabulary words and the rest, each once, in order.
+
+        Examples
+        --------
+        >>> e = WordEvidence.from_text("Rises the yellow ball, please", ("rises", "yellow", "ball"))
+        >>> e.words, e.out_of_vocabulary
+        (('rises', 'yellow', 'ball'), ('the', 'please'))
+        """
         tokens = tokenize(text) if isinstance(text, str) else [t.lower() for t in text]
         vocab = set(vocabulary)
         words = tuple(dict.fromkeys(t for t in tokens if t in vocab))
@@ -374,11 +382,25 @@ class WordAffordanceModel(EstimatorParams):
 
     @property
     def engine(self) -> InferenceEngine:
+        """The exact inference engine of the fitted network.
+
+        Raises
+        ------
+        NotFittedError
+            Before :meth:`fit`.
+        """
         self._check_fitted()
         return self._engine
 
     @property
     def vocabulary(self) -> tuple[str, ...]:
+        """The word nodes, in schema order.
+
+        Raises
+        ------
+        NotFittedError
+            Before :meth:`fit`.
+        """
         self._check_fitted()
         return self.schema_.word_names
 
@@ -478,6 +500,13 @@ class WordAffordanceModel(EstimatorParams):
 
     @classmethod
     def from_dict(cls, d: Mapping) -> WordAffordanceModel:
+        """The model of :meth:`to_dict` (a model file's content), checked.
+
+        Raises
+        ------
+        ModelFormatError
+            If it is not a langboot model or has another ``format_version``.
+        """
         if not isinstance(d, Mapping) or d.get("format") != "langboot-model":
             raise ModelFormatError('not a langboot model (missing "format": "langboot-model")')
         version = d.get("format_version")

@@ -115,6 +115,7 @@ def reproduce(
 
 @dataclass(frozen=True)
 class LearnSummary:
+    """What ``langboot learn`` did (its ``--json`` result)."""
     descriptions: str
     n_examples: int
     n_arcs: int

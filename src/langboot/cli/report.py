@@ -36,6 +36,7 @@ BaselineOpt = Annotated[
 
 
 class Format(enum.StrEnum):
+    """Output formats of ``langboot tables``."""
     text = "text"
     markdown = "markdown"
     html = "html"
@@ -79,6 +80,7 @@ def tables(
 
 @dataclass(frozen=True)
 class StagedSummary:
+    """What ``langboot staged`` did (its ``--json`` result): the runs as CSV and their summary."""
     csv: str
     n_runs: int
     seed: int
@@ -158,6 +160,7 @@ def staged(
 
 @dataclass(frozen=True)
 class ReportWritten:
+    """Where ``langboot report`` wrote the report and how long it took (its ``--json`` result)."""
     index: str
     seconds: float
 

@@ -72,6 +72,7 @@ class Variable:
 
     @property
     def cardinality(self) -> int:
+        """Number of values."""
         return len(self.values)
 
     def encode(self, value: str) -> int:
@@ -121,14 +122,17 @@ class Schema:
 
     @functools.cached_property  # immutable: computed once (hot in training)
     def names(self) -> tuple[str, ...]:
+        """Every variable's name, in order."""
         return tuple(v.name for v in self.variables)
 
     @functools.cached_property  # immutable: computed once (hot in training)
     def affordance_names(self) -> tuple[str, ...]:
+        """The affordance nodes' names, in order (the K2 order)."""
         return tuple(v.name for v in self.variables if v.kind == "affordance")
 
     @functools.cached_property  # immutable: computed once (hot in training)
     def word_names(self) -> tuple[str, ...]:
+        """The word nodes' names (the vocabulary), in order."""
         return tuple(v.name for v in self.variables if v.kind == "word")
 
     @property
@@ -138,6 +142,7 @@ class Schema:
 
     @functools.cached_property  # immutable: computed once (hot in training)
     def cardinalities(self) -> tuple[int, ...]:
+        """Number of values of each variable, in order."""
         return tuple(v.cardinality for v in self.variables)
 
     def index(self, name: str) -> int:
@@ -148,19 +153,42 @@ class Schema:
             raise UnknownValueError("node", name, self._index) from None
 
     def indices(self, names: Iterable[str]) -> tuple[int, ...]:
+        """Column indices of ``names``.
+
+        Raises
+        ------
+        UnknownValueError
+            For a name the schema does not have (with a close match).
+        """
         return tuple(self.index(n) for n in names)
 
     def encode(self, name: str, value: str) -> int:
+        """Index of ``value`` of variable ``name``.
+
+        Examples
+        --------
+        >>> Schema.paper().encode("Color", "yellow")
+        2
+        """
         return self[name].encode(value)
 
     def subschema(self, names: Iterable[str]) -> Schema:
+        """The variables ``names``, in that order."""
         return Schema(tuple(self[n] for n in names))
 
     def to_dict(self) -> list[dict]:
+        """The variables as JSON-ready records (name, kind, values)."""
         return [{"name": v.name, "kind": v.kind, "values": list(v.values)} for v in self.variables]
 
     @classmethod
     def from_dict(cls, data: list[dict]) -> Schema:
+        """The schema of :meth:`to_dict`.
+
+        Raises
+        ------
+        TypeError, ValueError
+            If a record is malformed.
+        """
         if not isinstance(data, list):
             raise TypeError(f"a schema must be a list of variables; got a {type(data).__name__}")
         out = []

@@ -33,10 +33,12 @@ class Evaluation:
 
     @property
     def soft(self) -> float:
+        """Soft prediction accuracy: the mean of ``soft_scores``."""
         return float(self.soft_scores.mean())
 
     @property
     def hard(self) -> float:
+        """Hard prediction accuracy: the mean of ``hard_scores``."""
         return float(self.hard_scores.mean())
 
 

@@ -50,6 +50,13 @@ class TwoWayResult:
     note: str = ""
 
     def p_value(self, term: str) -> float:
+        """The p-value of one term (``"data"``, ``"topology"`` or the interaction).
+
+        Raises
+        ------
+        KeyError
+            For an unknown term (the message lists the terms).
+        """
         for t in self.terms:
             if t.term == term:
                 return t.p_value

@@ -134,6 +134,7 @@ class ActResult:
         return self.perceived_effect in self.requested
 
     def to_dict(self) -> dict:
+        """JSON-ready fields of one executed (or refused) instruction."""
         return {
             "instruction": self.instruction, "table": [str(o) for o in self.table], "refused": self.refused,
             "action": self.action, "object": None if self.object is None else str(self.object),
@@ -251,6 +252,7 @@ class ClosedLoopReport:
     possible: tuple[bool, ...]
 
     def summary(self) -> dict:
+        """Counts and rates over the instructions: executed, refused, effects obtained."""
         pos = [r for r, p in zip(self.results, self.possible, strict=True) if p]
         imp = [r for r, p in zip(self.results, self.possible, strict=True) if not p]
         executed = [r for r in pos if not r.refused]

@@ -71,11 +71,13 @@ class SelectionEntry:
     best: ActionChoice | None  # None: every pair has probability 0 (impossible in this context)
 
     def is_best(self, row: ActionChoice) -> bool:
+        """Whether ``row`` is the best (object, action) pair of this input."""
         return self.best is not None and (row.object, row.action) == (self.best.object, self.best.action)
 
 
 @dataclass(frozen=True)
 class ObjectProbability:
+    """One object's product of word probabilities in Table V."""
     object: str
     p: float
 
@@ -92,6 +94,7 @@ class RescoredHypothesis:
 
 @dataclass(frozen=True)
 class RescoringTable:
+    """Table V for one network: each hypothesis rescored, and the winner (``None`` when every score is 0)."""
     hypotheses: tuple[RescoredHypothesis, ...]
     best: str | None  # the winner's words; None when every score is 0
 

@@ -116,6 +116,7 @@ class SpokenCorpus:
 
     @property
     def n_experiments(self) -> int:
+        """Number of distinct experiments described."""
         return int(self.experiment.max()) + 1 if len(self.experiment) else 0
 
     def subset(self, rows: Sequence[int] | np.ndarray) -> SpokenCorpus:
@@ -253,6 +254,7 @@ class IterateSettings:
         return lam * min(1.0, round_ / self.anneal) if self.anneal else lam
 
     def to_dict(self) -> dict[str, Any]:
+        """JSON-ready settings."""
         d = asdict(self)
         d["lambdas"] = list(self.lambdas)
         return d
@@ -384,10 +386,12 @@ class IterateResult:
 
     @property
     def first(self) -> RoundRecord:
+        """The first round (the 1-best recognizer output, before any rescoring)."""
         return self.rounds[0]
 
     @property
     def last(self) -> RoundRecord:
+        """The last round."""
         return self.rounds[-1]
 
     def rounds_frame(self) -> pd.DataFrame:
@@ -417,6 +421,7 @@ class IterateResult:
         return pd.DataFrame(rows)
 
     def to_dict(self) -> dict[str, Any]:
+        """JSON-ready fields: settings, the chosen lambda and its scores, convergence, rounds."""
         return {
             "settings": self.settings.to_dict(),
             "lam": self.lam,
@@ -750,9 +755,11 @@ class SeedSummary:
     values: dict[str, tuple[float, ...]]
 
     def mean(self, key: str) -> float:
+        """Mean over the seeds of one figure."""
         return float(np.mean(self.values[key]))
 
     def std(self, key: str) -> float:
+        """Sample standard deviation over the seeds of one figure (0 for a single seed)."""
         v = self.values[key]
         return float(np.std(v, ddof=1)) if len(v) > 1 else 0.0
 
@@ -852,6 +859,7 @@ class IterateStudy:
         return out
 
     def to_dict(self) -> dict[str, Any]:
+        """JSON-ready fields: goals, tables, runs and per-seed values."""
         return {
             "goals": self.goals(),
             "tables": {k: _records(f) for k, f in self.tables().items()},
@@ -1006,6 +1014,7 @@ class IterateReport:
 
     @classmethod
     def from_study(cls, study: IterateStudy, source: str = "computed") -> IterateReport:
+        """The report part of a computed study."""
         return cls(source, study.goals(), study.tables())
 
 

@@ -89,6 +89,7 @@ class PhysicsSettings:
         object.__setattr__(self, "objects", tuple(str(PhysicalObject.parse(o)) for o in self.objects))
 
     def kinds(self) -> tuple[PhysicalObject, ...]:
+        """The object kinds of the world, parsed."""
         return tuple(PhysicalObject.parse(o) for o in self.objects)
 
     def key(self) -> str:
@@ -142,6 +143,7 @@ class PhysicsExperiments:
 
     @property
     def actions(self) -> tuple[str, ...]:
+        """The action of each experiment, in order."""
         return tuple(r["Action"] for r in self.truth)
 
     def experiments(self, records: Sequence[Mapping[str, str]] | None = None,
@@ -153,6 +155,7 @@ class PhysicsExperiments:
 
     # -- JSON (the cache) -------------------------------------------------------------
     def to_dict(self) -> dict:
+        """JSON-ready cache content (format and langboot versions, settings, results)."""
         return {
             "format_version": CACHE_VERSION, "langboot_version": __version__, "settings": asdict(self.settings),
             "ids": list(self.ids), "truth": [dict(r) for r in self.truth], "events": list(self.events),
@@ -164,6 +167,13 @@ class PhysicsExperiments:
 
     @classmethod
     def from_dict(cls, d: Mapping) -> PhysicsExperiments:
+        """The experiments of :meth:`to_dict`.
+
+        Raises
+        ------
+        ValueError
+            For another cache ``format_version``.
+        """
         if d.get("format_version") != CACHE_VERSION:
             raise ValueError(f"unknown physics cache format_version {d.get('format_version')!r}")
         s = dict(d["settings"])
@@ -336,6 +346,7 @@ class PhysicsNaming:
         self.descriptors = descriptors
 
     def prototypes(self, node: str) -> np.ndarray:
+        """Reference descriptors of each value of ``node``, to name the discovered clusters."""
         from scipy.stats import norm
 
         from langboot.data.descriptors import N_HUE_BINS

@@ -59,6 +59,7 @@ class ArcDifferences:
 
 @dataclass(frozen=True)
 class RecognizerRow:
+    """One recognizer figure: ours and the paper's (fractions)."""
     measure: str
     ours: float
     paper: float
@@ -74,6 +75,7 @@ class RecognizerScores:
     bags: Any = field(default=None, repr=False, metadata={"json": False})  # the BagScores behind the rows
 
     def frame(self) -> pd.DataFrame:
+        """The rows as a frame: measure, this data, paper."""
         import pandas as pd
 
         return pd.DataFrame([{"measure": r.measure, "this data": r.ours, "paper": r.paper} for r in self.rows])

@@ -46,6 +46,7 @@ class Accuracy:
 
     @classmethod
     def of(cls, ev: Evaluation) -> Accuracy:
+        """Soft and hard accuracy of an evaluation."""
         return cls(ev.soft, ev.hard)
 
 
@@ -69,6 +70,7 @@ class InferenceComparison:
 
 @dataclass(frozen=True)
 class EvidenceResult:
+    """Word confidences against 1-best bags, in learning and (optionally) in inference."""
     learning: LearningComparison
     inference: Mapping[str, InferenceComparison] | None = None
     heard_word_accuracy: float | None = None

@@ -13,6 +13,7 @@ from langboot.tasks import TableObject, rescore
 
 @dataclass(frozen=True)
 class HeardHypothesis:
+    """One hypothesis of a spoken instruction's N-best list and its probability."""
     words: str
     p: float
 

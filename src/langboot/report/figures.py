@@ -37,7 +37,9 @@ COMPARISON_STYLES = {
 class GraphRenderer(Protocol):
     """Turns DOT source into an image."""
 
-    def render(self, source: str, fmt: str) -> bytes: ...
+    def render(self, source: str, fmt: str) -> bytes:
+        """The graph described by DOT ``source`` as ``fmt`` (e.g. ``"svg"``) bytes."""
+        ...
 
 
 class GraphvizRenderer:
@@ -47,10 +49,24 @@ class GraphvizRenderer:
         self.engine = engine
 
     def check(self) -> None:
+        """Make sure the Graphviz program exists.
+
+        Raises
+        ------
+        ExternalToolError
+            With the install command, when it does not.
+        """
         if shutil.which(self.engine) is None:
             raise ExternalToolError(f"Graphviz's {self.engine!r} program was not found: {INSTALL_GRAPHVIZ}")
 
     def render(self, source: str, fmt: str) -> bytes:
+        """The graph described by DOT ``source`` as ``fmt`` bytes, drawn by Graphviz.
+
+        Raises
+        ------
+        ExternalToolError
+            If Graphviz is missing or fails.
+        """
         import graphviz
 
         try:

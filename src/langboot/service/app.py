@@ -65,6 +65,7 @@ class ApiError(Exception):
         self.status, self.code, self.message, self.field = status, code, message, field
 
     def response(self) -> JSONResponse:
+        """The error as a JSON response (``{"error": {...}}``; 503 adds ``Retry-After``)."""
         body = {"error": {"status": self.status, "code": self.code, "message": self.message, "field": self.field}}
         headers = {"Retry-After": "5"} if self.status == 503 else None
         return JSONResponse(body, status_code=self.status, headers=headers)
@@ -160,12 +161,26 @@ class Service:
         self.pending_act = 0
 
     def model(self, name: str) -> ServedModel:
+        """The served model ``name``.
+
+        Raises
+        ------
+        ApiError
+            404 for an unknown model.
+        """
         try:
             return self.registry[name]
         except UnknownModelError as exc:
             raise ApiError(404, "unknown_model", str(exc), "model") from None
 
     def objects(self, served: ServedModel, objects: Sequence[S.ObjectIn], field: str = "objects") -> list[TableObject]:
+        """Parse the objects of a request against the model's values.
+
+        Raises
+        ------
+        ApiError
+            422 when there are none, too many, or an unknown value.
+        """
         if len(objects) > self.limits.max_objects:
             raise ApiError(422, "too_many_objects",
                            f"{field}: {len(objects)} objects; at most {self.limits.max_objects} fit on the table",
@@ -198,6 +213,13 @@ class Service:
         return out
 
     def instruction(self, text: str) -> str:
+        """Check an instruction's text (non-empty, within the length limit).
+
+        Raises
+        ------
+        ApiError
+            422 otherwise.
+        """
         if len(text) > self.limits.max_instruction:
             raise ApiError(422, "instruction_too_long",
                            f"instruction: {len(text)} characters; the limit is {self.limits.max_instruction}",
@@ -208,6 +230,13 @@ class Service:
         return text
 
     def follow(self, served: ServedModel, objects: list[TableObject], text: str) -> S.InstructResponse:
+        """Follow ``text`` with ``objects`` on the table (eq. 2) and build the response.
+
+        Raises
+        ------
+        ApiError
+            422 for an invalid instruction.
+        """
         try:
             result = follow_instruction(served.model, objects, text)
         except ValueError as exc:

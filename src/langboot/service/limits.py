@@ -48,4 +48,5 @@ class ServiceLimits:
             raise ValueError("the parameter max_json_bytes of ServiceLimits must not exceed max_body_bytes")
 
     def to_dict(self) -> dict:
+        """JSON-ready limits."""
         return asdict(self)

@@ -94,6 +94,7 @@ class SharedWorld:
         self.run(lambda world: None)
 
     def close(self) -> None:
+        """Stop the worker thread of the physics world."""
         self._executor.shutdown(wait=True, cancel_futures=True)
 
 
@@ -135,6 +136,7 @@ class PhysicsSceneRenderer:
 
     def render(self, objects: Sequence[TableObject], values: Mapping[str, Sequence[str]], *,
                highlight: int | None = None, action: str | None = None) -> SceneImage:
+        """The scene drawn by the physics camera (the SVG drawing when the table does not fit the world)."""
         svg = self._svg.render(objects, values, highlight=highlight, action=action)
         try:
             table = physical_table(objects)
@@ -154,6 +156,7 @@ class PhysicsSceneRenderer:
         return out
 
     def close(self) -> None:
+        """Release the physics world."""
         self.world.close()
 
     @staticmethod
@@ -197,6 +200,7 @@ class PhysicsActor:
         self.frame_step = frame_step
 
     def close(self) -> None:
+        """Release the physics world."""
         self.world.close()
 
     def act(self, model, objects: Sequence[TableObject], instruction: str, *, seed: int) -> Executed:

@@ -164,6 +164,7 @@ class RecognitionPool:
         return payload
 
     def close(self) -> None:
+        """Stop the recognizer workers (waiting for running requests)."""
         if self._executor is not None:
             self._executor.shutdown(wait=True, cancel_futures=True)
             self._executor = None

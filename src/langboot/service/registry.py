@@ -53,10 +53,12 @@ class ServedModel:
 
     @property
     def feature_values(self) -> dict[str, tuple[str, ...]]:
+        """Values of each object feature (Color, Shape, Size) of the model."""
         return {n: self.model.schema_[n].values for n in OBJECT_FEATURES}
 
     @property
     def actions(self) -> tuple[str, ...]:
+        """The model's actions."""
         return self.model.schema_["Action"].values
 
 
@@ -86,6 +88,7 @@ class ModelRegistry(Mapping[str, ServedModel]):
 
     @property
     def default(self) -> ServedModel:
+        """The first model registered."""
         return next(iter(self._models.values()))
 
 

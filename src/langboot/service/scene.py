@@ -38,6 +38,7 @@ class SceneImage:
     alt: str
 
     def data_url(self) -> str:
+        """The image as a ``data:`` URL (base64)."""
         return f"data:{self.media_type};base64,{base64.b64encode(self.data).decode('ascii')}"
 
 
@@ -54,7 +55,9 @@ class SceneRenderer(Protocol):
         *,
         highlight: int | None = None,
         action: str | None = None,
-    ) -> SceneImage: ...
+    ) -> SceneImage:
+        """Draw ``objects``; ``highlight`` (an index) marks the object ``action`` is done on."""
+        ...
 
 
 def _fill(color: str) -> str:
@@ -86,6 +89,7 @@ class SvgSceneRenderer:
         highlight: int | None = None,
         action: str | None = None,
     ) -> SceneImage:
+        """Draw ``objects`` as an SVG picture; ``highlight`` marks the object ``action`` is done on."""
         n = max(1, len(objects))
         width = self.slot * n + 20
         base = 120  # the table top, where objects stand

@@ -13,6 +13,7 @@ class _Strict(BaseModel):
 
 
 class ErrorDetail(BaseModel):
+    """What went wrong: HTTP status, a stable code, a message naming the field, the field."""
     status: int = Field(description="The HTTP status.")
     code: str = Field(description="A stable, machine-readable name of the error.")
     message: str = Field(description="What was wrong, naming the field and the value received.")
@@ -20,10 +21,12 @@ class ErrorDetail(BaseModel):
 
 
 class ErrorResponse(BaseModel):
+    """The body of every error response: ``{"error": ErrorDetail}``."""
     error: ErrorDetail
 
 
 class InstructRequest(_Strict):
+    """A typed instruction and the objects on the table (``POST /models/{name}/instruct``)."""
     objects: list[ObjectIn] = Field(
         description="The objects on the table (at most the service's max_objects).",
         examples=[["yellow small circle", "green2 small box", {"Color": "blue", "Shape": "circle", "Size": "big"}]],
@@ -33,6 +36,7 @@ class InstructRequest(_Strict):
 
 
 class ActRequest(_Strict):
+    """An instruction for the physics robot to carry out on the objects on the table."""
     objects: list[ObjectIn] = Field(description="The objects on the table (the physics world has one of each kind, "
                                                 "at most 7).")
     instruction: str
@@ -40,17 +44,20 @@ class ActRequest(_Strict):
 
 
 class SceneRequest(_Strict):
+    """Objects to draw, optionally marking the one an action is done on."""
     objects: list[ObjectIn]
     highlight: int | None = Field(None, description="0-based index of the object to mark (the robot's choice).")
     action: str | None = Field(None, description="The action drawn above the marked object.")
 
 
 class TableObjectOut(BaseModel):
+    """An object on the table: its name and feature values."""
     name: str = Field(description="'color size shape', the paper's way of naming an object.")
     features: dict[str, str]
 
 
 class ChoiceOut(BaseModel):
+    """One ranked (action, object) pair with p(a, F_o | W_s) (eq. 2)."""
     rank: int
     action: str
     object: str
@@ -59,6 +66,7 @@ class ChoiceOut(BaseModel):
 
 
 class InstructResponse(BaseModel):
+    """The ranked (action, object) pairs for an instruction, or the verdict that nothing fits."""
     model: str
     instruction: str
     words: list[str] = Field(description="Words of the instruction used as evidence.")
@@ -72,6 +80,7 @@ class InstructResponse(BaseModel):
 
 
 class ActResponse(BaseModel):
+    """What the physics robot did (or why it refused) and the effect it perceived."""
     model: str
     instruction: str
     refused: bool = Field(description="The model found the request impossible on this table: nothing was executed.")
@@ -89,6 +98,7 @@ class ActResponse(BaseModel):
 
 
 class HypothesisOut(BaseModel):
+    """One N-best hypothesis rescored with the objects in context (eq. 3)."""
     rank: int
     words: str
     asr_p: float = Field(description="p(W^j): the recognizer's probability, normalised over the N-best list.")
@@ -99,12 +109,14 @@ class HypothesisOut(BaseModel):
 
 
 class RecognitionOut(BaseModel):
+    """The recognizer's output for a recording: 1-best words, duration, N-best list."""
     words: list[str] = Field(description="The recognizer's 1-best words.")
     duration: float = Field(description="Seconds of audio.")
     nbest: list[dict] = Field(description="The N-best list: {'words': str, 'p': float}, best first.")
 
 
 class SpeechResponse(BaseModel):
+    """A spoken instruction: the recognition, its N-best list rescored in context, the winner."""
     model: str
     recognition: RecognitionOut
     rescored: list[HypothesisOut] = Field(description="The N-best list in the recognizer's order, with eq. 3 scores.")
@@ -114,12 +126,14 @@ class SpeechResponse(BaseModel):
 
 
 class FeatureValues(BaseModel):
+    """The values of the object features a model knows."""
     Color: list[str]
     Shape: list[str]
     Size: list[str]
 
 
 class ModelSummary(BaseModel):
+    """A served model: name, description, topology and size."""
     name: str
     description: str
     with_affordances: bool
@@ -129,6 +143,7 @@ class ModelSummary(BaseModel):
 
 
 class ModelInfo(ModelSummary):
+    """A served model in full: its features, actions, vocabulary and scene renderer."""
     features: dict[str, list[str]] = Field(description="Values of each object feature (Color, Shape, Size).")
     actions: list[str]
     vocabulary: list[str]
@@ -136,11 +151,13 @@ class ModelInfo(ModelSummary):
 
 
 class RandomScene(BaseModel):
+    """A random table of objects and the seed that draws it again."""
     seed: int = Field(description="The seed that draws this scene again.")
     objects: list[TableObjectOut]
 
 
 class SceneResponse(BaseModel):
+    """A drawing of the table (a data: URL) and its description in words."""
     renderer: str
     media_type: str
     image: str = Field(description="The picture as a data: URL.")
@@ -148,11 +165,13 @@ class SceneResponse(BaseModel):
 
 
 class WordSummary(BaseModel):
+    """A word and its parents in the network."""
     word: str
     parents: list[str]
 
 
 class WordInfo(BaseModel):
+    """A word's parents and CPT: p(word | parents) per parent configuration, as a heatmap."""
     model: str
     word: str
     parents: list[str]
@@ -166,6 +185,7 @@ class WordInfo(BaseModel):
 
 
 class WordComparison(BaseModel):
+    """A word's parents in two models, and whether they are the same."""
     word: str
     first: list[str]
     second: list[str]
@@ -173,6 +193,7 @@ class WordComparison(BaseModel):
 
 
 class CompareResponse(BaseModel):
+    """The arcs of two models: in both, only in the first, only in the second; per word."""
     first: str
     second: str
     arcs_both: list[tuple[str, str]]
@@ -182,6 +203,7 @@ class CompareResponse(BaseModel):
 
 
 class Health(BaseModel):
+    """Whether the service is up, which models it serves and which optional parts work."""
     status: str
     models: list[str]
     speech: bool

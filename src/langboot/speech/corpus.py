@@ -118,9 +118,11 @@ class BuildSettings:
             )
 
     def synthesizer(self, voice: str) -> EspeakSynthesizer:
+        """The espeak-ng synthesizer of ``voice`` with these settings."""
         return EspeakSynthesizer(voice=voice, wpm=self.wpm, snr_db=self.snr_db, seed=self.seed)
 
     def recognizer(self, voice: str) -> PocketsphinxRecognizer:
+        """The pocketsphinx recognizer for ``voice`` (its MLLR transform, when there is one)."""
         config = {k: (int(v) if k in _INT_SETTINGS else float(v)) for k, v in self.decoder.items()}
         if self.lattice and self.lattice_wbeam is not None:
             config["wbeam"] = self.lattice_wbeam  # the lattice passes' own word-exit beam wins
@@ -129,6 +131,7 @@ class BuildSettings:
         )
 
     def to_dict(self) -> dict[str, Any]:
+        """JSON-ready settings (part of the cache keys)."""
         return {
             "voices": list(self.voices), "wpm": self.wpm, "snr_db": self.snr_db, "seed": self.seed,
             "n_best": self.n_best, "lattice": self.lattice, "mllr": dict(self.mllr),
@@ -188,6 +191,7 @@ class Cache:
         return self.root / key[:2] / f"{key}.json"
 
     def get(self, key: str) -> dict[str, Any] | None:
+        """The cached value of ``key``, or ``None`` (absent or unreadable)."""
         path = self._path(key)
         try:
             return json.loads(path.read_text(encoding="utf-8"))
@@ -197,6 +201,7 @@ class Cache:
             return None  # a damaged entry is recomputed (and overwritten)
 
     def put(self, key: str, value: dict[str, Any]) -> None:
+        """Store ``value`` under ``key`` (atomically)."""
         write_text_atomic(self._path(key), json.dumps(value, sort_keys=True))
 
 
@@ -261,9 +266,11 @@ class Utterance:
 
     @property
     def reference(self) -> tuple[str, ...]:
+        """The reference words (the spoken sentence)."""
         return tuple(self.text.split())
 
     def to_dict(self) -> dict[str, Any]:
+        """JSON-ready fields: index, voice, text, cache key and the recognition."""
         return {"index": self.index, "voice": self.voice, "text": self.text, "key": self.key,
                 **self.recognition.to_dict()}
 
@@ -281,6 +288,7 @@ class PassSummary:
     n_utterances: int = 0  # recognized in this pass (a subset before the last, see mllr_subset)
 
     def to_dict(self) -> dict[str, Any]:
+        """JSON-ready fields of one recognition pass."""
         return {"pass": self.index, "seconds": self.seconds, "computed": self.n_computed,
                 "cached": self.n_cached, "word_accuracy": self.word_accuracy, "mllr": dict(self.mllr),
                 "utterances": self.n_utterances}

@@ -97,6 +97,7 @@ class TabletopEnv(gym.Env):
         return {"image": w.render(self.image_shape), "proprio": proprio}
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
+        """Put ``n_objects`` random objects on the table; returns (observation, info)."""
         super().reset(seed=seed)
         rng = self.np_random
         kinds = rng.choice(len(ALL_OBJECTS), size=self.n_objects, replace=False)
@@ -108,6 +109,13 @@ class TabletopEnv(gym.Env):
         return self._observation(), {"objects": [str(p.obj) for p in self._placements]}
 
     def step(self, action: dict):
+        """Do ``action`` (an action and an object index) in the physics world; returns the Gymnasium 5-tuple.
+
+        Raises
+        ------
+        RuntimeError
+            Before :meth:`reset`.
+        """
         if not self._placements:
             raise RuntimeError("call reset() before step()")
         a = ACTIONS[int(action["action"])]
@@ -124,11 +132,13 @@ class TabletopEnv(gym.Env):
         return self._observation(), reward, True, False, info
 
     def render(self):
+        """The camera image (``rgb_array`` mode), else ``None``."""
         if self.render_mode == "rgb_array":
             return self.world.render()
         return None
 
     def close(self) -> None:
+        """Release the physics world."""
         self.world.close()
 
 

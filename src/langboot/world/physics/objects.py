@@ -84,10 +84,12 @@ class PhysicalObject:
 
     @property
     def half_height(self) -> float:
+        """Half the object's extent (its resting height above the table)."""
         return self.extent / 2
 
     @property
     def volume(self) -> float:
+        """Volume of the ball or cube."""
         e = self.extent
         return math.pi * e**3 / 6 if self.shape == "circle" else e**3
 
@@ -98,14 +100,17 @@ class PhysicalObject:
 
     @property
     def friction(self) -> float:
+        """Sliding friction of its material (by colour)."""
         return MATERIAL[self.color][1]
 
     @property
     def rolling_friction(self) -> float:
+        """Rolling friction of its material (by colour)."""
         return MATERIAL[self.color][2]
 
     @property
     def rgba(self) -> tuple[float, float, float, float]:
+        """Display colour (RGBA in 0..1)."""
         r, g, b = colorsys.hsv_to_rgb(HUE[self.color] / 360.0, 0.85, 0.85)
         return (r, g, b, 1.0)
 

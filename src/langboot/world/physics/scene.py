@@ -43,6 +43,7 @@ def import_mujoco():
 
 
 def body_name(obj: PhysicalObject) -> str:
+    """The MuJoCo body name of an object kind."""
     return f"obj_{obj.color}_{obj.shape}_{obj.size}"
 
 

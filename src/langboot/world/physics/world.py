@@ -251,6 +251,7 @@ class PhysicsWorld:
         return np.column_stack([w / 2 + f * pc[:, 0] / depth, h / 2 - f * pc[:, 1] / depth])
 
     def close(self) -> None:
+        """Release the renderers."""
         for r in self._renderers.values():
             r.close()
         self._renderers.clear()
