@@ -9,6 +9,7 @@ import textwrap
 import pandas as pd
 
 from langboot.experiments.examples import (
+    DASH_BELOW,
     PAPER_INPUTS,
     PAPER_NBEST,
     PAPER_OBJECTS,
@@ -19,7 +20,7 @@ from langboot.experiments.examples import (
 )
 
 __all__ = [
-    "PAPER_INPUTS", "PAPER_NBEST", "PAPER_OBJECTS", "example_tables", "render_html", "render_latex",
+    "DASH_BELOW", "PAPER_INPUTS", "PAPER_NBEST", "PAPER_OBJECTS", "example_tables", "render_html", "render_latex",
     "render_markdown", "render_text", "table4", "table5",
 ]
 
