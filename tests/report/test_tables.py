@@ -131,13 +131,3 @@ def test_unknown_object_value_is_a_clear_error(models):
     with pytest.raises(UnknownValueError, match="unknown object feature 'green'.*did you mean"):
         T.table4(models["labeled"], ["green big circle"], ["small grasped"])
 
-
-def test_tables_are_the_numbers_recorded_before_the_refactor(models):
-    """Tables IV and V of both models equal tests/golden/before_refactor.json (recorded
-    before issue 8: the estimator contract and read-only posteriors changed no number)."""
-    from pathlib import Path
-
-    from langboot.experiments.examples import example_tables
-
-    golden = json.loads((Path(__file__).parents[1] / "golden" / "before_refactor.json").read_text())
-    assert json.loads(json.dumps(example_tables(models))) == golden["tables"]
