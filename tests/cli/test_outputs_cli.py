@@ -56,14 +56,14 @@ def test_report_refuses_to_empty_a_folder_or_delete_the_data(tmp_path, shared_da
     mine = tmp_path / "mine"
     mine.mkdir()
     (mine / "notes.txt").write_text("keep me")
-    r = run("report", "--data", shared_data, "-o", mine, "-q")
+    r = run("-q", "report", "--data", shared_data, "-o", mine)
     assert r.exit_code == 2 and "langboot did not write" in r.output
     assert (mine / "notes.txt").read_text() == "keep me"
-    r = run("report", "--data", shared_data, "-o", shared_data, "-q")
+    r = run("-q", "report", "--data", shared_data, "-o", shared_data)
     assert r.exit_code == 2 and "is the input" in r.output
     f = tmp_path / "file.html"
     f.write_text("mine")
-    r = run("report", "--data", shared_data, "-o", f, "-q")
+    r = run("-q", "report", "--data", shared_data, "-o", f)
     assert r.exit_code == 2 and "existing file, not a folder" in r.output
     assert sorted(os.listdir(tmp_path)) == ["file.html", "mine"]  # nothing hidden under a dot name
 

@@ -140,4 +140,6 @@ def test_tables_are_the_numbers_recorded_before_the_refactor(models):
     from langboot.experiments.examples import example_tables
 
     golden = json.loads((Path(__file__).parents[1] / "golden" / "before_refactor.json").read_text())
-    assert json.loads(json.dumps(example_tables(models))) == golden["tables"]
+    from langboot._json import to_jsonable
+
+    assert to_jsonable(example_tables(models)) == golden["tables"]
