@@ -89,15 +89,13 @@ def test_reads_a_file_written_by_pyagrum(tmp_path):
     assert "aGrUM" in text and "property kind" not in text
     doc = read_bif(tmp_path / "theirs.bif")
     net = doc.network
-    # no kind properties: words are recognised by their values; the constraint node is a plain node
-    assert net.schema.word_names == m.schema_.word_names
-    assert "seen_rolls" in net.schema.affordance_names
+    # no kind properties: words are recognised by their values, the constraint node by its shape
+    assert net.schema == m.schema_ and net.structure == m.structure_
     for n in m.structure_.nodes:
-        want = np.array(m.network_.cpts[n])
-        if n == "rolls":
-            want[1] = 0.5  # the uniform row (the constraint is not folded back without its kind)
+        want = m.network_.cpts[n]
+        np.testing.assert_array_equal(net.cpts[n] == 0, want == 0, err_msg=n)  # the zero row is back
         np.testing.assert_allclose(net.cpts[n], want, rtol=2e-7, atol=0, err_msg=n)  # pyAgrum's single precision
-        np.testing.assert_allclose(net.cpts[n].sum(axis=-1), 1.0, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(net.cpts[n].sum(axis=-1)[want.sum(axis=-1) > 0], 1.0, rtol=0, atol=1e-12)
 
 
 def test_default_rows_and_comments():

@@ -189,6 +189,28 @@ def test_pgmpy_exact_inference_gives_langboot_posteriors(learned, pgmpy_read):
     np.testing.assert_allclose(got[~nan], ev.posteriors[~nan], rtol=0, atol=TOL)
 
 
+def test_pgmpy_writes_the_network_back_as_ours(learned, pgmpy_read, tmp_path):
+    """Round trip langboot -> BIF -> pgmpy -> pgmpy's BIFWriter -> langboot: the same
+    network, bit for bit, up to the order of nodes and parents (pgmpy's writer drops the
+    kind properties; the reader recognises words and constraint nodes by their shape)."""
+    from pgmpy.readwrite import BIFWriter
+
+    from langboot.bn.bif import read_bif
+
+    model = learned[0]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        BIFWriter(pgmpy_read).write_bif(str(tmp_path / "pgmpy.bif"))
+    net = read_bif(tmp_path / "pgmpy.bif").network
+    # pgmpy's writer puts the variables (and parents) in its own order: compare by name
+    assert {v.name: v for v in net.schema} == {v.name: v for v in model.schema_}
+    for node in model.schema_.names:
+        ours, theirs = model.structure_.parents_of(node), net.structure.parents_of(node)
+        assert set(theirs) == set(ours), node
+        axes = [theirs.index(p) for p in ours] + [len(ours)]
+        np.testing.assert_array_equal(np.transpose(net.cpts[node], axes), model.network_.cpts[node], err_msg=node)
+
+
 def test_pgmpy_without_the_documented_evidence_differs(learned, pgmpy_read):
     """Control: the constraint evidence is needed (without it the unseen configurations
     keep their mass, METHOD §4, §10)."""

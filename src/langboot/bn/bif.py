@@ -29,8 +29,11 @@ langboot (``Posterior.impossible``) has probability 0 there too.
 Names are written as BIF identifiers (letters, digits, ``_``); the absent value ``-``
 of word nodes is written ``absent``. Each variable carries ``property kind = ...``
 (``affordance``, ``word`` or ``constraint``), so :func:`read_bif` restores the schema;
-files from other tools (pgmpy, pyAgrum, the BIF repositories) are read too, with every
-node an affordance node unless its values are ``absent, <its name>``.
+files from other tools (pgmpy, pyAgrum, the BIF repositories) are read too. Without
+kind properties (pgmpy's and pyAgrum's writers drop them), a node whose values are
+``absent, <its name>`` is a word, a node shaped like a constraint node (``seen_X``,
+values ``seen, unseen``, X's parents, a 0/1 CPT) is folded back into X, and every other
+node is an affordance node.
 """
 
 from __future__ import annotations
@@ -487,6 +490,19 @@ def _strip_comments(text: str) -> str:
     return re.sub(r"/\*.*?\*/|//[^\n]*", blank, text, flags=re.DOTALL)
 
 
+def _looks_like_constraint(name: str, values: tuple[str, ...], variables: dict, tables: dict) -> str | None:
+    """The node that ``name`` marks if it has the shape of an exported constraint node."""
+    if not name.startswith(CONSTRAINT_PREFIX) or values != CONSTRAINT_VALUES:
+        return None
+    target = name[len(CONSTRAINT_PREFIX):]
+    while target not in variables and target.endswith("_"):  # see constraint_nodes: clashes get "_"
+        target = target[:-1]
+    if target not in variables or target == name or tables[name][0] != tables[target][0]:
+        return None
+    seen = tables[name][1][..., 0]
+    return target if bool(np.all((seen == 0) | (seen == 1))) else None
+
+
 def parse_bif(text: str, path: str | Path | None = None) -> BifDocument:
     """Parse BIF text (see the module docstring); ``path`` only names the file in errors.
 
@@ -497,7 +513,15 @@ def parse_bif(text: str, path: str | Path | None = None) -> BifDocument:
     """
     p = _Parser(text, path)
     net_props, variables, tables = p.parse()
-    constraints = {v for v, (_, props, _) in variables.items() if props.get("kind") == "constraint"}
+    # Constraint node -> the node it marks: by their kind property, or (tools that drop
+    # properties, such as pgmpy's and pyAgrum's writers) by their shape: named seen_X,
+    # values { seen, unseen }, X's parents, a deterministic CPT.
+    constraints: dict[str, str | None] = {}
+    for v, (values, props, _) in variables.items():
+        if props.get("kind") == "constraint":
+            constraints[v] = props.get("constrains")
+        elif "kind" not in props and (target := _looks_like_constraint(v, values, variables, tables)):
+            constraints[v] = target
     nodes = [v for v in variables if v not in constraints]
 
     def err(message: str, line: int) -> DataFormatError:
@@ -522,9 +546,8 @@ def parse_bif(text: str, path: str | Path | None = None) -> BifDocument:
     schema = Schema(tuple(vars_out))
     cpts = {v: tables[v][1] for v in nodes}
     parents = {v: tables[v][0] for v in nodes}
-    for c in constraints:
+    for c, target in constraints.items():
         values, props, line = variables[c]
-        target = props.get("constrains")
         if target not in cpts:
             raise err(f"constraint node {c!r} must name the node it constrains (property constrains = X)", line)
         pnames, table, tline = tables[c]
