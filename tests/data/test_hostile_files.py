@@ -14,7 +14,7 @@ from langboot.data.schema import Schema
 from langboot.errors import DataFormatError, LimitExceededError
 from langboot.evaluation.accuracy import evaluate
 from langboot.experiments.conditions import paper_conditions
-from tests.conftest import tiny_dataset, tiny_schema
+from tests.helpers import tiny_dataset, tiny_schema
 
 JUDGED = "grasp\ttap\ttouch\tgreen1\tgreen2\tyellow\tblue\tcircle\tbox\tsmall\tmedium\tbig"
 

@@ -20,7 +20,7 @@ def test_demo_world_physics_learns_from_its_own_senses(tmp_path):
     r = CliRunner().invoke(app, ["demo", "--world", "physics", "--experiments", "120", "-o", str(tmp_path / "d"),
                                  "--cache", str(tmp_path / "cache"), "--jobs", "1", "--json"])
     assert r.exit_code == 0, r.output
-    d = json.loads(r.stdout.strip().splitlines()[-1])
+    d = json.loads(r.stdout)["result"]  # exactly one JSON document
     clusters = d["physics"]["clusters"]
     print("\nARI per variable:", {k: round(v["ari"], 3) for k, v in clusters.items()})
     # colour and shape are found as they are; every effect variable gets a few clusters

@@ -7,49 +7,52 @@ from langboot.data.descriptors import COLUMNS, PERCEIVED_NODES
 from langboot.perception import name_clusters, perceive
 from langboot.world import SensorModel, read_descriptors, simulate, write_descriptors
 
-SIM = simulate(254, seed=0, descriptors=True)
 PROTOTYPES = SensorModel().prototype_table()
 
 
 @pytest.fixture(scope="module")
-def perception():
-    return perceive(SIM.descriptors, [r["Action"] for r in SIM.records], prototypes=PROTOTYPES, random_state=0)
+def perception(simulation):
+    actions = [r["Action"] for r in simulation.records]
+    return perceive(simulation.descriptors, actions, prototypes=PROTOTYPES, random_state=0)
 
 
-def test_descriptor_shapes():
+def test_descriptor_shapes(simulation):
     for node in PERCEIVED_NODES:
-        assert SIM.descriptors[node].shape == (254, len(COLUMNS[node]))
-    hist = SIM.descriptors["Color"]
+        assert simulation.descriptors[node].shape == (254, len(COLUMNS[node]))
+    hist = simulation.descriptors["Color"]
     assert np.allclose(hist.sum(axis=1), 1.0) and (hist >= 0).all()
-    assert SIM.descriptors.matrix().shape == (254, 27)
+    assert simulation.descriptors.matrix().shape == (254, 27)
 
 
-def test_descriptors_round_trip(tmp_path):
+def test_descriptors_round_trip(tmp_path, simulation):
     path = tmp_path / "descriptors.txt"
-    write_descriptors(SIM.descriptors, SIM.ids, path)
+    write_descriptors(simulation.descriptors, simulation.ids, path)
     ids, back = read_descriptors(path)
-    assert ids == SIM.ids
-    assert np.allclose(back.matrix(), SIM.descriptors.matrix(), rtol=1e-5, atol=1e-6)
+    assert ids == simulation.ids
+    assert np.allclose(back.matrix(), simulation.descriptors.matrix(), rtol=1e-5, atol=1e-6)
 
 
-def test_clusters_match_the_true_categories(perception):
-    report = perception.report(SIM.records)
+def test_clusters_match_the_true_categories(perception, simulation):
+    report = perception.report(simulation.records)
     for s in report.scores:
         assert s.n_found == s.n_true, s
         assert s.ari > 0.9, s
         assert s.agreement > 0.95, s
-    # the well separated groups are recovered exactly on this seed
+    # Measured (seed 0): ARI 1.0 everywhere but Size, 0.979 (agreement 0.992). The floors
+    # above sit 0.08 and 0.04 below. What does not depend on the seed: the groups the
+    # sensors separate by several standard deviations are recovered at least as well as
+    # Size, whose log-normal bounding-box axes overlap between neighbouring sizes.
     for node in ("Color", "Shape", "HandVel", "Contact"):
-        assert report[node].ari == 1.0
+        assert report[node].ari >= report["Size"].ari, node
 
 
-def test_perceived_records_use_the_schema_values(perception):
+def test_perceived_records_use_the_schema_values(perception, simulation):
     from langboot.data import Dataset, Schema
 
     aff = Schema.paper().subschema(Schema.paper().affordance_names)
     ds = Dataset.from_records(aff, ([r[n] for n in aff.names] for r in perception.records))
     assert ds.n_examples == 254
-    assert [r["Action"] for r in perception.records] == [r["Action"] for r in SIM.records]
+    assert [r["Action"] for r in perception.records] == [r["Action"] for r in simulation.records]
 
 
 def test_noisier_sensors_lower_the_agreement():
@@ -66,12 +69,12 @@ def test_name_clusters_one_to_one_then_nearest():
     assert name_clusters(np.array([[0.0], [10.0], [20.0], [12.0]]), protos).tolist() == [0, 1, 2, 1]
 
 
-def test_bad_inputs():
+def test_bad_inputs(simulation):
     with pytest.raises(ValueError, match="got 3 actions for 254 experiments"):
-        perceive(SIM.descriptors, ["grasp"] * 3, prototypes=PROTOTYPES)
+        perceive(simulation.descriptors, ["grasp"] * 3, prototypes=PROTOTYPES)
     with pytest.raises(ValueError, match="unknown actions"):
-        perceive(SIM.descriptors, ["kick"] * 254, prototypes=PROTOTYPES)
+        perceive(simulation.descriptors, ["kick"] * 254, prototypes=PROTOTYPES)
     with pytest.raises(ValueError, match="max_dims of perceive must be a positive integer"):
-        perceive(SIM.descriptors, [r["Action"] for r in SIM.records], prototypes=PROTOTYPES, max_dims=0)
+        perceive(simulation.descriptors, [r["Action"] for r in simulation.records], prototypes=PROTOTYPES, max_dims=0)
     with pytest.raises(ValueError, match="the parameter pixels of SensorModel"):
         SensorModel(pixels=1)

@@ -9,6 +9,7 @@ from typer.testing import CliRunner
 
 from langboot.cli import app
 from langboot.data import read_corpus
+from tests.helpers import cli_json
 
 runner = CliRunner()
 
@@ -38,9 +39,8 @@ def test_build_iterate_reproduce(espeak, pocketsphinx, tmp_path):
     assert len(corpus.recognized) == 12
     rounds = json.loads((out / "iterate" / "result.json").read_text())["rounds"]
     assert rounds[0]["round"] == 0 and 2 <= len(rounds) <= 3
-    r = run("reproduce", "--data", out, "--iterated", out, "--json")
-    assert r.exit_code == 0, r.output
-    assert {"ours, 1-best", "ours, iterated"} <= set(json.loads(r.stdout)["table6"])
+    d = cli_json("reproduce", "--data", out, "--iterated", out)
+    assert {"ours, 1-best", "ours, iterated"} <= {c["descriptions"] for c in d["scores"]}
 
 
 def test_iterate_needs_a_build(tmp_path):

@@ -13,20 +13,25 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 from rich.table import Table
 
 from langboot.cli import app
-from langboot.cli._common import console, err_console, handle_errors, print_json
+from langboot.cli._common import State, console, emit_json, err_console, handle_errors
 from langboot.cli.world import world_app
+from langboot.errors import require_extra
+
+#: What the physics world needs (the physics extra).
+PHYSICS_MODULES = ("mujoco", "imageio", "PIL", "skimage", "sklearn")
 
 DEFAULT_CACHE = Path.home() / ".cache" / "langboot" / "physics"
 
 
 def _bar() -> Progress:
     return Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
-                    console=err_console, transient=True)
+                    console=err_console, transient=True, disable=State.quiet)
 
 
 def physics_demo(*, seed: int, experiments: int, descriptions_per_experiment: int, speech_pipeline, output: Path,
                  jobs: int, cache_dir: Path | None, json_out: bool = False) -> None:
     """``langboot demo --world physics``: learn from MuJoCo experience, report like the demo."""
+    require_extra("physics", *PHYSICS_MODULES)
     from langboot.cli.core import accuracy_table
     from langboot.cli.world import _word_meaning_table
     from langboot.experiments.demo import DEMO_TABLE, run_demo, summary, write_demo_corpus
@@ -56,7 +61,7 @@ def physics_demo(*, seed: int, experiments: int, descriptions_per_experiment: in
         result.conditions.model("labeled").save(model_path)
     elapsed = time.perf_counter() - t0
     if json_out:
-        print_json({"physics": summary(result), "symbolic": summary(symbolic), "events": _counts(run.events),
+        emit_json("demo", {"physics": summary(result), "symbolic": summary(symbolic), "events": _counts(run.events),
                     "closed_loop": loop.summary(), "closed_loop_results": [r.to_dict() for r in loop.results],
                     "data": str(data_dir), "model": str(model_path), "seconds": elapsed})
         return
@@ -142,6 +147,7 @@ def _counts(items) -> dict[str, int]:
 def physics_simulate(*, output: Path, seed: int, experiments: int, descriptions_per_experiment: int,
                      jobs: int, camera: bool, cache_dir: Path | None) -> None:
     """``langboot world simulate --engine physics``: physics experiments in the authors' layout."""
+    require_extra("physics", *PHYSICS_MODULES)
     from langboot._io import write_text_atomic
     from langboot.data import Corpus, Schema, write_corpus
     from langboot.data.descriptors import write_descriptors
@@ -197,7 +203,7 @@ def physics_stats(
     else:
         stats = json.loads(STATISTICS_FILE.read_text(encoding="utf-8"))
     if json_out:
-        print_json(stats)
+        emit_json("world physics-stats", stats)
         return
     t = Table(title=f"Effects in the physics world ({stats['n_per_cell']} episodes per row)")
     for col in ("action", "shape", "size", "events", "travel (cm)", "rise (cm)", "contact (s)"):
@@ -229,6 +235,7 @@ def act_cmd(
     json_out: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
 ) -> None:
     """Carry out an instruction in the physics world and check whether it worked."""
+    require_extra("physics", *PHYSICS_MODULES)
     from langboot.bn import WordAffordanceModel
     from langboot.experiments.act import EffectPerceiver, act
     from langboot.world.physics.errors import SceneError
@@ -250,11 +257,11 @@ def act_cmd(
 
         corpus = read_corpus(experience)
         ids, desc = read_descriptors(experience / "perception" / "descriptors.txt")
-        recs = corpus.experiments.dataset.records() if hasattr(corpus.experiments.dataset, "records") else None
-        if recs is None:
-            ds = corpus.experiments.dataset
-            recs = [{n: ds.schema[n].values[int(v)] for n, v in zip(ds.schema.names, row, strict=True)}
-                    for row in ds.data]
+        ds = corpus.experiments.dataset
+        recs = [dict(zip(ds.schema.names, row, strict=True)) for row in ds.records()]
+        if list(ids) != list(corpus.experiments.ids):
+            raise ValueError(f"{experience}: perception/descriptors.txt and config/affdata.txt list different "
+                             f"experiments")
         perceiver = EffectPerceiver(desc, tuple(recs))
     world = PhysicsWorld(scene, camera=camera)
     r = act(m, table, instruction, world=world, perceiver=perceiver, seed=seed, video=video is not None)
@@ -276,7 +283,7 @@ def act_cmd(
             world.reset(placements(table), np.random.default_rng(seed))
             write_still(world.render(CameraSettings().still), still)
     if json_out:
-        print_json(r.to_dict())
+        emit_json("act", r.to_dict())
         return
     console.print("on the table: " + ", ".join(str(o) for o in table))
     if r.refused:
@@ -294,3 +301,51 @@ def act_cmd(
         console.print(f"video: {video}")
     if still is not None:
         console.print(f"still: {still}")
+
+
+@world_app.command("physics-curve")
+@handle_errors
+def physics_curve(
+    experiments: Annotated[int, typer.Option(min=2, help="Physics experiments simulated (10x the paper).")] = 2540,
+    sizes: Annotated[str, typer.Option(help="Training sizes in experiments, comma-separated.")] = "254,635,1270,2540",
+    repetitions: Annotated[int, typer.Option(min=1, help="Random draws per size below the full run.")] = 3,
+    seed: Annotated[int, typer.Option(min=0)] = 0,
+    speech: Annotated[bool, typer.Option("--speech/--no-speech", help="Also the spoken curve (espeak-ng + "
+                                                                      "pocketsphinx; slow, cached).")] = False,
+    jobs: Annotated[int, typer.Option("--jobs", "-j", min=1)] = 2,
+    cache: Annotated[Path | None, typer.Option(help="Cache of simulated physics experiments.")] = None,
+    json_out: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
+) -> None:
+    """Learning curves on physics experience: does more data close the gap between the models?"""
+    from langboot.experiments.physics import PhysicsSettings, simulate_physics
+    from langboot.experiments.physics_curves import learning_curve
+
+    size_list = [int(s) for s in sizes.split(",") if s.strip()]
+    pipeline = None
+    if speech:
+        from langboot.cli.world import _speech_pipeline
+
+        pipeline = _speech_pipeline((cache or DEFAULT_CACHE) / "speech", jobs, lambda d, n: None)
+    with _bar() as bar:
+        task = bar.add_task("physics experiments", total=experiments)
+        run = simulate_physics(PhysicsSettings(n_experiments=experiments, seed=seed),
+                               cache_dir=cache or DEFAULT_CACHE, n_jobs=jobs,
+                               progress=lambda d, n: bar.update(task, completed=d, total=n))
+        bar.update(task, description="learning", completed=0, total=None)
+        rows = learning_curve(run, size_list, repetitions=repetitions, seed=seed, speech=pipeline,
+                              progress=lambda d, n: bar.update(task, completed=d, total=n))
+    if json_out:
+        emit_json("world physics-curve", {"rows": rows})
+        return
+    t = Table(title="Learning curve on physics experience (mean soft / hard accuracy, built-in instructions)")
+    for col in ("experiments", "descriptions", "with affordances", "without affordances", "gap (soft)"):
+        t.add_column(col, justify="right")
+    for size in size_list:
+        for d in dict.fromkeys(r["descriptions"] for r in rows):
+            cell = {}
+            for top in ("with_affordances", "without_affordances"):
+                sel = [r for r in rows if r["experiments"] == size and r["descriptions"] == d and r["topology"] == top]
+                cell[top] = (sum(r["soft"] for r in sel) / len(sel), sum(r["hard"] for r in sel) / len(sel))
+            w, wo = cell["with_affordances"], cell["without_affordances"]
+            t.add_row(str(size), d, f"{w[0]:.3f} / {w[1]:.3f}", f"{wo[0]:.3f} / {wo[1]:.3f}", f"{w[0] - wo[0]:+.3f}")
+    console.print(t)

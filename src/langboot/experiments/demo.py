@@ -185,13 +185,49 @@ def run_demo(
         report = perceived.report(sim.records)
         records = perceived.records
         lap("perceive")
-    step("describing experiments")
     # People describe what really happened; the robot pairs the words with what it perceived.
-    desc = describe_experiments(sim.records, n_descriptions, seed=language_rng)
+    learned = describe_and_learn(sim.ids, sim.records, records, n_descriptions=n_descriptions, seed=language_rng,
+                                 rules=rules, speech=speech, step=step, lap=lap)
+    return DemoResult(sim, learned.descriptions, learned.datasets, learned.instructions, learned.conditions, report,
+                      learned.examples, learned.corpus, timings)
+
+
+@dataclass(frozen=True, eq=False)
+class Learned:
+    """What :func:`describe_and_learn` made: descriptions, training sets, networks, choices."""
+
+    descriptions: Descriptions
+    datasets: dict[str, Dataset]
+    instructions: Instructions
+    corpus: Corpus
+    conditions: ConditionsResult
+    examples: tuple[FollowExample, ...]
+
+
+def describe_and_learn(
+    ids: tuple[str, ...],
+    described: tuple[Mapping[str, str], ...],
+    perceived: tuple[Mapping[str, str], ...],
+    *,
+    n_descriptions: int,
+    seed: np.random.Generator,
+    rules=None,
+    speech: Callable[[Dataset, Corpus], Dataset] | None = None,
+    step: Progress = lambda _: None,
+    lap: Callable[[str], None] = lambda _: None,
+) -> Learned:
+    """The demo's second half, for any world: describe, (speak,) learn, follow.
+
+    ``described`` are the experiments as they happened (what people describe);
+    ``perceived`` what the robot perceived of them (what it pairs the words with).
+    ``rules`` give the built-in instructions' ground truth (default: the symbolic world's).
+    """
+    step("describing experiments")
+    desc = describe_experiments(described, n_descriptions, seed=seed)
     schema = Schema.paper()
-    datasets: dict[str, Dataset] = {LABELED: desc.dataset(schema, records)}
+    datasets: dict[str, Dataset] = {LABELED: desc.dataset(schema, perceived)}
     instructions = make_instructions(rules=rules)
-    experiments = records_experiments(sim.ids, records, schema)
+    experiments = records_experiments(ids, perceived, schema)
     corpus = Corpus(Path("."), schema, {LABELED_NAME: datasets[LABELED]}, experiments, instructions)
     lap("describe")
     if speech is not None:
@@ -206,7 +242,7 @@ def run_demo(
     step("following instructions")
     examples = follow_examples(conditions.model(LABELED, Topology.WITH_AFFORDANCES))
     lap("follow")
-    return DemoResult(sim, desc, datasets, instructions, conditions, report, examples, corpus, timings)
+    return Learned(desc, datasets, instructions, corpus, conditions, examples)
 
 
 def follow_examples(
@@ -293,3 +329,36 @@ def speech_pipeline(cache_dir: Path, jobs: int, progress: Callable[[int, int], N
                             progress=progress).recognized
 
     return run
+
+
+@dataclass(frozen=True)
+class SimulatedCorpus:
+    """What :func:`simulate_corpus` wrote."""
+
+    output: str
+    n_experiments: int
+    n_descriptions: int
+    n_instructions: int
+    descriptors: bool
+
+
+def simulate_corpus(
+    root: str | Path, *, seed: int = 0, n_experiments: int = 254, n_descriptions: int = 5, descriptors: bool = False
+) -> SimulatedCorpus:
+    """Simulate experiments, describe them and write them with the built-in instructions
+    in the authors' layout (``langboot world simulate``); plus ``data/sentences.txt`` and,
+    with ``descriptors``, ``perception/descriptors.txt``."""
+    from langboot._io import write_text_atomic
+    from langboot.data.descriptors import write_descriptors
+
+    root = Path(root)
+    world_rng, language_rng = np.random.default_rng(seed).spawn(2)
+    sim = simulate(n_experiments, seed=world_rng, descriptors=descriptors)
+    desc = describe_experiments(sim.records, n_descriptions, seed=language_rng)
+    schema = Schema.paper()
+    corpus = Corpus(root, schema, {LABELED_NAME: desc.dataset(schema)}, sim.experiments(schema), make_instructions())
+    write_corpus(corpus, root)
+    write_text_atomic(root / "data" / "sentences.txt", "".join(t + "\n" for t in desc.texts))
+    if sim.descriptors is not None:
+        write_descriptors(sim.descriptors, sim.ids, root / "perception" / "descriptors.txt")
+    return SimulatedCorpus(str(root), len(sim), len(desc), len(corpus.instructions or ()), descriptors)

@@ -41,7 +41,7 @@ def test_world_simulate_physics_writes_the_authors_layout(tmp_path, physics_worl
 def test_physics_stats_shows_the_shipped_table():
     r = run("world", "physics-stats", "--json")
     assert r.exit_code == 0, r.output
-    stats = json.loads(r.stdout)
+    stats = json.loads(r.stdout)["result"]
     assert len(stats["cells"]) == 18
     for cell in stats["cells"].values():
         assert sum(cell["events"].values()) == pytest.approx(1.0)
@@ -52,7 +52,7 @@ def test_act_runs_an_instruction_and_writes_video_and_still(tmp_path, model_file
     r = run("act", "--model", model_file, "--object", "small yellow ball", "--object", "medium green2 box",
             "rolls the ball", "--video", gif, "--still", png, "--json")
     assert r.exit_code == 0, r.output
-    d = json.loads(r.stdout)
+    d = json.loads(r.stdout)["result"]
     assert d["action"] == "tap" and d["object"] == "small yellow ball" and not d["refused"]
     assert d["requested"] == ["rolls"] and d["achieved"] is (d["true_effect"] == "rolls")
     assert gif.read_bytes()[:6] in (b"GIF89a", b"GIF87a") and png.read_bytes()[:4] == b"\x89PNG"
@@ -84,3 +84,10 @@ def test_act_with_an_mjcf_that_fails_to_load(tmp_path, model_file, physics_world
             "rolls the ball")
     assert r.exit_code == 2
     assert "scene.xml: the MJCF model fails to load" in r.output
+
+
+def test_without_the_physics_extra_a_one_line_message(model_file, monkeypatch):
+    monkeypatch.setitem(__import__("sys").modules, "mujoco", None)  # as if mujoco were not installed
+    r = run("act", "--model", model_file, "--object", "small yellow ball", "rolls the ball")
+    assert r.exit_code == 2
+    assert "pip install 'langboot[physics]'" in r.output and "Traceback" not in r.output
