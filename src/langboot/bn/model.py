@@ -29,7 +29,7 @@ from langboot.data.vocabulary import tokenize
 from langboot.errors import LimitExceededError, ModelFormatError, NotFittedError
 
 FORMAT_VERSION = 1
-#: The paper's priors (METHOD section 4). Priors are frozen, so sharing them is safe.
+#: The paper's priors (docs/method.md#priors). Priors are frozen, so sharing them is safe.
 PAPER_AFFORDANCE_PRIOR = Prior.bdeu(1.0)
 PAPER_WORD_PRIOR = Prior.ml()
 
@@ -43,6 +43,14 @@ class WordEvidence:
 
     @classmethod
     def from_text(cls, text: str | Sequence[str], vocabulary: Sequence[str]) -> WordEvidence:
+        """Split an utterance (text or words) into vocabulary words and the rest, each once, in order.
+
+        Examples
+        --------
+        >>> e = WordEvidence.from_text("Rises the yellow ball, please", ("rises", "yellow", "ball"))
+        >>> e.words, e.out_of_vocabulary
+        (('rises', 'yellow', 'ball'), ('the', 'please'))
+        """
         tokens = tokenize(text) if isinstance(text, str) else [t.lower() for t in text]
         vocab = set(vocabulary)
         words = tuple(dict.fromkeys(t for t in tokens if t in vocab))
@@ -77,10 +85,10 @@ def word_evidence(
 class WordAffordanceModel(EstimatorParams):
     """Words linked to actions, object features and effects in one Bayesian network.
 
-    Structure by K2 (METHOD section 3) in the schema's node order: the non-stochastic
+    Structure by K2 (docs/method.md#k2) in the schema's node order: the non-stochastic
     nodes (Action, Color, Shape, Size) get no parents; the other affordance nodes pick
     parents among earlier affordance nodes; each word picks parents among the affordance
-    nodes only. Parameters by METHOD section 4.
+    nodes only. Parameters by docs/method.md#parameters.
 
     A scikit-learn style estimator (see :mod:`langboot._estimator`): the constructor
     only stores its keyword arguments; they are checked by :meth:`fit`, which records
@@ -239,7 +247,7 @@ class WordAffordanceModel(EstimatorParams):
         return self._priors(schema, self._validated_params())
 
     def candidates(self, schema: Schema) -> tuple[dict[str, tuple[str, ...]], dict[str, int]]:
-        """Candidate parents and fan-in limits of every node (METHOD section 3)."""
+        """Candidate parents and fan-in limits of every node (docs/method.md#candidates)."""
         return self._candidates(schema, self._validated_params())
 
     @staticmethod
@@ -374,11 +382,25 @@ class WordAffordanceModel(EstimatorParams):
 
     @property
     def engine(self) -> InferenceEngine:
+        """The exact inference engine of the fitted network.
+
+        Raises
+        ------
+        NotFittedError
+            Before :meth:`fit`.
+        """
         self._check_fitted()
         return self._engine
 
     @property
     def vocabulary(self) -> tuple[str, ...]:
+        """The word nodes, in schema order.
+
+        Raises
+        ------
+        NotFittedError
+            Before :meth:`fit`.
+        """
         self._check_fitted()
         return self.schema_.word_names
 
@@ -395,7 +417,7 @@ class WordAffordanceModel(EstimatorParams):
         evidence: Mapping[str, str | int] | None = None,
         soft_evidence: Mapping[str, Sequence[float]] | None = None,
     ) -> Posterior:
-        """Posterior over ``targets`` given words said (hard evidence w = 1, METHOD §5).
+        """Posterior over ``targets`` given words said (hard evidence w = 1, docs/method.md#evidence).
 
         Returns
         -------
@@ -431,7 +453,7 @@ class WordAffordanceModel(EstimatorParams):
             enters as soft evidence with likelihood ``[1 - c, 1]``: with probability
             ``c`` the word was said (hard evidence w = 1), otherwise nothing is known of
             it (marginalised), which keeps the paper's convention that words not said
-            are not evidence of absence (METHOD section 5). ``c = 1`` is the hard case.
+            are not evidence of absence (docs/method.md#soft-evidence). ``c = 1`` is the hard case.
 
         Returns
         -------
@@ -478,6 +500,13 @@ class WordAffordanceModel(EstimatorParams):
 
     @classmethod
     def from_dict(cls, d: Mapping) -> WordAffordanceModel:
+        """The model of :meth:`to_dict` (a model file's content), checked.
+
+        Raises
+        ------
+        ModelFormatError
+            If it is not a langboot model or has another ``format_version``.
+        """
         if not isinstance(d, Mapping) or d.get("format") != "langboot-model":
             raise ModelFormatError('not a langboot model (missing "format": "langboot-model")')
         version = d.get("format_version")

@@ -36,6 +36,7 @@ BaselineOpt = Annotated[
 
 
 class Format(enum.StrEnum):
+    """Output formats of ``langboot tables``."""
     text = "text"
     markdown = "markdown"
     html = "html"
@@ -60,7 +61,9 @@ def tables(
     corpus = read_corpus(data)
     result = example_tables({n: WordAffordanceModel().fit(ds) for n, ds in corpus_datasets(corpus).items()})
     if json_out:
-        emit_json("tables", result, output)
+        from langboot.experiments.paper import beside_paper, compare_table4, compare_table5
+
+        emit_json("tables", result, output, paper=beside_paper(compare_table4(result) + compare_table5(result)))
         return
     from langboot.report import tables as T
 
@@ -77,6 +80,7 @@ def tables(
 
 @dataclass(frozen=True)
 class StagedSummary:
+    """What ``langboot staged`` did (its ``--json`` result): the runs as CSV and their summary."""
     csv: str
     n_runs: int
     seed: int
@@ -103,7 +107,7 @@ def staged(
     dask_workers: DaskWorkersOpt = None,
     json_out: JsonOpt = False,
 ) -> None:
-    """Staged learning (METHOD §7): accuracy against the number of training examples."""
+    """Staged learning (docs/method.md#staged): accuracy against the number of training examples."""
     from langboot.cli._outputs import output_file
     from langboot.cli.sweep import backend
     from langboot.data import read_corpus
@@ -156,6 +160,7 @@ def staged(
 
 @dataclass(frozen=True)
 class ReportWritten:
+    """Where ``langboot report`` wrote the report and how long it took (its ``--json`` result)."""
     index: str
     seconds: float
 

@@ -1,4 +1,4 @@
-"""The paper's two example tables (METHOD §6), computed with the core inference.
+"""The paper's two example tables (docs/method.md#examples), computed with the core inference.
 
 (Rendered by :mod:`langboot.report.tables`.)
 
@@ -33,7 +33,7 @@ __all__ = [
     "table5",
 ]
 
-#: Objects of Tables IV and V, as "color size shape" (METHOD §6).
+#: Objects of Tables IV and V, as "color size shape" (docs/method.md#examples).
 PAPER_OBJECTS: tuple[str, ...] = (
     "green1 big circle", "yellow medium circle", "green2 small box",
     "blue medium box", "blue big box", "green2 small circle",
@@ -47,8 +47,10 @@ PAPER_INPUTS: tuple[str, ...] = (
 PAPER_NBEST: tuple[tuple[str, float], ...] = (
     ("tapping small sliding", 0.100), ("tapping box slides", 0.070), ("tapped ball rolls", 0.010),
 )
-#: Probabilities below this are shown as a dash (as in the paper's Table IV).
-DASH_BELOW = 0.01
+#: Probabilities below this are shown as a dash: the paper's Table IV dashes
+#: "probabilities that are below the two-digit precision shown", i.e. those that would
+#: print as 0.00 (0.0079 prints as 0.01, as in the paper).
+DASH_BELOW = 0.005
 
 
 @dataclass(frozen=True)
@@ -69,11 +71,13 @@ class SelectionEntry:
     best: ActionChoice | None  # None: every pair has probability 0 (impossible in this context)
 
     def is_best(self, row: ActionChoice) -> bool:
+        """Whether ``row`` is the best (object, action) pair of this input."""
         return self.best is not None and (row.object, row.action) == (self.best.object, self.best.action)
 
 
 @dataclass(frozen=True)
 class ObjectProbability:
+    """One object's product of word probabilities in Table V."""
     object: str
     p: float
 
@@ -90,6 +94,7 @@ class RescoredHypothesis:
 
 @dataclass(frozen=True)
 class RescoringTable:
+    """Table V for one network: each hypothesis rescored, and the winner (``None`` when every score is 0)."""
     hypotheses: tuple[RescoredHypothesis, ...]
     best: str | None  # the winner's words; None when every score is 0
 
