@@ -59,8 +59,8 @@ def data(tmp_path_factory):
 
 
 def start(data: Path, out: Path) -> subprocess.Popen:
-    return subprocess.Popen(CLI + ["report", "--data", str(data), "-o", str(out), "-j", "2", "--repetitions", "12",
-                                   "-q"], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    return subprocess.Popen(CLI + ["-q", "report", "--data", str(data), "-o", str(out), "-j", "2",
+                                   "--repetitions", "12"], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
 
 
 def wait_for(cond, proc: subprocess.Popen, timeout: float = 120.0) -> bool:
@@ -76,8 +76,8 @@ def wait_for(cond, proc: subprocess.Popen, timeout: float = 120.0) -> bool:
 
 def test_sigterm_and_sigkill_keep_the_old_report_and_leave_no_worker(data, tmp_path):
     out = tmp_path / "report"
-    first = subprocess.run(CLI + ["report", "--data", str(data), "-o", str(out), "-j", "1", "--repetitions", "1",
-                                  "-q"], capture_output=True, text=True, timeout=600)
+    first = subprocess.run(CLI + ["-q", "report", "--data", str(data), "-o", str(out), "-j", "1",
+                                  "--repetitions", "1"], capture_output=True, text=True, timeout=600)
     assert first.returncode == 0, first.stderr
     before = digest(out)
     assert MARKER in before

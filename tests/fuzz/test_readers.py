@@ -69,7 +69,7 @@ def _seeds() -> dict[str, bytes]:
     ins = type(ins)(ins.texts[:6], ins.columns, ins.votes[:6], ins.n_judges)
     write_corpus(Corpus(root, schema, {"sent-lab": desc.dataset(schema)}, sim.experiments(schema), ins), root)
     write_descriptors(sim.descriptors, sim.ids, root / "descriptors.txt")
-    from tests.conftest import tiny_dataset
+    from tests.helpers import tiny_dataset
 
     WordAffordanceModel().fit(tiny_dataset(n=40)).save(root / "model.json")
     WordAffordanceModel().fit(tiny_dataset(n=40)).write_bif(root / "model.bif")

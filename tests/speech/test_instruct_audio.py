@@ -9,6 +9,7 @@ from typer.testing import CliRunner
 
 from langboot.cli import app
 from langboot.speech import EspeakSynthesizer, write_wav
+from tests.helpers import cli_json
 
 runner = CliRunner()
 
@@ -30,12 +31,8 @@ def speak(tmp_path, text: str, voice: str = "en-us+m3"):
 
 def test_spoken_instruction_is_rescored_in_context_and_followed(espeak, pocketsphinx, model_file, tmp_path):
     wav = speak(tmp_path, "the robot rises the yellow ball")
-    r = runner.invoke(
-        app, ["instruct", "--model", str(model_file), "-O", "green2 small box", "-O", "yellow medium circle",
-              "--audio", str(wav), "--json"],
-    )
-    assert r.exit_code == 0, r.output
-    d = json.loads(r.stdout)
+    d = cli_json("instruct", "--model", model_file, "-O", "green2 small box", "-O", "yellow medium circle",
+                 "--audio", wav)
     assert d["nbest"] and abs(sum(h["p"] for h in d["nbest"]) - 1) < 1e-9
     scores = {h["words"]: h["score"] for h in d["rescored"]["hypotheses"]}
     assert d["rescored"]["best"] == max(scores, key=scores.get)
@@ -46,11 +43,7 @@ def test_spoken_instruction_is_rescored_in_context_and_followed(espeak, pocketsp
 
 def test_spoken_impossible_instruction_is_not_a_crash(espeak, pocketsphinx, model_file, tmp_path):
     wav = speak(tmp_path, "the robot rolls the small cube", voice="en-us+f3")
-    r = runner.invoke(
-        app, ["instruct", "--model", str(model_file), "-O", "green2 small box", "--audio", str(wav), "--json"]
-    )
-    assert r.exit_code == 0, r.output
-    d = json.loads(r.stdout)
+    d = cli_json("instruct", "--model", model_file, "-O", "green2 small box", "--audio", wav)
     assert d["impossible"] is True
     assert all(h["score"] == 0 for h in d["rescored"]["hypotheses"])
 
@@ -73,10 +66,10 @@ def test_lattice_control_and_long_audio(espeak, pocketsphinx, model_file, tmp_pa
 
     wav = speak(tmp_path, "the robot rises the yellow ball")
     args = ["instruct", "--model", str(model_file), "-O", "yellow medium circle", "--audio", str(wav), "--json"]
-    d = json.loads(runner.invoke(app, args + ["--no-lattice"]).stdout)
-    assert len(d["nbest"]) == 1 and "note" not in d
+    d = json.loads(runner.invoke(app, args + ["--no-lattice"]).stdout)["result"]
+    assert len(d["nbest"]) == 1 and d["note"] is None
     r = runner.invoke(app, args, env={"LANGBOOT_MAX_LATTICE_SECONDS": "0.5"})
-    d = json.loads(r.stdout)
+    d = json.loads(r.stdout)["result"]
     assert len(d["nbest"]) == 1 and "max_lattice_seconds" in d["note"]
     audio = EspeakSynthesizer(voice="en-us+m3").synthesize("the robot rises the yellow ball")
     long = tmp_path / "long.wav"

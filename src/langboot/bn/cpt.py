@@ -80,8 +80,8 @@ def fit_cpts(
             by_prior.setdefault(priors.get(node, Prior.ml()), []).append(k)
         for prior, ks in by_prior.items():
             tables = estimate_cpt(counts[ks], prior)
-            for k, table in zip(ks, tables, strict=True):
-                cpt = table.reshape(shape)
+            for k, tab in zip(ks, tables, strict=True):
+                cpt = tab.reshape(shape)
                 cpt.flags.writeable = False
                 cpts[members[k]] = cpt
     return {node: cpts[node] for node in structure.nodes}

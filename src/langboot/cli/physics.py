@@ -13,20 +13,25 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 from rich.table import Table
 
 from langboot.cli import app
-from langboot.cli._common import console, err_console, handle_errors, print_json
+from langboot.cli._common import State, console, emit_json, err_console, handle_errors
 from langboot.cli.world import world_app
+from langboot.errors import require_extra
+
+#: What the physics world needs (the physics extra).
+PHYSICS_MODULES = ("mujoco", "imageio", "PIL", "skimage", "sklearn")
 
 DEFAULT_CACHE = Path.home() / ".cache" / "langboot" / "physics"
 
 
 def _bar() -> Progress:
     return Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
-                    console=err_console, transient=True)
+                    console=err_console, transient=True, disable=State.quiet)
 
 
 def physics_demo(*, seed: int, experiments: int, descriptions_per_experiment: int, speech_pipeline, output: Path,
                  jobs: int, cache_dir: Path | None, json_out: bool = False) -> None:
     """``langboot demo --world physics``: learn from MuJoCo experience, report like the demo."""
+    require_extra("physics", *PHYSICS_MODULES)
     from langboot.cli.core import accuracy_table
     from langboot.cli.world import _word_meaning_table
     from langboot.experiments.demo import DEMO_TABLE, run_demo, summary, write_demo_corpus
@@ -56,7 +61,7 @@ def physics_demo(*, seed: int, experiments: int, descriptions_per_experiment: in
         result.conditions.model("labeled").save(model_path)
     elapsed = time.perf_counter() - t0
     if json_out:
-        print_json({"physics": summary(result), "symbolic": summary(symbolic), "events": _counts(run.events),
+        emit_json("demo", {"physics": summary(result), "symbolic": summary(symbolic), "events": _counts(run.events),
                     "closed_loop": loop.summary(), "closed_loop_results": [r.to_dict() for r in loop.results],
                     "data": str(data_dir), "model": str(model_path), "seconds": elapsed})
         return
@@ -142,6 +147,7 @@ def _counts(items) -> dict[str, int]:
 def physics_simulate(*, output: Path, seed: int, experiments: int, descriptions_per_experiment: int,
                      jobs: int, camera: bool, cache_dir: Path | None) -> None:
     """``langboot world simulate --engine physics``: physics experiments in the authors' layout."""
+    require_extra("physics", *PHYSICS_MODULES)
     from langboot._io import write_text_atomic
     from langboot.data import Corpus, Schema, write_corpus
     from langboot.data.descriptors import write_descriptors
@@ -197,7 +203,7 @@ def physics_stats(
     else:
         stats = json.loads(STATISTICS_FILE.read_text(encoding="utf-8"))
     if json_out:
-        print_json(stats)
+        emit_json("world physics-stats", stats)
         return
     t = Table(title=f"Effects in the physics world ({stats['n_per_cell']} episodes per row)")
     for col in ("action", "shape", "size", "events", "travel (cm)", "rise (cm)", "contact (s)"):
@@ -229,6 +235,7 @@ def act_cmd(
     json_out: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
 ) -> None:
     """Carry out an instruction in the physics world and check whether it worked."""
+    require_extra("physics", *PHYSICS_MODULES)
     from langboot.bn import WordAffordanceModel
     from langboot.experiments.act import EffectPerceiver, act
     from langboot.world.physics.errors import SceneError
@@ -276,7 +283,7 @@ def act_cmd(
             world.reset(placements(table), np.random.default_rng(seed))
             write_still(world.render(CameraSettings().still), still)
     if json_out:
-        print_json(r.to_dict())
+        emit_json("act", r.to_dict())
         return
     console.print("on the table: " + ", ".join(str(o) for o in table))
     if r.refused:
@@ -328,7 +335,7 @@ def physics_curve(
         rows = learning_curve(run, size_list, repetitions=repetitions, seed=seed, speech=pipeline,
                               progress=lambda d, n: bar.update(task, completed=d, total=n))
     if json_out:
-        print_json({"rows": rows})
+        emit_json("world physics-curve", {"rows": rows})
         return
     t = Table(title="Learning curve on physics experience (mean soft / hard accuracy, built-in instructions)")
     for col in ("experiments", "descriptions", "with affordances", "without affordances", "gap (soft)"):

@@ -345,8 +345,10 @@ def paper_table4_frame(name: str, paper: Paper | None = None) -> pd.DataFrame:
     import pandas as pd
 
     t = (paper or load_paper()).table4[name]
-    cells = {text: ["-" if row[j].p is None else f"{row[j].action} {row[j].p.text}" for row in t.cells]
-             for j, text in enumerate(t.inputs)}
+    def cell(c) -> str:
+        return "-" if c.p is None else f"{c.action} {c.p.text}"
+
+    cells = {text: [cell(row[j]) for row in t.cells] for j, text in enumerate(t.inputs)}
     frame = pd.DataFrame(cells, index=pd.Index(t.objects, name="object"))
     frame.attrs["best"] = [(o, text) for text in t.inputs if (o := t.best(text)) is not None]
     return frame

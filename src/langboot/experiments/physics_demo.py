@@ -17,10 +17,9 @@ from pathlib import Path
 
 import numpy as np
 
-from langboot.data import Corpus, Dataset, Schema
-from langboot.data.conditions import LABELED, RECOGNIZED, Topology
-from langboot.experiments.conditions import run_conditions
-from langboot.experiments.demo import LABELED_NAME, RECOGNIZED_NAME, DemoResult, follow_examples
+from langboot.data import Corpus, Dataset
+from langboot.data.conditions import LABELED, Topology
+from langboot.experiments.demo import DemoResult, describe_and_learn
 from langboot.experiments.physics import (
     PhysicsExperiments,
     PhysicsSettings,
@@ -29,10 +28,8 @@ from langboot.experiments.physics import (
     physics_rules,
     simulate_physics,
 )
-from langboot.language.describer import describe_experiments
-from langboot.world.instructions import make_instructions
 from langboot.world.rules import WorldObject
-from langboot.world.simulator import Simulation, records_experiments
+from langboot.world.simulator import Simulation
 
 Step = Callable[[str], None]
 
@@ -93,29 +90,12 @@ def run_physics_demo(
     perceived = perceive_physics(run, random_state=perception_rng)
     report = perceived.report(run.truth)
     lap("perceive")
-    step("describing experiments")
-    desc = describe_experiments(describing_records(run), n_descriptions, seed=language_rng)
-    schema = Schema.paper()
-    datasets: dict[str, Dataset] = {LABELED: desc.dataset(schema, perceived.records)}
     rules = physics_rules()
-    instructions = make_instructions(rules=rules)
-    experiments = records_experiments(run.ids, perceived.records, schema)
-    corpus = Corpus(Path("."), schema, {LABELED_NAME: datasets[LABELED]}, experiments, instructions)
-    lap("describe")
-    if speech is not None:
-        step("speaking and recognizing descriptions")
-        datasets[RECOGNIZED] = speech(datasets[LABELED], corpus)
-        corpus = Corpus(Path("."), schema, {LABELED_NAME: datasets[LABELED],
-                                            RECOGNIZED_NAME: datasets[RECOGNIZED]}, experiments, instructions)
-        lap("speech")
-    step("learning and evaluating")
-    conditions = run_conditions(datasets, instructions)
-    lap("learn")
-    step("following instructions")
-    examples = follow_examples(conditions.model(LABELED, Topology.WITH_AFFORDANCES))
-    lap("follow")
-    result = DemoResult(as_simulation(run), desc, datasets, instructions, conditions, report, examples, corpus,
-                        timings)
+    learned = describe_and_learn(run.ids, tuple(describing_records(run)), tuple(perceived.records),
+                                 n_descriptions=n_descriptions, seed=language_rng, rules=rules, speech=speech,
+                                 step=step, lap=lap)
+    result = DemoResult(as_simulation(run), learned.descriptions, learned.datasets, learned.instructions,
+                        learned.conditions, report, learned.examples, learned.corpus, timings)
     loop = None
     if closed_loop:
         from langboot.experiments.act import EffectPerceiver, closed_loop_study
@@ -124,7 +104,7 @@ def run_physics_demo(
         step("closing the loop: carrying out instructions")
         assert run.descriptors is not None
         world = _world(settings.scene, True, settings.noise)
-        loop = closed_loop_study(conditions.model(LABELED, Topology.WITH_AFFORDANCES), world=world,
+        loop = closed_loop_study(learned.conditions.model(LABELED, Topology.WITH_AFFORDANCES), world=world,
                                  perceiver=EffectPerceiver(run.descriptors, perceived.records), rules=rules,
                                  seed=settings.seed)
         lap("closed loop")

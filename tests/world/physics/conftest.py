@@ -7,7 +7,7 @@ import os
 
 import pytest
 
-from tests.conftest import IN_CI
+from tests.helpers import IN_CI
 
 os.environ.setdefault("MUJOCO_GL", "egl")  # before mujoco is imported: headless rendering
 
