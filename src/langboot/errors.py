@@ -79,6 +79,57 @@ class ImpossibleRequestError(LangbootError, ValueError):
     """The evidence has probability zero under the model."""
 
 
+class MissingExtraError(LangbootError, ImportError):
+    """An optional part of langboot is not installed; the message names the pip extra.
+
+    Parameters
+    ----------
+    extra : str
+        The extra of ``pip install 'langboot[EXTRA]'`` that provides the missing module.
+    module : str
+        The module that could not be imported.
+    """
+
+    def __init__(self, extra: str, module: str, *, needed_by: str = "this", hint: str = "") -> None:
+        self.extra = extra
+        self.module = module
+        super().__init__(f"{needed_by} needs {module!r}, which is not installed: pip install 'langboot[{extra}]'"
+                         + (f" ({hint})" if hint else ""))
+
+
+#: Top-level module -> the langboot extra that installs it (pyproject's optional dependencies).
+EXTRA_OF_MODULE: dict[str, str] = {
+    "pocketsphinx": "speech", "soundfile": "speech", "jiwer": "speech",
+    "sklearn": "perception", "threadpoolctl": "perception",
+    "matplotlib": "report", "graphviz": "report", "statsmodels": "report", "jinja2": "report",
+    "markupsafe": "report", "tabulate": "report",
+    "pgmpy": "oracles", "pyagrum": "oracles",
+    "fastapi": "web", "uvicorn": "web", "multipart": "web", "httpx": "web",
+    "mujoco": "physics", "gymnasium": "physics", "imageio": "physics", "PIL": "physics", "skimage": "physics",
+}
+
+
+def missing_extra(exc: ImportError) -> MissingExtraError | None:
+    """The :class:`MissingExtraError` an import error of an optional dependency means, or None."""
+    name = (getattr(exc, "name", None) or "").split(".")[0]
+    if not name:  # pandas' optional dependencies: "Missing optional dependency 'tabulate'. ..."
+        import re
+
+        m = re.search(r"optional dependency '([\w.]+)'|`Import ([\w.]+)` failed", str(exc))
+        name = (m.group(1) or m.group(2)).split(".")[0].lower() if m else ""
+    extra = EXTRA_OF_MODULE.get(name)
+    return None if extra is None else MissingExtraError(extra, name)
+
+
+def require_extra(extra: str, *modules: str, needed_by: str = "this") -> None:
+    """Raise :class:`MissingExtraError` unless every module of ``extra`` is importable."""
+    import importlib.util
+
+    for m in modules:
+        if importlib.util.find_spec(m) is None:
+            raise MissingExtraError(extra, m, needed_by=needed_by)
+
+
 class OutputPathError(LangbootError, ValueError):
     """An output path that langboot refuses to write: it would lose or overwrite someone's files."""
 
@@ -104,8 +155,8 @@ class LimitExceededError(LangbootError, ValueError):
         path: str | Path | None = None,
         below: bool = False,
     ) -> None:
-        from langboot.limits import env_name
-
+        # LANGBOOT_<NAME>: langboot.limits.env_name, spelled here so that errors imports nothing
+        env_name = f"LANGBOOT_{limit.upper()}"
         self.what = message
         self.below = below
         self.limit = limit
@@ -115,7 +166,7 @@ class LimitExceededError(LangbootError, ValueError):
         where = f"{path}: " if path is not None else ""
         super().__init__(
             f"{where}{message}: {value} {'is below' if below else 'exceeds'} the limit {limit} = {maximum} "
-            f"({'lower' if below else 'raise'} it with the environment variable {env_name(limit)}=N, "
+            f"({'lower' if below else 'raise'} it with the environment variable {env_name}=N, "
             f"or langboot.limits.override({limit}=N))"
         )
 

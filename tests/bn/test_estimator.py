@@ -31,7 +31,7 @@ from langboot.bn import Prior, WordAffordanceModel
 from langboot.bn.model import word_evidence
 from langboot.errors import NotFittedError, UnknownValueError
 from langboot.perception import XMeans
-from tests.conftest import tiny_dataset, tiny_schema
+from tests.helpers import tiny_dataset, tiny_schema
 
 API_CHECKS = (
     "check_estimator_cloneable",

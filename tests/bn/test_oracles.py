@@ -83,9 +83,9 @@ TOL = 1e-9
 # Fixtures: the networks learned on the authors' data, their evaluations, BIF exports.
 # ---------------------------------------------------------------------------------------
 @pytest.fixture(scope="module", params=["labeled", "recognized"])
-def learned(request, corpus, tmp_path_factory):
+def learned(request, corpus, conditions, tmp_path_factory):
     """(model, evaluation, BIF path, vocabulary words of each instruction)."""
-    model = WordAffordanceModel(with_affordances=True, score="bic").fit(corpus.get(request.param))
+    model = conditions.model(request.param, "with_affordances")  # K2/BIC, fitted once per session
     ev = evaluate(model, corpus.instructions)
     path = tmp_path_factory.mktemp("bif") / f"{request.param}.bif"
     write_bif(model, path)

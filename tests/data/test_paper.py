@@ -168,14 +168,8 @@ def test_unreadable_file(tmp_path):
 
 
 @pytest.fixture(scope="module")
-def models(corpus):
-    from langboot.bn import WordAffordanceModel
-
-    return {
-        (data, topology): WordAffordanceModel(with_affordances=topology == "with_affordances").fit(corpus.get(data))
-        for data in ("labeled", "recognized")
-        for topology in ("with_affordances", "without_affordances")
-    }
+def models(conditions):
+    return dict(conditions.models)
 
 
 @pytest.fixture(scope="module")

@@ -53,8 +53,8 @@ def brute_force_posteriors(model: WordAffordanceModel, texts) -> np.ndarray:
 
 @pytest.mark.parametrize("which", ["labeled", "recognized"])
 @pytest.mark.parametrize("with_aff", [True, False])
-def test_engine_matches_enumeration_on_authors_data(corpus, which, with_aff):
-    m = WordAffordanceModel(with_affordances=with_aff).fit(corpus.get(which))
+def test_engine_matches_enumeration_on_authors_data(conditions, corpus, which, with_aff):
+    m = conditions.model(which, "with_affordances" if with_aff else "without_affordances")
     ev = evaluate(m, corpus.instructions)
     want = brute_force_posteriors(m, corpus.instructions.texts)
     np.testing.assert_allclose(ev.posteriors, want, atol=1e-12)

@@ -85,16 +85,8 @@ def test_deviance_first_term_is_the_likelihood_ratio_g_test():
     assert sum(t.statistic for t in res.terms) == pytest.approx(null - res.residual, rel=1e-7)
 
 
-def test_analyse_scores_on_the_papers_four_networks(corpus):
-    from langboot.bn import WordAffordanceModel
-    from langboot.evaluation import evaluate
-
-    evs = {}
-    for name in ("labeled", "recognized"):
-        for topo, wa in (("with_affordances", True), ("without_affordances", False)):
-            evs[(name, topo)] = evaluate(WordAffordanceModel(with_affordances=wa).fit(corpus.get(name)),
-                                         corpus.instructions)
-    stats = analyse_scores(evs)
+def test_analyse_scores_on_the_papers_four_networks(conditions):
+    stats = analyse_scores(conditions.evaluations)
     assert stats.soft.n == stats.hard.n == 4 * 53
     for res in (stats.soft, stats.hard):
         assert [t.term for t in res.terms] == ["data", "topology", "data:topology"]
@@ -103,8 +95,13 @@ def test_analyse_scores_on_the_papers_four_networks(corpus):
     # both training data and topology matter for soft accuracy on the authors' data
     assert stats.soft.p_value("data") < 0.05
     assert stats.soft.p_value("topology") < 0.05
-    d = stats.to_dict()
-    assert set(d) == {"soft_anova", "hard_deviance"}
+    from langboot._json import to_jsonable
+
+    d = to_jsonable(stats)
+    assert set(d) == {"soft", "hard"} and d["soft"]["kind"] == "anova" and d["hard"]["kind"] == "deviance"
+    f = stats.frame()
+    assert list(f["term"]) == ["data", "topology", "data:topology"] * 2
+    assert f.loc[f["analysis"] == "anova", "p_value"].tolist() == [t.p_value for t in stats.soft.terms]
 
 
 def test_analyse_scores_needs_two_levels(labeled_model, corpus):

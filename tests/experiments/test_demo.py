@@ -16,9 +16,9 @@ from langboot.world import WorldRules, effect_concept
 from langboot.world.rules import EFFECT_NODES, EFFECT_VALUES
 
 
-@pytest.fixture(scope="module", params=[False, True], ids=["true-symbols", "perception"])
-def result(request):
-    return run_demo(seed=0, perception=request.param)
+@pytest.fixture(params=[False, True], ids=["true-symbols", "perception"])
+def result(request, demo_results):
+    return demo_results(request.param)
 
 
 def _mutual_information(joint: np.ndarray, names, node: str, indicator: np.ndarray) -> float:
@@ -92,6 +92,8 @@ def test_with_affordances_beats_without(result):
     w, wo = (result.conditions.get("labeled", t) for t in ("with_affordances", "without_affordances"))
     assert w.soft > wo.soft
     assert w.hard >= wo.hard
+    # measured at seed 0: 0.864 (true symbols), 0.858 (perception); the exact values are
+    # pinned in test_numbers_unchanged. The floor 0.1 below says "learns", not "this seed".
     assert w.soft > 0.75
 
 
@@ -103,8 +105,12 @@ def test_following_instructions_picks_sensible_actions(result):
 
 
 def test_perception_report_present_only_with_perception(result):
-    if result.cluster_report is None:
+    perceived = result.simulation.descriptors is not None  # run_demo(perception=True) simulates descriptors
+    assert (result.cluster_report is not None) == perceived
+    if not perceived:
         return
+    # measured at seed 0: ARI 1.0 for every node but Size (0.917) and ObjVel (0.982), whose
+    # clusters overlap most (log-normal axes and speeds); 0.85 leaves 0.07 below the worst.
     for s in result.cluster_report.scores:
         assert s.ari > 0.85, s
 
@@ -163,5 +169,8 @@ def test_affordances_help_most_where_the_robot_must_infer_the_action(result):
     """Effect-only instructions ("rises the ball") need the affordances to find the action."""
     by_kind = result.accuracy_by_kind()
     effect = by_kind["effect"]
+    # measured at seed 0: 0.838 vs 0.492 (true symbols), 0.832 vs 0.488 (perception): the
+    # affordances add 0.34; asking for 0.2 keeps the claim ("most") without the seed's digits.
     assert effect["with_affordances"]["soft"] > effect["without_affordances"]["soft"] + 0.2
+    # property-only instructions need no inference: measured 1.000 and 0.988
     assert by_kind["property"]["with_affordances"]["soft"] > 0.95

@@ -17,26 +17,23 @@ from langboot.language.describer import (
     describe_experiments,
     parse_description,
 )
-from langboot.world import effect_concept, is_usual, simulate
-
-SIM = simulate(254, seed=0)
-DESC = describe_experiments(SIM.records, 5, seed=0)
+from langboot.world import effect_concept, is_usual
 
 records = st.fixed_dictionaries({n: st.sampled_from(v) for n, v in PAPER_AFFORDANCE_VALUES.items()})
 
 
-def test_shape_and_order():
-    assert len(DESC) == 5 * 254
-    assert (DESC.experiment == np.tile(np.arange(254), 5)).all()  # description-major, as the authors'
-    ds = DESC.dataset()
+def test_shape_and_order(descriptions):
+    assert len(descriptions) == 5 * 254
+    assert (descriptions.experiment == np.tile(np.arange(254), 5)).all()  # description-major, as the authors'
+    ds = descriptions.dataset()
     assert ds.n_examples == 1270 and ds.schema == Schema.paper()
 
 
-def test_every_sentence_parses_back_to_its_bag_and_meaning():
-    ds = DESC.dataset()
+def test_every_sentence_parses_back_to_its_bag_and_meaning(simulation, descriptions):
+    ds = descriptions.dataset()
     bags = ds.bags()
-    for i, (sentence, e) in enumerate(zip(DESC.sentences, DESC.experiment, strict=True)):
-        rec = SIM.records[e]
+    for i, (sentence, e) in enumerate(zip(descriptions.sentences, descriptions.experiment, strict=True)):
+        rec = simulation.records[e]
         parsed = parse_description(sentence.text)
         assert parsed.bag == bags[i] == sentence.bag
         assert parsed.action == rec["Action"]
@@ -73,43 +70,43 @@ def test_but_when_the_effect_is_unusual():
 # at most two over the whole corpus (at most one within an experiment's descriptions,
 # and at most one overall when descriptions are not grouped by experiment).
 @pytest.mark.parametrize("seed", [0, 3, 11])
-def test_synonym_frequencies_are_balanced(seed):
+def test_synonym_frequencies_are_balanced(seed, simulation):
     d = Describer(seed=seed)
     for _ in range(5):
-        for i, r in enumerate(SIM.records):
+        for i, r in enumerate(simulation.records):
             d.describe(r, group=i)
     for point, counts in d.counts.items():
         assert max(counts) - min(counts) <= 2, (point, counts)
     ungrouped = Describer(seed=seed)
     for _ in range(5):
-        for r in SIM.records:
+        for r in simulation.records:
             ungrouped.describe(r)
     for point, counts in ungrouped.counts.items():
         assert max(counts) - min(counts) <= 1, (point, counts)
 
 
-def test_word_frequencies_in_the_corpus_are_balanced_within_each_concept():
-    counts = Counter(w for s in DESC.sentences for w in s.bag)
+def test_word_frequencies_in_the_corpus_are_balanced_within_each_concept(simulation, descriptions):
+    counts = Counter(w for s in descriptions.sentences for w in s.bag)
     agents = [counts["robot"], counts["he"], counts["baltazar"]]
     assert max(agents) - min(agents) <= 2
     for action, verbs in VERBS.items():
-        n_action = sum(r["Action"] == action for r in SIM.records) * 5
+        n_action = sum(r["Action"] == action for r in simulation.records) * 5
         per_verb = [sum(counts[f] for f in INFLECTIONS[v]) for v in verbs]
         assert sum(per_verb) == n_action and max(per_verb) - min(per_verb) <= 2
     for shape, nouns in NOUNS.items():
-        n_shape = sum(r["Shape"] == shape for r in SIM.records) * 5
+        n_shape = sum(r["Shape"] == shape for r in simulation.records) * 5
         per_noun = [counts[n] for n in nouns]
         assert sum(per_noun) == n_shape and max(per_noun) - min(per_noun) <= 2
     # each experiment's five descriptions use all three agents (2 + 2 + 1)
     for e in range(254):
-        agents_e = Counter(DESC.sentences[e + 254 * k].tokens[0] for k in range(5))
+        agents_e = Counter(descriptions.sentences[e + 254 * k].tokens[0] for k in range(5))
         assert sorted(agents_e.values()) == [1, 2, 2]
 
 
-def test_effect_phrases_of_each_concept_are_balanced():
+def test_effect_phrases_of_each_concept_are_balanced(simulation):
     d = Describer(seed=0)
     for _ in range(5):
-        for i, r in enumerate(SIM.records):
+        for i, r in enumerate(simulation.records):
             d.describe(r, group=i)
     for concept, phrases in EFFECT_PHRASES.items():
         c = d.counts.get(("effect", concept))
@@ -117,18 +114,18 @@ def test_effect_phrases_of_each_concept_are_balanced():
             assert len(c) == len(phrases) and max(c) - min(c) <= 2
 
 
-def test_same_seed_same_descriptions():
-    a = describe_experiments(SIM.records[:20], 3, seed=5)
-    b = describe_experiments(SIM.records[:20], 3, seed=5)
-    c = describe_experiments(SIM.records[:20], 3, seed=6)
+def test_same_seed_same_descriptions(simulation):
+    a = describe_experiments(simulation.records[:20], 3, seed=5)
+    b = describe_experiments(simulation.records[:20], 3, seed=5)
+    c = describe_experiments(simulation.records[:20], 3, seed=6)
     assert a.texts == b.texts and a.texts != c.texts
 
 
-def test_dataset_with_other_records_pairs_words_with_them():
-    recs = [dict(r, Color="blue") for r in SIM.records]
-    ds = DESC.dataset(records=recs)
+def test_dataset_with_other_records_pairs_words_with_them(simulation, descriptions):
+    recs = [dict(r, Color="blue") for r in simulation.records]
+    ds = descriptions.dataset(records=recs)
     assert set(ds.column("Color").tolist()) == {Schema.paper().encode("Color", "blue")}
-    assert (ds.word_matrix == DESC.dataset().word_matrix).all()
+    assert (ds.word_matrix == descriptions.dataset().word_matrix).all()
 
 
 @pytest.mark.parametrize(
@@ -148,9 +145,9 @@ def test_parse_errors_name_the_position(sentence, match):
 
 
 @pytest.mark.parametrize("n", [0, -1, 1.5, True])
-def test_bad_number_of_descriptions(n):
+def test_bad_number_of_descriptions(n, simulation):
     with pytest.raises(ValueError, match="n_descriptions of describe_experiments must be a positive integer"):
-        describe_experiments(SIM.records, n)
+        describe_experiments(simulation.records, n)
 
 
 def test_unknown_value_is_a_clear_error():
@@ -166,9 +163,9 @@ def test_chooser_balances_within_groups_first():
         assert sorted(picks[3 * g:3 * g + 3]) == [0, 1, 2]
 
 
-def test_the_speech_pipelines_sentence_builder_says_exactly_these_sentences():
+def test_the_speech_pipelines_sentence_builder_says_exactly_these_sentences(descriptions):
     """langboot.speech speaks sentence_from_bag(bag); for the describer's bags that is the
     describer's own sentence, so --speech says what the describer wrote."""
     sentences = pytest.importorskip("langboot.data.sentences")
-    for s in DESC.sentences:
+    for s in descriptions.sentences:
         assert sentences.sentence_from_bag(s.bag) == s.text

@@ -20,7 +20,7 @@ from pathlib import Path
 import httpx
 import pytest
 
-from tests.conftest import IN_CI
+from tests.helpers import IN_CI
 from tests.service.conftest import require
 
 pytestmark = pytest.mark.slow

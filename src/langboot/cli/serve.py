@@ -9,7 +9,7 @@ import typer
 
 from langboot.cli import app
 from langboot.cli._common import console, handle_errors
-from langboot.errors import ExternalToolError
+from langboot.errors import ExternalToolError, MissingExtraError
 
 
 @app.command()
@@ -42,8 +42,7 @@ def serve(
         from langboot.service.recognition import RecognitionPool
         from langboot.service.registry import demo_models, models_from_data, models_from_files
     except ImportError as exc:
-        raise ExternalToolError(f"the web service needs its extra ({exc}); install it with: "
-                                "pip install 'langboot[web]'") from None
+        raise MissingExtraError("web", getattr(exc, "name", None) or "fastapi", needed_by="langboot serve") from None
     with console.status("loading models"):
         served = []
         if data is not None:

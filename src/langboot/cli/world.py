@@ -2,17 +2,39 @@
 
 from __future__ import annotations
 
+import enum
 import time
 from pathlib import Path
 from typing import Annotated
 
 import typer
+from rich.markup import escape
 from rich.table import Table
 
 from langboot.cli import app
-from langboot.cli._common import console, err_console, handle_errors
+from langboot.cli._common import (
+    DEFAULT_JOBS,
+    ForceOpt,
+    JobsOpt,
+    JsonOpt,
+    SeedOpt,
+    State,
+    console,
+    emit_json,
+    err_console,
+    handle_errors,
+    n_jobs,
+)
 from langboot.cli.core import accuracy_table
-from langboot.errors import LangbootError
+from langboot.errors import MissingExtraError, missing_extra
+
+
+class WorldKind(enum.StrEnum):
+    """Which simulated world: the documented rules, or MuJoCo physics."""
+
+    symbolic = "symbolic"
+    physics = "physics"
+
 
 world_app = typer.Typer(
     name="world",
@@ -22,20 +44,13 @@ world_app = typer.Typer(
 app.add_typer(world_app, name="world")
 
 
-class SpeechUnavailableError(LangbootError, RuntimeError):
-    """--speech was asked for but the speech pipeline cannot run here."""
-
-
 def _speech_pipeline(cache_dir: Path, jobs: int, on_progress):
-    """The real speech pipeline (espeak-ng + pocketsphinx, cached), or a clear error."""
+    """The real speech pipeline (espeak-ng + pocketsphinx, cached), or the extra to install."""
     try:
         import langboot.speech.corpus  # noqa: F401
     except ImportError as exc:
-        raise SpeechUnavailableError(
-            f"--speech needs the speech pipeline, which cannot be imported here ({exc}); install the "
-            "speech extra of langboot with pip (pocketsphinx, soundfile, jiwer) and espeak-ng with "
-            "apt-get install espeak-ng"
-        ) from None
+        raise MissingExtraError("speech", getattr(exc, "name", None) or "langboot.speech", needed_by="--speech",
+                                hint="and espeak-ng: apt-get install espeak-ng") from None
     from langboot.experiments.demo import speech_pipeline
 
     return speech_pipeline(cache_dir, jobs, on_progress)
@@ -59,7 +74,7 @@ def _word_meaning_table(model) -> Table:
 @app.command()
 @handle_errors
 def demo(
-    seed: Annotated[int, typer.Option(min=0, help="Seed of the simulation, descriptions and clustering.")] = 0,
+    seed: SeedOpt = 0,
     experiments: Annotated[int, typer.Option(min=1, help="Experiments to simulate (the paper: 254).")] = 254,
     descriptions_per_experiment: Annotated[
         int, typer.Option("--descriptions-per-experiment", min=1, help="Descriptions of each experiment.")
@@ -82,17 +97,16 @@ def demo(
     report_repetitions: Annotated[
         int, typer.Option(min=1, help="Staged-learning repetitions per training size in the report (paper: 50).")
     ] = 3,
-    jobs: Annotated[int, typer.Option("--jobs", "-j", min=1, help="Worker processes (speech, report).")] = 2,
+    jobs: JobsOpt = DEFAULT_JOBS,
+    json_out: JsonOpt = False,
     world: Annotated[
-        str, typer.Option(help="symbolic (fast, the default) or physics (MuJoCo: the robot learns from its own "
-                               "camera, joints and touch sensors; needs langboot[physics]).")
-    ] = "symbolic",
+        WorldKind, typer.Option(help="symbolic (fast, the default) or physics (MuJoCo: the robot learns from its "
+                                     "own camera, joints and touch sensors; needs langboot[physics]).")
+    ] = WorldKind.symbolic,
     cache: Annotated[
         Path | None, typer.Option(help="Cache of simulated physics experiments (default ~/.cache/langboot/physics).")
     ] = None,
-    force: Annotated[bool, typer.Option("--force", help="Move an existing OUTPUT that langboot did not write aside "
-                                                        "(to NAME.orig) instead of refusing.")] = False,
-    json_out: Annotated[bool, typer.Option("--json", help="physics: print one JSON object.")] = False,
+    force: ForceOpt = False,
 ) -> None:
     """The whole idea on a simulated robot: experiments, descriptions, learning, instructions.
 
@@ -100,17 +114,15 @@ def demo(
     """
     from rich.progress import Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
 
-    if world not in ("symbolic", "physics"):
-        raise typer.BadParameter(f"--world must be symbolic or physics; got {world!r}")
-    if world == "physics":
+    if world == WorldKind.physics:
         from langboot.cli.physics import DEFAULT_CACHE, physics_demo
 
-        pipeline = _speech_pipeline(output / "speech-cache", jobs, lambda d, n: None) if speech else None
+        pipeline = _speech_pipeline(output / "speech-cache", n_jobs(jobs), lambda d, n: None) if speech else None
         from langboot.cli._outputs import folder_in_place
 
         with folder_in_place(output, "demo", force=force):
             physics_demo(seed=seed, experiments=experiments, descriptions_per_experiment=descriptions_per_experiment,
-                         speech_pipeline=pipeline, output=output, jobs=jobs,
+                         speech_pipeline=pipeline, output=output, jobs=n_jobs(jobs),
                          cache_dir=DEFAULT_CACHE if cache is None else cache, json_out=json_out)
         return
 
@@ -118,9 +130,10 @@ def demo(
     from langboot.experiments.demo import run_demo, write_demo_corpus
 
     t0 = time.perf_counter()
+    workers = n_jobs(jobs)
     with folder_in_place(output, "demo", force=force), Progress(
             SpinnerColumn(), TextColumn("{task.description}"), TimeElapsedColumn(),
-            console=err_console, transient=True) as bar:
+            console=err_console, transient=True, disable=State.quiet) as bar:
         task = bar.add_task("starting", total=None)
 
         def step(name: str) -> None:
@@ -131,7 +144,7 @@ def demo(
             def on_speech(done: int, total: int) -> None:
                 bar.update(task, description=f"speaking and recognizing descriptions ({done}/{total})")
 
-            pipeline = _speech_pipeline(output / "speech-cache", jobs, on_speech)
+            pipeline = _speech_pipeline(output / "speech-cache", workers, on_speech)
         result = run_demo(seed=seed, n_experiments=experiments, n_descriptions=descriptions_per_experiment,
                           perception=perception, speech=pipeline, progress=step)
         step("writing the data")
@@ -142,18 +155,28 @@ def demo(
             try:
                 from langboot.report import write_report
             except ImportError as exc:
-                report_note = f"report skipped: langboot.report is not available ({exc})"
+                why = missing_extra(exc)
+                report_note = f"report skipped: {why or exc}"
             else:
                 def on_report(name: str, done: int, total: int) -> None:
                     bar.update(task, description=f"report: {name} ({done}/{total})")
 
                 from langboot.data import read_corpus
 
-                report_path = write_report(read_corpus(data_dir), output / "report", seed=seed, n_jobs=jobs,
+                report_path = write_report(read_corpus(data_dir), output / "report", seed=seed, n_jobs=workers,
                                            repetitions=report_repetitions, progress=on_report,
                                            title="langboot demo: a simulated robot")
     elapsed = time.perf_counter() - t0
+    if json_out:
+        from langboot.experiments.demo import summary
 
+        emit_json("demo", {**summary(result), "data": str(data_dir),
+                           "report": None if report_path is None else str(report_path), "report_note": report_note})
+        return
+    _print_demo(result, seed, descriptions_per_experiment, data_dir, report_path, report_note, elapsed)
+
+
+def _print_demo(result, seed, descriptions_per_experiment, data_dir, report_path, report_note, elapsed) -> None:
     sim = result.simulation
     console.print(f"[bold]Simulated world[/]: {len(sim)} experiments x {descriptions_per_experiment} descriptions "
                   f"= {len(result.descriptions)} examples (seed {seed})")
@@ -176,7 +199,7 @@ def demo(
         w, wo = cells["with_affordances"], cells["without_affordances"]
         t.add_row(kind, str(w["n"]), f"{w['soft']:.3f}", f"{wo['soft']:.3f}")
     console.print(t)
-    console.print(_word_meaning_table(result.models[("labeled", "with_affordances")]))
+    console.print(_word_meaning_table(result.conditions.model("labeled", "with_affordances")))
     from langboot.experiments.demo import DEMO_TABLE
 
     t = Table(title="Following instructions; on the table: " + ", ".join(str(o) for o in DEMO_TABLE))
@@ -202,7 +225,7 @@ def demo(
     if report_path is not None:
         console.print(f"report: {report_path}")
     elif report_note:
-        console.print(f"[dim]{report_note}[/]")
+        console.print(f"[dim]{escape(report_note)}[/]")
     console.print(f"[dim]done in {elapsed:.1f} s[/]")
 
 
@@ -210,7 +233,7 @@ def demo(
 @handle_errors
 def simulate_cmd(
     output: Annotated[Path, typer.Option("--output", "-o", help="Folder to write (the authors' layout).")],
-    seed: Annotated[int, typer.Option(min=0, help="Seed.")] = 0,
+    seed: SeedOpt = 0,
     experiments: Annotated[int, typer.Option(min=1, help="Experiments to simulate.")] = 254,
     descriptions_per_experiment: Annotated[
         int, typer.Option("--descriptions-per-experiment", min=1, help="Descriptions of each experiment.")
@@ -219,49 +242,34 @@ def simulate_cmd(
         bool, typer.Option("--descriptors/--no-descriptors", help="Also write the continuous sensory "
                                                                   "descriptors (OUTPUT/perception/descriptors.txt).")
     ] = False,
+    json_out: JsonOpt = False,
     engine: Annotated[
-        str, typer.Option(help="symbolic (rules, fast, the default) or physics (MuJoCo; writes descriptors when "
-                               "the camera is on, and OUTPUT/physics/outcomes.json).")
-    ] = "symbolic",
+        WorldKind, typer.Option("--world", "--engine", help="symbolic (rules, fast, the default) or physics "
+                                "(MuJoCo; writes descriptors when the camera is on, and OUTPUT/physics/outcomes.json).")
+    ] = WorldKind.symbolic,
     camera: Annotated[bool, typer.Option("--camera/--no-camera", help="physics: render the robot's camera.")] = True,
-    jobs: Annotated[int, typer.Option("--jobs", "-j", min=1, help="physics: worker processes.")] = 2,
+    jobs: JobsOpt = DEFAULT_JOBS,
     cache: Annotated[Path | None, typer.Option(help="physics: cache of simulated experiments.")] = None,
-    force: Annotated[bool, typer.Option("--force", help="Move an existing OUTPUT that langboot did not write aside "
-                                                        "(to NAME.orig) instead of refusing.")] = False,
+    force: ForceOpt = False,
 ) -> None:
     """Simulate experiments and write them, described, with the built-in instructions."""
-    if engine not in ("symbolic", "physics"):
-        raise typer.BadParameter(f"--engine must be symbolic or physics; got {engine!r}")
-    if engine == "physics":
+    if engine == WorldKind.physics:
         from langboot.cli._outputs import folder_in_place
         from langboot.cli.physics import DEFAULT_CACHE, physics_simulate
 
         with folder_in_place(output, "corpus", force=force):
             physics_simulate(output=output, seed=seed, experiments=experiments,
-                             descriptions_per_experiment=descriptions_per_experiment, jobs=jobs, camera=camera,
+                             descriptions_per_experiment=descriptions_per_experiment, jobs=n_jobs(jobs), camera=camera,
                              cache_dir=DEFAULT_CACHE if cache is None else cache)
         return
-    import numpy as np
-
-    from langboot._io import write_text_atomic
-    from langboot.data import Corpus, Schema, write_corpus
-    from langboot.data.descriptors import write_descriptors
-    from langboot.experiments.demo import LABELED_NAME
-    from langboot.language.describer import describe_experiments
-    from langboot.world import make_instructions, simulate
-
-    world_rng, language_rng = np.random.default_rng(seed).spawn(2)
-    sim = simulate(experiments, seed=world_rng, descriptors=descriptors)
-    desc = describe_experiments(sim.records, descriptions_per_experiment, seed=language_rng)
-    schema = Schema.paper()
-    corpus = Corpus(output, schema, {LABELED_NAME: desc.dataset(schema)}, sim.experiments(schema),
-                    make_instructions())
     from langboot.cli._outputs import folder_in_place
+    from langboot.experiments.demo import simulate_corpus
 
     with folder_in_place(output, "corpus", force=force):
-        write_corpus(corpus, output)
-        write_text_atomic(output / "data" / "sentences.txt", "".join(t + "\n" for t in desc.texts))
-        if sim.descriptors is not None:
-            write_descriptors(sim.descriptors, sim.ids, output / "perception" / "descriptors.txt")
-    console.print(f"wrote {len(sim)} experiments, {len(desc)} descriptions and {len(corpus.instructions)} "
-                  f"instructions to {output}")
+        written = simulate_corpus(output, seed=seed, n_experiments=experiments,
+                                  n_descriptions=descriptions_per_experiment, descriptors=descriptors)
+    if json_out:
+        emit_json("world simulate", written)
+        return
+    console.print(f"wrote {written.n_experiments} experiments, {written.n_descriptions} descriptions and "
+                  f"{written.n_instructions} instructions to {output}")
