@@ -9,7 +9,7 @@ import os
 import numpy as np
 import pytest
 
-from tests.conftest import IN_CI
+from tests.helpers import IN_CI
 from tests.service.test_api import error_of
 
 pytestmark = pytest.mark.slow

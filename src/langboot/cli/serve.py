@@ -64,7 +64,6 @@ def serve(
 def _scene(kind: str):
     """(renderer, actor) for ``--scene``: the physics world's, or the SVG drawing's (no actor)."""
     from langboot.service.physics import (
-        PHYSICS_INSTALL,
         PhysicsActor,
         PhysicsSceneRenderer,
         SharedWorld,
@@ -77,7 +76,7 @@ def _scene(kind: str):
         return None, None
     if not physics_available():
         if kind == "physics":
-            raise ExternalToolError(f"--scene physics needs the physics world; install it with {PHYSICS_INSTALL}")
+            raise MissingExtraError("physics", "mujoco", needed_by="--scene physics")
         return None, None
     world = SharedWorld()
     try:
