@@ -79,7 +79,7 @@ def test_every_section_is_present_in_order(report_dir):
     assert p.sections == list(SECTIONS)
     assert set(SECTIONS) == {
         "summary", "histogram", "affordance-network", "networks", "word-groups", "table4", "table5",
-        "accuracy", "staged", "statistics", "recognizer",
+        "accuracy", "staged", "statistics", "recognizer", "iterate",
     }
 
 
@@ -100,7 +100,9 @@ def test_sections_hold_their_content(report_dir, corpus):
     assert "1270" in p.text("summary")
     # on the authors' data no section falls back to a note (Table IV may flag an
     # impossible input, which is a result, not a fallback)
-    assert set(p.notes) <= {"table4"}, p.notes
+    # (the iterative-learning section needs a study, which this report was not given)
+    assert set(p.notes) <= {"table4", "iterate"}, p.notes
+    assert "No iteration study given" in p.text("iterate")
 
 
 def test_report_numbers_agree_with_the_core(report_dir, corpus):
@@ -172,3 +174,36 @@ def test_cli_report_and_staged(shared_data, tmp_path):
     assert (tmp_path / "box.png").stat().st_size > 1000
     r = runner.invoke(app, ["staged", "--data", str(shared_data), "-o", str(tmp_path / "x.csv"), "--sizes", "a"])
     assert r.exit_code == 2 and "--sizes must be comma-separated integers" in r.output
+
+
+def test_iterate_section_shows_a_study(corpus, tmp_path):
+    import json
+
+    import numpy as np
+
+    from langboot.experiments.demo import run_demo
+    from langboot.experiments.iterate import IterateSettings, IterateStudy, SpokenCorpus, experiment_ids, iterate
+    from langboot.tasks.context import NBest
+
+    demo = run_demo(seed=2, n_experiments=20)
+    lab = demo.datasets["labeled"]
+    words = lab.schema.word_names
+    hyps, nbs = [], []
+    for bag in lab.bags():
+        true = tuple(sorted(bag, key=words.index))
+        cands = (true[1:], true)  # the recognizer's first choice drops a word
+        hyps.append(cands)
+        nbs.append(NBest.from_hypotheses([(cands[0], 0.6), (cands[1], 0.4)], words))
+    spoken = SpokenCorpus(lab, tuple(h[1] for h in hyps), tuple(hyps), tuple(nbs), np.zeros(len(hyps), dtype=int),
+                          experiment_ids(lab, 20), demo.instructions, demo.corpus)
+    runs = {k: iterate(spoken, IterateSettings(rounds=1, lam=1.0, soft=k == "soft")) for k in ("hard", "soft")}
+    out = tmp_path / "it"
+    (out / "iterate").mkdir(parents=True)
+    (out / "iterate" / "study.json").write_text(json.dumps(IterateStudy(runs, {}).to_dict()))
+    small = dataclasses.replace(corpus, descriptions={corpus.labeled_name: corpus.labeled}, instructions=None)
+    p = parse(write_report(small, tmp_path / "r", renderer=FakeRenderer(), iterated=out))
+    assert p.sections == list(SECTIONS)
+    text = p.text("iterate")
+    for s in ("Rounds, hard variant", "Rounds, soft variant", "1-best", "transcriptions", "bag errors", "hard"):
+        assert s in text
+    assert "iterate" not in p.notes

@@ -171,6 +171,10 @@ def report(
     baseline: BaselineOpt = False,
     force: ForceOpt = False,
     json_out: JsonOpt = False,
+    iterated: Annotated[
+        Path | None, typer.Option("--iterated", help="An output folder of `langboot speech iterate --study`: "
+                                                     "adds the iterative-learning section.")
+    ] = None,
 ) -> None:
     """Write the results report: structures, example tables, accuracy, staged learning, statistics.
 
@@ -186,7 +190,8 @@ def report(
     t0 = time.perf_counter()
     with progress_bar() as update:
         index = write_report(corpus, output, seed=seed, n_jobs=n_jobs(jobs), repetitions=repetitions,
-                             progress=update, without_affordances_staged=baseline, force=force)
+                             progress=update, without_affordances_staged=baseline, force=force,
+                             iterated=iterated)
     done = ReportWritten(str(index), time.perf_counter() - t0)
     if json_out:
         emit_json("report", done)

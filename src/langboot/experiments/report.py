@@ -12,6 +12,7 @@ import logging
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import langboot
@@ -21,6 +22,7 @@ from langboot.data.io import Corpus
 from langboot.errors import LangbootError
 from langboot.experiments.conditions import ConditionsResult, corpus_datasets, run_conditions
 from langboot.experiments.examples import ExampleTables, example_tables
+from langboot.experiments.iterate import IterateReport, read_iterate_report
 from langboot.experiments.structure import StructureSummary, summarize_structure
 
 if TYPE_CHECKING:
@@ -108,6 +110,10 @@ class ReportData:
     timings: dict[str, float]
     models: Mapping[str, WordAffordanceModel] = field(repr=False, metadata={"json": False})
     staged: StagedResult | None = field(default=None, repr=False, metadata={"json": False})
+    #: The iterative-learning study (``langboot speech iterate --study``), when given.
+    iterate: IterateReport | None = field(default=None, repr=False, metadata={"json": False})
+    iterate_note: str | None = ("No iteration study given (run `langboot speech iterate --study -o OUT` and pass "
+                                "`--iterated OUT`).")
 
 
 def staged_frame(staged: StagedResult) -> pd.DataFrame:
@@ -164,6 +170,7 @@ def compute_report(
     repetitions: int = 50,
     without_affordances_staged: bool = False,
     progress: ReportProgress | None = None,
+    iterated: str | Path | None = None,
 ) -> ReportData:
     """Compute everything the report shows (see :class:`ReportData`).
 
@@ -182,6 +189,9 @@ def compute_report(
     without_affordances_staged : bool
         Also run the staged experiment without affordances (twice the time).
     progress : callable (step, done, total), optional
+    iterated : path-like, optional
+        An output folder of ``langboot speech iterate --study`` (its ``iterate/study.json``):
+        the report's iterative-learning section.
     """
     timings: dict[str, float] = {}
 
@@ -266,6 +276,7 @@ def compute_report(
         tables_note=tables_note, conditions=conditions, staged_summary=summary, statistics=stats,
         statistics_note=stats_note, recognizer=recognizer, recognizer_note=recognizer_note, timings=timings,
         models=full, staged=staged,
+        iterate=None if iterated is None else read_iterate_report(iterated),
     )
 
 

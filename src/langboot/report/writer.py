@@ -43,6 +43,7 @@ SECTIONS: dict[str, str] = {
     "staged": "Staged learning",
     "statistics": "Statistics",
     "recognizer": "Recognizer scoring",
+    "iterate": "Iterative learning: hearing the teachers better (beyond the paper)",
 }
 
 Progress = ReportProgress
@@ -114,12 +115,14 @@ def write_report(
     renderer: F.GraphRenderer | None = None,
     title: str | None = None,
     force: bool = False,
+    iterated: str | Path | None = None,
 ) -> Path:
     """Compute and write the results report of ``corpus`` to ``out_dir/index.html``.
 
     Parameters are those of :func:`langboot.experiments.report.compute_report`, plus
     ``out_dir`` (replaced atomically when the report is complete), ``renderer`` (graph
-    renderer; default Graphviz's ``dot``), ``title`` and ``force`` (move a folder at
+    renderer; default Graphviz's ``dot``), ``title``, ``force`` and ``iterated`` (an output folder of
+    ``langboot speech iterate --study``: the iterative-learning section) (move a folder at
     ``out_dir`` that is not an earlier report aside, to ``NAME.orig``, instead of
     refusing; nothing but an earlier report is deleted).
 
@@ -136,9 +139,11 @@ def write_report(
     t_start = time.perf_counter()
     # Refuses, before any work, an output that is or holds the data folder, or a folder
     # holding anything but an earlier report (see langboot._io.check_output).
-    plan = check_output(out_dir, kind="dir", inputs=(corpus.root,), force=force, marker_kind="report")
+    inputs = (corpus.root,) if iterated is None else (corpus.root, Path(iterated))
+    plan = check_output(out_dir, kind="dir", inputs=inputs, force=force, marker_kind="report")
     data = compute_report(corpus, seed=seed, n_jobs=n_jobs, repetitions=repetitions,
-                          without_affordances_staged=without_affordances_staged, progress=progress)
+                          without_affordances_staged=without_affordances_staged, progress=progress,
+                          iterated=iterated)
     return render_report(data, out_dir, renderer=renderer, title=title, t_start=t_start, plan=plan)
 
 
@@ -258,6 +263,9 @@ def _tables(data: ReportData) -> dict[str, Markup]:
             f[c] = [f"{100 * x:.1f}%" for x in f[c]]
         f = f.rename(columns={"measure": f"{data.recognizer.n_utterances} utterances"})
         t["recognizer"] = _html(f)
+    if data.iterate is not None:
+        for key, frame in data.iterate.tables.items():
+            t[f"iterate_{key.removeprefix('rounds_')}"] = _html(frame, digits=3)
     return t
 
 
