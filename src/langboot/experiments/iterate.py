@@ -435,9 +435,21 @@ def _learning_cells(le: Learning | None) -> dict[str, float | None]:
                            le.without_affordances["soft"], le.without_affordances["hard"]), strict=True))
 
 
+def _tidy(frame: pd.DataFrame) -> pd.DataFrame:
+    """Counts as integers even where a row has none (pandas' nullable Int64)."""
+    out = frame.copy()
+    for c in out.columns:
+        col = out[c]
+        if col.dtype.kind == "f" and col.notna().any() and (col.dropna() % 1 == 0).all() and c != "lambda":
+            out[c] = col.astype("Int64")
+    return out
+
+
 def _records(frame: pd.DataFrame) -> list[dict[str, Any]]:
     """Rows as JSON-able dicts (missing cells None, not NaN)."""
-    return [{k: (None if isinstance(v, float) and v != v else _plain(v)) for k, v in row.items()}
+    import pandas as pd
+
+    return [{k: (None if v is pd.NA or (isinstance(v, float) and v != v) else _plain(v)) for k, v in row.items()}
             for row in frame.to_dict("records")]
 
 
@@ -847,8 +859,8 @@ class IterateStudy:
 
     def tables(self) -> dict[str, pd.DataFrame]:
         """What the report shows: the rounds of the hard and soft runs, and all runs."""
-        out = {f"rounds_{k}": self.runs[k].rounds_frame() for k in ("hard", "soft") if k in self.runs}
-        out["runs"] = self.runs_frame()
+        out = {f"rounds_{k}": _tidy(self.runs[k].rounds_frame()) for k in ("hard", "soft") if k in self.runs}
+        out["runs"] = _tidy(self.runs_frame())
         return out
 
     def to_dict(self) -> dict[str, Any]:
@@ -1019,7 +1031,7 @@ def read_iterate_report(out: str | Path) -> IterateReport:
     path = out / "iterate" / "study.json" if out.is_dir() else out
     try:
         doc = json.loads(path.read_text(encoding="utf-8"))
-        tables = {k: pd.DataFrame(v) for k, v in doc["tables"].items()}
+        tables = {k: _tidy(pd.DataFrame(v)) for k, v in doc["tables"].items()}
         goals = dict(doc["goals"])
     except FileNotFoundError:
         raise DataFormatError("no study (run `langboot speech iterate --study` first)", path=path) from None
