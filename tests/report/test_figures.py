@@ -10,7 +10,7 @@ import pytest
 from langboot.bn import Structure, WordAffordanceModel
 from langboot.errors import ExternalToolError
 from langboot.report import figures as F
-from tests.conftest import IN_CI, tiny_dataset
+from tests.helpers import IN_CI, tiny_dataset
 
 
 class FakeRenderer:
@@ -25,11 +25,12 @@ class FakeRenderer:
 
 
 @pytest.fixture(scope="module")
-def models(corpus):
+def models(corpus, conditions):
+    """The session's networks, plus one learned on every 13th description (a sparse structure)."""
     return {
-        "labeled": WordAffordanceModel().fit(corpus.labeled),
-        "recognized": WordAffordanceModel().fit(corpus.recognized),
-        "baseline": WordAffordanceModel(with_affordances=False).fit(corpus.labeled),
+        "labeled": conditions.model("labeled", "with_affordances"),
+        "recognized": conditions.model("recognized", "with_affordances"),
+        "baseline": conditions.model("labeled", "without_affordances"),
         "small": WordAffordanceModel().fit(corpus.labeled.subset(np.arange(0, 1270, 13))),
     }
 
@@ -132,15 +133,11 @@ def test_histogram_and_boxplots(tmp_path):
 
 
 def test_langboot_structure_prints_the_same_groups(models, tmp_path):
-    from typer.testing import CliRunner
 
-    from langboot.cli import app
 
     m = models["labeled"]
     m.save(tmp_path / "m.json")
-    r = CliRunner().invoke(app, ["structure", "--model", str(tmp_path / "m.json"), "--json"])
-    assert r.exit_code == 0, r.output
-    import json
+    from tests.helpers import cli_json
 
-    groups = {tuple(g["parents"]): g["words"] for g in json.loads(r.stdout)["groups"]}
+    groups = {tuple(g["parents"]): g["words"] for g in cli_json("structure", "--model", tmp_path / "m.json")["groups"]}
     assert groups == F.word_groups(m)

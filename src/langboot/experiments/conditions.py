@@ -9,6 +9,7 @@ the demo, the report and the tests all call it. It returns a frozen
 
 from __future__ import annotations
 
+import logging
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
@@ -23,6 +24,8 @@ from langboot.evaluation.accuracy import Evaluation, evaluate
 
 if TYPE_CHECKING:
     import pandas as pd
+
+log = logging.getLogger(__name__)
 
 #: ``progress(done, total)`` after each network.
 ConditionsProgress = Callable[[int, int], None]
@@ -72,6 +75,7 @@ class ConditionsResult:
 
     @property
     def topologies(self) -> tuple[Topology, ...]:
+        """The topologies, in order (with affordances first by default)."""
         return tuple(dict.fromkeys(s.topology for s in self.scores))
 
     def get(self, descriptions: str, topology: str) -> ConditionScore:
@@ -82,6 +86,7 @@ class ConditionsResult:
         raise KeyError(f"no condition ({descriptions!r}, {topology!r}); have {self.descriptions}")
 
     def model(self, descriptions: str, topology: str = Topology.WITH_AFFORDANCES) -> WordAffordanceModel:
+        """The network learned on ``descriptions`` with ``topology``."""
         return self.models[(descriptions, str(topology))]
 
     def frame(self) -> pd.DataFrame:
@@ -142,6 +147,8 @@ def run_conditions(
             models[(name, top.value)] = model
             evaluations[(name, top.value)] = ev
             scores.append(ConditionScore(name, top, ev.soft, ev.hard, len(model.structure_.arcs)))
+            log.info("%s descriptions, %s: %d arcs, soft %.4f, hard %.4f", name, top.label,
+                     len(model.structure_.arcs), ev.soft, ev.hard)
             if progress is not None:
                 progress(len(scores), total)
     prior_text = word_prior if isinstance(word_prior, str) else (
