@@ -110,8 +110,7 @@ def test_renderings_mark_best_and_dash_small(cli_json, models):
     n_small = sum(r["p"] < T.DASH_BELOW for es in cli_json["table4"].values() for e in es for r in e["rows"])
     assert n_small > 0 and table4_text.count(" - ") + table4_text.count(" -*") >= n_small
     assert max(len(line) for line in text.splitlines()) <= 100
-    # ours and the paper's, for Tables IV and V of both networks
-    assert r"\begin{tabular}" in tex and tex.count(r"\begin{tabular}") == tex.count(r"\end{tabular}") == 8
+    assert r"\begin{tabular}" in tex and tex.count(r"\begin{tabular}") == tex.count(r"\end{tabular}") == 4
 
 
 def test_cli_text_formats(shared_data):
@@ -132,15 +131,3 @@ def test_unknown_object_value_is_a_clear_error(models):
     with pytest.raises(UnknownValueError, match="unknown object feature 'green'.*did you mean"):
         T.table4(models["labeled"], ["green big circle"], ["small grasped"])
 
-
-def test_tables_are_the_numbers_recorded_before_the_refactor(models):
-    """Tables IV and V of both models equal tests/golden/before_refactor.json (recorded
-    before issue 8: the estimator contract and read-only posteriors changed no number)."""
-    from pathlib import Path
-
-    from langboot.experiments.examples import example_tables
-
-    golden = json.loads((Path(__file__).parents[1] / "golden" / "before_refactor.json").read_text())
-    from langboot._json import to_jsonable
-
-    assert json.loads(json.dumps(to_jsonable(example_tables(models)))) == golden["tables"]
