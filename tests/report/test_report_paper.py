@@ -15,7 +15,8 @@ def test_every_report_section_shows_the_paper(report_dir):
 
     page = (report_dir / "index.html").read_text(encoding="utf-8")
     bodies = dict(re.findall(r'<section id="([a-z0-9-]+)">(.*?)</section>', page, flags=re.S))
-    for sid in SECTIONS:
+    beyond = {"iterate"}  # "beyond the paper": the paper has no figures to compare with
+    for sid in set(SECTIONS) - beyond:
         assert '<div class="paper">' in bodies[sid], f"section {sid} has no paper block"
         assert PAPER.citation.doi in bodies[sid]
     accuracy = bodies["accuracy"]
@@ -29,5 +30,5 @@ def test_every_report_section_shows_the_paper(report_dir):
     assert "relatively flat above 300" in bodies["staged"]
     report = json.loads((report_dir / "data" / "report.json").read_text(encoding="utf-8"))
     sections = report["paper"]["sections"]
-    assert set(sections) == set(SECTIONS)
+    assert set(sections) == set(SECTIONS) - beyond
     assert {f["key"] for f in sections["accuracy"]["figures"]} == {f"table6.{d}.{t}.{m}" for d, t, m in PAPER.table6}

@@ -110,7 +110,8 @@ def test_renderings_mark_best_and_dash_small(cli_json, models):
     n_small = sum(r["p"] < T.DASH_BELOW for es in cli_json["table4"].values() for e in es for r in e["rows"])
     assert n_small > 0 and table4_text.count(" - ") + table4_text.count(" -*") >= n_small
     assert max(len(line) for line in text.splitlines()) <= 100
-    assert r"\begin{tabular}" in tex and tex.count(r"\begin{tabular}") == tex.count(r"\end{tabular}") == 4
+    # ours and the paper's, for Tables IV and V of both networks
+    assert r"\begin{tabular}" in tex and tex.count(r"\begin{tabular}") == tex.count(r"\end{tabular}") == 8
 
 
 def test_cli_text_formats(shared_data):
