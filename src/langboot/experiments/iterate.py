@@ -116,6 +116,7 @@ class SpokenCorpus:
 
     @property
     def n_experiments(self) -> int:
+        """Number of distinct experiments described."""
         return int(self.experiment.max()) + 1 if len(self.experiment) else 0
 
     def subset(self, rows: Sequence[int] | np.ndarray) -> SpokenCorpus:
@@ -253,6 +254,7 @@ class IterateSettings:
         return lam * min(1.0, round_ / self.anneal) if self.anneal else lam
 
     def to_dict(self) -> dict[str, Any]:
+        """JSON-ready settings."""
         d = asdict(self)
         d["lambdas"] = list(self.lambdas)
         return d
@@ -264,7 +266,7 @@ class TranscriptQuality:
 
     ``word_accuracy``: (N - D - S - I) / N of the chosen hypotheses' word sequences;
     ``bag_correct``, ``false_rejection``, ``false_acceptance``: pooled bag rates
-    (METHOD section 8); ``bag_exact``: utterances whose bag is exactly right;
+    (docs/method.md#speech-scoring); ``bag_exact``: utterances whose bag is exactly right;
     ``bag_errors``: false rejections + false acceptances, counted in words;
     ``expected_bag_errors``: the same, expected under the weights (soft; equals
     ``bag_errors`` for hard transcripts).
@@ -384,10 +386,12 @@ class IterateResult:
 
     @property
     def first(self) -> RoundRecord:
+        """The first round (the 1-best recognizer output, before any rescoring)."""
         return self.rounds[0]
 
     @property
     def last(self) -> RoundRecord:
+        """The last round."""
         return self.rounds[-1]
 
     def rounds_frame(self) -> pd.DataFrame:
@@ -417,6 +421,7 @@ class IterateResult:
         return pd.DataFrame(rows)
 
     def to_dict(self) -> dict[str, Any]:
+        """JSON-ready fields: settings, the chosen lambda and its scores, convergence, rounds."""
         return {
             "settings": self.settings.to_dict(),
             "lam": self.lam,
@@ -435,9 +440,21 @@ def _learning_cells(le: Learning | None) -> dict[str, float | None]:
                            le.without_affordances["soft"], le.without_affordances["hard"]), strict=True))
 
 
+def _tidy(frame: pd.DataFrame) -> pd.DataFrame:
+    """Counts as integers even where a row has none (pandas' nullable Int64)."""
+    out = frame.copy()
+    for c in out.columns:
+        col = out[c]
+        if col.dtype.kind == "f" and col.notna().any() and (col.dropna() % 1 == 0).all() and c != "lambda":
+            out[c] = col.astype("Int64")
+    return out
+
+
 def _records(frame: pd.DataFrame) -> list[dict[str, Any]]:
     """Rows as JSON-able dicts (missing cells None, not NaN)."""
-    return [{k: (None if isinstance(v, float) and v != v else _plain(v)) for k, v in row.items()}
+    import pandas as pd
+
+    return [{k: (None if v is pd.NA or (isinstance(v, float) and v != v) else _plain(v)) for k, v in row.items()}
             for row in frame.to_dict("records")]
 
 
@@ -750,9 +767,11 @@ class SeedSummary:
     values: dict[str, tuple[float, ...]]
 
     def mean(self, key: str) -> float:
+        """Mean over the seeds of one figure."""
         return float(np.mean(self.values[key]))
 
     def std(self, key: str) -> float:
+        """Sample standard deviation over the seeds of one figure (0 for a single seed)."""
         v = self.values[key]
         return float(np.std(v, ddof=1)) if len(v) > 1 else 0.0
 
@@ -847,11 +866,12 @@ class IterateStudy:
 
     def tables(self) -> dict[str, pd.DataFrame]:
         """What the report shows: the rounds of the hard and soft runs, and all runs."""
-        out = {f"rounds_{k}": self.runs[k].rounds_frame() for k in ("hard", "soft") if k in self.runs}
-        out["runs"] = self.runs_frame()
+        out = {f"rounds_{k}": _tidy(self.runs[k].rounds_frame()) for k in ("hard", "soft") if k in self.runs}
+        out["runs"] = _tidy(self.runs_frame())
         return out
 
     def to_dict(self) -> dict[str, Any]:
+        """JSON-ready fields: goals, tables, runs and per-seed values."""
         return {
             "goals": self.goals(),
             "tables": {k: _records(f) for k, f in self.tables().items()},
@@ -1006,6 +1026,7 @@ class IterateReport:
 
     @classmethod
     def from_study(cls, study: IterateStudy, source: str = "computed") -> IterateReport:
+        """The report part of a computed study."""
         return cls(source, study.goals(), study.tables())
 
 
@@ -1019,7 +1040,7 @@ def read_iterate_report(out: str | Path) -> IterateReport:
     path = out / "iterate" / "study.json" if out.is_dir() else out
     try:
         doc = json.loads(path.read_text(encoding="utf-8"))
-        tables = {k: pd.DataFrame(v) for k, v in doc["tables"].items()}
+        tables = {k: _tidy(pd.DataFrame(v)) for k, v in doc["tables"].items()}
         goals = dict(doc["goals"])
     except FileNotFoundError:
         raise DataFormatError("no study (run `langboot speech iterate --study` first)", path=path) from None

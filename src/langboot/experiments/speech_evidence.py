@@ -11,7 +11,7 @@ places it can enter:
   each word as soft evidence ``[1 - c, 1]`` (said with probability ``c``, otherwise
   not evidence, the paper's convention for words not said) instead of the 1-best words.
 
-Both are scored with the soft and hard accuracy of METHOD section 7.
+Both are scored with the soft and hard accuracy of docs/method.md#evaluation.
 """
 
 from __future__ import annotations
@@ -39,13 +39,14 @@ from langboot.speech.scoring import word_accuracy
 
 @dataclass(frozen=True)
 class Accuracy:
-    """Soft and hard accuracy on the judged instructions (METHOD section 7)."""
+    """Soft and hard accuracy on the judged instructions (docs/method.md#evaluation)."""
 
     soft: float
     hard: float
 
     @classmethod
     def of(cls, ev: Evaluation) -> Accuracy:
+        """Soft and hard accuracy of an evaluation."""
         return cls(ev.soft, ev.hard)
 
 
@@ -69,6 +70,7 @@ class InferenceComparison:
 
 @dataclass(frozen=True)
 class EvidenceResult:
+    """Word confidences against 1-best bags, in learning and (optionally) in inference."""
     learning: LearningComparison
     inference: Mapping[str, InferenceComparison] | None = None
     heard_word_accuracy: float | None = None
