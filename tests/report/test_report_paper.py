@@ -15,7 +15,12 @@ def test_every_report_section_shows_the_paper(report_dir):
 
     page = (report_dir / "index.html").read_text(encoding="utf-8")
     bodies = dict(re.findall(r'<section id="([a-z0-9-]+)">(.*?)</section>', page, flags=re.S))
+    # The iteration section is beyond the paper: its conclusions only suggest iterating,
+    # they publish no figure to show beside ours.
+    beyond_the_paper = {"iterate"}
     for sid in SECTIONS:
+        if sid in beyond_the_paper:
+            continue
         assert '<div class="paper">' in bodies[sid], f"section {sid} has no paper block"
         assert PAPER.citation.doi in bodies[sid]
     accuracy = bodies["accuracy"]
@@ -29,5 +34,5 @@ def test_every_report_section_shows_the_paper(report_dir):
     assert "relatively flat above 300" in bodies["staged"]
     report = json.loads((report_dir / "data" / "report.json").read_text(encoding="utf-8"))
     sections = report["paper"]["sections"]
-    assert set(sections) == set(SECTIONS)
+    assert set(sections) == set(SECTIONS) - beyond_the_paper
     assert {f["key"] for f in sections["accuracy"]["figures"]} == {f"table6.{d}.{t}.{m}" for d, t, m in PAPER.table6}
