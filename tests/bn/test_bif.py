@@ -14,7 +14,7 @@ from langboot.bn import Prior, Structure, WordAffordanceModel
 from langboot.bn.bif import bif_evidence, constraint_nodes, parse_bif, read_bif, to_bif
 from langboot.data import Dataset
 from langboot.errors import DataFormatError, NotFittedError
-from tests.conftest import tiny_dataset
+from tests.helpers import tiny_dataset
 
 
 def zero_row_model(**params) -> WordAffordanceModel:
