@@ -43,6 +43,7 @@ SECTIONS: dict[str, str] = {
     "staged": "Staged learning",
     "statistics": "Statistics",
     "recognizer": "Recognizer scoring",
+    "iterate": "Iterative learning: hearing the teachers better (beyond the paper)",
 }
 
 Progress = ReportProgress
@@ -62,6 +63,10 @@ img{max-width:100%;height:auto;border:1px solid #eee}
 .note{color:#8a5a00;background:#fff6e0;padding:.4em .8em;border-left:3px solid #e0a020}
 code,pre{background:#f5f5f5}pre{padding:.6em;overflow-x:auto}
 .files a{margin-right:1em}
+.paper{border-left:3px solid #7a9cc6;padding:.1em 1em;margin:1em 0;background:#f6f9fd}
+.paper h3{margin:.4em 0;font-size:1.05em}.paper tr.differs td{color:#a33}.paper li.differs{color:#a33}
+.paper .source{color:#777;font-size:.85em}.paper-summary{font-size:.9em;color:#555}
+.paper-note{font-size:.9em;color:#555;border-left:2px solid #bbb;padding-left:.6em}
 """
 
 
@@ -77,6 +82,12 @@ def _html(frame: pd.DataFrame, *, classes: str = "", caption: str | None = None,
     if caption is not None:
         html = html.replace(">", f"><caption>{Markup.escape(caption)}</caption>", 1)
     return Markup(html)
+
+
+def _paper_difference(c) -> str:
+    from langboot.experiments.paper import format_difference
+
+    return format_difference(c.difference, percent=c.paper_text.endswith("%"))
 
 
 def _pval(p: float) -> str:
@@ -114,12 +125,14 @@ def write_report(
     renderer: F.GraphRenderer | None = None,
     title: str | None = None,
     force: bool = False,
+    iterated: str | Path | None = None,
 ) -> Path:
     """Compute and write the results report of ``corpus`` to ``out_dir/index.html``.
 
     Parameters are those of :func:`langboot.experiments.report.compute_report`, plus
     ``out_dir`` (replaced atomically when the report is complete), ``renderer`` (graph
-    renderer; default Graphviz's ``dot``), ``title`` and ``force`` (move a folder at
+    renderer; default Graphviz's ``dot``), ``title``, ``force`` and ``iterated`` (an output folder of
+    ``langboot speech iterate --study``: the iterative-learning section) (move a folder at
     ``out_dir`` that is not an earlier report aside, to ``NAME.orig``, instead of
     refusing; nothing but an earlier report is deleted).
 
@@ -136,9 +149,11 @@ def write_report(
     t_start = time.perf_counter()
     # Refuses, before any work, an output that is or holds the data folder, or a folder
     # holding anything but an earlier report (see langboot._io.check_output).
-    plan = check_output(out_dir, kind="dir", inputs=(corpus.root,), force=force, marker_kind="report")
+    inputs = (corpus.root,) if iterated is None else (corpus.root, Path(iterated))
+    plan = check_output(out_dir, kind="dir", inputs=inputs, force=force, marker_kind="report")
     data = compute_report(corpus, seed=seed, n_jobs=n_jobs, repetitions=repetitions,
-                          without_affordances_staged=without_affordances_staged, progress=progress)
+                          without_affordances_staged=without_affordances_staged, progress=progress,
+                          iterated=iterated)
     return render_report(data, out_dir, renderer=renderer, title=title, t_start=t_start, plan=plan)
 
 
@@ -168,9 +183,12 @@ def render_report(
         _data_files(data, data_dir)
         files.links.append("data/report.json")
         bodies = {}
+        beside = _ENV.get_template("_paper.html.j2")
         for sid in SECTIONS:
             tpl = _ENV.get_template(f"{sid}.html.j2")
-            bodies[sid] = Markup(tpl.render(r=data, figures=figures, tables=tables, nbest=PAPER_NBEST))
+            paper = None if data.paper is None else data.paper.sections.get(sid)
+            bodies[sid] = Markup(tpl.render(r=data, figures=figures, tables=tables, nbest=PAPER_NBEST)
+                                 + beside.render(c=paper, diff=_paper_difference))
         files.links += [r for r in _linked_data_files(data)]
         seconds = time.perf_counter() - t_start
         page = _ENV.get_template("page.html.j2").render(
@@ -258,6 +276,9 @@ def _tables(data: ReportData) -> dict[str, Markup]:
             f[c] = [f"{100 * x:.1f}%" for x in f[c]]
         f = f.rename(columns={"measure": f"{data.recognizer.n_utterances} utterances"})
         t["recognizer"] = _html(f)
+    if data.iterate is not None:
+        for key, frame in data.iterate.tables.items():
+            t[f"iterate_{key.removeprefix('rounds_')}"] = _html(frame, digits=3)
     return t
 
 
