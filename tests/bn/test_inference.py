@@ -133,3 +133,22 @@ def test_matches_brute_force_and_batch_equals_single(case):
             assert not post.probabilities[b].any()
         single = e.query(targets, {n: int(v[b]) for n, v in evidence.items() if v[b] >= 0})
         np.testing.assert_allclose(single.probabilities[0], post.probabilities[b], atol=1e-14)
+
+
+def test_the_cache_of_compiled_contractions_is_bounded(monkeypatch):
+    """A long-running service sees many evidence patterns: the engine keeps at most
+    ``_MAX_CACHED_CONTRACTIONS`` compiled expressions, and evicting one changes no answer."""
+    import numpy as np
+
+    from langboot.bn import WordAffordanceModel, inference
+    from tests.helpers import tiny_dataset
+
+    model = WordAffordanceModel().fit(tiny_dataset())
+    words = list(model.schema_.word_names)
+    first = model.posterior(["Action"], words={words[0]: 1}).probabilities.copy()
+    monkeypatch.setattr(inference, "_MAX_CACHED_CONTRACTIONS", 2)
+    engine = model.engine
+    for k in range(len(words)):
+        model.posterior(["Action"], words={w: 1 for w in words[: k + 1]})
+    assert len(engine._exprs) <= 2
+    assert np.allclose(model.posterior(["Action"], words={words[0]: 1}).probabilities, first)

@@ -14,6 +14,7 @@ configurations.
 
 from __future__ import annotations
 
+from collections import OrderedDict
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
@@ -22,6 +23,9 @@ import opt_einsum as oe
 
 from langboot.bn.network import BayesNet
 from langboot.errors import UnknownValueError
+
+#: Compiled contraction expressions kept per engine (one per evidence pattern and batch shape).
+_MAX_CACHED_CONTRACTIONS = 512
 
 
 @dataclass(frozen=True, eq=False)
@@ -135,7 +139,9 @@ class InferenceEngine:
         self._leaves = frozenset(n for n, c in children.items() if not c)
         self._ids = {n: i for i, n in enumerate(self.schema.names)}
         self._batch_id = len(self._ids)
-        self._exprs: dict[tuple, object] = {}
+        # Compiled contractions by (equation, shapes); bounded (least recently used goes
+        # first) so a long-running service that sees many evidence patterns cannot grow it.
+        self._exprs: OrderedDict[tuple, object] = OrderedDict()
         # Leaves with one parent set and cardinality are summed out together: their CPTs
         # stacked as (g, q, r), and the product of their row sums (the factor they leave
         # when none of them is observed) cached.
@@ -304,7 +310,9 @@ class InferenceEngine:
         shapes = tuple(np.shape(o) for o in operands)
         key = (eq, shapes)
         expr = self._exprs.get(key)
-        if expr is None:
+        if expr is not None:
+            self._exprs.move_to_end(key)
+        else:
             from langboot import limits
 
             # The cost of exact inference is the largest intermediate factor: refuse a
@@ -316,4 +324,6 @@ class InferenceEngine:
             )
             expr = oe.contract_expression(eq, *shapes, optimize=path)
             self._exprs[key] = expr
+            if len(self._exprs) > _MAX_CACHED_CONTRACTIONS:
+                self._exprs.popitem(last=False)
         return np.asarray(expr(*operands))  # type: ignore[operator]
