@@ -55,7 +55,12 @@ def die_with_parent(poll: float = 0.25) -> bool:
     if _watched_pid == pid:
         return True
     parent = os.getppid()
-    if parent <= 1 or os.environ.get(PARENT_ENV) != str(parent):
+    named = os.environ.get(PARENT_ENV)
+    if parent <= 1 and named is not None and named != str(pid):
+        # Started for that parent, which is already gone (killed while this worker was
+        # still starting up): nothing is left to work for.
+        os._exit(128 + signal.SIGTERM)
+    if parent <= 1 or named != str(parent):
         return False
     _watched_pid = pid
 
