@@ -55,12 +55,7 @@ def die_with_parent(poll: float = 0.25) -> bool:
     if _watched_pid == pid:
         return True
     parent = os.getppid()
-    named = os.environ.get(PARENT_ENV)
-    if parent <= 1 and named is not None and named != str(pid):
-        # Started for that parent, which is already gone (killed while this worker was
-        # still starting up): nothing is left to work for.
-        os._exit(128 + signal.SIGTERM)
-    if parent <= 1 or named != str(parent):
+    if parent <= 1 or os.environ.get(PARENT_ENV) != str(parent):
         return False
     _watched_pid = pid
 
