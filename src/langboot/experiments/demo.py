@@ -19,6 +19,7 @@ import numpy as np
 
 from langboot.data import Corpus, Dataset, Instructions, Schema, write_corpus
 from langboot.data.conditions import LABELED, RECOGNIZED, Topology
+from langboot.experiments._timing import Laps
 from langboot.experiments.conditions import ConditionsResult, run_conditions
 from langboot.language.describer import Descriptions, describe_experiments
 from langboot.world.instructions import make_instructions
@@ -151,21 +152,14 @@ def run_demo(
     progress : callable(step), optional
         Called with the name of each step as it starts.
     """
-    import time
 
     if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
         raise ValueError(f"the parameter seed of run_demo must be a non-negative integer; got {seed!r} instead")
     n_experiments = _positive_int("n_experiments", n_experiments)
     n_descriptions = _positive_int("n_descriptions", n_descriptions)
     step = progress or (lambda _: None)
-    timings: dict[str, float] = {}
-    t = time.perf_counter()
-
-    def lap(name: str) -> None:
-        nonlocal t
-        now = time.perf_counter()
-        timings[name] = now - t
-        t = now
+    laps = Laps()
+    lap, timings = laps.lap, laps.timings
 
     world_rng, language_rng, perception_rng = np.random.default_rng(seed).spawn(3)
     step("simulating experiments")

@@ -11,7 +11,6 @@ or writes a demo (tables, the authors' layout, the report) works on it unchanged
 
 from __future__ import annotations
 
-import time
 from collections.abc import Callable
 from pathlib import Path
 
@@ -19,6 +18,7 @@ import numpy as np
 
 from langboot.data import Corpus, Dataset
 from langboot.data.conditions import LABELED, Topology
+from langboot.experiments._timing import Laps
 from langboot.experiments.demo import DemoResult, describe_and_learn
 from langboot.experiments.physics import (
     PhysicsExperiments,
@@ -73,14 +73,8 @@ def run_physics_demo(
         raise ValueError(f"the parameter n_descriptions of run_physics_demo must be a positive integer; "
                          f"got {n_descriptions!r} instead")
     step = progress or (lambda _: None)
-    timings: dict[str, float] = {}
-    t = time.perf_counter()
-
-    def lap(name: str) -> None:
-        nonlocal t
-        now = time.perf_counter()
-        timings[name] = now - t
-        t = now
+    laps = Laps()
+    lap, timings = laps.lap, laps.timings
 
     language_rng, perception_rng = np.random.default_rng(settings.seed).spawn(2)
     step("simulating physics experiments")
