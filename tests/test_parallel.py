@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import os
+import threading
+import time
 
 import joblib
 import pytest
@@ -51,3 +53,49 @@ def test_prefer_threads_is_only_a_hint():
     with joblib.parallel_config(backend="loky"):
         out = list(run_tasks((delayed(_square_and_pid)(x) for x in range(4)), 2, prefer="threads"))
     assert os.getpid() not in {p for _, p in out}
+
+
+def test_a_signal_whose_clean_up_fails_still_ends_as_the_signal(monkeypatch):
+    """SIGTERM caught loky starting an executor; its shutdown then raised RuntimeError,
+    and the CLI exited 1 with a traceback instead of 143 (issue 9, seen in CI)."""
+    import os
+    import signal
+
+    from langboot._process import Terminated, terminate_on_sigterm
+
+    assert threading.current_thread() is threading.main_thread()  # or SIGTERM kills pytest
+    killed: list[int] = []  # kill_children would stop this test process's own workers
+    monkeypatch.setattr("langboot._process.kill_children", lambda: killed.append(1))
+    with pytest.raises(Terminated) as info, terminate_on_sigterm():
+        try:
+            os.kill(os.getpid(), signal.SIGTERM)
+            time.sleep(5)
+        finally:
+            raise RuntimeError("cannot join thread before it is started")
+    assert info.value.code == 128 + signal.SIGTERM
+    assert isinstance(info.value.__cause__, RuntimeError)
+    assert killed == [1]
+
+    # and a signal whose exception was swallowed on the way out still ends the process
+    with pytest.raises(Terminated), terminate_on_sigterm():
+        try:
+            os.kill(os.getpid(), signal.SIGTERM)
+            time.sleep(5)
+        except SystemExit:
+            pass
+    assert killed == [1, 1]
+    assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL
+
+
+def test_a_worker_started_for_a_parent_already_gone_exits(tmp_path):
+    import subprocess
+    import sys
+
+    code = ("import os; os.environ['LANGBOOT_PARENT_PID'] = '999999999'\n"
+            "from langboot._process import watch_parent_from_start; watch_parent_from_start()\n"
+            "print('survived')")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 143 and "survived" not in r.stdout
+    ok = subprocess.run([sys.executable, "-c", code.replace("'999999999'", "str(os.getppid())")],
+                        capture_output=True, text=True, timeout=60)
+    assert ok.returncode == 0 and "survived" in ok.stdout

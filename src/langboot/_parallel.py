@@ -17,6 +17,7 @@ so the numbers are the same for any backend and any number of workers.
 
 from __future__ import annotations
 
+import contextlib
 from collections.abc import Iterable, Iterator
 from typing import Any
 
@@ -83,7 +84,17 @@ def run_tasks(tasks: Iterable[Any], n_jobs: int | None, *, prefer: str | None = 
 
     backend, _ = get_active_backend(prefer=prefer)
     streams = bool(getattr(backend, "supports_return_generator", False))
-    yield from joblib.Parallel(n_jobs=n_jobs, prefer=prefer, return_as="generator" if streams else "list")(tasks)
+    from joblib._parallel_backends import LokyBackend
+
+    from langboot._process import watch_parent_from_start
+
+    config = contextlib.nullcontext()
+    if type(backend) is LokyBackend and "initializer" not in backend.backend_kwargs:
+        # Watch the parent from the moment a worker starts, not from its first task: a
+        # worker spawned but still idle when the parent is SIGKILLed must not survive.
+        config = joblib.parallel_config(backend="loky", initializer=watch_parent_from_start)
+    with config:
+        yield from joblib.Parallel(n_jobs=n_jobs, prefer=prefer, return_as="generator" if streams else "list")(tasks)
 
 
 class _DieWithParent:

@@ -8,6 +8,8 @@
 - :func:`die_with_parent` (called first thing in every worker task) ends the worker
   within a quarter second of its parent's death: even a SIGKILL of the parent, which no
   handler sees, leaves no worker behind.
+- :func:`watch_parent_from_start` does the same from a worker's start-up (loky's
+  initializer), so a worker killed idle or half-started goes too.
 - :func:`kill_children` kills the process's remaining child processes (on the way out).
 """
 
@@ -67,6 +69,21 @@ def die_with_parent(poll: float = 0.25) -> bool:
 
     threading.Thread(target=watch, name="langboot-parent-watch", daemon=True).start()
     return True
+
+
+def watch_parent_from_start() -> None:
+    """Worker initializer: watch the parent from start-up, and exit if it is already gone.
+
+    Passed to loky by :func:`langboot._parallel.run_tasks`, so a worker spawned but still
+    idle (or still starting) when its parent is SIGKILLed exits too, instead of holding
+    the parent's pipes until loky's idle timeout. Loky workers are direct children of
+    the process named by ``LANGBOOT_PARENT_PID``: one whose parent is another process
+    was re-parented before it got here.
+    """
+    named = os.environ.get(PARENT_ENV)
+    if named is not None and named not in (str(os.getpid()), str(os.getppid())):
+        os._exit(128 + signal.SIGTERM)
+    die_with_parent()
 
 
 def child_pids(pid: int | None = None) -> list[int]:
@@ -129,9 +146,19 @@ def terminate_on_sigterm(signals: tuple[int, ...] = (signal.SIGTERM, signal.SIGH
     previous = {s: signal.signal(s, handler) for s in signals}
     try:
         yield
-    except (KeyboardInterrupt, Terminated):
-        kill_children()
+    except BaseException as exc:
+        if fired or isinstance(exc, KeyboardInterrupt):
+            kill_children()
+        if fired and not isinstance(exc, Terminated):
+            # The signal landed in code whose own clean-up then failed (loky, for one,
+            # cannot shut down an executor caught half-started): the process still ends
+            # as the signal asked, with 128 + its number, not with that second error.
+            raise Terminated(fired[0]) from exc
         raise
+    else:
+        if fired:  # the signal's exception was turned into an exit code on the way out
+            kill_children()
+            raise Terminated(fired[0])
     finally:
         for s, h in previous.items():
             signal.signal(s, h)

@@ -100,11 +100,9 @@ def test_sigterm_and_sigkill_keep_the_old_report_and_leave_no_worker(data, tmp_p
             assert reached, f"the report finished before the {point} point: {proc.communicate()}"
             seen.update(descendant_pids(proc.pid))
             proc.send_signal(sig)
-            proc.communicate(timeout=120)
-            if sig == signal.SIGTERM:
-                assert proc.returncode == 128 + signal.SIGTERM
-            else:
-                assert proc.returncode == -signal.SIGKILL
+            _, err = proc.communicate(timeout=120)
+            expected = 128 + signal.SIGTERM if sig == signal.SIGTERM else -signal.SIGKILL
+            assert proc.returncode == expected, f"{sig.name} at {point}: {err.decode(errors='replace')}"
             deadline = time.monotonic() + 10
             while any(alive(k) for k in seen) and time.monotonic() < deadline:
                 time.sleep(0.05)
@@ -146,3 +144,21 @@ def test_a_kill_at_the_folder_swap_leaves_one_whole_report(tmp_path, when, expec
     assert (out / MARKER).is_file()
     remove_stale(out)
     assert os.listdir(tmp_path) == ["r"]
+
+
+@pytest.mark.parametrize("delay", [0.0, 0.3])
+def test_sigkill_while_workers_start_leaves_no_worker(data, tmp_path, delay):
+    """Workers spawned but still idle (or still starting) when the CLI is SIGKILLed exit
+    too: they watch the parent from start-up (a loky initializer), not from their first
+    task. Before that fix, idle workers survived for minutes holding the CLI's pipes."""
+    out = tmp_path / "report"
+    proc = start(data, out)
+    assert wait_for(lambda: len(descendant_pids(proc.pid)) >= 2, proc, timeout=60)
+    time.sleep(delay)
+    seen = set(descendant_pids(proc.pid))
+    proc.kill()
+    proc.communicate(timeout=30)  # hangs if a survivor keeps the pipes open
+    deadline = time.monotonic() + 10
+    while any(alive(k) for k in seen) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert not [k for k in seen if alive(k)], f"processes survived a SIGKILL {delay} s after the workers appeared"
