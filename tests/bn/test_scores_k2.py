@@ -159,7 +159,7 @@ def test_other_scores_learn_sensible_structures(corpus, score):
 
 
 def test_compressed_counts_equal_plain_counts(corpus):
-    from langboot.bn.counting import CompressedData, compact_labels, extension_counts
+    from langboot.bn.counting import CompressedData
 
     ds = corpus.labeled
     cards = ds.schema.cardinalities
@@ -171,23 +171,19 @@ def test_compressed_counts_equal_plain_counts(corpus):
     for parents in ([], [0], [4, 1], [0, 2, 3], [7, 6, 5, 4]):
         plain = family_counts(ds.data, words, parents, cards, 2)
         np.testing.assert_array_equal(c.counts(stats, len(words), 2, parents), plain)
-    # Extensions of each word's own parent set: word 0 has {Action}, word 1 {Shape, Size}.
-    labels = np.stack([
-        compact_labels(c.column(0)[None, :])[0],
-        compact_labels((c.column(2) * cards[3] + c.column(3))[None, :])[0],
-    ])
-    extra = np.stack([c.column(1), c.column(6)])
-    ecards = np.array([cards[1], cards[6]])
-    two = stats.reshape(c.n_rows, len(words), 2)[:, :2].transpose(1, 0, 2)
-    ext = extension_counts(two, labels, extra, ecards)
-    for k, base in enumerate([[0], [2, 3]]):
-        for j, col in enumerate([1, 6]):
-            plain = family_counts(ds.data, [words[k]], base + [col], cards, 2)[0]
-            got = ext[k, j]
-            rows = got[got.sum(axis=1) > 0]
-            want = plain[plain.sum(axis=1) > 0]
-            # Same non-empty configurations with the same counts, in the same order.
-            np.testing.assert_array_equal(rows, want)
+    # The table's entries sum to the same counts, for hard and soft nodes alike.
+    rng = np.random.default_rng(7)
+    soft = rng.random((len(ds), 2))
+    soft /= soft.sum(axis=1, keepdims=True)
+    node, row, value, weight = c.entries([words[0], 0, words[1]], [2, 3, 2], [None, None, soft])
+    assert (np.diff(node) >= 0).all() and (weight > 0).all()
+    for k, (col, r) in enumerate([(words[0], 2), (0, 3)]):
+        got = np.zeros((c.n_rows, r))
+        np.add.at(got, (row[node == k], value[node == k]), weight[node == k])
+        np.testing.assert_array_equal(got, c.stats([col], r))
+    got = np.zeros((c.n_rows, 2))
+    np.add.at(got, (row[node == 2], value[node == 2]), weight[node == 2])
+    np.testing.assert_allclose(got, c.stats([words[1]], 2, soft[:, None, :]), rtol=1e-12)
 
 
 def test_count_table_chunked_equals_whole(corpus, monkeypatch):
@@ -205,8 +201,23 @@ def test_count_table_chunked_equals_whole(corpus, monkeypatch):
     chunked = counting.CompressedData(ds.data, range(8), cards)
     np.testing.assert_array_equal(chunked.stats(words, 2), want_hard)
     np.testing.assert_allclose(chunked.stats(words, 2, soft), want_soft, rtol=1e-12)
-    m = WordAffordanceModel().fit(ds)
-    assert m.structure_ == WordAffordanceModel().fit(ds).structure_
+    # K2 counts a level in chunks of nodes when its index array would be large: the
+    # same additions in the same order with the same scores, and the same CPTs.
+    model = WordAffordanceModel()
+    cands, fan = model.candidates(ds.schema)
+    kw = dict(candidates=cands, max_fan_in=fan, priors=model.priors(ds.schema), return_trace=True)
+    monkeypatch.setattr(counting, "CHUNK_ELEMENTS", 1 << 20)
+    whole_s, whole_t = k2_search(ds.data, ds.schema, **kw)
+    whole_m = WordAffordanceModel().fit(ds)
+    monkeypatch.setattr(counting, "CHUNK_ELEMENTS", 1000)
+    chunk_s, chunk_t = k2_search(ds.data, ds.schema, **kw)
+    assert chunk_s == whole_s
+    for node, steps in whole_t.steps.items():
+        assert [p for p, _ in chunk_t.steps[node]] == [p for p, _ in steps]
+        np.testing.assert_allclose([v for _, v in chunk_t.steps[node]], [v for _, v in steps], rtol=1e-13)
+    chunk_m = WordAffordanceModel().fit(ds)
+    for node in ds.schema.names:
+        np.testing.assert_array_equal(chunk_m.network_.cpt(node), whole_m.network_.cpt(node))
 
 
 def test_count_table_sparse_joint_space_equals_dense():

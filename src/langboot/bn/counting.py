@@ -87,7 +87,7 @@ class CompressedData:
     configuration, how many examples have it and how many of them have each value of
     each other node (:meth:`stats`). Every family count of K2 and of the CPTs is then a
     reduction of this table over the configurations (:meth:`counts`,
-    :func:`extension_scores`), with exact integer sums: the authors' 1270 descriptions
+    :meth:`entries`), with exact integer sums: the authors' 1270 descriptions
     share 64 distinct affordance configurations.
 
     Building the table is linear in the number of examples: configurations are coded in
@@ -151,6 +151,7 @@ class CompressedData:
         self.data = data
         self.weights = np.bincount(self.inv, minlength=self.n_rows).astype(np.float64)
         self._stats: dict[tuple[int, int], np.ndarray] = {}
+        self._entries: dict[tuple[int, int], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
 
     def stats(self, child_cols: Sequence[int], r: int, soft: np.ndarray | None = None) -> np.ndarray:
         """Per distinct row, the (expected) count of each child value: shape (u, m * r).
@@ -182,6 +183,71 @@ class CompressedData:
             onehot[self.inv[a:b], np.arange(b - a)] = 1.0
             res += onehot @ flat_soft[a:b]
         return res
+
+    def entries(
+        self,
+        cols: Sequence[int],
+        rs: Sequence[int],
+        soft: Sequence[np.ndarray | None] | None = None,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The nonzero per-row statistics of several nodes, as flat arrays.
+
+        Everything K2 and the CPTs count is a sum of these entries: entry ``e`` says that
+        ``weight[e]`` examples (expected examples, for a soft node) of distinct row
+        ``row[e]`` have value ``value[e]`` of node ``cols[node[e]]``.
+
+        Parameters
+        ----------
+        cols : sequence of int, length m
+        rs : sequence of int, length m
+            Each node's number of values.
+        soft : sequence of (ndarray of shape (n_examples, r) or None), optional
+            Expected value indicators of the nodes observed softly.
+
+        Returns
+        -------
+        node, row, value : ndarray of shape (E,), int
+            Sorted by node, then row, then value.
+        weight : ndarray of shape (E,), float
+        """
+        soft = list(soft) if soft is not None else [None] * len(cols)
+        hard = [(int(c), int(r)) for c, r, s in zip(cols, rs, soft, strict=True) if s is None]
+        missing: dict[int, list[int]] = {}
+        for c, r in dict.fromkeys(hard):
+            if (c, r) not in self._entries:
+                missing.setdefault(r, []).append(c)
+        for r, cl in missing.items():
+            st = self.stats(cl, r).reshape(self.n_rows, len(cl), r).transpose(1, 0, 2)
+            kk, uu, vv = np.nonzero(st)
+            w = st[kk, uu, vv]
+            cuts = np.searchsorted(kk, np.arange(1, len(cl)))
+            for c, ru, rv, rw in zip(cl, np.split(uu, cuts), np.split(vv, cuts), np.split(w, cuts), strict=True):
+                self._entries[(c, r)] = (ru, rv, rw)
+        # Soft nodes: expected counts, one small product per cardinality (see stats), not cached.
+        soft_parts: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+        soft_by_r: dict[int, list[int]] = {}
+        for k, (r, s) in enumerate(zip(rs, soft, strict=True)):
+            if s is not None:
+                soft_by_r.setdefault(int(r), []).append(k)
+        for r, ks in soft_by_r.items():
+            sb = np.stack([soft[k] for k in ks], axis=1)
+            st = self.stats([cols[k] for k in ks], r, sb).reshape(self.n_rows, len(ks), r).transpose(1, 0, 2)
+            kk, uu, vv = np.nonzero(st)
+            w = st[kk, uu, vv]
+            cuts = np.searchsorted(kk, np.arange(1, len(ks)))
+            for k, ru, rv, rw in zip(ks, np.split(uu, cuts), np.split(vv, cuts), np.split(w, cuts), strict=True):
+                soft_parts[k] = (ru, rv, rw)
+        parts = [
+            self._entries[(int(c), int(r))] if s is None else soft_parts[k]
+            for k, (c, r, s) in enumerate(zip(cols, rs, soft, strict=True))
+        ]
+        if not parts:
+            z = np.zeros(0, dtype=np.int64)
+            return z, z, z, np.zeros(0)
+        lens = [len(p[0]) for p in parts]
+        node = np.repeat(np.arange(len(parts), dtype=np.int64), lens)
+        row, value, weight = (np.concatenate([p[j] for p in parts]) for j in range(3))
+        return node, row, value, weight
 
     def _count_columns(self, cols: list[int], r: int) -> None:
         """Per-row counts of each value of ``cols`` (hard data), cached per column."""
@@ -230,64 +296,3 @@ class CompressedData:
     def column(self, col: int) -> np.ndarray:
         """The values of key column ``col`` on the distinct rows, shape (u,)."""
         return self.uniq[:, self.pos[col]]
-
-
-def compact_labels(keys: np.ndarray) -> np.ndarray:
-    """Relabel each row of ``keys`` (shape (a, u)) to 0..(distinct - 1), keeping order.
-
-    Two entries of a row get the same label exactly when they have the same key, and
-    labels stay below ``u``, so a parent set's configurations can be refined by one more
-    parent without the code growing with the product of the cardinalities.
-    """
-    a, u = keys.shape
-    if a == 0 or u == 0:
-        return np.zeros((a, u), dtype=np.int64)
-    span = int(keys.max()) + 1
-    _, inv = np.unique((np.arange(a)[:, None] * span + keys).ravel(), return_inverse=True)
-    inv = inv.reshape(a, u)
-    return inv - inv.min(axis=1, keepdims=True)
-
-
-def extension_counts(
-    stats: np.ndarray,
-    labels: np.ndarray,
-    extra: np.ndarray,
-    extra_cards: np.ndarray,
-) -> np.ndarray:
-    """Counts of several children, each with its own parent set plus each candidate.
-
-    ``labels[k]`` partitions the distinct rows by child ``k``'s current parent
-    configuration; extending by candidate ``c`` refines it to ``labels[k] * card(c) +
-    value of c``. All (child, candidate) pairs are counted by one weighted bincount
-    over the table.
-
-    Parameters
-    ----------
-    stats : ndarray of shape (a, u, r)
-        Per child and distinct row, the (expected) count of each of the child's values.
-    labels : ndarray of shape (a, u), int
-        Compact configuration labels (< u) of each child's current parent set.
-    extra : ndarray of shape (C, u), int
-        Each candidate's value on the distinct rows.
-    extra_cards : ndarray of shape (C,), int
-
-    Returns
-    -------
-    ndarray of shape (a, C, bins, r)
-        Counts; ``bins = (max(labels) + 1) * max(extra_cards)`` (at most ``u`` times the
-        largest cardinality); rows no example reaches are zero (they add nothing to any
-        score: pass the true q to the score).
-    """
-    a, u, r = stats.shape
-    C = len(extra_cards)
-    bins = (int(labels.max()) + 1 if labels.size else 1) * int(extra_cards.max())
-    _check_table(a * C * bins * r)
-    key = labels[:, None, :] * extra_cards[:, None]  # (a, C, u): refined configuration
-    key += extra
-    key += (np.arange(a * C, dtype=np.int64) * bins).reshape(a, C, 1)  # one block per pair
-    idx = np.empty((a, C, u, r), dtype=np.int64)
-    key *= r
-    for v in range(r):
-        np.add(key, v, out=idx[..., v])
-    w = np.broadcast_to(stats.reshape(a, 1, u * r), (a, C, u * r))
-    return np.bincount(idx.ravel(), weights=w.ravel(), minlength=a * C * bins * r).reshape(a, C, bins, r)

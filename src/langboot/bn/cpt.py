@@ -6,7 +6,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from langboot.bn.counting import CompressedData
+from langboot.bn.counting import CompressedData, _check_table
 from langboot.bn.priors import Prior
 from langboot.bn.structure import Structure
 from langboot.data.schema import Schema
@@ -40,48 +40,89 @@ def fit_cpts(
     ``table`` (optional) is a :class:`CompressedData` of ``data`` whose key columns
     include every parent, e.g. the one :func:`~langboot.bn.k2.k2_search` counted on:
     the CPTs are then reductions of the same table, without another pass over the data.
+    The counts of all nodes of one cardinality are one weighted bincount of the table's
+    :meth:`~CompressedData.entries`, and their CPTs the rows of one normalised array.
 
     Returns
     -------
     dict node -> ndarray of shape (card(parent_1), ..., card(parent_k), card(node))
-        Parents in the structure's order; the last axis is the node.
+        Parents in the structure's order; the last axis is the node. Read-only.
     """
     cards = schema.cardinalities
-    soft = dict(soft or {})
-    # Group nodes with one parent set and cardinality so each group is one count, and
-    # count on the distinct configurations of the parent columns (see CompressedData).
-    groups: dict[tuple, list[str]] = {}
-    for node, ps in structure:
-        groups.setdefault((ps, cards[schema.index(node)], node in soft), []).append(node)
-    key_cols = sorted({schema.index(p) for _, ps in structure for p in ps})
+    soft = soft or {}
+    fams = structure.families
+    key_cols = sorted({schema.index(p) for _, ps in fams for p in ps})
     if table is not None and set(key_cols) <= set(table.key_cols):
         compressed = table
     else:
         compressed = CompressedData(data, key_cols, cards)
-    # Statistics of all hard-observed nodes of one cardinality in one count.
-    hard: dict[int, tuple[np.ndarray, dict[str, int]]] = {}
-    for r in {r for (_, r, sf) in groups if not sf}:
-        names = [m for (_, rr, sf), ms in groups.items() if rr == r and not sf for m in ms]
-        st = compressed.stats([schema.index(n) for n in names], r).reshape(compressed.n_rows, len(names), r)
-        hard[r] = (st, {n: i for i, n in enumerate(names)})
+    u = compressed.n_rows
+    # Each distinct parent set's configuration (row-major over its parents) on every
+    # distinct row: one small product of the rows with the sets' mixed-radix weights.
+    sets: dict[tuple[str, ...], int] = {}
+    for _, ps in fams:
+        sets.setdefault(ps, len(sets))
+    radix = np.zeros((len(sets), max(1, len(compressed.key_cols))))
+    q_set = []
+    for ps, g in sets.items():
+        q = 1
+        for p in reversed(ps):
+            c = schema.index(p)
+            radix[g, compressed.pos[c]] = q
+            q *= cards[c]
+        q_set.append(q)
+    if compressed.key_cols:
+        # Exact in float64: every configuration index is below max_table_size << 2**53.
+        for q in q_set:
+            _check_table(q)
+        cfg = (radix @ compressed.uniq.T.astype(np.float64)).astype(np.int64)
+    else:
+        cfg = np.zeros((len(sets), u), dtype=np.int64)
+    cols = [schema.index(n) for n, _ in fams]
+    r_of = [cards[c] for c in cols]
     cpts: dict[str, np.ndarray] = {}
-    for (ps, r, is_soft), members in groups.items():
-        pcols = [schema.index(p) for p in ps]
-        if is_soft:
-            sblock = np.stack([soft[m] for m in members], axis=1)
-            stats = compressed.stats([schema.index(m) for m in members], r, sblock)
+    for r in sorted(set(r_of)):
+        idx = [i for i, rr in enumerate(r_of) if rr == r]
+        hard = [i for i in idx if fams[i][0] not in soft]
+        parts = [(hard, compressed.entries([cols[i] for i in hard], [r] * len(hard)))]
+        # Soft nodes: expected counts summed per parent set (the sums' rounding then does
+        # not depend on which other nodes are fitted).
+        by_set: dict[tuple[str, ...], list[int]] = {}
+        for i in idx:
+            if fams[i][0] in soft:
+                by_set.setdefault(fams[i][1], []).append(i)
+        for members in by_set.values():
+            sm = [soft[fams[i][0]] for i in members]
+            ent = compressed.entries([cols[i] for i in members], [r] * len(members), sm)
+            parts.append((members, ent))
+        if len(parts) > 1:
+            idx = [i for members, _ in parts for i in members]
+            shift = np.cumsum([0] + [len(members) for members, _ in parts[:-1]])
+            e_node, e_row, e_val, e_w = (
+                np.concatenate([ent[0] + sh for (_, ent), sh in zip(parts, shift, strict=True)]),
+                *(np.concatenate([ent[j] for _, ent in parts]) for j in (1, 2, 3)),
+            )
         else:
-            st, pos = hard[r]
-            stats = st[:, [pos[m] for m in members]].reshape(compressed.n_rows, -1)
-        counts = compressed.counts(stats, len(members), r, pcols)
-        shape = tuple(cards[c] for c in pcols) + (r,)
-        by_prior: dict[Prior, list[int]] = {}
-        for k, node in enumerate(members):
-            by_prior.setdefault(priors.get(node, Prior.ml()), []).append(k)
-        for prior, ks in by_prior.items():
-            tables = estimate_cpt(counts[ks], prior)
-            for k, tab in zip(ks, tables, strict=True):
-                cpt = tab.reshape(shape)
-                cpt.flags.writeable = False
-                cpts[members[k]] = cpt
+            e_node, e_row, e_val, e_w = parts[0][1]
+        g_of = np.array([sets[fams[i][1]] for i in idx], dtype=np.int64)
+        q_of = [q_set[sets[fams[i][1]]] for i in idx]
+        _check_table(max(q_of) * r)
+        off = np.zeros(len(idx) + 1, dtype=np.int64)
+        np.cumsum(q_of, out=off[1:])
+        rows = int(off[-1])
+        flat = (off[e_node] + cfg[g_of[e_node], e_row]) * r + e_val
+        counts = np.bincount(flat, weights=e_w, minlength=rows * r).reshape(rows, r)
+        # The same arithmetic as estimate_cpt, row by row.
+        a = [priors.get(fams[i][0], _ML).pseudo_count(q, r) for i, q in zip(idx, q_of, strict=True)]
+        total = counts + np.repeat(np.array(a, dtype=np.float64), q_of)[:, None]
+        norm = total.sum(axis=-1, keepdims=True)
+        seen = norm > 0
+        cpt = np.where(seen, total / np.where(seen, norm, 1.0), 0.0)
+        cpt.flags.writeable = False  # the views below are read-only too
+        for k, i in enumerate(idx):
+            node, ps = fams[i]
+            cpts[node] = cpt[off[k] : off[k + 1]].reshape(tuple(cards[schema.index(p)] for p in ps) + (r,))
     return {node: cpts[node] for node in structure.nodes}
+
+
+_ML = Prior.ml()

@@ -7,9 +7,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from langboot.bn.counting import CHUNK_ELEMENTS, CompressedData, compact_labels, extension_counts
+from langboot.bn import counting
+from langboot.bn.counting import CompressedData
 from langboot.bn.priors import Prior
-from langboot.bn.scores import family_score, xlogx_table
+from langboot.bn.scores import _xlogx, xlogx_table
 from langboot.bn.structure import Structure
 from langboot.data.schema import Schema
 
@@ -51,11 +52,12 @@ def k2_search(
 
     The whole search runs on one table of counts (:class:`CompressedData`): the distinct
     joint configurations of all candidate parents against the counts of every child's
-    values, built in one pass over the data. Nodes whose candidate lists, cardinality,
-    prior and fan-in are identical (the word nodes) are searched together, level by
-    level: one weighted bincount over the table gives the counts of every (node,
-    candidate) extension of every node still searching, and one vectorised score call
-    scores them all. Each node still follows exactly its own greedy K2 path.
+    values, built in one pass over the data. All nodes are searched together, level by
+    level (a node's cardinality, prior, fan-in and kind of observation may differ): one
+    weighted bincount over the table gives the counts of every (node, candidate)
+    extension of every node still searching, and every family score of the level then
+    follows from those counts by reductions. Each node still follows exactly its own
+    greedy K2 path.
 
     Parameters
     ----------
@@ -74,54 +76,52 @@ def k2_search(
         A table of ``data`` whose key columns include every candidate (reused by
         :func:`~langboot.bn.cpt.fit_cpts`); built here when not given.
     """
+    if score not in _SCORES:
+        raise ValueError(f"the parameter score must be one of {', '.join(_SCORES)}; got {score!r}")
     cards = schema.cardinalities
-    priors = dict(priors or {})
-    soft = dict(soft or {})
-    fan = (lambda node: max_fan_in) if isinstance(max_fan_in, int) else (lambda node: max_fan_in.get(node, 10))
-
-    # Group nodes searched together: same cardinality, prior, fan-in and kind of
-    # observation. A group's candidate list is the union of its members' lists, each
-    # member restricted to its own (K2 on the affordance nodes: each may take parents
-    # among the nodes before it); lists whose orders disagree stay in separate groups.
-    groups: dict[tuple, tuple[list[str], list[str]]] = {}
-    no_prior = Prior.ml()
+    priors = priors or {}
+    soft = soft or {}
+    # Nodes are searched together when their candidate lists agree on the order of the
+    # candidates they share (always so in the paper's model: every list is a prefix of
+    # the affordance nodes); a group's candidates are the union of its members' lists,
+    # each member restricted to its own. Lists whose orders disagree go to another group.
+    groups: list[tuple[list[str], list[str]]] = []
     for node, cands in candidates.items():
-        prior = priors.get(node, no_prior)
-        base = (cards[schema.index(node)], prior, fan(node), node in soft)
-        k = 0
-        while True:
-            key = base + (k,)
-            union, members = groups.setdefault(key, ([], []))
-            merged = _merge_order(union, list(cands))
+        cl = list(cands)
+        for union, members in groups:
+            merged = _merge_order(union, cl)
             if merged is not None:
                 union[:] = merged
                 members.append(node)
                 break
-            k += 1
-    key_cols = sorted(schema.index(c) for c in set().union(*map(set, {tuple(c) for c in candidates.values()})))
+        else:
+            groups.append((list(cl), [node]))
+    key_cols = sorted({schema.index(c) for cl in candidates.values() for c in cl})
     if table is None or not set(key_cols) <= set(table.key_cols):
         table = CompressedData(data, key_cols, cards)
     n = data.shape[0]
+    no_prior = Prior.ml()
+    fan = (lambda node: max_fan_in) if isinstance(max_fan_in, int) else (lambda node: max_fan_in.get(node, 10))
     parents: dict[str, tuple[str, ...]] = {name: () for name in schema.names}
     trace: dict[str, tuple[tuple[str | None, float], ...]] = {}
-    for (r, prior, limit, is_soft, _), (union, members) in groups.items():
-        child_cols = [schema.index(m) for m in members]
-        soft_block = np.stack([soft[m] for m in members], axis=1) if is_soft else None
+    for union, members in groups:
         col = {c: j for j, c in enumerate(union)}
         allowed = np.zeros((len(members), len(union)), dtype=bool)
-        rows: dict[tuple[str, ...], list[int]] = {}
         for k, mname in enumerate(members):
-            rows.setdefault(tuple(candidates[mname]), []).append(k)
-        for cl, ks in rows.items():
-            allowed[np.ix_(ks, [col[c] for c in cl])] = True
-        chosen = _search_group(
-            table, schema, child_cols, union, allowed, r, prior, limit, soft_block, score, ess, n
-        )
+            allowed[k, [col[c] for c in candidates[mname]]] = True
+        nodes = [
+            _Node(schema.index(m), cards[schema.index(m)], priors.get(m, no_prior), fan(m), soft.get(m))
+            for m in members
+        ]
+        chosen = _search_group(table, nodes, [schema.index(c) for c in union], allowed, score, ess, n)
         for node, steps in zip(members, chosen, strict=True):
-            parents[node] = tuple(p for p, _ in steps[1:] if p is not None)
-            trace[node] = steps
+            parents[node] = tuple(union[c] for c, _ in steps[1:])
+            trace[node] = ((None, steps[0][1]),) + tuple((union[c], v) for c, v in steps[1:])
     structure = Structure.from_parents(parents, schema)
     return (structure, K2Trace(trace)) if return_trace else structure
+
+
+_SCORES = ("bic", "bdeu", "k2")
 
 
 def _merge_order(union: list[str], cands: list[str]) -> list[str] | None:
@@ -143,53 +143,237 @@ def _merge_order(union: list[str], cands: list[str]) -> list[str] | None:
     return out
 
 
+@dataclass(frozen=True)
+class _Node:
+    col: int
+    r: int
+    prior: Prior
+    limit: int
+    soft: np.ndarray | None
+
+
+def _formula(score: str, node: _Node) -> int:
+    """How a node's family score is computed (nodes are ordered by it, see _Scorer)."""
+    if score != "bic":
+        return 3 if score == "bdeu" else 4
+    if node.prior.kind == "ml":
+        return 0 if node.soft is None else 1  # integer counts: k log k looked up
+    return 2
+
+
+class _Scorer:
+    """Family scores of (node, candidate) extensions from the table, a level at a time.
+
+    The counts of one level sit in one flat array of bins: node ``i`` (``d_i`` distinct
+    configurations of its current parents, labelled ``l``) owns ``d_i * K`` cells, ``K``
+    the total number of candidate values; cell ``(l, c, x)`` counts the examples whose
+    current parents have configuration ``l`` and candidate ``c`` has value ``x``, one
+    bin per value of the node. With this layout an entry's bin for candidate ``c`` is
+    its own offset plus a constant of (entry, candidate): one addition builds the index
+    of every (entry, candidate) pair, and one weighted bincount counts the level. Nodes
+    are sorted by scoring formula and cardinality, so each run of nodes with one
+    formula and cardinality scores a contiguous (cells, r) block.
+    """
+
+    def __init__(self, table: CompressedData, nodes: list[_Node], score: str, ess: float, n: int,
+                 xt: np.ndarray, ecards: np.ndarray) -> None:
+        self.score, self.ess, self.n = score, ess, n
+        m = len(nodes)
+        self.formula = np.array([_formula(score, nd) for nd in nodes], dtype=np.int64)
+        self.r = np.array([nd.r for nd in nodes], dtype=np.int64)
+        # Runs of nodes with one formula and cardinality: (formula, r, first, end).
+        self.runs: list[tuple[int, int, int, int]] = []
+        for i in range(m):
+            f, r = int(self.formula[i]), int(self.r[i])
+            if self.runs and self.runs[-1][:2] == (f, r):
+                self.runs[-1] = (f, r, self.runs[-1][2], i + 1)
+            else:
+                self.runs.append((f, r, i, i + 1))
+        # Pseudo count of the BIC log-likelihood: strength / (q r) for BDeu, strength for
+        # a Dirichlet prior (the other part zero; adding 0.0 changes nothing).
+        self.s_bdeu = np.array([nd.prior.strength if nd.prior.kind == "bdeu" else 0.0 for nd in nodes])
+        self.s_dir = np.array([nd.prior.strength if nd.prior.kind == "dirichlet" else 0.0 for nd in nodes])
+        self.lut = xlogx_table(n) if (self.formula == 0).any() else None
+        self.log_n = float(np.log(n))
+        # The nonzero statistics of every node: (node, distinct row, value, count).
+        e_node, e_row, e_val, e_w = table.entries(
+            [nd.col for nd in nodes], [nd.r for nd in nodes], [nd.soft for nd in nodes]
+        )
+        self.u = table.n_rows
+        self.e_node = e_node
+        self.e_ptr = np.searchsorted(e_node, np.arange(m + 1))
+        self.e_flat = e_node * self.u + e_row  # where each entry's label sits in labels.ravel()
+        self.e_r = self.r[e_node]
+        self.e_val = e_val
+        self.e_w = e_w
+        self.C = len(ecards)
+        self.ecards = ecards
+        self.K = int(ecards.sum())
+        first_value = np.zeros(self.C, dtype=np.int64)
+        np.cumsum(ecards[:-1], out=first_value[1:])
+        # (entry, candidate) -> bin offset within the entry's cell row; and the weights.
+        self.xoff = (first_value[None, :] + xt[e_row]) * self.e_r[:, None]  # (E, C)
+        self.wts = np.repeat(e_w, self.C).reshape(-1, self.C)
+        self.cand_of_value = np.repeat(np.arange(self.C), ecards)  # (K,)
+
+    def empty(self) -> np.ndarray:
+        """Score of every node without parents, shape (m,)."""
+        m = len(self.r)
+        rmax = int(self.r.max())
+        counts = np.bincount(self.e_node * rmax + self.e_val, weights=self.e_w, minlength=m * rmax)
+        counts = counts.reshape(m, rmax)
+        cellv = np.empty(m)
+        q = np.ones(m)
+        for f, r, i0, i1 in self.runs:
+            cellv[i0:i1] = self._cells(f, r, counts[i0:i1, :r], q[i0:i1], self.r[i0:i1], np.arange(i0, i1))
+        if self.score == "bic":
+            cellv -= 0.5 * q * (self.r - 1) * self.log_n
+        return cellv
+
+    def _cells(self, f: int, r: int, N: np.ndarray, q: np.ndarray, rr: np.ndarray, nodes: np.ndarray) -> np.ndarray:
+        """Each cell's share of its family score; N (cells, r) counts, q/rr/nodes per cell."""
+        Nj = N[:, 0].copy()
+        for v in range(1, r):
+            Nj += N[:, v]
+        if f == 0:  # BIC, maximum likelihood, integer counts
+            lut = self.lut
+            assert lut is not None
+            L = lut[N.astype(np.intp)]
+            out = L[:, 0] - lut[Nj.astype(np.intp)]
+            for v in range(1, r):
+                out += L[:, v]
+            return out
+        if f == 1:  # BIC, maximum likelihood, expected counts
+            L = _xlogx(N)
+            out = L[:, 0] - _xlogx(Nj)
+            for v in range(1, r):
+                out += L[:, v]
+            return out
+        if f == 2:  # BIC, the node's own prior: sum N log((N + a) / (N_j + r a))
+            a = self.s_bdeu[nodes] / (q * rr) + self.s_dir[nodes]
+            theta = (N + a[:, None]) / (Nj + rr * a)[:, None]
+            T = N * np.log(np.where(N > 0, theta, 1.0))
+            out = T[:, 0].copy()
+            for v in range(1, r):
+                out += T[:, v]
+            return out
+        from scipy.special import gammaln  # imported here: scipy.special costs 0.17 s at start-up
+
+        if f == 3:  # BDeu
+            aj = self.ess / q
+            ajk = (self.ess / (q * rr))[:, None]
+            G = gammaln(ajk + N) - gammaln(ajk)
+            out = gammaln(aj) - gammaln(aj + Nj)
+        else:  # K2
+            G = gammaln(N + 1)
+            out = gammaln(rr.astype(np.float64)) - gammaln(Nj + rr)
+        for v in range(r):
+            out += G[:, v]
+        return out
+
+    def scores(self, ks: np.ndarray, labels: np.ndarray, d: np.ndarray, q: np.ndarray) -> np.ndarray:
+        """Scores of shape (len(ks), C): node ``ks[i]`` (ascending) extended by candidate ``c``.
+
+        ``labels`` (shape (m, u)): each node's compact configuration labels (< ``d``) of
+        its current parents on the distinct rows; ``q``: their true number of
+        configurations.
+        """
+        a = len(ks)
+        out = np.empty((a, self.C))
+        if a == 0:
+            return out
+        # Nodes per count, so that the index array and the bins stay near CHUNK_ELEMENTS.
+        n_e = self.e_ptr[ks + 1] - self.e_ptr[ks]
+        cost = np.maximum(n_e * self.C, d[ks] * self.K * self.r[ks])
+        cum = np.cumsum(cost)
+        chunk = (cum - cost) // counting.CHUNK_ELEMENTS
+        cuts = np.flatnonzero(chunk[1:] != chunk[:-1]) + 1
+        if not len(cuts):
+            out[:] = self._chunk(ks, labels.ravel(), d, q)
+            return out
+        for lo, hi in zip([0, *cuts.tolist()], [*cuts.tolist(), a], strict=True):
+            out[lo:hi] = self._chunk(ks[lo:hi], labels.ravel(), d, q)
+        return out
+
+    def _chunk(self, ks: np.ndarray, labels: np.ndarray, d: np.ndarray, q: np.ndarray) -> np.ndarray:
+        a, C, K = len(ks), self.C, self.K
+        dk, rk = d[ks], self.r[ks]
+        cells = dk * K
+        cstart = np.zeros(a + 1, dtype=np.int64)
+        np.cumsum(cells, out=cstart[1:])
+        bstart = np.zeros(a + 1, dtype=np.int64)
+        np.cumsum(cells * rk, out=bstart[1:])
+        total = int(bstart[-1])
+        counting._check_table(total)
+        # The entries of these nodes (contiguous ranges of the entry arrays).
+        if a == len(self.r):
+            sel: slice | np.ndarray = slice(None)
+            local = self.e_node
+        else:
+            lens = self.e_ptr[ks + 1] - self.e_ptr[ks]
+            ends = np.cumsum(lens)
+            sel = np.repeat(self.e_ptr[ks] - (ends - lens), lens) + np.arange(int(ends[-1]) if a else 0)
+            local = np.repeat(np.arange(a), lens)
+        er = self.e_r[sel]
+        base = bstart[local] + labels[self.e_flat[sel]] * (K * er) + self.e_val[sel]
+        idx = base[:, None] + self.xoff[sel]
+        counts = np.bincount(idx.ravel(), weights=self.wts[sel].ravel(), minlength=total)
+        # Each cell's (node, candidate) pair, its true number of parent configurations.
+        node_of_cell = np.repeat(np.arange(a), cells)
+        pos = np.arange(int(cstart[-1])) - cstart[node_of_cell]
+        pair = node_of_cell * C + self.cand_of_value[pos % K]
+        qt = (q[ks][:, None] * self.ecards[None, :]).ravel()  # per pair
+        cellv = np.empty(int(cstart[-1]))
+        i = 0
+        for f, r, _, i1 in self.runs:
+            # This run's nodes among ks (ks ascending): [lo, hi).
+            lo = i
+            while i < a and ks[i] < i1:
+                i += 1
+            if lo == i:
+                continue
+            c0, c1 = int(cstart[lo]), int(cstart[i])
+            N = counts[int(bstart[lo]) : int(bstart[i])].reshape(c1 - c0, r)
+            if f >= 2:  # the formula needs each cell's pair
+                pc = pair[c0:c1]
+                cellv[c0:c1] = self._cells(f, r, N, qt[pc], np.full(c1 - c0, r), ks[pc // C])
+            else:
+                cellv[c0:c1] = self._cells(f, r, N, qt[:0], rk[:0], ks[:0])
+        res = np.bincount(pair, weights=cellv, minlength=a * C)
+        if self.score == "bic":
+            res -= 0.5 * qt * (np.repeat(rk, C) - 1) * self.log_n
+        return res.reshape(a, C)
+
+
 def _search_group(
     table: CompressedData,
-    schema: Schema,
-    child_cols: list[int],
-    cands: list[str],
+    nodes: list[_Node],
+    ccols: list[int],
     allowed: np.ndarray,
-    r: int,
-    prior: Prior,
-    limit: int,
-    soft_block: np.ndarray | None,
     score: str,
     ess: float,
     n: int,
-) -> list[tuple[tuple[str | None, float], ...]]:
-    """K2 for children sharing candidates, cardinality, prior and fan-in; their traces."""
-    m, u = len(child_cols), table.n_rows
-    stats2d = table.stats(child_cols, r, soft_block)  # (u, m * r)
-    stats = np.ascontiguousarray(stats2d.reshape(u, m, r).transpose(1, 0, 2))  # (m, u, r)
-
-    # Hard counts are integers: BIC with maximum likelihood looks k log k up.
-    lut = xlogx_table(n) if soft_block is None and score == "bic" and prior.kind == "ml" else None
-
-    def scored(counts: np.ndarray, q) -> np.ndarray:
-        return family_score(counts, score, n_examples=n, prior=prior, ess=ess, q=q, xlogx=lut)
-
-    best = np.array(scored(table.counts(stats2d, m, r, []), None), dtype=np.float64)
-    steps: list[list[tuple[str | None, float]]] = [[(None, float(b))] for b in best]
-    if limit <= 0 or not cands or m == 0:
-        return [tuple(s) for s in steps]
-    C = len(cands)
-    ccols = [schema.index(c) for c in cands]
-    extra = np.stack([table.column(c) for c in ccols])  # (C, u)
+) -> list[list[tuple[int, float]]]:
+    """K2 for nodes sharing one order of candidates; per node its steps (candidate, score)."""
+    m, u, C = len(nodes), table.n_rows, len(ccols)
+    # Score formulas run on contiguous runs of nodes: order them by formula and cardinality.
+    order = np.lexsort(([nd.r for nd in nodes], [_formula(score, nd) for nd in nodes]))
+    nodes_s = [nodes[i] for i in order]
+    xt = np.stack([table.column(c) for c in ccols], axis=1) if C else np.zeros((u, 0), dtype=np.int64)
     ecards = np.array([table.cards[c] for c in ccols], dtype=np.int64)
-    labels = np.zeros((m, u), dtype=np.int64)  # compact configuration of each child's parents
+    sc = _Scorer(table, nodes_s, score, ess, n, xt, ecards)
+    best = sc.empty()
+    steps: list[list[tuple[int, float]]] = [[(-1, float(b))] for b in best]
+    labels = np.zeros((m, u), dtype=np.int64)  # compact configuration of each node's parents
+    d = np.ones(m, dtype=np.int64)  # distinct configurations of each node's parents
     q = np.ones(m)  # true number of parent configurations
-    taken = ~allowed  # (m, C): candidates a child may not (or no longer) take
+    limit = np.array([nd.limit for nd in nodes_s], dtype=np.int64)
+    taken = ~allowed[order]  # (m, C): candidates a node may not (or no longer) take
+    active = (limit > 0) & ~taken.all(axis=1)
     n_chosen = np.zeros(m, dtype=np.int64)
-    active = np.ones(m, dtype=bool)
-    # Children per bincount, so that its index array stays below CHUNK_ELEMENTS.
-    per_chunk = max(1, CHUNK_ELEMENTS // max(1, C * u * int(ecards.max()) * r))
     while active.any():
         act = np.flatnonzero(active)
-        vals = np.empty((len(act), C))
-        for a in range(0, len(act), per_chunk):
-            ks = act[a : a + per_chunk]
-            counts = extension_counts(stats[ks], labels[ks], extra, ecards)
-            vals[a : a + len(ks)] = scored(counts, q[ks, None] * ecards[None, :])
+        vals = sc.scores(act, labels, d, q)
         vals[taken[act]] = -np.inf
         # The earliest candidate within rounding of the best wins (an exact tie in exact
         # arithmetic must not be decided by the summation order), and it must improve
@@ -207,8 +391,29 @@ def _search_group(
         taken[ks, jj] = True
         n_chosen[ks] += 1
         q[ks] *= ecards[jj]
-        labels[ks] = compact_labels(labels[ks] * ecards[jj, None] + extra[jj])
+        labels[ks], d[ks] = _refine(labels[ks], d[ks], xt[:, jj].T, ecards[jj])
         for k, c, v in zip(ks.tolist(), jj.tolist(), top[better].tolist(), strict=True):
-            steps[k].append((cands[c], v))
-        active[ks[n_chosen[ks] >= limit]] = False
-    return [tuple(s) for s in steps]
+            steps[k].append((c, v))
+        active[ks[n_chosen[ks] >= limit[ks]]] = False
+    out: list[list[tuple[int, float]]] = [[] for _ in range(m)]
+    for k, i in enumerate(order.tolist()):
+        out[i] = steps[k]
+    return out
+
+
+def _refine(labels: np.ndarray, d: np.ndarray, extra: np.ndarray, cards: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Compact labels of each row's configuration refined by one more parent, and their number.
+
+    ``labels`` (a, u) < ``d`` (a,); ``extra`` (a, u): the new parent's values, ``cards``
+    its cardinality. Labels stay in the order of the refined configurations and below
+    u, so the codes never grow with the product of the cardinalities.
+    """
+    span = d * cards
+    off = np.zeros(len(d) + 1, dtype=np.int64)
+    np.cumsum(span, out=off[1:])
+    flat = labels * cards[:, None] + extra + off[:-1, None]
+    present = np.zeros(int(off[-1]), dtype=np.int64)
+    present[flat] = 1
+    excl = np.cumsum(present) - present  # configurations seen before each one
+    new = excl[flat] - excl[off[:-1], None]
+    return new, np.add.reduceat(present, off[:-1])
