@@ -230,7 +230,7 @@ class CompressedData:
             if s is not None:
                 soft_by_r.setdefault(int(r), []).append(k)
         for r, ks in soft_by_r.items():
-            sb = np.stack([soft[k] for k in ks], axis=1)
+            sb = np.stack([np.asarray(soft[k]) for k in ks], axis=1)
             st = self.stats([cols[k] for k in ks], r, sb).reshape(self.n_rows, len(ks), r).transpose(1, 0, 2)
             kk, uu, vv = np.nonzero(st)
             w = st[kk, uu, vv]
