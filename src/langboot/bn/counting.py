@@ -151,7 +151,7 @@ class CompressedData:
         self.data = data
         self.weights = np.bincount(self.inv, minlength=self.n_rows).astype(np.float64)
         self._stats: dict[tuple[int, int], np.ndarray] = {}
-        self._entries: dict[tuple[int, int], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+        self._entries: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None
 
     def stats(self, child_cols: Sequence[int], r: int, soft: np.ndarray | None = None) -> np.ndarray:
         """Per distinct row, the (expected) count of each child value: shape (u, m * r).
@@ -211,18 +211,7 @@ class CompressedData:
         weight : ndarray of shape (E,), float
         """
         soft = list(soft) if soft is not None else [None] * len(cols)
-        hard = [(int(c), int(r)) for c, r, s in zip(cols, rs, soft, strict=True) if s is None]
-        missing: dict[int, list[int]] = {}
-        for c, r in dict.fromkeys(hard):
-            if (c, r) not in self._entries:
-                missing.setdefault(r, []).append(c)
-        for r, cl in missing.items():
-            st = self.stats(cl, r).reshape(self.n_rows, len(cl), r).transpose(1, 0, 2)
-            kk, uu, vv = np.nonzero(st)
-            w = st[kk, uu, vv]
-            cuts = np.searchsorted(kk, np.arange(1, len(cl)))
-            for c, ru, rv, rw in zip(cl, np.split(uu, cuts), np.split(vv, cuts), np.split(w, cuts), strict=True):
-                self._entries[(c, r)] = (ru, rv, rw)
+        ptr, a_row, a_val, a_w = self._all_entries()
         # Soft nodes: expected counts, one small product per cardinality (see stats), not cached.
         soft_parts: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
         soft_by_r: dict[int, list[int]] = {}
@@ -237,21 +226,84 @@ class CompressedData:
             cuts = np.searchsorted(kk, np.arange(1, len(ks)))
             for k, ru, rv, rw in zip(ks, np.split(uu, cuts), np.split(vv, cuts), np.split(w, cuts), strict=True):
                 soft_parts[k] = (ru, rv, rw)
-        parts = [
-            self._entries[(int(c), int(r))] if s is None else soft_parts[k]
-            for k, (c, r, s) in enumerate(zip(cols, rs, soft, strict=True))
-        ]
-        if not parts:
+        m = len(cols)
+        if not m:
             z = np.zeros(0, dtype=np.int64)
             return z, z, z, np.zeros(0)
-        lens = [len(p[0]) for p in parts]
-        node = np.repeat(np.arange(len(parts), dtype=np.int64), lens)
-        row, value, weight = (np.concatenate([p[j] for p in parts]) for j in range(3))
-        return node, row, value, weight
+        cl = np.asarray(cols, dtype=np.int64)
+        if any(int(r) != int(self.cards[c]) for c, r in zip(cl.tolist(), rs, strict=True)):
+            raise ValueError("entries: each node's number of values must be its cardinality")
+        if soft_parts:  # rare (recognizer confidences): assemble node by node
+            pieces = [
+                soft_parts[k] if k in soft_parts else (a_row[ptr[c] : ptr[c + 1]], a_val[ptr[c] : ptr[c + 1]],
+                                                       a_w[ptr[c] : ptr[c + 1]])
+                for k, c in enumerate(cl.tolist())
+            ]
+            node = np.repeat(np.arange(m, dtype=np.int64), [len(p[0]) for p in pieces])
+            row, value, weight = (np.concatenate([p[j] for p in pieces]) for j in range(3))
+            return node, row, value, weight
+        lens = ptr[cl + 1] - ptr[cl]
+        node = np.repeat(np.arange(m, dtype=np.int64), lens)
+        ends = np.cumsum(lens)
+        sel = np.repeat(ptr[cl] - (ends - lens), lens) + np.arange(int(ends[-1]))
+        return node, a_row[sel], a_val[sel], a_w[sel]
+
+    def _all_entries(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Entries of every column of the data (hard data), in one pass; cached.
+
+        Returns ``ptr`` (column ``c``'s entries are ``ptr[c]:ptr[c + 1]``), row, value
+        and weight, sorted by column, then row, then value.
+        """
+        if self._entries is not None:
+            return self._entries
+        u, ncol = self.n_rows, self.data.shape[1]
+        parts = []
+        if self.key_cols:  # a key column's value is constant on each distinct row
+            kc = np.asarray(self.key_cols, dtype=np.int64)
+            parts.append((
+                np.repeat(kc, u),
+                np.tile(np.arange(u, dtype=np.int64), len(kc)),
+                self.uniq.T.ravel(),
+                np.tile(self.weights, len(kc)),
+            ))
+        other = [c for c in range(ncol) if c not in self.pos]
+        by_r: dict[int, list[int]] = {}
+        for c in other:
+            by_r.setdefault(int(self.cards[c]), []).append(c)
+        for r, cl in by_r.items():
+            block = self._value_counts(cl, r).transpose(1, 0, 2)  # (m, u, r), integers
+            kk, uu, vv = np.nonzero(block)
+            parts.append((np.asarray(cl, dtype=np.int64)[kk], uu, vv, block[kk, uu, vv].astype(np.float64)))
+        if parts:
+            col, row, value, weight = (np.concatenate([p[j] for p in parts]) for j in range(4))
+            order = np.argsort(col, kind="stable")
+            col, row, value, weight = col[order], row[order], value[order], weight[order]
+        else:
+            col = row = value = np.zeros(0, dtype=np.int64)
+            weight = np.zeros(0)
+        ptr = np.searchsorted(col, np.arange(ncol + 1))
+        for a in (row, value, weight):
+            a.flags.writeable = False
+        self._entries = (ptr, row, value, weight)
+        return self._entries
+
+    def _value_counts(self, cols: list[int], r: int) -> np.ndarray:
+        """Integer counts of shape (u, m, r): examples of each row with each value of ``cols``."""
+        u, n, m = self.n_rows, len(self.inv), len(cols)
+        out = np.zeros(u * m * r, dtype=np.int64)
+        offs = (np.arange(m) * r)[None, :]
+        contiguous = cols == list(range(cols[0], cols[0] + m))
+        step = max(1, CHUNK_ELEMENTS // m)
+        for a in range(0, n, step):
+            b = min(n, a + step)
+            vals = self.data[a:b, cols[0] : cols[0] + m] if contiguous else self.data[a:b, cols]
+            flat = (self.inv[a:b, None] * (m * r) + offs) + vals
+            out += np.bincount(flat.ravel(), minlength=u * m * r)
+        return out.reshape(u, m, r)
 
     def _count_columns(self, cols: list[int], r: int) -> None:
         """Per-row counts of each value of ``cols`` (hard data), cached per column."""
-        u, n = self.n_rows, len(self.inv)
+        u = self.n_rows
         keyed = [c for c in cols if c in self.pos]
         for c in keyed:  # a key column's value is constant on each distinct row
             st = np.zeros((u, r))
@@ -261,15 +313,7 @@ class CompressedData:
         other = [c for c in cols if c not in self.pos]
         if not other:
             return
-        m = len(other)
-        out = np.zeros(u * m * r, dtype=np.int64)
-        offs = (np.arange(m) * r)[None, :]
-        step = max(1, CHUNK_ELEMENTS // m)
-        for a in range(0, n, step):
-            b = min(n, a + step)
-            flat = (self.inv[a:b, None] * (m * r) + offs) + self.data[a:b, other]
-            out += np.bincount(flat.ravel(), minlength=u * m * r)
-        block = out.reshape(u, m, r).astype(np.float64)
+        block = self._value_counts(other, r).astype(np.float64)
         block.flags.writeable = False
         for k, c in enumerate(other):
             self._stats[(c, r)] = block[:, k, :]

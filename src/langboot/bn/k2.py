@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -85,38 +86,47 @@ def k2_search(
     # candidates they share (always so in the paper's model: every list is a prefix of
     # the affordance nodes); a group's candidates are the union of its members' lists,
     # each member restricted to its own. Lists whose orders disagree go to another group.
-    groups: list[tuple[list[str], list[str]]] = []
+    by_list: dict[tuple[str, ...], list[str]] = {}
     for node, cands in candidates.items():
-        cl = list(cands)
-        for union, members in groups:
-            merged = _merge_order(union, cl)
+        by_list.setdefault(tuple(cands), []).append(node)
+    groups: list[tuple[list[str], list[tuple[str, ...]]]] = []
+    for cl in by_list:
+        for union, lists in groups:
+            merged = _merge_order(union, list(cl))
             if merged is not None:
                 union[:] = merged
-                members.append(node)
+                lists.append(cl)
                 break
         else:
-            groups.append((list(cl), [node]))
-    key_cols = sorted({schema.index(c) for cl in candidates.values() for c in cl})
+            groups.append((list(cl), [cl]))
+    index = {name: i for i, name in enumerate(schema.names)}
+    key_cols = sorted({index[c] if c in index else schema.index(c) for cl in by_list for c in cl})
     if table is None or not set(key_cols) <= set(table.key_cols):
         table = CompressedData(data, key_cols, cards)
     n = data.shape[0]
     no_prior = Prior.ml()
-    fan = (lambda node: max_fan_in) if isinstance(max_fan_in, int) else (lambda node: max_fan_in.get(node, 10))
-    parents: dict[str, tuple[str, ...]] = {name: () for name in schema.names}
+    parents: dict[str, tuple[str, ...]] = dict.fromkeys(schema.names, ())
     trace: dict[str, tuple[tuple[str | None, float], ...]] = {}
-    for union, members in groups:
+    for union, lists in groups:
         col = {c: j for j, c in enumerate(union)}
+        members = [node for cl in lists for node in by_list[cl]]
         allowed = np.zeros((len(members), len(union)), dtype=bool)
-        for k, mname in enumerate(members):
-            allowed[k, [col[c] for c in candidates[mname]]] = True
-        nodes = [
-            _Node(schema.index(m), cards[schema.index(m)], priors.get(m, no_prior), fan(m), soft.get(m))
-            for m in members
-        ]
-        chosen = _search_group(table, nodes, [schema.index(c) for c in union], allowed, score, ess, n)
+        k = 0
+        for cl in lists:
+            size = len(by_list[cl])
+            allowed[k : k + size, [col[c] for c in cl]] = True
+            k += size
+        nodes = []
+        for m in members:
+            c = index[m] if m in index else schema.index(m)
+            limit = max_fan_in if isinstance(max_fan_in, int) else max_fan_in.get(m, 10)
+            nodes.append(_Node(c, cards[c], priors.get(m, no_prior), limit, soft.get(m)))
+        chosen = _search_group(table, nodes, [index[c] for c in union], allowed, score, ess, n)
         for node, steps in zip(members, chosen, strict=True):
-            parents[node] = tuple(union[c] for c, _ in steps[1:])
-            trace[node] = ((None, steps[0][1]),) + tuple((union[c], v) for c, v in steps[1:])
+            if len(steps) > 1:
+                parents[node] = tuple(union[c] for c, _ in steps[1:])
+            if return_trace:
+                trace[node] = ((None, steps[0][1]),) + tuple((union[c], v) for c, v in steps[1:])
     structure = Structure.from_parents(parents, schema)
     return (structure, K2Trace(trace)) if return_trace else structure
 
@@ -143,8 +153,7 @@ def _merge_order(union: list[str], cands: list[str]) -> list[str] | None:
     return out
 
 
-@dataclass(frozen=True)
-class _Node:
+class _Node(NamedTuple):
     col: int
     r: int
     prior: Prior
