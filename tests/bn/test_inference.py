@@ -136,7 +136,7 @@ def test_matches_brute_force_and_batch_equals_single(case):
 
 
 def test_the_cache_of_compiled_contractions_is_bounded(monkeypatch):
-    """A long-running service sees many evidence patterns: the engine keeps at most
+    """A long-running service sees many evidence patterns: the engines keep at most
     ``_MAX_CACHED_CONTRACTIONS`` compiled expressions, and evicting one changes no answer."""
     import numpy as np
 
@@ -147,8 +147,7 @@ def test_the_cache_of_compiled_contractions_is_bounded(monkeypatch):
     words = list(model.schema_.word_names)
     first = model.posterior(["Action"], words={words[0]: 1}).probabilities.copy()
     monkeypatch.setattr(inference, "_MAX_CACHED_CONTRACTIONS", 2)
-    engine = model.engine
     for k in range(len(words)):
         model.posterior(["Action"], words={w: 1 for w in words[: k + 1]})
-    assert len(engine._exprs) <= 2
+    assert len(inference._EXPRS) <= 2
     assert np.allclose(model.posterior(["Action"], words={words[0]: 1}).probabilities, first)

@@ -51,40 +51,39 @@ def fit_cpts(
     cards = schema.cardinalities
     soft = soft or {}
     fams = structure.families
-    key_cols = sorted({schema.index(p) for _, ps in fams for p in ps})
+    index = {name: i for i, name in enumerate(schema.names)}
+    col_of = [index[p] if p in index else schema.index(p) for p, _ in fams]
+    sets: dict[tuple[str, ...], int] = {}
+    for _, ps in fams:
+        sets.setdefault(ps, len(sets))
+    key_cols = sorted({index[p] if p in index else schema.index(p) for ps in sets for p in ps})
     if table is not None and set(key_cols) <= set(table.key_cols):
         compressed = table
     else:
         compressed = CompressedData(data, key_cols, cards)
-    u = compressed.n_rows
     # Each distinct parent set's configuration (row-major over its parents) on every
     # distinct row: one small product of the rows with the sets' mixed-radix weights.
-    sets: dict[tuple[str, ...], int] = {}
-    for _, ps in fams:
-        sets.setdefault(ps, len(sets))
-    radix = np.zeros((len(sets), max(1, len(compressed.key_cols))))
-    q_set = []
+    radix = np.zeros((len(sets), len(compressed.key_cols)), dtype=np.int64)
+    q_set, shape_set = [], []
     for ps, g in sets.items():
         q = 1
         for p in reversed(ps):
-            c = schema.index(p)
+            c = index[p]
             radix[g, compressed.pos[c]] = q
             q *= cards[c]
         q_set.append(q)
-    if compressed.key_cols:
-        # Exact in float64: every configuration index is below max_table_size << 2**53.
-        for q in q_set:
-            _check_table(q)
-        cfg = (radix @ compressed.uniq.T.astype(np.float64)).astype(np.int64)
+        shape_set.append(tuple(cards[index[p]] for p in ps))
+    r_of = [cards[c] for c in col_of]
+    _check_table(max(q * r for q, r in zip([q_set[sets[ps]] for _, ps in fams], r_of, strict=True)))
+    if max(q_set) < 2**53:  # exact in float64, and a BLAS product
+        cfg = (radix.astype(np.float64) @ compressed.uniq.T.astype(np.float64)).astype(np.int64)
     else:
-        cfg = np.zeros((len(sets), u), dtype=np.int64)
-    cols = [schema.index(n) for n, _ in fams]
-    r_of = [cards[c] for c in cols]
+        cfg = radix @ compressed.uniq.T
     cpts: dict[str, np.ndarray] = {}
     for r in sorted(set(r_of)):
         idx = [i for i, rr in enumerate(r_of) if rr == r]
         hard = [i for i in idx if fams[i][0] not in soft]
-        parts = [(hard, compressed.entries([cols[i] for i in hard], [r] * len(hard)))]
+        parts = [(hard, compressed.entries([col_of[i] for i in hard], [r] * len(hard)))]
         # Soft nodes: expected counts summed per parent set (the sums' rounding then does
         # not depend on which other nodes are fitted).
         by_set: dict[tuple[str, ...], list[int]] = {}
@@ -93,8 +92,7 @@ def fit_cpts(
                 by_set.setdefault(fams[i][1], []).append(i)
         for members in by_set.values():
             sm = [soft[fams[i][0]] for i in members]
-            ent = compressed.entries([cols[i] for i in members], [r] * len(members), sm)
-            parts.append((members, ent))
+            parts.append((members, compressed.entries([col_of[i] for i in members], [r] * len(members), sm)))
         if len(parts) > 1:
             idx = [i for members, _ in parts for i in members]
             shift = np.cumsum([0] + [len(members) for members, _ in parts[:-1]])
@@ -104,13 +102,12 @@ def fit_cpts(
             )
         else:
             e_node, e_row, e_val, e_w = parts[0][1]
-        g_of = np.array([sets[fams[i][1]] for i in idx], dtype=np.int64)
-        q_of = [q_set[sets[fams[i][1]]] for i in idx]
-        _check_table(max(q_of) * r)
+        g_of = [sets[fams[i][1]] for i in idx]
+        q_of = [q_set[g] for g in g_of]
         off = np.zeros(len(idx) + 1, dtype=np.int64)
         np.cumsum(q_of, out=off[1:])
         rows = int(off[-1])
-        flat = (off[e_node] + cfg[g_of[e_node], e_row]) * r + e_val
+        flat = (off[e_node] + cfg[np.asarray(g_of, dtype=np.int64)[e_node], e_row]) * r + e_val
         counts = np.bincount(flat, weights=e_w, minlength=rows * r).reshape(rows, r)
         # The same arithmetic as estimate_cpt, row by row.
         a = [priors.get(fams[i][0], _ML).pseudo_count(q, r) for i, q in zip(idx, q_of, strict=True)]
@@ -119,9 +116,9 @@ def fit_cpts(
         seen = norm > 0
         cpt = np.where(seen, total / np.where(seen, norm, 1.0), 0.0)
         cpt.flags.writeable = False  # the views below are read-only too
-        for k, i in enumerate(idx):
-            node, ps = fams[i]
-            cpts[node] = cpt[off[k] : off[k + 1]].reshape(tuple(cards[schema.index(p)] for p in ps) + (r,))
+        bounds = off.tolist()
+        for k, (i, g) in enumerate(zip(idx, g_of, strict=True)):
+            cpts[fams[i][0]] = cpt[bounds[k] : bounds[k + 1]].reshape(shape_set[g] + (r,))
     return {node: cpts[node] for node in structure.nodes}
 
 

@@ -14,6 +14,7 @@ configurations.
 
 from __future__ import annotations
 
+import threading
 from collections import OrderedDict
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -24,8 +25,12 @@ import opt_einsum as oe
 from langboot.bn.network import BayesNet
 from langboot.errors import UnknownValueError
 
-#: Compiled contraction expressions kept per engine (one per evidence pattern and batch shape).
+#: Compiled contraction expressions kept (one per network structure, evidence pattern and
+#: batch shape), shared by every engine: retraining on the same kind of data gives the
+#: same structure, hence the same contraction, whose path need not be searched again.
 _MAX_CACHED_CONTRACTIONS = 512
+_EXPRS: OrderedDict[tuple, tuple[object, int]] = OrderedDict()
+_EXPRS_LOCK = threading.Lock()
 
 
 @dataclass(frozen=True, eq=False)
@@ -139,9 +144,6 @@ class InferenceEngine:
         self._leaves = frozenset(n for n, c in children.items() if not c)
         self._ids = {n: i for i, n in enumerate(self.schema.names)}
         self._batch_id = len(self._ids)
-        # Compiled contractions by (equation, shapes); bounded (least recently used goes
-        # first) so a long-running service that sees many evidence patterns cannot grow it.
-        self._exprs: OrderedDict[tuple, object] = OrderedDict()
         # Leaves with one parent set and cardinality are summed out together: their CPTs
         # stacked as (g, q, r), and the product of their row sums (the factor they leave
         # when none of them is observed) cached.
@@ -172,32 +174,43 @@ class InferenceEngine:
                 raise ValueError(f"evidence arrays disagree on the number of queries: {sorted(sizes)}")
             n_queries = sizes.pop() if sizes else 1
         lik: dict[str, np.ndarray] = {}
+        by_card: dict[int, tuple[list[str], list[np.ndarray]]] = {}
         for name, values in evidence.items():
             var = self.schema[name]
-            idx = np.asarray(values)
-            if idx.dtype.kind in "US" or idx.dtype == object:
-                idx = np.array([-1 if v is None else var.encode(str(v)) for v in np.atleast_1d(idx)])
-            elif idx.dtype.kind not in "iub":
-                flat = np.atleast_1d(idx)
-                ok = np.zeros(flat.shape, bool)
-                if flat.dtype.kind == "f":
-                    ok = np.isfinite(flat) & (flat == np.round(flat))
-                if not ok.all():
-                    raise ValueError(
-                        f"hard evidence on {name!r} must be value indices (int, -1 = none) or value names; "
-                        f"got {flat[~ok][0].item()!r}"
-                    )
-            idx = np.broadcast_to(np.atleast_1d(idx).astype(np.int64), (n_queries,))
-            if ((idx < -1) | (idx >= var.cardinality)).any():
-                bad = int(idx[(idx < -1) | (idx >= var.cardinality)][0])
+            if type(values) is np.ndarray and values.dtype == np.int64 and values.shape == (n_queries,):
+                idx = values  # already value indices, one per query (e.g. word_evidence)
+            else:
+                idx = np.asarray(values)
+                if idx.dtype.kind in "US" or idx.dtype == object:
+                    idx = np.array([-1 if v is None else var.encode(str(v)) for v in np.atleast_1d(idx)])
+                elif idx.dtype.kind not in "iub":
+                    flat = np.atleast_1d(idx)
+                    ok = np.zeros(flat.shape, bool)
+                    if flat.dtype.kind == "f":
+                        ok = np.isfinite(flat) & (flat == np.round(flat))
+                    if not ok.all():
+                        raise ValueError(
+                            f"hard evidence on {name!r} must be value indices (int, -1 = none) or value names; "
+                            f"got {flat[~ok][0].item()!r}"
+                        )
+                idx = np.broadcast_to(np.atleast_1d(idx).astype(np.int64), (n_queries,))
+            names, rows = by_card.setdefault(var.cardinality, ([], []))
+            names.append(name)
+            rows.append(idx)
+        # One likelihood block per cardinality: 1 at the observed value, all ones for none.
+        for card, (names, rows) in by_card.items():
+            idx = np.stack(rows)  # (k, n_queries)
+            bad = (idx < -1) | (idx >= card)
+            if bad.any():
+                k = int(np.flatnonzero(bad.any(axis=1))[0])
+                value = int(idx[k][bad[k]][0])
                 raise UnknownValueError(
-                    "value index", str(bad), map(str, range(var.cardinality)), context=f"of node {name!r}"
+                    "value index", str(value), map(str, range(card)), context=f"of node {names[k]!r}"
                 )
-            L = np.zeros((n_queries, var.cardinality))
-            has = idx >= 0
-            L[np.nonzero(has)[0], idx[has]] = 1.0
-            L[~has] = 1.0
-            lik[name] = L
+            L = (idx[:, :, None] == np.arange(card)).astype(np.float64)
+            L[idx < 0] = 1.0
+            for name, block in zip(names, L, strict=True):
+                lik[name] = block
         for name, vec in soft_evidence.items():
             var = self.schema[name]
             L = np.broadcast_to(np.atleast_2d(np.asarray(vec, dtype=np.float64)), (n_queries, var.cardinality))
@@ -309,21 +322,24 @@ class InferenceEngine:
         eq = ",".join("".join(letters[i] for i in s) for s in subscripts) + "->" + "".join(letters[i] for i in out)
         shapes = tuple(np.shape(o) for o in operands)
         key = (eq, shapes)
-        expr = self._exprs.get(key)
-        if expr is not None:
-            self._exprs.move_to_end(key)
-        else:
-            from langboot import limits
-
-            # The cost of exact inference is the largest intermediate factor: refuse a
-            # network (or batch) that would need more than the limit before allocating.
+        with _EXPRS_LOCK:
+            hit = _EXPRS.get(key)
+            if hit is not None:
+                _EXPRS.move_to_end(key)
+        if hit is None:
             path, info = oe.contract_path(eq, *shapes, shapes=True, optimize="auto")
-            limits.check(
-                "max_table_size", int(info.largest_intermediate),
-                "entries of the largest factor of exact inference (batch x joint configurations)",
-            )
-            expr = oe.contract_expression(eq, *shapes, optimize=path)
-            self._exprs[key] = expr
-            if len(self._exprs) > _MAX_CACHED_CONTRACTIONS:
-                self._exprs.popitem(last=False)
+            hit = (oe.contract_expression(eq, *shapes, optimize=path), int(info.largest_intermediate))
+            with _EXPRS_LOCK:
+                _EXPRS[key] = hit
+                while len(_EXPRS) > _MAX_CACHED_CONTRACTIONS:
+                    _EXPRS.popitem(last=False)
+        expr, largest = hit
+        from langboot import limits
+
+        # The cost of exact inference is the largest intermediate factor: refuse a
+        # network (or batch) that would need more than the limit before allocating.
+        limits.check(
+            "max_table_size", largest,
+            "entries of the largest factor of exact inference (batch x joint configurations)",
+        )
         return np.asarray(expr(*operands))  # type: ignore[operator]

@@ -369,7 +369,8 @@ class WordAffordanceModel(EstimatorParams):
         self.schema_ = net.schema
         self.n_examples_ = n
         self.trained_on_confidences_ = bool(on_confidences)
-        self._engine = InferenceEngine(net)
+        # Built by the first query (see engine): training does not pay for inference.
+        self._engine: InferenceEngine | None = None
 
     def _check_fitted(self) -> None:
         if not hasattr(self, "network_"):
@@ -390,7 +391,11 @@ class WordAffordanceModel(EstimatorParams):
             Before :meth:`fit`.
         """
         self._check_fitted()
-        return self._engine
+        engine = getattr(self, "_engine", None)
+        if engine is None or engine.net is not self.network_:
+            # Two threads may both build it: the same engine, so either one is right.
+            engine = self._engine = InferenceEngine(self.network_)
+        return engine
 
     @property
     def vocabulary(self) -> tuple[str, ...]:
