@@ -179,9 +179,14 @@ class _Scorer:
     current parents have configuration ``l`` and candidate ``c`` has value ``x``, one
     bin per value of the node. With this layout an entry's bin for candidate ``c`` is
     its own offset plus a constant of (entry, candidate): one addition builds the index
-    of every (entry, candidate) pair, and one weighted bincount counts the level. Nodes
-    are sorted by scoring formula and cardinality, so each run of nodes with one
-    formula and cardinality scores a contiguous (cells, r) block.
+    of every (entry, candidate) pair, and one weighted bincount counts the level.
+
+    Nodes with the same current parents (a *group*: at first all of them) share the
+    examples per cell, ``N_j``, counted once per group from the table's row weights;
+    for a hard-observed node the count of its first value is then ``N_j`` minus the
+    others (exact: integer counts), so its entries of value 0, most of them for words,
+    are never counted. Nodes are sorted by scoring formula, observation and cardinality,
+    so each run of nodes with one of each scores a contiguous (cells, r) block.
     """
 
     def __init__(self, table: CompressedData, nodes: list[_Node], score: str, ess: float, n: int,
@@ -190,40 +195,45 @@ class _Scorer:
         m = len(nodes)
         self.formula = np.array([_formula(score, nd) for nd in nodes], dtype=np.int64)
         self.r = np.array([nd.r for nd in nodes], dtype=np.int64)
-        # Runs of nodes with one formula and cardinality: (formula, r, first, end).
-        self.runs: list[tuple[int, int, int, int]] = []
-        for i in range(m):
-            f, r = int(self.formula[i]), int(self.r[i])
-            if self.runs and self.runs[-1][:2] == (f, r):
-                self.runs[-1] = (f, r, self.runs[-1][2], i + 1)
+        self.hard = np.array([nd.soft is None for nd in nodes], dtype=bool)
+        # Runs of nodes with one formula, observation and cardinality: (f, r, hard, first, end).
+        self.runs: list[tuple[int, int, bool, int, int]] = []
+        for i, nd in enumerate(nodes):
+            key = (int(self.formula[i]), nd.r, nd.soft is None)
+            if self.runs and self.runs[-1][:3] == key:
+                self.runs[-1] = (*key, self.runs[-1][3], i + 1)
             else:
-                self.runs.append((f, r, i, i + 1))
+                self.runs.append((*key, i, i + 1))
         # Pseudo count of the BIC log-likelihood: strength / (q r) for BDeu, strength for
         # a Dirichlet prior (the other part zero; adding 0.0 changes nothing).
         self.s_bdeu = np.array([nd.prior.strength if nd.prior.kind == "bdeu" else 0.0 for nd in nodes])
         self.s_dir = np.array([nd.prior.strength if nd.prior.kind == "dirichlet" else 0.0 for nd in nodes])
         self.lut = xlogx_table(n) if (self.formula == 0).any() else None
         self.log_n = float(np.log(n))
-        # The nonzero statistics of every node: (node, distinct row, value, count).
+        # The nonzero statistics of every node: (node, distinct row, value, count),
+        # without the first value of hard-observed nodes (see above).
         e_node, e_row, e_val, e_w = table.entries(
             [nd.col for nd in nodes], [nd.r for nd in nodes], [nd.soft for nd in nodes]
         )
+        keep = (e_val > 0) | ~self.hard[e_node]
+        e_node, e_row, e_val, e_w = e_node[keep], e_row[keep], e_val[keep], e_w[keep]
         self.u = table.n_rows
-        self.e_node = e_node
+        self.n_total = float(table.weights.sum())
+        self.e_node, self.e_row, self.e_val, self.e_w = e_node, e_row, e_val, e_w
         self.e_ptr = np.searchsorted(e_node, np.arange(m + 1))
-        self.e_flat = e_node * self.u + e_row  # where each entry's label sits in labels.ravel()
         self.e_r = self.r[e_node]
-        self.e_val = e_val
-        self.e_w = e_w
-        self.C = len(ecards)
+        self.C = C = len(ecards)
         self.ecards = ecards
         self.K = int(ecards.sum())
-        first_value = np.zeros(self.C, dtype=np.int64)
+        first_value = np.zeros(C, dtype=np.int64)
         np.cumsum(ecards[:-1], out=first_value[1:])
-        # (entry, candidate) -> bin offset within the entry's cell row; and the weights.
-        self.xoff = (first_value[None, :] + xt[e_row]) * self.e_r[:, None]  # (E, C)
-        self.wts = np.repeat(e_w, self.C).reshape(-1, self.C)
-        self.cand_of_value = np.repeat(np.arange(self.C), ecards)  # (K,)
+        # (row, candidate) -> cell offset within a configuration's row of cells; and the
+        # same per (entry, candidate) in bins; the weights of both.
+        self.x_cell = first_value[None, :] + xt  # (u, C)
+        self.row_w = np.repeat(table.weights, C).reshape(-1, C)
+        self.xoff = self.x_cell[e_row] * self.e_r[:, None]  # (E, C)
+        self.wts = np.repeat(e_w, C).reshape(-1, C)
+        self.cand_of_value = np.repeat(np.arange(C), ecards)  # (K,)
 
     def empty(self) -> np.ndarray:
         """Score of every node without parents, shape (m,)."""
@@ -233,17 +243,21 @@ class _Scorer:
         counts = counts.reshape(m, rmax)
         cellv = np.empty(m)
         q = np.ones(m)
-        for f, r, i0, i1 in self.runs:
-            cellv[i0:i1] = self._cells(f, r, counts[i0:i1, :r], q[i0:i1], self.r[i0:i1], np.arange(i0, i1))
+        for f, r, hard, i0, i1 in self.runs:
+            N = counts[i0:i1, :r]
+            if hard:
+                Nj = np.full(i1 - i0, self.n_total)
+                N[:, 0] = Nj - N[:, 1:].sum(axis=1) if r > 2 else Nj - N[:, 1]
+            else:
+                Nj = _row_sums(N)
+            cellv[i0:i1] = self._cells(f, r, N, Nj, q[i0:i1], self.r[i0:i1], np.arange(i0, i1))
         if self.score == "bic":
             cellv -= 0.5 * q * (self.r - 1) * self.log_n
         return cellv
 
-    def _cells(self, f: int, r: int, N: np.ndarray, q: np.ndarray, rr: np.ndarray, nodes: np.ndarray) -> np.ndarray:
-        """Each cell's share of its family score; N (cells, r) counts, q/rr/nodes per cell."""
-        Nj = N[:, 0].copy()
-        for v in range(1, r):
-            Nj += N[:, v]
+    def _cells(self, f: int, r: int, N: np.ndarray, Nj: np.ndarray, q: np.ndarray, rr: np.ndarray,
+               nodes: np.ndarray) -> np.ndarray:
+        """Each cell's share of its family score; N (cells, r) counts, Nj their sums; q/rr/nodes per cell."""
         if f == 0:  # BIC, maximum likelihood, integer counts
             lut = self.lut
             assert lut is not None
@@ -262,10 +276,7 @@ class _Scorer:
             a = self.s_bdeu[nodes] / (q * rr) + self.s_dir[nodes]
             theta = (N + a[:, None]) / (Nj + rr * a)[:, None]
             T = N * np.log(np.where(N > 0, theta, 1.0))
-            out = T[:, 0].copy()
-            for v in range(1, r):
-                out += T[:, v]
-            return out
+            return _row_sums(T)
         from scipy.special import gammaln  # imported here: scipy.special costs 0.17 s at start-up
 
         if f == 3:  # BDeu
@@ -280,12 +291,13 @@ class _Scorer:
             out += G[:, v]
         return out
 
-    def scores(self, ks: np.ndarray, labels: np.ndarray, d: np.ndarray, q: np.ndarray) -> np.ndarray:
+    def scores(self, ks: np.ndarray, gid: np.ndarray, glabels: np.ndarray, gd: np.ndarray,
+               gq: np.ndarray) -> np.ndarray:
         """Scores of shape (len(ks), C): node ``ks[i]`` (ascending) extended by candidate ``c``.
 
-        ``labels`` (shape (m, u)): each node's compact configuration labels (< ``d``) of
-        its current parents on the distinct rows; ``q``: their true number of
-        configurations.
+        Node ``k`` is in group ``gid[k]``: ``glabels[g]`` (shape (u,)) are the compact
+        labels (< ``gd[g]``) of the group's parent configuration on the distinct rows,
+        ``gq[g]`` their true number.
         """
         a = len(ks)
         out = np.empty((a, self.C))
@@ -293,20 +305,33 @@ class _Scorer:
             return out
         # Nodes per count, so that the index array and the bins stay near CHUNK_ELEMENTS.
         n_e = self.e_ptr[ks + 1] - self.e_ptr[ks]
-        cost = np.maximum(n_e * self.C, d[ks] * self.K * self.r[ks])
+        dk = gd[gid[ks]]
+        cost = np.maximum(n_e * self.C, dk * self.K * self.r[ks]) + self.u * self.C
         cum = np.cumsum(cost)
         chunk = (cum - cost) // counting.CHUNK_ELEMENTS
-        cuts = np.flatnonzero(chunk[1:] != chunk[:-1]) + 1
-        if not len(cuts):
-            out[:] = self._chunk(ks, labels.ravel(), d, q)
-            return out
-        for lo, hi in zip([0, *cuts.tolist()], [*cuts.tolist(), a], strict=True):
-            out[lo:hi] = self._chunk(ks[lo:hi], labels.ravel(), d, q)
+        cuts = (np.flatnonzero(chunk[1:] != chunk[:-1]) + 1).tolist()
+        for lo, hi in zip([0, *cuts], [*cuts, a], strict=True):
+            out[lo:hi] = self._chunk(ks[lo:hi], gid, glabels, gd, gq)
         return out
 
-    def _chunk(self, ks: np.ndarray, labels: np.ndarray, d: np.ndarray, q: np.ndarray) -> np.ndarray:
-        a, C, K = len(ks), self.C, self.K
-        dk, rk = d[ks], self.r[ks]
+    def _chunk(self, ks: np.ndarray, gid: np.ndarray, glabels: np.ndarray, gd: np.ndarray,
+               gq: np.ndarray) -> np.ndarray:
+        a, C, K, u = len(ks), self.C, self.K, self.u
+        gk = gid[ks]
+        groups, ginv = np.unique(gk, return_inverse=True)
+        ginv = ginv.reshape(-1)
+        dg = gd[groups]
+        gstart = np.zeros(len(groups) + 1, dtype=np.int64)
+        np.cumsum(dg * K, out=gstart[1:])
+        hard_runs = [run for run in self.runs if run[2]]
+        if hard_runs:
+            # Examples per cell of every group: one bincount over (group, row, candidate).
+            lab = glabels[groups] * K + gstart[:-1, None]  # (g, u)
+            tix = lab[:, :, None] + self.x_cell[None, :, :]
+            counting._check_table(int(gstart[-1]))
+            w = np.broadcast_to(self.row_w, (len(groups), u, C))
+            Ng = np.bincount(tix.ravel(), weights=w.ravel(), minlength=int(gstart[-1]))
+        dk, rk = dg[ginv], self.r[ks]
         cells = dk * K
         cstart = np.zeros(a + 1, dtype=np.int64)
         np.cumsum(cells, out=cstart[1:])
@@ -324,34 +349,47 @@ class _Scorer:
             sel = np.repeat(self.e_ptr[ks] - (ends - lens), lens) + np.arange(int(ends[-1]) if a else 0)
             local = np.repeat(np.arange(a), lens)
         er = self.e_r[sel]
-        base = bstart[local] + labels[self.e_flat[sel]] * (K * er) + self.e_val[sel]
+        lab_e = glabels.ravel()[gk[local] * u + self.e_row[sel]]
+        base = bstart[local] + lab_e * (K * er) + self.e_val[sel]
         idx = base[:, None] + self.xoff[sel]
         counts = np.bincount(idx.ravel(), weights=self.wts[sel].ravel(), minlength=total)
         # Each cell's (node, candidate) pair, its true number of parent configurations.
         node_of_cell = np.repeat(np.arange(a), cells)
         pos = np.arange(int(cstart[-1])) - cstart[node_of_cell]
         pair = node_of_cell * C + self.cand_of_value[pos % K]
-        qt = (q[ks][:, None] * self.ecards[None, :]).ravel()  # per pair
+        qt = (gq[gk][:, None] * self.ecards[None, :]).ravel()  # per pair
         cellv = np.empty(int(cstart[-1]))
         i = 0
-        for f, r, _, i1 in self.runs:
-            # This run's nodes among ks (ks ascending): [lo, hi).
-            lo = i
-            while i < a and ks[i] < i1:
+        for f, r, hard, _, end in self.runs:
+            lo = i  # this run's nodes among ks (ks ascending): [lo, i)
+            while i < a and ks[i] < end:
                 i += 1
             if lo == i:
                 continue
             c0, c1 = int(cstart[lo]), int(cstart[i])
             N = counts[int(bstart[lo]) : int(bstart[i])].reshape(c1 - c0, r)
+            if hard:
+                Nj = Ng[gstart[ginv[node_of_cell[c0:c1]]] + pos[c0:c1]]
+                N[:, 0] = Nj - N[:, 1:].sum(axis=1) if r > 2 else Nj - N[:, 1]
+            else:
+                Nj = _row_sums(N)
             if f >= 2:  # the formula needs each cell's pair
                 pc = pair[c0:c1]
-                cellv[c0:c1] = self._cells(f, r, N, qt[pc], np.full(c1 - c0, r), ks[pc // C])
+                cellv[c0:c1] = self._cells(f, r, N, Nj, qt[pc], np.full(c1 - c0, r), ks[pc // C])
             else:
-                cellv[c0:c1] = self._cells(f, r, N, qt[:0], rk[:0], ks[:0])
+                cellv[c0:c1] = self._cells(f, r, N, Nj, qt[:0], rk[:0], ks[:0])
         res = np.bincount(pair, weights=cellv, minlength=a * C)
         if self.score == "bic":
             res -= 0.5 * qt * (np.repeat(rk, C) - 1) * self.log_n
         return res.reshape(a, C)
+
+
+def _row_sums(N: np.ndarray) -> np.ndarray:
+    """Sums of the rows of a (cells, r) array, value by value (faster than sum(axis=1))."""
+    out = N[:, 0].copy()
+    for v in range(1, N.shape[1]):
+        out += N[:, v]
+    return out
 
 
 def _search_group(
@@ -365,24 +403,29 @@ def _search_group(
 ) -> list[list[tuple[int, float]]]:
     """K2 for nodes sharing one order of candidates; per node its steps (candidate, score)."""
     m, u, C = len(nodes), table.n_rows, len(ccols)
-    # Score formulas run on contiguous runs of nodes: order them by formula and cardinality.
-    order = np.lexsort(([nd.r for nd in nodes], [_formula(score, nd) for nd in nodes]))
+    # Score formulas run on contiguous runs of nodes: order them by formula, observation and cardinality.
+    order = np.lexsort((
+        [nd.r for nd in nodes], [nd.soft is None for nd in nodes], [_formula(score, nd) for nd in nodes]
+    ))
     nodes_s = [nodes[i] for i in order]
     xt = np.stack([table.column(c) for c in ccols], axis=1) if C else np.zeros((u, 0), dtype=np.int64)
     ecards = np.array([table.cards[c] for c in ccols], dtype=np.int64)
     sc = _Scorer(table, nodes_s, score, ess, n, xt, ecards)
     best = sc.empty()
     steps: list[list[tuple[int, float]]] = [[(-1, float(b))] for b in best]
-    labels = np.zeros((m, u), dtype=np.int64)  # compact configuration of each node's parents
-    d = np.ones(m, dtype=np.int64)  # distinct configurations of each node's parents
-    q = np.ones(m)  # true number of parent configurations
+    # Groups of nodes with the same parents, chosen in the same order (hence the same
+    # labels): at first one group, no parents.
+    gid = np.zeros(m, dtype=np.int64)
+    glabels = np.zeros((1, u), dtype=np.int64)  # compact configuration of each group's parents
+    gd = np.ones(1, dtype=np.int64)  # distinct configurations of each group's parents
+    gq = np.ones(1)  # true number of parent configurations
     limit = np.array([nd.limit for nd in nodes_s], dtype=np.int64)
     taken = ~allowed[order]  # (m, C): candidates a node may not (or no longer) take
     active = (limit > 0) & ~taken.all(axis=1)
-    n_chosen = np.zeros(m, dtype=np.int64)
+    n_chosen = 0
     while active.any():
         act = np.flatnonzero(active)
-        vals = sc.scores(act, labels, d, q)
+        vals = sc.scores(act, gid, glabels, gd, gq)
         vals[taken[act]] = -np.inf
         # The earliest candidate within rounding of the best wins (an exact tie in exact
         # arithmetic must not be decided by the summation order), and it must improve
@@ -398,12 +441,16 @@ def _search_group(
             break
         best[ks] = top[better]
         taken[ks, jj] = True
-        n_chosen[ks] += 1
-        q[ks] *= ecards[jj]
-        labels[ks], d[ks] = _refine(labels[ks], d[ks], xt[:, jj].T, ecards[jj])
+        n_chosen += 1  # every node still searching has taken one parent per level
+        # The winners' new groups: (old group, candidate taken).
+        new, inv = np.unique(gid[ks] * C + jj, return_inverse=True)
+        parent, cand = new // C, new % C
+        glabels, gd = _refine(glabels[parent], gd[parent], xt[:, cand].T, ecards[cand])
+        gq = gq[parent] * ecards[cand]
+        gid[ks] = inv.reshape(-1)
         for k, c, v in zip(ks.tolist(), jj.tolist(), top[better].tolist(), strict=True):
             steps[k].append((c, v))
-        active[ks[n_chosen[ks] >= limit[ks]]] = False
+        active[ks[limit[ks] <= n_chosen]] = False
     out: list[list[tuple[int, float]]] = [[] for _ in range(m)]
     for k, i in enumerate(order.tolist()):
         out[i] = steps[k]
