@@ -152,6 +152,7 @@ class CompressedData:
         self.weights = np.bincount(self.inv, minlength=self.n_rows).astype(np.float64)
         self._stats: dict[tuple[int, int], np.ndarray] = {}
         self._entries: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None
+        self._order: tuple[np.ndarray, np.ndarray] | None = None
 
     def stats(self, child_cols: Sequence[int], r: int, soft: np.ndarray | None = None) -> np.ndarray:
         """Per distinct row, the (expected) count of each child value: shape (u, m * r).
@@ -288,18 +289,33 @@ class CompressedData:
         return self._entries
 
     def _value_counts(self, cols: list[int], r: int) -> np.ndarray:
-        """Integer counts of shape (u, m, r): examples of each row with each value of ``cols``."""
+        """Integer counts of shape (u, m, r): examples of each row with each value of ``cols``.
+
+        The examples sorted by row once; then each value's count is a segment sum
+        (``np.add.reduceat``) over the sorted examples, a block of columns at a time,
+        and the first value's count is the rest of the row's examples.
+        """
         u, n, m = self.n_rows, len(self.inv), len(cols)
-        out = np.zeros(u * m * r, dtype=np.int64)
-        offs = (np.arange(m) * r)[None, :]
-        contiguous = cols == list(range(cols[0], cols[0] + m))
-        step = max(1, CHUNK_ELEMENTS // m)
-        for a in range(0, n, step):
-            b = min(n, a + step)
-            vals = self.data[a:b, cols[0] : cols[0] + m] if contiguous else self.data[a:b, cols]
-            flat = (self.inv[a:b, None] * (m * r) + offs) + vals
-            out += np.bincount(flat.ravel(), minlength=u * m * r)
-        return out.reshape(u, m, r)
+        if self._order is None:
+            order = np.argsort(self.inv, kind="stable")
+            self._order = (order, np.searchsorted(self.inv[order], np.arange(u)))
+        order, starts = self._order
+        out = np.empty((u, m, r), dtype=np.int64)
+        step = max(1, CHUNK_ELEMENTS // max(n, 1))
+        weights = self.weights.astype(np.int64)
+        for a in range(0, m, step):
+            block = cols[a : a + step]
+            if block == list(range(block[0], block[0] + len(block))):
+                vals = self.data[order, block[0] : block[0] + len(block)]
+            else:
+                vals = self.data[order[:, None], block]
+            rest = np.repeat(weights[:, None], len(block), axis=1)
+            for v in range(1, r):
+                cnt = np.add.reduceat(vals if r == 2 else (vals == v).astype(np.int64), starts, axis=0)
+                out[:, a : a + len(block), v] = cnt
+                rest -= cnt
+            out[:, a : a + len(block), 0] = rest
+        return out
 
     def _count_columns(self, cols: list[int], r: int) -> None:
         """Per-row counts of each value of ``cols`` (hard data), cached per column."""
