@@ -173,123 +173,115 @@ def _formula(score: str, node: _Node) -> int:
 class _Scorer:
     """Family scores of (node, candidate) extensions from the table, a level at a time.
 
-    The counts of one level sit in one flat array of bins: node ``i`` (``d_i`` distinct
-    configurations of its current parents, labelled ``l``) owns ``d_i * K`` cells, ``K``
-    the total number of candidate values; cell ``(l, c, x)`` counts the examples whose
-    current parents have configuration ``l`` and candidate ``c`` has value ``x``, one
-    bin per value of the node. With this layout an entry's bin for candidate ``c`` is
-    its own offset plus a constant of (entry, candidate): one addition builds the index
-    of every (entry, candidate) pair, and one weighted bincount counts the level.
+    The counts of one level form one array of shape (a, d, K, rmax): for each of the
+    ``a`` nodes still searching, each configuration ``l < d`` of its current parents
+    (compact labels; ``d`` the most any node has, fewer leave zero cells), each of the
+    ``K`` candidate values (candidate ``c`` with value ``x``), the examples with each
+    value of the node (``rmax`` slots; slots beyond the node's cardinality stay zero).
+    Zero cells add nothing to any score. With this layout an entry's bin for candidate
+    ``c`` is its own offset plus a constant of (entry, candidate): one addition builds
+    the index of every (entry, candidate) pair, and one weighted bincount counts the
+    whole level; every score is then a reduction over the array.
 
     Nodes with the same current parents (a *group*: at first all of them) share the
     examples per cell, ``N_j``, counted once per group from the table's row weights;
-    for a hard-observed node the count of its first value is then ``N_j`` minus the
-    others (exact: integer counts), so its entries of value 0, most of them for words,
-    are never counted. Nodes are sorted by scoring formula, observation and cardinality,
-    so each run of nodes with one of each scores a contiguous (cells, r) block.
+    for a hard-observed node the count of its first value is ``N_j`` minus the others
+    (exact: integer counts), so its entries of value 0, most of them for words, are
+    never counted. Nodes are sorted by scoring formula and observation, so each run of
+    nodes with one of each is a contiguous block of the array.
     """
 
     def __init__(self, table: CompressedData, nodes: list[_Node], score: str, ess: float, n: int,
                  xt: np.ndarray, ecards: np.ndarray) -> None:
         self.score, self.ess, self.n = score, ess, n
         m = len(nodes)
-        self.formula = np.array([_formula(score, nd) for nd in nodes], dtype=np.int64)
+        self.m = m
         self.r = np.array([nd.r for nd in nodes], dtype=np.int64)
-        self.hard = np.array([nd.soft is None for nd in nodes], dtype=bool)
-        # Runs of nodes with one formula, observation and cardinality: (f, r, hard, first, end).
-        self.runs: list[tuple[int, int, bool, int, int]] = []
+        self.rmax = rmax = int(self.r.max())
+        # Runs of nodes with one formula and observation: (formula, hard, first, end).
+        self.runs: list[tuple[int, bool, int, int]] = []
         for i, nd in enumerate(nodes):
-            key = (int(self.formula[i]), nd.r, nd.soft is None)
-            if self.runs and self.runs[-1][:3] == key:
-                self.runs[-1] = (*key, self.runs[-1][3], i + 1)
+            key = (_formula(score, nd), nd.soft is None)
+            if self.runs and self.runs[-1][:2] == key:
+                self.runs[-1] = (*key, self.runs[-1][2], i + 1)
             else:
                 self.runs.append((*key, i, i + 1))
         # Pseudo count of the BIC log-likelihood: strength / (q r) for BDeu, strength for
         # a Dirichlet prior (the other part zero; adding 0.0 changes nothing).
         self.s_bdeu = np.array([nd.prior.strength if nd.prior.kind == "bdeu" else 0.0 for nd in nodes])
         self.s_dir = np.array([nd.prior.strength if nd.prior.kind == "dirichlet" else 0.0 for nd in nodes])
-        self.lut = xlogx_table(n) if (self.formula == 0).any() else None
+        self.lut = xlogx_table(n) if any(f == 0 for f, *_ in self.runs) else None
         self.log_n = float(np.log(n))
         # The nonzero statistics of every node: (node, distinct row, value, count),
         # without the first value of hard-observed nodes (see above).
         e_node, e_row, e_val, e_w = table.entries(
             [nd.col for nd in nodes], [nd.r for nd in nodes], [nd.soft for nd in nodes]
         )
-        keep = (e_val > 0) | ~self.hard[e_node]
-        e_node, e_row, e_val, e_w = e_node[keep], e_row[keep], e_val[keep], e_w[keep]
+        hard = np.array([nd.soft is None for nd in nodes], dtype=bool)
+        keep = (e_val > 0) | ~hard[e_node]
         self.u = table.n_rows
         self.n_total = float(table.weights.sum())
-        self.e_node, self.e_row, self.e_val, self.e_w = e_node, e_row, e_val, e_w
-        self.e_ptr = np.searchsorted(e_node, np.arange(m + 1))
-        self.e_r = self.r[e_node]
         self.C = C = len(ecards)
         self.ecards = ecards
         self.K = int(ecards.sum())
-        first_value = np.zeros(C, dtype=np.int64)
-        np.cumsum(ecards[:-1], out=first_value[1:])
-        # (row, candidate) -> cell offset within a configuration's row of cells; and the
-        # same per (entry, candidate) in bins; the weights of both.
-        self.x_cell = first_value[None, :] + xt  # (u, C)
-        self.row_w = np.repeat(table.weights, C).reshape(-1, C)
-        self.xoff = self.x_cell[e_row] * self.e_r[:, None]  # (E, C)
-        self.wts = np.repeat(e_w, C).reshape(-1, C)
-        self.cand_of_value = np.repeat(np.arange(C), ecards)  # (K,)
+        self.first_value = np.zeros(C, dtype=np.int64)
+        np.cumsum(ecards[:-1], out=self.first_value[1:])
+        self.card_of_value = np.repeat(ecards, ecards).astype(np.float64)  # (K,)
+        # (row, candidate) -> the candidate value's position among the K; the same per
+        # (entry, candidate) in bins; the weights of both.
+        self.x_cell = self.first_value[None, :] + xt  # (u, C)
+        self.row_w = np.repeat(table.weights, C)  # (u * C,)
+        e_row = e_row[keep]
+        self.e_node, self.e_row, self.e_val = e_node[keep], e_row, e_val[keep]
+        self.xoff = self.x_cell[e_row] * rmax  # (E, C)
+        self.e_w = e_w[keep]
+        self.wts = np.repeat(self.e_w, C).reshape(-1, C)
+        self.e_local = self.e_node  # each entry's position among the active nodes
+        self.n_active = m
 
     def empty(self) -> np.ndarray:
         """Score of every node without parents, shape (m,)."""
-        m = len(self.r)
-        rmax = int(self.r.max())
+        m, rmax = self.m, self.rmax
         counts = np.bincount(self.e_node * rmax + self.e_val, weights=self.e_w, minlength=m * rmax)
         counts = counts.reshape(m, rmax)
-        cellv = np.empty(m)
-        q = np.ones(m)
-        for f, r, hard, i0, i1 in self.runs:
-            N = counts[i0:i1, :r]
+        out = np.empty(m)
+        ones = np.ones(m)
+        for f, hard, i0, i1 in self.runs:
+            N = counts[i0:i1]
             if hard:
                 Nj = np.full(i1 - i0, self.n_total)
-                N[:, 0] = Nj - N[:, 1:].sum(axis=1) if r > 2 else Nj - N[:, 1]
+                N[:, 0] = Nj - _slot_sum(N, 1)
             else:
-                Nj = _row_sums(N)
-            cellv[i0:i1] = self._cells(f, r, N, Nj, q[i0:i1], self.r[i0:i1], np.arange(i0, i1))
+                Nj = _slot_sum(N, 0)
+            out[i0:i1] = self._cells(f, N, Nj, ones[i0:i1], np.arange(i0, i1))
         if self.score == "bic":
-            cellv -= 0.5 * q * (self.r - 1) * self.log_n
-        return cellv
+            out -= 0.5 * (self.r - 1) * self.log_n
+        return out
 
-    def _cells(self, f: int, r: int, N: np.ndarray, Nj: np.ndarray, q: np.ndarray, rr: np.ndarray,
-               nodes: np.ndarray) -> np.ndarray:
-        """Each cell's share of its family score; N (cells, r) counts, Nj their sums; q/rr/nodes per cell."""
-        if f == 0:  # BIC, maximum likelihood, integer counts
+    def _cells(self, f: int, N: np.ndarray, Nj: np.ndarray, q: np.ndarray, nodes: np.ndarray) -> np.ndarray:
+        """Each cell's share of its family score.
+
+        ``N`` (..., rmax) counts, ``Nj`` (...) their sums; ``q`` the true number of parent
+        configurations and ``nodes`` the node, broadcastable to ``Nj``.
+        """
+        if f == 0:  # BIC, maximum likelihood, integer counts: k log k looked up
             lut = self.lut
             assert lut is not None
-            L = lut[N.astype(np.intp)]
-            out = L[:, 0] - lut[Nj.astype(np.intp)]
-            for v in range(1, r):
-                out += L[:, v]
-            return out
+            return _slot_sum(lut[N.astype(np.intp)], 0) - lut[Nj.astype(np.intp)]
         if f == 1:  # BIC, maximum likelihood, expected counts
-            L = _xlogx(N)
-            out = L[:, 0] - _xlogx(Nj)
-            for v in range(1, r):
-                out += L[:, v]
-            return out
+            return _slot_sum(_xlogx(N), 0) - _xlogx(Nj)
+        rr = self.r[nodes].astype(np.float64)
         if f == 2:  # BIC, the node's own prior: sum N log((N + a) / (N_j + r a))
             a = self.s_bdeu[nodes] / (q * rr) + self.s_dir[nodes]
-            theta = (N + a[:, None]) / (Nj + rr * a)[:, None]
-            T = N * np.log(np.where(N > 0, theta, 1.0))
-            return _row_sums(T)
+            theta = (N + a[..., None]) / (Nj + rr * a)[..., None]
+            return _slot_sum(N * np.log(np.where(N > 0, theta, 1.0)), 0)
         from scipy.special import gammaln  # imported here: scipy.special costs 0.17 s at start-up
 
         if f == 3:  # BDeu
             aj = self.ess / q
-            ajk = (self.ess / (q * rr))[:, None]
-            G = gammaln(ajk + N) - gammaln(ajk)
-            out = gammaln(aj) - gammaln(aj + Nj)
-        else:  # K2
-            G = gammaln(N + 1)
-            out = gammaln(rr.astype(np.float64)) - gammaln(Nj + rr)
-        for v in range(r):
-            out += G[:, v]
-        return out
+            ajk = (self.ess / (q * rr))[..., None]
+            return gammaln(aj) - gammaln(aj + Nj) + _slot_sum(gammaln(ajk + N) - gammaln(ajk), 0)
+        return gammaln(rr) - gammaln(Nj + rr) + _slot_sum(gammaln(N + 1), 0)  # K2
 
     def scores(self, ks: np.ndarray, gid: np.ndarray, glabels: np.ndarray, gd: np.ndarray,
                gq: np.ndarray) -> np.ndarray:
@@ -299,96 +291,81 @@ class _Scorer:
         labels (< ``gd[g]``) of the group's parent configuration on the distinct rows,
         ``gq[g]`` their true number.
         """
-        a = len(ks)
-        out = np.empty((a, self.C))
-        if a == 0:
-            return out
-        # Nodes per count, so that the index array and the bins stay near CHUNK_ELEMENTS.
-        n_e = self.e_ptr[ks + 1] - self.e_ptr[ks]
-        dk = gd[gid[ks]]
-        cost = np.maximum(n_e * self.C, dk * self.K * self.r[ks]) + self.u * self.C
-        cum = np.cumsum(cost)
-        chunk = (cum - cost) // counting.CHUNK_ELEMENTS
-        cuts = (np.flatnonzero(chunk[1:] != chunk[:-1]) + 1).tolist()
-        for lo, hi in zip([0, *cuts], [*cuts, a], strict=True):
-            out[lo:hi] = self._chunk(ks[lo:hi], gid, glabels, gd, gq)
+        a, C = len(ks), self.C
+        if a != self.n_active:  # nodes stopped: drop their entries for good
+            alive = np.zeros(self.m, dtype=bool)
+            alive[ks] = True
+            keep = alive[self.e_node]
+            self.e_node, self.e_row, self.e_val = self.e_node[keep], self.e_row[keep], self.e_val[keep]
+            self.xoff, self.wts = self.xoff[keep], self.wts[keep]
+            self.e_local = np.searchsorted(ks, self.e_node)
+            self.n_active = a
+        d = int(gd.max())
+        per_node = d * self.K * self.rmax
+        # Nodes per count, so that the index array and the cells stay near CHUNK_ELEMENTS.
+        budget = counting.CHUNK_ELEMENTS
+        if a * per_node + len(self.e_node) * C + len(gd) * self.u * C <= budget:
+            return self._chunk(ks, gid, glabels, gd, gq, d, slice(None), self.e_local, True)
+        out = np.empty((a, C))
+        ptr = np.searchsorted(self.e_local, np.arange(a + 1))
+        size = max(1, budget // (per_node + self.u * C + int(ptr[-1]) * C // a + 1))
+        for lo in range(0, a, size):
+            hi = min(a, lo + size)
+            span = slice(int(ptr[lo]), int(ptr[hi]))
+            out[lo:hi] = self._chunk(ks[lo:hi], gid, glabels, gd, gq, d, span, self.e_local[span] - lo, False)
         return out
 
-    def _chunk(self, ks: np.ndarray, gid: np.ndarray, glabels: np.ndarray, gd: np.ndarray,
-               gq: np.ndarray) -> np.ndarray:
-        a, C, K, u = len(ks), self.C, self.K, self.u
+    def _chunk(self, ks: np.ndarray, gid: np.ndarray, glabels: np.ndarray, gd: np.ndarray, gq: np.ndarray,
+               d: int, span: slice, local: np.ndarray, all_groups: bool) -> np.ndarray:
+        a, K, u, rmax = len(ks), self.K, self.u, self.rmax
         gk = gid[ks]
-        groups, ginv = np.unique(gk, return_inverse=True)
-        ginv = ginv.reshape(-1)
-        dg = gd[groups]
-        gstart = np.zeros(len(groups) + 1, dtype=np.int64)
-        np.cumsum(dg * K, out=gstart[1:])
-        hard_runs = [run for run in self.runs if run[2]]
-        if hard_runs:
-            # Examples per cell of every group: one bincount over (group, row, candidate).
-            lab = glabels[groups] * K + gstart[:-1, None]  # (g, u)
-            tix = lab[:, :, None] + self.x_cell[None, :, :]
-            counting._check_table(int(gstart[-1]))
-            w = np.broadcast_to(self.row_w, (len(groups), u, C))
-            Ng = np.bincount(tix.ravel(), weights=w.ravel(), minlength=int(gstart[-1]))
-        dk, rk = dg[ginv], self.r[ks]
-        cells = dk * K
-        cstart = np.zeros(a + 1, dtype=np.int64)
-        np.cumsum(cells, out=cstart[1:])
-        bstart = np.zeros(a + 1, dtype=np.int64)
-        np.cumsum(cells * rk, out=bstart[1:])
-        total = int(bstart[-1])
-        counting._check_table(total)
-        # The entries of these nodes (contiguous ranges of the entry arrays).
-        if a == len(self.r):
-            sel: slice | np.ndarray = slice(None)
-            local = self.e_node
+        if all_groups:  # every group (some may have no node left: a few spare cells)
+            groups, ginv = glabels, gk
         else:
-            lens = self.e_ptr[ks + 1] - self.e_ptr[ks]
-            ends = np.cumsum(lens)
-            sel = np.repeat(self.e_ptr[ks] - (ends - lens), lens) + np.arange(int(ends[-1]) if a else 0)
-            local = np.repeat(np.arange(a), lens)
-        er = self.e_r[sel]
-        lab_e = glabels.ravel()[gk[local] * u + self.e_row[sel]]
-        base = bstart[local] + lab_e * (K * er) + self.e_val[sel]
-        idx = base[:, None] + self.xoff[sel]
-        counts = np.bincount(idx.ravel(), weights=self.wts[sel].ravel(), minlength=total)
-        # Each cell's (node, candidate) pair, its true number of parent configurations.
-        node_of_cell = np.repeat(np.arange(a), cells)
-        pos = np.arange(int(cstart[-1])) - cstart[node_of_cell]
-        pair = node_of_cell * C + self.cand_of_value[pos % K]
-        qt = (gq[gk][:, None] * self.ecards[None, :]).ravel()  # per pair
-        cellv = np.empty(int(cstart[-1]))
+            used, ginv = np.unique(gk, return_inverse=True)
+            groups, ginv = glabels[used], ginv.reshape(-1)
+        g = len(groups)
+        counting._check_table(max(a * d * K * rmax, g * d * K))
+        # Examples per cell of every group: one bincount over (group, row, candidate).
+        tix = ((groups + (np.arange(g) * d)[:, None]) * K)[:, :, None] + self.x_cell
+        Ng = np.bincount(tix.ravel(), weights=np.tile(self.row_w, g), minlength=g * d * K).reshape(g, d, K)
+        # Every (entry, candidate) pair's bin, and the level's counts.
+        lab = glabels.ravel()[gid[self.e_node[span]] * u + self.e_row[span]]
+        base = local * (d * K * rmax) + lab * (K * rmax) + self.e_val[span]
+        idx = base[:, None] + self.xoff[span]
+        counts = np.bincount(idx.ravel(), weights=self.wts[span].ravel(), minlength=a * d * K * rmax)
+        counts = counts.reshape(a, d, K, rmax)
+        Nj = Ng[ginv]  # (a, d, K)
+        qt = gq[gk][:, None] * self.ecards[None, :]  # (a, C): true parent configurations
+        qk = (gq[gk][:, None] * self.card_of_value[None, :])[:, None, :]  # (a, 1, K)
+        cellv = np.empty((a, K))
         i = 0
-        for f, r, hard, _, end in self.runs:
+        for f, hard, _, end in self.runs:
             lo = i  # this run's nodes among ks (ks ascending): [lo, i)
             while i < a and ks[i] < end:
                 i += 1
             if lo == i:
                 continue
-            c0, c1 = int(cstart[lo]), int(cstart[i])
-            N = counts[int(bstart[lo]) : int(bstart[i])].reshape(c1 - c0, r)
+            N = counts[lo:i]
             if hard:
-                Nj = Ng[gstart[ginv[node_of_cell[c0:c1]]] + pos[c0:c1]]
-                N[:, 0] = Nj - N[:, 1:].sum(axis=1) if r > 2 else Nj - N[:, 1]
+                N[..., 0] = Nj[lo:i] - _slot_sum(N, 1)
+                nj = Nj[lo:i]
             else:
-                Nj = _row_sums(N)
-            if f >= 2:  # the formula needs each cell's pair
-                pc = pair[c0:c1]
-                cellv[c0:c1] = self._cells(f, r, N, Nj, qt[pc], np.full(c1 - c0, r), ks[pc // C])
-            else:
-                cellv[c0:c1] = self._cells(f, r, N, Nj, qt[:0], rk[:0], ks[:0])
-        res = np.bincount(pair, weights=cellv, minlength=a * C)
+                nj = _slot_sum(N, 0)
+            cellv[lo:i] = self._cells(f, N, nj, qk[lo:i], ks[lo:i, None, None]).sum(axis=1)
+        res = np.add.reduceat(cellv, self.first_value, axis=1)
         if self.score == "bic":
-            res -= 0.5 * qt * (np.repeat(rk, C) - 1) * self.log_n
-        return res.reshape(a, C)
+            res -= 0.5 * qt * (self.r[ks] - 1)[:, None] * self.log_n
+        return res
 
 
-def _row_sums(N: np.ndarray) -> np.ndarray:
-    """Sums of the rows of a (cells, r) array, value by value (faster than sum(axis=1))."""
-    out = N[:, 0].copy()
-    for v in range(1, N.shape[1]):
-        out += N[:, v]
+def _slot_sum(N: np.ndarray, start: int) -> np.ndarray:
+    """Sum over the last axis from ``start``, slot by slot (faster than sum on a short axis)."""
+    if N.shape[-1] <= start:
+        return np.zeros(N.shape[:-1])
+    out = N[..., start].copy()
+    for v in range(start + 1, N.shape[-1]):
+        out += N[..., v]
     return out
 
 
