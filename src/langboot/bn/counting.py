@@ -153,6 +153,7 @@ class CompressedData:
         self._stats: dict[tuple[int, int], np.ndarray] = {}
         self._entries: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None
         self._order: tuple[np.ndarray, np.ndarray] | None = None
+        self._entries_nz: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None
 
     def stats(self, child_cols: Sequence[int], r: int, soft: np.ndarray | None = None) -> np.ndarray:
         """Per distinct row, the (expected) count of each child value: shape (u, m * r).
@@ -190,6 +191,7 @@ class CompressedData:
         cols: Sequence[int],
         rs: Sequence[int],
         soft: Sequence[np.ndarray | None] | None = None,
+        skip_first: Sequence[bool] | None = None,
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """The nonzero per-row statistics of several nodes, as flat arrays.
 
@@ -204,6 +206,9 @@ class CompressedData:
             Each node's number of values.
         soft : sequence of (ndarray of shape (n_examples, r) or None), optional
             Expected value indicators of the nodes observed softly.
+        skip_first : sequence of bool, optional
+            Leave out the entries of value 0 of these (hard) nodes: their counts are the
+            row's examples minus the other values' (K2 counts them that way).
 
         Returns
         -------
@@ -212,7 +217,9 @@ class CompressedData:
         weight : ndarray of shape (E,), float
         """
         soft = list(soft) if soft is not None else [None] * len(cols)
-        ptr, a_row, a_val, a_w = self._all_entries()
+        skip = list(skip_first) if skip_first is not None else [False] * len(cols)
+        full = self._all_entries()
+        nz = self._nonzero_value_entries() if any(skip) else full
         # Soft nodes: expected counts, one small product per cardinality (see stats), not cached.
         soft_parts: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
         soft_by_r: dict[int, list[int]] = {}
@@ -234,20 +241,34 @@ class CompressedData:
         cl = np.asarray(cols, dtype=np.int64)
         if any(int(r) != int(self.cards[c]) for c, r in zip(cl.tolist(), rs, strict=True)):
             raise ValueError("entries: each node's number of values must be its cardinality")
-        if soft_parts:  # rare (recognizer confidences): assemble node by node
-            pieces = [
-                soft_parts[k] if k in soft_parts else (a_row[ptr[c] : ptr[c + 1]], a_val[ptr[c] : ptr[c + 1]],
-                                                       a_w[ptr[c] : ptr[c + 1]])
-                for k, c in enumerate(cl.tolist())
-            ]
+        hard_skip = {sk for sk, sf in zip(skip, soft, strict=True) if sf is None}
+        if soft_parts or len(hard_skip) > 1:  # rare (e.g. recognizer confidences): node by node
+            pieces = []
+            for k, c in enumerate(cl.tolist()):
+                if k in soft_parts:
+                    pieces.append(soft_parts[k])
+                else:
+                    ptr, a_row, a_val, a_w = nz if skip[k] else full
+                    pieces.append((a_row[ptr[c] : ptr[c + 1]], a_val[ptr[c] : ptr[c + 1]], a_w[ptr[c] : ptr[c + 1]]))
             node = np.repeat(np.arange(m, dtype=np.int64), [len(p[0]) for p in pieces])
             row, value, weight = (np.concatenate([p[j] for p in pieces]) for j in range(3))
             return node, row, value, weight
+        ptr, a_row, a_val, a_w = nz if hard_skip == {True} else full
         lens = ptr[cl + 1] - ptr[cl]
-        node = np.repeat(np.arange(m, dtype=np.int64), lens)
-        ends = np.cumsum(lens)
-        sel = np.repeat(ptr[cl] - (ends - lens), lens) + np.arange(int(ends[-1]))
+        node = np.arange(m, dtype=np.int64).repeat(lens)
+        ends = lens.cumsum()
+        sel = (ptr[cl] - (ends - lens)).repeat(lens)
+        sel += np.arange(int(ends[-1]))
         return node, a_row[sel], a_val[sel], a_w[sel]
+
+    def _nonzero_value_entries(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`_all_entries` without the entries of value 0; cached."""
+        if self._entries_nz is None:
+            ptr, row, value, weight = self._all_entries()
+            keep = value > 0
+            col = np.arange(len(ptr) - 1).repeat(ptr[1:] - ptr[:-1])[keep]
+            self._entries_nz = (col.searchsorted(np.arange(len(ptr))), row[keep], value[keep], weight[keep])
+        return self._entries_nz
 
     def _all_entries(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Entries of every column of the data (hard data), in one pass; cached.

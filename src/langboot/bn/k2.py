@@ -99,8 +99,12 @@ def k2_search(
                 break
         else:
             groups.append((list(cl), [cl]))
-    index = {name: i for i, name in enumerate(schema.names)}
-    key_cols = sorted({index[c] if c in index else schema.index(c) for cl in by_list for c in cl})
+    index = schema._index  # name -> column (schema.index without its error path)
+    for cl in by_list:
+        for c in cl:
+            if c not in index:
+                schema.index(c)  # raises UnknownValueError with a close match
+    key_cols = sorted({index[c] for cl in by_list for c in cl})
     if table is None or not set(key_cols) <= set(table.key_cols):
         table = CompressedData(data, key_cols, cards)
     n = data.shape[0]
@@ -116,18 +120,25 @@ def k2_search(
             size = len(by_list[cl])
             allowed[k : k + size, [col[c] for c in cl]] = True
             k += size
-        nodes = []
         for m in members:
-            c = index[m] if m in index else schema.index(m)
-            limit = max_fan_in if isinstance(max_fan_in, int) else max_fan_in.get(m, 10)
-            nodes.append(_Node(c, cards[c], priors.get(m, no_prior), limit, soft.get(m)))
-        chosen = _search_group(table, nodes, [index[c] for c in union], allowed, score, ess, n)
-        for node, steps in zip(members, chosen, strict=True):
-            if len(steps) > 1:
-                parents[node] = tuple(union[c] for c, _ in steps[1:])
+            if m not in index:
+                schema.index(m)
+        nodes = [
+            _Node(index[m], cards[index[m]], priors.get(m, no_prior),
+                  max_fan_in if isinstance(max_fan_in, int) else max_fan_in.get(m, 10), soft.get(m))
+            for m in members
+        ]
+        first, chosen = _search_group(table, nodes, [index[c] for c in union], allowed, score, ess, n)
+        rank = [index[c] for c in union]
+        for node, b, steps in zip(members, first, chosen, strict=True):
+            if steps:
+                ps = [c for c, _ in steps]
+                if len(ps) > 1:
+                    ps.sort(key=rank.__getitem__)
+                parents[node] = tuple(union[c] for c in ps)
             if return_trace:
-                trace[node] = ((None, steps[0][1]),) + tuple((union[c], v) for c, v in steps[1:])
-    structure = Structure.from_parents(parents, schema)
+                trace[node] = ((None, b),) + tuple((union[c], v) for c, v in steps)
+    structure = Structure._from_sorted_parents(parents, schema)
     return (structure, K2Trace(trace)) if return_trace else structure
 
 
@@ -189,6 +200,9 @@ class _Scorer:
     (exact: integer counts), so its entries of value 0, most of them for words, are
     never counted. Nodes are sorted by scoring formula and observation, so each run of
     nodes with one of each is a contiguous block of the array.
+
+    The level's arithmetic is a few dozen numpy calls on small arrays, so the code
+    prefers the cheapest calls (methods over module functions, no np.unique/tile).
     """
 
     def __init__(self, table: CompressedData, nodes: list[_Node], score: str, ess: float, n: int,
@@ -196,66 +210,72 @@ class _Scorer:
         self.score, self.ess, self.n = score, ess, n
         m = len(nodes)
         self.m = m
-        self.r = np.array([nd.r for nd in nodes], dtype=np.int64)
-        self.rmax = rmax = int(self.r.max())
-        # Runs of nodes with one formula and observation: (formula, hard, first, end).
-        self.runs: list[tuple[int, bool, int, int]] = []
-        for i, nd in enumerate(nodes):
-            key = (_formula(score, nd), nd.soft is None)
-            if self.runs and self.runs[-1][:2] == key:
-                self.runs[-1] = (*key, self.runs[-1][2], i + 1)
+        formula = [_formula(score, nd) for nd in nodes]
+        hard_l = [nd.soft is None for nd in nodes]
+        self.r = r = np.array([nd.r for nd in nodes], dtype=np.int64)
+        self.rmax = rmax = int(r.max())
+        # Runs of nodes with one formula and observation: (formula, hard, end).
+        runs: list[tuple[int, bool, int]] = []
+        for i, key in enumerate(zip(formula, hard_l, strict=True)):
+            if runs and runs[-1][:2] == key:
+                runs[-1] = (*key, i + 1)
             else:
-                self.runs.append((*key, i, i + 1))
+                runs.append((*key, i + 1))
+        self.runs = runs
+        self.run_ends = np.array([end for *_, end in runs], dtype=np.int64)
+        self.needs_q = any(f >= 2 for f, *_ in runs)
         # Pseudo count of the BIC log-likelihood: strength / (q r) for BDeu, strength for
         # a Dirichlet prior (the other part zero; adding 0.0 changes nothing).
         self.s_bdeu = np.array([nd.prior.strength if nd.prior.kind == "bdeu" else 0.0 for nd in nodes])
         self.s_dir = np.array([nd.prior.strength if nd.prior.kind == "dirichlet" else 0.0 for nd in nodes])
-        self.lut = xlogx_table(n) if any(f == 0 for f, *_ in self.runs) else None
+        self.lut = xlogx_table(n) if 0 in formula else None
         self.log_n = float(np.log(n))
+        self.penalty = 0.5 * (r - 1) * self.log_n  # BIC: times the true q
         # The nonzero statistics of every node: (node, distinct row, value, count),
         # without the first value of hard-observed nodes (see above).
         e_node, e_row, e_val, e_w = table.entries(
-            [nd.col for nd in nodes], [nd.r for nd in nodes], [nd.soft for nd in nodes]
+            [nd.col for nd in nodes], [nd.r for nd in nodes], [nd.soft for nd in nodes], skip_first=hard_l
         )
-        hard = np.array([nd.soft is None for nd in nodes], dtype=bool)
-        keep = (e_val > 0) | ~hard[e_node]
-        self.u = table.n_rows
+        self.u = u = table.n_rows
         self.n_total = float(table.weights.sum())
         self.C = C = len(ecards)
         self.ecards = ecards
-        self.K = int(ecards.sum())
+        self.K = K = int(ecards.sum())
         self.first_value = np.zeros(C, dtype=np.int64)
-        np.cumsum(ecards[:-1], out=self.first_value[1:])
-        self.card_of_value = np.repeat(ecards, ecards).astype(np.float64)  # (K,)
+        ecards[:-1].cumsum(out=self.first_value[1:])
+        self.card_of_value = ecards.repeat(ecards).astype(np.float64)  # (K,)
         # (row, candidate) -> the candidate value's position among the K; the same per
         # (entry, candidate) in bins; the weights of both.
-        self.x_cell = self.first_value[None, :] + xt  # (u, C)
-        self.row_w = np.repeat(table.weights, C)  # (u * C,)
-        e_row = e_row[keep]
-        self.e_node, self.e_row, self.e_val = e_node[keep], e_row, e_val[keep]
+        self.x_cell = self.first_value + xt  # (u, C)
+        self.row_w = table.weights.repeat(C)  # (u * C,)
+        self._row_w_groups = self.row_w
+        self.e_node, self.e_row, self.e_val, self.e_w = e_node, e_row, e_val, e_w
         self.xoff = self.x_cell[e_row] * rmax  # (E, C)
-        self.e_w = e_w[keep]
-        self.wts = np.repeat(self.e_w, C).reshape(-1, C)
-        self.e_local = self.e_node  # each entry's position among the active nodes
+        self.wts = e_w.repeat(C)  # (E * C,)
+        self.e_local = e_node  # each entry's position among the active nodes
         self.n_active = m
+        self.KR = K * rmax
+        self.u_arange = np.arange(u)
 
     def empty(self) -> np.ndarray:
         """Score of every node without parents, shape (m,)."""
         m, rmax = self.m, self.rmax
-        counts = np.bincount(self.e_node * rmax + self.e_val, weights=self.e_w, minlength=m * rmax)
-        counts = counts.reshape(m, rmax)
+        counts = np.bincount(self.e_node * rmax + self.e_val, self.e_w, m * rmax).reshape(m, rmax)
         out = np.empty(m)
         ones = np.ones(m)
-        for f, hard, i0, i1 in self.runs:
-            N = counts[i0:i1]
+        lo = 0
+        for f, hard, hi in self.runs:
+            N = counts[lo:hi]
             if hard:
-                Nj = np.full(i1 - i0, self.n_total)
+                Nj = np.full(hi - lo, self.n_total)
                 N[:, 0] = Nj - _slot_sum(N, 1)
             else:
                 Nj = _slot_sum(N, 0)
-            out[i0:i1] = self._cells(f, N, Nj, ones[i0:i1], np.arange(i0, i1))
+            out[lo:hi] = self._cells(f, N, Nj, ones[lo:hi], self.u_arange[lo:hi] if hi <= self.u else
+                                     np.arange(lo, hi))
+            lo = hi
         if self.score == "bic":
-            out -= 0.5 * (self.r - 1) * self.log_n
+            out -= self.penalty
         return out
 
     def _cells(self, f: int, N: np.ndarray, Nj: np.ndarray, q: np.ndarray, nodes: np.ndarray) -> np.ndarray:
@@ -284,12 +304,12 @@ class _Scorer:
         return gammaln(rr) - gammaln(Nj + rr) + _slot_sum(gammaln(N + 1), 0)  # K2
 
     def scores(self, ks: np.ndarray, gid: np.ndarray, glabels: np.ndarray, gd: np.ndarray,
-               gq: np.ndarray) -> np.ndarray:
+               gq: np.ndarray, d: int) -> np.ndarray:
         """Scores of shape (len(ks), C): node ``ks[i]`` (ascending) extended by candidate ``c``.
 
         Node ``k`` is in group ``gid[k]``: ``glabels[g]`` (shape (u,)) are the compact
-        labels (< ``gd[g]``) of the group's parent configuration on the distinct rows,
-        ``gq[g]`` their true number.
+        labels (< ``gd[g]`` <= ``d``) of the group's parent configuration on the distinct
+        rows, ``gq[g]`` their true number.
         """
         a, C = len(ks), self.C
         if a != self.n_active:  # nodes stopped: drop their entries for good
@@ -297,65 +317,70 @@ class _Scorer:
             alive[ks] = True
             keep = alive[self.e_node]
             self.e_node, self.e_row, self.e_val = self.e_node[keep], self.e_row[keep], self.e_val[keep]
-            self.xoff, self.wts = self.xoff[keep], self.wts[keep]
-            self.e_local = np.searchsorted(ks, self.e_node)
+            self.xoff = self.xoff[keep]
+            self.wts = self.wts.reshape(-1, C)[keep].ravel()
+            self.e_local = ks.searchsorted(self.e_node)
             self.n_active = a
-        d = int(gd.max())
-        per_node = d * self.K * self.rmax
+        per_node = d * self.KR
         # Nodes per count, so that the index array and the cells stay near CHUNK_ELEMENTS.
         budget = counting.CHUNK_ELEMENTS
         if a * per_node + len(self.e_node) * C + len(gd) * self.u * C <= budget:
-            return self._chunk(ks, gid, glabels, gd, gq, d, slice(None), self.e_local, True)
+            return self._chunk(ks, gid, glabels, gq, d, slice(None), self.e_local, True)
         out = np.empty((a, C))
-        ptr = np.searchsorted(self.e_local, np.arange(a + 1))
+        ptr = self.e_local.searchsorted(np.arange(a + 1))
         size = max(1, budget // (per_node + self.u * C + int(ptr[-1]) * C // a + 1))
         for lo in range(0, a, size):
             hi = min(a, lo + size)
             span = slice(int(ptr[lo]), int(ptr[hi]))
-            out[lo:hi] = self._chunk(ks[lo:hi], gid, glabels, gd, gq, d, span, self.e_local[span] - lo, False)
+            out[lo:hi] = self._chunk(ks[lo:hi], gid, glabels, gq, d, span, self.e_local[span] - lo, False)
         return out
 
-    def _chunk(self, ks: np.ndarray, gid: np.ndarray, glabels: np.ndarray, gd: np.ndarray, gq: np.ndarray,
+    def _chunk(self, ks: np.ndarray, gid: np.ndarray, glabels: np.ndarray, gq: np.ndarray,
                d: int, span: slice, local: np.ndarray, all_groups: bool) -> np.ndarray:
-        a, K, u, rmax = len(ks), self.K, self.u, self.rmax
+        a, K, u, C, KR = len(ks), self.K, self.u, self.C, self.KR
         gk = gid[ks]
         if all_groups:  # every group (some may have no node left: a few spare cells)
             groups, ginv = glabels, gk
         else:
-            used, ginv = np.unique(gk, return_inverse=True)
-            groups, ginv = glabels[used], ginv.reshape(-1)
+            used = np.zeros(len(glabels), dtype=bool)
+            used[gk] = True
+            ginv = (used.cumsum() - 1)[gk]
+            groups = glabels[used]
         g = len(groups)
-        counting._check_table(max(a * d * K * rmax, g * d * K))
+        counting._check_table(max(a * d * KR, g * d * K))
         # Examples per cell of every group: one bincount over (group, row, candidate).
-        tix = ((groups + (np.arange(g) * d)[:, None]) * K)[:, :, None] + self.x_cell
-        Ng = np.bincount(tix.ravel(), weights=np.tile(self.row_w, g), minlength=g * d * K).reshape(g, d, K)
+        gl = groups + (np.arange(0, g * d, d)[:, None] if g > 1 else 0)
+        tix = (gl * K)[:, :, None] + self.x_cell
+        w = self._row_w_groups
+        if len(w) < g * u * C:  # the row weights once per group (grown, then kept)
+            w = self._row_w_groups = np.concatenate([self.row_w] * g)
+        Ng = np.bincount(tix.ravel(), w[: g * u * C], g * d * K).reshape(g, d, K)
         # Every (entry, candidate) pair's bin, and the level's counts.
         lab = glabels.ravel()[gid[self.e_node[span]] * u + self.e_row[span]]
-        base = local * (d * K * rmax) + lab * (K * rmax) + self.e_val[span]
+        base = local * (d * KR) + lab * KR + self.e_val[span]
         idx = base[:, None] + self.xoff[span]
-        counts = np.bincount(idx.ravel(), weights=self.wts[span].ravel(), minlength=a * d * K * rmax)
-        counts = counts.reshape(a, d, K, rmax)
+        wspan = span if span.start is None else slice(span.start * C, span.stop * C)
+        counts = np.bincount(idx.ravel(), self.wts[wspan], a * d * KR).reshape(a, d, K, self.rmax)
         Nj = Ng[ginv]  # (a, d, K)
-        qt = gq[gk][:, None] * self.ecards[None, :]  # (a, C): true parent configurations
-        qk = (gq[gk][:, None] * self.card_of_value[None, :])[:, None, :]  # (a, 1, K)
+        qg = gq[gk]
+        qk = (qg[:, None] * self.card_of_value)[:, None, :] if self.needs_q else qg  # (a, 1, K)
         cellv = np.empty((a, K))
-        i = 0
-        for f, hard, _, end in self.runs:
-            lo = i  # this run's nodes among ks (ks ascending): [lo, i)
-            while i < a and ks[i] < end:
-                i += 1
-            if lo == i:
+        cuts = ks.searchsorted(self.run_ends).tolist()
+        lo = 0
+        for (f, hard, _), hi in zip(self.runs, cuts, strict=True):
+            if lo == hi:
                 continue
-            N = counts[lo:i]
+            N = counts[lo:hi]
             if hard:
-                N[..., 0] = Nj[lo:i] - _slot_sum(N, 1)
-                nj = Nj[lo:i]
+                nj = Nj[lo:hi]
+                N[..., 0] = nj - _slot_sum(N, 1)
             else:
                 nj = _slot_sum(N, 0)
-            cellv[lo:i] = self._cells(f, N, nj, qk[lo:i], ks[lo:i, None, None]).sum(axis=1)
+            cellv[lo:hi] = self._cells(f, N, nj, qk[lo:hi], ks[lo:hi, None, None]).sum(axis=1)
+            lo = hi
         res = np.add.reduceat(cellv, self.first_value, axis=1)
         if self.score == "bic":
-            res -= 0.5 * qt * (self.r[ks] - 1)[:, None] * self.log_n
+            res -= qg[:, None] * self.ecards * self.penalty[ks][:, None]
         return res
 
 
@@ -377,61 +402,72 @@ def _search_group(
     score: str,
     ess: float,
     n: int,
-) -> list[list[tuple[int, float]]]:
-    """K2 for nodes sharing one order of candidates; per node its steps (candidate, score)."""
+) -> tuple[list[float], list[list[tuple[int, float]]]]:
+    """K2 for nodes sharing one order of candidates.
+
+    Returns each node's score without parents and its accepted steps (candidate, score).
+    """
     m, u, C = len(nodes), table.n_rows, len(ccols)
-    # Score formulas run on contiguous runs of nodes: order them by formula, observation and cardinality.
-    order = np.lexsort((
-        [nd.r for nd in nodes], [nd.soft is None for nd in nodes], [_formula(score, nd) for nd in nodes]
-    ))
+    # Score formulas run on contiguous runs of nodes: order them by formula and observation.
+    keys = [(_formula(score, nd), nd.soft is not None) for nd in nodes]
+    order = sorted(range(m), key=keys.__getitem__)
     nodes_s = [nodes[i] for i in order]
-    xt = np.stack([table.column(c) for c in ccols], axis=1) if C else np.zeros((u, 0), dtype=np.int64)
+    xt = table.uniq[:, [table.pos[c] for c in ccols]] if C else np.zeros((u, 0), dtype=np.int64)
     ecards = np.array([table.cards[c] for c in ccols], dtype=np.int64)
     sc = _Scorer(table, nodes_s, score, ess, n, xt, ecards)
     best = sc.empty()
-    steps: list[list[tuple[int, float]]] = [[(-1, float(b))] for b in best]
+    first = best.tolist()
     # Groups of nodes with the same parents, chosen in the same order (hence the same
     # labels): at first one group, no parents.
     gid = np.zeros(m, dtype=np.int64)
     glabels = np.zeros((1, u), dtype=np.int64)  # compact configuration of each group's parents
     gd = np.ones(1, dtype=np.int64)  # distinct configurations of each group's parents
     gq = np.ones(1)  # true number of parent configurations
+    d = 1
     limit = np.array([nd.limit for nd in nodes_s], dtype=np.int64)
     taken = ~allowed[order]  # (m, C): candidates a node may not (or no longer) take
     active = (limit > 0) & ~taken.all(axis=1)
-    n_chosen = 0
-    while active.any():
-        act = np.flatnonzero(active)
-        vals = sc.scores(act, gid, glabels, gd, gq)
+    act = active.nonzero()[0]
+    levels: list[tuple[list[int], list[int], list[float]]] = []
+    while len(act):
+        vals = sc.scores(act, gid, glabels, gd, gq, d)
         vals[taken[act]] = -np.inf
         # The earliest candidate within rounding of the best wins (an exact tie in exact
         # arithmetic must not be decided by the summation order), and it must improve
         # on the current score by more than rounding.
-        vmax = vals.max(axis=1)
-        tol = TIE_RTOL * np.maximum(1.0, np.abs(best[act]))
-        j = np.argmax(vals >= (vmax - tol)[:, None], axis=1)
-        top = vals[np.arange(len(act)), j]
-        better = top > best[act] + tol
-        active[act[~better]] = False
-        ks, jj = act[better], j[better]
+        ba = best[act]
+        tol = TIE_RTOL * np.maximum(1.0, np.abs(ba))
+        j = (vals >= (vals.max(axis=1) - tol)[:, None]).argmax(axis=1)
+        top = vals.ravel()[j + C * np.arange(len(act))]
+        better = top > ba + tol
+        ks, jj, top = act[better], j[better], top[better]
         if not len(ks):
             break
-        best[ks] = top[better]
+        best[ks] = top
         taken[ks, jj] = True
-        n_chosen += 1  # every node still searching has taken one parent per level
-        # The winners' new groups: (old group, candidate taken).
-        new, inv = np.unique(gid[ks] * C + jj, return_inverse=True)
+        levels.append((ks.tolist(), jj.tolist(), top.tolist()))
+        # The winners' new groups: (old group, candidate taken), numbered in that order.
+        key = gid[ks] * C + jj
+        seen = np.zeros(len(gd) * C, dtype=bool)
+        seen[key] = True
+        new = seen.nonzero()[0]
         parent, cand = new // C, new % C
         glabels, gd = _refine(glabels[parent], gd[parent], xt[:, cand].T, ecards[cand])
+        d = int(gd.max())
         gq = gq[parent] * ecards[cand]
-        gid[ks] = inv.reshape(-1)
-        for k, c, v in zip(ks.tolist(), jj.tolist(), top[better].tolist(), strict=True):
+        gid[ks] = (seen.cumsum() - 1)[key]
+        # Every node still searching took one parent per level.
+        act = ks[limit[ks] > len(levels)]
+    steps: list[list[tuple[int, float]]] = [[] for _ in range(m)]
+    for ks_l, jj_l, top_l in levels:
+        for k, c, v in zip(ks_l, jj_l, top_l, strict=True):
             steps[k].append((c, v))
-        active[ks[limit[ks] <= n_chosen]] = False
-    out: list[list[tuple[int, float]]] = [[] for _ in range(m)]
-    for k, i in enumerate(order.tolist()):
-        out[i] = steps[k]
-    return out
+    first_out: list[float] = [0.0] * m
+    steps_out: list[list[tuple[int, float]]] = [[] for _ in range(m)]
+    for k, (i, b) in enumerate(zip(order, first, strict=True)):
+        first_out[i] = b
+        steps_out[i] = steps[k]
+    return first_out, steps_out
 
 
 def _refine(labels: np.ndarray, d: np.ndarray, extra: np.ndarray, cards: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -441,12 +477,13 @@ def _refine(labels: np.ndarray, d: np.ndarray, extra: np.ndarray, cards: np.ndar
     its cardinality. Labels stay in the order of the refined configurations and below
     u, so the codes never grow with the product of the cardinalities.
     """
-    span = d * cards
     off = np.zeros(len(d) + 1, dtype=np.int64)
-    np.cumsum(span, out=off[1:])
-    flat = labels * cards[:, None] + extra + off[:-1, None]
-    present = np.zeros(int(off[-1]), dtype=np.int64)
-    present[flat] = 1
-    excl = np.cumsum(present) - present  # configurations seen before each one
-    new = excl[flat] - excl[off[:-1], None]
-    return new, np.add.reduceat(present, off[:-1])
+    (d * cards).cumsum(out=off[1:])
+    flat = labels * cards[:, None] + extra
+    flat += off[:-1, None]
+    present = np.zeros(int(off[-1]), dtype=bool)
+    present[flat] = True
+    before = np.zeros(len(present) + 1, dtype=np.int64)  # configurations seen before each one
+    present.cumsum(out=before[1:])
+    start = before[off[:-1]]
+    return before[flat] - start[:, None], before[off[1:]] - start

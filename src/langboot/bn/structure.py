@@ -22,17 +22,25 @@ class Structure:
     def __post_init__(self) -> None:
         fam = tuple((str(n), tuple(p)) for n, p in self.families)
         object.__setattr__(self, "families", fam)
-        names = [n for n, _ in fam]
-        if len(set(names)) != len(names):
+        self._check()
+
+    def _check(self) -> None:
+        fam = self.families
+        pos = {n: i for i, (n, _) in enumerate(fam)}
+        if len(pos) != len(fam):
             raise ValueError("structure lists a node twice")
-        known = set(names)
-        for n, ps in fam:
+        later = False  # a parent listed after its child: then cycles are possible
+        for i, (n, ps) in enumerate(fam):
             for p in ps:
-                if p not in known:
+                j = pos.get(p)
+                if j is None:
                     raise ValueError(f"parent {p!r} of {n!r} is not a node of the structure")
-                if p == n:
-                    raise ValueError(f"node {n!r} cannot be its own parent")
-        self.topological_order()  # raises on cycles
+                if j >= i:
+                    if p == n:
+                        raise ValueError(f"node {n!r} cannot be its own parent")
+                    later = True
+        if later:
+            self.topological_order()  # raises on cycles
 
     @classmethod
     def from_parents(cls, parents: Mapping[str, Iterable[str]], schema: Schema | None = None) -> Structure:
@@ -42,6 +50,15 @@ class Structure:
             nodes = sorted(parents, key=rank.__getitem__)
             return cls(tuple((n, tuple(sorted(set(parents[n]), key=rank.__getitem__))) for n in nodes))
         return cls(tuple((n, tuple(ps)) for n, ps in parents.items()))
+
+    @classmethod
+    def _from_sorted_parents(cls, parents: dict[str, tuple[str, ...]], schema: Schema) -> Structure:
+        """:meth:`from_parents` for parents that are tuples of distinct names already in
+        ``schema`` order, nodes in schema order (K2's result): checked, not re-sorted."""
+        out = object.__new__(cls)
+        object.__setattr__(out, "families", tuple(parents.items()))
+        out._check()
+        return out
 
     @classmethod
     def empty(cls, names: Iterable[str]) -> Structure:
