@@ -283,27 +283,33 @@ class CompressedData:
         if self.key_cols:  # a key column's value is constant on each distinct row
             kc = np.asarray(self.key_cols, dtype=np.int64)
             parts.append((
-                np.repeat(kc, u),
-                np.tile(np.arange(u, dtype=np.int64), len(kc)),
+                kc.repeat(u),
+                (np.zeros((len(kc), 1), dtype=np.int64) + np.arange(u)).ravel(),
                 self.uniq.T.ravel(),
-                np.tile(self.weights, len(kc)),
+                (np.zeros((len(kc), 1)) + self.weights).ravel(),
             ))
         other = [c for c in range(ncol) if c not in self.pos]
         by_r: dict[int, list[int]] = {}
         for c in other:
             by_r.setdefault(int(self.cards[c]), []).append(c)
         for r, cl in by_r.items():
-            block = self._value_counts(cl, r).transpose(1, 0, 2)  # (m, u, r), integers
-            kk, uu, vv = np.nonzero(block)
-            parts.append((np.asarray(cl, dtype=np.int64)[kk], uu, vv, block[kk, uu, vv].astype(np.float64)))
+            flat = self._value_counts(cl, r).transpose(1, 0, 2).ravel()  # (m, u, r), integers
+            nz = flat.nonzero()[0]
+            kk, rest = np.divmod(nz, u * r)
+            uu, vv = np.divmod(rest, r)
+            parts.append((np.asarray(cl, dtype=np.int64)[kk], uu, vv, flat[nz].astype(np.float64)))
         if parts:
-            col, row, value, weight = (np.concatenate([p[j] for p in parts]) for j in range(4))
-            order = np.argsort(col, kind="stable")
-            col, row, value, weight = col[order], row[order], value[order], weight[order]
+            if len(parts) == 1:
+                col, row, value, weight = parts[0]
+            else:
+                col, row, value, weight = (np.concatenate([p[j] for p in parts]) for j in range(4))
+            if len(col) > 1 and (col[1:] < col[:-1]).any():
+                order = col.argsort(kind="stable")
+                col, row, value, weight = col[order], row[order], value[order], weight[order]
         else:
             col = row = value = np.zeros(0, dtype=np.int64)
             weight = np.zeros(0)
-        ptr = np.searchsorted(col, np.arange(ncol + 1))
+        ptr = col.searchsorted(np.arange(ncol + 1))
         for a in (row, value, weight):
             a.flags.writeable = False
         self._entries = (ptr, row, value, weight)
@@ -327,9 +333,12 @@ class CompressedData:
         for a in range(0, m, step):
             block = cols[a : a + step]
             if block == list(range(block[0], block[0] + len(block))):
-                vals = self.data[order, block[0] : block[0] + len(block)]
+                vals = self.data[:, block[0] : block[0] + len(block)]
+                # take copies whole rows (fast) when the block is most of the columns
+                vals = self.data.take(order, axis=0)[:, block[0] : block[0] + len(block)] \
+                    if 2 * len(block) >= self.data.shape[1] else vals.take(order, axis=0)
             else:
-                vals = self.data[order[:, None], block]
+                vals = self.data[:, block].take(order, axis=0)
             rest = np.repeat(weights[:, None], len(block), axis=1)
             for v in range(1, r):
                 cnt = np.add.reduceat(vals if r == 2 else (vals == v).astype(np.int64), starts, axis=0)
