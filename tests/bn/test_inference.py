@@ -152,3 +152,48 @@ def test_the_cache_of_compiled_contractions_is_bounded(monkeypatch):
         model.posterior(["Action"], words={w: 1 for w in words[: k + 1]})
     assert len(engine._exprs) <= 2
     assert np.allclose(model.posterior(["Action"], words={words[0]: 1}).probabilities, first)
+
+
+@settings(max_examples=60, deadline=None)
+@given(random_nets(), st.integers(1, 16))
+def test_answers_from_the_core_joint_equal_the_contraction(case, B):
+    """Hard evidence on leaves, few queries: the engine answers from the joint of the
+    non-leaf nodes; the answers (zero rows, impossible evidence included) are the ones
+    of the general contraction, which a second engine is forced to take."""
+    from langboot.bn import inference
+
+    net, rng = case
+    names = net.schema.names
+    direct = InferenceEngine(net)
+    leaves = sorted(direct._leaves)
+    core = [n for n in names if n not in direct._leaves]
+    targets = tuple(rng.choice(core, size=int(rng.integers(0, len(core) + 1)), replace=False).tolist())
+    evidence = {n: rng.integers(-1, net.schema[n].cardinality, size=B) for n in leaves if rng.random() < 0.7}
+    got = direct.query_batch(targets, evidence, n_queries=B)
+    assert direct._core, "the core joint was not used"
+    general = InferenceEngine(net)
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(inference, "_MAX_CORE_JOINT", 0)
+        want = general.query_batch(targets, evidence, n_queries=B)
+    assert general._core == ()
+    np.testing.assert_allclose(got.evidence_probability, want.evidence_probability, rtol=1e-12, atol=1e-300)
+    np.testing.assert_allclose(got.probabilities, want.probabilities, rtol=1e-10, atol=1e-14)
+    assert got.labels == want.labels and got.probabilities.shape == want.probabilities.shape
+
+
+def test_the_core_joint_keeps_zero_rows_and_falls_back_when_it_does_not_apply():
+    e = InferenceEngine(chain_net())
+    # w's row for B = b2 is all zero: B = b2 is ruled out even with w unobserved.
+    np.testing.assert_allclose(e.query(["B"]).probabilities[0], np.array([0.3 * 0.5 + 0.7 * 0.1,
+                                                                           0.3 * 0.25 + 0.7 * 0.6, 0]) / 0.715)
+    assert e._core[0] == ("A", "B")
+    # A leaf queried, evidence on a non-leaf, value names, soft evidence, a big batch:
+    # the general path, with the same answers as the brute-force joint.
+    J = joint(chain_net())
+    np.testing.assert_allclose(e.query(["w"]).probabilities[0], J.sum(axis=(0, 1)) / J.sum())
+    np.testing.assert_allclose(e.query(["A"], {"B": 0}).probabilities[0], J[:, 0].sum(axis=1) / J[:, 0].sum())
+    np.testing.assert_allclose(e.query(["A"], {"w": "w"}).probabilities[0], np.array([0.075, 0.266]) / 0.341)
+    big = e.query_batch(["A"], {"w": np.ones(40, dtype=int)})
+    np.testing.assert_allclose(big.probabilities, np.tile([0.075, 0.266], (40, 1)) / 0.341, rtol=1e-12)
+    with pytest.raises(ValueError, match="unknown value"):
+        e.query_batch(["A"], {"w": np.array([2])})

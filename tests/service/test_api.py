@@ -415,3 +415,61 @@ def test_a_dead_recognizer_worker_is_replaced(registry, spoken_wav):
         assert error_of(dead, 503, "tool_unavailable")["message"].startswith("the recognizer's worker process died")
         again = c.post("/api/models/demo/speech", files=files, data={"objects": json.dumps(TABLE)})
         assert again.status_code == 200 and again.json()["winner"] == first.json()["winner"]
+
+
+# -- what keeps typed instructions quick under load ------------------------------------
+
+def test_every_typed_answer_is_an_instruct_response(client):
+    """The endpoint serializes plain values: each answer has exactly the documented fields and types."""
+    from langboot.service import schemas as S
+
+    for objects, text in ((TABLE, "the robot picks the ball"), (BOXES, "grasps the ball"),
+                          (TABLE, "the ball slides"), (TABLE, "fetch coffee"), (TABLE, "taps the box")):
+        body = client.post("/api/models/demo/instruct", json={"objects": objects, "instruction": text}).json()
+        assert S.InstructResponse.model_validate(body).model_dump(mode="json") == body
+
+
+def test_typed_instructions_need_no_worker_thread(client, monkeypatch):
+    """The content-type check and the inference run on the event loop: no thread hand-off
+    per request (FastAPI runs a plain-def dependency in its thread pool)."""
+    import fastapi.dependencies.utils as fdu
+    import fastapi.routing as fr
+
+    def no_thread(*args, **kwargs):
+        raise AssertionError("a typed instruction went to the thread pool")
+
+    monkeypatch.setattr(fdu, "run_in_threadpool", no_thread)
+    monkeypatch.setattr(fr, "run_in_threadpool", no_thread)
+    r = client.post("/api/models/demo/instruct", json={"objects": TABLE, "instruction": "taps the box"})
+    assert r.status_code == 200 and r.json()["best"]["action"] == "tap"
+    error_of(client.post("/api/models/demo/instruct", content=b"{}", headers={"content-type": "text/plain"}),
+             415, "unsupported_media_type")
+
+
+def test_parsed_object_names_are_remembered_within_a_bound(registry, monkeypatch):
+    from langboot.service import app as service_app
+    from langboot.service.limits import ServiceLimits
+
+    monkeypatch.setattr(service_app, "_MAX_PARSED_OBJECTS", 2)
+    service = service_app.Service(registry, ServiceLimits(), None, None)
+    demo = registry["demo"]
+    first = service.objects(demo, TABLE[:1])
+    assert service.objects(demo, TABLE[:1])[0] is first[0]  # the same object, parsed once
+    with pytest.raises(service_app.ApiError, match="unknown_value|yelow"):
+        service.objects(demo, ["yelow small circle"])
+    assert ("demo", "yelow small circle") not in service._parsed  # a failure is not remembered
+    for _ in range(3):
+        service.objects(demo, TABLE)
+        assert len(service._parsed) <= 2
+    assert [str(o) for o in service.objects(demo, TABLE)] == TABLE
+
+
+def test_recognizer_workers_run_at_the_lowest_priority(client, spoken_wav):
+    """Recognition yields the processor to typed instructions (nice 19)."""
+    import os
+
+    files = {"audio": ("i.wav", spoken_wav.read_bytes(), "audio/wav")}
+    assert client.post("/api/models/demo/speech", files=files, data={"objects": json.dumps(TABLE)}).status_code == 200
+    pool = client.app.state.service.recognition._executor
+    assert pool._processes
+    assert {os.getpriority(os.PRIO_PROCESS, pid) for pid in pool._processes} == {19}

@@ -10,6 +10,15 @@ queries at once); leaves with the same parent set are multiplied into one factor
 rest is one ``opt_einsum`` contraction with an optimised, cached path. The result is
 exact for any network; its cost grows with the treewidth, not with the number of joint
 configurations.
+
+A few queries with hard evidence on leaves only (the typical instruction: the words
+said, nothing else) are answered from the joint table of the non-leaf nodes instead,
+when that table is small (at most ``_MAX_CORE_JOINT`` entries, e.g. the 2592 of the
+paper's eight affordance nodes): it is built once per engine with every leaf summed
+out (its row sums, zero rows included), and an observed leaf ``w = v`` multiplies it by
+``p(w = v | parents) / rowsum(parents)`` (0 where the row sum is 0). Same answers (up
+to rounding) as the contraction, at a few multiplications of that table per query
+instead of a dozen ``einsum`` calls.
 """
 
 from __future__ import annotations
@@ -26,6 +35,10 @@ from langboot.errors import UnknownValueError
 
 #: Compiled contraction expressions kept per engine (one per evidence pattern and batch shape).
 _MAX_CACHED_CONTRACTIONS = 512
+#: Largest joint table of the non-leaf nodes answered directly (see the module docstring).
+_MAX_CORE_JOINT = 1 << 16
+#: Largest batch answered from that table one query at a time (larger ones: one contraction).
+_MAX_CORE_BATCH = 16
 
 
 @dataclass(frozen=True, eq=False)
@@ -155,6 +168,9 @@ class InferenceEngine:
             stacked = np.stack([net.cpts[n].reshape(-1, net.cpts[n].shape[-1]) for n in names])
             rowsum = stacked.sum(axis=-1).prod(axis=0).reshape(shape)
             self._leaf_groups.append((ps, shape, tuple(names), stacked, rowsum))
+        # The joint table of the non-leaf nodes, leaves summed out: built on first use.
+        self._core: tuple | None = None
+        self._core_factors: dict[tuple[str, int], np.ndarray] = {}
 
     # -- evidence ---------------------------------------------------------------------
     def _likelihoods(
@@ -232,6 +248,10 @@ class InferenceEngine:
             self.schema.index(t)
         if len(set(targets)) != len(targets):
             raise ValueError(f"targets repeat a node: {targets}")
+        if not soft_evidence:
+            direct = self._query_core(targets, evidence, n_queries)
+            if direct is not None:
+                return direct
         lik, B = self._likelihoods(evidence, soft_evidence, n_queries)
         b = self._batch_id
         operands: list[np.ndarray] = []
@@ -279,6 +299,106 @@ class InferenceEngine:
         shape = (B,) + tuple(1 for _ in targets)
         with np.errstate(invalid="ignore", divide="ignore"):
             probs = np.where(z.reshape(shape) > 0, unnorm / np.where(z > 0, z, 1.0).reshape(shape), 0.0)
+        return Posterior(targets, probs, z, tuple(self.schema[t].values for t in targets))
+
+    # -- small batches of hard evidence on leaves: from the joint of the non-leaf nodes --
+    def _core_joint(self) -> tuple | None:
+        """(core nodes, their axes, the joint with every leaf summed out), or None if too large."""
+        if self._core is None:
+            core = tuple(n for n in self.schema.names if n not in self._leaves)
+            cards = tuple(self.schema[n].cardinality for n in core)
+            if int(np.prod(cards)) > _MAX_CORE_JOINT:
+                self._core = ()
+            else:
+                axis = {n: i for i, n in enumerate(core)}
+                joint = np.ones(cards)
+                for n in core:
+                    joint = joint * self._on_core(self.net.cpts[n], (*self._parents[n], n), axis)
+                for ps, _shape, _names, _stacked, rowsum in self._leaf_groups:
+                    joint = joint * self._on_core(rowsum, ps, axis)
+                joint = np.array(joint, dtype=np.float64)  # a 0-d product is a scalar
+                joint.flags.writeable = False
+                self._core = (core, axis, joint)
+        return self._core or None
+
+    @staticmethod
+    def _on_core(table: np.ndarray, nodes: Sequence[str], axis: Mapping[str, int]) -> np.ndarray:
+        """``table`` (one axis per node of ``nodes``) as a view broadcasting over the core's axes."""
+        order = sorted(range(len(nodes)), key=lambda k: axis[nodes[k]])
+        shape = [1] * len(axis)
+        for n in nodes:
+            shape[axis[n]] = table.shape[list(nodes).index(n)]
+        return np.asarray(table).transpose(order).reshape(shape)
+
+    def _leaf_factor(self, node: str, value: int, axis: Mapping[str, int]) -> np.ndarray:
+        """What observing leaf ``node = value`` multiplies the core joint by (cached)."""
+        key = (node, value)
+        f = self._core_factors.get(key)
+        if f is None:
+            cpt = self.net.cpts[node]
+            rowsum = cpt.sum(axis=-1)
+            with np.errstate(invalid="ignore", divide="ignore"):
+                ratio = np.where(rowsum > 0, cpt[..., value] / np.where(rowsum > 0, rowsum, 1.0), 0.0)
+            f = self._on_core(ratio, self._parents[node], axis)
+            f.flags.writeable = False
+            self._core_factors[key] = f
+        return f
+
+    def _query_core(self, targets: tuple[str, ...], evidence: Mapping | None, n_queries: int | None
+                    ) -> Posterior | None:
+        """The posterior from the core joint, or None when that does not apply.
+
+        It applies to at most ``_MAX_CORE_BATCH`` queries whose targets are non-leaf nodes
+        and whose evidence is integer value indices on leaves only (anything else, e.g.
+        value names or an unknown node, goes the general way, which also checks it).
+        """
+        evidence = evidence or {}
+        arrays = {}
+        for name, values in evidence.items():
+            if name not in self._leaves:
+                return None
+            idx = np.atleast_1d(np.asarray(values))
+            if idx.ndim != 1 or idx.dtype.kind not in "iu":
+                return None
+            arrays[name] = idx
+        sizes = {len(a) for a in arrays.values()}
+        if len(sizes) > 1:
+            return None
+        B = n_queries if n_queries is not None else (sizes.pop() if sizes else 1)
+        if B > _MAX_CORE_BATCH or any(len(a) not in (1, B) for a in arrays.values()):
+            return None
+        if any(t in self._leaves for t in targets):
+            return None
+        for name, idx in arrays.items():
+            if ((idx < -1) | (idx >= self.schema[name].cardinality)).any():
+                return None
+        core = self._core_joint()
+        if core is None:
+            return None
+        nodes, axis, joint = core
+        from langboot import limits
+
+        limits.check("max_table_size", joint.size,
+                     "entries of the joint of the non-leaf nodes (exact inference from that table)")
+        keep = [axis[t] for t in targets]
+        other = tuple(i for i in range(len(nodes)) if i not in keep)
+        order = [sorted(keep).index(k) for k in keep]
+        probs = np.zeros((B,) + tuple(self.schema[t].cardinality for t in targets))
+        z = np.zeros(B)
+        for q in range(B):
+            f = joint
+            for name, idx in arrays.items():
+                v = int(idx[q] if len(idx) == B else idx[0])
+                if v >= 0:
+                    f = f * self._leaf_factor(name, v, axis)
+            if not targets:  # only the evidence probability (the "posterior" is 1 where it is > 0)
+                z[q] = f.sum()
+                probs[q] = 1.0 if z[q] > 0 else 0.0
+                continue
+            marg = f.sum(axis=other).transpose(order)
+            z[q] = marg.sum()
+            if z[q] > 0:
+                probs[q] = marg / z[q]
         return Posterior(targets, probs, z, tuple(self.schema[t].values for t in targets))
 
     def _add_leaf(self, grouped, pids, shape, stacked, liks, B) -> None:

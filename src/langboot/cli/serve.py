@@ -58,7 +58,8 @@ def serve(
                      warm_recognizer=True)
     console.print(f"serving on http://{host}:{port}/  (API docs: http://{host}:{port}/docs; Ctrl-C stops)",
                   highlight=False)
-    uvicorn.run(web, host=host, port=port, log_level="warning")
+    # No access log: one line per request is CPU on the event loop that serves the others.
+    uvicorn.run(web, host=host, port=port, log_level="warning", access_log=False)
 
 
 def _scene(kind: str):

@@ -20,11 +20,12 @@ import contextlib
 import itertools
 import json
 import secrets
-from collections.abc import AsyncIterator, Callable, Sequence
+from collections.abc import AsyncIterator, Awaitable, Callable, Sequence
 from importlib import resources
 from typing import Annotated, Any
 
 import numpy as np
+import pydantic_core
 from fastapi import Depends, FastAPI, File, Form, HTTPException, Path, Query, Request, UploadFile
 from fastapi.exceptions import RequestValidationError
 from fastapi.openapi.docs import get_swagger_ui_html
@@ -120,8 +121,10 @@ def _too_large(size: int, limit: int) -> ApiError:
     return ApiError(413, "request_too_large", f"the request body is {size} bytes; the limit is {limit} bytes")
 
 
-def _content_type(allowed: tuple[str, ...]) -> Callable[[Request], None]:
-    def check(request: Request) -> None:
+def _content_type(allowed: tuple[str, ...]) -> Callable[[Request], Awaitable[None]]:
+    # async: FastAPI runs a plain-def dependency in its thread pool, a hand-off per
+    # request (and a GIL contest with the loop) for a header check of microseconds.
+    async def check(request: Request) -> None:
         got = request.headers.get("content-type", "").split(";")[0].strip().lower()
         if got not in allowed:
             raise ApiError(415, "unsupported_media_type",
@@ -148,6 +151,11 @@ def _object_name(o: TableObject) -> S.TableObjectOut:
     return S.TableObjectOut(name=str(o), features=dict(o.features))
 
 
+#: Object names parsed per model, kept for the next request (a table is typed again and
+#: again); emptied when it reaches this size.
+_MAX_PARSED_OBJECTS = 4096
+
+
 class Service:
     """What the route functions share: models, limits, the recognizer pool, the scene renderer."""
 
@@ -159,6 +167,7 @@ class Service:
         self.renderer = renderer
         self.pending_audio = 0
         self.pending_act = 0
+        self._parsed: dict[tuple[str, str], TableObject] = {}
 
     def model(self, name: str) -> ServedModel:
         """The served model ``name``.
@@ -194,7 +203,7 @@ class Service:
                 if isinstance(o, str):
                     if len(o) > 200:
                         raise ValueError(f"object names are at most 200 characters; got {len(o)}")
-                    out.append(TableObject.parse(o, schema))
+                    out.append(self._parse(served, o))
                 else:
                     nodes = tuple(served.feature_values)
                     unknown = sorted(set(o) - set(nodes))
@@ -211,6 +220,17 @@ class Service:
             except ValueError as exc:
                 raise ApiError(422, "invalid_object", f"{field}[{i}]: {exc}", f"{field}[{i}]") from None
         return out
+
+    def _parse(self, served: ServedModel, text: str) -> TableObject:
+        """``TableObject.parse`` of a name, remembered per model (only names that parse)."""
+        key = (served.name, text)
+        obj = self._parsed.get(key)
+        if obj is None:
+            obj = TableObject.parse(text, served.model.schema_)
+            if len(self._parsed) >= _MAX_PARSED_OBJECTS:
+                self._parsed.clear()
+            self._parsed[key] = obj
+        return obj
 
     def instruction(self, text: str) -> str:
         """Check an instruction's text (non-empty, within the length limit).
@@ -229,8 +249,12 @@ class Service:
                            "e.g. 'grasp the ball'", "instruction")
         return text
 
-    def follow(self, served: ServedModel, objects: list[TableObject], text: str) -> S.InstructResponse:
-        """Follow ``text`` with ``objects`` on the table (eq. 2) and build the response.
+    def follow(self, served: ServedModel, objects: list[TableObject], text: str) -> dict[str, Any]:
+        """Follow ``text`` with ``objects`` on the table (eq. 2): the response as JSON values.
+
+        The fields of :class:`~langboot.service.schemas.InstructResponse` (the tests check
+        every answer against it); plain values, not pydantic models, because building
+        and validating some 40 models per answer cost as much as the inference.
 
         Raises
         ------
@@ -255,17 +279,20 @@ def _reason(result: InstructionResult) -> str | None:
 
 
 def _instruct_response(model: str, text: str, objects: list[TableObject],
-                       result: InstructionResult) -> S.InstructResponse:
+                       result: InstructionResult) -> dict[str, Any]:
+    names = [str(o) for o in objects]
     choices = [
-        S.ChoiceOut(rank=k + 1, action=c.action, object=str(c.object), object_index=c.object_index, p=c.probability)
+        {"rank": k + 1, "action": c.action, "object": names[c.object_index], "object_index": c.object_index,
+         "p": c.probability}
         for k, c in enumerate(result.choices)
     ]
-    return S.InstructResponse(
-        model=model, instruction=text, words=list(result.words), out_of_vocabulary=list(result.out_of_vocabulary),
-        impossible=result.impossible, reason=_reason(result), evidence_probability=result.evidence_probability,
-        objects=[_object_name(o) for o in objects], choices=choices,
-        best=None if result.impossible else choices[0],
-    )
+    return {
+        "model": model, "instruction": text, "words": list(result.words),
+        "out_of_vocabulary": list(result.out_of_vocabulary), "impossible": result.impossible,
+        "reason": _reason(result), "evidence_probability": result.evidence_probability,
+        "objects": [{"name": n, "features": dict(o.features)} for n, o in zip(names, objects, strict=True)],
+        "choices": choices, "best": None if result.impossible else choices[0],
+    }
 
 
 def _summary(served: ServedModel) -> dict[str, Any]:
@@ -479,8 +506,8 @@ def create_app(
         served = service.model(model)
         text = service.instruction(body.instruction)
         objects = service.objects(served, body.objects)
-        # Built (and validated) once as the response model, serialized once.
-        return Response(service.follow(served, objects, text).model_dump_json(), media_type="application/json")
+        # Plain JSON values serialized once (pydantic's serializer), no model built.
+        return Response(pydantic_core.to_json(service.follow(served, objects, text)), media_type="application/json")
 
     @app.post("/api/models/{model}/speech", response_model=S.SpeechResponse, responses=ERRORS,
               tags=["instructions"], dependencies=[upload_body])
@@ -640,7 +667,7 @@ def _speech_response(service: Service, served: ServedModel, table: list[TableObj
     winner = best.hypothesis.text if best is not None else None
     instruction = None
     if winner is not None:
-        instruction = service.follow(served, table, winner)
+        instruction = S.InstructResponse.model_validate(service.follow(served, table, winner))
     return S.SpeechResponse(model=served.name, recognition=recognition, rescored=rescored, winner=winner,
                             changed_by_context=winner is not None and winner != nbest[0][0], instruction=instruction)
 

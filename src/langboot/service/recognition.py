@@ -97,12 +97,17 @@ class RecognitionPool:
     n_best : int
         Hypotheses in the N-best list.
     nice : int
-        Niceness added to the workers: a recognition (about a second of CPU) then
-        yields the processor to typed instructions (milliseconds each), which keep their
-        latency while recordings wait a little longer.
+        Niceness added to the workers (19, the lowest priority, by default): a
+        recognition (a third of a second of CPU or more) then yields the processor to
+        typed instructions (about a millisecond each) whenever one is waiting, and
+        takes all the processor time they leave. At nice 5 a busy worker still took a
+        quarter of the core it shared with the web process, and every typed instruction
+        queued behind it waited that much longer. Recordings are never starved
+        outright (a niced process still gets its small share), and the queue of
+        waiting recordings is bounded by ``ServiceLimits.max_pending_audio``.
     """
 
-    def __init__(self, *, n_workers: int = 1, n_best: int = 10, nice: int = 5) -> None:
+    def __init__(self, *, n_workers: int = 1, n_best: int = 10, nice: int = 19) -> None:
         if isinstance(n_workers, bool) or not isinstance(n_workers, int) or n_workers < 1:
             raise ValueError(
                 f"the parameter n_workers of RecognitionPool must be a positive integer; got {n_workers!r}"
