@@ -35,6 +35,7 @@ import io
 import json
 import os
 import socket
+import ssl
 import subprocess
 import sys
 import tempfile
@@ -115,9 +116,16 @@ def _check(kind: str, response: httpx.Response) -> str | None:
     return None if ok else f"{kind}: unexpected answer {str(body)[:200]}"
 
 
+# One TLS context for every client (the URLs are plain http://): httpx would otherwise
+# load the system's CA certificates once per client, 30 ms of CPU each, on the event
+# loop that is timing the other clients' requests at the start of a phase.
+_TLS = ssl.create_default_context()
+
+
 async def _client(kind: str, url: str, until: float, tally: Tally, rng: np.random.Generator,
                   tables: list[list[str]], audio: list[tuple[bytes, list[str]]], pause: float = 0.0) -> None:
-    async with httpx.AsyncClient(base_url=url, timeout=180.0, limits=httpx.Limits(max_connections=1)) as client:
+    async with httpx.AsyncClient(base_url=url, timeout=180.0, limits=httpx.Limits(max_connections=1),
+                                 verify=_TLS) as client:
         while time.monotonic() < until:
             t0 = time.perf_counter()
             tally.sent[kind] += 1
