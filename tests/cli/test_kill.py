@@ -60,7 +60,7 @@ def data(tmp_path_factory):
 
 def start(data: Path, out: Path) -> subprocess.Popen:
     return subprocess.Popen(CLI + ["-q", "report", "--data", str(data), "-o", str(out), "-j", "2",
-                                   "--repetitions", "12"], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+                                   "--repetitions", "60"], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
 
 
 def wait_for(cond, proc: subprocess.Popen, timeout: float = 120.0) -> bool:
