@@ -104,3 +104,24 @@ def test_mllr_from_a_subset_recognizes_only_it_before_the_last_pass(espeak, adap
     assert len(res.utterances) == 8 and [u.index for u in res.utterances] == list(range(8))
     voices = [u.voice for u in res.utterances]
     assert len(mllr_subset_rows(voices, 2)) == 4
+
+
+@pytest.mark.slow
+@pytest.mark.shared
+def test_adapting_passes_take_their_own_search_settings_and_each_sentence_is_spoken_once(
+        espeak, adaptation_tools, corpus, tmp_path):
+    from langboot.speech.corpus import BuildSettings, build_corpus
+
+    small = corpus.labeled.subset(range(8))
+    audio = tmp_path / "audio"
+    plain = build_corpus(small, None, n_jobs=1, cache_dir=tmp_path, mllr_iterations=1)
+    # pass 0, the transform and pass 1 each needed the 8 sentences: synthesized once
+    assert len(list(audio.rglob("*.flac"))) == 8
+    narrow = {"beam": 1e-30, "pbeam": 1e-30, "wbeam": 1e-20}
+    res = build_corpus(small, None, n_jobs=1, cache_dir=tmp_path, mllr_iterations=1,
+                       settings=BuildSettings(adapt_decoder=narrow))
+    assert len(list(audio.rglob("*.flac"))) == 8  # the same audio, read back
+    # pass 0 ran with the narrow beams (nothing from the plain build's pass 0 fits it)
+    assert (res.passes[0].n_computed, res.passes[0].n_cached) == (8, 0)
+    assert res.settings.decoder == {} and res.settings.adapt_decoder == narrow
+    assert len(res.utterances) == len(plain.utterances) == 8

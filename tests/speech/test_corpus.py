@@ -98,6 +98,26 @@ def test_damaged_cache_entry_is_recomputed(tmp_path):
     assert c.get("cd" * 32) is None
 
 
+@pytest.mark.shared
+def test_cached_audio_decodes_exactly_as_fresh_synthesis(espeak, pocketsphinx, tmp_path):
+    from langboot.speech.audio import to_pcm16
+    from langboot.speech.corpus import AudioCache, speak_and_recognize
+
+    settings = BuildSettings()
+    syn, rec = settings.synthesizer("en-us+f3"), settings.recognizer("en-us+f3")
+    text = "baltazar is grasping the big green ball"
+    fresh = syn.synthesize(text)
+    cache = AudioCache(tmp_path)
+    first = cache.speak(syn, text)
+    (path,) = tmp_path.rglob("*.flac")
+    again = cache.speak(syn, text)
+    assert to_pcm16(first) == to_pcm16(again) == to_pcm16(fresh)  # what the decoder and bw read
+    assert speak_and_recognize(syn, rec, text, cache).to_dict() == speak_and_recognize(syn, rec, text).to_dict()
+    path.write_bytes(b"not flac")  # a damaged entry is synthesized again
+    assert to_pcm16(cache.speak(syn, text)) == to_pcm16(fresh)
+    assert path.read_bytes()[:4] == b"fLaC"
+
+
 def test_build_settings_are_validated():
     with pytest.raises(ValueError, match="at least one voice"):
         BuildSettings(voices=())
@@ -105,6 +125,8 @@ def test_build_settings_are_validated():
         BuildSettings(decoder={"bogus": 1.0})
     with pytest.raises(ValueError, match="decoder setting beam must be a positive number; got -1"):
         BuildSettings(decoder={"beam": -1})
+    with pytest.raises(ValueError, match="adapt_decoder of BuildSettings takes beam, .*; got 'bogus'"):
+        BuildSettings(adapt_decoder={"bogus": 1.0})
     assert BuildSettings(decoder={"beam": 1e-40, "maxhmmpf": 3000}).recognizer("en-us+m3").config == {
         "beam": 1e-40, "maxhmmpf": 3000
     }

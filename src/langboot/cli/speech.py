@@ -92,6 +92,14 @@ def build(
             "maxwpf, topn); repeatable.",
         ),
     ] = None,
+    adapt_decoder: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--adapt-decoder",
+            help="NAME=VALUE search setting of the passes that only feed an MLLR transform (all but the "
+            "last; default: those of --decoder); repeatable.",
+        ),
+    ] = None,
     scheduler: SchedulerOpt = None,
     dask_workers: DaskWorkersOpt = None,
     json_out: JsonOpt = False,
@@ -108,19 +116,20 @@ def build(
     labeled = corpus.labeled
     if limit:
         labeled = labeled.subset(range(min(limit, len(labeled))))
-    search: dict[str, float] = {}
-    for item in decoder or []:
-        name, sep, value = item.partition("=")
-        try:
-            search[name.strip()] = float(value)
-        except ValueError:
-            sep = ""
-        if not sep:
-            raise ValueError(f"--decoder takes NAME=VALUE with a number (e.g. beam=1e-40); got {item!r}")
+    searches: dict[str, dict[str, float]] = {"--decoder": {}, "--adapt-decoder": {}}
+    for option, items in (("--decoder", decoder), ("--adapt-decoder", adapt_decoder)):
+        for item in items or []:
+            name, sep, value = item.partition("=")
+            try:
+                searches[option][name.strip()] = float(value)
+            except ValueError:
+                sep = ""
+            if not sep:
+                raise ValueError(f"{option} takes NAME=VALUE with a number (e.g. beam=1e-40); got {item!r}")
     settings = BuildSettings(
         voices=tuple(v.strip() for v in voices.split(",") if v.strip()),
         wpm=wpm, snr_db=snr if noise else None, seed=seed, n_best=n_best, lattice=lattice,
-        decoder=search, lattice_wbeam=lattice_wbeam,
+        decoder=searches["--decoder"], lattice_wbeam=lattice_wbeam, adapt_decoder=searches["--adapt-decoder"],
     )
     from langboot.cli._outputs import folder_in_place
     from langboot.cli.sweep import backend

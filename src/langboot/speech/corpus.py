@@ -21,6 +21,12 @@ Output folder (the authors' layout, so that ``--data OUT`` works everywhere)::
     OUT/speech/settings.json                    what produced it
     OUT/cache/                                  one JSON file per utterance (content hash)
     OUT/cache/mllr/                             MLLR transforms (content hash), when adapting
+    OUT/cache/audio/                            each spoken utterance, 16-bit FLAC (content hash)
+
+Each sentence is synthesized once per speaker: the passes of an MLLR build and the
+transform estimation read it back from ``cache/audio`` (16-bit samples, exactly what the
+recognizer and the adaptation tools consume, so the results are the same as with fresh
+synthesis).
 """
 
 from __future__ import annotations
@@ -38,7 +44,7 @@ import numpy as np
 from joblib import delayed
 
 import langboot
-from langboot._io import write_text_atomic
+from langboot._io import write_bytes_atomic, write_text_atomic
 from langboot._parallel import check_n_jobs, effective_workers, run_tasks
 from langboot.data.dataset import Dataset
 from langboot.data.io import Corpus, write_corpus
@@ -90,6 +96,11 @@ class BuildSettings:
         pass about 3x faster (6.1 s -> 1.9 s per utterance on a loaded machine, with
         the same 1-best on the sentence we timed). It applies to the search itself, so
         the 1-best of a lattice pass can differ from the plain pass's.
+    adapt_decoder : dict of str to float, optional
+        Search settings of the passes that only feed an MLLR transform (all passes but
+        the last; empty: ``decoder``). Narrow beams there cost little: the transform is
+        estimated from those hypotheses, and the last pass, which gives the result,
+        keeps ``decoder`` (measured in benchmarks/README.md, "Speech build").
     """
 
     voices: tuple[str, ...] = DEFAULT_VOICES
@@ -101,17 +112,19 @@ class BuildSettings:
     mllr: dict[str, str] = field(default_factory=dict)
     decoder: dict[str, float] = field(default_factory=dict)
     lattice_wbeam: float | None = None
+    adapt_decoder: dict[str, float] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         if not self.voices:
             raise ValueError("the parameter voices of BuildSettings must name at least one voice")
-        for name, value in self.decoder.items():
-            if name not in DECODER_SETTINGS:
-                raise ValueError(
-                    f"the parameter decoder of BuildSettings takes {', '.join(DECODER_SETTINGS)}; got {name!r}"
-                )
-            if not (isinstance(value, int | float) and value > 0):
-                raise ValueError(f"decoder setting {name} must be a positive number; got {value!r}")
+        for param, search in (("decoder", self.decoder), ("adapt_decoder", self.adapt_decoder)):
+            for name, value in search.items():
+                if name not in DECODER_SETTINGS:
+                    raise ValueError(
+                        f"the parameter {param} of BuildSettings takes {', '.join(DECODER_SETTINGS)}; got {name!r}"
+                    )
+                if not (isinstance(value, int | float) and value > 0):
+                    raise ValueError(f"{param} setting {name} must be a positive number; got {value!r}")
         if self.lattice_wbeam is not None and not 0 < self.lattice_wbeam < 1:
             raise ValueError(
                 f"the parameter lattice_wbeam of BuildSettings must be in (0, 1); got {self.lattice_wbeam!r} instead"
@@ -137,6 +150,7 @@ class BuildSettings:
             "n_best": self.n_best, "lattice": self.lattice, "mllr": dict(self.mllr),
             "decoder": dict(self.decoder),
             "lattice_wbeam": self.lattice_wbeam,
+            "adapt_decoder": dict(self.adapt_decoder),
         }
 
 
@@ -205,16 +219,75 @@ class Cache:
         write_text_atomic(self._path(key), json.dumps(value, sort_keys=True))
 
 
+AUDIO_FORMAT = 1
+
+
+def audio_key(text: str, synthesizer: Synthesizer) -> str:
+    """Content hash of everything that decides an utterance's audio."""
+    payload = {
+        "format": AUDIO_FORMAT,
+        "langboot": langboot.__version__,
+        "text": text,
+        "synthesizer": synthesizer.name,
+        "espeak": espeak_version() if isinstance(synthesizer, EspeakSynthesizer) else None,
+    }
+    blob = json.dumps(payload, sort_keys=True, separators=(",", ":")).encode()
+    return hashlib.sha256(blob).hexdigest()
+
+
+class AudioCache:
+    """Spoken utterances as 16-bit FLAC under ``root/ab/abcdef....flac`` (written atomically).
+
+    Synthesis (espeak-ng, then pink noise by FFT) costs about half as much as decoding,
+    and an MLLR build needs every sentence once per pass and once more for the
+    transform: with this cache each is synthesized once. The samples are stored as the
+    16-bit integers the recognizer and the adaptation tools convert them to anyway
+    (``round(32767 x)``), so a cached utterance decodes exactly as a fresh one.
+    """
+
+    def __init__(self, root: str | Path) -> None:
+        self.root = Path(root)
+
+    def _path(self, key: str) -> Path:
+        return self.root / key[:2] / f"{key}.flac"
+
+    def speak(self, synthesizer: Synthesizer, text: str) -> np.ndarray:
+        """The samples of ``text`` said by ``synthesizer`` (float64, 16 kHz), from the cache
+        when they are there, else synthesized and stored. Always 16-bit values / 32767."""
+        import io
+
+        import soundfile as sf
+
+        from langboot.speech.audio import SAMPLE_RATE
+
+        path = self._path(audio_key(text, synthesizer))
+        try:
+            q, rate = sf.read(str(path), dtype="int16", always_2d=False)
+            if rate == SAMPLE_RATE and q.ndim == 1 and q.size:
+                return q / 32767.0
+        except (OSError, RuntimeError, sf.LibsndfileError):
+            pass  # absent or damaged: synthesized again (and overwritten)
+        x = synthesizer.synthesize(text)
+        q = np.round(np.clip(x, -1.0, 1.0) * 32767.0).astype(np.int16)
+        buf = io.BytesIO()
+        sf.write(buf, q, SAMPLE_RATE, format="FLAC", subtype="PCM_16")
+        write_bytes_atomic(path, buf.getvalue())
+        return q / 32767.0
+
+
 # -- tasks --------------------------------------------------------------------------
 
 
-def speak_and_recognize(synthesizer: Synthesizer, recognizer: Recognizer, text: str) -> Recognition:
-    """Synthesize ``text`` and recognize it."""
-    return recognizer.recognize(synthesizer.synthesize(text))
+def speak_and_recognize(
+    synthesizer: Synthesizer, recognizer: Recognizer, text: str, audio: AudioCache | None = None
+) -> Recognition:
+    """Synthesize ``text`` (or read it from ``audio``) and recognize it."""
+    samples = synthesizer.synthesize(text) if audio is None else audio.speak(synthesizer, text)
+    return recognizer.recognize(samples)
 
 
 def _recognize_chunk(
-    jobs: Sequence[tuple[int, str, str]], settings: BuildSettings
+    jobs: Sequence[tuple[int, str, str]], settings: BuildSettings, audio_root: str | None = None
 ) -> list[tuple[int, dict[str, Any]]]:
     """One task: say and recognize ``(index, text, voice)`` jobs.
 
@@ -222,11 +295,12 @@ def _recognize_chunk(
     acoustic model is the expensive part), and live only as long as the task.
     """
     parts: dict[str, tuple[Synthesizer, Recognizer]] = {}
+    audio = None if audio_root is None else AudioCache(audio_root)
     out = []
     for index, text, voice in jobs:
         if voice not in parts:
             parts[voice] = (settings.synthesizer(voice), settings.recognizer(voice))
-        out.append((index, speak_and_recognize(*parts[voice], text).to_dict()))
+        out.append((index, speak_and_recognize(*parts[voice], text, audio).to_dict()))
     return out
 
 
@@ -345,7 +419,9 @@ def _recognition_pass(
         # MAX_CHUNK utterances; results are cached as each task returns.
         size = min(MAX_CHUNK, max(1, -(-len(todo) // (4 * effective_workers(n_jobs)))))
         chunks = [todo[j:j + size] for j in range(0, len(todo), size)]
-        tasks = (delayed(_recognize_chunk)([(i, texts[i], voices[i]) for i in c], settings) for c in chunks)
+        audio_root = None if cache is None else str(cache.root / "audio")
+        tasks = (delayed(_recognize_chunk)([(i, texts[i], voices[i]) for i in c], settings, audio_root)
+                 for c in chunks)
         for part in run_tasks(tasks, n_jobs):
             for i, rec in part:
                 store(i, rec)
@@ -394,7 +470,8 @@ def _adapt_voice(
     out = cache_dir / "mllr" / key[:2] / f"{key}.mllr"
     if not out.exists():
         syn = settings.synthesizer(voice)
-        audio = [syn.synthesize(u.text) for u in mine]
+        spoken = AudioCache(cache_dir / "audio")
+        audio = [spoken.speak(syn, u.text) for u in mine]
         with tempfile.TemporaryDirectory(prefix="langboot-mllr-") as tmp:
             adaptation.estimate_mllr(audio, [u.recognition.words for u in mine],
                                      rec._dictionary, model, Path(tmp), out)
@@ -495,13 +572,14 @@ def build_corpus(
             if on_stage:
                 on_stage(f"MLLR {k}/{mllr_iterations}: estimating one transform per voice")
             assert cache_dir is not None
-            first_best = replace(settings, lattice=False)
-            settings = replace(settings, mllr=_adapt(utterances, first_best, Path(cache_dir), n_jobs))
+            settings = replace(settings, mllr=_adapt(utterances, adapting, Path(cache_dir), n_jobs))
         if on_stage:
             on_stage("recognizing" if k == 0 else f"recognizing with MLLR {k}/{mllr_iterations}")
         # Adaptation needs only the 1-best: lattices (N-best, confidences) for the last pass.
         last = k == mllr_iterations
-        pass_settings = settings if last else replace(settings, lattice=False)
+        # The passes that only feed the next transform: 1-best, their own search settings.
+        adapting = replace(settings, lattice=False, decoder=settings.adapt_decoder or settings.decoder)
+        pass_settings = settings if last else adapting
         # Passes that only feed the next transform recognize only its subset.
         rows = range(len(texts)) if last else subset
         tp = time.perf_counter()
