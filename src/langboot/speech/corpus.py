@@ -567,19 +567,21 @@ def build_corpus(
     utterances: list[Utterance] = []
     computed = cached = 0
     subset = mllr_subset_rows(voices, mllr_subset)
+    def adapting(settings: BuildSettings) -> BuildSettings:
+        # The passes that only feed the next transform: 1-best, their own search settings.
+        return replace(settings, lattice=False, decoder=settings.adapt_decoder or settings.decoder)
+
     for k in range(mllr_iterations + 1):
         if k > 0:
             if on_stage:
                 on_stage(f"MLLR {k}/{mllr_iterations}: estimating one transform per voice")
             assert cache_dir is not None
-            settings = replace(settings, mllr=_adapt(utterances, adapting, Path(cache_dir), n_jobs))
+            settings = replace(settings, mllr=_adapt(utterances, adapting(settings), Path(cache_dir), n_jobs))
         if on_stage:
             on_stage("recognizing" if k == 0 else f"recognizing with MLLR {k}/{mllr_iterations}")
         # Adaptation needs only the 1-best: lattices (N-best, confidences) for the last pass.
         last = k == mllr_iterations
-        # The passes that only feed the next transform: 1-best, their own search settings.
-        adapting = replace(settings, lattice=False, decoder=settings.adapt_decoder or settings.decoder)
-        pass_settings = settings if last else adapting
+        pass_settings = settings if last else adapting(settings)
         # Passes that only feed the next transform recognize only its subset.
         rows = range(len(texts)) if last else subset
         tp = time.perf_counter()
