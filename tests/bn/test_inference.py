@@ -164,14 +164,14 @@ def test_answers_from_the_core_joint_equal_the_contraction(case, B):
 
     net, rng = case
     names = net.schema.names
-    direct = InferenceEngine(net)
+    direct = InferenceEngine(net, core_joint=True)
     leaves = sorted(direct._leaves)
     core = [n for n in names if n not in direct._leaves]
     targets = tuple(rng.choice(core, size=int(rng.integers(0, len(core) + 1)), replace=False).tolist())
     evidence = {n: rng.integers(-1, net.schema[n].cardinality, size=B) for n in leaves if rng.random() < 0.7}
     got = direct.query_batch(targets, evidence, n_queries=B)
     assert direct._core, "the core joint was not used"
-    general = InferenceEngine(net)
+    general = InferenceEngine(net, core_joint=True)  # too large a core: the contraction
     with pytest.MonkeyPatch.context() as mp:
         mp.setattr(inference, "_MAX_CORE_JOINT", 0)
         want = general.query_batch(targets, evidence, n_queries=B)
@@ -181,8 +181,15 @@ def test_answers_from_the_core_joint_equal_the_contraction(case, B):
     assert got.labels == want.labels and got.probabilities.shape == want.probabilities.shape
 
 
-def test_the_core_joint_keeps_zero_rows_and_falls_back_when_it_does_not_apply():
+def test_the_core_joint_is_off_by_default():
+    """The library's numbers stay bit-identical: only an engine asked for it uses the core joint."""
     e = InferenceEngine(chain_net())
+    e.query(["A"], {"w": 1})
+    assert e._core is None and not e.core_joint
+
+
+def test_the_core_joint_keeps_zero_rows_and_falls_back_when_it_does_not_apply():
+    e = InferenceEngine(chain_net(), core_joint=True)
     # w's row for B = b2 is all zero: B = b2 is ruled out even with w unobserved.
     np.testing.assert_allclose(e.query(["B"]).probabilities[0], np.array([0.3 * 0.5 + 0.7 * 0.1,
                                                                            0.3 * 0.25 + 0.7 * 0.6, 0]) / 0.715)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from langboot.errors import ModelFormatError
@@ -84,3 +85,22 @@ def test_svg_renderer_draws_values_it_has_no_style_for():
     assert img.alt == ("A table with 2 objects: 1: mauve huge cone; 2: red tiny box. "
                        "The robot will push object 1 (mauve huge cone).")
     assert SvgSceneRenderer().render([], values).alt == "An empty table."
+
+
+def test_served_models_answer_from_the_core_joint(registry):
+    """The service answers typed instructions from the affordance joint; the answers are
+    the contraction's (the library default) up to the last bits."""
+    from langboot.bn import InferenceEngine
+
+    served = registry["demo"]
+    assert served.model.engine.core_joint
+    table = ["yellow small circle", "green2 small box", "blue big box"]
+    fast = follow_instruction(served.model, table, "the robot taps the big box and it slides")
+    assert served.model.engine._core  # built by that query
+    default = InferenceEngine(served.model.network_)
+    words = [w for w in ("the", "robot", "taps", "big", "box", "and", "it", "slides") if w in served.model.vocabulary]
+    want = default.query(("Action", "Color", "Shape", "Size"), {w: 1 for w in words})
+    got = served.model.engine.query(("Action", "Color", "Shape", "Size"), {w: 1 for w in words})
+    assert default._core is None
+    np.testing.assert_allclose(got.probabilities, want.probabilities, rtol=1e-12, atol=1e-15)
+    assert fast.evidence_probability == pytest.approx(float(want.evidence_probability[0]), rel=1e-12)

@@ -11,14 +11,16 @@ rest is one ``opt_einsum`` contraction with an optimised, cached path. The resul
 exact for any network; its cost grows with the treewidth, not with the number of joint
 configurations.
 
-A few queries with hard evidence on leaves only (the typical instruction: the words
-said, nothing else) are answered from the joint table of the non-leaf nodes instead,
-when that table is small (at most ``_MAX_CORE_JOINT`` entries, e.g. the 2592 of the
+With ``core_joint=True`` (the web service turns it on for the models it serves), a few
+queries with hard evidence on leaves only (the typical instruction: the words said,
+nothing else) are answered from the joint table of the non-leaf nodes instead, when
+that table is small (at most ``_MAX_CORE_JOINT`` entries, e.g. the 2592 of the
 paper's eight affordance nodes): it is built once per engine with every leaf summed
 out (its row sums, zero rows included), and an observed leaf ``w = v`` multiplies it by
-``p(w = v | parents) / rowsum(parents)`` (0 where the row sum is 0). Same answers (up
-to rounding) as the contraction, at a few multiplications of that table per query
-instead of a dozen ``einsum`` calls.
+``p(w = v | parents) / rowsum(parents)`` (0 where the row sum is 0). Same answers as
+the contraction up to rounding in the last bits (the sums run in another order), at a
+few multiplications of that table per query instead of a dozen ``einsum`` calls. It is
+off by default, so the library's published numbers stay the same to the bit.
 """
 
 from __future__ import annotations
@@ -141,7 +143,10 @@ class InferenceEngine:
     array([0.0025])
     """
 
-    def __init__(self, net: BayesNet) -> None:
+    def __init__(self, net: BayesNet, *, core_joint: bool = False) -> None:
+        #: Answer small batches of hard evidence on leaves from the joint of the non-leaf
+        #: nodes (see the module docstring); may be switched on after construction.
+        self.core_joint = core_joint
         self.net = net
         self.schema = net.schema
         self._parents = net.structure.parents
@@ -248,7 +253,7 @@ class InferenceEngine:
             self.schema.index(t)
         if len(set(targets)) != len(targets):
             raise ValueError(f"targets repeat a node: {targets}")
-        if not soft_evidence:
+        if self.core_joint and not soft_evidence:
             direct = self._query_core(targets, evidence, n_queries)
             if direct is not None:
                 return direct

@@ -43,6 +43,10 @@ class ServedModel:
         missing = [n for n in ("Action", *OBJECT_FEATURES) if n not in self.model.schema_]
         if missing:
             raise ValueError(f"model {self.name!r} has no {', '.join(missing)} node: it cannot follow instructions")
+        # A typed instruction is one query with words as evidence: answer it from the
+        # joint of the affordance nodes (about 50 µs instead of 400; same answers up to
+        # the last bits, see langboot.bn.inference).
+        self.model.engine.core_joint = True
 
     def cached(self, key: str, compute: Callable[[], object]) -> object:
         """``compute()`` once per key (e.g. the network drawing); thread-safe."""
