@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import enum
 from pathlib import Path
 from typing import Annotated
 
@@ -380,6 +381,12 @@ def say(
     _console.print(f"{len(audio) / 16000:.2f} s of speech ({voice}) -> {output}")
 
 
+class ContextScoreOpt(enum.StrEnum):
+    joint = "joint"
+    ratio = "ratio"
+    prior = "prior"
+
+
 @speech_app.command("iterate")
 @handle_errors
 def iterate_cmd(
@@ -399,6 +406,12 @@ def iterate_cmd(
         bool, typer.Option("--control", help="Rescore with the affordances of a random other experiment.")
     ] = False,
     seed: Annotated[int, typer.Option(help="Seed of the fold split and the control.")] = 0,
+    context_score: Annotated[
+        ContextScoreOpt,
+        typer.Option("--context-score", help="joint: p_ASR * p(W|X)^lambda; ratio: p_ASR * (p(W|X) / p(W))^lambda "
+                                              "(the context without the word prior); prior: p_ASR * p(W)^lambda "
+                                              "(the word prior without context)."),
+    ] = ContextScoreOpt.joint,
     study: Annotated[
         bool, typer.Option("--study", help="Also run the whole study: soft and hard, controls, in-sample, "
                                            "ASR floor, 5 seeds (written to OUT/iterate/study.json).")
@@ -427,15 +440,18 @@ def iterate_cmd(
     with folder_in_place(out, "iterated-corpus", inputs=[build_dir, impossible_build]):
         spoken = load_spoken_corpus(build_dir)
         settings = IterateSettings(rounds=rounds, soft=soft, lam=lam, folds=folds, asr_floor=asr_floor,
-                                   anneal=anneal, control=control, seed=seed)
+                                   anneal=anneal, control=control, seed=seed,
+                                   context_score=context_score.value)
         with _err.status("iterating") as status:
             st = None
             if study:
                 other = None if impossible_build is None else load_spoken_corpus(impossible_build)
                 st = iterate_study(spoken, rounds=rounds, seeds=tuple(range(seed, seed + 5)), impossible_spoken=other,
-                                   n_jobs=n_jobs(jobs), progress=lambda s: status.update(f"study: {s}"))
+                                   n_jobs=n_jobs(jobs), progress=lambda s: status.update(f"study: {s}"),
+                                   context_score=context_score.value)
             # The study's main runs use the default settings: reuse them when they match.
-            same = st is not None and settings == IterateSettings(rounds=rounds, soft=soft, seed=seed)
+            same = st is not None and settings == IterateSettings(rounds=rounds, soft=soft, seed=seed,
+                                                                  context_score=context_score.value)
             result = st.runs["soft" if soft else "hard"] if same and st is not None else \
                 iterate(spoken, settings, progress=lambda s: status.update(s))
             write_iterated(result, spoken, out)

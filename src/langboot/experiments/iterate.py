@@ -49,6 +49,7 @@ from langboot.data.instructions import Instructions
 from langboot.data.io import Corpus, read_corpus, write_corpus
 from langboot.evaluation.accuracy import evaluate
 from langboot.tasks.context import (
+    CONTEXT_SCORES,
     DEFAULT_ALPHA,
     NBest,
     TrainingRescore,
@@ -224,6 +225,12 @@ class IterateSettings:
         Rescore with the affordances of a random other experiment.
     seed : int
         Seeds the fold split and the control's derangement.
+    context_score : {"joint", "ratio", "prior"}
+        ``"joint"`` (default): p_ASR(W_i) p(W_i | X) ** lam; ``"ratio"``: p_ASR(W_i)
+        [p(W_i | X) / p(W_i)] ** lam, p(W_i) the rescoring model's marginal over the
+        affordances of its training descriptions (:mod:`langboot.tasks.context`): the
+        context without the word frequencies any X carries; ``"prior"``: p_ASR(W_i)
+        p(W_i) ** lam, the learned word prior without context (joint = prior x ratio).
     """
 
     rounds: int = 5
@@ -236,8 +243,12 @@ class IterateSettings:
     alpha: float = DEFAULT_ALPHA
     control: bool = False
     seed: int = 0
+    context_score: str = "joint"
 
     def __post_init__(self) -> None:
+        if self.context_score not in CONTEXT_SCORES:
+            raise ValueError(f"the parameter context_score of IterateSettings must be one of {CONTEXT_SCORES}; "
+                             f"got {self.context_score!r}")
         if not isinstance(self.rounds, int) or self.rounds < 0:
             raise ValueError(f"the parameter rounds of IterateSettings must be an int >= 0; got {self.rounds!r}")
         if self.lam is not None and not self.lam >= 0:
@@ -541,7 +552,10 @@ def _rescore(
         model = _fit(ds, presence[tr], settings.soft)
         net = rescoring_network(ds, model.structure_, word_confidences=presence[tr] if settings.soft else None,
                                 alpha=settings.alpha)
-        r = rescore_training(net, context[rows[part]], [nb[j] for j in part], lam, asr_floor=settings.asr_floor)
+        # The ratio's marginal p(W) is over the experiments the model was learned from
+        # (their true affordances, also in the control).
+        r = rescore_training(net, context[rows[part]], [nb[j] for j in part], lam, asr_floor=settings.asr_floor,
+                             score=settings.context_score, background=affordance_matrix(ds))
         for j, w, ll, m in zip(part, r.weights, r.log_likelihoods, r.marginal, strict=True):
             weights[j], lls[j], marg[j] = w, ll, m
     return TrainingRescore(weights, lls, marg)
@@ -900,6 +914,7 @@ def iterate_study(
     impossible_spoken: SpokenCorpus | None = None,
     n_jobs: int = 1,
     progress: Progress | None = None,
+    context_score: str = "joint",
 ) -> IterateStudy:
     """Hard and soft iteration, their controls, an in-sample run, and seeds.
 
@@ -910,13 +925,16 @@ def iterate_study(
     ``hard-floor`` (cross-fitted with an ASR floor of 0.2); ``hard-asr-only`` (lam = 0:
     the N-best list's own best, no context at all). :attr:`IterateStudy.seeds`
     summarises ``hard`` and ``soft`` over ``seeds`` (fold split and lam choice).
+    Every run uses ``context_score`` (:class:`IterateSettings`); ``hard-prior`` (the same
+    lam, score ``"prior"``: the learned word prior p(W) alone, no context) is added for
+    the other scores: with ``"joint"`` it is what the random-X control should be close to.
     With ``impossible_spoken`` (e.g. the demo world's spoken corpus), ``hard`` and
     ``soft`` are also run on it (:attr:`IterateStudy.impossible_corpus`).
     """
     from joblib import Parallel, delayed
 
     step = progress or (lambda _: None)
-    base = IterateSettings(rounds=rounds, seed=seeds[0])
+    base = IterateSettings(rounds=rounds, seed=seeds[0], context_score=context_score)
     step("hard and soft iteration")
     main = Parallel(n_jobs=n_jobs)(
         delayed(iterate)(spoken, replace(base, soft=s)) for s in (False, True)
@@ -931,6 +949,8 @@ def iterate_study(
         "hard-floor": replace(base, lam=lam["hard"], asr_floor=0.2),
         "hard-asr-only": replace(base, lam=0.0),
     }
+    if context_score != "prior":
+        variants["hard-prior"] = replace(base, lam=lam["hard"], context_score="prior")
     out = Parallel(n_jobs=n_jobs)(delayed(iterate)(spoken, s) for s in variants.values())
     runs.update(dict(zip(variants, out, strict=True)))
     step("seeds")

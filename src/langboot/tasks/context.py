@@ -15,6 +15,32 @@ model of a description is a Boolean vector over the vocabulary, and a hypothesis
 leaves out a word the context predicts should pay for it. ``lam`` weighs the context
 against the recognizer (lam = 0: the recognizer alone).
 
+**Two context scores** (``score=``). The *joint* score above (the default) multiplies in
+p(W_i | X) whole, and with it each word's own frequency: a word with no parents (e.g.
+"the", "robot") contributes p(w) whatever X is, and a word with parents contributes its
+frequency in X's neighbourhood. Rescoring with *any* X, even a random experiment's,
+therefore acts as a bag-of-words prior that removes rare insertions. The *ratio* score
+scores the context as a likelihood ratio,
+
+    score(W_i) = p_ASR(W_i) * [p(W_i | X) / p(W_i)] ** lam,
+
+where p(W_i) = (1/N) sum_n p(W_i | X_n) is the model's marginal of the bag over the N
+training experiments' affordances X_n (the empirical distribution of X the model was
+learned from; :func:`marginal_bag_log_likelihoods`, exact). By Bayes,
+p(W | audio, X) is proportional to p(W | audio) p(X | W) = p(W | audio) p(W | X) p(X) / p(W)
+when the audio and X are independent given W: with lam = 1 and a recognizer whose own
+prior is the model's p(W), the ratio score is the posterior of W given both. Words with
+no parents cancel exactly, and for an X drawn from the training experiments the ratio
+has expectation 1 for every W: a random context has no systematic preference. Since log p(W | X) = log p(W) +
+log [p(W | X) / p(W)], the joint score is the ratio score plus a third one, *prior*,
+p_ASR(W_i) * p(W_i) ** lam: the model's word prior without any context (the control
+that isolates what iterating with a learned bag-of-words prior does).
+
+Which one is Bayes-correct depends on the recognizer's own prior: with a free word loop
+(``langboot speech build``: every word equally likely anywhere), p_ASR is close to an
+acoustic likelihood and the joint score is the posterior given audio and X; a
+recognizer whose language model already holds the word frequencies calls for the ratio.
+
 The weights ``score / sum(score)`` are used either as they are, as expected counts of
 the words (soft), or through their argmax (hard). A floor ``asr_floor`` mixes the
 recognizer's own posterior back in, ``(1 - floor) * context + floor * asr``, which keeps
@@ -36,8 +62,10 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
+from scipy.special import logsumexp
 
 from langboot.bn.cpt import fit_cpts
 from langboot.bn.network import BayesNet
@@ -48,6 +76,10 @@ from langboot.data.schema import Schema
 
 #: Dirichlet pseudo-count of the rescoring model's word CPT rows (see the module doc).
 DEFAULT_ALPHA = 0.5
+#: How the context scores a hypothesis (see the module doc).
+ContextScore = Literal["joint", "ratio", "prior"]
+#: The scores :func:`rescore_training` accepts.
+CONTEXT_SCORES: tuple[str, ...] = ("joint", "ratio", "prior")
 
 
 @dataclass(frozen=True, eq=False)
@@ -195,6 +227,66 @@ def bag_log_likelihoods(p_present: np.ndarray, presence: np.ndarray) -> np.ndarr
     return np.where(pres, lp1, lp0)[:, known].sum(axis=1)
 
 
+def _log_tables(network: BayesNet, affordances: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """log p(w = 1 | X) and log p(w = 0 | X), shape (n, n_words); 0 where unknown (NaN)."""
+    p1 = word_presence_probabilities(network, affordances)
+    known = ~np.isnan(p1)
+    p = np.where(known, p1, 0.5)
+    with np.errstate(divide="ignore"):
+        lp1 = np.where(known, np.log(p), 0.0)
+        lp0 = np.where(known, np.log1p(-p), 0.0)
+    return lp1, lp0
+
+
+def _bag_lls(lp1: np.ndarray, lp0: np.ndarray, presence: np.ndarray) -> np.ndarray:
+    """log p(W_i | X_j) of every bag i (rows of ``presence``) under every context j.
+
+    One matrix product: ``sum_w lp0[j, w] + sum_w present[i, w] * (lp1 - lp0)[j, w]``,
+    with the ``-inf`` cells of a zero probability kept exact.
+    """
+    pres = np.asarray(presence, dtype=np.float64)
+    fin1, fin0 = np.isfinite(lp1), np.isfinite(lp0)
+    d = np.where(fin1 & fin0, lp1 - lp0, 0.0)
+    base = np.where(fin0, lp0, 0.0).sum(axis=1)
+    ll = pres @ d.T + base[None, :]
+    # A present word of probability 0, or an absent word of probability 1 - 0: -inf.
+    bad1, bad0 = (~fin1).astype(np.float64), (~fin0).astype(np.float64)
+    impossible = (pres @ bad1.T > 0) | ((1.0 - pres) @ bad0.T > 0)
+    return np.where(impossible, -np.inf, ll)
+
+
+def marginal_bag_log_likelihoods(
+    network: BayesNet, background: np.ndarray, presence: np.ndarray
+) -> np.ndarray:
+    """log p(W_i) = log (1/N) sum_n p(W_i | X_n): the bag's marginal over experiments.
+
+    Parameters
+    ----------
+    network : BayesNet
+        The rescoring model (word nodes with affordance parents only).
+    background : ndarray of shape (N, n_affordances), int
+        The affordances X_n of the experiments (rows) the marginal is taken over, e.g.
+        the model's training descriptions; identical rows are computed once and
+        weighted by their count (exact).
+    presence : ndarray of shape (n_bags, n_words), bool
+
+    Returns
+    -------
+    ndarray of shape (n_bags,)
+    """
+    x = np.asarray(background)
+    if x.ndim != 2 or x.shape[0] == 0:
+        raise ValueError(
+            "the parameter background of marginal_bag_log_likelihoods must be a non-empty (N, n_affordances) "
+            f"array; got shape {x.shape} instead"
+        )
+    configs, counts = np.unique(x, axis=0, return_counts=True)
+    lp1, lp0 = _log_tables(network, configs)
+    ll = _bag_lls(lp1, lp0, presence)  # (n_bags, n_configs)
+    with np.errstate(divide="ignore"):
+        return logsumexp(ll, axis=1, b=(counts / counts.sum())[None, :])
+
+
 def _check_mixing(lam: float, asr_floor: float) -> None:
     if not lam >= 0:
         raise ValueError(f"the parameter lam of context_weights must be >= 0; got {lam!r} instead")
@@ -283,6 +375,8 @@ def rescore_training(
     lam: float,
     *,
     asr_floor: float = 0.0,
+    score: ContextScore = "joint",
+    background: np.ndarray | None = None,
 ) -> TrainingRescore:
     """Context weights of every utterance (see the module docstring).
 
@@ -296,8 +390,19 @@ def rescore_training(
         One per utterance, over ``network.schema.word_names``.
     lam, asr_floor : float
         See :func:`context_weights`.
+    score : {"joint", "ratio", "prior"}
+        ``"joint"``: p_ASR(W_i) p(W_i | X) ** lam; ``"ratio"``: p_ASR(W_i)
+        [p(W_i | X) / p(W_i)] ** lam, p(W_i) the marginal over ``background``;
+        ``"prior"``: p_ASR(W_i) p(W_i) ** lam (no context at all).
+    background : ndarray of shape (N, n_affordances), int, optional
+        The experiments of the marginal p(W) (required with ``"ratio"`` and ``"prior"``:
+        the affordances of the model's training descriptions).
     """
     _check_mixing(lam, asr_floor)
+    if score not in CONTEXT_SCORES:
+        raise ValueError(f"the parameter score of rescore_training must be one of {CONTEXT_SCORES}; got {score!r}")
+    if score != "joint" and background is None:
+        raise ValueError(f"the parameter background of rescore_training is required with score={score!r}")
     x = np.asarray(affordances)
     if len(nbests) != x.shape[0]:
         raise ValueError(f"got {x.shape[0]} experiments but {len(nbests)} N-best lists")
@@ -316,19 +421,27 @@ def rescore_training(
     for u, nb in enumerate(nbests):
         pres[u, : len(nb)] = nb.presence
         asr[u, : len(nb)] = nb.asr
-    p1 = word_presence_probabilities(network, x)
-    known = ~np.isnan(p1)
-    p = np.where(known, p1, 0.5)
-    with np.errstate(divide="ignore"):
-        lp1 = np.where(known, np.log(p), 0.0)
-        lp0 = np.where(known, np.log1p(-p), 0.0)
+    lp1, lp0 = _log_tables(network, x)
     # log p(W_i | X) = sum_w [present] log p1 + [absent] log p0 (unknown words: 0).
     ll = np.where(pres, lp1[:, None, :], lp0[:, None, :]).sum(axis=2)  # (n, m)
     with np.errstate(divide="ignore"):
         log_asr = np.log(asr)
     _, marg = _normalise_log(log_asr + ll)
+    ctx = ll
+    if score != "joint" and lam > 0:
+        # Padding rows (p_ASR = 0) get log p(W) of the empty bag: finite, and inert.
+        # (A smoothed rescoring network gives every bag p(W) > 0.)
+        log_pw = marginal_bag_log_likelihoods(network, np.asarray(background), pres.reshape(n * m, n_words))
+        log_pw = log_pw.reshape(n, m)
+        if score == "prior":
+            ctx = log_pw
+        else:
+            with np.errstate(invalid="ignore"):
+                ctx = ll - log_pw
+            # A bag the model gives probability 0 under X stays impossible (-inf - finite).
+            ctx = np.where(np.isneginf(ll), -np.inf, ctx)
     with np.errstate(invalid="ignore"):
-        log_s = log_asr + (lam * ll if lam > 0 else 0.0)
+        log_s = log_asr + (lam * ctx if lam > 0 else 0.0)
     log_s = np.where(np.isnan(log_s), -np.inf, log_s)
     w, logz = _normalise_log(log_s)
     w = np.where(np.isfinite(logz)[:, None], w, asr)
