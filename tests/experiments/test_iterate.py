@@ -96,6 +96,24 @@ def test_context_repairs_transcripts_and_the_control_does_not(real, control):
     assert real.last.learning.with_affordances["soft"] > control.last.learning.with_affordances["soft"]
 
 
+def test_ratio_score_takes_the_word_prior_out_of_the_control(spoken, real, control):
+    # The joint score's control helps (above) partly because p(W | X') of ANY X' holds the
+    # word frequencies; the word prior alone, with no context, repairs transcripts too.
+    first = real.first.transcripts.bag_errors
+    prior = iterate(spoken, IterateSettings(rounds=3, lam=2.0, context_score="prior"))
+    assert prior.last.transcripts.bag_errors < 0.8 * first  # measured 908 -> 592
+    # The likelihood ratio p(W | X) / p(W) keeps only the context: its control does not
+    # help (measured 908 -> 996), the true context still does (908 -> 668).
+    ratio = iterate(spoken, IterateSettings(rounds=3, lam=2.0, context_score="ratio"))
+    ratio_control = iterate(spoken, IterateSettings(rounds=3, lam=2.0, context_score="ratio", control=True))
+    assert ratio_control.first.transcripts.bag_errors == first
+    assert ratio_control.last.transcripts.bag_errors >= first
+    assert ratio.last.transcripts.bag_errors < 0.8 * first
+    assert ratio_control.last.transcripts.bag_errors > ratio.last.transcripts.bag_errors + 0.2 * first
+    assert ratio.last.learning.with_affordances["soft"] > ratio_control.last.learning.with_affordances["soft"]
+    assert ratio.settings.context_score == "ratio"
+
+
 def test_rounds_are_recorded_from_the_one_best(spoken, real):
     r0 = real.first
     assert r0.round == 0 and r0.lam == 0.0
@@ -143,6 +161,8 @@ def test_derangement_has_no_fixed_point():
 
 
 def test_settings_are_checked():
+    with pytest.raises(ValueError, match="context_score of IterateSettings must be one of"):
+        IterateSettings(context_score="bayes")
     with pytest.raises(ValueError, match="asr_floor of IterateSettings must be in"):
         IterateSettings(asr_floor=2.0)
     with pytest.raises(ValueError, match="rounds of IterateSettings"):

@@ -41,6 +41,14 @@ def test_build_iterate_reproduce(espeak, pocketsphinx, tmp_path):
     assert rounds[0]["round"] == 0 and 2 <= len(rounds) <= 3
     d = cli_json("reproduce", "--data", out, "--iterated", out)
     assert {"ours, 1-best", "ours, iterated"} <= {c["descriptions"] for c in d["scores"]}
+    # the likelihood-ratio context score is a setting, recorded with the result
+    out2 = tmp_path / "iterated-ratio"
+    r = run("speech", "iterate", "--build", build, "-o", out2, "--rounds", 1, "--folds", 2, "--lambda", 1,
+            "--context-score", "ratio")
+    assert r.exit_code == 0, r.output
+    assert json.loads((out2 / "iterate" / "result.json").read_text())["settings"]["context_score"] == "ratio"
+    r = run("speech", "iterate", "--build", build, "-o", tmp_path / "x", "--context-score", "bayes")
+    assert r.exit_code == 2 and "bayes" in r.output
 
 
 def test_iterate_needs_a_build(tmp_path):

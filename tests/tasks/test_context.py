@@ -14,6 +14,7 @@ from langboot.tasks.context import (
     NBest,
     bag_log_likelihoods,
     context_weights,
+    marginal_bag_log_likelihoods,
     parent_set_differences,
     rescore_training,
     rescoring_network,
@@ -128,3 +129,77 @@ def test_nbest_validation():
     assert nb.asr.tolist() == [0.5, 0.5]
     with pytest.raises(ValueError, match="lam of context_weights must be >= 0"):
         context_weights(nb.asr, np.zeros(2), -1.0)
+
+
+@pytest.fixture
+def net_z(net) -> BayesNet:
+    # The fixture's model and a word z with no parents: p(z=1) = 0.8 whatever A is.
+    schema = Schema((Variable("A", "affordance", ("a0", "a1")), Variable.word("x"), Variable.word("y"),
+                     Variable.word("z")))
+    structure = Structure.from_parents({"A": [], "x": ["A"], "y": ["A"], "z": []})
+    cpts = {**{v: net.cpt(v) for v in ("A", "x", "y")}, "z": np.array([0.2, 0.8])}
+    return BayesNet(schema, structure, cpts)
+
+
+# The training experiments: a0 three times, a1 once (the marginal's weights 3/4, 1/4).
+BACKGROUND = np.array([[0], [1], [0], [0]])
+
+
+def test_marginal_is_the_mean_over_the_experiments(net_z):
+    # {y}: p(.|a0) = 0.1 * 0.1 * 0.2, p(.|a1) = 0.8 * 0.7 * 0.2; {x, z}: 0.9 * 0.9 * 0.8, 0.2 * 0.3 * 0.8.
+    pres = np.array([[False, True, False], [True, False, True]])
+    lp = marginal_bag_log_likelihoods(net_z, BACKGROUND, pres)
+    np.testing.assert_allclose(np.exp(lp), [0.2 * (0.75 * 0.01 + 0.25 * 0.56), 0.8 * (0.75 * 0.81 + 0.25 * 0.06)])
+    # the same as averaging p(W | X_n) over the rows one by one
+    per_row = [np.exp(bag_log_likelihoods(word_presence_probabilities(net_z, x[None, :])[0], pres)) for x in BACKGROUND]
+    np.testing.assert_allclose(np.exp(lp), np.mean(per_row, axis=0))
+    with pytest.raises(ValueError, match="background of marginal_bag_log_likelihoods"):
+        marginal_bag_log_likelihoods(net_z, np.empty((0, 1), dtype=int), pres)
+
+
+def test_ratio_score_known_answer(net):
+    # Heard {y} (p_ASR 0.6) or {x} (0.4) while doing a0; p({y}) = 0.1475, p({x}) = 0.6225.
+    nb = NBest(np.array([[False, True], [True, False]]), np.array([0.6, 0.4]))
+    x0 = np.array([[0]])
+    ratio = rescore_training(net, x0, [nb], lam=1.0, score="ratio", background=BACKGROUND)
+    s = np.array([0.6 * 0.01 / 0.1475, 0.4 * 0.81 / 0.6225])
+    np.testing.assert_allclose(ratio.weights[0], s / s.sum())
+    prior = rescore_training(net, x0, [nb], lam=1.0, score="prior", background=BACKGROUND)
+    np.testing.assert_allclose(prior.weights[0], np.array([0.6 * 0.1475, 0.4 * 0.6225]) / (0.0885 + 0.249))
+    # lam = 2 squares the ratio; the held-out score (marginal) is the joint one whatever the score
+    r2 = rescore_training(net, x0, [nb], lam=2.0, score="ratio", background=BACKGROUND)
+    s2 = np.array([0.6 * (0.01 / 0.1475) ** 2, 0.4 * (0.81 / 0.6225) ** 2])
+    np.testing.assert_allclose(r2.weights[0], s2 / s2.sum())
+    assert ratio.marginal[0] == pytest.approx(math.log(0.33))
+    # joint = prior x ratio (in the scores, before normalising)
+    joint = rescore_training(net, x0, [nb], lam=1.0)
+    sj = ratio.weights[0] * prior.weights[0] / nb.asr
+    np.testing.assert_allclose(joint.weights[0], sj / sj.sum())
+    with pytest.raises(ValueError, match="background of rescore_training is required"):
+        rescore_training(net, x0, [nb], lam=1.0, score="ratio")
+    with pytest.raises(ValueError, match="score of rescore_training must be one of"):
+        rescore_training(net, x0, [nb], lam=1.0, score="bayes", background=BACKGROUND)
+
+
+def test_ratio_ignores_a_word_without_parents(net_z):
+    # {x} or {x, z}: z has no parents, so only its frequency (p(z=1) = 0.8) can choose.
+    nb = NBest(np.array([[True, False, False], [True, False, True]]), np.array([0.5, 0.5]))
+    for a in (0, 1):
+        x = np.array([[a]])
+        joint = rescore_training(net_z, x, [nb], lam=1.0)
+        np.testing.assert_allclose(joint.weights[0], [0.2, 0.8])
+        ratio = rescore_training(net_z, x, [nb], lam=3.0, score="ratio", background=BACKGROUND)
+        np.testing.assert_allclose(ratio.weights[0], [0.5, 0.5])
+
+
+def test_ratio_has_no_preference_on_average_over_the_experiments(net):
+    # E over the training X of p(W | X) / p(W) is 1 for every bag: a random context
+    # leaves the recognizer's ranking alone on average (lam = 1, the expected score).
+    bags = np.array([[False, False], [True, False], [False, True], [True, True]])
+    lpw = marginal_bag_log_likelihoods(net, BACKGROUND, bags)
+    ratios = [np.exp(bag_log_likelihoods(word_presence_probabilities(net, x[None, :])[0], bags) - lpw)
+              for x in BACKGROUND]
+    np.testing.assert_allclose(np.mean(ratios, axis=0), np.ones(4))
+    # the joint score's mean over the same contexts is the word prior itself, not flat
+    joints = [np.exp(bag_log_likelihoods(word_presence_probabilities(net, x[None, :])[0], bags)) for x in BACKGROUND]
+    assert np.ptp(np.mean(joints, axis=0)) > 0.3
