@@ -112,6 +112,18 @@ def test_ratio_score_takes_the_word_prior_out_of_the_control(spoken, real, contr
     assert ratio_control.last.transcripts.bag_errors > ratio.last.transcripts.bag_errors + 0.2 * first
     assert ratio.last.learning.with_affordances["soft"] > ratio_control.last.learning.with_affordances["soft"]
     assert ratio.settings.context_score == "ratio"
+    # The study's goal compares the control with the iteration without context (lam = 0
+    # for the ratio score: the N-best's own ranking, here the 1-best itself).
+    from langboot.experiments.iterate import IterateStudy
+
+    free = iterate(spoken, IterateSettings(rounds=3, lam=0.0, context_score="ratio"))
+    assert free.last.transcripts.bag_errors == first
+    g = IterateStudy({"hard": ratio, "hard-control": ratio_control, "hard-asr-only": free}, {}).goals()
+    c = g["hard-control-vs-context-free"]
+    assert c["score"] == "ratio" and c["context_free_run"] == "hard-asr-only"
+    assert c["bag_errors"] == [ratio.last.transcripts.bag_errors, ratio_control.last.transcripts.bag_errors, first]
+    assert c["context_fewer_bag_errors"] and not c["control_fewer_bag_errors"]
+    assert c["soft"][0] > c["soft"][1]
 
 
 def test_rounds_are_recorded_from_the_one_best(spoken, real):
@@ -129,6 +141,20 @@ def test_rounds_are_recorded_from_the_one_best(spoken, real):
     wrong_last = round((1 - real.last.transcripts.bag_exact) * len(spoken))
     assert wrong_last == wrong0 - real.last.lock_in.fixed + real.last.lock_in.broken
     assert real.reference.refusals.n == len(impossible_instructions())
+
+
+def test_refusal_gaps_name_the_wrong_transcripts(real):
+    # Measured here: the transcriptions' model refuses 5, the iterated one 3; the 2 it
+    # answers are explained by words heard where they were never said.
+    ref, last = set(real.reference.refusals.refused_texts), set(real.last.refusals.refused_texts)
+    assert {g.text for g in real.refusal_gaps} == ref - last
+    assert real.refusal_gaps
+    for g in real.refusal_gaps:
+        assert g.configurations >= 1
+        # A cell that is 0 from the true descriptions and > 0 from the transcripts needs
+        # a transcript with the word where it was not said, or another parent set.
+        assert any(w["false"] > 0 or set(w["parents"]) != set(w["reference_parents"]) for w in g.words.values())
+    assert real.to_dict()["refusal_gaps"][0]["text"] == real.refusal_gaps[0].text
 
 
 def test_soft_weights_are_expected_counts(spoken):

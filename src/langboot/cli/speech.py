@@ -468,6 +468,12 @@ def iterate_cmd(
     if result.lambda_scores:
         _console.print("lambda by held-out log-likelihood on training experiments: " + ", ".join(
             f"{k:g}: {v:.1f}" for k, v in result.lambda_scores.items()) + f" -> {result.lam:g}", soft_wrap=True)
+    for g in result.refusal_gaps:
+        why = ", ".join(f"{w} heard {d['false']}x where not said" for w, d in g.words.items() if d["false"])
+        moved = [w for w, d in g.words.items() if set(d["parents"]) != set(d["reference_parents"])]
+        _console.print(escape(f"not refused (the transcriptions' model refuses it): {g.text!r}: possible under "
+                              f"{g.configurations} training configurations; {why or 'no false word'}"
+                              + (f"; other parents: {', '.join(moved)}" if moved else "")), soft_wrap=True)
     if st is not None:
         _console.print(study_table(st))
     _console.print(f"iterated corpus written to {out} (use it with --data {out})", soft_wrap=True)

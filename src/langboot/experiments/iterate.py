@@ -31,6 +31,10 @@ The lam with the highest total wins (the smallest on ties).
 The control replaces the context X of each experiment, in rescoring only, by the X of a
 random other experiment (a seeded derangement); learning still pairs the words with the
 true X. If the gain comes from context and not from iterating, the control must not help.
+With the default ``joint`` score it helps all the same, because p(W | X) of any X holds
+the learned word frequencies (a bag-of-words prior); ``context_score="ratio"`` scores the
+context as p(W | X) / p(W) instead, and ``"prior"`` iterates with p(W) alone (the
+context-free run the control should be compared with; see :mod:`langboot.tasks.context`).
 """
 
 from __future__ import annotations
@@ -361,6 +365,29 @@ class Reference:
     n_arcs: int
 
 
+@dataclass(frozen=True)
+class RefusalGap:
+    """A request the transcriptions' model refuses (probability 0) and a model does not.
+
+    Attributes
+    ----------
+    text : str
+    configurations : int
+        Distinct affordance configurations of the training descriptions under which every
+        word of the request has probability > 0 in the model (one is enough to make the
+        request possible).
+    words : dict
+        Per request word: ``parents`` in the model, ``reference_parents`` in the
+        transcriptions' model, and ``false``: training descriptions, under the parent
+        values of those configurations, whose transcript has the word though it was not
+        said (the wrong transcripts that filled the maximum-likelihood zero cells).
+    """
+
+    text: str
+    configurations: int
+    words: dict[str, dict[str, Any]]
+
+
 @dataclass(frozen=True, eq=False)
 class IterateResult:
     """Everything one iteration run measured.
@@ -383,6 +410,9 @@ class IterateResult:
         The final weights of each utterance's hypotheses.
     dataset : Dataset
         The final transcripts as bags (the chosen hypotheses).
+    refusal_gaps : tuple of RefusalGap
+        The requests the transcriptions' model refuses and the last round's model does
+        not, with the wrong transcripts that made them possible (:func:`refusal_gaps`).
     """
 
     settings: IterateSettings
@@ -394,6 +424,7 @@ class IterateResult:
     chosen: np.ndarray
     weights: list[np.ndarray]
     dataset: Dataset
+    refusal_gaps: tuple[RefusalGap, ...] = ()
 
     @property
     def first(self) -> RoundRecord:
@@ -440,6 +471,7 @@ class IterateResult:
             "converged": self.converged,
             "reference": _plain(self.reference),
             "rounds": [_plain(r) for r in self.rounds],
+            "refusal_gaps": [_plain(g) for g in self.refusal_gaps],
         }
 
 
@@ -676,6 +708,51 @@ def refusals(model: WordAffordanceModel, ins: Instructions, possible: Instructio
     )
 
 
+def refusal_gaps(
+    model: WordAffordanceModel,
+    reference: WordAffordanceModel,
+    heard: Dataset,
+    truth: Dataset,
+    ins: Instructions,
+) -> tuple[RefusalGap, ...]:
+    """Why ``model`` (learned from ``heard``) answers requests that ``reference`` refuses.
+
+    Refusal needs probability 0 under every affordance configuration, and with maximum
+    likelihood word CPTs one transcript with a word that was not said fills a zero
+    cell. For each request of ``ins`` refused by ``reference`` and not by ``model``,
+    the training configurations that make it possible and, per word, the wrong
+    transcripts behind them (:class:`RefusalGap`).
+    """
+    from langboot.bn.model import WordEvidence
+    from langboot.tasks.context import word_presence_probabilities
+
+    ev_ref, ev = evaluate(reference, ins), evaluate(model, ins)
+    schema = truth.schema
+    x = affordance_matrix(truth)
+    configs = np.unique(x, axis=0)
+    p = np.nan_to_num(word_presence_probabilities(model.network_, configs), nan=0.0)
+    col = {a: j for j, a in enumerate(schema.affordance_names)}
+    pos = {w: k for k, w in enumerate(schema.word_names)}
+    said, got = truth.word_matrix.astype(bool), heard.word_matrix.astype(bool)
+    out = []
+    for text, r_ref, r in zip(ins.texts, ev_ref.impossible, ev.impossible, strict=True):
+        if not r_ref or r:
+            continue
+        words = WordEvidence.from_text(text, schema.word_names).words
+        allowed = configs[np.all([p[:, pos[w]] > 0 for w in words], axis=0)] if words else configs
+        info: dict[str, dict[str, Any]] = {}
+        for w in words:
+            ps = model.structure_.parents_of(w)
+            cols = [col[a] for a in ps]
+            keys = {tuple(c[cols]) for c in allowed}
+            rows = np.array([tuple(v) in keys for v in x[:, cols]]) if cols else np.ones(len(x), dtype=bool)
+            k = pos[w]
+            info[w] = {"parents": list(ps), "reference_parents": list(reference.structure_.parents_of(w)),
+                       "false": int((rows & got[:, k] & ~said[:, k]).sum())}
+        out.append(RefusalGap(text, len(allowed), info))
+    return tuple(out)
+
+
 def _wrong(spoken: SpokenCorpus, chosen: np.ndarray) -> np.ndarray:
     truth = spoken.labeled.word_matrix.astype(bool)
     return np.array([(nb.presence[c] != t).any() for nb, c, t in zip(spoken.nbests, chosen, truth, strict=True)])
@@ -767,7 +844,9 @@ def iterate(
         weights = res.weights
         chosen = res.best
     final = with_words(truth, _presence(spoken, weights, soft=False) >= 0.5)
-    return IterateResult(settings, lam, lambda_scores, tuple(records), reference, converged, chosen, weights, final)
+    gaps = refusal_gaps(model, ref_model, final, truth, impossible)
+    return IterateResult(settings, lam, lambda_scores, tuple(records), reference, converged, chosen, weights, final,
+                         gaps)
 
 
 # -- the study: real runs, controls, lock-in, seeds ---------------------------------
@@ -842,6 +921,12 @@ class IterateStudy:
         accuracy (goal >= 0.5); ``hard_not_lower``: iterated hard >= 1-best hard;
         ``refuses_as_well``: refused impossible requests >= the transcriptions' model's;
         ``control_bag_errors`` / ``control_soft``: the control's (must not help).
+        ``hard-control-vs-context-free``: the hard run, its control and the iteration
+        without context of the same score (``hard-prior`` for ``joint``: the word prior
+        alone; ``hard-asr-only`` for ``ratio``: the N-best's own ranking), as
+        [true X, random X, no context] bag errors and soft accuracy, and whether the
+        random X (``control_fewer_bag_errors``, ``control_higher_soft``) and the true X
+        (``context_fewer_bag_errors``) beat the context-free run.
         """
         out: dict[str, Any] = {}
         for name, r in self.runs.items():
@@ -865,6 +950,20 @@ class IterateStudy:
                                 ref.refusals.refused, last.refusals.n]
                 g["refuses_as_well"] = last.refusals.refused >= ref.refusals.refused
             out[name] = g
+        real, ctrl = self.runs.get("hard"), self.runs.get("hard-control")
+        score = None if real is None else real.settings.context_score
+        free = self.runs.get({"joint": "hard-prior", "ratio": "hard-asr-only"}.get(score or "", ""))
+        if real is not None and ctrl is not None and free is not None:
+            runs3 = (real.last, ctrl.last, free.last)
+            bag = [x.transcripts.bag_errors for x in runs3]
+            soft = [None if x.learning is None else x.learning.with_affordances["soft"] for x in runs3]
+            out["hard-control-vs-context-free"] = {
+                "score": score, "context_free_run": "hard-prior" if score == "joint" else "hard-asr-only",
+                "bag_errors": bag, "soft": soft,
+                "control_fewer_bag_errors": bag[1] < bag[2],
+                "control_higher_soft": None if None in soft else soft[1] > soft[2],
+                "context_fewer_bag_errors": bag[0] < bag[2],
+            }
         for name, r in self.impossible_corpus.items():
             last, ref = r.last, r.reference
             if last.refusals is not None and ref.refusals is not None and r.first.refusals is not None:
