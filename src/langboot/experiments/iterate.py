@@ -43,7 +43,7 @@ import json
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 
@@ -66,6 +66,8 @@ from langboot.tasks.context import (
 
 if TYPE_CHECKING:
     import pandas as pd
+
+    from langboot.tasks.context import ContextScore
 
 #: Candidate context weights of :func:`select_lambda`.
 DEFAULT_LAMBDAS: tuple[float, ...] = (0.0, 0.25, 0.5, 1.0, 2.0, 4.0, 8.0)
@@ -587,7 +589,7 @@ def _rescore(
         # The ratio's marginal p(W) is over the experiments the model was learned from
         # (their true affordances, also in the control).
         r = rescore_training(net, context[rows[part]], [nb[j] for j in part], lam, asr_floor=settings.asr_floor,
-                             score=settings.context_score, background=affordance_matrix(ds))
+                             score=cast("ContextScore", settings.context_score), background=affordance_matrix(ds))
         for j, w, ll, m in zip(part, r.weights, r.log_likelihoods, r.marginal, strict=True):
             weights[j], lls[j], marg[j] = w, ll, m
     return TrainingRescore(weights, lls, marg)
@@ -956,12 +958,13 @@ class IterateStudy:
         if real is not None and ctrl is not None and free is not None:
             runs3 = (real.last, ctrl.last, free.last)
             bag = [x.transcripts.bag_errors for x in runs3]
-            soft = [None if x.learning is None else x.learning.with_affordances["soft"] for x in runs3]
+            les = [x.learning for x in runs3]
+            soft = [le.with_affordances["soft"] for le in les if le is not None]
             out["hard-control-vs-context-free"] = {
                 "score": score, "context_free_run": "hard-prior" if score == "joint" else "hard-asr-only",
-                "bag_errors": bag, "soft": soft,
+                "bag_errors": bag, "soft": soft if len(soft) == 3 else None,
                 "control_fewer_bag_errors": bag[1] < bag[2],
-                "control_higher_soft": None if None in soft else soft[1] > soft[2],
+                "control_higher_soft": soft[1] > soft[2] if len(soft) == 3 else None,
                 "context_fewer_bag_errors": bag[0] < bag[2],
             }
         for name, r in self.impossible_corpus.items():
