@@ -391,6 +391,8 @@ def say(
 
 
 class ContextScoreOpt(enum.StrEnum):
+    """The ``--context-score`` of ``speech iterate`` (langboot.tasks.context)."""
+
     joint = "joint"
     ratio = "ratio"
     prior = "prior"
