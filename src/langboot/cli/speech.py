@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import enum
 from pathlib import Path
 from typing import Annotated
 
@@ -92,6 +93,14 @@ def build(
             "maxwpf, topn); repeatable.",
         ),
     ] = None,
+    adapt_decoder: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--adapt-decoder",
+            help="NAME=VALUE search setting of the passes that only feed an MLLR transform (all but the "
+            "last; default: those of --decoder); repeatable.",
+        ),
+    ] = None,
     scheduler: SchedulerOpt = None,
     dask_workers: DaskWorkersOpt = None,
     json_out: JsonOpt = False,
@@ -108,19 +117,20 @@ def build(
     labeled = corpus.labeled
     if limit:
         labeled = labeled.subset(range(min(limit, len(labeled))))
-    search: dict[str, float] = {}
-    for item in decoder or []:
-        name, sep, value = item.partition("=")
-        try:
-            search[name.strip()] = float(value)
-        except ValueError:
-            sep = ""
-        if not sep:
-            raise ValueError(f"--decoder takes NAME=VALUE with a number (e.g. beam=1e-40); got {item!r}")
+    searches: dict[str, dict[str, float]] = {"--decoder": {}, "--adapt-decoder": {}}
+    for option, items in (("--decoder", decoder), ("--adapt-decoder", adapt_decoder)):
+        for item in items or []:
+            name, sep, value = item.partition("=")
+            try:
+                searches[option][name.strip()] = float(value)
+            except ValueError:
+                sep = ""
+            if not sep:
+                raise ValueError(f"{option} takes NAME=VALUE with a number (e.g. beam=1e-40); got {item!r}")
     settings = BuildSettings(
         voices=tuple(v.strip() for v in voices.split(",") if v.strip()),
         wpm=wpm, snr_db=snr if noise else None, seed=seed, n_best=n_best, lattice=lattice,
-        decoder=search, lattice_wbeam=lattice_wbeam,
+        decoder=searches["--decoder"], lattice_wbeam=lattice_wbeam, adapt_decoder=searches["--adapt-decoder"],
     )
     from langboot.cli._outputs import folder_in_place
     from langboot.cli.sweep import backend
@@ -380,6 +390,14 @@ def say(
     _console.print(f"{len(audio) / 16000:.2f} s of speech ({voice}) -> {output}")
 
 
+class ContextScoreOpt(enum.StrEnum):
+    """The ``--context-score`` of ``speech iterate`` (langboot.tasks.context)."""
+
+    joint = "joint"
+    ratio = "ratio"
+    prior = "prior"
+
+
 @speech_app.command("iterate")
 @handle_errors
 def iterate_cmd(
@@ -399,6 +417,12 @@ def iterate_cmd(
         bool, typer.Option("--control", help="Rescore with the affordances of a random other experiment.")
     ] = False,
     seed: Annotated[int, typer.Option(help="Seed of the fold split and the control.")] = 0,
+    context_score: Annotated[
+        ContextScoreOpt,
+        typer.Option("--context-score", help="joint: p_ASR * p(W|X)^lambda; ratio: p_ASR * (p(W|X) / p(W))^lambda "
+                                              "(the context without the word prior); prior: p_ASR * p(W)^lambda "
+                                              "(the word prior without context)."),
+    ] = ContextScoreOpt.joint,
     study: Annotated[
         bool, typer.Option("--study", help="Also run the whole study: soft and hard, controls, in-sample, "
                                            "ASR floor, 5 seeds (written to OUT/iterate/study.json).")
@@ -427,15 +451,18 @@ def iterate_cmd(
     with folder_in_place(out, "iterated-corpus", inputs=[build_dir, impossible_build]):
         spoken = load_spoken_corpus(build_dir)
         settings = IterateSettings(rounds=rounds, soft=soft, lam=lam, folds=folds, asr_floor=asr_floor,
-                                   anneal=anneal, control=control, seed=seed)
+                                   anneal=anneal, control=control, seed=seed,
+                                   context_score=context_score.value)
         with _err.status("iterating") as status:
             st = None
             if study:
                 other = None if impossible_build is None else load_spoken_corpus(impossible_build)
                 st = iterate_study(spoken, rounds=rounds, seeds=tuple(range(seed, seed + 5)), impossible_spoken=other,
-                                   n_jobs=n_jobs(jobs), progress=lambda s: status.update(f"study: {s}"))
+                                   n_jobs=n_jobs(jobs), progress=lambda s: status.update(f"study: {s}"),
+                                   context_score=context_score.value)
             # The study's main runs use the default settings: reuse them when they match.
-            same = st is not None and settings == IterateSettings(rounds=rounds, soft=soft, seed=seed)
+            same = st is not None and settings == IterateSettings(rounds=rounds, soft=soft, seed=seed,
+                                                                  context_score=context_score.value)
             result = st.runs["soft" if soft else "hard"] if same and st is not None else \
                 iterate(spoken, settings, progress=lambda s: status.update(s))
             write_iterated(result, spoken, out)
@@ -452,6 +479,12 @@ def iterate_cmd(
     if result.lambda_scores:
         _console.print("lambda by held-out log-likelihood on training experiments: " + ", ".join(
             f"{k:g}: {v:.1f}" for k, v in result.lambda_scores.items()) + f" -> {result.lam:g}", soft_wrap=True)
+    for g in result.refusal_gaps:
+        why = ", ".join(f"{w} heard {d['false']}x where not said" for w, d in g.words.items() if d["false"])
+        moved = [w for w, d in g.words.items() if set(d["parents"]) != set(d["reference_parents"])]
+        _console.print(escape(f"not refused (the transcriptions' model refuses it): {g.text!r}: possible under "
+                              f"{g.configurations} training configurations; {why or 'no false word'}"
+                              + (f"; other parents: {', '.join(moved)}" if moved else "")), soft_wrap=True)
     if st is not None:
         _console.print(study_table(st))
     _console.print(f"iterated corpus written to {out} (use it with --data {out})", soft_wrap=True)
