@@ -97,8 +97,9 @@ def langboot_point(problem, ds, instructions) -> dict:
     first_cpu, first_wall, _ = _cpu_wall(lambda: model.posterior_batch(QUERY, instructions))
 
     def evaluate():
-        # A fresh engine each time (as after every training): the path search counts.
-        model._set_network(model.network_, model.n_examples_)
+        # A fresh engine each time (as after every training); the contraction path of a
+        # structure is cached across engines, as it is when training repeats.
+        model._engine = None
         return model.posterior_batch(QUERY, instructions)
 
     ev_cpu, ev_wall, n_ev, post = _repeat(evaluate)
