@@ -154,6 +154,7 @@ class CompressedData:
         self._entries: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None
         self._order: tuple[np.ndarray, np.ndarray] | None = None
         self._entries_nz: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None
+        self._cards: np.ndarray | None = None
 
     def stats(self, child_cols: Sequence[int], r: int, soft: np.ndarray | None = None) -> np.ndarray:
         """Per distinct row, the (expected) count of each child value: shape (u, m * r).
@@ -216,16 +217,18 @@ class CompressedData:
             Sorted by node, then row, then value.
         weight : ndarray of shape (E,), float
         """
-        soft = list(soft) if soft is not None else [None] * len(cols)
-        skip = list(skip_first) if skip_first is not None else [False] * len(cols)
+        m = len(cols)
+        soft = list(soft) if soft is not None else [None] * m
+        skip = list(skip_first) if skip_first is not None else [False] * m
         full = self._all_entries()
-        nz = self._nonzero_value_entries() if any(skip) else full
+        nz = self._nonzero_value_entries() if True in skip else full
         # Soft nodes: expected counts, one small product per cardinality (see stats), not cached.
         soft_parts: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
         soft_by_r: dict[int, list[int]] = {}
-        for k, (r, s) in enumerate(zip(rs, soft, strict=True)):
-            if s is not None:
-                soft_by_r.setdefault(int(r), []).append(k)
+        if any(s is not None for s in soft):
+            for k, (r, s) in enumerate(zip(rs, soft, strict=True)):
+                if s is not None:
+                    soft_by_r.setdefault(int(r), []).append(k)
         for r, ks in soft_by_r.items():
             sb = np.stack([np.asarray(soft[k]) for k in ks], axis=1)
             st = self.stats([cols[k] for k in ks], r, sb).reshape(self.n_rows, len(ks), r).transpose(1, 0, 2)
@@ -234,14 +237,15 @@ class CompressedData:
             cuts = np.searchsorted(kk, np.arange(1, len(ks)))
             for k, ru, rv, rw in zip(ks, np.split(uu, cuts), np.split(vv, cuts), np.split(w, cuts), strict=True):
                 soft_parts[k] = (ru, rv, rw)
-        m = len(cols)
         if not m:
             z = np.zeros(0, dtype=np.int64)
             return z, z, z, np.zeros(0)
         cl = np.asarray(cols, dtype=np.int64)
-        if any(int(r) != int(self.cards[c]) for c, r in zip(cl.tolist(), rs, strict=True)):
+        if self._cards is None:
+            self._cards = np.asarray(self.cards, dtype=np.int64)
+        if (self._cards[cl] != np.asarray(rs)).any():
             raise ValueError("entries: each node's number of values must be its cardinality")
-        hard_skip = {sk for sk, sf in zip(skip, soft, strict=True) if sf is None}
+        hard_skip = set(skip) if not soft_parts else {sk for sk, sf in zip(skip, soft, strict=True) if sf is None}
         if soft_parts or len(hard_skip) > 1:  # rare (e.g. recognizer confidences): node by node
             pieces = []
             for k, c in enumerate(cl.tolist()):

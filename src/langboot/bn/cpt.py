@@ -107,7 +107,7 @@ def fit_cpts(
         off = np.zeros(len(idx) + 1, dtype=np.int64)
         np.cumsum(q_of, out=off[1:])
         rows = int(off[-1])
-        flat = (off[e_node] + cfg[np.asarray(g_of, dtype=np.int64)[e_node], e_row]) * r + e_val
+        flat = (off[e_node] + cfg.ravel()[np.asarray(g_of, dtype=np.int64)[e_node] * cfg.shape[1] + e_row]) * r + e_val
         counts = np.bincount(flat, weights=e_w, minlength=rows * r).reshape(rows, r)
         # The same arithmetic as estimate_cpt, row by row.
         a = [priors.get(fams[i][0], _ML).pseudo_count(q, r) for i, q in zip(idx, q_of, strict=True)]
