@@ -23,10 +23,10 @@ def test_demo_world_physics_learns_from_its_own_senses(tmp_path):
     d = json.loads(r.stdout)["result"]  # exactly one JSON document
     clusters = d["physics"]["clusters"]
     print("\nARI per variable:", {k: round(v["ari"], 3) for k, v in clusters.items()})
-    # colour and shape are found as they are; every effect variable gets a few clusters
+    # colour, shape and size are found as they are; every effect variable gets a few clusters
     assert clusters["Color"]["n_found"] == 4 and clusters["Color"]["ari"] > 0.9
     assert clusters["Shape"]["n_found"] == 2 and clusters["Shape"]["ari"] > 0.8
-    assert clusters["Size"]["ari"] > 0.6
+    assert clusters["Size"]["n_found"] == 3 and clusters["Size"]["ari"] > 0.9
     for node in ("ObjVel", "ObjHandVel", "HandVel", "Contact"):
         assert 2 <= clusters[node]["n_found"] <= 6
     t6 = d["physics"]["table6"]["labeled"]

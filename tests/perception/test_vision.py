@@ -12,6 +12,7 @@ from langboot.perception.vision import (
     contact_duration,
     describe,
     hue_histogram,
+    metric_size,
     path_slope,
     shape_descriptors,
     size_descriptors,
@@ -59,6 +60,30 @@ def test_size_descriptors_are_the_enclosing_rectangles_sides():
     assert size_descriptors(mask) == pytest.approx((25.0, 10.0))
     # rotation does not change them (within a pixel)
     assert size_descriptors(_square(half=10, angle=0.5)) == pytest.approx((21.0, 21.0), abs=1.0)
+
+
+def test_metric_size_does_not_depend_on_the_distance():
+    # the same 8 cm disc seen at 0.8 m and at 1.6 m: half the pixels across, the same metres
+    f = 400.0
+    near, far = _disc(r=20, n=61), _disc(r=10, n=61)  # 41 and 21 pixels across
+    m_near = metric_size(near, np.full(near.shape, 0.8), f)
+    m_far = metric_size(far, np.full(far.shape, 1.6), f)
+    assert size_descriptors(near)[0] > 1.9 * size_descriptors(far)[0]
+    assert m_near == pytest.approx(m_far, rel=0.1)
+    # long side = pixels x depth / f; the disc of the same area is the disc itself
+    assert m_near[0] == pytest.approx(size_descriptors(near)[0] * 0.8 / f)
+    assert m_near[1] == pytest.approx(2 * np.sqrt(near.sum() / np.pi) * 0.8 / f)
+    # a disc's two measures agree; an elongated silhouette's area-equivalent diameter is shorter
+    bar = np.zeros((41, 41), bool)
+    bar[15:25, 5:35] = True
+    b = metric_size(bar, np.full(bar.shape, 1.0), f)
+    assert m_near[1] == pytest.approx(m_near[0], rel=0.05) and b[1] < 0.7 * b[0]
+    with pytest.raises(VisionError, match="does not match"):
+        metric_size(near, np.ones((3, 3)), f)
+    with pytest.raises(VisionError, match="focal length"):
+        metric_size(near, np.ones(near.shape), 0.0)
+    with pytest.raises(VisionError, match="no valid depth"):
+        metric_size(near, np.full(near.shape, np.nan), f)
 
 
 def test_tracking_and_slopes():

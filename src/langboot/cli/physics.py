@@ -13,7 +13,16 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 from rich.table import Table
 
 from langboot.cli import app
-from langboot.cli._common import State, console, emit_json, err_console, handle_errors
+from langboot.cli._common import (
+    DEFAULT_JOBS,
+    JobsOpt,
+    State,
+    console,
+    emit_json,
+    err_console,
+    handle_errors,
+    n_jobs,
+)
 from langboot.cli.world import world_app
 from langboot.errors import require_extra
 
@@ -312,7 +321,7 @@ def physics_curve(
     seed: Annotated[int, typer.Option(min=0)] = 0,
     speech: Annotated[bool, typer.Option("--speech/--no-speech", help="Also the spoken curve (espeak-ng + "
                                                                       "pocketsphinx; slow, cached).")] = False,
-    jobs: Annotated[int, typer.Option("--jobs", "-j", min=1)] = 2,
+    jobs: JobsOpt = DEFAULT_JOBS,
     cache: Annotated[Path | None, typer.Option(help="Cache of simulated physics experiments.")] = None,
     json_out: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
 ) -> None:
@@ -321,6 +330,7 @@ def physics_curve(
     from langboot.experiments.physics_curves import learning_curve
 
     size_list = [int(s) for s in sizes.split(",") if s.strip()]
+    jobs = n_jobs(jobs)
     pipeline = None
     if speech:
         from langboot.cli.world import _speech_pipeline

@@ -225,7 +225,8 @@ def run_one_on_table(world, action: str, placements, target: int, rng: np.random
     desc = None
     if world.camera:
         try:
-            desc = describe(ep.still_image, ep.still_mask, ep.masks, ep.hand_pixels, ep.touch, ep.touch_dt)
+            desc = describe(ep.still_image, ep.still_mask, ep.masks, ep.hand_pixels, ep.touch, ep.touch_dt,
+                            depth=ep.still_depth, focal_length=ep.still_focal)
         except VisionError:
             if strict:
                 raise
@@ -261,7 +262,7 @@ def simulate_physics(
     settings: PhysicsSettings | None = None,
     *,
     cache_dir: str | Path | None = None,
-    n_jobs: int = 1,
+    n_jobs: int | None = 1,
     progress: Progress | None = None,
 ) -> PhysicsExperiments:
     """Run (or read from the cache) the physics experiments of ``settings``.
@@ -271,10 +272,14 @@ def simulate_physics(
     settings : PhysicsSettings, optional
     cache_dir : path-like, optional
         Folder of cached runs (``physics-<key>.json``); None: no cache.
-    n_jobs : int
-        Worker processes (joblib; -1: all cores). Results do not depend on it.
+    n_jobs : int or None
+        Worker processes, joblib's convention (:mod:`langboot._parallel`: -1 = all cores,
+        1 = none, None = the caller's ``joblib.parallel_config``). Results do not depend on it.
     progress : callable(done, total), optional
     """
+    from langboot._parallel import check_n_jobs
+
+    n_jobs = check_n_jobs(n_jobs, "simulate_physics")
     settings = PhysicsSettings() if settings is None else settings
     cache = None if cache_dir is None else Path(cache_dir) / f"physics-{settings.key()}.json"
     if cache is not None and cache.is_file():
@@ -291,7 +296,9 @@ def simulate_physics(
     size = 8
     chunks = [jobs[i:i + size] for i in range(0, total, size)]
     rows: list = []
-    if n_jobs == 1 or len(chunks) == 1:
+    from langboot._parallel import effective_workers
+
+    if effective_workers(n_jobs) == 1 or len(chunks) == 1:
         for c in chunks:
             rows += _run_chunk(settings, c)
             if progress:

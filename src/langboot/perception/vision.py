@@ -14,7 +14,13 @@ Shape          convexity (area / convex hull area), eccentricity (of the        
                ellipse with the same second moments), compactness (4 pi A /
                P^2), roundness (4 A / (pi major axis^2)), squareness (A / area
                of the smallest enclosing rectangle)
-Size           sides of the smallest enclosing rectangle (pixels, long first)    2
+Size           with a depth image: the object's extent in metres at its          2
+               distance, from the depth camera and the focal length (the long
+               side of the smallest enclosing rectangle, scaled by the median
+               depth of the object's pixels, and the diameter of the disc with
+               the metric area of its silhouette, each pixel counting
+               (depth / focal length)^2 m^2); without one, the sides of the
+               smallest enclosing rectangle in pixels (long first)
 ObjVel         slope of the least-squares line of the path length the object     1
                travelled, over frames (pixels per frame)
 ObjHandVel     the same for the object's position relative to the hand's         1
@@ -23,9 +29,18 @@ Contact        seconds the touch sensors felt more than a threshold             
 =============  ==============================================================  =====
 
 Region measurements are scikit-image's (``skimage.measure.regionprops``).
+
+Why metric size: in pixels, an object's size depends on how far it is from the camera
+(a ball at the back of the table looks smaller than the same ball at the front) and on
+its pose and shape (a cube seen from above shows its top and front faces: a silhouette
+longer than it is wide, whose short side is much shorter than a ball's of the same
+size class). The long side and the area-equivalent diameter in metres depend on neither
+much: they measure the object, not its picture.
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
@@ -33,7 +48,7 @@ from langboot.data.descriptors import COLUMNS, N_HUE_BINS, SHAPE_DESCRIPTORS
 from langboot.errors import LangbootError
 
 __all__ = ["COLUMNS", "N_HUE_BINS", "SHAPE_DESCRIPTORS", "VisionError", "contact_duration", "describe",
-           "hue_histogram", "path_slope", "shape_descriptors", "size_descriptors", "track"]
+           "hue_histogram", "metric_size", "path_slope", "shape_descriptors", "size_descriptors", "track"]
 
 class VisionError(LangbootError, ValueError):
     """The image holds nothing to measure (an empty mask, mismatched shapes)."""
@@ -119,6 +134,44 @@ def size_descriptors(mask: np.ndarray) -> np.ndarray:
     return np.array(min_area_rectangle(_largest_region(mask).coords))
 
 
+def metric_size(mask: np.ndarray, depth: np.ndarray, focal_length: float) -> np.ndarray:
+    """The object's extent in metres from its mask, a depth image and the camera's focal length.
+
+    A pixel at depth z (metres along the optical axis) covers z / f metres of a plane
+    facing the camera at that depth (pinhole camera, ``focal_length`` f in pixels).
+
+    Parameters
+    ----------
+    mask : ndarray of shape (h, w), bool
+    depth : ndarray of shape (h, w), float
+        Metres along the optical axis (a depth camera's image, registered to the mask).
+    focal_length : float
+        Pixels.
+
+    Returns
+    -------
+    ndarray of shape (2,)
+        The long side of the smallest rectangle enclosing the largest region, scaled by
+        the median depth of its pixels, and the diameter of the disc with the region's
+        metric area (the sum of (z / f)^2 over its pixels), both in metres.
+    """
+    mask = _check_mask(mask)
+    depth = np.asarray(depth, dtype=float)
+    if depth.shape != mask.shape:
+        raise VisionError(f"depth image of shape {depth.shape} does not match mask of shape {mask.shape}")
+    if not focal_length > 0:
+        raise VisionError(f"the focal length must be a positive number of pixels; got {focal_length!r}")
+    r = _largest_region(mask)
+    z = depth[r.coords[:, 0], r.coords[:, 1]]
+    z = z[np.isfinite(z) & (z > 0)]
+    if len(z) == 0:
+        raise VisionError("the depth image has no valid depth on the object's pixels")
+    scale = z / float(focal_length)
+    long_side, _ = min_area_rectangle(r.coords)
+    area = float(np.sum(scale**2)) * len(r.coords) / len(z)  # pixels without depth count at the mean
+    return np.array([long_side * float(np.median(scale)), math.sqrt(4.0 * area / math.pi)])
+
+
 def track(masks: np.ndarray) -> np.ndarray:
     """Centroid (column, row) of the object in each frame, shape (n_frames, 2); NaN where
     the object is out of view. Each frame's largest connected region is tracked, so
@@ -171,6 +224,9 @@ def describe(
     hand_pixels: np.ndarray,
     touch: np.ndarray,
     touch_dt: float,
+    *,
+    depth: np.ndarray | None = None,
+    focal_length: float | None = None,
 ) -> dict[str, np.ndarray]:
     """Every descriptor of one experiment (see the module docstring).
 
@@ -188,6 +244,11 @@ def describe(
         Touch sensor readings (N).
     touch_dt : float
         Seconds between touch readings.
+    depth : ndarray of shape (H, W), optional
+        The depth image taken with the still (metres); with ``focal_length`` the size
+        is measured in metres (:func:`metric_size`), otherwise in pixels.
+    focal_length : float, optional
+        The camera's focal length in pixels at the still's resolution.
 
     Returns
     -------
@@ -200,7 +261,8 @@ def describe(
     return {
         "Color": hue_histogram(image, mask),
         "Shape": shape_descriptors(mask),
-        "Size": size_descriptors(mask),
+        "Size": size_descriptors(mask) if depth is None or focal_length is None
+        else metric_size(mask, depth, focal_length),
         "ObjVel": np.array([path_slope(obj)]),
         "ObjHandVel": np.array([path_slope(obj - hand)]),
         "HandVel": np.array([path_slope(hand)]),

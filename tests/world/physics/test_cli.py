@@ -91,3 +91,18 @@ def test_without_the_physics_extra_a_one_line_message(model_file, monkeypatch):
     r = run("act", "--model", model_file, "--object", "small yellow ball", "rolls the ball")
     assert r.exit_code == 2
     assert "pip install 'langboot[physics]'" in r.output and "Traceback" not in r.output
+
+
+def test_physics_curve_jobs_follow_joblibs_convention(tmp_path, camera_world):
+    from langboot.experiments.physics import PhysicsSettings, simulate_physics
+
+    simulate_physics(PhysicsSettings(n_experiments=16, seed=0), cache_dir=tmp_path, n_jobs=1)  # cached
+    r = run("world", "physics-curve", "--experiments", 16, "--sizes", 16, "--repetitions", 1, "--jobs", -1,
+            "--cache", tmp_path, "--json")
+    assert r.exit_code == 0, r.output  # -1 = all cores, as every other command
+    rows = json.loads(r.stdout)["result"]["rows"]
+    assert {row["topology"] for row in rows} == {"with_affordances", "without_affordances"}
+    r = run("world", "physics-curve", "--jobs", 0)
+    assert r.exit_code == 2 and "--jobs must not be 0" in r.output
+    with pytest.raises(ValueError, match="n_jobs of simulate_physics"):
+        simulate_physics(PhysicsSettings(n_experiments=1), n_jobs=0)

@@ -77,6 +77,22 @@ def test_an_episode_records_the_senses(camera_world):
     assert out.event == "rest" and out.readings["Contact"] == "long"
 
 
+def test_the_robot_sees_an_objects_size_in_metres_wherever_it_is(camera_world):
+    from langboot.perception.vision import metric_size, size_descriptors
+
+    ball = PhysicalObject("blue", "circle", "big")  # 100 mm across
+    px, m = [], []
+    for y in (-0.04, 0.24):  # the front and the back of the table
+        ep = camera_world.run("touch", [Placement(ball, 0.0, y)], rng=np.random.default_rng(1))
+        px.append(size_descriptors(ep.still_mask)[0])
+        m.append(metric_size(ep.still_mask, ep.still_depth, ep.still_focal)[0])
+    print(f"\nbig ball, front / back of the table: {px[0]:.0f} / {px[1]:.0f} pixels, "
+          f"{1000 * m[0]:.1f} / {1000 * m[1]:.1f} mm")
+    assert px[0] > 1.08 * px[1]  # farther away it looks smaller ...
+    assert m[0] == pytest.approx(m[1], rel=0.03)  # ... but it is as big
+    assert m[0] == pytest.approx(0.100, rel=0.1)
+
+
 def test_the_same_seed_gives_the_same_episode(physics_world):
     obj = PhysicalObject("yellow", "box", "small")
     a = physics_world.run("tap", [Placement(obj)], rng=np.random.default_rng(5))

@@ -70,6 +70,8 @@ class CameraSettings:
     #: in 0.4-0.6, so object outlines grow, shrink and fray a little, as real segmentation does.
     segmentation_blur: float = 1.2
     segmentation_noise: float = 0.15
+    #: Noise of the depth image (standard deviation per pixel, metres), as a depth camera's.
+    depth_noise: float = 0.002
 
 
 @dataclass(frozen=True, eq=False)
@@ -104,6 +106,10 @@ class Episode:
         Simulator truth: a finger touches the target, per control period.
     video : ndarray of shape (n, H, W, 3), uint8, or None
         Colour frames of the whole action, when asked for.
+    still_depth : ndarray of shape (H, W), float, or None
+        The depth image (metres along the optical axis) taken with the still picture.
+    still_focal : float
+        The camera's focal length in pixels at the still's resolution (its calibration).
     """
 
     action: str
@@ -125,6 +131,8 @@ class Episode:
     placements: tuple[Placement, ...] = field(default=())
     #: Physics steps simulated (settling included).
     steps: int = 0
+    still_depth: np.ndarray | None = None
+    still_focal: float = 0.0
 
 
 def _quat_z(yaw: float) -> np.ndarray:
@@ -202,21 +210,29 @@ class PhysicsWorld:
             self._renderers[shape] = r
         return r
 
-    def render(self, shape: tuple[int, int] | None = None, *, segmentation: bool = False) -> np.ndarray:
-        """The camera's view now: (h, w, 3) uint8, or with ``segmentation`` the geom id of
-        each pixel, (h, w) int (-1 for background)."""
+    def render(self, shape: tuple[int, int] | None = None, *, segmentation: bool = False,
+               depth: bool = False) -> np.ndarray:
+        """The camera's view now: (h, w, 3) uint8; with ``segmentation`` the geom id of
+        each pixel, (h, w) int (-1 for background); with ``depth`` each pixel's depth along
+        the camera's optical axis, (h, w) float metres (what a depth camera measures)."""
         if not self.camera:
             raise RenderingUnavailableError("the world was made with camera=False")
+        if segmentation and depth:
+            raise ValueError("render either segmentation or depth, not both")
         r = self._renderer(self.camera_settings.still if shape is None else shape)
+        r.disable_segmentation_rendering()
+        r.disable_depth_rendering()
         if segmentation:
             r.enable_segmentation_rendering()
-        else:
-            r.disable_segmentation_rendering()
+        elif depth:
+            r.enable_depth_rendering()
         r.update_scene(self.data, camera=self._cam)
         if segmentation:  # shadows and reflections do not change which geom a pixel shows
             r.scene.flags[self._mj.mjtRndFlag.mjRND_SHADOW] = False
             r.scene.flags[self._mj.mjtRndFlag.mjRND_REFLECTION] = False
         img = r.render()
+        if depth:
+            return np.asarray(img, dtype=float).copy()
         if segmentation:
             ids = img[:, :, 0].astype(np.int64)
             ids[img[:, :, 1] != int(self._mj.mjtObj.mjOBJ_GEOM)] = -1
@@ -240,13 +256,18 @@ class PhysicsWorld:
                                                                         exact.shape)
         return soft > rng.uniform(0.4, 0.6)
 
+    def focal_length(self, shape: tuple[int, int]) -> float:
+        """The camera's focal length in pixels for an image of ``shape`` (h, w): its
+        intrinsic calibration (square pixels, principal point at the image centre)."""
+        return (shape[0] / 2) / math.tan(math.radians(float(self.model.cam_fovy[self._cam])) / 2)
+
     def project(self, points: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
         """Pixel coordinates (column, row) of world points in an image of ``shape`` (h, w)."""
         h, w = shape
         pos = self.data.cam_xpos[self._cam]
         rot = self.data.cam_xmat[self._cam].reshape(3, 3)
         pc = (np.atleast_2d(points) - pos) @ rot  # camera frame: x right, y up, looking along -z
-        f = (h / 2) / math.tan(math.radians(self.model.cam_fovy[self._cam]) / 2)
+        f = self.focal_length(shape)
         depth = np.maximum(-pc[:, 2], 1e-6)
         return np.column_stack([w / 2 + f * pc[:, 0] / depth, h / 2 - f * pc[:, 1] / depth])
 
@@ -352,10 +373,14 @@ class PhysicsWorld:
         obj = placements[target].obj
         gid = self.scene.geom_ids[obj]
         cs = self.camera_settings
-        still_image = still_mask = None
+        still_image = still_mask = still_depth = None
         if self.camera:
             still_image = self._noisy_image(self.render(cs.still), rng)
             still_mask = self._segment(self.render(cs.still, segmentation=True) == gid, rng)
+            still_depth = self.render(cs.still, depth=True)
+            if cs.depth_noise * self.noise > 0:  # its own stream: the draws after it stay the same
+                still_depth = still_depth + rng.spawn(1)[0].normal(0.0, cs.depth_noise * self.noise,
+                                                                   still_depth.shape)
         if params is None:
             params = sample_parameters(action, rng, noise=self.noise)
         # The robot's estimate of the object's position and size (a few mm off).
@@ -443,6 +468,7 @@ class PhysicsWorld:
             video_dt=dt * cs.video_every,
             placements=tuple(placements),
             steps=steps,
+            still_depth=still_depth, still_focal=self.focal_length(cs.still),
         )
 
     def _touching(self, gid: int) -> bool:
