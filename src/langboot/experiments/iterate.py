@@ -31,6 +31,10 @@ The lam with the highest total wins (the smallest on ties).
 The control replaces the context X of each experiment, in rescoring only, by the X of a
 random other experiment (a seeded derangement); learning still pairs the words with the
 true X. If the gain comes from context and not from iterating, the control must not help.
+With the default ``joint`` score it helps all the same, because p(W | X) of any X holds
+the learned word frequencies (a bag-of-words prior); ``context_score="ratio"`` scores the
+context as p(W | X) / p(W) instead, and ``"prior"`` iterates with p(W) alone (the
+context-free run the control should be compared with; see :mod:`langboot.tasks.context`).
 """
 
 from __future__ import annotations
@@ -39,7 +43,7 @@ import json
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 
@@ -49,6 +53,7 @@ from langboot.data.instructions import Instructions
 from langboot.data.io import Corpus, read_corpus, write_corpus
 from langboot.evaluation.accuracy import evaluate
 from langboot.tasks.context import (
+    CONTEXT_SCORES,
     DEFAULT_ALPHA,
     NBest,
     TrainingRescore,
@@ -61,6 +66,8 @@ from langboot.tasks.context import (
 
 if TYPE_CHECKING:
     import pandas as pd
+
+    from langboot.tasks.context import ContextScore
 
 #: Candidate context weights of :func:`select_lambda`.
 DEFAULT_LAMBDAS: tuple[float, ...] = (0.0, 0.25, 0.5, 1.0, 2.0, 4.0, 8.0)
@@ -224,6 +231,12 @@ class IterateSettings:
         Rescore with the affordances of a random other experiment.
     seed : int
         Seeds the fold split and the control's derangement.
+    context_score : {"joint", "ratio", "prior"}
+        ``"joint"`` (default): p_ASR(W_i) p(W_i | X) ** lam; ``"ratio"``: p_ASR(W_i)
+        [p(W_i | X) / p(W_i)] ** lam, p(W_i) the rescoring model's marginal over the
+        affordances of its training descriptions (:mod:`langboot.tasks.context`): the
+        context without the word frequencies any X carries; ``"prior"``: p_ASR(W_i)
+        p(W_i) ** lam, the learned word prior without context (joint = prior x ratio).
     """
 
     rounds: int = 5
@@ -236,8 +249,12 @@ class IterateSettings:
     alpha: float = DEFAULT_ALPHA
     control: bool = False
     seed: int = 0
+    context_score: str = "joint"
 
     def __post_init__(self) -> None:
+        if self.context_score not in CONTEXT_SCORES:
+            raise ValueError(f"the parameter context_score of IterateSettings must be one of {CONTEXT_SCORES}; "
+                             f"got {self.context_score!r}")
         if not isinstance(self.rounds, int) or self.rounds < 0:
             raise ValueError(f"the parameter rounds of IterateSettings must be an int >= 0; got {self.rounds!r}")
         if self.lam is not None and not self.lam >= 0:
@@ -350,6 +367,29 @@ class Reference:
     n_arcs: int
 
 
+@dataclass(frozen=True)
+class RefusalGap:
+    """A request the transcriptions' model refuses (probability 0) and a model does not.
+
+    Attributes
+    ----------
+    text : str
+    configurations : int
+        Distinct affordance configurations of the training descriptions under which every
+        word of the request has probability > 0 in the model (one is enough to make the
+        request possible).
+    words : dict
+        Per request word: ``parents`` in the model, ``reference_parents`` in the
+        transcriptions' model, and ``false``: training descriptions, under the parent
+        values of those configurations, whose transcript has the word though it was not
+        said (the wrong transcripts that filled the maximum-likelihood zero cells).
+    """
+
+    text: str
+    configurations: int
+    words: dict[str, dict[str, Any]]
+
+
 @dataclass(frozen=True, eq=False)
 class IterateResult:
     """Everything one iteration run measured.
@@ -372,6 +412,9 @@ class IterateResult:
         The final weights of each utterance's hypotheses.
     dataset : Dataset
         The final transcripts as bags (the chosen hypotheses).
+    refusal_gaps : tuple of RefusalGap
+        The requests the transcriptions' model refuses and the last round's model does
+        not, with the wrong transcripts that made them possible (:func:`refusal_gaps`).
     """
 
     settings: IterateSettings
@@ -383,6 +426,7 @@ class IterateResult:
     chosen: np.ndarray
     weights: list[np.ndarray]
     dataset: Dataset
+    refusal_gaps: tuple[RefusalGap, ...] = ()
 
     @property
     def first(self) -> RoundRecord:
@@ -429,6 +473,7 @@ class IterateResult:
             "converged": self.converged,
             "reference": _plain(self.reference),
             "rounds": [_plain(r) for r in self.rounds],
+            "refusal_gaps": [_plain(g) for g in self.refusal_gaps],
         }
 
 
@@ -541,7 +586,10 @@ def _rescore(
         model = _fit(ds, presence[tr], settings.soft)
         net = rescoring_network(ds, model.structure_, word_confidences=presence[tr] if settings.soft else None,
                                 alpha=settings.alpha)
-        r = rescore_training(net, context[rows[part]], [nb[j] for j in part], lam, asr_floor=settings.asr_floor)
+        # The ratio's marginal p(W) is over the experiments the model was learned from
+        # (their true affordances, also in the control).
+        r = rescore_training(net, context[rows[part]], [nb[j] for j in part], lam, asr_floor=settings.asr_floor,
+                             score=cast("ContextScore", settings.context_score), background=affordance_matrix(ds))
         for j, w, ll, m in zip(part, r.weights, r.log_likelihoods, r.marginal, strict=True):
             weights[j], lls[j], marg[j] = w, ll, m
     return TrainingRescore(weights, lls, marg)
@@ -662,6 +710,51 @@ def refusals(model: WordAffordanceModel, ins: Instructions, possible: Instructio
     )
 
 
+def refusal_gaps(
+    model: WordAffordanceModel,
+    reference: WordAffordanceModel,
+    heard: Dataset,
+    truth: Dataset,
+    ins: Instructions,
+) -> tuple[RefusalGap, ...]:
+    """Why ``model`` (learned from ``heard``) answers requests that ``reference`` refuses.
+
+    Refusal needs probability 0 under every affordance configuration, and with maximum
+    likelihood word CPTs one transcript with a word that was not said fills a zero
+    cell. For each request of ``ins`` refused by ``reference`` and not by ``model``,
+    the training configurations that make it possible and, per word, the wrong
+    transcripts behind them (:class:`RefusalGap`).
+    """
+    from langboot.bn.model import WordEvidence
+    from langboot.tasks.context import word_presence_probabilities
+
+    ev_ref, ev = evaluate(reference, ins), evaluate(model, ins)
+    schema = truth.schema
+    x = affordance_matrix(truth)
+    configs = np.unique(x, axis=0)
+    p = np.nan_to_num(word_presence_probabilities(model.network_, configs), nan=0.0)
+    col = {a: j for j, a in enumerate(schema.affordance_names)}
+    pos = {w: k for k, w in enumerate(schema.word_names)}
+    said, got = truth.word_matrix.astype(bool), heard.word_matrix.astype(bool)
+    out = []
+    for text, r_ref, r in zip(ins.texts, ev_ref.impossible, ev.impossible, strict=True):
+        if not r_ref or r:
+            continue
+        words = WordEvidence.from_text(text, schema.word_names).words
+        allowed = configs[np.all([p[:, pos[w]] > 0 for w in words], axis=0)] if words else configs
+        info: dict[str, dict[str, Any]] = {}
+        for w in words:
+            ps = model.structure_.parents_of(w)
+            cols = [col[a] for a in ps]
+            keys = {tuple(c[cols]) for c in allowed}
+            rows = np.array([tuple(v) in keys for v in x[:, cols]]) if cols else np.ones(len(x), dtype=bool)
+            k = pos[w]
+            info[w] = {"parents": list(ps), "reference_parents": list(reference.structure_.parents_of(w)),
+                       "false": int((rows & got[:, k] & ~said[:, k]).sum())}
+        out.append(RefusalGap(text, len(allowed), info))
+    return tuple(out)
+
+
 def _wrong(spoken: SpokenCorpus, chosen: np.ndarray) -> np.ndarray:
     truth = spoken.labeled.word_matrix.astype(bool)
     return np.array([(nb.presence[c] != t).any() for nb, c, t in zip(spoken.nbests, chosen, truth, strict=True)])
@@ -753,7 +846,9 @@ def iterate(
         weights = res.weights
         chosen = res.best
     final = with_words(truth, _presence(spoken, weights, soft=False) >= 0.5)
-    return IterateResult(settings, lam, lambda_scores, tuple(records), reference, converged, chosen, weights, final)
+    gaps = refusal_gaps(model, ref_model, final, truth, impossible)
+    return IterateResult(settings, lam, lambda_scores, tuple(records), reference, converged, chosen, weights, final,
+                         gaps)
 
 
 # -- the study: real runs, controls, lock-in, seeds ---------------------------------
@@ -828,6 +923,12 @@ class IterateStudy:
         accuracy (goal >= 0.5); ``hard_not_lower``: iterated hard >= 1-best hard;
         ``refuses_as_well``: refused impossible requests >= the transcriptions' model's;
         ``control_bag_errors`` / ``control_soft``: the control's (must not help).
+        ``hard-control-vs-context-free``: the hard run, its control and the iteration
+        without context of the same score (``hard-prior`` for ``joint``: the word prior
+        alone; ``hard-asr-only`` for ``ratio``: the N-best's own ranking), as
+        [true X, random X, no context] bag errors and soft accuracy, and whether the
+        random X (``control_fewer_bag_errors``, ``control_higher_soft``) and the true X
+        (``context_fewer_bag_errors``) beat the context-free run.
         """
         out: dict[str, Any] = {}
         for name, r in self.runs.items():
@@ -851,6 +952,21 @@ class IterateStudy:
                                 ref.refusals.refused, last.refusals.n]
                 g["refuses_as_well"] = last.refusals.refused >= ref.refusals.refused
             out[name] = g
+        real, ctrl = self.runs.get("hard"), self.runs.get("hard-control")
+        score = None if real is None else real.settings.context_score
+        free = self.runs.get({"joint": "hard-prior", "ratio": "hard-asr-only"}.get(score or "", ""))
+        if real is not None and ctrl is not None and free is not None:
+            runs3 = (real.last, ctrl.last, free.last)
+            bag = [x.transcripts.bag_errors for x in runs3]
+            les = [x.learning for x in runs3]
+            soft = [le.with_affordances["soft"] for le in les if le is not None]
+            out["hard-control-vs-context-free"] = {
+                "score": score, "context_free_run": "hard-prior" if score == "joint" else "hard-asr-only",
+                "bag_errors": bag, "soft": soft if len(soft) == 3 else None,
+                "control_fewer_bag_errors": bag[1] < bag[2],
+                "control_higher_soft": soft[1] > soft[2] if len(soft) == 3 else None,
+                "context_fewer_bag_errors": bag[0] < bag[2],
+            }
         for name, r in self.impossible_corpus.items():
             last, ref = r.last, r.reference
             if last.refusals is not None and ref.refusals is not None and r.first.refusals is not None:
@@ -900,6 +1016,7 @@ def iterate_study(
     impossible_spoken: SpokenCorpus | None = None,
     n_jobs: int = 1,
     progress: Progress | None = None,
+    context_score: str = "joint",
 ) -> IterateStudy:
     """Hard and soft iteration, their controls, an in-sample run, and seeds.
 
@@ -910,13 +1027,16 @@ def iterate_study(
     ``hard-floor`` (cross-fitted with an ASR floor of 0.2); ``hard-asr-only`` (lam = 0:
     the N-best list's own best, no context at all). :attr:`IterateStudy.seeds`
     summarises ``hard`` and ``soft`` over ``seeds`` (fold split and lam choice).
+    Every run uses ``context_score`` (:class:`IterateSettings`); ``hard-prior`` (the same
+    lam, score ``"prior"``: the learned word prior p(W) alone, no context) is added for
+    the other scores: with ``"joint"`` it is what the random-X control should be close to.
     With ``impossible_spoken`` (e.g. the demo world's spoken corpus), ``hard`` and
     ``soft`` are also run on it (:attr:`IterateStudy.impossible_corpus`).
     """
     from joblib import Parallel, delayed
 
     step = progress or (lambda _: None)
-    base = IterateSettings(rounds=rounds, seed=seeds[0])
+    base = IterateSettings(rounds=rounds, seed=seeds[0], context_score=context_score)
     step("hard and soft iteration")
     main = Parallel(n_jobs=n_jobs)(
         delayed(iterate)(spoken, replace(base, soft=s)) for s in (False, True)
@@ -931,6 +1051,8 @@ def iterate_study(
         "hard-floor": replace(base, lam=lam["hard"], asr_floor=0.2),
         "hard-asr-only": replace(base, lam=0.0),
     }
+    if context_score != "prior":
+        variants["hard-prior"] = replace(base, lam=lam["hard"], context_score="prior")
     out = Parallel(n_jobs=n_jobs)(delayed(iterate)(spoken, s) for s in variants.values())
     runs.update(dict(zip(variants, out, strict=True)))
     step("seeds")
