@@ -7,7 +7,17 @@ examples, then the posteriors of the 53 instructions and their soft and hard acc
 (§7). Reading the files is not timed. Before timing, each reference pipeline is checked
 against langboot: same structure, same accuracies, same posteriors (printed). Times are
 medians of interleaved rounds (the machine is shared: medians, not means); nothing here
-asserts a time. Memory: the peak of Python allocations during one run (tracemalloc,
+asserts a time. Two timings, both side by side and both reported with the goals:
+
+- *cold*: in each round, each pipeline runs once, right after a full ``gc.collect()``
+  and the other libraries' runs (like one training in a fresh session);
+- *warm*: in each round, each pipeline runs ``--warm`` times back to back with the
+  garbage collector off (``timeit``'s convention), and the median of those runs is the
+  round's figure (pgmpy, whose one run takes seconds, runs twice); like the many
+  trainings of a sweep. A few-millisecond run is slowed about 1.5-2x by the caches the
+  other libraries and the collector leave cold; a run of 0.1-2 s hardly at all.
+
+Memory: the peak of Python allocations during one run (tracemalloc,
 which sees numpy's buffers but not pyAgrum's C++ heap) and the growth of the peak
 resident set of a fresh process running the pipeline once (VmHWM after a reset).
 """
@@ -102,11 +112,65 @@ GOALS = (
 def timed(fn, inputs: Inputs) -> tuple[float, float, dict[str, float], dict[str, float]]:
     """Wall-clock and CPU time (this process, all threads) of one run, and its phases."""
     gc.collect()
+    return timed_once(fn, inputs)
+
+
+def timed_warm(fn, inputs: Inputs, runs: int) -> tuple[float, float, dict[str, float], dict[str, float]]:
+    """Like :func:`timed`, the median of ``runs`` back-to-back runs with the collector off."""
+    gc.collect()
+    gc.disable()
+    try:
+        out = [timed_once(fn, inputs) for _ in range(runs)]
+    finally:
+        gc.enable()
+    k = sorted(range(runs), key=lambda i: out[i][0])[(runs - 1) // 2]  # the (lower) median run
+    return out[k]
+
+
+def timed_once(fn, inputs: Inputs) -> tuple[float, float, dict[str, float], dict[str, float]]:
     c = time.process_time()
     t = time.perf_counter()
     res = fn(inputs, True)
     wall = time.perf_counter() - t
     return wall, time.process_time() - c, res.seconds, res.cpu_seconds
+
+
+def compare(times: dict[str, list[float]], cpu: dict[str, list[float]],
+            phases: dict[str, list[dict[str, float]]], cpu_phases: dict[str, list[dict[str, float]]]) -> dict:
+    """Medians, ratios to langboot (whole run and training alone) and the goals."""
+    side = {n: summary(v) for n, v in times.items()}
+    for n in PIPELINES:
+        side[n]["cpu_median_s"] = statistics.median(cpu[n])
+        side[n]["phases_median_s"] = {
+            k: statistics.median(p[k] for p in phases[n]) for k in phases[n][0]
+        }
+    base = side["langboot"]["median_s"]
+    ratios = {f"{n}/langboot": side[n]["median_s"] / base for n in ("pgmpy", "pyagrum")}
+    cpu_base = side["langboot"]["cpu_median_s"]
+    cpu_ratios = {f"{n}/langboot": side[n]["cpu_median_s"] / cpu_base for n in ("pgmpy", "pyagrum")}
+    # Training alone (structure + parameters), per round, wall-clock and CPU.
+    training: dict[str, dict[str, float]] = {}
+    for n in PIPELINES:
+        keys = TRAINING_PHASES[n]
+        training[n] = {
+            "median_s": statistics.median(sum(p[k] for k in keys) for p in phases[n]),
+            "cpu_median_s": statistics.median(sum(p[k] for k in keys) for p in cpu_phases[n]),
+        }
+    training_ratios = {
+        f"{n}/langboot": training[n]["median_s"] / training["langboot"]["median_s"] for n in ("pgmpy", "pyagrum")
+    }
+    training_cpu_ratios = {
+        f"{n}/langboot": training[n]["cpu_median_s"] / training["langboot"]["cpu_median_s"]
+        for n in ("pgmpy", "pyagrum")
+    }
+    goals = []
+    for ref, what, target in GOALS:
+        wall = (training_ratios if what == "training" else ratios)[f"{ref}/langboot"]
+        cpu_r = (training_cpu_ratios if what == "training" else cpu_ratios)[f"{ref}/langboot"]
+        goals.append({"reference": ref, "what": what, "at_least": target, "wall_ratio": wall, "cpu_ratio": cpu_r,
+                      "met_wall": wall >= target, "met_cpu": cpu_r >= target})
+    return {"side_by_side": side, "ratios": ratios, "cpu_ratios": cpu_ratios, "training": training,
+            "training_ratios": training_ratios, "training_cpu_ratios": training_cpu_ratios, "goals": goals}
 
 
 def _status_kib(field: str) -> int | None:
@@ -184,6 +248,8 @@ def main(argv: list[str] | None = None) -> int:
                     help="rounds that also run pgmpy (default: min(repeat, 5); it takes seconds)")
     ap.add_argument("--alone", type=int, default=300,
                     help="repeats of the langboot pipeline alone (default 300)")
+    ap.add_argument("--warm", type=int, default=5,
+                    help="back-to-back runs per pipeline and round of the warm timing (default 5; pgmpy: 2)")
     ap.add_argument("--data", default=str(DEFAULT_DATA), help="the authors' bayesian_net folder")
     ap.add_argument("--json", action="store_true", help="print one JSON object instead of text")
     ap.add_argument("--no-memory", action="store_true", help="skip the memory measurements")
@@ -192,8 +258,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.memory_child:
         memory_child(args.memory_child, args.data)
         return 0
-    if args.repeat < 1 or args.alone < 1:
-        ap.error("--repeat and --alone must be >= 1")
+    if args.repeat < 1 or args.alone < 1 or args.warm < 1:
+        ap.error("--repeat, --alone and --warm must be >= 1")
     pg_repeat = min(args.repeat, 5) if args.pgmpy_repeat is None else min(args.pgmpy_repeat, args.repeat)
 
     def say(*a) -> None:
@@ -224,52 +290,32 @@ def main(argv: list[str] | None = None) -> int:
             if c["structure_differences"]:
                 say("   differences:", c["structure_differences"])
 
-    # 2. Side by side, interleaved rounds.
-    times: dict[str, list[float]] = {n: [] for n in PIPELINES}
-    cpu: dict[str, list[float]] = {n: [] for n in PIPELINES}
-    phases: dict[str, list[dict[str, float]]] = {n: [] for n in PIPELINES}
-    cpu_phases: dict[str, list[dict[str, float]]] = {n: [] for n in PIPELINES}
+    # 2. Side by side, interleaved rounds: cold (one run) and warm (--warm runs, no gc).
     load_before = os.getloadavg()
-    for r in range(args.repeat):
-        for name in PIPELINES:
-            if name == "pgmpy" and r >= pg_repeat:
-                continue
-            t, c, ph, cph = timed(fns[name], inputs)
-            times[name].append(t)
-            cpu[name].append(c)
-            phases[name].append(ph)
-            cpu_phases[name].append(cph)
-    side = {n: summary(v) for n, v in times.items()}
-    for n in PIPELINES:
-        side[n]["cpu_median_s"] = statistics.median(cpu[n])
-        side[n]["phases_median_s"] = {
-            k: statistics.median(p[k] for p in phases[n]) for k in phases[n][0]
-        }
-    base = side["langboot"]["median_s"]
-    ratios = {f"{n}/langboot": side[n]["median_s"] / base for n in ("pgmpy", "pyagrum")}
-    cpu_base = side["langboot"]["cpu_median_s"]
-    cpu_ratios = {f"{n}/langboot": side[n]["cpu_median_s"] / cpu_base for n in ("pgmpy", "pyagrum")}
-    # Training alone (structure + parameters), per round, wall-clock and CPU.
-    training: dict[str, dict[str, float]] = {}
-    for n in PIPELINES:
-        keys = TRAINING_PHASES[n]
-        training[n] = {
-            "median_s": statistics.median(sum(p[k] for k in keys) for p in phases[n]),
-            "cpu_median_s": statistics.median(sum(p[k] for k in keys) for p in cpu_phases[n]),
-        }
-    training_ratios = {
-        f"{n}/langboot": training[n]["median_s"] / training["langboot"]["median_s"] for n in ("pgmpy", "pyagrum")
-    }
-    training_cpu_ratios = {
-        f"{n}/langboot": training[n]["cpu_median_s"] / training["langboot"]["cpu_median_s"]
-        for n in ("pgmpy", "pyagrum")
-    }
-    goals = []
-    for ref, what, target in GOALS:
-        wall = (training_ratios if what == "training" else ratios)[f"{ref}/langboot"]
-        cpu_r = (training_cpu_ratios if what == "training" else cpu_ratios)[f"{ref}/langboot"]
-        goals.append({"reference": ref, "what": what, "at_least": target, "wall_ratio": wall, "cpu_ratio": cpu_r,
-                      "met_wall": wall >= target, "met_cpu": cpu_r >= target})
+    timings = {}
+    for kind in ("cold", "warm"):
+        times: dict[str, list[float]] = {n: [] for n in PIPELINES}
+        cpu: dict[str, list[float]] = {n: [] for n in PIPELINES}
+        phases: dict[str, list[dict[str, float]]] = {n: [] for n in PIPELINES}
+        cpu_phases: dict[str, list[dict[str, float]]] = {n: [] for n in PIPELINES}
+        for r in range(args.repeat):
+            for name in PIPELINES:
+                if name == "pgmpy" and r >= pg_repeat:
+                    continue
+                if kind == "cold":
+                    t, c, ph, cph = timed(fns[name], inputs)
+                else:
+                    t, c, ph, cph = timed_warm(fns[name], inputs, min(args.warm, 2) if name == "pgmpy" else args.warm)
+                times[name].append(t)
+                cpu[name].append(c)
+                phases[name].append(ph)
+                cpu_phases[name].append(cph)
+        timings[kind] = compare(times, cpu, phases, cpu_phases)
+    cold = timings["cold"]
+    side, ratios, cpu_ratios = cold["side_by_side"], cold["ratios"], cold["cpu_ratios"]
+    training, training_ratios = cold["training"], cold["training_ratios"]
+    training_cpu_ratios = cold["training_cpu_ratios"]
+    goals = cold["goals"]
     load_after = os.getloadavg()
 
     # 3. langboot alone, many repeats.
@@ -318,6 +364,7 @@ def main(argv: list[str] | None = None) -> int:
         "training_ratios": training_ratios,
         "training_cpu_ratios": training_cpu_ratios,
         "goals": goals,
+        "warm": timings["warm"],
         "load_average": {"before": load_before, "after": load_after},
         "langboot_alone": alone_s,
         "memory": memory,
@@ -326,26 +373,33 @@ def main(argv: list[str] | None = None) -> int:
         print(json.dumps(report, indent=1))
         return 0 if all_ok else 1
 
-    say()
-    say(f"side by side, {args.repeat} interleaved rounds (pgmpy in {pg_repeat}); median [min, max]:")
-    for n in PIPELINES:
-        s = side[n]
-        ph = ", ".join(f"{k} {v * 1e3:.1f}" for k, v in s["phases_median_s"].items())
-        say(f"  {n:8s} {s['median_s'] * 1e3:9.1f} ms  [{s['min_s'] * 1e3:.1f}, {s['max_s'] * 1e3:.1f}]"
-            f"  cpu {s['cpu_median_s'] * 1e3:.1f} ms  (n={s['n']}; phases ms: {ph})")
-    for k, v in ratios.items():
-        say(f"  ratio {k}: {v:.1f}x wall-clock, {cpu_ratios[k]:.1f}x CPU time")
-    say("  training alone (structure + parameters), median ms wall / CPU: " + ", ".join(
-        f"{n} {training[n]['median_s'] * 1e3:.1f} / {training[n]['cpu_median_s'] * 1e3:.1f}" for n in PIPELINES))
-    for k, v in training_ratios.items():
-        say(f"  training ratio {k}: {v:.1f}x wall-clock, {training_cpu_ratios[k]:.1f}x CPU time")
-    say()
-    say("goals (issue 13), measured side by side in this run:")
-    for g in goals:
-        what = "training alone" if g["what"] == "training" else "training + evaluation"
-        say(f"  {what:22s} vs {g['reference']:8s} >= {g['at_least']:5.0f}x: {g['wall_ratio']:7.1f}x wall "
-            f"({'met' if g['met_wall'] else 'NOT met'}), {g['cpu_ratio']:7.1f}x CPU "
-            f"({'met' if g['met_cpu'] else 'NOT met'})")
+    for kind in ("cold", "warm"):
+        t = timings[kind]
+        how = ("one run each, after gc.collect()" if kind == "cold"
+               else f"median of {args.warm} back-to-back runs each (pgmpy {min(args.warm, 2)}), gc off")
+        say()
+        say(f"{kind}: side by side, {args.repeat} interleaved rounds (pgmpy in {pg_repeat}), {how}; "
+            "median [min, max]:")
+        for n in PIPELINES:
+            s = t["side_by_side"][n]
+            ph = ", ".join(f"{k} {v * 1e3:.1f}" for k, v in s["phases_median_s"].items())
+            say(f"  {n:8s} {s['median_s'] * 1e3:9.1f} ms  [{s['min_s'] * 1e3:.1f}, {s['max_s'] * 1e3:.1f}]"
+                f"  cpu {s['cpu_median_s'] * 1e3:.1f} ms  (n={s['n']}; phases ms: {ph})")
+        for k, v in t["ratios"].items():
+            say(f"  ratio {k}: {v:.1f}x wall-clock, {t['cpu_ratios'][k]:.1f}x CPU time")
+        say("  training alone (structure + parameters), median ms wall / CPU: " + ", ".join(
+            f"{n} {t['training'][n]['median_s'] * 1e3:.1f} / {t['training'][n]['cpu_median_s'] * 1e3:.1f}"
+            for n in PIPELINES))
+        for k, v in t["training_ratios"].items():
+            say(f"  training ratio {k}: {v:.1f}x wall-clock, {t['training_cpu_ratios'][k]:.1f}x CPU time")
+    for kind in ("cold", "warm"):
+        say()
+        say(f"goals (issue 13), {kind} timing, measured side by side in this run:")
+        for g in timings[kind]["goals"]:
+            what = "training alone" if g["what"] == "training" else "training + evaluation"
+            say(f"  {what:22s} vs {g['reference']:8s} >= {g['at_least']:5.0f}x: {g['wall_ratio']:7.1f}x wall "
+                f"({'met' if g['met_wall'] else 'NOT met'}), {g['cpu_ratio']:7.1f}x CPU "
+                f"({'met' if g['met_cpu'] else 'NOT met'})")
     say(f"  load average (1, 5, 15 min) before {', '.join(f'{x:.2f}' for x in load_before)}; "
         f"after {', '.join(f'{x:.2f}' for x in load_after)} on {os.cpu_count()} CPUs")
     say()
