@@ -24,9 +24,9 @@ Output folder (the authors' layout, so that ``--data OUT`` works everywhere)::
     OUT/cache/audio/                            each spoken utterance, 16-bit FLAC (content hash)
 
 Each sentence is synthesized once per speaker: the passes of an MLLR build and the
-transform estimation read it back from ``cache/audio`` (16-bit samples, exactly what the
-recognizer and the adaptation tools consume, so the results are the same as with fresh
-synthesis).
+transform estimation read it back from ``cache/audio`` (16-bit samples: exactly what the
+recognizer consumes, so every recognition is the same as with fresh synthesis; the WAV
+files written for the MLLR tools can differ in the last bit, see :class:`AudioCache`).
 """
 
 from __future__ import annotations
@@ -241,8 +241,12 @@ class AudioCache:
     Synthesis (espeak-ng, then pink noise by FFT) costs about half as much as decoding,
     and an MLLR build needs every sentence once per pass and once more for the
     transform: with this cache each is synthesized once. The samples are stored as the
-    16-bit integers the recognizer and the adaptation tools convert them to anyway
-    (``round(32767 x)``), so a cached utterance decodes exactly as a fresh one.
+    16-bit integers the recognizer converts them to anyway (``round(32767 x)``), so a
+    cached utterance decodes exactly as a fresh one. The WAV files for the MLLR tools
+    (written by libsndfile, which scales by 32768) can differ from fresh synthesis in the
+    last bit, so a transform, and then a few hypotheses of the passes after it, can
+    differ slightly (on the paper's corpus: 7 of 1270 final hypotheses, word accuracy
+    85.69% against 85.67%).
     """
 
     def __init__(self, root: str | Path) -> None:
