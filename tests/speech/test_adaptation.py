@@ -117,10 +117,12 @@ def test_adapting_passes_take_their_own_search_settings_and_each_sentence_is_spo
     plain = build_corpus(small, None, n_jobs=1, cache_dir=tmp_path, mllr_iterations=1)
     # pass 0, the transform and pass 1 each needed the 8 sentences: synthesized once
     assert len(list(audio.rglob("*.flac"))) == 8
+    written = {p: p.stat().st_mtime_ns for p in audio.rglob("*.flac")}
     narrow = {"beam": 1e-30, "pbeam": 1e-30, "wbeam": 1e-20}
     res = build_corpus(small, None, n_jobs=1, cache_dir=tmp_path, mllr_iterations=1,
                        settings=BuildSettings(adapt_decoder=narrow))
-    assert len(list(audio.rglob("*.flac"))) == 8  # the same audio, read back
+    # the same audio, read back: no file added, none written again
+    assert {p: p.stat().st_mtime_ns for p in audio.rglob("*.flac")} == written
     # pass 0 ran with the narrow beams (nothing from the plain build's pass 0 fits it)
     assert (res.passes[0].n_computed, res.passes[0].n_cached) == (8, 0)
     assert res.settings.decoder == {} and res.settings.adapt_decoder == narrow

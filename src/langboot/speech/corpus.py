@@ -181,18 +181,24 @@ def mllr_subset_rows(voices: Sequence[str], per_voice: int | None) -> list[int]:
     return sorted(rows)
 
 
-def cache_key(text: str, synthesizer: Synthesizer, recognizer: Recognizer) -> str:
-    """Content hash of everything that decides an utterance's recognition."""
-    payload = {
-        "format": CACHE_FORMAT,
+def _spoken(text: str, synthesizer: Synthesizer) -> dict[str, Any]:
+    """What decides an utterance's audio (part of both cache keys)."""
+    return {
         "langboot": langboot.__version__,
         "text": text,
         "synthesizer": synthesizer.name,
         "espeak": espeak_version() if isinstance(synthesizer, EspeakSynthesizer) else None,
-        "recognizer": recognizer.settings,
     }
+
+
+def _content_hash(payload: dict[str, Any]) -> str:
     blob = json.dumps(payload, sort_keys=True, separators=(",", ":")).encode()
     return hashlib.sha256(blob).hexdigest()
+
+
+def cache_key(text: str, synthesizer: Synthesizer, recognizer: Recognizer) -> str:
+    """Content hash of everything that decides an utterance's recognition."""
+    return _content_hash({**_spoken(text, synthesizer), "format": CACHE_FORMAT, "recognizer": recognizer.settings})
 
 
 class Cache:
@@ -224,15 +230,7 @@ AUDIO_FORMAT = 1
 
 def audio_key(text: str, synthesizer: Synthesizer) -> str:
     """Content hash of everything that decides an utterance's audio."""
-    payload = {
-        "format": AUDIO_FORMAT,
-        "langboot": langboot.__version__,
-        "text": text,
-        "synthesizer": synthesizer.name,
-        "espeak": espeak_version() if isinstance(synthesizer, EspeakSynthesizer) else None,
-    }
-    blob = json.dumps(payload, sort_keys=True, separators=(",", ":")).encode()
-    return hashlib.sha256(blob).hexdigest()
+    return _content_hash({**_spoken(text, synthesizer), "format": AUDIO_FORMAT})
 
 
 class AudioCache:
