@@ -91,7 +91,7 @@ def test_confidences_of_zero_and_one_equal_hard_training(corpus):
     assert soft.structure_ == hard.structure_
     for n in hard.structure_.nodes:
         np.testing.assert_allclose(soft.network_.cpts[n], hard.network_.cpts[n], atol=1e-12)
-    with pytest.raises(ValueError, match="word_confidences must have shape"):
+    with pytest.raises(ValueError, match="word_confidences of WordAffordanceModel.fit must have shape"):
         WordAffordanceModel().fit(ds, word_confidences=np.zeros((3, 3)))
 
 

@@ -106,6 +106,15 @@ def test_rescoring_network_smooths_counts():
     np.testing.assert_allclose(soft.cpt("x")[:, 1], [2.0 / 4, 1.5 / 2])
     with pytest.raises(ValueError, match="alpha of rescoring_network must be > 0"):
         rescoring_network(ds, structure, alpha=0.0)
+    # The same checks as WordAffordanceModel.fit: the bad value is named by row, column and word.
+    bad = np.array([[0.5], [np.nan], [0.0], [1.0]])
+    with pytest.raises(ValueError, match=r"word_confidences of rescoring_network must be finite probabilities; "
+                                         r"got nan at row 1, column 0 \(word 'x'\)"):
+        rescoring_network(ds, structure, word_confidences=bad)
+    with pytest.raises(ValueError, match=r"word_confidences of rescoring_network must lie in \[0, 1\]"):
+        rescoring_network(ds, structure, word_confidences=np.full((4, 1), 1.5))
+    with pytest.raises(ValueError, match=r"word_confidences of rescoring_network must have shape \(4, 1\)"):
+        rescoring_network(ds, structure, word_confidences=np.full((3, 1), 0.5))
 
 
 def test_with_words_and_parent_set_differences():

@@ -9,6 +9,7 @@ import numpy as np
 from langboot.bn.counting import CompressedData, _check_table
 from langboot.bn.priors import Prior
 from langboot.bn.structure import Structure
+from langboot.data.dataset import Dataset
 from langboot.data.schema import Schema
 
 
@@ -123,3 +124,30 @@ def fit_cpts(
 
 
 _ML = Prior.ml()
+
+
+def soft_word_evidence(word_confidences: np.ndarray, dataset: Dataset, where: str) -> dict[str, np.ndarray]:
+    """Recognizer word confidences as soft observations of the word nodes, checked.
+
+    ``word_confidences`` (n_examples, n_words) is the probability that each word was
+    said; each word node gets the expected indicators ``[1 - p, p]`` of its two values
+    (the ``soft`` argument of :func:`fit_cpts` and of K2). ``where`` names the caller
+    in the errors (a wrong shape, a value that is not a finite probability).
+    """
+    schema = dataset.schema
+    conf = np.asarray(word_confidences, dtype=np.float64)
+    shape = (len(dataset), len(schema.word_names))
+    if conf.shape != shape:
+        raise ValueError(f"the parameter word_confidences of {where} must have shape {shape}; got {conf.shape}")
+    bad = ~np.isfinite(conf)
+    if bad.any():
+        r, c = (int(x[0]) for x in np.nonzero(bad))
+        more = int(bad.sum()) - 1
+        raise ValueError(
+            f"the parameter word_confidences of {where} must be finite probabilities; "
+            f"got {float(conf[r, c])} at row {r}, column {c} (word {schema.word_names[c]!r})"
+            + (f" and {more} more" if more else "")
+        )
+    if ((conf < 0) | (conf > 1)).any():
+        raise ValueError(f"the parameter word_confidences of {where} must lie in [0, 1]")
+    return {w: np.stack([1 - conf[:, k], conf[:, k]], axis=1) for k, w in enumerate(schema.word_names)}

@@ -16,7 +16,7 @@ from langboot._estimator import EstimatorParams
 from langboot._frozen import FrozenMapping
 from langboot._io import write_text_atomic
 from langboot.bn.counting import CompressedData
-from langboot.bn.cpt import fit_cpts
+from langboot.bn.cpt import fit_cpts, soft_word_evidence
 from langboot.bn.inference import InferenceEngine, Posterior
 from langboot.bn.k2 import k2_search
 from langboot.bn.network import BayesNet
@@ -306,23 +306,7 @@ class WordAffordanceModel(EstimatorParams):
         schema = dataset.schema
         soft = None
         if word_confidences is not None:
-            conf = np.asarray(word_confidences, dtype=np.float64)
-            if conf.shape != (len(dataset), len(schema.word_names)):
-                raise ValueError(
-                    f"word_confidences must have shape {(len(dataset), len(schema.word_names))}; got {conf.shape}"
-                )
-            bad = ~np.isfinite(conf)
-            if bad.any():
-                r, c = (int(x[0]) for x in np.nonzero(bad))
-                more = int(bad.sum()) - 1
-                raise ValueError(
-                    "the parameter word_confidences of WordAffordanceModel.fit must be finite probabilities; "
-                    f"got {float(conf[r, c])} at row {r}, column {c} (word {schema.word_names[c]!r})"
-                    + (f" and {more} more" if more else "")
-                )
-            if ((conf < 0) | (conf > 1)).any():
-                raise ValueError("word_confidences must lie in [0, 1]")
-            soft = {w: np.stack([1 - conf[:, k], conf[:, k]], axis=1) for k, w in enumerate(schema.word_names)}
+            soft = soft_word_evidence(word_confidences, dataset, "WordAffordanceModel.fit")
         cands, fan = self._candidates(schema, params)
         priors = self._priors(schema, params)
         # One table of counts (affordance configurations x every node's values) for the

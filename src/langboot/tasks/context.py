@@ -67,7 +67,7 @@ from typing import Literal
 import numpy as np
 from scipy.special import logsumexp
 
-from langboot.bn.cpt import fit_cpts
+from langboot.bn.cpt import fit_cpts, soft_word_evidence
 from langboot.bn.network import BayesNet
 from langboot.bn.priors import Prior
 from langboot.bn.structure import Structure
@@ -155,13 +155,7 @@ def rescoring_network(
     schema = dataset.schema
     soft = None
     if word_confidences is not None:
-        conf = np.asarray(word_confidences, dtype=np.float64)
-        if conf.shape != (len(dataset), len(schema.word_names)):
-            raise ValueError(
-                f"the parameter word_confidences of rescoring_network must have shape "
-                f"{(len(dataset), len(schema.word_names))}; got {conf.shape} instead"
-            )
-        soft = {w: np.stack([1 - conf[:, k], conf[:, k]], axis=1) for k, w in enumerate(schema.word_names)}
+        soft = soft_word_evidence(word_confidences, dataset, "rescoring_network")
     prior = Prior.dirichlet(alpha)
     cpts = fit_cpts(dataset.data, schema, structure, {v.name: prior for v in schema}, soft=soft)
     return BayesNet(schema, structure, cpts)

@@ -159,7 +159,7 @@ class WorldObject:
                                    ("size", self.size, SIZES)):
             if value not in known:
                 raise ValueError(
-                    f"the parameter {name} of WorldObject must be one of {', '.join(known)}; "
+                    f"the parameter {name} of {type(self).__name__} must be one of {', '.join(known)}; "
                     f"got {value!r} instead"
                 )
 

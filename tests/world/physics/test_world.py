@@ -24,6 +24,18 @@ def test_objects_have_their_own_mass_and_friction():
     assert big.mass == pytest.approx(small.mass * (100 / 40) ** 3)
 
 
+def test_a_physical_object_is_a_world_object():
+    from langboot.world.rules import WorldObject
+
+    o = PhysicalObject("green2", "box", "small")
+    assert isinstance(o, WorldObject)
+    assert o.features() == WorldObject("green2", "box", "small").features() == {
+        "Color": "green2", "Shape": "box", "Size": "small"}
+    assert str(o) == str(WorldObject("green2", "box", "small")) == "small green2 box"
+    with pytest.raises(ValueError, match="the parameter size of PhysicalObject must be one of small, medium, big"):
+        PhysicalObject("green2", "box", "huge")
+
+
 def test_parse_objects_and_unknown_ones():
     assert PhysicalObject.parse("small yellow ball") == PhysicalObject("yellow", "circle", "small")
     assert PhysicalObject.parse("cube big green2") == PhysicalObject("green2", "box", "big")

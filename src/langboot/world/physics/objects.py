@@ -30,6 +30,7 @@ from types import MappingProxyType
 from langboot.data.vocabulary import PAPER_AFFORDANCE_VALUES
 from langboot.errors import UnknownValueError
 from langboot.world.physics.errors import UnknownObjectError
+from langboot.world.rules import WorldObject
 
 COLORS: tuple[str, ...] = PAPER_AFFORDANCE_VALUES["Color"]
 SHAPES: tuple[str, ...] = PAPER_AFFORDANCE_VALUES["Shape"]
@@ -55,27 +56,17 @@ SHAPE_NOUN = MappingProxyType({"circle": "ball", "box": "box"})
 
 
 @dataclass(frozen=True)
-class PhysicalObject:
+class PhysicalObject(WorldObject):
     """A kind of object on the table (colour, shape, size), with its physical properties.
+
+    A :class:`~langboot.world.rules.WorldObject` (the same three features, checked the
+    same way) that also knows its size in metres, its mass and its material.
 
     Parameters
     ----------
     color, shape, size : str
         Values of the paper's Color, Shape and Size nodes.
     """
-
-    color: str
-    shape: str
-    size: str
-
-    def __post_init__(self) -> None:
-        for name, value, known in (("color", self.color, COLORS), ("shape", self.shape, SHAPES),
-                                   ("size", self.size, SIZES)):
-            if value not in known:
-                raise ValueError(
-                    f"the parameter {name} of PhysicalObject must be one of {', '.join(known)}; "
-                    f"got {value!r} instead"
-                )
 
     @property
     def extent(self) -> float:
@@ -113,10 +104,6 @@ class PhysicalObject:
         """Display colour (RGBA in 0..1)."""
         r, g, b = colorsys.hsv_to_rgb(HUE[self.color] / 360.0, 0.85, 0.85)
         return (r, g, b, 1.0)
-
-    def features(self) -> dict[str, str]:
-        """``{"Color": ..., "Shape": ..., "Size": ...}``."""
-        return {"Color": self.color, "Shape": self.shape, "Size": self.size}
 
     def __str__(self) -> str:
         return f"{self.size} {self.color} {SHAPE_NOUN[self.shape]}"
