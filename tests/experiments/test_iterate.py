@@ -23,6 +23,7 @@ from langboot.experiments.iterate import (
     experiment_ids,
     impossible_instructions,
     iterate,
+    nbest_oracle,
     select_lambda,
     transcript_quality,
     write_iterated,
@@ -155,6 +156,42 @@ def test_refusal_gaps_name_the_wrong_transcripts(real):
         # a transcript with the word where it was not said, or another parent set.
         assert any(w["false"] > 0 or set(w["parents"]) != set(w["reference_parents"]) for w in g.words.values())
     assert real.to_dict()["refusal_gaps"][0]["text"] == real.refusal_gaps[0].text
+
+
+def test_the_nbest_oracle_is_the_ceiling_of_rescoring(spoken, real):
+    # Every list of the fixture holds the true bag: the oracle finds it, and what it
+    # learns is exactly the transcriptions' model.
+    truth = spoken.labeled.word_matrix.astype(bool)
+    chosen = nbest_oracle(spoken)
+    assert all((nb.presence[c] == t).all() for nb, c, t in zip(spoken.nbests, chosen, truth, strict=True))
+    orc = real.oracle
+    assert orc.transcripts.bag_errors == 0 and orc.transcripts.bag_exact == 1.0
+    assert orc.refusals == real.reference.refusals and orc.learning == real.reference.learning
+    assert orc.structure_differences == {} and orc.n_arcs == real.reference.n_arcs
+    frame = real.rounds_frame()
+    assert list(frame["round"])[-2:] == ["N-best oracle", "transcriptions"]
+    assert real.to_dict()["oracle"]["transcripts"]["bag_errors"] == 0
+    # Without the true bag in the lists, the oracle still has the fewest errors any choice has.
+    from dataclasses import replace
+
+    from langboot.tasks.context import NBest
+
+    nbs, hyps = [], []
+    for nb, h, t in zip(spoken.nbests, spoken.hypotheses, truth, strict=True):
+        keep = ~(nb.presence == t).all(axis=1)
+        nbs.append(NBest(nb.presence[keep], nb.asr[keep]))
+        hyps.append(tuple(x for x, k in zip(h, keep, strict=True) if k))
+    hard = replace(spoken, nbests=tuple(nbs), hypotheses=tuple(hyps), one_best=np.zeros(len(nbs), dtype=np.int64))
+    res = iterate(hard, IterateSettings(rounds=2, lam=2.0))
+    best = res.oracle.transcripts.bag_errors
+    assert 0 < best <= min(r.transcripts.bag_errors for r in res.rounds)
+    per_utterance = [int((nb.presence != t).sum(axis=1).min()) for nb, t in zip(nbs, truth, strict=True)]
+    assert best == sum(per_utterance)
+    from langboot.experiments.iterate import IterateStudy
+
+    g = IterateStudy({"hard": res}, {}).goals()["hard"]
+    assert g["oracle_bag_errors"] == best
+    assert g["oracle_refuses_as_well"] == (res.oracle.refusals.refused >= res.reference.refusals.refused)
 
 
 def test_soft_weights_are_expected_counts(spoken):

@@ -503,7 +503,8 @@ def _refused(rf) -> str:
 def rounds_tables(result, title: str) -> tuple[Table, Table]:
     """Per round: the transcripts against the truth, then what was learned from them."""
     t = Table(title=f"{title}: transcripts", caption="bag err = false rejections + false acceptances (words); "
-              "fixed/broken: bags against the 1-best's; locked: wrong bags kept with weight >= 0.9")
+              "fixed/broken: bags against the 1-best's; locked: wrong bags kept with weight >= 0.9; "
+              "N-best oracle: each list's best candidate, chosen with the truth (a ceiling)")
     for col in ("round", "lambda", "word acc", "bag ok", "FR", "FA", "exact", "bag err", "changed", "fixed",
                 "broken", "locked"):
         t.add_column(col, justify="right")
@@ -512,6 +513,11 @@ def rounds_tables(result, title: str) -> tuple[Table, Table]:
         t.add_row("1-best" if r.round == 0 else str(r.round), f"{r.lam:g}", _pct(q.word_accuracy),
                   _pct(q.bag_correct), _pct(q.false_rejection), _pct(q.false_acceptance), _pct(q.bag_exact),
                   str(q.bag_errors), str(lk.changed), str(lk.fixed), str(lk.broken), str(lk.locked))
+    orc = result.oracle
+    if orc is not None:
+        q = orc.transcripts
+        t.add_row("N-best oracle", "", _pct(q.word_accuracy), _pct(q.bag_correct), _pct(q.false_rejection),
+                  _pct(q.false_acceptance), _pct(q.bag_exact), str(q.bag_errors), "", "", "", "")
     u = Table(title=f"{title}: learning", caption="accuracy on the judged instructions; refused: impossible or "
               "contradictory requests answered 'impossible'; then possible ones refused too; struct: word parent "
               "sets that differ from the transcriptions' network")
@@ -521,6 +527,9 @@ def rounds_tables(result, title: str) -> tuple[Table, Table]:
         rf = r.refusals
         u.add_row("1-best" if r.round == 0 else str(r.round), *_acc_cells(r.learning),
                   _refused(rf), str(len(r.structure_differences)), str(r.n_arcs))
+    if orc is not None:
+        u.add_row("N-best oracle", *_acc_cells(orc.learning), _refused(orc.refusals),
+                  str(len(orc.structure_differences)), str(orc.n_arcs))
     ref = result.reference
     u.add_row("transcriptions", *_acc_cells(ref.learning),
               _refused(ref.refusals), "0", str(ref.n_arcs))

@@ -368,6 +368,24 @@ class Reference:
 
 
 @dataclass(frozen=True)
+class Oracle:
+    """The best any rescoring of the N-best lists can do: the model learned from the oracle choice.
+
+    The oracle picks, from each utterance's candidates, the one whose bag of words has
+    the fewest wrong words against the true description (the earliest in the
+    recognizer's ranking on a tie). It uses the truth, so it is a ceiling, not a method:
+    a goal the oracle's transcripts miss cannot be met by choosing among these
+    hypotheses, whatever the scores.
+    """
+
+    transcripts: TranscriptQuality
+    learning: Learning | None
+    refusals: Refusals | None
+    structure_differences: dict[str, tuple[tuple[str, ...], tuple[str, ...]]]
+    n_arcs: int
+
+
+@dataclass(frozen=True)
 class RefusalGap:
     """A request the transcriptions' model refuses (probability 0) and a model does not.
 
@@ -415,6 +433,8 @@ class IterateResult:
     refusal_gaps : tuple of RefusalGap
         The requests the transcriptions' model refuses and the last round's model does
         not, with the wrong transcripts that made them possible (:func:`refusal_gaps`).
+    oracle : Oracle or None
+        What the best choice among the same candidates gives (:func:`nbest_oracle`).
     """
 
     settings: IterateSettings
@@ -427,6 +447,7 @@ class IterateResult:
     weights: list[np.ndarray]
     dataset: Dataset
     refusal_gaps: tuple[RefusalGap, ...] = ()
+    oracle: Oracle | None = None
 
     @property
     def first(self) -> RoundRecord:
@@ -455,6 +476,17 @@ class IterateResult:
                 "possible refused": None if rf is None else f"{rf.possible_refused}/{rf.possible_n}",
                 "parent sets differing": len(r.structure_differences), "arcs": r.n_arcs,
             })
+        orc = self.oracle
+        if orc is not None:
+            q, rf = orc.transcripts, orc.refusals
+            rows.append({
+                "round": "N-best oracle", "word accuracy": q.word_accuracy, "bag correct": q.bag_correct,
+                "FR": q.false_rejection, "FA": q.false_acceptance, "bags exact": q.bag_exact,
+                "bag errors": q.bag_errors, **_learning_cells(orc.learning),
+                "refused": None if rf is None else f"{rf.refused}/{rf.n}",
+                "possible refused": None if rf is None else f"{rf.possible_refused}/{rf.possible_n}",
+                "parent sets differing": len(orc.structure_differences), "arcs": orc.n_arcs,
+            })
         ref = self.reference
         rows.append({"round": "transcriptions", "word accuracy": 1.0, "bag correct": 1.0, "FR": 0.0, "FA": 0.0,
                      "bags exact": 1.0, "bag errors": 0, **_learning_cells(ref.learning),
@@ -474,6 +506,7 @@ class IterateResult:
             "reference": _plain(self.reference),
             "rounds": [_plain(r) for r in self.rounds],
             "refusal_gaps": [_plain(g) for g in self.refusal_gaps],
+            "oracle": None if self.oracle is None else _plain(self.oracle),
         }
 
 
@@ -755,6 +788,33 @@ def refusal_gaps(
     return tuple(out)
 
 
+def nbest_oracle(spoken: SpokenCorpus) -> np.ndarray:
+    """Per utterance, the candidate with the fewest wrong words against the true bag.
+
+    Ties go to the earliest candidate (the recognizer's own ranking). A ceiling for every
+    rescoring of these lists (:class:`Oracle`): it looks at the truth.
+    """
+    truth = spoken.labeled.word_matrix.astype(bool)
+    return np.array([int(np.argmin((nb.presence != t).sum(axis=1))) for nb, t in zip(spoken.nbests, truth,
+                                                                                    strict=True)],
+                    dtype=np.int64)
+
+
+def _oracle(spoken: SpokenCorpus, ref_model: WordAffordanceModel, impossible: Instructions) -> Oracle:
+    chosen = nbest_oracle(spoken)
+    pres = np.stack([nb.presence[c] for nb, c in zip(spoken.nbests, chosen, strict=True)])
+    ds = with_words(spoken.labeled, pres)
+    model = WordAffordanceModel().fit(ds)
+    words = spoken.labeled.schema.word_names
+    return Oracle(
+        transcripts=transcript_quality(spoken, chosen),
+        learning=_learning(model, WordAffordanceModel(with_affordances=False).fit(ds), spoken.instructions),
+        refusals=refusals(model, impossible),
+        structure_differences=dict(parent_set_differences(model.structure_, ref_model.structure_, words)),
+        n_arcs=len(model.structure_.arcs),
+    )
+
+
 def _wrong(spoken: SpokenCorpus, chosen: np.ndarray) -> np.ndarray:
     truth = spoken.labeled.word_matrix.astype(bool)
     return np.array([(nb.presence[c] != t).any() for nb, c, t in zip(spoken.nbests, chosen, truth, strict=True)])
@@ -847,8 +907,10 @@ def iterate(
         chosen = res.best
     final = with_words(truth, _presence(spoken, weights, soft=False) >= 0.5)
     gaps = refusal_gaps(model, ref_model, final, truth, impossible)
+    step("the N-best oracle")
+    oracle = _oracle(spoken, ref_model, impossible)
     return IterateResult(settings, lam, lambda_scores, tuple(records), reference, converged, chosen, weights, final,
-                         gaps)
+                         gaps, oracle)
 
 
 # -- the study: real runs, controls, lock-in, seeds ---------------------------------
@@ -929,6 +991,9 @@ class IterateStudy:
         [true X, random X, no context] bag errors and soft accuracy, and whether the
         random X (``control_fewer_bag_errors``, ``control_higher_soft``) and the true X
         (``context_fewer_bag_errors``) beat the context-free run.
+        ``oracle_bag_errors``, ``oracle_soft``, ``oracle_refused`` and
+        ``oracle_refuses_as_well``: the same measures for the N-best oracle
+        (:class:`Oracle`), the ceiling of any rescoring of the same lists.
         """
         out: dict[str, Any] = {}
         for name, r in self.runs.items():
@@ -951,6 +1016,15 @@ class IterateStudy:
                 g["refused"] = [f.refusals.refused if f.refusals else None, last.refusals.refused,
                                 ref.refusals.refused, last.refusals.n]
                 g["refuses_as_well"] = last.refusals.refused >= ref.refusals.refused
+            orc = r.oracle
+            if orc is not None:
+                # The ceiling of any rescoring of these lists (it looks at the truth).
+                g["oracle_bag_errors"] = orc.transcripts.bag_errors
+                if orc.refusals is not None and ref.refusals is not None:
+                    g["oracle_refused"] = orc.refusals.refused
+                    g["oracle_refuses_as_well"] = orc.refusals.refused >= ref.refusals.refused
+                if orc.learning is not None:
+                    g["oracle_soft"] = orc.learning.with_affordances["soft"]
             out[name] = g
         real, ctrl = self.runs.get("hard"), self.runs.get("hard-control")
         score = None if real is None else real.settings.context_score
