@@ -250,9 +250,14 @@ def test_study_tables_goals_and_report_round_trip(real, control, tmp_path):
 
     study = IterateStudy({"hard": real, "hard-control": control},
                          {"hard": SeedSummary((0, 1), {"bag_errors": (10.0, 14.0), "lam": (2.0, 2.0),
-                                                       "word_accuracy": (0.9, 0.8), "rounds": (3.0, 3.0)})})
+                                                       "word_accuracy": (0.9, 0.8), "rounds": (3.0, 3.0)})},
+                         impossible_corpus={"hard": real})
     goals = study.goals()
     g = goals["hard"]
+    # The oracle (here the true bag, in every list) refuses what the transcriptions refuse.
+    assert g["oracle_bag_errors"] == 0 and g["oracle_refuses_as_well"]
+    demo = goals["demo-world-hard"]
+    assert demo["oracle_refused"] == real.reference.refusals.refused and demo["oracle_bag_errors"] == 0
     assert g["bag_errors"] == [real.first.transcripts.bag_errors, real.last.transcripts.bag_errors]
     assert g["bag_error_reduction"] == pytest.approx(1 - g["bag_errors"][1] / g["bag_errors"][0])
     s0, s1, sr = g["soft"]
@@ -265,7 +270,7 @@ def test_study_tables_goals_and_report_round_trip(real, control, tmp_path):
     assert rep.goals == json.loads(json.dumps(goals))
     assert list(rep.tables["rounds_hard"]["round"])[0] == "1-best"
     assert list(rep.tables["rounds_hard"]["round"])[-1] == "transcriptions"
-    assert len(rep.tables["runs"]) == 3
+    assert len(rep.tables["runs"]) == 3 + 3  # and the demo world: 1-best, iterated, transcriptions
     with pytest.raises(Exception, match="not a study"):
         path.write_text("{}")
         read_iterate_report(path)

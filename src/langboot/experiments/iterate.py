@@ -1052,6 +1052,13 @@ class IterateStudy:
                     "refuses_as_well": last.refusals.refused >= ref.refusals.refused,
                     "bag_errors": [r.first.transcripts.bag_errors, last.transcripts.bag_errors],
                 }
+                orc = r.oracle
+                if orc is not None and orc.refusals is not None:
+                    out[f"demo-world-{name}"].update({
+                        "oracle_bag_errors": orc.transcripts.bag_errors, "oracle_refused": orc.refusals.refused,
+                        "oracle_possible_refused": orc.refusals.possible_refused,
+                        "oracle_refuses_as_well": orc.refusals.refused >= ref.refusals.refused,
+                    })
         return out
 
     def tables(self) -> dict[str, pd.DataFrame]:
