@@ -504,7 +504,7 @@ def rounds_tables(result, title: str) -> tuple[Table, Table]:
     """Per round: the transcripts against the truth, then what was learned from them."""
     t = Table(title=f"{title}: transcripts", caption="bag err = false rejections + false acceptances (words); "
               "fixed/broken: bags against the 1-best's; locked: wrong bags kept with weight >= 0.9; "
-              "N-best oracle: each list's best candidate, chosen with the truth (a ceiling)")
+              "N-best oracle: each list's most accurate candidate, chosen with the truth")
     for col in ("round", "lambda", "word acc", "bag ok", "FR", "FA", "exact", "bag err", "changed", "fixed",
                 "broken", "locked"):
         t.add_column(col, justify="right")

@@ -369,13 +369,14 @@ class Reference:
 
 @dataclass(frozen=True)
 class Oracle:
-    """The best any rescoring of the N-best lists can do: the model learned from the oracle choice.
+    """The most accurate transcripts the N-best lists hold, and the model learned from them.
 
     The oracle picks, from each utterance's candidates, the one whose bag of words has
     the fewest wrong words against the true description (the earliest in the
-    recognizer's ranking on a tie). It uses the truth, so it is a ceiling, not a method:
-    a goal the oracle's transcripts miss cannot be met by choosing among these
-    hypotheses, whatever the scores.
+    recognizer's ranking on a tie). It uses the truth, so it is a ceiling on transcript
+    accuracy, not a method: no rescoring of the same lists chooses transcripts with
+    fewer wrong words. It is no bound on what is learned: transcripts with more errors,
+    placed elsewhere, can give a model that scores or refuses differently.
     """
 
     transcripts: TranscriptQuality
@@ -791,8 +792,9 @@ def refusal_gaps(
 def nbest_oracle(spoken: SpokenCorpus) -> np.ndarray:
     """Per utterance, the candidate with the fewest wrong words against the true bag.
 
-    Ties go to the earliest candidate (the recognizer's own ranking). A ceiling for every
-    rescoring of these lists (:class:`Oracle`): it looks at the truth.
+    Ties go to the earliest candidate (the recognizer's own ranking). A ceiling on the
+    transcript accuracy of every rescoring of these lists (:class:`Oracle`): it looks at
+    the truth.
     """
     truth = spoken.labeled.word_matrix.astype(bool)
     return np.array([int(np.argmin((nb.presence != t).sum(axis=1))) for nb, t in zip(spoken.nbests, truth,
@@ -993,7 +995,8 @@ class IterateStudy:
         (``context_fewer_bag_errors``) beat the context-free run.
         ``oracle_bag_errors``, ``oracle_soft``, ``oracle_refused`` and
         ``oracle_refuses_as_well``: the same measures for the N-best oracle
-        (:class:`Oracle`), the ceiling of any rescoring of the same lists.
+        (:class:`Oracle`): the most accurate transcripts any rescoring of the same lists
+        can choose.
         """
         out: dict[str, Any] = {}
         for name, r in self.runs.items():
@@ -1018,7 +1021,7 @@ class IterateStudy:
                 g["refuses_as_well"] = last.refusals.refused >= ref.refusals.refused
             orc = r.oracle
             if orc is not None:
-                # The ceiling of any rescoring of these lists (it looks at the truth).
+                # The most accurate transcripts these lists hold (chosen with the truth).
                 g["oracle_bag_errors"] = orc.transcripts.bag_errors
                 if orc.refusals is not None and ref.refusals is not None:
                     g["oracle_refused"] = orc.refusals.refused
