@@ -466,35 +466,23 @@ class IterateResult:
 
         rows = []
         for r in self.rounds:
-            q, lk, le, rf = r.transcripts, r.lock_in, r.learning, r.refusals
+            lk = r.lock_in
             rows.append({
                 "round": "1-best" if r.round == 0 else str(r.round), "lambda": r.lam,
-                "word accuracy": q.word_accuracy, "bag correct": q.bag_correct, "FR": q.false_rejection,
-                "FA": q.false_acceptance, "bags exact": q.bag_exact, "bag errors": q.bag_errors,
+                **_transcript_cells(r.transcripts),
                 "changed": lk.changed, "fixed": lk.fixed, "broken": lk.broken, "locked": lk.locked,
-                **_learning_cells(le),
-                "refused": None if rf is None else f"{rf.refused}/{rf.n}",
-                "possible refused": None if rf is None else f"{rf.possible_refused}/{rf.possible_n}",
+                **_learning_cells(r.learning), **_refusal_cells(r.refusals),
                 "parent sets differing": len(r.structure_differences), "arcs": r.n_arcs,
             })
         orc = self.oracle
         if orc is not None:
-            q, rf = orc.transcripts, orc.refusals
-            rows.append({
-                "round": "N-best oracle", "word accuracy": q.word_accuracy, "bag correct": q.bag_correct,
-                "FR": q.false_rejection, "FA": q.false_acceptance, "bags exact": q.bag_exact,
-                "bag errors": q.bag_errors, **_learning_cells(orc.learning),
-                "refused": None if rf is None else f"{rf.refused}/{rf.n}",
-                "possible refused": None if rf is None else f"{rf.possible_refused}/{rf.possible_n}",
-                "parent sets differing": len(orc.structure_differences), "arcs": orc.n_arcs,
-            })
+            rows.append({"round": "N-best oracle", **_transcript_cells(orc.transcripts),
+                         **_learning_cells(orc.learning), **_refusal_cells(orc.refusals),
+                         "parent sets differing": len(orc.structure_differences), "arcs": orc.n_arcs})
         ref = self.reference
         rows.append({"round": "transcriptions", "word accuracy": 1.0, "bag correct": 1.0, "FR": 0.0, "FA": 0.0,
                      "bags exact": 1.0, "bag errors": 0, **_learning_cells(ref.learning),
-                     "refused": None if ref.refusals is None else f"{ref.refusals.refused}/{ref.refusals.n}",
-                     "possible refused": None if ref.refusals is None
-                     else f"{ref.refusals.possible_refused}/{ref.refusals.possible_n}",
-                     "parent sets differing": 0, "arcs": ref.n_arcs})
+                     **_refusal_cells(ref.refusals), "parent sets differing": 0, "arcs": ref.n_arcs})
         return pd.DataFrame(rows)
 
     def to_dict(self) -> dict[str, Any]:
@@ -509,6 +497,16 @@ class IterateResult:
             "refusal_gaps": [_plain(g) for g in self.refusal_gaps],
             "oracle": None if self.oracle is None else _plain(self.oracle),
         }
+
+
+def _transcript_cells(q: TranscriptQuality) -> dict[str, float | int]:
+    return {"word accuracy": q.word_accuracy, "bag correct": q.bag_correct, "FR": q.false_rejection,
+            "FA": q.false_acceptance, "bags exact": q.bag_exact, "bag errors": q.bag_errors}
+
+
+def _refusal_cells(rf: Refusals | None) -> dict[str, str | None]:
+    return {"refused": None if rf is None else f"{rf.refused}/{rf.n}",
+            "possible refused": None if rf is None else f"{rf.possible_refused}/{rf.possible_n}"}
 
 
 def _learning_cells(le: Learning | None) -> dict[str, float | None]:
@@ -806,11 +804,11 @@ def _oracle(spoken: SpokenCorpus, ref_model: WordAffordanceModel, impossible: In
     chosen = nbest_oracle(spoken)
     pres = np.stack([nb.presence[c] for nb, c in zip(spoken.nbests, chosen, strict=True)])
     ds = with_words(spoken.labeled, pres)
-    model = WordAffordanceModel().fit(ds)
+    model = _fit(ds, pres, soft=False)
     words = spoken.labeled.schema.word_names
     return Oracle(
         transcripts=transcript_quality(spoken, chosen),
-        learning=_learning(model, WordAffordanceModel(with_affordances=False).fit(ds), spoken.instructions),
+        learning=_learning(model, _fit(ds, pres, soft=False, with_affordances=False), spoken.instructions),
         refusals=refusals(model, impossible),
         structure_differences=dict(parent_set_differences(model.structure_, ref_model.structure_, words)),
         n_arcs=len(model.structure_.arcs),

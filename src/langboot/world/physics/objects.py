@@ -27,14 +27,11 @@ import math
 from dataclasses import dataclass
 from types import MappingProxyType
 
-from langboot.data.vocabulary import PAPER_AFFORDANCE_VALUES
 from langboot.errors import UnknownValueError
 from langboot.world.physics.errors import UnknownObjectError
-from langboot.world.rules import WorldObject
+from langboot.world.rules import COLORS, SHAPES, SIZES, WorldObject
 
-COLORS: tuple[str, ...] = PAPER_AFFORDANCE_VALUES["Color"]
-SHAPES: tuple[str, ...] = PAPER_AFFORDANCE_VALUES["Shape"]
-SIZES: tuple[str, ...] = PAPER_AFFORDANCE_VALUES["Size"]
+__all__ = ["ALL_OBJECTS", "COLORS", "EXTENT", "HUE", "MATERIAL", "SHAPES", "SHAPE_NOUN", "SIZES", "PhysicalObject"]
 
 #: Hue of each colour's paint (degrees): close to the symbolic world's, each in the middle of
 #: a bin of the 16-bin hue histogram (a hue on a bin edge splits its objects in two clusters).
