@@ -49,9 +49,11 @@ def model_file(shared_data, tmp_path_factory):
 def test_learn_bif_export_is_the_same_model(model_file):
     from langboot.bn import WordAffordanceModel
 
-    saved = WordAffordanceModel.load(model_file)
+    saved = WordAffordanceModel.load(model_file).to_dict()
     back = WordAffordanceModel.from_bif(model_file.with_suffix(".bif"))
-    assert back.to_dict() == saved.to_dict()  # settings, training size and CPTs (zero rows too)
+    # learn calibrates the refusal threshold; BIF holds the network only, not that calibration.
+    assert saved.pop("refusal")["threshold"] < 0 and back.refusal_ is None
+    assert back.to_dict() == saved  # settings, training size and CPTs (zero rows too)
     assert back.bif_evidence() and "seen_" in model_file.with_suffix(".bif").read_text()
 
 

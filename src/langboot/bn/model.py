@@ -130,6 +130,8 @@ class WordAffordanceModel(EstimatorParams):
     n_examples_ : int
     trained_on_confidences_ : bool
         ``fit`` was given ``word_confidences``.
+    refusal_ : RefusalCalibration or None
+        The refusal threshold (:meth:`calibrate_refusal`); None until calibrated.
 
     Examples
     --------
@@ -353,8 +355,37 @@ class WordAffordanceModel(EstimatorParams):
         self.schema_ = net.schema
         self.n_examples_ = n
         self.trained_on_confidences_ = bool(on_confidences)
+        # A new network invalidates the refusal threshold calibrated for the old one.
+        self.refusal_ = None
         # Built by the first query (see engine): training does not pay for inference.
         self._engine: InferenceEngine | None = None
+
+    def calibrate_refusal(
+        self, dataset: Dataset, *, false_refusal_rate: float = 0.02, n_folds: int = 5, seed: int = 0,
+    ) -> WordAffordanceModel:
+        """Calibrate the threshold below which requests are refused (docs/refusal.md); returns ``self``.
+
+        Sets ``refusal_`` (:class:`~langboot.bn.refusal.RefusalCalibration`) from held-out
+        descriptions of ``dataset``, the data the model was fitted on: nothing else is seen.
+        Saved with the model.
+
+        Parameters
+        ----------
+        dataset : Dataset
+        false_refusal_rate : float in [0, 1)
+            The share of the robot's own held-out descriptions that the threshold refuses.
+        n_folds : int
+        seed : int
+        """
+        from langboot.bn.refusal import calibrate
+
+        self._check_fitted()
+        dataset = self._check_dataset(dataset, "calibrate_refusal")
+        if dataset.schema != self.schema_:
+            raise ValueError("the parameter dataset of calibrate_refusal must have the model's schema")
+        self.refusal_ = calibrate(self, dataset, false_refusal_rate=false_refusal_rate, n_folds=n_folds,
+                                  seed=seed)
+        return self
 
     def _check_fitted(self) -> None:
         if not hasattr(self, "network_"):
@@ -485,6 +516,8 @@ class WordAffordanceModel(EstimatorParams):
             },
         }
         d.update(self.network_.to_dict())
+        if getattr(self, "refusal_", None) is not None:
+            d["refusal"] = self.refusal_.to_dict()
         return d
 
     @classmethod
@@ -526,6 +559,10 @@ class WordAffordanceModel(EstimatorParams):
             model._set_network(
                 net, n, model._validated_params(), bool(d["training"].get("word_confidences", False)),
             )
+            if d.get("refusal") is not None:
+                from langboot.bn.refusal import RefusalCalibration
+
+                model.refusal_ = RefusalCalibration.from_dict(d["refusal"], net)
         except (ModelFormatError, LimitExceededError):
             raise
         except KeyError as exc:

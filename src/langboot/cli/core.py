@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated
@@ -122,6 +123,7 @@ class LearnSummary:
     with_affordances: bool
     output: str
     bif: str | None
+    refusal_threshold: float | None
 
 
 @app.command()
@@ -140,10 +142,14 @@ def learn(
     word_prior: PriorOpt = "ml",
     bif: Annotated[Path | None, typer.Option(
         help="Also export the network as BIF for pgmpy/pyAgrum (its seen_* nodes: see the file).")] = None,
+    false_refusal_rate: Annotated[float, typer.Option(
+        "--false-refusal-rate", min=0.0, max=0.5,
+        help="Share of the robot's own held-out descriptions the refusal threshold may refuse (docs/refusal.md).",
+    )] = 0.02,
     force: ForceOpt = False,
     json_out: JsonOpt = False,
 ) -> None:
-    """Learn structure and parameters and save the model as JSON."""
+    """Learn structure and parameters, calibrate the refusal threshold, and save the model as JSON."""
     from langboot.bn import Prior, WordAffordanceModel
     from langboot.cli._outputs import output_file
     from langboot.data import read_corpus
@@ -155,15 +161,24 @@ def learn(
     dataset = corpus.get(descriptions)
     model = WordAffordanceModel(with_affordances=affordances, score=score.value,
                                 word_prior=Prior.parse(word_prior)).fit(dataset)
+    try:
+        model.calibrate_refusal(dataset, false_refusal_rate=false_refusal_rate)
+    except ValueError as exc:  # too little experience to hold any out: the paper's rule applies
+        console.print(f"[yellow]no refusal threshold: {escape(str(exc))}; requests are refused only at "
+                      "probability 0[/]", soft_wrap=True)
     model.save(output)
     if bif is not None:
         model.write_bif(bif)  # with its settings; unseen configurations as constraint nodes
+    thr = -math.inf if model.refusal_ is None else model.refusal_.threshold
     summary = LearnSummary(descriptions, len(dataset), len(model.structure_.arcs), affordances, str(output),
-                           None if bif is None else str(bif))
+                           None if bif is None else str(bif), thr if math.isfinite(thr) else None)
     if json_out:
         emit_json("learn", summary)
         return
     console.print(f"learned from {len(dataset)} examples ({descriptions}): {summary.n_arcs} arcs -> {output}")
+    if model.refusal_ is not None:
+        console.print(f"refusal threshold {thr:.2f} (refuses {false_refusal_rate:.1%} of the robot's own held-out "
+                      f"descriptions, {model.refusal_.n_folds}-fold)")
 
 
 @app.command()
@@ -263,6 +278,9 @@ def _print_instruction(result, spoken, instruction: str, k: int) -> None:
         console.print("[bold red]impossible in this context:[/] no word of the instruction is known")
         return
     if result.impossible:
+        if result.judgement is not None:
+            console.print(f"[bold red]{result.verdict}:[/] {escape(result.judgement.reason)}", soft_wrap=True)
+            return
         why = (
             "these words contradict what the robot has learned"
             if result.inconsistent
@@ -270,6 +288,8 @@ def _print_instruction(result, spoken, instruction: str, k: int) -> None:
         )
         console.print(f"[bold red]impossible in this context:[/] {why}")
         return
+    if result.judgement is not None:
+        console.print(f"[green]possible:[/] {escape(result.judgement.reason)}", soft_wrap=True)
     t = Table(title=f"p(action, object | {' '.join(result.words)!r})")
     t.add_column("#", justify="right")
     t.add_column("action")

@@ -232,6 +232,9 @@ def describe_and_learn(
         lap("speech")
     step("learning and evaluating")
     conditions = run_conditions(datasets, instructions)
+    for (name, _), model in conditions.models.items():
+        # Refusal threshold from the robot's own held-out descriptions (docs/refusal.md).
+        model.calibrate_refusal(datasets[name])
     lap("learn")
     step("following instructions")
     examples = follow_examples(conditions.model(LABELED, Topology.WITH_AFFORDANCES))

@@ -8,33 +8,47 @@ from dataclasses import dataclass
 import numpy as np
 
 from langboot.bn.model import WordAffordanceModel
+from langboot.data.lexicon import WORD_ACTION, WORD_EFFECTS
+from langboot.tasks.feasibility import Judgement, afforded, is_calibrated, judge
 from langboot.tasks.objects import TableObject
 
 
 @dataclass(frozen=True)
 class ActionChoice:
-    """One (action, object) pair with p(a, F_o | W_s)."""
+    """One (action, object) pair with p(a, F_o | W_s).
+
+    ``feasible`` (a calibrated model only, else None): the pair's words score at or above
+    the refusal threshold (:mod:`langboot.tasks.feasibility`). ``afforded``: for a request
+    that names no action and no effect, whether the object affords the action (its usual
+    effect is possible there); None otherwise.
+    """
 
     action: str
     object: TableObject
     object_index: int
     probability: float
+    feasible: bool | None = None
+    afforded: bool | None = None
 
 
 @dataclass(frozen=True)
 class InstructionResult:
     """Ranked (action, object) pairs for one verbal instruction.
 
-    ``impossible`` is true when every pair on the table has probability 0, either
-    because the words are inconsistent with the model (``inconsistent``: the evidence has
-    probability 0) or because no object on the table fits them; and when no word of the
-    instruction is in the vocabulary (``choices`` is then empty).
+    With a calibrated model (``judgement`` set, :mod:`langboot.tasks.feasibility`) the
+    request is refused (``impossible``) unless its verdict is "possible", and only
+    feasible pairs are carried out. Without a calibration the paper's rule applies:
+    ``impossible`` when every pair on the table has probability 0 (``exact_zero``),
+    either because the words are inconsistent with the model (``inconsistent``: the
+    evidence has probability 0) or because no object on the table fits them; and when no
+    word of the instruction is in the vocabulary (``choices`` is then empty).
     """
 
     words: tuple[str, ...]
     out_of_vocabulary: tuple[str, ...]
     choices: tuple[ActionChoice, ...]
     evidence_probability: float
+    judgement: Judgement | None = None
 
     @property
     def inconsistent(self) -> bool:
@@ -42,32 +56,63 @@ class InstructionResult:
         return self.evidence_probability == 0
 
     @property
-    def impossible(self) -> bool:
-        """Whether no (action, object) pair on the table has a positive probability."""
+    def exact_zero(self) -> bool:
+        """The paper's rule: no (action, object) pair on the table has a positive probability."""
         return not self.choices or self.choices[0].probability == 0
 
     @property
+    def verdict(self) -> str:
+        """"possible", "impossible here", "impossible" or "not understood" (the paper's rule without a calibration)."""
+        if self.judgement is not None:
+            return self.judgement.verdict
+        if not self.choices:
+            return "not understood"
+        return "impossible" if self.exact_zero else "possible"
+
+    @property
+    def impossible(self) -> bool:
+        """Whether the robot refuses the request (see the class docstring)."""
+        if self.judgement is not None:
+            return not self.judgement.possible or not self.feasible_choices()
+        return self.exact_zero
+
+    def feasible_choices(self) -> tuple[ActionChoice, ...]:
+        """The pairs the robot may carry out, most probable first."""
+        return tuple(c for c in self.choices if c.probability > 0 and c.feasible is not False)
+
+    @property
     def best(self) -> ActionChoice | None:
-        """The most probable pair, or ``None`` when the request is impossible."""
-        return None if self.impossible else self.choices[0]
+        """The most probable pair the robot may carry out, or ``None`` when the request is refused."""
+        return None if self.impossible else self.feasible_choices()[0]
 
     def k_best(self, k: int) -> tuple[ActionChoice, ...]:
-        """The ``k`` most probable pairs with a positive probability (fewer if there are not ``k``)."""
-        return tuple(c for c in self.choices[:k] if c.probability > 0)
+        """The ``k`` most probable pairs the robot may carry out (fewer if there are not ``k``)."""
+        return () if self.impossible else self.feasible_choices()[:k]
 
     def to_dict(self) -> dict:
         """JSON-ready fields: words, out-of-vocabulary words, verdicts and the ranked choices."""
+        j = self.judgement
         return {
             "words": list(self.words),
             "out_of_vocabulary": list(self.out_of_vocabulary),
+            "verdict": self.verdict,
+            "reason": None if j is None else j.reason,
             "impossible": self.impossible,
+            "exact_zero": self.exact_zero,
             "inconsistent": self.inconsistent,
             "evidence_probability": self.evidence_probability,
+            "score": None if j is None else _finite(j.score),
+            "threshold": None if j is None else _finite(j.threshold),
             "choices": [
-                {"action": c.action, "object": str(c.object), "object_index": c.object_index, "p": c.probability}
+                {"action": c.action, "object": str(c.object), "object_index": c.object_index, "p": c.probability,
+                 "feasible": c.feasible, "afforded": c.afforded}
                 for c in self.choices
             ],
         }
+
+
+def _finite(x: float) -> float | None:
+    return x if np.isfinite(x) else None
 
 
 def action_object_table(
@@ -120,16 +165,23 @@ def follow_instruction(
     ev = model.words(instruction)
     if not ev.words and not ev.out_of_vocabulary:
         raise ValueError("the instruction is empty: say what to do, e.g. 'grasp the ball'")
+    calibrated = is_calibrated(model)
     if not ev.words:
         # Nothing the model knows was said: no evidence to act on.
-        return InstructionResult(ev.words, ev.out_of_vocabulary, (), 1.0)
+        j = judge(model, (), objs) if calibrated else None
+        return InstructionResult(ev.words, ev.out_of_vocabulary, (), 1.0, j)
     probs, z = action_object_table(model, objs, [ev.words])
     actions = model.schema_["Action"].values
+    j = judge(model, ev.words, objs) if calibrated else None
+    names_no_act = calibrated and not any(w in WORD_ACTION or w in WORD_EFFECTS for w in ev.words)
+    aff = afforded(model, objs) if names_no_act else None
     choices = [
-        ActionChoice(actions[a], objs[o], o, float(probs[0, o, a]))
+        ActionChoice(actions[a], objs[o], o, float(probs[0, o, a]),
+                     None if j is None else j.feasible(o, a), None if aff is None else aff[o][a])
         for o in range(len(objs))
         for a in range(len(actions))
     ]
-    # Stable sort: ties keep table order (object, then action in schema order).
-    choices.sort(key=lambda c: -c.probability)
-    return InstructionResult(ev.words, ev.out_of_vocabulary, tuple(choices), float(z[0]))
+    # Stable sort: ties keep table order (object, then action in schema order). When the
+    # words name no action and no effect, afforded pairs come first.
+    choices.sort(key=lambda c: (c.afforded is False, -c.probability))
+    return InstructionResult(ev.words, ev.out_of_vocabulary, tuple(choices), float(z[0]), j)
