@@ -7,7 +7,7 @@ import json
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -27,6 +27,9 @@ from langboot.data.dataset import Dataset
 from langboot.data.schema import NON_STOCHASTIC_NODES, Schema
 from langboot.data.vocabulary import tokenize
 from langboot.errors import LimitExceededError, ModelFormatError, NotFittedError
+
+if TYPE_CHECKING:
+    from langboot.bn.refusal import RefusalCalibration
 
 FORMAT_VERSION = 1
 #: The paper's priors (docs/method.md#priors). Priors are frozen, so sharing them is safe.
@@ -356,7 +359,7 @@ class WordAffordanceModel(EstimatorParams):
         self.n_examples_ = n
         self.trained_on_confidences_ = bool(on_confidences)
         # A new network invalidates the refusal threshold calibrated for the old one.
-        self.refusal_ = None
+        self.refusal_: RefusalCalibration | None = None
         # Built by the first query (see engine): training does not pay for inference.
         self._engine: InferenceEngine | None = None
 
@@ -516,8 +519,9 @@ class WordAffordanceModel(EstimatorParams):
             },
         }
         d.update(self.network_.to_dict())
-        if getattr(self, "refusal_", None) is not None:
-            d["refusal"] = self.refusal_.to_dict()
+        refusal = getattr(self, "refusal_", None)
+        if refusal is not None:
+            d["refusal"] = refusal.to_dict()
         return d
 
     @classmethod

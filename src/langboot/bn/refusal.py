@@ -344,7 +344,7 @@ def request_bags(present: np.ndarray, vocabulary: Sequence[str], seed: int) -> l
     drawn uniformly from 1 to ``min(MAX_REQUEST_WORDS, n)`` (seeded).
     """
     rng = np.random.default_rng([seed, 1])
-    out = []
+    out: list[tuple[str, ...]] = []
     for row in np.asarray(present, dtype=bool):
         words = content_words([w for w, p in zip(vocabulary, row, strict=True) if p])
         if not words:

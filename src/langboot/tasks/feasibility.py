@@ -208,20 +208,20 @@ def judge(model, words: Sequence[str], objects: Sequence[TableObject] | None = N
     never = [w for w in cw if not math.isfinite(wl.best[wl.index(w)])]
     S = wl.scores(twin, [cw])[0]
     flat = int(np.argmax(S))
-    x_best = np.unravel_index(flat, S.shape)
+    x_best = tuple(int(i) for i in np.unravel_index(flat, S.shape))
     best_score = float(S[x_best])
     anywhere = tuple(_values(model, x_best).items())
     if never:
         n_actions = model.schema_["Action"].cardinality
-        table = tuple((-math.inf,) * n_actions for _ in objects or ())
         return Judgement(IMPOSSIBLE, f"the robot never heard {', '.join(repr(w) for w in never)} in its experience",
-                         -math.inf, -math.inf, thr, cw, never[0], anywhere, table_scores=table)
+                         -math.inf, -math.inf, thr, cw, never[0], anywhere,
+                         table_scores=tuple((-math.inf,) * n_actions for _ in objects or ()))
     table: tuple[tuple[float, ...], ...] = ()
     # The pair a reason speaks of: the most probable one, p(x | W) ~ exp(S) p(x).
     post = S + wl.log_prior
     if objects is None:
         score, pair = best_score, None
-        x_told = np.unravel_index(int(np.argmax(post)), S.shape)
+        x_told = tuple(int(i) for i in np.unravel_index(int(np.argmax(post)), S.shape))
     else:
         schema = model.schema_
         rows, told = [], []
