@@ -24,7 +24,7 @@ question about the *likelihood* of its words, p(W | a, F), and this module answe
   pairs, and every figure of the paper, still use the model's own tables;
 * :func:`calibrate` sets the threshold from the robot's own experience only: the
   scores of held-out training descriptions at the configuration they describe (K folds
-  grouped by experience), whose lower ``false_refusal_rate`` quantile is the threshold.
+  grouped by experience, :func:`experience_folds`), whose lower ``false_refusal_rate`` quantile is the threshold.
   Impossible requests are never seen by the calibration.
 
 Only content words are scored (not the agent's names, articles and auxiliaries of
@@ -201,7 +201,7 @@ class RefusalCalibration:
     n_cases : int
         Held-out descriptions scored.
     n_folds, seed : int
-        The cross-validation (folds grouped by identical experience records).
+        The cross-validation (folds grouped by experience, :func:`experience_folds`).
     quantiles : mapping str -> float
         Scores of the calibration cases at 1, 5, 25 and 50 %.
     counts : ndarray of shape (*query cardinalities)
@@ -319,16 +319,33 @@ def _query_index(dataset: Dataset) -> tuple[np.ndarray, tuple[int, ...]]:
 
 
 def experience_folds(dataset: Dataset, n_folds: int, seed: int) -> np.ndarray:
-    """A fold for each row; rows with the same affordance record (one experience's
-    descriptions, and identical experiences) share a fold."""
-    aff = dataset.columns(dataset.schema.affordance_names)
-    _, group = np.unique(np.asarray(aff), axis=0, return_inverse=True)
+    """A fold for each row, keeping each experience's descriptions together.
+
+    A dataset does not name the experience of each description, but the descriptions of
+    one experience share its affordance record. Rows with the same record are split into
+    blocks of g rows, g being the greatest common divisor of the records' row counts (the
+    descriptions per experience: 5 in the authors' data; 1 when they vary), in order, and
+    each block is one experience. Blocks go to folds at random (seeded).
+    """
+    aff = np.asarray(dataset.columns(dataset.schema.affordance_names))
+    if len(aff) == 0:
+        return np.zeros(0, dtype=np.int64)
+    _, group, sizes = np.unique(aff, axis=0, return_inverse=True, return_counts=True)
     group = np.asarray(group).reshape(-1)
-    n_groups = int(group.max()) + 1 if len(group) else 0
-    order = np.random.default_rng(seed).permutation(n_groups)
-    fold_of_group = np.empty(n_groups, dtype=np.int64)
-    fold_of_group[order] = np.arange(n_groups) % n_folds
-    return fold_of_group[group]
+    g = int(np.gcd.reduce(sizes))
+    # The rank of each row within its record, in order: row r is in block rank // g of its record.
+    rank = np.empty(len(group), dtype=np.int64)
+    seen = np.zeros(len(sizes), dtype=np.int64)
+    for i, k in enumerate(group):
+        rank[i] = seen[k]
+        seen[k] += 1
+    _, block = np.unique(np.stack([group, rank // g], axis=1), axis=0, return_inverse=True)
+    block = np.asarray(block).reshape(-1)
+    n_blocks = int(block.max()) + 1
+    order = np.random.default_rng(seed).permutation(n_blocks)
+    fold_of_block = np.empty(n_blocks, dtype=np.int64)
+    fold_of_block[order] = np.arange(n_blocks) % n_folds
+    return fold_of_block[block]
 
 
 #: The most content words a calibration case keeps (a request names an action, an
