@@ -49,12 +49,16 @@ class ScoredHypothesis:
         prod_{w in W} p(w | X_o) for each object on the table.
     score : float
         p(W) times the sum of ``per_object``.
+    verdict : str or None
+        With a calibrated model, whether the hypothesis could be carried out on this table
+        (:func:`langboot.tasks.feasibility.judge`); None otherwise.
     """
     hypothesis: Hypothesis
     words: tuple[str, ...]
     out_of_vocabulary: tuple[str, ...]
     per_object: tuple[float, ...]
     score: float
+    verdict: str | None = None
 
 
 @dataclass(frozen=True)
@@ -64,12 +68,21 @@ class RescoreResult:
     hypotheses: tuple[ScoredHypothesis, ...]
 
     @property
-    def best(self) -> ScoredHypothesis | None:
-        """Highest score; ``None`` when every score is 0 (nothing fits the context)."""
+    def best_by_score(self) -> ScoredHypothesis | None:
+        """Highest score (eq. 3); ``None`` when every score is 0 (nothing fits the context)."""
         if not self.hypotheses:
             return None
         best = max(self.hypotheses, key=lambda h: h.score)  # first wins ties
         return best if best.score > 0 else None
+
+    @property
+    def best(self) -> ScoredHypothesis | None:
+        """The hypothesis to act on: the highest-scoring one that is possible on this table
+        (a calibrated model), else the highest score (:attr:`best_by_score`)."""
+        feasible = [h for h in self.hypotheses if h.verdict == "possible" and h.score > 0]
+        if feasible:
+            return max(feasible, key=lambda h: h.score)
+        return self.best_by_score
 
     def to_dict(self) -> dict:
         """JSON-ready fields: per hypothesis its words, p(W), unknown words, per-object products, score; the winner."""
@@ -82,10 +95,12 @@ class RescoreResult:
                     "out_of_vocabulary": list(h.out_of_vocabulary),
                     "per_object": [{"object": str(o), "p": p} for o, p in zip(self.objects, h.per_object, strict=True)],
                     "score": h.score,
+                    "verdict": h.verdict,
                 }
                 for h in self.hypotheses
             ],
             "best": None if b is None else b.hypothesis.text,
+            "best_by_score": None if self.best_by_score is None else self.best_by_score.hypothesis.text,
         }
 
 
@@ -122,6 +137,10 @@ def rescore(
 ) -> RescoreResult:
     """Score each hypothesis by sum_o [prod_{w in W^j} p(w | X_o)] * p(W^j) (eq. 3).
 
+    With a calibrated model each hypothesis is also judged on the table, and
+    :attr:`RescoreResult.best` is the best one the robot could carry out: a spoken request
+    whose top hypothesis is impossible while the runner-up is not follows the runner-up.
+
     Out-of-vocabulary words cannot be evidence: they are reported per hypothesis and
     left out of the product. A hypothesis with no vocabulary word at all has nothing the
     context could confirm; its empty product would be 1 and let it beat every real
@@ -145,12 +164,16 @@ def rescore(
     vocab = sorted({w for e in evs for w in e.words}, key=model.vocabulary.index)
     pw = word_probabilities(model, objs, vocab) if vocab else np.ones((len(objs), 0))
     col = {w: k for k, w in enumerate(vocab)}
+    from langboot.tasks.feasibility import is_calibrated, judge
+
+    calibrated = is_calibrated(model)
     scored = []
     for h, e in zip(hyps, evs, strict=True):
         prod = np.prod(pw[:, [col[w] for w in e.words]], axis=1) if e.words else np.zeros(len(objs))
+        verdict = judge(model, e.words, objs).verdict if calibrated else None
         scored.append(
             ScoredHypothesis(
-                h, e.words, e.out_of_vocabulary, tuple(map(float, prod)), float(prod.sum() * h.probability)
+                h, e.words, e.out_of_vocabulary, tuple(map(float, prod)), float(prod.sum() * h.probability), verdict
             )
         )
     return RescoreResult(objs, tuple(scored))
