@@ -2,6 +2,13 @@
 
 from langboot.bn.cpt import estimate_cpt, fit_cpts
 from langboot.bn.inference import InferenceEngine, Posterior
+from langboot.bn.information import (
+    dirichlet_information,
+    dirichlet_posteriors,
+    expected_information_gain,
+    outcome_distribution,
+    predictive_entropy,
+)
 from langboot.bn.k2 import k2_search
 from langboot.bn.model import WordAffordanceModel, WordEvidence
 from langboot.bn.network import BayesNet
@@ -19,10 +26,15 @@ __all__ = [
     "WordEvidence",
     "bdeu_score",
     "bic_score",
+    "dirichlet_information",
+    "dirichlet_posteriors",
     "estimate_cpt",
+    "expected_information_gain",
     "family_score",
     "fit_cpts",
     "k2_score",
     "k2_search",
     "log_likelihood",
+    "outcome_distribution",
+    "predictive_entropy",
 ]

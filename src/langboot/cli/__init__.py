@@ -46,6 +46,7 @@ def _options(
 
 # Each module registers its commands on ``app`` when imported.
 from langboot.cli import core as _core  # noqa: E402,F401
+from langboot.cli import explore as _explore  # noqa: E402,F401
 from langboot.cli import physics as _physics  # noqa: E402,F401
 from langboot.cli import report as _report  # noqa: E402,F401
 from langboot.cli import serve as _serve  # noqa: E402,F401

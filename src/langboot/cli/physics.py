@@ -157,25 +157,33 @@ def physics_simulate(*, output: Path, seed: int, experiments: int, descriptions_
                      jobs: int, camera: bool, cache_dir: Path | None) -> None:
     """``langboot world simulate --engine physics``: physics experiments in the authors' layout."""
     require_extra("physics", *PHYSICS_MODULES)
-    from langboot._io import write_text_atomic
-    from langboot.data import Corpus, Schema, write_corpus
-    from langboot.data.descriptors import write_descriptors
-    from langboot.experiments.demo import LABELED_NAME
-    from langboot.experiments.physics import (
-        PhysicsSettings,
-        describing_records,
-        physics_rules,
-        simulate_physics,
-    )
-    from langboot.language.describer import describe_experiments
-    from langboot.world import make_instructions
+    from langboot.experiments.physics import PhysicsSettings, simulate_physics
 
     settings = PhysicsSettings(n_experiments=experiments, seed=seed, camera=camera)
     with _bar() as bar:
         task = bar.add_task("physics experiments", total=experiments)
         run = simulate_physics(settings, cache_dir=cache_dir, n_jobs=jobs,
                                progress=lambda d, n: bar.update(task, completed=d, total=n))
+    n_desc, n_instr = write_physics_corpus(run, output, descriptions_per_experiment=descriptions_per_experiment,
+                                           seed=seed)
+    console.print(f"wrote {len(run)} physics experiments (true categories), {n_desc} descriptions and "
+                  f"{n_instr} instructions to {output}"
+                  + ("" if camera else " [dim](no camera: no descriptors)[/]"))
+
+
+def write_physics_corpus(run, output: Path, *, descriptions_per_experiment: int, seed: int) -> tuple[int, int]:
+    """Write a physics run in the authors' layout (true categories), described, with the built-in
+    instructions, ``physics/outcomes.json`` and (camera on) ``perception/descriptors.txt``.
+    Returns (descriptions, instructions) written."""
     import numpy as np
+
+    from langboot._io import write_text_atomic
+    from langboot.data import Corpus, Schema, write_corpus
+    from langboot.data.descriptors import write_descriptors
+    from langboot.experiments.demo import LABELED_NAME
+    from langboot.experiments.physics import describing_records, physics_rules
+    from langboot.language.describer import describe_experiments
+    from langboot.world import make_instructions
 
     language_rng = np.random.default_rng(seed).spawn(2)[0]
     desc = describe_experiments(describing_records(run), descriptions_per_experiment, seed=language_rng)
@@ -189,9 +197,7 @@ def physics_simulate(*, output: Path, seed: int, experiments: int, descriptions_
          "measures": {k: v.tolist() for k, v in run.measures.items()}, "params": [dict(p) for p in run.params]}))
     if run.descriptors is not None:
         write_descriptors(run.descriptors, run.ids, output / "perception" / "descriptors.txt")
-    console.print(f"wrote {len(run)} physics experiments (true categories), {len(desc)} descriptions and "
-                  f"{len(corpus.instructions)} instructions to {output}"
-                  + ("" if camera else " [dim](no camera: no descriptors)[/]"))
+    return len(desc), len(corpus.instructions)
 
 
 @world_app.command("physics-stats")
