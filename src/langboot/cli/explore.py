@@ -86,23 +86,27 @@ def explore_cmd(
         return
     settings = ExploreSettings(n_experiments=experiments, seed=seed, strategy=strategy, n_initial=initial,
                                score=score)
-    with _bar() as bar:
-        task = bar.add_task(f"exploring ({strategy})", total=experiments)
-        run = explore_physics(settings, progress=lambda d, n: bar.update(task, completed=d, total=n))
-    rows = run_curve(run, curve_points(experiments, every, initial))
-    written = None
-    if output is not None:
-        from langboot._io import write_text_atomic
-        from langboot.cli._outputs import folder_in_place
-        from langboot.cli.physics import write_physics_corpus
+    import contextlib
 
-        with folder_in_place(output, "corpus", force=force):
-            n_desc, n_instr = write_physics_corpus(run.physics_experiments(), output,
-                                                   descriptions_per_experiment=descriptions_per_experiment, seed=seed)
+    from langboot.cli._outputs import folder_in_place
+
+    written = None
+    # The output folder is checked before the experiments, not after them.
+    with folder_in_place(output, "corpus", force=force) if output is not None else contextlib.nullcontext():
+        with _bar() as bar:
+            task = bar.add_task(f"exploring ({strategy})", total=experiments)
+            run = explore_physics(settings, progress=lambda d, n: bar.update(task, completed=d, total=n))
+        rows = run_curve(run, curve_points(experiments, every, initial))
+        if output is not None:
             import json
 
+            from langboot._io import write_text_atomic
+            from langboot.cli.physics import write_physics_corpus
+
+            n_desc, n_instr = write_physics_corpus(run.physics_experiments(), output,
+                                                   descriptions_per_experiment=descriptions_per_experiment, seed=seed)
             write_text_atomic(output / "physics" / "explore.json", json.dumps({**run.to_dict(), "curve": rows}))
-        written = {"folder": str(output), "descriptions": n_desc, "instructions": n_instr}
+            written = {"folder": str(output), "descriptions": n_desc, "instructions": n_instr}
     if json_out:
         emit_json("explore", {**run.to_dict(), "curve": rows, "written": written,
                               "seconds": time.perf_counter() - t0})
