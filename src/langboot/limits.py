@@ -61,6 +61,10 @@ class Limits:
         Sample rates accepted before resampling to 16 kHz (Hz).
     max_audio_channels : int
         Channels of one recording.
+    max_evidence_terms : int
+        Terms of the inclusion-exclusion sum that gives the evidence of one utterance
+        whose words stand for families of vocabulary words (docs/language.md; "tap the
+        ball": 7, one verb and one effect form: 21).
     """
 
     max_file_bytes: int = 256 * 2**20
@@ -74,6 +78,7 @@ class Limits:
     min_sample_rate: int = 4_000
     max_sample_rate: int = 384_000
     max_audio_channels: int = 64
+    max_evidence_terms: int = 4096
 
 
 DEFAULTS = Limits()

@@ -54,6 +54,7 @@ from langboot._io import write_text_atomic
 from langboot.bn.network import BayesNet
 from langboot.bn.structure import Structure
 from langboot.data.schema import ABSENT, Schema, Variable
+from langboot.data.vocabulary import word_name_problem
 from langboot.errors import DataFormatError
 
 _SAFE = re.compile(r"[^A-Za-z0-9_]")
@@ -538,6 +539,8 @@ def parse_bif(text: str, path: str | Path | None = None) -> BifDocument:
         if kind == "word":
             if values != (BIF_ABSENT, v):
                 raise err(f"word variable {v!r} must have the values {{ {BIF_ABSENT}, {v} }}; got {values}", line)
+            if (problem := word_name_problem(v)) is not None:
+                raise err(problem, line)
             vars_out.append(Variable.word(v))
         else:
             vars_out.append(Variable(v, "affordance", values))

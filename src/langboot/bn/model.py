@@ -23,9 +23,11 @@ from langboot.bn.network import BayesNet
 from langboot.bn.priors import Prior
 from langboot.bn.scores import SCORES
 from langboot.bn.structure import Structure
+from langboot import limits
 from langboot.data.dataset import Dataset
+from langboot.data.reading import Reading, read_words
 from langboot.data.schema import NON_STOCHASTIC_NODES, Schema
-from langboot.data.vocabulary import tokenize
+from langboot.data.vocabulary import normalize, tokenize
 from langboot.errors import LimitExceededError, ModelFormatError, NotFittedError
 
 FORMAT_VERSION = 1
@@ -35,11 +37,12 @@ PAPER_WORD_PRIOR = Prior.ml()
 
 
 @dataclass(frozen=True)
-class WordEvidence:
-    """The words of an utterance split into vocabulary words (evidence) and others."""
+class WordEvidence(Reading):
+    """The words of an utterance as a model hears them (:class:`langboot.data.reading.Reading`).
 
-    words: tuple[str, ...]
-    out_of_vocabulary: tuple[str, ...]
+    :meth:`from_text` keeps the paper's reading: only vocabulary words, nothing mapped.
+    :meth:`WordAffordanceModel.words` reads with the lexicon too (docs/language.md).
+    """
 
     @classmethod
     def from_text(cls, text: str | Sequence[str], vocabulary: Sequence[str]) -> WordEvidence:
@@ -51,11 +54,80 @@ class WordEvidence:
         >>> e.words, e.out_of_vocabulary
         (('rises', 'yellow', 'ball'), ('the', 'please'))
         """
-        tokens = tokenize(text) if isinstance(text, str) else [t.lower() for t in text]
+        tokens = tokenize(text) if isinstance(text, str) else [normalize(t) for t in text]
         vocab = set(vocabulary)
         words = tuple(dict.fromkeys(t for t in tokens if t in vocab))
         oov = tuple(dict.fromkeys(t for t in tokens if t not in vocab))
-        return cls(words, oov)
+        return cls(words, oov, ignored=oov)
+
+    @classmethod
+    def read(cls, text: str | Sequence[str], vocabulary: Sequence[str]) -> WordEvidence:
+        """Read an utterance with the lexicon (:func:`langboot.data.reading.read_words`)."""
+        r = read_words(text, vocabulary)
+        return cls(r.words, r.out_of_vocabulary, r.groups, r.mapped, r.ignored, r.suggestions)
+
+
+def disjunction_terms(
+    words: Sequence[str], groups: Sequence[Sequence[str]]
+) -> tuple[tuple[int, tuple[str, ...]], ...]:
+    """The signed word sets whose sum gives p(X, words, at least one word of each group).
+
+    By inclusion-exclusion, "at least one word of G was said" is the signed sum, over the
+    non-empty subsets S of G, of "every word of S was said", with sign +1 for odd and
+    -1 for even subsets; the product over the groups expands into one hard-evidence
+    query per choice of subsets, with the product of their signs. Exact for any model,
+    also where a maximum-likelihood CPT row is all zeros: each term is the paper's hard
+    evidence w = 1.
+
+    Returns
+    -------
+    tuple of (sign, words)
+        ``sign`` is +1 or -1; ``words`` the words given hard evidence in that term.
+
+    Raises
+    ------
+    LimitExceededError
+        If there would be more terms than the ``max_evidence_terms`` limit.
+
+    Examples
+    --------
+    >>> disjunction_terms(["ball"], [["taps", "tapped"]])
+    ((1, ('ball', 'taps')), (1, ('ball', 'tapped')), (-1, ('ball', 'taps', 'tapped')))
+    """
+    import itertools
+
+    n = 1
+    for g in groups:
+        n *= 2 ** len(g) - 1
+    limits.check("max_evidence_terms", n, "evidence terms of an utterance with word families")
+    per_group = [
+        [(-1 if len(s) % 2 == 0 else 1, s) for k in range(1, len(g) + 1) for s in itertools.combinations(g, k)]
+        for g in groups
+    ]
+    out = []
+    for choice in itertools.product(*per_group):
+        sign = 1
+        said = list(words)
+        for sg, s in choice:
+            sign *= sg
+            said += s
+        out.append((sign, tuple(dict.fromkeys(said))))
+    return tuple(out)
+
+
+def combine_terms(signs: np.ndarray, post: Posterior) -> Posterior:
+    """One posterior from the signed terms of :func:`disjunction_terms` (one query each in ``post``).
+
+    The joint p(X, evidence) is the signed sum of each term's posterior times its
+    evidence probability; negative cells (rounding errors of a sum that is exactly
+    non-negative) become 0. The result is normalised; all zeros when the evidence is
+    impossible.
+    """
+    z = np.asarray(post.evidence_probability, dtype=np.float64)
+    joint = np.maximum(np.tensordot(signs * z, post.probabilities, axes=1), 0.0)
+    total = float(joint.sum())
+    probs = joint / total if total > 0 else np.zeros_like(joint)
+    return Posterior(post.targets, probs[None], np.array([total]), post.labels)
 
 
 @functools.lru_cache(maxsize=64)
@@ -395,8 +467,14 @@ class WordAffordanceModel(EstimatorParams):
 
     # -- inference --------------------------------------------------------------------
     def words(self, text: str | Sequence[str]) -> WordEvidence:
-        """Split an utterance into vocabulary words and out-of-vocabulary words."""
-        return WordEvidence.from_text(text, self.vocabulary)
+        """Read an utterance: its vocabulary words, the families its other known forms stand
+        for, and the words it ignores, with suggestions (docs/language.md).
+
+        A form outside the vocabulary that the lexicon knows ("tap", "pick up", "lifted")
+        stands for every word of its family that this model has: the evidence is that at
+        least one of them was said (see :meth:`posterior_words`).
+        """
+        return WordEvidence.read(text, self.vocabulary)
 
     def posterior(
         self,
@@ -408,16 +486,53 @@ class WordAffordanceModel(EstimatorParams):
     ) -> Posterior:
         """Posterior over ``targets`` given words said (hard evidence w = 1, docs/method.md#evidence).
 
+        Words are read by :meth:`words`: forms outside the vocabulary that stand for a
+        family of words enter as "at least one of them was said" (:meth:`posterior_words`).
+
         Returns
         -------
         Posterior
             One query; read-only arrays, labelled with the targets' values.
         """
         self._check_fitted()
+        return self.posterior_words(targets, self.words(words), evidence=evidence, soft_evidence=soft_evidence)
+
+    def posterior_words(
+        self,
+        targets: Sequence[str],
+        reading: Reading,
+        *,
+        evidence: Mapping[str, str | int] | None = None,
+        soft_evidence: Mapping[str, Sequence[float]] | None = None,
+    ) -> Posterior:
+        """Posterior over ``targets`` given a reading: hard evidence on its words and, for
+        each of its groups, the evidence that at least one word of the group was said.
+
+        The disjunctions are exact: p(X, words, groups) is the signed sum of the
+        hard-evidence queries of :func:`disjunction_terms`, computed in one batch; the
+        posterior is that sum normalised, its ``evidence_probability`` the normalising
+        constant. Without groups this is one hard-evidence query, as in the paper.
+
+        Raises
+        ------
+        LimitExceededError
+            If the groups need more terms than the ``max_evidence_terms`` limit.
+        """
+        self._check_fitted()
         ev: dict[str, str | int] = dict(evidence or {})
-        for w in self.words(words).words:
-            ev[w] = 1
-        return self.engine.query(targets, ev, soft_evidence)
+        if not reading.groups:
+            for w in reading.words:
+                ev[w] = 1
+            return self.engine.query(targets, ev, soft_evidence)
+        terms = disjunction_terms(reading.words, reading.groups)
+        B = len(terms)
+        batch: dict[str, np.ndarray] = {k: np.array([self.schema_.encode(k, v) if isinstance(v, str) else int(v)] * B)
+                                        for k, v in ev.items()}
+        for w in dict.fromkeys(w for _, t in terms for w in t):
+            batch[w] = np.array([1 if w in t else -1 for _, t in terms])
+        soft = {k: np.repeat(np.asarray(v, dtype=np.float64)[None, :], B, axis=0) for k, v in (soft_evidence or {}).items()}
+        post = self.engine.query_batch(targets, batch, soft, n_queries=B)
+        return combine_terms(np.array([sg for sg, _ in terms], dtype=np.float64), post)
 
     def posterior_batch(
         self,

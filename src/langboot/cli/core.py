@@ -257,10 +257,11 @@ def _print_instruction(result, spoken, instruction: str, k: int) -> None:
         console.print(f"[bold]using[/] {instruction!r}")
         if spoken.note:
             console.print(f"[yellow]{escape(spoken.note)}[/]", soft_wrap=True)
-    if result.out_of_vocabulary:
-        console.print(f"[yellow]not in the vocabulary (ignored):[/] {' '.join(result.out_of_vocabulary)}")
-    if not result.words:
-        console.print("[bold red]impossible in this context:[/] no word of the instruction is known")
+    from langboot.cli._words import print_words
+
+    print_words(result.mapped, result.ignored, result.suggestions)
+    if result.refusal is not None:
+        console.print(f"[bold red]refused:[/] {escape(result.refusal)}", soft_wrap=True)
         return
     if result.impossible:
         why = (
@@ -270,7 +271,8 @@ def _print_instruction(result, spoken, instruction: str, k: int) -> None:
         )
         console.print(f"[bold red]impossible in this context:[/] {why}")
         return
-    t = Table(title=f"p(action, object | {' '.join(result.words)!r})")
+    said = result.words + tuple(form for form, words in result.mapped.items() if len(words) > 1)
+    t = Table(title=f"p(action, object | {' '.join(said)!r})")
     t.add_column("#", justify="right")
     t.add_column("action")
     t.add_column("object")

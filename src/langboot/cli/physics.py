@@ -10,6 +10,7 @@ from typing import Annotated
 
 import typer
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+from rich.markup import escape
 from rich.table import Table
 
 from langboot.cli import app
@@ -294,8 +295,14 @@ def act_cmd(
     if json_out:
         emit_json("act", r.to_dict())
         return
+    from langboot.cli._words import print_words
+
     console.print("on the table: " + ", ".join(str(o) for o in table))
-    if r.refused:
+    print_words(r.mapped, r.ignored, r.suggestions)
+    if r.refused and r.refusal is not None:
+        console.print(f"[yellow]{instruction!r}: refused[/] — {escape(r.refusal)}; the robot does nothing",
+                      soft_wrap=True)
+    elif r.refused:
         console.print(f"[yellow]{instruction!r}: impossible here[/] — the robot does nothing")
     else:
         console.print(f"{instruction!r}: the robot {r.action}s the {r.object} (p = {r.probability:.3f})")

@@ -25,6 +25,7 @@ from langboot._io import atomic_write, read_input_text
 from langboot.data.dataset import Dataset
 from langboot.data.instructions import Instructions
 from langboot.data.schema import ABSENT, QUERY_NODES, Kind, Schema, Variable
+from langboot.data.vocabulary import word_name_problem
 from langboot.errors import DataFormatError
 
 NETWORK_DEFINITION = Path("config/networkDefinition.txt")
@@ -87,6 +88,8 @@ def read_schema(path: str | Path) -> Schema:
             dup = next(v for v in values if values.count(v) > 1)
             raise DataFormatError(f"node {_short(name)} repeats the value {_short(dup)}", path=path, line=n)
         kind: Kind = "word" if values == (ABSENT, name) else "affordance"
+        if kind == "word" and (problem := word_name_problem(name)) is not None:
+            raise DataFormatError(problem, path=path, line=n, column=1)
         variables.append(Variable(name, kind, values))
     limits.check_schema(
         {v.name: v.cardinality for v in variables}, [v.name for v in variables if v.kind == "affordance"], path=path

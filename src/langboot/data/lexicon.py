@@ -176,3 +176,77 @@ WORD_GROUPS: Mapping[str, tuple[str, ...]] = _frozen({
     "actions": tuple(INFLECTIONS[v].present for verbs in VERBS.values() for v in verbs),
     "effects": tuple(w for w in EFFECT_WORDS if not w.endswith("ing")) + ("but",),
 })
+
+
+# -- the words people use in instructions ---------------------------------------------
+#
+# The descriptions the robot learned from use only the vocabulary's forms ("taps",
+# "tapped", "tapping"); people instructing it say "tap", "push the ball", "pick up the
+# cube", "make it roll". The tables below map those forms onto *families*: the
+# vocabulary words that say the same thing (docs/language.md). Which family member, or
+# members, then stand for the word in a given model is the model's business
+# (:meth:`langboot.bn.WordAffordanceModel.words`).
+
+#: Word families: a lemma -> the vocabulary words that say it (every form of one verb,
+#: one effect, or the word itself for nouns and adjectives).
+FAMILIES: Mapping[str, tuple[str, ...]] = _frozen({
+    **{verb: tuple(INFLECTIONS[verb]) for verbs in VERBS.values() for verb in verbs},
+    "roll": ("rolls", "rolling"), "slide": ("slides", "sliding"), "rise": ("rises", "rising"),
+    "fall": ("falls", "falling"), "move": ("moves", "moving"),
+    **{w: (w,) for w in SIZE_ADJECTIVES + COLOR_ADJECTIVES + SHAPE_NOUNS + ("still", "inert")},
+})
+#: The other forms people say for each lemma, written out (no inflection rules to get
+#: wrong): base forms, the inflections the vocabulary lacks, plurals, and synonyms with
+#: their inflections. The synonyms are our own choice (docs/language.md): lifting an
+#: object is what makes it rise, dropping it what makes it fall.
+OTHER_FORMS: Mapping[str, tuple[str, ...]] = _frozen({
+    "grasp": ("grasp", "grab", "grabs", "grabbed", "grabbing"),
+    "pick": ("pick",), "tap": ("tap",), "push": ("push",), "touch": ("touch",), "poke": ("poke",),
+    "roll": ("roll", "rolled"), "slide": ("slide", "slid"), "move": ("move", "moved"),
+    "rise": ("rise", "rose", "risen", "lift", "lifts", "lifted", "lifting", "raise", "raises", "raised", "raising"),
+    "fall": ("fall", "fell", "fallen", "drop", "drops", "dropped", "dropping"),
+    "ball": ("balls",), "sphere": ("spheres",), "box": ("boxes",), "cube": ("cubes",), "square": ("squares",),
+    "big": ("large",), "small": ("little",),
+})
+#: Phrases of several words -> the lemma they mean (the words are said in this order).
+PHRASES: Mapping[tuple[str, ...], str] = _frozen({
+    ("pick", "up"): "pick", ("lift", "up"): "rise", ("knock", "over"): "tap",
+})
+#: Words of instructions that refer to nothing the robot perceives and are not in the
+#: vocabulary: articles, pronouns, particles, politeness. They are known (no "did you
+#: mean"), carry no evidence and are listed as ignored.
+INSTRUCTION_FUNCTION_WORDS: frozenset[str] = frozenset({
+    "a", "an", "it", "them", "this", "that", "please", "make", "let", "can", "could", "would", "you", "to",
+    "up", "now", "then", "one", "object",
+})
+
+
+def _word_forms() -> Mapping[str, str]:
+    forms: dict[str, str] = {}
+    for lemma, family in FAMILIES.items():
+        for form in (lemma, *family, *OTHER_FORMS.get(lemma, ())):
+            if forms.get(form, lemma) != lemma:
+                raise AssertionError(f"the form {form!r} names both {forms[form]!r} and {lemma!r}")
+            forms[form] = lemma
+    return forms
+
+
+#: Every known form of a word (base form, inflection, plural, synonym) -> its lemma
+#: (a key of :data:`FAMILIES`). Vocabulary words map to their own family's lemma.
+WORD_FORMS: Mapping[str, str] = _frozen(_word_forms())
+
+
+def family_of(form: str | tuple[str, ...]) -> tuple[str, ...]:
+    """The vocabulary words a form or phrase stands for (empty when unknown).
+
+    Examples
+    --------
+    >>> family_of("tap")
+    ('taps', 'tapped', 'tapping')
+    >>> family_of(("pick", "up"))
+    ('picks', 'picked', 'picking')
+    >>> family_of("lifted")
+    ('rises', 'rising')
+    """
+    lemma = PHRASES.get(form) if isinstance(form, tuple) else WORD_FORMS.get(form)
+    return FAMILIES[lemma] if lemma is not None else ()

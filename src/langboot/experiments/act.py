@@ -28,6 +28,8 @@ import numpy as np
 from langboot.data import tokenize
 from langboot.data.descriptors import Descriptors
 from langboot.data.lexicon import EFFECT_WORD_CONCEPTS, effect_concept
+from langboot.data.reading import read_words
+from langboot.data.vocabulary import PAPER_VOCABULARY
 from langboot.experiments.physics import run_one_on_table
 from langboot.perception.clustering import transform
 from langboot.world.physics.objects import PhysicalObject
@@ -102,6 +104,9 @@ class ActResult:
         The simulator's event (lift, drop, roll, ...).
     video : ndarray or None
         Frames of the action (with ``video=True``).
+    mapped, ignored, suggestions, refusal
+        How the instruction's words were read, as in
+        :class:`langboot.tasks.InstructionResult` (docs/language.md).
     """
 
     instruction: str
@@ -118,6 +123,10 @@ class ActResult:
     video: np.ndarray | None = None
     video_dt: float = 0.0
     still: np.ndarray | None = None
+    mapped: Mapping[str, tuple[str, ...]] = field(default_factory=dict)
+    ignored: tuple[str, ...] = ()
+    suggestions: Mapping[str, tuple[str, ...]] = field(default_factory=dict)
+    refusal: str | None = None
 
     @property
     def achieved(self) -> bool | None:
@@ -142,13 +151,23 @@ class ActResult:
             "perceived_effect": self.perceived_effect, "true_effect": self.true_effect, "event": self.event,
             "achieved": self.achieved, "perceived_achieved": self.perceived_achieved,
             "ranking": [list(r) for r in self.ranking],
+            "mapped": {k: list(v) for k, v in self.mapped.items()}, "ignored": list(self.ignored),
+            "suggestions": {k: list(v) for k, v in self.suggestions.items()}, "refusal": self.refusal,
         }
 
 
 def requested_effects(text: str) -> frozenset[str]:
-    """The effect concepts an instruction asks for (its effect words)."""
+    """The effect concepts an instruction asks for: its effect words, and the effect words
+    its other forms stand for ("make it roll": rolls; docs/language.md).
+
+    Examples
+    --------
+    >>> sorted(requested_effects("make it roll"))
+    ['rolls']
+    """
+    r = read_words(text, PAPER_VOCABULARY)
     out: frozenset[str] = frozenset()
-    for w in tokenize(text):
+    for w in r.words + tuple(w for g in r.groups for w in g):
         if w in EFFECT_WORD_CONCEPTS:
             out |= EFFECT_WORD_CONCEPTS[w]
     return out
@@ -200,8 +219,9 @@ def act(
     r = follow_instruction(model, objects, instruction)
     requested = requested_effects(instruction)
     ranking = tuple((c.action, str(table[c.object_index]), c.probability) for c in r.choices[:3])
+    said = {"mapped": dict(r.mapped), "ignored": r.ignored, "suggestions": dict(r.suggestions), "refusal": r.refusal}
     if r.impossible or r.best is None:
-        return ActResult(instruction, table, True, None, None, 0.0, requested, ranking=ranking)
+        return ActResult(instruction, table, True, None, None, 0.0, requested, ranking=ranking, **said)
     best = r.best
     rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
     ep, out, desc = run_one_on_table(world, best.action, places, best.object_index, rng, video=video,
@@ -212,7 +232,7 @@ def act(
         perceived = effect_concept(best.action, table[best.object_index].shape, readings)
     return ActResult(instruction, table, False, best.action, table[best.object_index], best.probability, requested,
                      perceived_effect=perceived, true_effect=out.concept, event=out.event, ranking=ranking,
-                     video=ep.video, video_dt=ep.video_dt, still=ep.still_image)
+                     video=ep.video, video_dt=ep.video_dt, still=ep.still_image, **said)
 
 
 def possible_on_table(text: str, table: Sequence[PhysicalObject], rules) -> bool:

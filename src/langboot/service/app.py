@@ -271,8 +271,8 @@ class Service:
 def _reason(result: InstructionResult) -> str | None:
     if not result.impossible:
         return None
-    if not result.words:
-        return "none of the words is in the model's vocabulary: there is nothing to act on"
+    if result.refusal is not None:
+        return result.refusal
     if result.inconsistent:
         return "the words contradict each other under the model (their probability is 0)"
     return "impossible in this context: no action on any object on the table fits the words"
@@ -288,7 +288,9 @@ def _instruct_response(model: str, text: str, objects: list[TableObject],
     ]
     return {
         "model": model, "instruction": text, "words": list(result.words),
-        "out_of_vocabulary": list(result.out_of_vocabulary), "impossible": result.impossible,
+        "out_of_vocabulary": list(result.out_of_vocabulary), "mapped": {k: list(v) for k, v in result.mapped.items()},
+        "ignored": list(result.ignored), "suggestions": {k: list(v) for k, v in result.suggestions.items()},
+        "refusal": result.refusal, "impossible": result.impossible,
         "reason": _reason(result), "evidence_probability": result.evidence_probability,
         "objects": [{"name": n, "features": dict(o.features)} for n, o in zip(names, objects, strict=True)],
         "choices": choices, "best": None if result.impossible else choices[0],
@@ -584,7 +586,8 @@ def create_app(
             requested=sorted(r.requested), true_effect=r.true_effect, event=r.event, achieved=r.achieved,
             animation=None if done.animation is None else
             f"data:image/gif;base64,{base64.b64encode(done.animation).decode('ascii')}",
-            frames=done.frames,
+            frames=done.frames, mapped={k: list(v) for k, v in r.mapped.items()}, ignored=list(r.ignored),
+            suggestions={k: list(v) for k, v in r.suggestions.items()}, refusal=r.refusal,
         )
 
     # -- what words mean --------------------------------------------------------------

@@ -70,7 +70,14 @@ class InstructResponse(BaseModel):
     model: str
     instruction: str
     words: list[str] = Field(description="Words of the instruction used as evidence.")
-    out_of_vocabulary: list[str] = Field(description="Words ignored: the model has never heard them.")
+    out_of_vocabulary: list[str] = Field(description="Words that are not the model's words (mapped or ignored).")
+    mapped: dict[str, list[str]] = Field(description="Each form outside the vocabulary that the lexicon knows -> "
+                                                     "the model's words it stood for (docs/language.md).")
+    ignored: list[str] = Field(description="Every word that gave no evidence: unknown words and function words.")
+    suggestions: dict[str, list[str]] = Field(description="Each ignored word that is not a function word -> close "
+                                                          "matches among the words the model knows.")
+    refusal: str | None = Field(description="Why the instruction was refused without inference (no known word "
+                                            "names an action, an object or an effect), or null.")
     impossible: bool = Field(description="True when nothing on the table fits (every pair has probability 0).")
     reason: str | None = Field(description="Why the request is impossible, when it is.")
     evidence_probability: float = Field(description="p(words) under the model; 0 means the words contradict it.")
@@ -95,6 +102,10 @@ class ActResponse(BaseModel):
                                               "or refused).")
     animation: str | None = Field(description="The executed action as an animated GIF (data: URL).")
     frames: int
+    mapped: dict[str, list[str]] = Field(description="As in the instruct response.")
+    ignored: list[str] = Field(description="As in the instruct response.")
+    suggestions: dict[str, list[str]] = Field(description="As in the instruct response.")
+    refusal: str | None = Field(description="As in the instruct response.")
 
 
 class HypothesisOut(BaseModel):

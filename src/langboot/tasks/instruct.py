@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-from dataclasses import dataclass
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from types import MappingProxyType
 
 import numpy as np
 
-from langboot.bn.model import WordAffordanceModel
+from langboot.bn.inference import Posterior
+from langboot.bn.model import WordAffordanceModel, WordEvidence
 from langboot.tasks.objects import TableObject
 
 
@@ -27,14 +29,40 @@ class InstructionResult:
 
     ``impossible`` is true when every pair on the table has probability 0, either
     because the words are inconsistent with the model (``inconsistent``: the evidence has
-    probability 0) or because no object on the table fits them; and when no word of the
-    instruction is in the vocabulary (``choices`` is then empty).
+    probability 0) or because no object on the table fits them; and when the instruction
+    is refused before any inference (``refusal`` says why; ``choices`` is then empty).
+
+    Attributes
+    ----------
+    words : tuple of str
+        Vocabulary words given as hard evidence.
+    out_of_vocabulary : tuple of str
+        Tokens that are not vocabulary words (mapped onto the vocabulary or ignored).
+    choices : tuple of ActionChoice
+        Every (action, object) pair, best first.
+    evidence_probability : float
+        p(words) under the model (with the mapped families, p(words, at least one word
+        of each family)).
+    mapped : mapping str -> tuple of str
+        Each form outside the vocabulary that the lexicon knows -> the vocabulary words
+        it stood for (docs/language.md), e.g. ``{"tap": ("taps", "tapped", "tapping")}``.
+    ignored : tuple of str
+        Every token that gave no evidence (unknown words, function words such as "it").
+    suggestions : mapping str -> tuple of str
+        Each ignored token that is not a function word -> close matches ("did you mean").
+    refusal : str or None
+        Why the instruction was refused without inference: nothing known, or no word that
+        names an action, an object or an effect.
     """
 
     words: tuple[str, ...]
     out_of_vocabulary: tuple[str, ...]
     choices: tuple[ActionChoice, ...]
     evidence_probability: float
+    mapped: Mapping[str, tuple[str, ...]] = field(default_factory=lambda: MappingProxyType({}))
+    ignored: tuple[str, ...] = ()
+    suggestions: Mapping[str, tuple[str, ...]] = field(default_factory=lambda: MappingProxyType({}))
+    refusal: str | None = None
 
     @property
     def inconsistent(self) -> bool:
@@ -56,10 +84,14 @@ class InstructionResult:
         return tuple(c for c in self.choices[:k] if c.probability > 0)
 
     def to_dict(self) -> dict:
-        """JSON-ready fields: words, out-of-vocabulary words, verdicts and the ranked choices."""
+        """JSON-ready fields: words (used, mapped, ignored, suggested), verdicts and the ranked choices."""
         return {
             "words": list(self.words),
             "out_of_vocabulary": list(self.out_of_vocabulary),
+            "mapped": {k: list(v) for k, v in self.mapped.items()},
+            "ignored": list(self.ignored),
+            "suggestions": {k: list(v) for k, v in self.suggestions.items()},
+            "refusal": self.refusal,
             "impossible": self.impossible,
             "inconsistent": self.inconsistent,
             "evidence_probability": self.evidence_probability,
@@ -85,14 +117,29 @@ def action_object_table(
     probs : ndarray of shape (n_utterances, n_objects, n_actions)
     evidence_probability : ndarray of shape (n_utterances,)
     """
-    schema = model.schema_
     feats = [n for n, _ in objects[0].features] if objects else []
     post = model.posterior_batch(("Action",) + tuple(feats), utterances)
+    return _per_object(model, objects, feats, post), post.evidence_probability
+
+
+def _per_object(model: WordAffordanceModel, objects: Sequence[TableObject], feats: Sequence[str],
+                post: Posterior) -> np.ndarray:
+    schema = model.schema_
     P = post.probabilities
     idx = tuple(np.array([schema.encode(n, o.value(n)) for o in objects], dtype=np.int64) for n in feats)
     # P[:, :, f1, f2, f3] gathered per object -> (B, n_actions, n_objects)
     sel = P[(slice(None), slice(None)) + idx]
-    return np.moveaxis(sel, -1, 1), post.evidence_probability
+    return np.moveaxis(sel, -1, 1)
+
+
+def _refusal(ev: WordEvidence) -> str | None:
+    """Why an instruction cannot be acted on whatever the model says, or None."""
+    if not ev.words and not ev.groups:
+        return "no word of the instruction is known: there is nothing to act on"
+    if not ev.has_content:
+        return (f"no word of the instruction names an action, an object or an effect "
+                f"(only {', '.join(repr(w) for w in ev.words)}): there is nothing to act on")
+    return None
 
 
 def follow_instruction(
@@ -108,6 +155,10 @@ def follow_instruction(
     objects : sequence of TableObject or str
         The objects on the table (strings like ``"green2 small box"``).
     instruction : str or sequence of words
+        Read by :meth:`WordAffordanceModel.words` (docs/language.md): forms outside the
+        vocabulary that the lexicon knows stand for their family's words; every other
+        word is listed in ``ignored``. An instruction with no word that names an
+        action, an object or an effect is refused (``refusal``), never ranked.
 
     Raises
     ------
@@ -120,10 +171,17 @@ def follow_instruction(
     ev = model.words(instruction)
     if not ev.words and not ev.out_of_vocabulary:
         raise ValueError("the instruction is empty: say what to do, e.g. 'grasp the ball'")
-    if not ev.words:
-        # Nothing the model knows was said: no evidence to act on.
-        return InstructionResult(ev.words, ev.out_of_vocabulary, (), 1.0)
-    probs, z = action_object_table(model, objs, [ev.words])
+    said = {"mapped": ev.mapped, "ignored": ev.ignored, "suggestions": ev.suggestions}
+    refusal = _refusal(ev)
+    if refusal is not None:
+        # Nothing the model knows refers to the task: no evidence to act on.
+        return InstructionResult(ev.words, ev.out_of_vocabulary, (), 1.0, **said, refusal=refusal)
+    if ev.groups:
+        feats = [n for n, _ in objs[0].features]
+        post = model.posterior_words(("Action",) + tuple(feats), ev)
+        probs, z = _per_object(model, objs, feats, post), post.evidence_probability
+    else:
+        probs, z = action_object_table(model, objs, [ev.words])
     actions = model.schema_["Action"].values
     choices = [
         ActionChoice(actions[a], objs[o], o, float(probs[0, o, a]))
@@ -132,4 +190,4 @@ def follow_instruction(
     ]
     # Stable sort: ties keep table order (object, then action in schema order).
     choices.sort(key=lambda c: -c.probability)
-    return InstructionResult(ev.words, ev.out_of_vocabulary, tuple(choices), float(z[0]))
+    return InstructionResult(ev.words, ev.out_of_vocabulary, tuple(choices), float(z[0]), **said)

@@ -122,11 +122,24 @@ async function addObject() {
 }
 
 // -- instructions ------------------------------------------------------------------
+// Which words were mapped onto the model's words, which were ignored, and "did you mean".
+function showWords(result) {
+  const mapped = Object.entries(result.mapped || {});
+  $("mapped-line").hidden = mapped.length === 0;
+  $("mapped-words").textContent = mapped.map(([form, words]) => `${form} \u2192 ${words.join(" | ")}`).join("; ");
+  const ignored = result.ignored || [];
+  $("oov-words").textContent = ignored.length ? ignored.join(" ") : "none";
+  const hints = Object.entries(result.suggestions || {}).map(([w, s]) =>
+    s.length ? `${w}: did you mean ${s.join(", ")}?` : `${w}: unknown`);
+  $("suggested").textContent = hints.length ? `(${hints.join("; ")})` : "";
+}
+
 function showInstruction(result) {
   $("instruct-result").hidden = false;
   const verdict = $("verdict");
   if (result.impossible) {
-    verdict.textContent = `Impossible in this context: ${result.reason}.`;
+    verdict.textContent = result.refusal ? `Refused: ${result.refusal}.` :
+      `Impossible in this context: ${result.reason}.`;
     verdict.className = "verdict impossible";
   } else {
     const b = result.best;
@@ -134,7 +147,7 @@ function showInstruction(result) {
     verdict.className = "verdict chosen";
   }
   $("used-words").textContent = result.words.length ? result.words.join(" ") : "none";
-  $("oov-words").textContent = result.out_of_vocabulary.length ? result.out_of_vocabulary.join(" ") : "none";
+  showWords(result);
   const rows = result.choices.slice(0, 12).map((c) => {
     const tr = el("tr");
     if (!result.impossible && c.rank === 1) tr.className = "best";
@@ -204,7 +217,8 @@ async function execute() {
     $("physics-result").hidden = false;
     const verdict = $("physics-verdict");
     if (r.refused) {
-      verdict.textContent = "Nothing was done: the request is impossible on this table.";
+      verdict.textContent = r.refusal ? `Nothing was done: ${r.refusal}.` :
+        "Nothing was done: the request is impossible on this table.";
       verdict.className = "verdict impossible";
     } else {
       const asked = r.requested.length ? `asked for: ${r.requested.join(" or ")}; ` : "";

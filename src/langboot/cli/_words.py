@@ -1,0 +1,37 @@
+"""How the CLI says which words of an instruction were used, mapped and ignored (docs/language.md)."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+
+from rich.markup import escape
+
+from langboot.cli._common import console
+
+
+def word_lines(mapped: Mapping[str, Sequence[str]], ignored: Sequence[str],
+               suggestions: Mapping[str, Sequence[str]]) -> list[str]:
+    """Rich-markup lines: each mapped form and what it stood for, each ignored word and
+    its "did you mean" suggestions."""
+    lines = []
+    if mapped:
+        lines.append("[cyan]understood as:[/] " + "; ".join(
+            f"{escape(form)!s} -> {' | '.join(words)}" for form, words in mapped.items()))
+    if ignored:
+        parts = []
+        for w in ignored:
+            if w not in suggestions:
+                parts.append(f"{escape(w)} (says nothing to the robot)")
+            elif suggestions[w]:
+                parts.append(f"{escape(w)} (did you mean {', '.join(repr(s) for s in suggestions[w])}?)")
+            else:
+                parts.append(f"{escape(w)} (unknown)")
+        lines.append("[yellow]ignored:[/] " + "; ".join(parts))
+    return lines
+
+
+def print_words(mapped: Mapping[str, Sequence[str]], ignored: Sequence[str],
+                suggestions: Mapping[str, Sequence[str]]) -> None:
+    """Print :func:`word_lines`."""
+    for line in word_lines(mapped, ignored, suggestions):
+        console.print(line, soft_wrap=True)
