@@ -229,3 +229,19 @@ def test_speak_through_the_microphone(page, spoken_instruction):
     assert page.locator("#verdict").text_content().startswith("The robot will")
     assert "yellow small circle" in page.locator("#verdict").text_content()
     assert page.get_by_label("Instruction").input_value() == winner
+
+
+def test_page_lists_mapped_ignored_and_refused_words(page):
+    _set_table(page, [("yellow", "small", "circle"), ("blue", "big", "box")])
+    page.get_by_label("Instruction").fill("please tap the red ball")
+    page.get_by_role("button", name="Follow").click()
+    page.wait_for_selector("#ranking tbody tr")
+    assert page.locator("#mapped-words").text_content() == "tap \u2192 taps | tapped | tapping"
+    assert page.locator("#oov-words").text_content() == "please red"
+    assert page.locator("#suggested").text_content().startswith("(red: did you mean")
+    assert page.locator("#verdict").text_content().startswith("The robot will tap the yellow small circle")
+    page.get_by_label("Instruction").fill("flibber the wug")
+    page.get_by_role("button", name="Follow").click()
+    page.wait_for_function("document.getElementById('verdict').textContent.startsWith('Refused:')")
+    assert page.locator("#oov-words").text_content() == "flibber wug"
+    assert page.locator("#mapped-line").is_hidden() and page.locator("#physics-controls").is_hidden()

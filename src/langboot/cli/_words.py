@@ -17,16 +17,14 @@ def word_lines(mapped: Mapping[str, Sequence[str]], ignored: Sequence[str],
     if mapped:
         lines.append("[cyan]understood as:[/] " + "; ".join(
             f"{escape(form)!s} -> {' | '.join(words)}" for form, words in mapped.items()))
-    if ignored:
-        parts = []
-        for w in ignored:
-            if w not in suggestions:
-                parts.append(f"{escape(w)} (says nothing to the robot)")
-            elif suggestions[w]:
-                parts.append(f"{escape(w)} (did you mean {', '.join(repr(s) for s in suggestions[w])}?)")
-            else:
-                parts.append(f"{escape(w)} (unknown)")
-        lines.append("[yellow]ignored:[/] " + "; ".join(parts))
+    unknown = [w for w in ignored if w in suggestions]
+    if unknown:
+        lines.append("[yellow]ignored, unknown:[/] " + "; ".join(
+            f"{escape(w)} (did you mean {', '.join(repr(s) for s in suggestions[w])}?)" if suggestions[w]
+            else escape(w) for w in unknown))
+    function = [w for w in ignored if w not in suggestions]
+    if function:
+        lines.append("[yellow]ignored, they name nothing the robot sees:[/] " + " ".join(escape(w) for w in function))
     return lines
 
 
@@ -34,4 +32,4 @@ def print_words(mapped: Mapping[str, Sequence[str]], ignored: Sequence[str],
                 suggestions: Mapping[str, Sequence[str]]) -> None:
     """Print :func:`word_lines`."""
     for line in word_lines(mapped, ignored, suggestions):
-        console.print(line, soft_wrap=True)
+        console.print(line)

@@ -261,7 +261,7 @@ def _print_instruction(result, spoken, instruction: str, k: int) -> None:
 
     print_words(result.mapped, result.ignored, result.suggestions)
     if result.refusal is not None:
-        console.print(f"[bold red]refused:[/] {escape(result.refusal)}", soft_wrap=True)
+        console.print(f"[bold red]refused:[/] {escape(result.refusal)}")
         return
     if result.impossible:
         why = (
@@ -271,7 +271,9 @@ def _print_instruction(result, spoken, instruction: str, k: int) -> None:
         )
         console.print(f"[bold red]impossible in this context:[/] {why}")
         return
-    said = result.words + tuple(form for form, words in result.mapped.items() if len(words) > 1)
+    from langboot.data import tokenize
+
+    said = [w for w in tokenize(instruction) if w not in result.ignored]  # in the order said
     t = Table(title=f"p(action, object | {' '.join(said)!r})")
     t.add_column("#", justify="right")
     t.add_column("action")

@@ -300,8 +300,7 @@ def act_cmd(
     console.print("on the table: " + ", ".join(str(o) for o in table))
     print_words(r.mapped, r.ignored, r.suggestions)
     if r.refused and r.refusal is not None:
-        console.print(f"[yellow]{instruction!r}: refused[/] — {escape(r.refusal)}; the robot does nothing",
-                      soft_wrap=True)
+        console.print(f"[yellow]{instruction!r}: refused[/], the robot does nothing — {escape(r.refusal)}")
     elif r.refused:
         console.print(f"[yellow]{instruction!r}: impossible here[/] — the robot does nothing")
     else:

@@ -135,7 +135,7 @@ def _per_object(model: WordAffordanceModel, objects: Sequence[TableObject], feat
 def _refusal(ev: WordEvidence) -> str | None:
     """Why an instruction cannot be acted on whatever the model says, or None."""
     if not ev.words and not ev.groups:
-        return "no word of the instruction is known: there is nothing to act on"
+        return "no word of the instruction is in the model's vocabulary or stands for one of its words: there is nothing to act on"
     if not ev.has_content:
         return (f"no word of the instruction names an action, an object or an effect "
                 f"(only {', '.join(repr(w) for w in ev.words)}): there is nothing to act on")
