@@ -50,7 +50,8 @@ def test_instruct_refuses_without_content_words(model_file):
 def test_instruct_json_has_the_word_fields(model_file):
     d = cli_json("instruct", "--model", model_file, *TABLE, "--json", "pick up the bäll please")
     assert d["mapped"] == {"pick up": ["picks", "picked", "picking"]}
-    assert d["ignored"] == ["bäll", "please"] and "ball" in d["suggestions"]["bäll"] and "please" not in d["suggestions"]
+    assert d["ignored"] == ["bäll", "please"] and "ball" in d["suggestions"]["bäll"]
+    assert "please" not in d["suggestions"]
     assert d["refusal"] is None and d["choices"][0]["action"] == "grasp"
     d = cli_json("instruct", "--model", model_file, *TABLE, "--json", "flibber the wug")
     assert d["refusal"] and d["choices"] == [] and d["impossible"] and d["ignored"] == ["flibber", "wug"]

@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 
 import langboot
+from langboot import limits
 from langboot._estimator import EstimatorParams
 from langboot._frozen import FrozenMapping
 from langboot._io import write_text_atomic
@@ -23,7 +24,6 @@ from langboot.bn.network import BayesNet
 from langboot.bn.priors import Prior
 from langboot.bn.scores import SCORES
 from langboot.bn.structure import Structure
-from langboot import limits
 from langboot.data.dataset import Dataset
 from langboot.data.reading import Reading, read_words
 from langboot.data.schema import NON_STOCHASTIC_NODES, Schema
@@ -472,7 +472,7 @@ class WordAffordanceModel(EstimatorParams):
 
         A form outside the vocabulary that the lexicon knows ("tap", "pick up", "lifted")
         stands for every word of its family that this model has: the evidence is that at
-        least one of them was said (see :meth:`posterior_words`).
+        least one of them was said (see :meth:`posterior_words`, docs/language.md#disjunction).
         """
         return WordEvidence.read(text, self.vocabulary)
 
@@ -530,7 +530,8 @@ class WordAffordanceModel(EstimatorParams):
                                         for k, v in ev.items()}
         for w in dict.fromkeys(w for _, t in terms for w in t):
             batch[w] = np.array([1 if w in t else -1 for _, t in terms])
-        soft = {k: np.repeat(np.asarray(v, dtype=np.float64)[None, :], B, axis=0) for k, v in (soft_evidence or {}).items()}
+        soft = {k: np.repeat(np.asarray(v, dtype=np.float64)[None, :], B, axis=0)
+                for k, v in (soft_evidence or {}).items()}
         post = self.engine.query_batch(targets, batch, soft, n_queries=B)
         return combine_terms(np.array([sg for sg, _ in terms], dtype=np.float64), post)
 

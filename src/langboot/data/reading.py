@@ -1,4 +1,4 @@
-"""Reading an instruction: which of its words a vocabulary knows, and how (docs/language.md).
+"""Reading an instruction: which of its words a vocabulary knows, and how (docs/language.md#families).
 
 :func:`read_words` splits an utterance into
 

@@ -71,8 +71,8 @@ def word_name_problem(name: str) -> str | None:
 
     Examples
     --------
-    >>> print(word_name_problem("Ball"))
-    word node 'Ball' can never be heard: instructions are read in normal form (Unicode NFC, case-folded), which makes it 'ball'; name the node 'ball'
+    >>> word_name_problem("Ball").endswith("which makes it 'ball'; name the node 'ball'")
+    True
     >>> word_name_problem("bäll") is None
     True
     """

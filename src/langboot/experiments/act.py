@@ -21,7 +21,7 @@ impossible requests were refused.
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -219,9 +219,10 @@ def act(
     r = follow_instruction(model, objects, instruction)
     requested = requested_effects(instruction)
     ranking = tuple((c.action, str(table[c.object_index]), c.probability) for c in r.choices[:3])
-    said = {"mapped": dict(r.mapped), "ignored": r.ignored, "suggestions": dict(r.suggestions), "refusal": r.refusal}
+    refused = ActResult(instruction, table, True, None, None, 0.0, requested, ranking=ranking, mapped=dict(r.mapped),
+                        ignored=r.ignored, suggestions=dict(r.suggestions), refusal=r.refusal)
     if r.impossible or r.best is None:
-        return ActResult(instruction, table, True, None, None, 0.0, requested, ranking=ranking, **said)
+        return refused
     best = r.best
     rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
     ep, out, desc = run_one_on_table(world, best.action, places, best.object_index, rng, video=video,
@@ -230,9 +231,9 @@ def act(
     if perceiver is not None and desc is not None:
         readings = perceiver.readings(desc)
         perceived = effect_concept(best.action, table[best.object_index].shape, readings)
-    return ActResult(instruction, table, False, best.action, table[best.object_index], best.probability, requested,
-                     perceived_effect=perceived, true_effect=out.concept, event=out.event, ranking=ranking,
-                     video=ep.video, video_dt=ep.video_dt, still=ep.still_image, **said)
+    return replace(refused, refused=False, action=best.action, object=table[best.object_index],
+                   probability=best.probability, perceived_effect=perceived, true_effect=out.concept, event=out.event,
+                   video=ep.video, video_dt=ep.video_dt, still=ep.still_image)
 
 
 def possible_on_table(text: str, table: Sequence[PhysicalObject], rules) -> bool:

@@ -135,7 +135,8 @@ def _per_object(model: WordAffordanceModel, objects: Sequence[TableObject], feat
 def _refusal(ev: WordEvidence) -> str | None:
     """Why an instruction cannot be acted on whatever the model says, or None."""
     if not ev.words and not ev.groups:
-        return "no word of the instruction is in the model's vocabulary or stands for one of its words: there is nothing to act on"
+        return ("no word of the instruction is in the model's vocabulary or stands for one of its words: "
+                "there is nothing to act on")
     if not ev.has_content:
         return (f"no word of the instruction names an action, an object or an effect "
                 f"(only {', '.join(repr(w) for w in ev.words)}): there is nothing to act on")
@@ -158,7 +159,7 @@ def follow_instruction(
         Read by :meth:`WordAffordanceModel.words` (docs/language.md): forms outside the
         vocabulary that the lexicon knows stand for their family's words; every other
         word is listed in ``ignored``. An instruction with no word that names an
-        action, an object or an effect is refused (``refusal``), never ranked.
+        action, an object or an effect is refused (``refusal``, docs/language.md#refusal), never ranked.
 
     Raises
     ------
@@ -171,11 +172,11 @@ def follow_instruction(
     ev = model.words(instruction)
     if not ev.words and not ev.out_of_vocabulary:
         raise ValueError("the instruction is empty: say what to do, e.g. 'grasp the ball'")
-    said = {"mapped": ev.mapped, "ignored": ev.ignored, "suggestions": ev.suggestions}
     refusal = _refusal(ev)
     if refusal is not None:
         # Nothing the model knows refers to the task: no evidence to act on.
-        return InstructionResult(ev.words, ev.out_of_vocabulary, (), 1.0, **said, refusal=refusal)
+        return InstructionResult(ev.words, ev.out_of_vocabulary, (), 1.0, ev.mapped, ev.ignored, ev.suggestions,
+                                 refusal)
     if ev.groups:
         feats = [n for n, _ in objs[0].features]
         post = model.posterior_words(("Action",) + tuple(feats), ev)
@@ -190,4 +191,5 @@ def follow_instruction(
     ]
     # Stable sort: ties keep table order (object, then action in schema order).
     choices.sort(key=lambda c: -c.probability)
-    return InstructionResult(ev.words, ev.out_of_vocabulary, tuple(choices), float(z[0]), **said)
+    return InstructionResult(ev.words, ev.out_of_vocabulary, tuple(choices), float(z[0]), ev.mapped, ev.ignored,
+                             ev.suggestions)
