@@ -34,7 +34,19 @@ def test_staged_learning_seed_0_is_unchanged(corpus):
 
 @pytest.mark.parametrize("perception", [False, True], ids=["true-symbols", "perception"])
 def test_demo_numbers_are_unchanged(demo_results, perception):
-    got = summary(demo_results(perception))
+    from langboot.world.instructions import is_impossible
+
+    got = to_jsonable(summary(demo_results(perception)))
     got.pop("seconds")
-    want = GOLDEN["demo_perception" if perception else "demo"]
-    assert to_jsonable(got) == want
+    want = dict(GOLDEN["demo_perception" if perception else "demo"])
+    # The demo's instruction-following examples changed in one way only: the calibrated
+    # refusal (docs/refusal.md) now refuses requests the world's rules make impossible,
+    # which the paper's exact-zero rule carried out. Everything else is bit for bit.
+    examples = []
+    for w, g in zip(want["examples"], got["examples"], strict=True):
+        if g["impossible"] and not w["impossible"]:
+            assert is_impossible(g["instruction"]), g
+            w = g
+        examples.append(w)
+    want["examples"] = examples
+    assert got == want

@@ -35,7 +35,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -146,6 +146,7 @@ class WordLikelihoods:
     single: np.ndarray
     best: np.ndarray
     log_prior: np.ndarray
+    _groups: dict = field(default_factory=dict, compare=False, repr=False)
 
     @classmethod
     def of(cls, model) -> WordLikelihoods:
@@ -162,6 +163,41 @@ class WordLikelihoods:
     def index(self, word: str) -> int:
         """The position of ``word`` in the vocabulary."""
         return self.vocabulary.index(word)
+
+    def group(self, model, group: Sequence[str]) -> np.ndarray:
+        """log p(at least one word of ``group`` | x) for every configuration (cached)."""
+        key = tuple(group)
+        if key not in self._groups:
+            self._groups[key] = self._reading_log_likelihoods(model, (), (key,))
+        return self._groups[key]
+
+    @staticmethod
+    def _reading_log_likelihoods(model, words: Sequence[str], groups: Sequence[Sequence[str]]) -> np.ndarray:
+        from langboot.data.reading import Reading
+
+        nodes = query_nodes(model.schema_)
+        post = model.posterior_words(nodes, Reading(tuple(words), (), tuple(tuple(g) for g in groups)))
+        prior = model.posterior(nodes).probabilities[0]
+        P, z = post.probabilities[0], float(post.evidence_probability[0])
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return np.where((prior > 0) & (P > 0) & (z > 0), np.log(P) + np.log(z if z > 0 else 1.0) - np.log(prior),
+                            -np.inf)
+
+    def reading_scores(self, model, words: Sequence[str], groups: Sequence[Sequence[str]] = ()) -> np.ndarray:
+        """S of one reading at every configuration: its content words, and families of which
+        at least one word was said (each family counts as one item, normalised by its own best).
+
+        Returns
+        -------
+        ndarray of shape (*query cardinalities)
+        """
+        if not groups:
+            return self.scores(model, [words])[0]
+        cw = content_words(words)
+        L = self._reading_log_likelihoods(model, cw, groups)
+        norm = sum(float(self.best[self.index(w)]) for w in cw)
+        norm += sum(float(self.group(model, g).max()) for g in groups)
+        return L - norm if math.isfinite(norm) else np.full(L.shape, -np.inf)
 
     def scores(self, model, utterances: Sequence[Sequence[str]]) -> np.ndarray:
         """S(W, x) of each utterance's content words at every configuration (module docstring).

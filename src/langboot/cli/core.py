@@ -272,10 +272,11 @@ def _print_instruction(result, spoken, instruction: str, k: int) -> None:
         console.print(f"[bold]using[/] {instruction!r}")
         if spoken.note:
             console.print(f"[yellow]{escape(spoken.note)}[/]", soft_wrap=True)
-    if result.out_of_vocabulary:
-        console.print(f"[yellow]not in the vocabulary (ignored):[/] {' '.join(result.out_of_vocabulary)}")
-    if not result.words:
-        console.print("[bold red]impossible in this context:[/] no word of the instruction is known")
+    from langboot.cli._words import print_words
+
+    print_words(result.mapped, result.ignored, result.suggestions)
+    if result.refusal is not None:
+        console.print(f"[bold red]refused:[/] {escape(result.refusal)}")
         return
     if result.impossible:
         if result.judgement is not None:
@@ -290,7 +291,10 @@ def _print_instruction(result, spoken, instruction: str, k: int) -> None:
         return
     if result.judgement is not None:
         console.print(f"[green]possible:[/] {escape(result.judgement.reason)}", soft_wrap=True)
-    t = Table(title=f"p(action, object | {' '.join(result.words)!r})")
+    from langboot.data import tokenize
+
+    said = [w for w in tokenize(instruction) if w not in result.ignored]  # in the order said
+    t = Table(title=f"p(action, object | {' '.join(said)!r})")
     t.add_column("#", justify="right")
     t.add_column("action")
     t.add_column("object")

@@ -163,13 +163,13 @@ def object_phrase(values: dict[str, str]) -> str:
 def _reason_counts(cal: RefusalCalibration, names: Sequence[str], x: Sequence[int],
                    word: str) -> tuple[tuple[str, ...], int, int]:
     """The smallest group of experiences like ``x`` in which ``word`` was said least often."""
-    k = cal.vocabulary.index(word)
+    ks = [cal.vocabulary.index(w) for w in word.split("/")]
     best: tuple[float, int, tuple[str, ...], int, int] | None = None
     for r in range(1, len(names) + 1):
         for nodes in itertools.combinations(range(len(names)), r):
             idx = tuple(x[i] if i in nodes else slice(None) for i in range(len(names)))
             n = int(np.asarray(cal.counts[idx]).sum())
-            said = int(np.asarray(cal.word_counts[idx + (k,)]).sum())
+            said = int(sum(np.asarray(cal.word_counts[idx + (k,)]).sum() for k in ks))
             if n < MIN_REASON_DESCRIPTIONS:
                 continue
             key = (said / n, r, tuple(names[i] for i in nodes), said, n)
@@ -180,8 +180,9 @@ def _reason_counts(cal: RefusalCalibration, names: Sequence[str], x: Sequence[in
     return best[2], best[3], best[4]
 
 
-def judge(model, words: Sequence[str], objects: Sequence[TableObject] | None = None) -> Judgement:
-    """Judge a request (its vocabulary words) on a table, or anywhere when ``objects`` is None.
+def judge(model, words: Sequence[str], objects: Sequence[TableObject] | None = None, *,
+          groups: Sequence[Sequence[str]] = ()) -> Judgement:
+    """Judge a request on a table, or anywhere when ``objects`` is None.
 
     Parameters
     ----------
@@ -190,6 +191,9 @@ def judge(model, words: Sequence[str], objects: Sequence[TableObject] | None = N
     words : sequence of str
         The request's vocabulary words (:meth:`~langboot.bn.model.WordAffordanceModel.words`).
     objects : sequence of TableObject, optional
+    groups : sequence of sequence of str
+        Word families of which at least one word was said (a form such as "tap" read by
+        the lexicon, :class:`~langboot.data.reading.Reading`): each is one item of the request.
 
     Raises
     ------
@@ -200,13 +204,18 @@ def judge(model, words: Sequence[str], objects: Sequence[TableObject] | None = N
         raise ValueError("this model carries no refusal calibration: call model.calibrate_refusal(dataset) "
                          "with the data it was trained on (langboot learn does)")
     twin, wl, cal = _likelihoods(model)
-    cw = content_words(words)
+    groups = tuple(tuple(g) for g in groups)
+    cw = content_words([w for w in words if not any(w in g for g in groups)])
     thr = cal.threshold
-    if not cw:
+    if not cw and not groups:
         return Judgement(NOT_UNDERSTOOD, "no word of the request names an action, an object or an effect the "
                          "robot knows", math.nan, math.nan, thr, ())
-    never = [w for w in cw if not math.isfinite(wl.best[wl.index(w)])]
-    S = wl.scores(twin, [cw])[0]
+    # Each item: a word, or a family (said if any of its words was), with its own log p(item | x).
+    items: dict[str, np.ndarray] = {w: wl.single[wl.index(w)] for w in cw}
+    items.update({"/".join(g): wl.group(twin, g) for g in groups})
+    best_of = {k: float(v.max()) for k, v in items.items()}
+    never = [k for k, b in best_of.items() if not math.isfinite(b)]
+    S = wl.reading_scores(twin, cw, groups)
     flat = int(np.argmax(S))
     x_best = tuple(int(i) for i in np.unravel_index(flat, S.shape))
     best_score = float(S[x_best])
@@ -214,7 +223,7 @@ def judge(model, words: Sequence[str], objects: Sequence[TableObject] | None = N
     if never:
         n_actions = model.schema_["Action"].cardinality
         return Judgement(IMPOSSIBLE, f"the robot never heard {', '.join(repr(w) for w in never)} in its experience",
-                         -math.inf, -math.inf, thr, cw, never[0], anywhere,
+                         -math.inf, -math.inf, thr, tuple(items), never[0], anywhere,
                          table_scores=tuple((-math.inf,) * n_actions for _ in objects or ()))
     table: tuple[tuple[float, ...], ...] = ()
     # The pair a reason speaks of: the most probable one, p(x | W) ~ exp(S) p(x).
@@ -237,9 +246,10 @@ def judge(model, words: Sequence[str], objects: Sequence[TableObject] | None = N
         x_told = max(told)[3]
     v_told = _values(model, x_told)
 
+    order = list(items)
+
     def weakest_at(x) -> str:
-        return min(cw, key=lambda w: (float(wl.single[(wl.index(w),) + tuple(x)] - wl.best[wl.index(w)]),
-                                      cw.index(w)))
+        return min(order, key=lambda k: (float(items[k][tuple(x)]) - best_of[k], order.index(k)))
 
     if score >= thr:
         verdict, weakest = POSSIBLE, None
@@ -263,7 +273,7 @@ def judge(model, words: Sequence[str], objects: Sequence[TableObject] | None = N
         else:
             reason = (f"no action on any object fits all its words; for the likeliest, {fit}, {weakest!r} does "
                       f"not (best score {best_score:.2f} < threshold {thr:.2f})")
-    return Judgement(verdict, reason, score, best_score, thr, cw, weakest, anywhere, pair, table)
+    return Judgement(verdict, reason, score, best_score, thr, tuple(items), weakest, anywhere, pair, table)
 
 def afforded(model, objects: Sequence[TableObject]) -> tuple[tuple[bool, ...], ...]:
     """Whether each object (outer) affords each action (inner): the action's usual effect
