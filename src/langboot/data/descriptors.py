@@ -33,6 +33,38 @@ COLUMNS: Mapping[str, tuple[str, ...]] = MappingProxyType({
     "Contact": ("contact_duration",),
 })
 
+#: The embodied robot's layout (the physics world's vision, with depth frames): the
+#: paper's columns first, then what a depth camera and touch sensors add. ObjVel: the
+#: object's net displacement over the table (m) and its greatest height above where it
+#: rested (m);
+#: Contact: the seconds of contact while the object was off the table (the hand bore
+#: its weight). The other nodes are the paper's.
+EMBODIED_COLUMNS: Mapping[str, tuple[str, ...]] = MappingProxyType({
+    **COLUMNS,
+    "ObjVel": ("object_slope", "object_displacement", "object_height_gain"),
+    "Contact": ("contact_duration", "load_duration"),
+})
+
+#: The known layouts, by name.
+LAYOUTS: Mapping[str, Mapping[str, tuple[str, ...]]] = MappingProxyType({"paper": COLUMNS,
+                                                                          "embodied": EMBODIED_COLUMNS})
+
+
+def layout_of(node: str, n_columns: int) -> tuple[str, ...]:
+    """The columns of ``node`` in the known layout with ``n_columns`` columns.
+
+    Raises
+    ------
+    ValueError
+        When no layout has that many columns for ``node``.
+    """
+    for columns in LAYOUTS.values():
+        if len(columns[node]) == n_columns:
+            return columns[node]
+    sizes = sorted({len(c[node]) for c in LAYOUTS.values()})
+    raise ValueError(f"descriptors of node {node!r} must have {' or '.join(map(str, sizes))} columns; "
+                     f"got {n_columns}")
+
 
 def _readonly(a: np.ndarray) -> np.ndarray:
     a = np.array(a, dtype=float, copy=True)
@@ -47,7 +79,9 @@ class Descriptors:
     Parameters
     ----------
     features : mapping of node -> ndarray of shape (n_experiments, n_columns)
-        For the columns of each node see :data:`COLUMNS`.
+        For the columns of each node see :data:`COLUMNS` (the paper's layout) or
+        :data:`EMBODIED_COLUMNS` (the physics robot's); each node's columns follow from
+        its number of columns (:func:`layout_of`).
     """
 
     features: Mapping[str, np.ndarray]
@@ -59,10 +93,11 @@ class Descriptors:
             if node not in self.features:
                 raise ValueError(f"descriptors of node {node!r} are missing")
             a = _readonly(self.features[node])
-            if a.ndim != 2 or a.shape[1] != len(COLUMNS[node]):
+            if a.ndim != 2:
                 raise ValueError(
                     f"descriptors of node {node!r} must have shape (n, {len(COLUMNS[node])}); got {a.shape}"
                 )
+            layout_of(node, a.shape[1])
             if n is not None and a.shape[0] != n:
                 raise ValueError(f"descriptors of node {node!r} have {a.shape[0]} rows, others {n}")
             n = a.shape[0]
@@ -75,13 +110,17 @@ class Descriptors:
     def __getitem__(self, node: str) -> np.ndarray:
         return self.features[node]
 
+    def columns(self, node: str) -> tuple[str, ...]:
+        """The names of ``node``'s columns."""
+        return layout_of(node, self.features[node].shape[1])
+
     @property
     def header(self) -> tuple[str, ...]:
         """Column names of :meth:`matrix`: ``"<node>.<descriptor>"`` for every perceived node."""
-        return tuple(f"{node}.{c}" for node in PERCEIVED_NODES for c in COLUMNS[node])
+        return tuple(f"{node}.{c}" for node in PERCEIVED_NODES for c in self.columns(node))
 
     def matrix(self) -> np.ndarray:
-        """All descriptors side by side, shape (n_experiments, 27), columns :attr:`header`."""
+        """All descriptors side by side (27 columns in the paper's layout), columns :attr:`header`."""
         return np.hstack([self.features[node] for node in PERCEIVED_NODES])
 
 
@@ -107,11 +146,15 @@ def read_descriptors(path: str | Path) -> tuple[tuple[str, ...], Descriptors]:
         lines.pop()
     if not lines:
         raise DataFormatError("file is empty", path=path)
-    expected = ("Exp",) + tuple(f"{n}.{c}" for n in PERCEIVED_NODES for c in COLUMNS[n])
     header = tuple(lines[0].split("\t"))
-    if header != expected:
-        raise DataFormatError(f"header must be {' '.join(expected[:3])} ...; got {' '.join(header[:3])} ...",
-                              path=path, line=1)
+    layouts = [("Exp",) + tuple(f"{n}.{c}" for n in PERCEIVED_NODES for c in cols[n]) for cols in LAYOUTS.values()]
+    matching = [h for h in layouts if h == header]
+    if not matching:
+        expected = layouts[0]
+        raise DataFormatError(f"header must be {' '.join(expected[:3])} ... (the paper's or the embodied layout); "
+                              f"got {' '.join(header[:3])} ...", path=path, line=1)
+    expected = matching[0]
+    columns = LAYOUTS[list(LAYOUTS)[layouts.index(expected)]]
     limits.check("max_table_size", (len(lines) - 1) * len(expected), "cells of the table (rows x columns)", path=path)
     ids, rows = [], []
     for n, line in enumerate(lines[1:], start=2):
@@ -133,7 +176,7 @@ def read_descriptors(path: str | Path) -> tuple[tuple[str, ...], Descriptors]:
     m = np.asarray(rows, dtype=float).reshape(len(rows), len(expected) - 1)
     feats, j = {}, 0
     for node in PERCEIVED_NODES:
-        d = len(COLUMNS[node])
+        d = len(columns[node])
         feats[node] = m[:, j:j + d]
         j += d
     return tuple(ids), Descriptors(feats)

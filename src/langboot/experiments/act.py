@@ -6,10 +6,11 @@ Given objects on the table and a verbal instruction, :func:`act`
    :func:`langboot.tasks.follow_instruction`); an instruction the model finds impossible
    on this table is answered as impossible and not executed;
 2. executes the action on that object in the physics world;
-3. perceives the outcome with the robot's own senses: the episode's descriptors
-   (:mod:`langboot.perception.vision`) take the symbol of the nearest experience the
-   robot perceived while learning (its X-means symbols), and the effect it saw follows
-   from them as a describer would put it (:func:`langboot.data.lexicon.effect_concept`);
+3. perceives the outcome with the robot's own senses (:class:`EffectPerceiver`): the
+   episode's descriptors (:mod:`langboot.perception.vision`) take the symbols of the
+   X-means clusters the robot perceived its experiences with, and the learned model names
+   the effect those symbols show, with the action and the object, in the robot's own
+   words (:func:`langboot.tasks.perceive.name_effect`);
 4. reports whether the effect the instruction asked for happened (by what the robot
    perceived, and by the simulator's truth).
 
@@ -29,7 +30,8 @@ from langboot.data import tokenize
 from langboot.data.descriptors import Descriptors
 from langboot.data.lexicon import EFFECT_WORD_CONCEPTS, effect_concept
 from langboot.experiments.physics import run_one_on_table
-from langboot.perception.clustering import transform
+from langboot.perception.clustering import Perception, transform
+from langboot.tasks.perceive import EffectNaming
 from langboot.world.physics.objects import PhysicalObject
 from langboot.world.physics.world import Placement
 
@@ -49,7 +51,16 @@ STUDY_TABLE: tuple[PhysicalObject, ...] = (
 
 @dataclass(frozen=True)
 class EffectPerceiver:
-    """Names the effect readings of a new episode by its nearest perceived experience.
+    """What the robot saw happen in a new episode, in its own terms.
+
+    Two steps. The episode's effect descriptors become symbols of the effect nodes: with
+    ``perception`` (the fitted X-means clusters of the experiences) each descriptor takes
+    the name of its nearest cluster centre, the rule k-means labelled the experiences by;
+    without it, the symbol of the nearest experience in the same (clustering) space. Then
+    the symbols, with the action and the object's features, are named with the learned
+    words (:func:`langboot.tasks.perceive.name_effect`); without a model, or with
+    ``naming="rule"``, by the describer's hand-written rule
+    (:func:`langboot.data.lexicon.effect_concept`).
 
     Parameters
     ----------
@@ -57,27 +68,73 @@ class EffectPerceiver:
         The descriptors of the experiences the robot learned from.
     records : sequence of dict
         What it perceived in each (its X-means symbols).
+    perception : Perception, optional
+        The clustering that made ``records`` (from :func:`langboot.perception.perceive`).
+    naming : {"model", "rule"}
     """
 
     descriptors: Descriptors
     records: tuple[Mapping[str, str], ...]
-    _scaled: dict = field(default_factory=dict, compare=False, repr=False)
+    perception: Perception | None = None
+    naming: str = "model"
+    _space: dict = field(default_factory=dict, compare=False, repr=False)
 
     def __post_init__(self) -> None:
+        if self.naming not in ("model", "rule"):
+            raise ValueError(f"the parameter naming of EffectPerceiver must be 'model' or 'rule'; "
+                             f"got {self.naming!r} instead")
+        if len(self.records) != len(self.descriptors):
+            raise ValueError(f"EffectPerceiver got {len(self.records)} records for {len(self.descriptors)} "
+                             f"experiences' descriptors")
         for node in EFFECT_NODES:
-            X = transform(node, self.descriptors[node])
-            sd = X.std(axis=0)
-            self._scaled[node] = (X, np.where(sd > 0, sd, 1.0))
+            self._space[node] = transform(node, self.descriptors[node])
 
     def readings(self, descriptors: Mapping[str, np.ndarray]) -> dict[str, str]:
         """The effect symbol of each effect node for one episode's descriptors."""
+        if self.perception is not None and all(n in self.perception.clusters for n in EFFECT_NODES):
+            return self.perception.symbols(descriptors, EFFECT_NODES)
         out = {}
         for node in EFFECT_NODES:
-            X, sd = self._scaled[node]
+            X = self._space[node]
             x = transform(node, np.atleast_2d(descriptors[node]))
-            i = int((((X - x) / sd) ** 2).sum(axis=1).argmin())
+            if x.shape[1] != X.shape[1]:
+                raise ValueError(f"the episode's {node} descriptors have {x.shape[1]} columns, the experiences' "
+                                 f"{X.shape[1]}")
+            i = int(((X - x) ** 2).sum(axis=1).argmin())
             out[node] = self.records[i][node]
         return out
+
+    def perceive(self, model, action: str, obj: PhysicalObject,
+                 descriptors: Mapping[str, np.ndarray]) -> tuple[str | None, dict[str, str], EffectNaming | None]:
+        """What the robot saw: (effect concept, effect symbols, the model's naming or None).
+
+        Parameters
+        ----------
+        model : WordAffordanceModel or None
+            The learned model that names the effect (None: the rule).
+        action : str
+            The action executed.
+        obj : PhysicalObject
+            The object acted on (its features are evidence with the action).
+        descriptors : mapping of node -> ndarray
+            The episode's descriptors.
+        """
+        readings = self.readings(descriptors)
+        if model is None or self.naming == "rule":
+            return effect_concept(action, obj.shape, readings), readings, None
+        from langboot.tasks.perceive import name_effect
+
+        from itertools import combinations
+
+        # Symbols the model has never seen together (evidence of probability 0) say
+        # nothing: leave out as few effect nodes as needed, in node order.
+        named = None
+        for k in range(len(EFFECT_NODES), -1, -1):
+            for kept in combinations(EFFECT_NODES, k):
+                named = name_effect(model, {"Action": action, **obj.features(), **{n: readings[n] for n in kept}})
+                if named.concept is not None:
+                    return named.concept, readings, named
+        return None, readings, named
 
 
 @dataclass(frozen=True)
@@ -208,8 +265,7 @@ def act(
                                     strict=False)
     perceived = None
     if perceiver is not None and desc is not None:
-        readings = perceiver.readings(desc)
-        perceived = effect_concept(best.action, table[best.object_index].shape, readings)
+        perceived = perceiver.perceive(model, best.action, table[best.object_index], desc)[0]
     return ActResult(instruction, table, False, best.action, table[best.object_index], best.probability, requested,
                      perceived_effect=perceived, true_effect=out.concept, event=out.event, ranking=ranking,
                      video=ep.video, video_dt=ep.video_dt, still=ep.still_image)

@@ -217,20 +217,30 @@ def run_one_on_table(world, action: str, placements, target: int, rng: np.random
     """Execute ``action`` on ``placements[target]``; returns (episode, outcome, descriptors
     or None without camera). With ``strict=False`` an object the camera cannot see (hidden
     behind another) gives None descriptors instead of a VisionError."""
-    from langboot.perception.vision import VisionError, describe
     from langboot.world.physics.outcome import outcome
 
     ep = world.run(action, list(placements), target, rng=rng, video=video)
     out = outcome(ep)
-    desc = None
-    if world.camera:
-        try:
-            desc = describe(ep.still_image, ep.still_mask, ep.masks, ep.hand_pixels, ep.touch, ep.touch_dt,
-                            depth=ep.still_depth, focal_length=ep.still_focal)
-        except VisionError:
-            if strict:
-                raise
-    return ep, out, desc
+    return ep, out, perceive_episode(ep, strict=strict) if world.camera else None
+
+
+def perceive_episode(episode, *, strict: bool = True):
+    """The robot's descriptors of one episode (:func:`langboot.perception.vision.describe`,
+    the embodied layout): only what its camera (colour, masks, depth), its joints and its
+    touch sensors recorded, never the simulator's state. With ``strict=False`` an object
+    the camera cannot see gives None instead of a VisionError."""
+    from langboot.perception.vision import Camera, VisionError, describe
+
+    ep = episode
+    try:
+        return describe(ep.still_image, ep.still_mask, ep.masks, ep.hand_pixels, ep.touch, ep.touch_dt,
+                        depth=ep.still_depth, focal_length=ep.still_focal, track_depth=ep.track_depth,
+                        camera=Camera(ep.camera_position, ep.camera_rotation, ep.track_focal),
+                        frame_every=int(round(ep.frame_dt / ep.touch_dt)))
+    except VisionError:
+        if strict:
+            raise
+        return None
 
 
 def _run_chunk(settings: PhysicsSettings, jobs: list[tuple[int, str, int, np.random.SeedSequence]]) -> list:

@@ -3,6 +3,7 @@
 from langboot.perception.clustering import (
     ClusterReport,
     ClusterScore,
+    NodeClusters,
     Perception,
     name_clusters,
     perceive,
@@ -10,5 +11,5 @@ from langboot.perception.clustering import (
 )
 from langboot.perception.xmeans import XMeans, bic_score
 
-__all__ = ["ClusterReport", "ClusterScore", "Perception", "XMeans", "bic_score", "name_clusters",
+__all__ = ["ClusterReport", "ClusterScore", "NodeClusters", "Perception", "XMeans", "bic_score", "name_clusters",
            "perceive", "transform"]

@@ -22,7 +22,7 @@ the clustering itself never sees the names nor the true categories.
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from types import MappingProxyType
 
 import numpy as np
@@ -35,8 +35,13 @@ from langboot.data.descriptors import PERCEIVED_NODES, Descriptors
 from langboot.data.vocabulary import PAPER_AFFORDANCE_VALUES
 from langboot.perception.xmeans import XMeans
 
-# Offsets of the log scale: speeds can be about 0, a contact can last 0 s.
-_LOG_SCALE = {"Size": 0.0, "ObjVel": 0.05, "ObjHandVel": 0.05, "HandVel": 0.05, "Contact": 0.1}
+# Offsets of the log scale, per column (the paper's columns first, then those of the
+# embodied layout, langboot.data.descriptors.EMBODIED_COLUMNS): speeds can be about 0, a
+# contact can last 0 s; displacements and height gains (metres) are about 0 for an object
+# that stayed put, and differences under 5 mm (the depth camera's noise, a finger's
+# nudge) are not worth telling apart.
+_LOG_SCALE = {"Size": (0.0, 0.0), "ObjVel": (0.05, 0.005, 0.005), "ObjHandVel": (0.05,), "HandVel": (0.05,),
+              "Contact": (0.1, 0.1)}
 
 
 def transform(node: str, X: np.ndarray) -> np.ndarray:
@@ -50,7 +55,10 @@ def transform(node: str, X: np.ndarray) -> np.ndarray:
         # runs raw, 20 of 20 with the square root).
         return np.sqrt(np.clip(X, 0.0, None))
     if node in _LOG_SCALE:
-        return np.log(np.abs(X) + _LOG_SCALE[node] + 1e-9)
+        offsets = _LOG_SCALE[node]
+        if X.ndim != 2 or X.shape[1] > len(offsets):
+            raise ValueError(f"descriptors of node {node!r} must have shape (n, <= {len(offsets)}); got {X.shape}")
+        return np.log(np.abs(X) + np.asarray(offsets[:X.shape[1]]) + 1e-9)
     return X
 
 
@@ -74,6 +82,38 @@ def name_clusters(centers: np.ndarray, prototypes: np.ndarray) -> np.ndarray:
 
 
 @dataclass(frozen=True, eq=False)
+class NodeClusters:
+    """One node's fitted perception: what turns its descriptors into symbols.
+
+    Attributes
+    ----------
+    node : str
+    pca : sklearn.decomposition.PCA or None
+        The projection of groups with more than ``max_dims`` descriptors.
+    xmeans : XMeans
+        Fitted on the (transformed, projected) descriptors of the experiences.
+    names : tuple of str
+        The value name of each cluster.
+    """
+
+    node: str
+    pca: PCA | None
+    xmeans: XMeans
+    names: tuple[str, ...]
+
+    def embed(self, X: np.ndarray) -> np.ndarray:
+        """Descriptors (n, n_columns) in the space the clusters live in (:func:`transform`,
+        then the projection if any)."""
+        Z = transform(self.node, np.atleast_2d(np.asarray(X, dtype=float)))
+        return Z if self.pca is None else self.pca.transform(Z)
+
+    def predict(self, X: np.ndarray) -> tuple[str, ...]:
+        """The symbol of each row of ``X``: the name of its nearest cluster centre, the
+        rule by which k-means labelled the experiences themselves."""
+        return tuple(self.names[k] for k in self.xmeans.predict(self.embed(X)))
+
+
+@dataclass(frozen=True, eq=False)
 class Perception:
     """Symbols the robot perceived.
 
@@ -88,12 +128,32 @@ class Perception:
         Number of clusters X-means chose.
     cluster_names : mapping of node -> tuple of str
         The value name given to each cluster.
+    clusters : mapping of node -> NodeClusters
+        The fitted clustering of each node, to perceive new experiences the same way
+        (:meth:`symbols`); empty when not kept.
     """
 
     records: tuple[Mapping[str, str], ...]
     labels: Mapping[str, np.ndarray]
     n_clusters: Mapping[str, int]
     cluster_names: Mapping[str, tuple[str, ...]]
+    clusters: Mapping[str, NodeClusters] = field(default_factory=lambda: MappingProxyType({}))
+
+    def symbols(self, descriptors: Mapping[str, np.ndarray], nodes: Sequence[str] | None = None) -> dict[str, str]:
+        """The symbol of each node (default: every perceived node) for one new
+        experience's descriptors (node -> vector), by the fitted clusters.
+
+        Raises
+        ------
+        ValueError
+            When the clusters of a node were not kept.
+        """
+        out = {}
+        for node in PERCEIVED_NODES if nodes is None else nodes:
+            if node not in self.clusters:
+                raise ValueError(f"this Perception keeps no fitted clusters of node {node!r}")
+            out[node] = self.clusters[node].predict(np.atleast_2d(descriptors[node]))[0]
+        return out
 
     def __len__(self) -> int:
         return len(self.records)
@@ -200,33 +260,36 @@ def perceive(
     if missing:
         raise ValueError(f"the parameter prototypes of perceive has no prototypes of {', '.join(missing)}")
     rng = random_state if isinstance(random_state, np.random.Generator) else np.random.default_rng(random_state)
-    labels, n_clusters, names = {}, {}, {}
+    labels, n_clusters, names, fitted = {}, {}, {}, {}
     with threadpool_limits(limits=1):  # see XMeans.fit: small problems, costly thread pools
         for node in PERCEIVED_NODES:
-            labels[node], n_clusters[node], names[node] = _cluster_group(
+            fitted[node] = _cluster_group(
                 node, descriptors[node], np.asarray(prototypes[node], dtype=float),
                 k_max=k_max, n_init=n_init, max_dims=max_dims, rng=rng,
             )
+            lab = np.asarray(fitted[node].xmeans.labels_, dtype=np.int64)
+            lab.flags.writeable = False
+            labels[node], n_clusters[node], names[node] = lab, int(fitted[node].xmeans.n_clusters_), fitted[node].names
     records = tuple(
         {"Action": a, **{node: names[node][labels[node][i]] for node in PERCEIVED_NODES}}
         for i, a in enumerate(actions)
     )
-    return Perception(records, MappingProxyType(labels), MappingProxyType(n_clusters), MappingProxyType(names))
+    return Perception(records, MappingProxyType(labels), MappingProxyType(n_clusters), MappingProxyType(names),
+                      MappingProxyType(fitted))
 
 
 def _cluster_group(
     node: str, X: np.ndarray, prototypes: np.ndarray, *, k_max: int, n_init: int, max_dims: int,
     rng: np.random.Generator,
-) -> tuple[np.ndarray, int, tuple[str, ...]]:
-    """Cluster one descriptor group; returns (labels, number of clusters, cluster names)."""
+) -> NodeClusters:
+    """Cluster one descriptor group and name its clusters."""
     X = transform(node, X)
     protos = transform(node, prototypes)
+    pca = None
     if X.shape[1] > max_dims:
         pca = PCA(n_components=max_dims, random_state=0).fit(X)
         X, protos = pca.transform(X), pca.transform(protos)
     xm = XMeans(k_max=k_max, n_init=n_init, random_state=rng).fit(X)
     node_values = PAPER_AFFORDANCE_VALUES[node]
     names = tuple(node_values[i] for i in name_clusters(xm.cluster_centers_, protos))
-    lab = np.asarray(xm.labels_, dtype=np.int64)
-    lab.flags.writeable = False
-    return lab, int(xm.n_clusters_), names
+    return NodeClusters(node, pca, xm, names)

@@ -44,11 +44,19 @@ import math
 
 import numpy as np
 
-from langboot.data.descriptors import COLUMNS, N_HUE_BINS, SHAPE_DESCRIPTORS
+from dataclasses import dataclass
+
+from langboot.data.descriptors import COLUMNS, EMBODIED_COLUMNS, N_HUE_BINS, SHAPE_DESCRIPTORS
 from langboot.errors import LangbootError
 
-__all__ = ["COLUMNS", "N_HUE_BINS", "SHAPE_DESCRIPTORS", "VisionError", "contact_duration", "describe",
-           "hue_histogram", "metric_size", "path_slope", "shape_descriptors", "size_descriptors", "track"]
+__all__ = ["COLUMNS", "EMBODIED_COLUMNS", "LIFTED", "N_HUE_BINS", "SHAPE_DESCRIPTORS", "Camera", "VisionError",
+           "contact_duration", "describe", "height_gain", "hue_histogram", "load_duration", "metric_size",
+           "net_displacement", "object_positions", "path_slope", "shape_descriptors", "size_descriptors", "track"]
+
+#: Height (metres) above where it rested at which an object is off the table: far above
+#: the depth camera's noise on an object's median (under a millimetre) and far below any
+#: lift (the world calls a grasp a lift from 5 cm). A physical choice, not fitted to data.
+LIFTED = 0.01
 
 class VisionError(LangbootError, ValueError):
     """The image holds nothing to measure (an empty mask, mismatched shapes)."""
@@ -217,6 +225,161 @@ def contact_duration(touch: np.ndarray, dt: float, threshold: float = 0.05) -> f
     return float((t.sum(axis=1) > threshold).sum() * dt)
 
 
+@dataclass(frozen=True)
+class Camera:
+    """A calibrated depth camera: where it is and its intrinsics (pinhole, square pixels,
+    principal point at the image centre).
+
+    Attributes
+    ----------
+    position : ndarray of shape (3,)
+        The camera's centre in the world frame (metres).
+    rotation : ndarray of shape (3, 3)
+        Its columns are the camera's x (right), y (up) and z axes in the world frame; the
+        camera looks along -z.
+    focal_length : float
+        Pixels, at the resolution of the images it is used with.
+    """
+
+    position: np.ndarray
+    rotation: np.ndarray
+    focal_length: float
+
+    def __post_init__(self) -> None:
+        pos = np.asarray(self.position, dtype=float).reshape(-1)
+        rot = np.asarray(self.rotation, dtype=float)
+        if pos.shape != (3,) or rot.shape != (3, 3):
+            raise VisionError(f"a camera needs a position of shape (3,) and a rotation of shape (3, 3); got "
+                              f"{pos.shape} and {rot.shape}")
+        if not self.focal_length > 0:
+            raise VisionError(f"the focal length must be a positive number of pixels; got {self.focal_length!r}")
+        object.__setattr__(self, "position", pos)
+        object.__setattr__(self, "rotation", rot)
+
+    def back_project(self, shape: tuple[int, int], rows: np.ndarray, cols: np.ndarray,
+                     depth: np.ndarray) -> np.ndarray:
+        """World points, shape (n, 3), of the pixels (``rows``, ``cols``: indices) of an
+        image of ``shape`` (h, w) at ``depth`` (metres along the optical axis); a pixel's
+        centre is at its index + 0.5."""
+        h, w = shape
+        f = float(self.focal_length)
+        z = np.asarray(depth, dtype=float)
+        x = (np.asarray(cols, dtype=float) + 0.5 - w / 2) * z / f
+        y = (h / 2 - (np.asarray(rows, dtype=float) + 0.5)) * z / f
+        return self.position + np.column_stack([x, y, -z]) @ self.rotation.T
+
+
+def object_positions(masks: np.ndarray, depths: np.ndarray, camera: Camera) -> np.ndarray:
+    """The object's position in the world (x, y, z) in each frame, from its masks and the
+    depth images; shape (n_frames, 3), NaN where it is out of view.
+
+    Each frame's largest connected region of the mask is back-projected with its depth
+    (a pinhole camera whose pose and focal length the robot knows), and the position is
+    the per-coordinate median of those points: the visible surface moves as the object
+    does, and the median ignores the few pixels of a frayed mask that fall on the table
+    or the hand behind.
+    """
+    from scipy import ndimage
+
+    masks = np.asarray(masks, dtype=bool)
+    depths = np.asarray(depths, dtype=float)
+    if masks.ndim != 3:
+        raise VisionError(f"the masks must have shape (n_frames, h, w); got {masks.shape}")
+    if depths.shape != masks.shape:
+        raise VisionError(f"depth images of shape {depths.shape} do not match masks of shape {masks.shape}")
+    out = np.full((masks.shape[0], 3), np.nan)
+    for i, (m, z) in enumerate(zip(masks, depths, strict=True)):
+        lab, n = ndimage.label(m)
+        if n == 0:
+            continue
+        sizes = np.bincount(lab.ravel())[1:]
+        rows, cols = np.nonzero(lab == 1 + int(sizes.argmax()))
+        d = z[rows, cols]
+        ok = np.isfinite(d) & (d > 0)
+        if not ok.any():
+            continue
+        pts = camera.back_project(m.shape, rows[ok], cols[ok], d[ok])
+        out[i] = np.median(pts, axis=0)
+    return out
+
+
+def _seen(positions: np.ndarray) -> np.ndarray:
+    p = np.asarray(positions, dtype=float)
+    if p.ndim != 2 or p.shape[1] != 3:
+        raise VisionError(f"positions must have shape (n_frames, 3); got {p.shape}")
+    return p[~np.isnan(p).any(axis=1)]
+
+
+def _smoothed(values: np.ndarray) -> np.ndarray:
+    """Running median over 3 frames (ends kept): one bad frame does not make a peak."""
+    v = np.asarray(values, dtype=float)
+    if len(v) < 3:
+        return v
+    mid = np.median(np.stack([v[:-2], v[1:-1], v[2:]]), axis=0)
+    return np.concatenate([v[:1], mid, v[-1:]])
+
+
+def net_displacement(positions: np.ndarray) -> float:
+    """Metres the object moved over the table: the horizontal distance between where it
+    was first and last seen (from :func:`object_positions`); 0 when it was seen in fewer
+    than two frames. Each end is the median of its first (last) three seen frames."""
+    q = _seen(positions)
+    if len(q) < 2:
+        return 0.0
+    k = min(3, len(q) // 2) or 1
+    return float(np.linalg.norm(np.median(q[-k:, :2], axis=0) - np.median(q[:k, :2], axis=0)))
+
+
+def height_gain(positions: np.ndarray) -> np.ndarray:
+    """The object's height above where it was first seen, per frame (metres; NaN where
+    not seen), smoothed by a running median over 3 seen frames."""
+    p = np.asarray(positions, dtype=float)
+    _seen(p)
+    seen = ~np.isnan(p).any(axis=1)
+    out = np.full(len(p), np.nan)
+    if not seen.any():
+        return out
+    z = p[seen, 2]
+    start = float(np.median(z[:3]))
+    out[seen] = _smoothed(z - start)
+    return out
+
+
+def load_duration(touch: np.ndarray, dt: float, heights: np.ndarray, frame_every: int,
+                  threshold: float = 0.05, lifted: float = LIFTED) -> float:
+    """Seconds the touch sensors felt the object while it was off the table: the hand
+    bore its weight.
+
+    Parameters
+    ----------
+    touch : ndarray of shape (n_ticks, n_sensors)
+        Touch sensor readings (N), every ``dt`` seconds.
+    dt : float
+    heights : ndarray of shape (n_frames,)
+        The object's height above where it rested (:func:`height_gain`), one frame every
+        ``frame_every`` touch readings (frame ``i`` at reading ``i * frame_every``); NaN
+        where not seen. Between frames the height is interpolated; an object never seen
+        was never seen lifted.
+    frame_every : int
+    threshold : float
+        Newtons, as :func:`contact_duration`.
+    lifted : float
+        Metres above its rest at which an object is off the table (:data:`LIFTED`).
+    """
+    t = np.asarray(touch, dtype=float)
+    if t.ndim == 1:
+        t = t[:, None]
+    h = np.asarray(heights, dtype=float)
+    if isinstance(frame_every, bool) or not isinstance(frame_every, int | np.integer) or frame_every < 1:
+        raise VisionError(f"frame_every must be a positive integer; got {frame_every!r}")
+    seen = ~np.isnan(h)
+    if not seen.any() or len(t) == 0:
+        return 0.0
+    ticks = np.arange(len(t), dtype=float)
+    at = np.interp(ticks, np.flatnonzero(seen).astype(float) * frame_every, h[seen])
+    return float(((t.sum(axis=1) > threshold) & (at > lifted)).sum() * dt)
+
+
 def describe(
     image: np.ndarray,
     mask: np.ndarray,
@@ -227,6 +390,9 @@ def describe(
     *,
     depth: np.ndarray | None = None,
     focal_length: float | None = None,
+    track_depth: np.ndarray | None = None,
+    camera: Camera | None = None,
+    frame_every: int | None = None,
 ) -> dict[str, np.ndarray]:
     """Every descriptor of one experiment (see the module docstring).
 
@@ -249,16 +415,32 @@ def describe(
         is measured in metres (:func:`metric_size`), otherwise in pixels.
     focal_length : float, optional
         The camera's focal length in pixels at the still's resolution.
+    track_depth : ndarray of shape (n_frames, h, w), optional
+        The depth image with each tracking frame (metres). With ``camera`` and
+        ``frame_every`` the effect descriptors are the embodied robot's
+        (:data:`EMBODIED_COLUMNS`): the object's net displacement and height gain join its
+        speed, the seconds of load-bearing contact join the seconds of contact.
+    camera : Camera, optional
+        The depth camera's pose and focal length at the tracking frames' resolution.
+    frame_every : int, optional
+        Touch readings per tracking frame (frame ``i`` was taken with reading
+        ``i * frame_every``).
 
     Returns
     -------
     dict of node -> ndarray of shape (len(COLUMNS[node]),)
+        Or of shape (len(EMBODIED_COLUMNS[node]),) with ``track_depth``.
     """
     obj = track(masks)
     hand = np.asarray(hand_pixels, dtype=float)
     if hand.shape != obj.shape:
         raise VisionError(f"hand track of shape {hand.shape} does not match object track of shape {obj.shape}")
-    return {
+    given = [x is not None for x in (track_depth, camera, frame_every)]
+    if any(given) and not all(given):
+        raise VisionError("the embodied descriptors need track_depth, camera and frame_every together; got only "
+                          + ", ".join(n for n, g in zip(("track_depth", "camera", "frame_every"), given,
+                                                        strict=True) if g))
+    out = {
         "Color": hue_histogram(image, mask),
         "Shape": shape_descriptors(mask),
         "Size": size_descriptors(mask) if depth is None or focal_length is None
@@ -268,3 +450,10 @@ def describe(
         "HandVel": np.array([path_slope(hand)]),
         "Contact": np.array([contact_duration(touch, touch_dt)]),
     }
+    if track_depth is not None and camera is not None and frame_every is not None:
+        pos = object_positions(masks, track_depth, camera)
+        heights = height_gain(pos)
+        gain = float(np.nanmax(heights)) if (~np.isnan(heights)).any() else 0.0
+        out["ObjVel"] = np.array([out["ObjVel"][0], net_displacement(pos), max(0.0, gain)])
+        out["Contact"] = np.array([out["Contact"][0], load_duration(touch, touch_dt, heights, frame_every)])
+    return out

@@ -7,16 +7,19 @@ from langboot.tasks.instruct import (
     follow_instruction,
 )
 from langboot.tasks.objects import TableObject
+from langboot.tasks.perceive import EffectNaming, name_effect
 from langboot.tasks.rescore import Hypothesis, RescoreResult, rescore, word_probabilities
 
 __all__ = [
     "ActionChoice",
+    "EffectNaming",
     "Hypothesis",
     "InstructionResult",
     "RescoreResult",
     "TableObject",
     "action_object_table",
     "follow_instruction",
+    "name_effect",
     "rescore",
     "word_probabilities",
 ]

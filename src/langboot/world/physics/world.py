@@ -110,6 +110,17 @@ class Episode:
         The depth image (metres along the optical axis) taken with the still picture.
     still_focal : float
         The camera's focal length in pixels at the still's resolution (its calibration).
+    track_depth : ndarray of shape (n_frames, h, w), float, or None
+        The depth camera's image (metres along the optical axis, with its noise) with each
+        tracking frame.
+    track_focal : float
+        The camera's focal length in pixels at the tracking frames' resolution.
+    camera_position : ndarray of shape (3,), or None
+        Where the camera is (world frame, metres): the robot's head pose, known from its
+        own kinematics (the head does not move).
+    camera_rotation : ndarray of shape (3, 3), or None
+        The camera's orientation: its columns are the camera's x (right), y (up) and z
+        (backwards: it looks along -z) axes in the world frame.
     """
 
     action: str
@@ -133,6 +144,10 @@ class Episode:
     steps: int = 0
     still_depth: np.ndarray | None = None
     still_focal: float = 0.0
+    track_depth: np.ndarray | None = None
+    track_focal: float = 0.0
+    camera_position: np.ndarray | None = None
+    camera_rotation: np.ndarray | None = None
 
 
 def _quat_z(yaw: float) -> np.ndarray:
@@ -396,6 +411,10 @@ class PhysicsWorld:
         dt = m.opt.timestep * CONTROL_STEPS
         hand: list = []
         masks: list = []
+        depths: list = []
+        # The depth camera's noise has its own stream: every other draw stays the same.
+        depth_rng = rng.spawn(1)[0] if self.camera else None
+        depth_sd = cs.depth_noise * self.noise
         obj_pos: list = []
         touch: list = []
         contact: list = []
@@ -417,6 +436,10 @@ class PhysicsWorld:
                     if self.camera:
                         masks.append(self._segment(self.render(cs.track, segmentation=True) == gid, rng,
                                                    scale=cs.track[0] / cs.still[0]))
+                        z = self.render(cs.track, depth=True)
+                        if depth_sd > 0 and depth_rng is not None:
+                            z = z + depth_rng.normal(0.0, depth_sd, z.shape)
+                        depths.append(z)
                 tick += 1
             if video and (len(frames) == 0 or self._video_tick % cs.video_every == 0):
                 frames.append(self.render(cs.video))
@@ -469,6 +492,10 @@ class PhysicsWorld:
             placements=tuple(placements),
             steps=steps,
             still_depth=still_depth, still_focal=self.focal_length(cs.still),
+            track_depth=np.asarray(depths, dtype=float).reshape(-1, *shape) if self.camera else None,
+            track_focal=self.focal_length(shape),
+            camera_position=self.data.cam_xpos[self._cam].copy(),
+            camera_rotation=self.data.cam_xmat[self._cam].reshape(3, 3).copy(),
         )
 
     def _touching(self, gid: int) -> bool:

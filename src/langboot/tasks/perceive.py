@@ -1,0 +1,149 @@
+"""Naming what the robot saw with its own learned words (docs/physics.md#naming).
+
+After an action the robot has its percept as symbols of the network's nodes: the action
+it executed, the object's features and the effect nodes' symbols (its X-means clusters of
+what its camera and touch sensors recorded). :func:`name_effect` asks the learned model
+which effect words a describer would use for that percept and maps them to an effect
+concept with the lexicon (:data:`~langboot.data.lexicon.EFFECT_PHRASES`), instead of a
+hand-written rule on the symbols.
+
+How the words become a concept. A describer names a concept c with one of its phrases
+(:data:`~langboot.data.lexicon.EFFECT_PHRASES`, each equally often) after the conjunction
+"and" when c is what the action usually brings and "but" otherwise
+(:func:`~langboot.data.lexicon.is_usual`). Some phrases are c's alone ("is still",
+"rises"); others are shared ("moves" is said of rising, rolling and sliding objects) and
+cannot tell the concepts apart. For a phrase p of c's alone, the words of p and c's
+conjunction are all present in a description of the percept with probability
+
+    P(words of p, conj(c) | e) = P(c | e) / n_c  (+ the chance that they come together otherwise)
+
+with n_c the number of c's phrases. So the score of c is n_c times the mean of that
+joint probability over c's own phrases, the scores are normalised over the concepts, and
+the most probable concept is what the robot saw.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from types import MappingProxyType
+
+import numpy as np
+
+from langboot.bn.model import WordAffordanceModel
+from langboot.data.lexicon import CONCEPTS, CONJUNCTIONS, EFFECT_PHRASES, EFFECT_WORDS, WORD_EFFECTS, is_usual
+
+
+@dataclass(frozen=True)
+class EffectNaming:
+    """What the model says a describer would call an effect.
+
+    Attributes
+    ----------
+    concept : str or None
+        The most probable effect concept (one of :data:`~langboot.data.lexicon.CONCEPTS`);
+        None when the evidence is impossible under the model or no concept has a phrase
+        of its own in the vocabulary.
+    concept_probabilities : mapping of concept -> float
+        Normalised scores of every concept (module docstring); all 0 when ``concept`` is None.
+    word_probabilities : mapping of word -> float
+        p(w = 1 | evidence) for every effect word and conjunction in the vocabulary.
+    evidence_probability : float
+        p(evidence) under the model.
+    """
+
+    concept: str | None
+    concept_probabilities: Mapping[str, float]
+    word_probabilities: Mapping[str, float]
+    evidence_probability: float
+
+    def to_dict(self) -> dict:
+        """JSON-ready fields."""
+        return {"concept": self.concept, "concept_probabilities": dict(self.concept_probabilities),
+                "word_probabilities": dict(self.word_probabilities),
+                "evidence_probability": self.evidence_probability}
+
+
+def _own_phrases(concept: str) -> tuple[tuple[str, ...], ...]:
+    """The phrases of ``concept`` whose effect word means it alone."""
+    return tuple(p for p in EFFECT_PHRASES[concept] if WORD_EFFECTS[p[-1]] == frozenset({concept}))
+
+
+def name_effect(model: WordAffordanceModel, evidence: Mapping[str, str]) -> EffectNaming:
+    """The effect concept a describer would name for a percept, by the learned model.
+
+    Parameters
+    ----------
+    model : WordAffordanceModel
+        Fitted on descriptions of experiences (its word nodes include the effect words).
+    evidence : mapping of node -> value
+        The percept: ``Action`` and any of the object features and effect nodes (value
+        names of the model's schema), e.g. ``{"Action": "grasp", "Shape": "box",
+        "ObjVel": "slow", "Contact": "long"}``.
+
+    Returns
+    -------
+    EffectNaming
+
+    Raises
+    ------
+    ValueError
+        When ``evidence`` names no ``Action`` or names a word node.
+    UnknownValueError
+        When a node or value is not in the model's schema.
+
+    Examples
+    --------
+    >>> from langboot.data import Dataset, Schema, Variable
+    >>> schema = Schema((Variable("Action", "affordance", ("grasp", "tap")),
+    ...                  Variable("ObjVel", "affordance", ("slow", "fast")),
+    ...                  *(Variable.word(w) for w in ("and", "but", "is", "rises", "still"))))
+    >>> rows = [[0, 1, 1, 0, 0, 1, 0]] * 30 + [[0, 0, 0, 1, 1, 0, 1]] * 30
+    >>> model = WordAffordanceModel().fit(Dataset(schema, rows))
+    >>> name_effect(model, {"Action": "grasp", "ObjVel": "fast"}).concept
+    'rises'
+    >>> name_effect(model, {"Action": "grasp", "ObjVel": "slow"}).concept
+    'still'
+    """
+    schema = model.schema_
+    vocab = set(model.vocabulary)
+    if "Action" not in evidence:
+        raise ValueError("the evidence of name_effect must give the Action executed")
+    words_given = [n for n in evidence if n in vocab]
+    if words_given:
+        raise ValueError(f"the evidence of name_effect is a percept, not words; got word nodes {words_given}")
+    action = str(evidence["Action"])
+    base = {n: schema.encode(n, str(v)) for n, v in evidence.items()}
+    # Queries: the evidence alone, each effect word alone, then each own phrase of each
+    # concept with that concept's conjunction.
+    single = [w for w in (*EFFECT_WORDS, *CONJUNCTIONS) if w in vocab]
+    phrase_sets: list[tuple[str, frozenset[str]]] = []
+    for c in CONCEPTS:
+        conj = "and" if is_usual(action, c) else "but"
+        for p in _own_phrases(c):
+            ws = frozenset(p) | {conj}
+            if ws <= vocab:
+                phrase_sets.append((c, ws))
+    queries: list[frozenset[str]] = [frozenset()] + [frozenset({w}) for w in single] + [ws for _, ws in phrase_sets]
+    B = len(queries)
+    ev = {n: np.full(B, i, dtype=np.int64) for n, i in base.items()}
+    for k, ws in enumerate(queries):
+        for w in ws:
+            col = ev.setdefault(w, -np.ones(B, dtype=np.int64))
+            col[k] = 1
+    z = model.engine.query_batch((), ev, n_queries=B).evidence_probability
+    z0 = float(z[0])
+    if z0 <= 0:
+        return EffectNaming(None, MappingProxyType(dict.fromkeys(CONCEPTS, 0.0)), MappingProxyType({}), z0)
+    word_p = {w: float(z[1 + k] / z0) for k, w in enumerate(single)}
+    joint = z[1 + len(single):] / z0
+    scores = {}
+    for c in CONCEPTS:
+        own = [float(p) for (cc, _), p in zip(phrase_sets, joint, strict=True) if cc == c]
+        scores[c] = len(EFFECT_PHRASES[c]) * float(np.mean(own)) if own else 0.0
+    total = sum(scores.values())
+    if total <= 0:
+        return EffectNaming(None, MappingProxyType(dict.fromkeys(CONCEPTS, 0.0)), MappingProxyType(word_p), z0)
+    probs = {c: s / total for c, s in scores.items()}
+    best = max(CONCEPTS, key=lambda c: probs[c])  # first in CONCEPTS wins ties
+    return EffectNaming(best, MappingProxyType(probs), MappingProxyType(word_p), z0)
