@@ -110,6 +110,27 @@ class Descriptors:
     def __getitem__(self, node: str) -> np.ndarray:
         return self.features[node]
 
+    def in_layout(self, layout: str) -> Descriptors:
+        """These descriptors in another layout of :data:`LAYOUTS` whose columns of each
+        node begin this one's (the paper's layout of embodied descriptors: their first
+        columns).
+
+        Raises
+        ------
+        ValueError
+            For an unknown layout, or one whose columns are not a prefix of these.
+        """
+        if layout not in LAYOUTS:
+            raise ValueError(f"unknown descriptor layout {layout!r} (known: {', '.join(LAYOUTS)})")
+        feats = {}
+        for node in PERCEIVED_NODES:
+            want, have = LAYOUTS[layout][node], self.columns(node)
+            if have[:len(want)] != want:
+                raise ValueError(f"the {node} columns {', '.join(have)} do not begin with those of the {layout} "
+                                 f"layout ({', '.join(want)})")
+            feats[node] = self.features[node][:, :len(want)]
+        return Descriptors(feats)
+
     def columns(self, node: str) -> tuple[str, ...]:
         """The names of ``node``'s columns."""
         return layout_of(node, self.features[node].shape[1])

@@ -122,9 +122,9 @@ class EffectPerceiver:
         readings = self.readings(descriptors)
         if model is None or self.naming == "rule":
             return effect_concept(action, obj.shape, readings), readings, None
-        from langboot.tasks.perceive import name_effect
-
         from itertools import combinations
+
+        from langboot.tasks.perceive import name_effect
 
         # Symbols the model has never seen together (evidence of probability 0) say
         # nothing: leave out as few effect nodes as needed, in node order.

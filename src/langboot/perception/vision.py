@@ -41,10 +41,9 @@ much: they measure the object, not its picture.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
-
-from dataclasses import dataclass
 
 from langboot.data.descriptors import COLUMNS, EMBODIED_COLUMNS, N_HUE_BINS, SHAPE_DESCRIPTORS
 from langboot.errors import LangbootError
