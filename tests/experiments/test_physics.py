@@ -36,6 +36,9 @@ def test_run_has_truth_descriptors_and_the_authors_layout(small_run):
     assert len(run) == 6 and run.ids == tuple(str(i) for i in range(1, 7))
     assert run.descriptors is not None and len(run.descriptors) == 6
     assert run.descriptors["Color"].shape == (6, 16)
+    # the embodied layout: displacement and height gain, load-bearing contact
+    assert run.descriptors["ObjVel"].shape == (6, 3) and run.descriptors["Contact"].shape == (6, 2)
+    assert (run.descriptors["Contact"][:, 1] <= run.descriptors["Contact"][:, 0] + 1e-12).all()
     np.testing.assert_allclose(run.descriptors["Color"].sum(axis=1), 1.0)
     exps = run.experiments()
     assert exps.dataset.schema.names == ("Action", "Color", "Shape", "Size", "ObjVel", "ObjHandVel", "HandVel",
@@ -47,6 +50,30 @@ def test_run_has_truth_descriptors_and_the_authors_layout(small_run):
         assert effect_concept(drec["Action"], drec["Shape"], drec) == concept
         assert {k: rec[k] for k in ("Action", "Color", "Shape", "Size")} == \
             {k: drec[k] for k in ("Action", "Color", "Shape", "Size")}
+
+
+@pytest.mark.parametrize("event", ["lift", "drop", "miss", "roll", "slide", "stay", "rest", "moved"])
+@pytest.mark.parametrize("contact", ["short", "long"])
+@pytest.mark.parametrize("obj_vel", ["slow", "medium", "fast"])
+def test_describing_records_say_what_really_happened_whatever_the_readings(event, contact, obj_vel):
+    """Readings contradict the event as they do in the physics world (a missed grasp of a
+    big object with long contact, a tap that left a cube in place at medium speed): the
+    describer still names the event's concept."""
+    from langboot.data.lexicon import effect_concept
+    from langboot.world.physics.outcome import EVENT_CONCEPT
+
+    action = {"lift": "grasp", "drop": "grasp", "miss": "grasp", "roll": "tap", "slide": "tap", "stay": "tap",
+              "rest": "touch", "moved": "touch"}[event]
+    shape = "circle" if event == "roll" else "box"
+    concept = EVENT_CONCEPT[event] or "slides"
+    rec = {"Action": action, "Color": "blue", "Shape": shape, "Size": "big", "ObjVel": obj_vel,
+           "ObjHandVel": "slow", "HandVel": "slow", "Contact": contact}
+    run = PhysicsExperiments(settings=PhysicsSettings(n_experiments=1), ids=("1",), truth=(rec,), events=(event,),
+                             concepts=(concept,), measures={}, descriptors=None, params=({},))
+    (drec,) = describing_records(run)
+    assert effect_concept(action, shape, drec) == concept
+    assert {k: drec[k] for k in ("Action", "Color", "Shape", "Size", "ObjHandVel", "HandVel")} == \
+        {k: rec[k] for k in ("Action", "Color", "Shape", "Size", "ObjHandVel", "HandVel")}
 
 
 def test_cache_gives_back_the_same_run_and_changed_settings_do_not(small_run):

@@ -78,3 +78,14 @@ def test_bad_inputs(simulation):
         perceive(simulation.descriptors, [r["Action"] for r in simulation.records], prototypes=PROTOTYPES, max_dims=0)
     with pytest.raises(ValueError, match="the parameter pixels of SensorModel"):
         SensorModel(pixels=1)
+
+
+def test_new_experiences_take_the_symbols_the_clusters_gave_the_old(perception, simulation):
+    """The fitted clusters perceive an experience as k-means labelled it (nearest centre)."""
+    desc = simulation.descriptors
+    for i in range(0, len(desc), 7):
+        row = {n: desc[n][i] for n in PERCEIVED_NODES}
+        got = perception.symbols(row)
+        assert got == {n: perception.records[i][n] for n in PERCEIVED_NODES}
+    assert set(perception.clusters) == set(PERCEIVED_NODES)
+    assert perception.clusters["Color"].pca is not None and perception.clusters["Contact"].pca is None
