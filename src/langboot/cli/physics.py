@@ -246,6 +246,7 @@ def act_cmd(
     """Carry out an instruction in the physics world and check whether it worked."""
     require_extra("physics", *PHYSICS_MODULES)
     from langboot.bn import WordAffordanceModel
+    from langboot.data.lexicon import present_verb
     from langboot.experiments.act import EffectPerceiver, act
     from langboot.world.physics.errors import SceneError
     from langboot.world.physics.objects import PhysicalObject
@@ -298,7 +299,7 @@ def act_cmd(
     if r.refused:
         console.print(f"[yellow]{instruction!r}: impossible here[/] — the robot does nothing")
     else:
-        console.print(f"{instruction!r}: the robot {r.action}s the {r.object} (p = {r.probability:.3f})")
+        console.print(f"{instruction!r}: the robot {present_verb(r.action)} the {r.object} (p = {r.probability:.3f})")
         if r.requested:
             asked = " or ".join(sorted(r.requested))
             seen = "" if r.perceived_effect is None else f"; it saw: {r.perceived_effect}"

@@ -127,6 +127,19 @@ def effect_concept(action: str, shape: str, readings: Mapping[str, str]) -> str:
     return "rolls" if shape == "circle" else "slides"
 
 
+def present_verb(action: str) -> str:
+    """The present form of the action's first verb, as in "the robot touches the ball".
+
+    Examples
+    --------
+    >>> present_verb("touch")
+    'touches'
+    """
+    if action not in VERBS:
+        raise ValueError(f"the parameter action must be one of {', '.join(VERBS)}; got {action!r} instead")
+    return INFLECTIONS[VERBS[action][0]].present
+
+
 def is_usual(action: str, concept: str) -> bool:
     """Whether ``concept`` is what ``action`` usually brings (else the describer says "but")."""
     return concept in USUAL_EFFECT[action]

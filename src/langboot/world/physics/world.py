@@ -340,6 +340,22 @@ class PhysicsWorld:
         """The hand's position (robot state)."""
         return self.data.xpos[self._hand_body].copy()
 
+    def finger_openings(self) -> np.ndarray:
+        """How far each finger (left, right) stands from the hand's centre line (m), from
+        its joint: :data:`~langboot.world.physics.controllers.FINGERS_OPEN` when open."""
+        d = self.data
+        return np.abs([d.qpos[self._jnt["finger_left"]], d.qpos[self._jnt["finger_right"]]]).astype(float)
+
+    def touch_readings(self) -> np.ndarray:
+        """The two fingers' touch sensors (left, right), N."""
+        return np.array([self.data.sensordata[a] for a in self._touch_adr], dtype=float)
+
+    def proprioception(self) -> np.ndarray:
+        """What the robot senses of its own body now, shape (7,): the hand's position
+        (x, y, z, m), the finger openings (left, right, m) and the touch sensors (left,
+        right, N)."""
+        return np.concatenate([self.hand_position(), self.finger_openings(), self.touch_readings()])
+
     # -- one action ------------------------------------------------------------------------
     def run(self, action: str, placements: Sequence[Placement], target: int = 0, *,
             rng: np.random.Generator, params: dict | None = None, video: bool = False) -> Episode:
