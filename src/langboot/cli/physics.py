@@ -360,3 +360,43 @@ def physics_curve(
             w, wo = cell["with_affordances"], cell["without_affordances"]
             t.add_row(str(size), d, f"{w[0]:.3f} / {w[1]:.3f}", f"{wo[0]:.3f} / {wo[1]:.3f}", f"{w[0] - wo[0]:+.3f}")
     console.print(t)
+
+
+@world_app.command("gym-score")
+@handle_errors
+def gym_score(
+    model: Annotated[Path, typer.Option("--model", "-m", help="A model file (the physics demo's model.json).")],
+    episodes: Annotated[int, typer.Option(min=1, help="Episodes per seed.")] = 20,
+    seeds: Annotated[list[int] | None, typer.Option("--seed", min=0, help="A seed (repeatable: one run of "
+                                                                         "--episodes episodes per seed).")] = None,
+    objects: Annotated[int, typer.Option("--objects", min=1, max=5, help="Objects on each table.")] = 3,
+    requests: Annotated[int, typer.Option("--requests", min=1, help="Instructions per episode.")] = 5,
+    json_out: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
+) -> None:
+    """Score a random agent and the learned model's agent on langboot/TabletopInstruction-v0."""
+    require_extra("physics", *PHYSICS_MODULES, "gymnasium")
+    from langboot.bn import WordAffordanceModel
+    from langboot.experiments.gym_agents import INSTRUCTION_ENV_ID, gym_scores
+
+    m = WordAffordanceModel.load(model)
+    seed_list = list(seeds) if seeds else [0]
+    total = 2 * len(seed_list) * episodes * requests
+    with _bar() as bar:
+        task = bar.add_task("requests", total=total)
+        result = gym_scores(m, episodes=episodes, seeds=seed_list, n_objects=objects, n_requests=requests,
+                            progress=lambda: bar.advance(task))
+    if json_out:
+        emit_json("world gym-score", result.to_dict())
+        return
+    t = Table(title=f"{INSTRUCTION_ENV_ID}: {len(seed_list)} seed(s) x {episodes} episodes x {requests} requests, "
+                    f"{objects} objects per table")
+    for col in ("agent", "mean reward", "95% CI", "action and object fit the words", "refused (acted at random)"):
+        t.add_column(col, justify="left" if col == "agent" else "right")
+    for s in result.scores:
+        d = s.to_dict()
+        t.add_row(s.agent, f"{d['mean_reward']:.3f}", f"± {d['ci95']:.3f}", f"{100 * d['fits_share']:.0f}%",
+                  str(d["refused"]) if s.agent != "random" else "")
+    diff, hw = result.difference()
+    t.add_row("difference (paired)", f"{diff:+.3f}", f"± {hw:.3f}", "", "")
+    console.print(t)
+    console.print(f"[dim]seeds {', '.join(map(str, seed_list))}; model {model}[/]")
