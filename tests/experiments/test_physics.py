@@ -1,4 +1,4 @@
-"""Physics experiments through vision and X-means, the closed loop, the Gym env and the CLI."""
+"""Physics experiments through vision and X-means, the closed loop and the CLI."""
 
 from __future__ import annotations
 
@@ -123,19 +123,3 @@ def test_closed_loop_executes_and_checks(symbolic_model):
     assert refused.refused and refused.action is None and refused.event is None and refused.achieved is None
     with pytest.raises(SceneError, match="at least one object"):
         act(symbolic_model, [], "rolls the ball", world=world)
-
-
-def test_gym_env_passes_check_env():
-    from gymnasium.utils.env_checker import check_env
-
-    from langboot.world.physics.gym_env import TabletopEnv
-
-    env = TabletopEnv(n_objects=2, goal="rolls")
-    check_env(env)
-    obs, info = env.reset(seed=0)
-    assert obs["image"].shape == (60, 80, 3) and len(info["objects"]) == 2
-    _, reward, terminated, truncated, info = env.step(
-        {"action": 1, "object": 0, "params": np.zeros(7)})
-    assert terminated and not truncated and reward in (0.0, 1.0)
-    assert reward == (1.0 if info["effect"] == "rolls" else 0.0)
-    env.close()

@@ -26,11 +26,15 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from langboot.world.physics.controllers import ACTIONS
 from langboot.world.rules import COLORS, SHAPES, SIZES
+
+if TYPE_CHECKING:
+    from langboot.bn.model import WordAffordanceModel
 
 #: The verbal-request environment's id.
 INSTRUCTION_ENV_ID = "langboot/TabletopInstruction-v0"
@@ -86,7 +90,7 @@ class ModelAgent:
         Draws the execution parameters (and the choice when the model refuses).
     """
 
-    model: object
+    model: WordAffordanceModel
     rng: np.random.Generator
     name: str = "learned model"
     refused: int = 0
@@ -180,7 +184,14 @@ class GymScores:
         return {"env": INSTRUCTION_ENV_ID, "seeds": list(self.seeds), "episodes_per_seed": self.episodes_per_seed,
                 "n_objects": self.n_objects, "n_requests": self.n_requests,
                 "agents": [s.to_dict() for s in self.scores],
-                "difference": {"mean": diff, "ci95": hw}}
+                "difference": {"mean": diff, "ci95": hw},
+                "per_seed": self.per_seed()}
+
+    def per_seed(self) -> dict[str, dict[str, float]]:
+        """Mean reward of each agent on each seed's episodes."""
+        n = self.episodes_per_seed
+        return {str(s): {a.agent: float(a.rewards[j * n:(j + 1) * n].mean()) for a in self.scores}
+                for j, s in enumerate(self.seeds)}
 
 
 def play(env, agent, reset_seeds: Sequence[int], *, progress: Callable[[], None] | None = None) -> AgentScore:
@@ -202,8 +213,8 @@ def play(env, agent, reset_seeds: Sequence[int], *, progress: Callable[[], None]
     return AgentScore(agent.name, np.asarray(rewards, dtype=float), np.asarray(fits, dtype=bool), agent.refused)
 
 
-def gym_scores(model, *, episodes: int = 20, seeds: Sequence[int] = (0,), n_objects: int = 3, n_requests: int = 5,
-               image_shape: tuple[int, int] = (30, 40), progress: Callable[[], None] | None = None) -> GymScores:
+def gym_scores(model: WordAffordanceModel, *, episodes: int = 20, seeds: Sequence[int] = (0,), n_objects: int = 3,
+               n_requests: int = 5, image_shape: tuple[int, int] = (30, 40), progress: Callable[[], None] | None = None) -> GymScores:
     """The random agent and the learned model's agent on ``episodes`` episodes per seed.
 
     Episode ``e`` of seed ``s`` resets the environment with a seed drawn from
@@ -228,7 +239,8 @@ def gym_scores(model, *, episodes: int = 20, seeds: Sequence[int] = (0,), n_obje
         raise ValueError(f"the parameter episodes of gym_scores must be >= 1; got {episodes!r} instead")
     if len(seeds) == 0:
         raise ValueError("the parameter seeds of gym_scores must name at least one seed; got none")
-    reset_seeds, streams = [], []
+    reset_seeds: list[int] = []
+    streams: list[tuple[np.random.SeedSequence, np.random.SeedSequence]] = []
     for s in seeds:
         sq_reset, sq_random, sq_model = np.random.SeedSequence(int(s)).spawn(3)
         reset_seeds.extend(int(x) for x in sq_reset.generate_state(episodes))

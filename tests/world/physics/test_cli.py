@@ -106,3 +106,22 @@ def test_physics_curve_jobs_follow_joblibs_convention(tmp_path, camera_world):
     assert r.exit_code == 2 and "--jobs must not be 0" in r.output
     with pytest.raises(ValueError, match="n_jobs of simulate_physics"):
         simulate_physics(PhysicsSettings(n_experiments=1), n_jobs=0)
+
+
+def test_act_says_what_the_robot_does_in_english(model_file, physics_world):
+    r = run("act", "--model", model_file, "--object", "big blue box", "touches the big blue box", "--no-camera")
+    assert r.exit_code == 0, r.output
+    assert "the robot touches the big blue box" in r.stdout and "touchs" not in r.stdout
+
+
+def test_gym_score_prints_both_agents(model_file):
+    r = run("world", "gym-score", "--model", model_file, "--episodes", 2, "--requests", 2, "--objects", 2, "--json")
+    assert r.exit_code == 0, r.output
+    d = json.loads(r.stdout)["result"]
+    assert [a["agent"] for a in d["agents"]] == ["random", "learned model"]
+    assert all(a["requests"] == 4 and 0 <= a["mean_reward"] <= 1 for a in d["agents"])
+    assert d["difference"]["mean"] == pytest.approx(d["agents"][1]["mean_reward"] - d["agents"][0]["mean_reward"])
+    text = run("world", "gym-score", "--model", model_file, "--episodes", 2, "--requests", 2, "--objects", 2)
+    assert text.exit_code == 0, text.output
+    assert "learned model" in text.stdout and "difference" in text.stdout
+    assert f"{d['agents'][1]['mean_reward']:.3f}" in text.stdout  # the same seeds, the same numbers

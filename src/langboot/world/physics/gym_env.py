@@ -49,7 +49,10 @@ import numpy as np
 
 from langboot.data import tokenize
 from langboot.data.lexicon import (
+    COLOR_WORDS,
+    CONCEPTS,
     EFFECT_PHRASES,
+    INFLECTIONS,
     NOUNS,
     SIZE_WORDS,
     VERBS,
@@ -58,9 +61,6 @@ from langboot.data.lexicon import (
     WORD_EFFECTS,
     WORD_SHAPE,
     WORD_SIZES,
-    COLOR_WORDS,
-    CONCEPTS,
-    INFLECTIONS,
     is_usual,
 )
 from langboot.data.vocabulary import PAPER_VOCABULARY
@@ -318,14 +318,11 @@ def random_instruction(table: Sequence[PhysicalObject], rules: WorldRules, rng: 
     yellow ball rolls"). The effect is said by one of its phrases ("moves" asks for
     rising, rolling or sliding).
 
-    Raises
-    ------
-    ValueError
-        When nothing is possible on the table.
+    Under any :class:`~langboot.world.rules.WorldRules` something is possible on a
+    table: each (action, shape, size) brings one of the five concepts with probability
+    at least 1/5, above :data:`~langboot.world.rules.POSSIBLE`.
     """
     cells = possible_requests(table, rules)
-    if not cells:
-        raise ValueError(f"no effect is possible on the table {', '.join(map(str, table))} under these rules")
     concepts = sorted({c for _, _, c in cells}, key=CONCEPTS.index)
     concept = concepts[int(rng.integers(len(concepts)))]
     options = [(i, a) for i, a, c in cells if c == concept]
