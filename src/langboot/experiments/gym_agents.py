@@ -214,7 +214,8 @@ def play(env, agent, reset_seeds: Sequence[int], *, progress: Callable[[], None]
 
 
 def gym_scores(model: WordAffordanceModel, *, episodes: int = 20, seeds: Sequence[int] = (0,), n_objects: int = 3,
-               n_requests: int = 5, image_shape: tuple[int, int] = (30, 40), progress: Callable[[], None] | None = None) -> GymScores:
+               n_requests: int = 5, image_shape: tuple[int, int] = (30, 40),
+               progress: Callable[[], None] | None = None) -> GymScores:
     """The random agent and the learned model's agent on ``episodes`` episodes per seed.
 
     Episode ``e`` of seed ``s`` resets the environment with a seed drawn from
