@@ -80,7 +80,7 @@ def test_gym_scores_are_paired_seeded_and_rewards_follow_the_requests(model):
 
 def test_requests_are_possible_under_the_measured_physics():
     from langboot.experiments.physics import physics_rules
-    from langboot.world.physics.gym_env import random_instruction
+    from langboot.world.physics.gym_env import possible_requests, random_instruction
     from langboot.world.physics.objects import ALL_OBJECTS
 
     rng = np.random.default_rng(3)
@@ -89,3 +89,6 @@ def test_requests_are_possible_under_the_measured_physics():
         table = [ALL_OBJECTS[i] for i in rng.choice(24, 3, replace=False)]
         req = parse_instruction(random_instruction(table, rules, rng))
         assert req.possible(table, rules)
+        assert possible_requests(table, rules) == [
+            (i, a, c) for i, o in enumerate(table) for a in ("grasp", "tap", "touch")
+            for c in ("still", "rises", "falls", "rolls", "slides") if rules.possible(a, o.shape, o.size, c)]

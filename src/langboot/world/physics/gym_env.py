@@ -69,7 +69,7 @@ from langboot.world.physics.errors import PhysicsUnavailableError
 from langboot.world.physics.objects import ALL_OBJECTS, PhysicalObject
 from langboot.world.physics.outcome import outcome
 from langboot.world.physics.world import CameraSettings, PhysicsWorld, Placement
-from langboot.world.rules import COLORS, SHAPES, SIZES, WorldRules
+from langboot.world.rules import COLORS, POSSIBLE, SHAPES, SIZES, WorldRules
 
 try:
     import gymnasium as gym
@@ -302,9 +302,17 @@ def parse_instruction(text: str) -> Request:
 
 
 def possible_requests(table: Sequence[PhysicalObject], rules: WorldRules) -> list[tuple[int, str, str]]:
-    """Every (object index, action, effect concept) on ``table`` that ``rules`` make possible."""
-    return [(i, a, c) for i, o in enumerate(table) for a in ACTIONS for c in CONCEPTS
-            if rules.possible(a, o.shape, o.size, c)]
+    """Every (object index, action, effect concept) on ``table`` that ``rules`` make possible
+    (:meth:`~langboot.world.rules.WorldRules.possible`, one query per action, shape and size)."""
+    probs: dict[tuple[str, str, str], Mapping[str, float]] = {}
+    out = []
+    for i, o in enumerate(table):
+        for a in ACTIONS:
+            key = (a, o.shape, o.size)
+            if key not in probs:
+                probs[key] = rules.concept_probabilities(*key)
+            out.extend((i, a, c) for c in CONCEPTS if probs[key][c] > POSSIBLE)
+    return out
 
 
 def random_instruction(table: Sequence[PhysicalObject], rules: WorldRules, rng: np.random.Generator) -> str:
