@@ -305,7 +305,7 @@ def possible_requests(table: Sequence[PhysicalObject], rules: WorldRules) -> lis
     """Every (object index, action, effect concept) on ``table`` that ``rules`` make possible
     (:meth:`~langboot.world.rules.WorldRules.possible`, one query per action, shape and size)."""
     probs: dict[tuple[str, str, str], Mapping[str, float]] = {}
-    out = []
+    out: list[tuple[int, str, str]] = []
     for i, o in enumerate(table):
         for a in ACTIONS:
             key = (a, o.shape, o.size)
