@@ -65,6 +65,11 @@ def test_params_has_one_entry_per_parameter_of_the_longest_action_and_the_docs_s
     env = TabletopEnv(n_objects=1, image_shape=SMALL)
     assert env.action_space["params"].shape == (longest,)
     env.close()
+    from langboot.world.physics.controllers import parameters_at
+
+    assert parameters_at("grasp", np.zeros(N_PARAMS)) == {n: m for n, (m, _) in PARAMETERS["grasp"].items()}
+    with pytest.raises(ValueError, match="at least 6 entries for touch"):
+        parameters_at("touch", np.zeros(5))
     doc = gym_env.__doc__
     assert f"Box(-3, 3, ({longest},))" in doc
     for action, params in PARAMETERS.items():

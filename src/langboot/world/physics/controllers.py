@@ -110,6 +110,28 @@ def sample_parameters(action: str, rng: np.random.Generator, *, noise: float = 1
     return out
 
 
+def parameters_at(action: str, deviations) -> dict[str, float]:
+    """The parameters of ``action`` ``deviations`` standard deviations from their nominal
+    values (in :data:`PARAMETERS` order; extra entries are ignored), kept physical by the
+    same lower bounds as :func:`sample_parameters`.
+
+    Examples
+    --------
+    >>> round(parameters_at("tap", [0, 0, 1, 0, 0])["speed"], 3)  # 0.45 m/s + 1 x 0.12
+    0.57
+    >>> parameters_at("tap", [0, 0, -9, 0, 0])["speed"]  # never slower than 0.02 m/s
+    0.02
+    """
+    if action not in PARAMETERS:
+        raise ValueError(f"the parameter action must be one of {', '.join(ACTIONS)}; got {action!r} instead")
+    z = [float(v) for v in deviations]
+    names = PARAMETERS[action]
+    if len(z) < len(names):
+        raise ValueError(f"the parameter deviations of parameters_at must have at least {len(names)} entries for "
+                         f"{action} ({', '.join(names)}); got {len(z)}")
+    return {name: max(mean + sd * z[i], _MIN.get(name, -np.inf)) for i, (name, (mean, sd)) in enumerate(names.items())}
+
+
 def plan(action: str, position: np.ndarray, half_height: float, half_width: float,
          params: Mapping[str, float], home: np.ndarray) -> list[Waypoint]:
     """The waypoints of ``action`` on an object believed at ``position`` (x, y on the table).

@@ -64,7 +64,7 @@ from langboot.data.lexicon import (
     is_usual,
 )
 from langboot.data.vocabulary import PAPER_VOCABULARY
-from langboot.world.physics.controllers import _MIN, ACTIONS, PARAMETERS
+from langboot.world.physics.controllers import ACTIONS, PARAMETERS, parameters_at
 from langboot.world.physics.errors import PhysicsUnavailableError
 from langboot.world.physics.objects import ALL_OBJECTS, PhysicalObject
 from langboot.world.physics.outcome import outcome
@@ -164,11 +164,7 @@ class _TabletopBase(gym.Env):
         if z.shape != (N_PARAMS,) or not np.isfinite(z).all():
             raise _env_error(name, "parameters action['params']", f"{N_PARAMS} finite numbers", z.tolist())
         a = ACTIONS[int(a_idx)]
-        z = np.clip(z, -3.0, 3.0)
-        params = {}
-        for i, (p, (mean, sd)) in enumerate(PARAMETERS[a].items()):
-            params[p] = max(mean + sd * float(z[i]), _MIN.get(p, -np.inf))
-        return a, int(target), params
+        return a, int(target), parameters_at(a, np.clip(z, -3.0, 3.0))
 
     def _execute(self, action: Mapping) -> tuple[str, int, dict]:
         a, target, params = self._decode(action)
