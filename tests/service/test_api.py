@@ -447,7 +447,7 @@ def test_typed_instructions_need_no_worker_thread(client, monkeypatch):
 
 
 def test_parsed_object_names_are_remembered_within_a_bound(registry, monkeypatch):
-    from langboot.service import app as service_app
+    from langboot.service import state as service_app
     from langboot.service.limits import ServiceLimits
 
     monkeypatch.setattr(service_app, "_MAX_PARSED_OBJECTS", 2)

@@ -1,0 +1,25 @@
+"""The service itself: is it up, what can it do, which limits apply (tag ``service``)."""
+
+from __future__ import annotations
+
+from fastapi import APIRouter
+
+from langboot.service import schemas as S
+from langboot.service.deps import LimitsDep, RendererDep, ServiceDep
+
+router = APIRouter(prefix="/api", tags=["service"])
+
+
+@router.get("/health", response_model=S.Health)
+async def health(service: ServiceDep, renderer: RendererDep) -> S.Health:
+    return S.Health(status="ok", models=list(service.registry), speech=service.speech,
+                    physics=service.actor is not None, renderer=renderer.name)
+
+
+@router.get("/limits")
+def get_limits(limits: LimitsDep) -> dict:
+    """The limits every request is checked against before work starts."""
+    return limits.to_dict()
+
+
+__all__ = ["router"]

@@ -1,0 +1,155 @@
+"""Instructions, typed (eq. 2) and spoken (recognition, then rescoring in context, eq. 3) (tag ``instructions``).
+
+Typed instructions and rescoring run on the event loop's thread: the limits bound each
+to a few milliseconds, less than a hand-off to a thread would cost. Recognition runs in
+the recognizer's worker processes.
+"""
+
+from __future__ import annotations
+
+import json
+from typing import Annotated, Any
+
+import pydantic_core
+from fastapi import APIRouter, File, Form, Response, UploadFile
+
+from langboot.service import schemas as S
+from langboot.service.deps import LimitsDep, ModelName, RecognitionDep, ServiceDep, json_body, upload_body
+from langboot.service.errors import ERRORS, ApiError
+from langboot.service.recognition import audio_info
+from langboot.service.registry import ServedModel
+from langboot.tasks import TableObject, follow_instruction, rescore
+from langboot.tasks.instruct import InstructionResult
+
+router = APIRouter(prefix="/api/models/{model}", tags=["instructions"], responses=ERRORS)
+
+
+def reason(result: InstructionResult) -> str | None:
+    """Why an instruction is impossible, in words (None when it is not)."""
+    if not result.impossible:
+        return None
+    if not result.words:
+        return "none of the words is in the model's vocabulary: there is nothing to act on"
+    if result.inconsistent:
+        return "the words contradict each other under the model (their probability is 0)"
+    return "impossible in this context: no action on any object on the table fits the words"
+
+
+def instruct_response(model: str, text: str, objects: list[TableObject], result: InstructionResult) -> dict[str, Any]:
+    """The fields of :class:`~langboot.service.schemas.InstructResponse` for ``result``, as JSON values."""
+    names = [str(o) for o in objects]
+    choices = [
+        {"rank": k + 1, "action": c.action, "object": names[c.object_index], "object_index": c.object_index,
+         "p": c.probability}
+        for k, c in enumerate(result.choices)
+    ]
+    return {
+        "model": model, "instruction": text, "words": list(result.words),
+        "out_of_vocabulary": list(result.out_of_vocabulary), "impossible": result.impossible,
+        "reason": reason(result), "evidence_probability": result.evidence_probability,
+        "objects": [{"name": n, "features": dict(o.features)} for n, o in zip(names, objects, strict=True)],
+        "choices": choices, "best": None if result.impossible else choices[0],
+    }
+
+
+def follow(served: ServedModel, objects: list[TableObject], text: str) -> dict[str, Any]:
+    """Follow ``text`` with ``objects`` on the table (eq. 2): the response as JSON values.
+
+    The fields of :class:`~langboot.service.schemas.InstructResponse` (the tests check
+    every answer against it); plain values, not pydantic models, because building
+    and validating some 40 models per answer cost as much as the inference.
+
+    Raises
+    ------
+    ApiError
+        422 for an invalid instruction.
+    """
+    try:
+        result = follow_instruction(served.model, objects, text)
+    except ValueError as exc:
+        raise ApiError(422, "invalid_instruction", f"instruction: {exc}", "instruction") from None
+    return instruct_response(served.name, text, objects, result)
+
+
+@router.post("/instruct", response_model=S.InstructResponse, dependencies=[json_body])
+async def instruct(model: ModelName, body: S.InstructRequest, service: ServiceDep) -> Response:
+    """Rank every (action, object) pair on the table for a typed instruction (eq. 2)."""
+    # Run on the event loop, not in a thread: the limits bound this work to a few
+    # milliseconds, and a thread hand-off would cost about as much as the work itself.
+    served = service.model(model)
+    text = service.instruction(body.instruction)
+    objects = service.objects(served, body.objects)
+    # Plain JSON values serialized once (pydantic's serializer), no model built.
+    return Response(pydantic_core.to_json(follow(served, objects, text)), media_type="application/json")
+
+
+@router.post("/speech", response_model=S.SpeechResponse, dependencies=[upload_body])
+async def speech(
+    model: ModelName,
+    audio: Annotated[UploadFile, File(description="A WAV or FLAC recording (any rate, any channels).")],
+    objects: Annotated[str, Form(description='The objects on the table, as a JSON list, e.g. '
+                                             '["yellow small circle", "green2 small box"].')],
+    service: ServiceDep,
+    limits: LimitsDep,
+    recognition: RecognitionDep,
+) -> S.SpeechResponse:
+    """Recognize a spoken instruction, rescore the N-best list with the table (eq. 3), follow the winner."""
+    served = service.model(model)
+    try:
+        listed = json.loads(objects)
+    except json.JSONDecodeError as exc:
+        raise ApiError(400, "malformed_json", f"objects: not valid JSON ({exc})", "objects") from None
+    if not isinstance(listed, list) or not all(isinstance(o, str | dict) for o in listed):
+        raise ApiError(422, "invalid_field", "objects: must be a JSON list of object names or mappings",
+                       "objects")
+    table = service.objects(served, listed)
+    data = await audio.read()
+    from langboot.speech.audio import AudioError
+
+    try:
+        duration, _ = audio_info(data)
+    except AudioError as exc:
+        raise ApiError(422, "bad_audio", f"audio: {exc}", "audio") from None
+    if duration > limits.max_audio_seconds:
+        raise ApiError(422, "audio_too_long",
+                       f"audio: {duration:.1f} s of audio; the limit is {limits.max_audio_seconds:g} s", "audio")
+    if service.pending_audio >= limits.max_pending_audio:
+        raise ApiError(503, "busy", f"{service.pending_audio} recordings are waiting for the recognizer (the "
+                       f"limit is {limits.max_pending_audio}); try again in a few seconds")
+    service.pending_audio += 1  # one event loop: no lock needed
+    try:
+        rec = await recognition.recognize(data, served.model.vocabulary)
+    except AudioError as exc:
+        raise ApiError(422, "bad_audio", f"audio: {exc}", "audio") from None
+    finally:
+        service.pending_audio -= 1
+    # Rescoring is bounded by the limits (N-best x objects) like a typed instruction: on the loop too.
+    return speech_response(served, table, rec)
+
+
+def speech_response(served: ServedModel, table: list[TableObject], rec: dict) -> S.SpeechResponse:
+    """The answer to a recording: what was heard, the N-best list rescored with the table, the winner followed."""
+    nbest = [(" ".join(h["words"]), float(h["prob"])) for h in rec["nbest"] if h["words"]]
+    recognition = S.RecognitionOut(words=rec["words"], duration=rec["duration"],
+                                   nbest=[{"words": w, "p": p} for w, p in nbest])
+    if not nbest:
+        return S.SpeechResponse(model=served.name, recognition=recognition, rescored=[], winner=None,
+                                changed_by_context=False, instruction=None)
+    result = rescore(served.model, table, nbest)
+    total = sum(h.score for h in result.hypotheses)
+    rescored = [
+        S.HypothesisOut(rank=k + 1, words=h.hypothesis.text, asr_p=h.hypothesis.probability,
+                        out_of_vocabulary=list(h.out_of_vocabulary), per_object=list(h.per_object), score=h.score,
+                        p_context=h.score / total if total > 0 else 0.0)
+        for k, h in enumerate(result.hypotheses)
+    ]
+    best = result.best
+    winner = best.hypothesis.text if best is not None else None
+    instruction = None
+    if winner is not None:
+        instruction = S.InstructResponse.model_validate(follow(served, table, winner))
+    return S.SpeechResponse(model=served.name, recognition=recognition, rescored=rescored, winner=winner,
+                            changed_by_context=winner is not None and winner != nbest[0][0], instruction=instruction)
+
+
+__all__ = ["follow", "instruct_response", "reason", "router", "speech_response"]
