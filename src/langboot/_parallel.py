@@ -13,15 +13,26 @@ worker processes (kept alive between calls), and anything registered with joblib
 ``joblib.parallel_config(backend=...)`` (threads, a Dask cluster, ...). The functions
 here only hand joblib independent tasks whose results do not depend on who runs them,
 so the numbers are the same for any backend and any number of workers.
+
+Every task runs under the limits of the code that handed it out
+(:func:`langboot.limits.current`, taken when the tasks are handed to joblib), in any
+worker process or thread, as scikit-learn's ``Parallel`` carries its configuration:
+:func:`run_tasks` does so, and code that calls joblib itself uses this module's
+:class:`Parallel` (``from langboot._parallel import Parallel, delayed``) or wraps its
+tasks with :func:`with_current_limits`.
 """
 
 from __future__ import annotations
 
 import contextlib
+import functools
 from collections.abc import Iterable, Iterator
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from langboot.limits import Limits
 
 
 def check_n_jobs(n_jobs: Any, owner: str) -> int | None:
@@ -94,7 +105,61 @@ def run_tasks(tasks: Iterable[Any], n_jobs: int | None, *, prefer: str | None = 
         # worker spawned but still idle when the parent is SIGKILLed must not survive.
         config = joblib.parallel_config(backend="loky", initializer=watch_parent_from_start)
     with config:
-        yield from joblib.Parallel(n_jobs=n_jobs, prefer=prefer, return_as="generator" if streams else "list")(tasks)
+        yield from _parallel_class()(n_jobs=n_jobs, prefer=prefer, return_as="generator" if streams else "list")(tasks)
+
+
+def with_current_limits(tasks: Iterable[Any]) -> Iterator[Any]:
+    """``joblib.delayed`` tasks that each run under the limits in force now, wherever they run.
+
+    The limits (:func:`langboot.limits.current`) are taken when this is called, in the
+    caller's thread; a worker process or thread applies them around the task with
+    :func:`langboot.limits.override`, so an override of the caller holds in its workers
+    and in no one else's.
+    """
+    from langboot import limits
+
+    snapshot = limits.current()
+    return ((_WithLimits(f, snapshot), args, kwargs) for f, args, kwargs in tasks)
+
+
+class _WithLimits:
+    """A task function that runs under given limits."""
+
+    def __init__(self, fn: Any, snapshot: Limits) -> None:
+        self.fn = fn
+        self.limits = snapshot
+
+    def __call__(self, *args: Any, **kwargs: Any) -> Any:
+        from langboot import limits
+
+        with limits.override(self.limits):
+            return self.fn(*args, **kwargs)
+
+
+@functools.cache
+def _parallel_class() -> type:
+    import joblib
+
+    class Parallel(joblib.Parallel):  # type: ignore[misc]
+        """:class:`joblib.Parallel` whose tasks run under the caller's limits (:func:`with_current_limits`)."""
+
+        def __call__(self, iterable: Iterable[Any]) -> Any:
+            return super().__call__(with_current_limits(iterable))
+
+    Parallel.__module__ = __name__
+    Parallel.__qualname__ = "Parallel"
+    return Parallel
+
+
+def __getattr__(name: str) -> Any:
+    # Parallel and delayed import joblib when first asked for, not with this module.
+    if name == "Parallel":
+        return _parallel_class()
+    if name == "delayed":
+        import joblib
+
+        return joblib.delayed
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 class _DieWithParent:

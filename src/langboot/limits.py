@@ -6,12 +6,24 @@ three-minute recording decoded with a lattice. Every reader and every allocation
 grows with the input checks it against one of these limits first and raises
 :class:`~langboot.errors.LimitExceededError`, which names the limit and how to raise it.
 
-Each limit can be raised (or lowered) for one process with an environment variable,
-``LANGBOOT_<NAME>`` (e.g. ``LANGBOOT_MAX_JOINT_SIZE=100000000``), or in code, for a
-block, with :func:`override`::
+Each limit can be raised (or lowered) for a process with an environment variable,
+``LANGBOOT_<NAME>`` (e.g. ``LANGBOOT_MAX_JOINT_SIZE=100000000``), read once, when a
+limit is first needed; or in code, for a block, with :func:`override`::
 
     with langboot.limits.override(max_audio_seconds=300):
         recognize_file("long.wav")
+
+An override holds in the thread (or asyncio task) that entered the block and nowhere
+else: it is kept in a :class:`contextvars.ContextVar`, as scikit-learn keeps its
+``config_context``, never in the environment, so a web service's requests, or two
+threads, cannot change each other's limits. Work handed to other threads or processes
+takes the limits along explicitly: :mod:`langboot._parallel` wraps every task with the
+caller's :func:`current` limits, and a worker applies a snapshot with
+``override(snapshot)``::
+
+    snapshot = langboot.limits.current()          # in the caller
+    with langboot.limits.override(snapshot):      # in the worker
+        ...
 
 The defaults are far above what the paper's data needs (in brackets below) and well
 below what would exhaust a laptop.
@@ -20,12 +32,13 @@ below what would exhaust a laptop.
 from __future__ import annotations
 
 import contextlib
+import contextvars
 import os
 import threading
-from collections.abc import Iterator
-from dataclasses import dataclass, fields
+from collections.abc import Iterator, Mapping
+from dataclasses import dataclass, fields, replace
 
-__all__ = ["Limits", "DEFAULTS", "get", "current", "override", "env_name", "check"]
+__all__ = ["Limits", "DEFAULTS", "get", "current", "override", "from_environment", "env_name", "check"]
 
 
 @dataclass(frozen=True)
@@ -79,7 +92,12 @@ class Limits:
 DEFAULTS = Limits()
 _NAMES = tuple(f.name for f in fields(Limits))
 _TYPES = {f.name: type(getattr(DEFAULTS, f.name)) for f in fields(Limits)}
-_lock = threading.Lock()
+
+#: The limits of this context when an :func:`override` block is active (None: the environment's).
+_OVERRIDE: contextvars.ContextVar[Limits | None] = contextvars.ContextVar("langboot_limits", default=None)
+#: The limits of the process's environment, read on first use (:func:`_environment`).
+_from_env: Limits | None = None
+_env_lock = threading.Lock()
 
 
 def env_name(name: str) -> str:
@@ -92,48 +110,105 @@ def _check_name(name: str) -> None:
         raise ValueError(f"unknown limit {name!r}; the limits are: {', '.join(_NAMES)}")
 
 
-def get(name: str) -> int | float:
-    """Current value of limit ``name`` (environment variable, else the default)."""
-    _check_name(name)
-    raw = os.environ.get(env_name(name))
-    if raw is None or not raw.strip():
-        return getattr(DEFAULTS, name)
-    kind = _TYPES[name]
-    try:
-        value = kind(float(raw)) if kind is int else float(raw)
-    except (ValueError, OverflowError):
-        raise ValueError(f"the environment variable {env_name(name)} must be a number; got {raw!r}") from None
-    if not value > 0:
-        raise ValueError(f"the environment variable {env_name(name)} must be positive; got {raw!r}")
-    return value
+def from_environment(environ: Mapping[str, str] | None = None) -> Limits:
+    """The limits an environment sets: each ``LANGBOOT_<NAME>`` over its default.
+
+    Parameters
+    ----------
+    environ : mapping, optional
+        The environment (default: ``os.environ`` as it is now).
+
+    Raises
+    ------
+    ValueError
+        If a variable is not a positive number (the message names it).
+    """
+    environ = os.environ if environ is None else environ
+    values: dict[str, int | float] = {}
+    for name in _NAMES:
+        raw = environ.get(env_name(name))
+        if raw is None or not raw.strip():
+            continue
+        kind = _TYPES[name]
+        try:
+            value = kind(float(raw)) if kind is int else float(raw)
+        except (ValueError, OverflowError):
+            raise ValueError(f"the environment variable {env_name(name)} must be a number; got {raw!r}") from None
+        if not value > 0:
+            raise ValueError(f"the environment variable {env_name(name)} must be positive; got {raw!r}")
+        values[name] = value
+    return replace(DEFAULTS, **values)  # type: ignore[arg-type]
+
+
+def _environment() -> Limits:
+    """The process's limits from its environment, read once (on first use)."""
+    global _from_env
+    if _from_env is None:
+        with _env_lock:
+            if _from_env is None:
+                _from_env = from_environment()
+    return _from_env
 
 
 def current() -> Limits:
-    """All limits as they apply now."""
-    return Limits(**{n: get(n) for n in _NAMES})  # type: ignore[arg-type]
+    """All limits as they apply now, in this thread or task: the innermost :func:`override`,
+    else the environment's (read once), else the defaults.
+
+    Raises
+    ------
+    ValueError
+        If a ``LANGBOOT_<NAME>`` variable is not a positive number.
+    """
+    limits = _OVERRIDE.get()
+    return _environment() if limits is None else limits
+
+
+def get(name: str) -> int | float:
+    """Current value of limit ``name`` (see :func:`current`)."""
+    _check_name(name)
+    value: int | float = getattr(current(), name)
+    return value
 
 
 @contextlib.contextmanager
-def override(**values: int | float) -> Iterator[Limits]:
-    """Change limits for a block (through the environment, so worker processes started
-    inside the block see them too)."""
+def override(limits: Limits | None = None, /, **values: int | float) -> Iterator[Limits]:
+    """Change limits for a block, in this thread or asyncio task only.
+
+    Parameters
+    ----------
+    limits : Limits, optional
+        Start from these limits instead of the current ones: a snapshot taken with
+        :func:`current` where work was handed out, applied where it runs.
+    **values
+        Limits to set, by name (e.g. ``max_audio_seconds=300``).
+
+    Yields
+    ------
+    Limits
+        The limits inside the block.
+
+    Raises
+    ------
+    ValueError
+        For an unknown limit, or a value that is not a positive number.
+    """
+    if limits is not None and not isinstance(limits, Limits):
+        raise ValueError(f"override takes a Limits snapshot (langboot.limits.current()); got {limits!r}")
+    changed: dict[str, int | float] = {}
     for name, value in values.items():
         _check_name(name)
-        if not value > 0:
+        if isinstance(value, bool) or not isinstance(value, int | float) or not value > 0:
             raise ValueError(f"the limit {name} must be positive; got {value!r}")
-    with _lock:
-        saved = {n: os.environ.get(env_name(n)) for n in values}
-        for n, v in values.items():
-            os.environ[env_name(n)] = repr(v)
+        try:
+            changed[name] = int(value) if _TYPES[name] is int else float(value)
+        except OverflowError:
+            raise ValueError(f"the limit {name} must be a finite number; got {value!r}") from None
+    new = replace(current() if limits is None else limits, **changed)  # type: ignore[arg-type]
+    token = _OVERRIDE.set(new)
     try:
-        yield current()
+        yield new
     finally:
-        with _lock:
-            for n, old in saved.items():
-                if old is None:
-                    os.environ.pop(env_name(n), None)
-                else:
-                    os.environ[env_name(n)] = old
+        _OVERRIDE.reset(token)
 
 
 def check(name: str, value: int | float, what: str, *, path: str | os.PathLike | None = None) -> None:

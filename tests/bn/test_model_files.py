@@ -112,13 +112,16 @@ def test_inference_and_counting_stop_at_the_table_limit(corpus, labeled_model):
 
 
 def test_limits_come_from_the_environment(monkeypatch):
+    # The process reads its environment once (tests/test_limits.py); a command line reads
+    # it as it starts, through from_environment.
     monkeypatch.setenv("LANGBOOT_MAX_CARDINALITY", "7")
-    assert limits.get("max_cardinality") == 7
-    with pytest.raises(LimitExceededError, match="LANGBOOT_MAX_CARDINALITY=N"):
-        limits.check_schema({"A": 8}, ["A"])
+    with limits.override(limits.from_environment()):
+        assert limits.get("max_cardinality") == 7
+        with pytest.raises(LimitExceededError, match="LANGBOOT_MAX_CARDINALITY=N"):
+            limits.check_schema({"A": 8}, ["A"])
     monkeypatch.setenv("LANGBOOT_MAX_CARDINALITY", "lots")
     with pytest.raises(ValueError, match="LANGBOOT_MAX_CARDINALITY must be a number"):
-        limits.get("max_cardinality")
+        limits.from_environment()
     with pytest.raises(ValueError, match="unknown limit"):
         limits.get("max_everything")
     assert issubclass(LimitExceededError, LangbootError)

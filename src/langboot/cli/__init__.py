@@ -32,6 +32,7 @@ def _version(value: bool) -> None:
 
 @app.callback()
 def _options(
+    ctx: typer.Context,
     version: Annotated[
         bool, typer.Option("--version", callback=_version, is_eager=True, help="Print the version and exit.")
     ] = False,
@@ -42,6 +43,14 @@ def _options(
     """A robot learns what words mean from its own manipulation experience."""
     State.verbose, State.quiet = verbose, quiet
     setup_logging(verbose)
+    # The command's limits are the environment's as the command starts (LANGBOOT_<NAME>),
+    # also when the command line runs inside a process that read its limits earlier.
+    from langboot import limits
+
+    try:
+        ctx.with_resource(limits.override(limits.from_environment()))
+    except ValueError:
+        pass  # a variable that is not a number: the first limit checked names it (and --help still works)
 
 
 # Each module registers its commands on ``app`` when imported.

@@ -1115,7 +1115,7 @@ def iterate_study(
     With ``impossible_spoken`` (e.g. the demo world's spoken corpus), ``hard`` and
     ``soft`` are also run on it (:attr:`IterateStudy.impossible_corpus`).
     """
-    from joblib import Parallel, delayed
+    from langboot._parallel import Parallel, delayed
 
     step = progress or (lambda _: None)
     base = IterateSettings(rounds=rounds, seed=seeds[0], context_score=context_score)

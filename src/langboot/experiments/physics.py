@@ -304,7 +304,7 @@ def simulate_physics(
             if progress:
                 progress(len(rows), total)
     else:
-        from joblib import Parallel, delayed
+        from langboot._parallel import Parallel, delayed
 
         par = Parallel(n_jobs=n_jobs, return_as="generator_unordered")
         for part in par(delayed(_run_chunk)(settings, c) for c in chunks):

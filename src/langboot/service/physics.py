@@ -14,6 +14,7 @@ picture takes about half a second, an executed action a few seconds.
 
 from __future__ import annotations
 
+import contextvars
 import io
 import threading
 from collections import OrderedDict
@@ -86,8 +87,9 @@ class SharedWorld:
         return self._world
 
     def run(self, fn: Callable[..., T], *args: Any) -> T:
-        """``fn(world, *args)`` on the world's thread."""
-        return self._executor.submit(lambda: fn(self._get(), *args)).result()
+        """``fn(world, *args)`` on the world's thread, under the caller's context (its limits included)."""
+        context = contextvars.copy_context()
+        return self._executor.submit(context.run, lambda: fn(self._get(), *args)).result()
 
     def start(self) -> None:
         """Make the world now (compiling the scene, opening the GL context)."""

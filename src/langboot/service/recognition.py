@@ -20,7 +20,9 @@ from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 from typing import Any
 
+from langboot import limits
 from langboot.errors import ExternalToolError
+from langboot.limits import Limits
 
 SPEECH_INSTALL = "pip install 'langboot[speech]'"
 
@@ -66,25 +68,28 @@ def _recognizer(vocabulary: tuple[str, ...], n_best: int) -> Any:
     return _RECOGNIZERS[key]
 
 
-def _recognize(data: bytes, vocabulary: tuple[str, ...], n_best: int) -> tuple[str, Any]:
-    """Worker: decode and recognize; errors come back as ("audio" | "tool", message)."""
+def _recognize(data: bytes, vocabulary: tuple[str, ...], n_best: int, snapshot: Limits) -> tuple[str, Any]:
+    """Worker: decode and recognize under the web process's limits; errors come back as
+    ("audio" | "tool", message)."""
     from langboot.errors import LangbootError
     from langboot.speech.audio import AudioError, decode_audio_bytes
 
     try:
-        samples = decode_audio_bytes(data, source="upload")
-        return "ok", _recognizer(vocabulary, n_best).recognize(samples).to_dict()
+        with limits.override(snapshot):
+            samples = decode_audio_bytes(data, source="upload")
+            return "ok", _recognizer(vocabulary, n_best).recognize(samples).to_dict()
     except AudioError as exc:
         return "audio", str(exc)
     except (LangbootError, ValueError) as exc:
         return "tool", str(exc)
 
 
-def _warm(vocabulary: tuple[str, ...], n_best: int) -> None:
+def _warm(vocabulary: tuple[str, ...], n_best: int, snapshot: Limits) -> None:
     """Worker: build the recognizer and start its decoder on half a second of noise."""
     import numpy as np
 
-    _recognizer(vocabulary, n_best).recognize(0.05 * np.random.default_rng(0).standard_normal(8000))
+    with limits.override(snapshot):
+        _recognizer(vocabulary, n_best).recognize(0.05 * np.random.default_rng(0).standard_normal(8000))
 
 
 class RecognitionPool:
@@ -136,7 +141,9 @@ class RecognitionPool:
     def warm(self, vocabularies: Sequence[tuple[str, ...]]) -> None:
         """Start the workers and their decoders now (blocks until they are ready)."""
         self.check_available()
-        futures = [self._pool().submit(_warm, v, self.n_best) for v in vocabularies for _ in range(self.n_workers)]
+        snapshot = limits.current()
+        futures = [self._pool().submit(_warm, v, self.n_best, snapshot)
+                   for v in vocabularies for _ in range(self.n_workers)]
         for f in futures:
             f.result()
 
@@ -155,7 +162,9 @@ class RecognitionPool:
         self.check_available()
         pool = self._pool()
         try:
-            status, payload = await asyncio.wrap_future(pool.submit(_recognize, data, tuple(vocabulary), self.n_best))
+            # The worker recognizes under this request's limits (langboot.limits.current()).
+            future = pool.submit(_recognize, data, tuple(vocabulary), self.n_best, limits.current())
+            status, payload = await asyncio.wrap_future(future)
         except BrokenProcessPool:
             # A worker died (e.g. killed): this request fails, the next ones get a new pool.
             if self._executor is pool:
