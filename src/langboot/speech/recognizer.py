@@ -18,6 +18,7 @@ import functools
 import importlib.metadata
 import os
 import tempfile
+import threading
 import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -214,6 +215,15 @@ class PocketsphinxRecognizer:
         More pronunciations, word -> list of phone strings.
     config : mapping, optional
         Other pocketsphinx settings (e.g. ``{"beam": 1e-60}``).
+
+    Notes
+    -----
+    One recognizer may be shared by threads: a pocketsphinx decoder is not thread-safe,
+    so each thread decodes with a decoder of its own, built on its first recognition
+    (about a second) and kept while the thread lives. A pickled recognizer (sent to a
+    worker process) carries no decoder and builds its own there. Every utterance starts
+    from the same decoder state, so the result does not depend on which thread or
+    process decoded it.
     """
 
     def __init__(
@@ -254,8 +264,8 @@ class PocketsphinxRecognizer:
         self.config = dict(config or {})
         self._dictionary = build_dictionary(self.vocabulary, self.extra_pronunciations)
         self._grammar = loop_grammar(self.vocabulary)
-        self._decoder: Any = None
-        self._initial_cmn = ""
+        # A pocketsphinx decoder is not thread-safe: each thread builds its own (on first use).
+        self._local = threading.local()
 
     @property
     def settings(self) -> dict[str, Any]:
@@ -279,8 +289,10 @@ class PocketsphinxRecognizer:
             "config": {k: repr(v) for k, v in sorted(self.config.items())},
         }
 
-    def _get_decoder(self) -> Any:
-        if self._decoder is None:
+    def _get_decoder(self) -> tuple[Any, str]:
+        """This thread's decoder and its initial cepstral mean (built on the thread's first call)."""
+        decoder = getattr(self._local, "decoder", None)
+        if decoder is None:
             ps = _pocketsphinx()
             with tempfile.TemporaryDirectory(prefix="langboot-asr-") as tmp:
                 dic = Path(tmp, "vocabulary.dict")
@@ -302,17 +314,21 @@ class PocketsphinxRecognizer:
                     kwargs["mllr"] = str(self.mllr)
                 kwargs.update(self.config)
                 try:
-                    self._decoder = ps.Decoder(**kwargs)
+                    decoder = ps.Decoder(**kwargs)
                 except (RuntimeError, ValueError, KeyError) as exc:
                     raise ExternalToolError(f"pocketsphinx could not start: {exc}") from None
-                self._initial_cmn = self._decoder.get_cmn()
-        return self._decoder
+            self._local.decoder, self._local.initial_cmn = decoder, decoder.get_cmn()
+        return decoder, self._local.initial_cmn
 
     def __getstate__(self) -> dict[str, Any]:
-        # The decoder is a C object: each process builds its own.
+        # The decoders are C objects of this process's threads: each process builds its own.
         state = self.__dict__.copy()
-        state["_decoder"] = None
+        del state["_local"]
         return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        self._local = threading.local()
 
     def recognize(self, samples: np.ndarray) -> Recognition:
         """Recognize 16 kHz mono samples (float in [-1, 1], shape (n,)).
@@ -333,7 +349,7 @@ class PocketsphinxRecognizer:
             note = (f"no lattice (N-best list, word confidences): the audio is {duration:.1f} s long, over the "
                     f"limit max_lattice_seconds = {limits.get('max_lattice_seconds')} "
                     f"(raise it with {limits.env_name('max_lattice_seconds')}=N)")
-        d = self._get_decoder()
+        d, initial_cmn = self._get_decoder()
         # Every utterance starts from the same state, so that its result does not depend
         # on the utterances decoded before it (noise statistics of the front end, and the
         # cepstral mean, are otherwise carried over): results are then reproducible in
@@ -343,7 +359,7 @@ class PocketsphinxRecognizer:
             # it the noise statistics of the previous utterance change the next result.
             warnings.simplefilter("ignore", DeprecationWarning)
             d.start_stream()
-        d.set_cmn(self._initial_cmn)
+        d.set_cmn(initial_cmn)
         d.start_utt()
         d.process_raw(to_pcm16(x), no_search=False, full_utt=True)
         d.end_utt()
