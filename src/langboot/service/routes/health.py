@@ -12,6 +12,7 @@ router = APIRouter(prefix="/api", tags=["service"])
 
 @router.get("/health", response_model=S.Health)
 async def health(service: ServiceDep, renderer: RendererDep) -> S.Health:
+    """Whether the service is up, which models it serves, and whether speech and the physics world work."""
     return S.Health(status="ok", models=list(service.registry), speech=service.speech,
                     physics=service.actor is not None, renderer=renderer.name)
 

@@ -29,6 +29,7 @@ def list_models(registry: RegistryDep) -> list[dict]:
 
 @router.get("/{model}", response_model=S.ModelInfo, responses=ERRORS)
 def model_info(model: ModelName, service: ServiceDep, renderer: RendererDep) -> dict:
+    """A served model in full: its features and their values, actions, vocabulary and scene renderer."""
     served = service.model(model)
     return {**summary(served), "features": {k: list(v) for k, v in served.feature_values.items()},
             "actions": list(served.actions), "vocabulary": list(served.model.vocabulary), "renderer": renderer.name}

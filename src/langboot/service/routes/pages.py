@@ -37,11 +37,13 @@ def mount_static(app: FastAPI) -> None:
 
 @router.get("/")
 def index() -> FileResponse:
+    """The page."""
     return FileResponse(str(STATIC / "index.html"), media_type="text/html")
 
 
 @router.get("/docs")
 def docs() -> HTMLResponse:
+    """Swagger UI from the swagger-ui-bundle package (nothing loaded from the internet)."""
     if swagger_assets() is None:  # without the bundle, the docs would load Swagger UI from the internet
         return HTMLResponse("<p>Interactive docs need swagger-ui-bundle; the schema is at "
                             "<a href='/openapi.json'>/openapi.json</a>.</p>")
