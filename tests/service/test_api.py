@@ -127,7 +127,7 @@ def test_impossible_in_this_context(client, registry):
     assert registry["demo"].model.structure_.parents_of("ball") == ("Shape",) and cpt[1, 1] == 0
     body = client.post("/api/models/demo/instruct", json={"objects": BOXES, "instruction": "grasps the ball"}).json()
     assert body["impossible"] and body["best"] is None
-    assert body["reason"].startswith("impossible in this context")
+    assert body["verdict"] == "impossible here" and body["reason"].startswith("impossible here: nothing on this table")
     assert all(c["p"] == 0 for c in body["choices"])
     # The same words with a ball on the table are possible.
     assert not client.post("/api/models/demo/instruct",
@@ -138,7 +138,7 @@ def test_contradictory_words_are_impossible(client, registry):
     # In this demo world balls never slide: the words have probability 0 under the model.
     body = client.post("/api/models/demo/instruct", json={"objects": TABLE, "instruction": "the ball slides"}).json()
     assert body["impossible"] and body["evidence_probability"] == 0
-    assert "contradict" in body["reason"]
+    assert body["verdict"] == "impossible" and "'slides'" in body["reason"] and " 0 of " in body["reason"]
     assert follow_instruction(registry["demo"].model, TABLE, "the ball slides").inconsistent
 
 
@@ -447,7 +447,7 @@ def test_typed_instructions_need_no_worker_thread(client, monkeypatch):
 
 
 def test_parsed_object_names_are_remembered_within_a_bound(registry, monkeypatch):
-    from langboot.service import app as service_app
+    from langboot.service import state as service_app
     from langboot.service.limits import ServiceLimits
 
     monkeypatch.setattr(service_app, "_MAX_PARSED_OBJECTS", 2)

@@ -78,7 +78,9 @@ class InstructResponse(BaseModel):
                                                           "matches among the words the model knows.")
     refusal: str | None = Field(description="Why the instruction was refused without inference (no known word "
                                             "names an action, an object or an effect), or null.")
-    impossible: bool = Field(description="True when nothing on the table fits (every pair has probability 0).")
+    verdict: str = Field(description='"possible", "impossible here" (nothing on this table), "impossible" (the '
+                               'words contradict the robot\'s experience) or "not understood" (docs/refusal.md).')
+    impossible: bool = Field(description="True when the robot refuses the request (any verdict but possible).")
     reason: str | None = Field(description="Why the request is impossible, when it is.")
     evidence_probability: float = Field(description="p(words) under the model; 0 means the words contradict it.")
     objects: list[TableObjectOut]

@@ -172,8 +172,9 @@ def _reason_counts(cal: RefusalCalibration, names: Sequence[str], x: Sequence[in
             said = int(sum(np.asarray(cal.word_counts[idx + (k,)]).sum() for k in ks))
             if n < MIN_REASON_DESCRIPTIONS:
                 continue
+            # The lowest rate, then the simplest group, then the most experience behind it.
             key = (said / n, r, tuple(names[i] for i in nodes), said, n)
-            if best is None or key[:2] < best[:2]:
+            if best is None or (key[0], key[1], -key[4]) < (best[0], best[1], -best[4]):
                 best = key
     if best is None:
         return (), 0, 0
