@@ -9,7 +9,7 @@ STAMP  := $(VENV)/.installed-stamp
 APT_PACKAGES := espeak-ng graphviz chromium sox sphinxtrain sphinxbase-utils pocketsphinx libegl1 libegl-mesa0 libgl1-mesa-dri libgles2 libosmesa6
 SHARED := ../shared/AffordancesAndSpeech/bayesian_net
 
-.PHONY: demo test test-fast bench lint fuzz system-deps install clean serve
+.PHONY: demo test test-fast bench lint docs fuzz system-deps install clean serve
 
 install: $(STAMP)
 
@@ -62,6 +62,12 @@ lint: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks
 	$(BIN)/mypy
 	$(BIN)/lint-imports
+	$(MAKE) docs
+
+# The documentation site, into site/ (mkdocs.yml; strict: a broken link or a docstring
+# warning fails). It builds offline. The two variables silence banners that plugins print.
+docs: $(STAMP)
+	NO_MKDOCS_2_WARNING=1 DISABLE_MKDOCS_2_WARNING=true $(BIN)/mkdocs build --strict --quiet
 
 clean:
-	rm -rf $(VENV) .pytest_cache build dist
+	rm -rf $(VENV) .pytest_cache build dist site
