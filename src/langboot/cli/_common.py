@@ -24,8 +24,58 @@ from langboot.errors import LangbootError, missing_extra
 MAX_WIDTH = 100
 
 
+class _Console(Console):
+    """A console that never cuts a figure short in a pipe or a file.
+
+    Output that is not a terminal (a pipe, a redirect, ``-o FILE``) is laid out for 80
+    columns by default, and rich shrinks a table that does not fit by truncating its
+    cells (``89.…``). Here such a table is printed wider instead: at the narrowest width
+    where rich cuts no cell (the longest word of each column, then the table's natural
+    width). Figures stay whole, and everything that fits keeps within the console's
+    width. A terminal keeps rich's layout (it shows what fits on the screen); ``--json``
+    is the machine format either way.
+    """
+
+    #: Set while :func:`recording` writes what is printed to a file as well.
+    keep_whole: bool = False
+
+    def print(self, *objects: Any, **kwargs: Any) -> None:
+        """rich's ``print``; tables that would be cut short get the width they need."""
+        need = 0
+        if kwargs.get("width") is None and (self.keep_whole or not self.is_terminal):
+            need = max((self._whole_width(o) for o in objects), default=0)
+        if need <= self.width:
+            super().print(*objects, **kwargs)
+            return
+        saved = self._width
+        self.width = need
+        try:
+            super().print(*objects, **kwargs)
+        finally:
+            self._width = saved
+
+    def _whole_width(self, renderable: Any) -> int:
+        """The width at which rich cuts no cell of a table (0 for anything else: text wraps)."""
+        from rich.measure import Measurement
+        from rich.table import Table
+
+        if not isinstance(renderable, Table):
+            return 0
+        fits = Measurement.get(self, self.options.update_width(1 << 16), renderable)
+        for width in (self.width, fits.minimum, fits.maximum):
+            if width >= self.width and not self._cuts(renderable, width):
+                return width
+        return fits.maximum
+
+    def _cuts(self, table: Any, width: int) -> bool:
+        """Whether rendering ``table`` at ``width`` truncates a cell (more ellipses than its text has)."""
+        rendered = "".join(s.text for s in self.render(table, self.options.update_width(width)))
+        own = [table.title, table.caption, *(c for col in table.columns for c in (col.header, *col.cells))]
+        return rendered.count("…") > sum(str(c).count("…") for c in own if c is not None)
+
+
 def _console(stderr: bool = False) -> Console:
-    c = Console(stderr=stderr, soft_wrap=stderr)
+    c = _Console(stderr=stderr, soft_wrap=stderr)
     if c.width > MAX_WIDTH:
         c.width = MAX_WIDTH
     return c
@@ -187,9 +237,11 @@ def recording(output: Path | None) -> Iterator[None]:
         yield
         return
     console.begin_capture()
+    console.keep_whole = True
     try:
         yield
     finally:
+        console.keep_whole = False
         text = console.end_capture()
         sys.stdout.write(text)
     from langboot._io import write_text_atomic
