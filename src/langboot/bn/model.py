@@ -462,6 +462,45 @@ class WordAffordanceModel(EstimatorParams):
                                   seed=seed)
         return self
 
+    def with_experience(self, dataset: Dataset, experiences: Dataset, *, weight: int = 1) -> WordAffordanceModel:
+        """A copy whose affordance CPTs also count new experiences; the rest is this model.
+
+        The robot's own executed actions teach it what its actions do (a missed grasp of a
+        big object), but come without descriptions: the affordance nodes' CPTs are refitted,
+        on the structure already learned, from the affordance columns of ``dataset`` (the
+        data the model was trained on) plus ``experiences``, each counted ``weight`` times
+        (the descriptions per experience in ``dataset``, so that one new experience weighs
+        as much as one old one). The word CPTs and the structure are kept; so is the
+        refusal calibration, whose likelihoods follow the new affordance CPTs.
+
+        Parameters
+        ----------
+        dataset : Dataset
+            The training data (the model's schema).
+        experiences : Dataset
+            Over the affordance nodes only (``Experiments.dataset``).
+        weight : int >= 1
+        """
+        self._check_fitted()
+        dataset = self._check_dataset(dataset, "with_experience")
+        aff = self.schema_.affordance_names
+        if tuple(experiences.schema.names) != tuple(aff):
+            raise ValueError("the parameter experiences of with_experience must hold the affordance nodes "
+                             f"{', '.join(aff)}, in that order")
+        if isinstance(weight, bool) or not isinstance(weight, int) or weight < 1:
+            raise ValueError(f"the parameter weight of with_experience must be a positive integer; got {weight!r}")
+        rows = np.concatenate([dataset.columns(aff), np.repeat(experiences.data, weight, axis=0)])
+        sub = self.schema_.subschema(aff)
+        structure = Structure.from_parents({n: self.structure_.parents_of(n) for n in aff}, sub)
+        params = dict(self.settings_)
+        cpts = dict(self.network_.cpts)
+        cpts.update(fit_cpts(rows, sub, structure, self._priors(sub, params)))
+        out = type(self)(**self.get_params())
+        out._set_network(BayesNet(self.schema_, self.structure_, cpts), self.n_examples_ + len(experiences) * weight,
+                         params, self.trained_on_confidences_)
+        out.refusal_ = self.refusal_
+        return out
+
     def _check_fitted(self) -> None:
         if not hasattr(self, "network_"):
             raise NotFittedError(

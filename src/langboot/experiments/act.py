@@ -26,8 +26,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from langboot.data import tokenize
-from langboot.data.descriptors import Descriptors
+from langboot.data.descriptors import Descriptors, layout_of
 from langboot.data.lexicon import EFFECT_WORD_CONCEPTS, effect_concept
 from langboot.data.reading import read_words
 from langboot.data.vocabulary import PAPER_VOCABULARY
@@ -98,7 +97,10 @@ class EffectPerceiver:
         out = {}
         for node in EFFECT_NODES:
             X = self._space[node]
-            x = transform(node, np.atleast_2d(descriptors[node]))
+            raw, width = np.atleast_2d(descriptors[node]), self.descriptors[node].shape[1]
+            if raw.shape[1] > width and layout_of(node, raw.shape[1])[:width] == layout_of(node, width):
+                raw = raw[:, :width]  # experiences perceived in a layout this one begins with (the paper's)
+            x = transform(node, raw)
             if x.shape[1] != X.shape[1]:
                 raise ValueError(f"the episode's {node} descriptors have {x.shape[1]} columns, the experiences' "
                                  f"{X.shape[1]}")
@@ -140,6 +142,55 @@ class EffectPerceiver:
 
 
 @dataclass(frozen=True)
+class Attempt:
+    """One action the robot carried out for a request, and what came of it.
+
+    Attributes
+    ----------
+    action : str
+    object : PhysicalObject
+    object_index : int
+    probability : float
+        p(action, F_o | W) of the pair.
+    perceived_effect : str or None
+        What the robot saw (None without a perceiver or when the object was out of view).
+    true_effect, event : str
+        What really happened (the simulator's truth, for scoring only).
+    readings : tuple of (node, value)
+        The effect symbols the robot perceived (empty without a perceiver).
+    descriptors : mapping node -> ndarray, or None
+        Its continuous descriptors (with a camera).
+    params : tuple of (name, value)
+        The action's parameters as executed.
+    """
+
+    action: str
+    object: PhysicalObject
+    object_index: int
+    probability: float
+    perceived_effect: str | None
+    true_effect: str
+    event: str
+    readings: tuple[tuple[str, str], ...] = ()
+    descriptors: Mapping[str, np.ndarray] | None = field(default=None, compare=False, repr=False)
+    params: tuple[tuple[str, float], ...] = ()
+
+    def to_dict(self) -> dict:
+        """JSON-ready fields (without the descriptors)."""
+        return {"action": self.action, "object": str(self.object), "object_index": self.object_index,
+                "probability": self.probability, "perceived_effect": self.perceived_effect,
+                "true_effect": self.true_effect, "event": self.event, "readings": dict(self.readings),
+                "params": dict(self.params)}
+
+    def record(self) -> dict[str, str] | None:
+        """The experience as the robot perceived it (action, object, effect symbols), or None
+        when it perceived no effect symbols."""
+        if not self.readings:
+            return None
+        return {"Action": self.action, **self.object.features(), **dict(self.readings)}
+
+
+@dataclass(frozen=True)
 class ActResult:
     """What the robot did with one instruction.
 
@@ -164,6 +215,10 @@ class ActResult:
     mapped, ignored, suggestions, refusal
         How the instruction's words were read, as in
         :class:`langboot.tasks.InstructionResult` (docs/language.md).
+    verdict, reason : str
+        The judgement of the request (:mod:`langboot.tasks.feasibility`).
+    attempts : tuple of Attempt
+        Every action carried out, in order (the fields above are the last one's).
     """
 
     instruction: str
@@ -184,19 +239,27 @@ class ActResult:
     ignored: tuple[str, ...] = ()
     suggestions: Mapping[str, tuple[str, ...]] = field(default_factory=dict)
     refusal: str | None = None
+    verdict: str = "possible"
+    reason: str | None = None
+    attempts: tuple[Attempt, ...] = ()
 
     @property
     def achieved(self) -> bool | None:
-        """Whether the requested effect really happened (None: nothing requested or refused)."""
+        """Whether the requested effect really happened in one of the attempts (None: nothing
+        requested, or refused)."""
         if self.refused or not self.requested:
             return None
+        if self.attempts:
+            return any(a.true_effect in self.requested for a in self.attempts)
         return self.true_effect in self.requested
 
     @property
     def perceived_achieved(self) -> bool | None:
-        """Whether the robot saw the requested effect happen."""
+        """Whether the robot saw the requested effect happen (in one of the attempts)."""
         if self.refused or not self.requested:
             return None
+        if self.attempts:
+            return any(a.perceived_effect in self.requested for a in self.attempts)
         return self.perceived_effect in self.requested
 
     def to_dict(self) -> dict:
@@ -210,6 +273,8 @@ class ActResult:
             "ranking": [list(r) for r in self.ranking],
             "mapped": {k: list(v) for k, v in self.mapped.items()}, "ignored": list(self.ignored),
             "suggestions": {k: list(v) for k, v in self.suggestions.items()}, "refusal": self.refusal,
+            "verdict": self.verdict, "reason": self.reason,
+            "attempts": [a.to_dict() for a in self.attempts],
         }
 
 
@@ -250,54 +315,81 @@ def act(
     perceiver: EffectPerceiver | None = None,
     seed: int | np.random.Generator | None = 0,
     video: bool = False,
+    attempts: int = 1,
 ) -> ActResult:
     """Follow ``instruction`` on ``table`` in ``world`` (see the module docstring).
+
+    The robot carries out the most probable pair it judges feasible. When the request asks
+    for an effect and the robot *sees* (its own perception, never the simulator's truth)
+    that it did not happen, it tries the next feasible pair, up to ``attempts`` actions
+    (the same pair again when it is the only one).
 
     Parameters
     ----------
     model : WordAffordanceModel
-        Fitted.
+        Fitted (and calibrated, for the calibrated refusal: docs/refusal.md).
     table : sequence of PhysicalObject
         The objects on the table (each kind at most once).
     instruction : str
     world : PhysicsWorld
     perceiver : EffectPerceiver, optional
         Needed to report what the robot perceived (and a camera); without it only the
-        truth is reported.
+        truth is reported, and the robot cannot notice a failure to try again.
     seed : int or numpy.random.Generator
     video : bool
-        Keep the frames of the executed action.
+        Keep the frames of the executed action (the last one).
+    attempts : int >= 1
     """
     from langboot.tasks import TableObject, follow_instruction
 
+    if isinstance(attempts, bool) or not isinstance(attempts, int) or attempts < 1:
+        raise ValueError(f"the parameter attempts of act must be a positive integer; got {attempts!r} instead")
     table = tuple(table)
     places = placements(table)
     objects = [TableObject.from_mapping(o.features()) for o in table]
     r = follow_instruction(model, objects, instruction)
     requested = requested_effects(instruction)
     ranking = tuple((c.action, str(table[c.object_index]), c.probability) for c in r.choices[:3])
+    reason = r.refusal if r.refusal is not None or r.judgement is None else r.judgement.reason
     refused = ActResult(instruction, table, True, None, None, 0.0, requested, ranking=ranking, mapped=dict(r.mapped),
-                        ignored=r.ignored, suggestions=dict(r.suggestions), refusal=r.refusal)
-    if r.impossible or r.best is None:
+                        ignored=r.ignored, suggestions=dict(r.suggestions), refusal=r.refusal, verdict=r.verdict,
+                        reason=reason)
+    choices = r.feasible_choices()
+    if r.impossible or not choices:
         return refused
-    best = r.best
     rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
-    ep, out, desc = run_one_on_table(world, best.action, places, best.object_index, rng, video=video,
-                                    strict=False)
-    perceived = None
-    if perceiver is not None and desc is not None:
-        perceived = perceiver.perceive(model, best.action, table[best.object_index], desc)[0]
-    return replace(refused, refused=False, action=best.action, object=table[best.object_index],
-                   probability=best.probability, perceived_effect=perceived, true_effect=out.concept, event=out.event,
-                   video=ep.video, video_dt=ep.video_dt, still=ep.still_image)
+    done: list[Attempt] = []
+    ep = None
+    for k in range(attempts):
+        c = choices[k % len(choices)]
+        obj = table[c.object_index]
+        ep, out, desc = run_one_on_table(world, c.action, places, c.object_index, rng, video=video, strict=False)
+        perceived: str | None = None
+        readings: dict[str, str] = {}
+        if perceiver is not None and desc is not None:
+            perceived, readings, _ = perceiver.perceive(model, c.action, obj, desc)
+        done.append(Attempt(c.action, obj, c.object_index, c.probability, perceived, out.concept, out.event,
+                            tuple(readings.items()), desc, tuple(ep.params.items())))
+        if not requested or perceived is None or perceived in requested:
+            break  # nothing asked, nothing seen to be wrong, or done
+    last = done[-1]
+    assert ep is not None
+    return replace(refused, refused=False, action=last.action, object=last.object, probability=last.probability,
+                   perceived_effect=last.perceived_effect, true_effect=last.true_effect, event=last.event,
+                   video=ep.video, video_dt=ep.video_dt, still=ep.still_image, attempts=tuple(done))
 
 
 def possible_on_table(text: str, table: Sequence[PhysicalObject], rules) -> bool:
     """Whether some object on ``table`` that fits the instruction's words can show the
-    requested effect under some allowed action (``rules``: measured physics)."""
+    requested effect under some allowed action (``rules``: measured physics).
+
+    The words are read as the robot reads them (:func:`langboot.data.reading.read_words`:
+    "roll" stands for rolls/rolling); words nobody taught it constrain nothing.
+    """
     from langboot.world.instructions import ground_truth
 
-    words = tokenize(text)
+    reading = read_words(text, PAPER_VOCABULARY)
+    words = list(reading.words) + [g[0] for g in reading.groups]
     base_text = " ".join(w for w in words if w not in EFFECT_WORD_CONCEPTS)
     if base_text:
         base = ground_truth(base_text, rules)
