@@ -16,6 +16,7 @@ from rich.table import Table
 from langboot.cli import app
 from langboot.cli._common import (
     DEFAULT_JOBS,
+    ForceOpt,
     JobsOpt,
     State,
     console,
@@ -248,9 +249,17 @@ def act_cmd(
     scene: Annotated[Path | None, typer.Option(help="An MJCF scene file (default: langboot's own).")] = None,
     seed: Annotated[int, typer.Option(min=0)] = 0,
     camera: Annotated[bool, typer.Option("--camera/--no-camera", help="Render the robot's camera.")] = True,
+    attempts: Annotated[int, typer.Option(min=1, help="When the robot sees the requested effect did not happen, "
+                                                      "it tries the next feasible pair, up to this many actions.")
+                        ] = 2,
+    record: Annotated[Path | None, typer.Option(help="Append every executed action, as the robot perceived it, to "
+                                                     "this experience folder (authors' layout).")] = None,
+    learn: Annotated[Path | None, typer.Option(help="Write a model whose affordance tables also count the recorded "
+                                                    "experience (needs --experience and --record).")] = None,
+    force: ForceOpt = False,
     json_out: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
 ) -> None:
-    """Carry out an instruction in the physics world and check whether it worked."""
+    """Carry out an instruction in the physics world, see whether it worked, and learn from it."""
     require_extra("physics", *PHYSICS_MODULES)
     from langboot.bn import WordAffordanceModel
     from langboot.data.lexicon import present_verb
@@ -266,6 +275,13 @@ def act_cmd(
         raise ValueError(f"the video file must end in .gif or .mp4; got {video.name!r}")
     if (video or still or experience) and not camera:
         raise typer.BadParameter("--video, --still and --experience need the camera (drop --no-camera)")
+    if learn is not None and (experience is None or record is None):
+        raise typer.BadParameter("--learn needs --experience (what the model learned from) and --record (what it "
+                                 "did since)")
+    if learn is not None:
+        from langboot.cli._outputs import output_file
+
+        output_file(learn, "model", inputs=[model, experience, record], force=force, option="--learn")
     m = WordAffordanceModel.load(model)
     perceiver = None
     if experience is not None:
@@ -281,7 +297,23 @@ def act_cmd(
                              f"experiments")
         perceiver = EffectPerceiver(desc, tuple(recs))
     world = PhysicsWorld(scene, camera=camera)
-    r = act(m, table, instruction, world=world, perceiver=perceiver, seed=seed, video=video is not None)
+    r = act(m, table, instruction, world=world, perceiver=perceiver, seed=seed, video=video is not None,
+            attempts=attempts)
+    added = 0
+    if record is not None:
+        from langboot.experiments.act import record_experience
+
+        added = record_experience(record, [r], m.schema_)
+    if learn is not None:
+        from langboot.data import read_corpus
+        from langboot.data.io import read_experiments
+
+        assert experience is not None and record is not None
+        trained = read_corpus(experience)
+        data = trained.get("labeled")
+        per = max(1, len(data) // max(1, len(trained.experiments.ids)))
+        recorded = read_experiments(record / "config" / "affdata.txt", m.schema_)
+        m.with_experience(data, recorded.dataset, weight=per).save(learn)
     if video is not None and r.video is not None:
         from langboot.world.physics.media import write_animation
 
@@ -300,25 +332,35 @@ def act_cmd(
             world.reset(placements(table), np.random.default_rng(seed))
             write_still(world.render(CameraSettings().still), still)
     if json_out:
-        emit_json("act", r.to_dict())
+        emit_json("act", {**r.to_dict(), "recorded": added, "learned": None if learn is None else str(learn)})
         return
     from langboot.cli._words import print_words
 
     console.print("on the table: " + ", ".join(str(o) for o in table))
     print_words(r.mapped, r.ignored, r.suggestions)
-    if r.refused and r.refusal is not None:
-        console.print(f"[yellow]{instruction!r}: refused[/], the robot does nothing — {escape(r.refusal)}")
-    elif r.refused:
-        console.print(f"[yellow]{instruction!r}: impossible here[/] — the robot does nothing")
+    if r.refused:
+        why = r.reason or "no action on these objects fits the words"
+        console.print(f"[yellow]{instruction!r}: {r.verdict}[/], the robot does nothing: {escape(why)}",
+                      soft_wrap=True)
     else:
-        console.print(f"{instruction!r}: the robot {present_verb(r.action)} the {r.object} (p = {r.probability:.3f})")
+        asked = " or ".join(sorted(r.requested))
+        for k, a in enumerate(r.attempts, 1):
+            seen = "it could not see the object" if a.perceived_effect is None else f"it saw: {a.perceived_effect}"
+            console.print(f"attempt {k}: the robot {present_verb(a.action)} the {a.object} (p = {a.probability:.3f}); "
+                          f"{seen}  [dim](simulator: {a.true_effect}, {a.event})[/]")
         if r.requested:
-            asked = " or ".join(sorted(r.requested))
-            seen = "" if r.perceived_effect is None else f"; it saw: {r.perceived_effect}"
-            verdict = "[green]it happened[/]" if r.achieved else "[red]it did not happen[/]"
-            console.print(f"asked for: {asked}; what happened: {r.true_effect} ({r.event}){seen} -> {verdict}")
-        else:
-            console.print(f"what happened: {r.true_effect} ({r.event})")
+            if r.perceived_achieved:
+                console.print(f"[green]it saw {asked} happen[/]")
+            elif r.perceived_effect is None:
+                console.print(f"it cannot tell whether {asked} happened (give --experience to perceive)")
+            else:
+                console.print(f"[red]it saw that {asked} did not happen[/] in {len(r.attempts)} attempt(s)")
+            truth = "[green]happened[/]" if r.achieved else "[red]did not happen[/]"
+            console.print(f"[dim]checked against the simulator: {asked}[/] {truth}")
+    if record is not None:
+        console.print(f"experience: {added} action(s) added to {record}")
+    if learn is not None:
+        console.print(f"model with the new experience: {learn}")
     if video is not None:
         console.print(f"video: {video}")
     if still is not None:

@@ -454,3 +454,62 @@ def closed_loop_study(model, *, world, perceiver: EffectPerceiver | None, rules,
         if progress:
             progress(i + 1, len(instructions))
     return ClosedLoopReport(tuple(results), tuple(possible))
+
+
+def record_experience(root, results: Sequence[ActResult], schema=None) -> int:
+    """Append every executed attempt of ``results`` to the robot's experience at ``root``.
+
+    The authors' layout (docs/method.md#data-layout): ``config/networkDefinition.txt`` (the
+    schema), ``config/affdata.txt`` (each experience's action, object and the effect
+    symbols the robot perceived) and ``perception/descriptors.txt`` (its continuous
+    descriptors). Ids continue after the experiences already there. Attempts the robot
+    perceived no effect of (no camera, or the object out of view) are not experience.
+    Every file is written atomically.
+
+    Returns
+    -------
+    int
+        How many experiences were added.
+    """
+    from pathlib import Path
+
+    from langboot.data import Schema
+    from langboot.data.descriptors import read_descriptors, write_descriptors
+    from langboot.data.io import read_experiments, write_experiments, write_schema
+    from langboot.world.simulator import records_experiments
+
+    root = Path(root)
+    schema = Schema.paper() if schema is None else schema
+    new = [a for r in results for a in r.attempts if a.record() is not None and a.descriptors is not None]
+    if not new:
+        return 0
+    aff_file, desc_file = root / "config" / "affdata.txt", root / "perception" / "descriptors.txt"
+    ids: list[str] = []
+    records: list[dict[str, str]] = []
+    old_desc = None
+    if aff_file.is_file():
+        old = read_experiments(aff_file, schema)
+        ids = list(old.ids)
+        records = [dict(zip(old.dataset.schema.names, row, strict=True)) for row in old.dataset.records()]
+        if desc_file.is_file():
+            d_ids, old_desc = read_descriptors(desc_file)
+            if list(d_ids) != ids:
+                raise ValueError(f"{root}: perception/descriptors.txt and config/affdata.txt list different "
+                                 "experiments")
+    start = 1 + max((int(i) for i in ids if i.isdigit()), default=0)
+    for k, a in enumerate(new):
+        ids.append(str(start + k))
+        rec = a.record()
+        assert rec is not None
+        records.append(rec)
+    feats = {}
+    descs = [a.descriptors for a in new if a.descriptors is not None]
+    for node in descs[0]:
+        rows = [np.atleast_2d(d[node]) for d in descs]
+        if old_desc is not None:
+            rows.insert(0, old_desc[node])
+        feats[node] = np.concatenate(rows)
+    write_schema(schema, root / "config" / "networkDefinition.txt")
+    write_experiments(records_experiments(ids, records, schema), aff_file)
+    write_descriptors(Descriptors(feats), ids, desc_file)
+    return len(new)
