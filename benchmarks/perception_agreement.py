@@ -7,10 +7,11 @@ descriptors, five descriptions of each, the word-affordance network). It then pe
 fresh experiments it never learned from (``--seeds``, ``--episodes`` each, every object
 kind and action drawn as in the demo) and each perceived effect concept is compared with
 what really happened (the simulator's event). Columns: ``before`` = the paper's
-descriptors, nearest experience, hand-written rule; ``after`` = the embodied descriptors
-(displacement, height gain, load-bearing contact), the X-means clusters' own
-prediction, the effect named by the learned model
-(:mod:`langboot.experiments.perception_agreement`). Also printed: the adjusted Rand index
+descriptors, nearest experience, hand-written rule; ``symbols`` = the embodied
+descriptors (displacement, height gain, load-bearing contact), the X-means clusters' own
+prediction, the effect named by the learned network; ``after`` = the embodied
+descriptors named as the experiences they resemble were described (the effect words as
+classifiers of the percepts; :mod:`langboot.experiments.perception_agreement`). Also printed: the adjusted Rand index
 of the effect variables' clusters on the training run, before and after.
 
 Nothing is calibrated on the measured episodes: everything learned comes from seed 0.
@@ -38,30 +39,24 @@ def measure(seeds=(1, 2, 3), episodes: int = 80, cache: Path | None = None, n_jo
     import numpy as np
 
     from langboot.experiments.perception_agreement import (
+        METHODS,
+        AgreementRow,
         AgreementTable,
-        agreement_table,
-        before_perceiver,
-        perceived_concepts,
+        perception_agreement,
     )
     from langboot.experiments.physics import PhysicsSettings, perceive_physics, simulate_physics
     from langboot.experiments.physics_demo import physics_learning
 
     training = physics_learning(PhysicsSettings(), cache_dir=cache, n_jobs=n_jobs)
-    before = before_perceiver(training)
-    after = training.perceiver()
     rows: dict[tuple[str, str], dict] = {}
     for seed in seeds:
         test = simulate_physics(PhysicsSettings(n_experiments=episodes, seed=seed), cache_dir=cache, n_jobs=n_jobs)
-        t = agreement_table(test, {"before": perceived_concepts(test, before, None, layout="paper"),
-                                   "after": perceived_concepts(test, after, training.model)})
-        for r in t.rows:
-            acc = rows.setdefault((r.action, r.event), {"n": 0, "before": 0, "after": 0})
+        for r in perception_agreement(training, test).rows:
+            acc = rows.setdefault((r.action, r.event), {"n": 0, **dict.fromkeys(METHODS, 0)})
             acc["n"] += r.n
-            for m in ("before", "after"):
+            for m in METHODS:
                 acc[m] += r.agree[m]
-    from langboot.experiments.perception_agreement import AgreementRow
-
-    table = AgreementTable(tuple(AgreementRow(a, e, v["n"], {"before": v["before"], "after": v["after"]})
+    table = AgreementTable(tuple(AgreementRow(a, e, v["n"], {m: v[m] for m in METHODS})
                                  for (a, e), v in sorted(rows.items())))
     run = training.run
     assert run.descriptors is not None
@@ -86,13 +81,15 @@ def main() -> None:
         return
     print(f"perception agreement on {out['n']} fresh episodes (seeds {', '.join(map(str, out['seeds']))}, "
           f"{out['episodes_per_seed']} each; learned from seed 0)")
-    print("| action | true event | n | agree before | agree after |\n|---|---|---:|---:|---:|")
+    methods = list(out["share"])
+    print("| action | true event | n | " + " | ".join(f"agree {m}" for m in methods) + " |")
+    print("|---|---|---:|" + "---:|" * len(methods))
     for r in out["rows"]:
         n = r["n"]
-        print(f"| {r['action']} | {r['event']} | {n} | {r['agree']['before']} ({100 * r['agree']['before'] / n:.0f}%) "
-              f"| {r['agree']['after']} ({100 * r['agree']['after'] / n:.0f}%) |")
+        cells = " | ".join(f"{r['agree'][m]} ({100 * r['agree'][m] / n:.0f}%)" for m in methods)
+        print(f"| {r['action']} | {r['event']} | {n} | {cells} |")
     s = out["share"]
-    print(f"| all | | {out['n']} | {100 * s['before']:.1f}% | {100 * s['after']:.1f}% |")
+    print(f"| all | | {out['n']} | " + " | ".join(f"{100 * s[m]:.1f}%" for m in methods) + " |")
     print("\nadjusted Rand index of the effect variables' clusters (training run, seed 0)")
     print("| node | before | after |\n|---|---:|---:|")
     for n, v in out["ari"].items():

@@ -32,7 +32,7 @@ from langboot.data.reading import read_words
 from langboot.data.vocabulary import PAPER_VOCABULARY
 from langboot.experiments.physics import run_one_on_table
 from langboot.perception.clustering import Perception, transform
-from langboot.tasks.perceive import EffectNaming
+from langboot.tasks.perceive import EffectNaming, WordGrounding, description_concepts
 from langboot.world.physics.objects import PhysicalObject
 from langboot.world.physics.world import Placement
 
@@ -50,6 +50,40 @@ STUDY_TABLE: tuple[PhysicalObject, ...] = (
 )
 
 
+def effect_features(descriptors: Mapping[str, np.ndarray] | Descriptors,
+                    like: Descriptors | None = None) -> np.ndarray:
+    """One row (or rows) of the effect nodes' descriptors, as clustered
+    (:func:`langboot.perception.clustering.transform`), side by side; with ``like``, in its
+    layout (the first columns of each node)."""
+    parts = []
+    for node in EFFECT_NODES:
+        raw = np.atleast_2d(np.asarray(descriptors[node], dtype=np.float64))
+        if like is not None:
+            raw = raw[:, :like[node].shape[1]]
+        parts.append(transform(node, raw))
+    out = np.concatenate(parts, axis=1)
+    return out[0] if np.ndim(descriptors[EFFECT_NODES[0]]) == 1 else out
+
+
+def experience_concepts(bags: Sequence[frozenset[str]], experiment: Sequence[int],
+                        n_experiments: int) -> tuple[dict[str, float], ...]:
+    """What the descriptions of each experience named (:func:`description_concepts`,
+    averaged over its descriptions): ``experiment[i]`` is the experience of ``bags[i]``."""
+    sums: list[dict[str, float]] = [{} for _ in range(n_experiments)]
+    counts = [0] * n_experiments
+    for bag, e in zip(bags, experiment, strict=True):
+        for c, w in description_concepts(bag).items():
+            sums[int(e)][c] = sums[int(e)].get(c, 0.0) + w
+        counts[int(e)] += 1
+    return tuple({c: v / counts[i] for c, v in s.items()} if counts[i] else {} for i, s in enumerate(sums))
+
+
+def word_grounding(descriptors: Descriptors, actions: Sequence[str], concepts) -> WordGrounding:
+    """The robot's effect words as classifiers of its effect descriptors
+    (:class:`~langboot.tasks.perceive.WordGrounding`), from its described experiences."""
+    return WordGrounding(tuple(actions), effect_features(descriptors), tuple(concepts))
+
+
 @dataclass(frozen=True)
 class EffectPerceiver:
     """What the robot saw happen in a new episode, in its own terms.
@@ -61,7 +95,11 @@ class EffectPerceiver:
     the symbols, with the action and the object's features, are named with the learned
     words (:func:`langboot.tasks.perceive.name_effect`); without a model, or with
     ``naming="rule"``, by the describer's hand-written rule
-    (:func:`langboot.data.lexicon.effect_concept`).
+    (:func:`langboot.data.lexicon.effect_concept`). With ``naming="words"`` and a
+    ``grounding`` the effect is named from the continuous descriptors themselves, like the
+    experiences they resemble most were described
+    (:class:`langboot.tasks.perceive.WordGrounding`); the symbols are still computed (they
+    are what the robot records as experience).
 
     Parameters
     ----------
@@ -71,19 +109,24 @@ class EffectPerceiver:
         What it perceived in each (its X-means symbols).
     perception : Perception, optional
         The clustering that made ``records`` (from :func:`langboot.perception.perceive`).
-    naming : {"model", "rule"}
+    naming : {"model", "rule", "words"}
+    grounding : WordGrounding, optional
+        Needed by ``naming="words"`` (:func:`word_grounding`).
     """
 
     descriptors: Descriptors
     records: tuple[Mapping[str, str], ...]
     perception: Perception | None = None
     naming: str = "model"
+    grounding: WordGrounding | None = None
     _space: dict = field(default_factory=dict, compare=False, repr=False)
 
     def __post_init__(self) -> None:
-        if self.naming not in ("model", "rule"):
-            raise ValueError(f"the parameter naming of EffectPerceiver must be 'model' or 'rule'; "
+        if self.naming not in ("model", "rule", "words"):
+            raise ValueError(f"the parameter naming of EffectPerceiver must be 'model', 'rule' or 'words'; "
                              f"got {self.naming!r} instead")
+        if self.naming == "words" and self.grounding is None:
+            raise ValueError("EffectPerceiver with naming='words' needs a grounding (word_grounding(...))")
         if len(self.records) != len(self.descriptors):
             raise ValueError(f"EffectPerceiver got {len(self.records)} records for {len(self.descriptors)} "
                              f"experiences' descriptors")
@@ -124,6 +167,8 @@ class EffectPerceiver:
             The episode's descriptors.
         """
         readings = self.readings(descriptors)
+        if self.naming == "words" and self.grounding is not None:
+            return self.grounding.concept(action, effect_features(descriptors, self.descriptors)), readings, None
         if model is None or self.naming == "rule":
             return effect_concept(action, obj.shape, readings), readings, None
         from itertools import combinations

@@ -11,12 +11,13 @@ Two perceptions are compared, both learned from the same training run only:
     new episode taking the symbols of its nearest training experience, and the effect
     named by the describer's hand-written rule
     (:func:`~langboot.data.lexicon.effect_concept`).
+``symbols``
+    The embodied descriptors (:data:`~langboot.data.descriptors.EMBODIED_COLUMNS`), the
+    symbols of the fitted X-means clusters, the effect named by the learned network.
 ``after``
-    The embodied descriptors (:data:`~langboot.data.descriptors.EMBODIED_COLUMNS`: net
-    displacement, height gain, load-bearing contact), the symbols of the fitted X-means
-    clusters, and the effect named by the learned model in the robot's own words
-    (:func:`~langboot.tasks.perceive.name_effect`).
-
+    The embodied descriptors named as the experiences they resemble most were described
+    (:class:`~langboot.tasks.perceive.WordGrounding`: the effect words as classifiers of
+    the robot's percepts).
 ``benchmarks/perception_agreement.py`` prints the table over fresh runs.
 """
 
@@ -34,7 +35,7 @@ from langboot.experiments.physics_demo import PhysicsLearning
 from langboot.world.physics.objects import PhysicalObject
 
 #: The perceptions compared, in order (module docstring).
-METHODS: tuple[str, ...] = ("before", "after")
+METHODS: tuple[str, ...] = ("before", "symbols", "after")
 
 
 @dataclass(frozen=True)
@@ -133,5 +134,6 @@ def perception_agreement(training: PhysicsLearning, test: PhysicsExperiments) ->
     before and after (module docstring), both learned from ``training`` only."""
     return agreement_table(test, {
         "before": perceived_concepts(test, before_perceiver(training), None, layout="paper"),
+        "symbols": perceived_concepts(test, training.perceiver(naming="model"), training.model),
         "after": perceived_concepts(test, training.perceiver(), training.model),
     })

@@ -72,10 +72,19 @@ class PhysicsLearning:
         """The network learned with affordances from the labeled descriptions."""
         return self.learned.conditions.model(LABELED, Topology.WITH_AFFORDANCES)
 
-    def perceiver(self) -> EffectPerceiver:
-        """The robot's effect perception (its clusters, its words) for new episodes."""
+    def perceiver(self, naming: str = "words") -> EffectPerceiver:
+        """The robot's effect perception for new episodes: its clusters give the effect
+        symbols, and ``naming`` says how it names the effect: ``"words"`` from its
+        descriptors as its experiences were described (:class:`~langboot.tasks.perceive.WordGrounding`),
+        ``"model"`` from the symbols by the learned network."""
+        from langboot.experiments.act import experience_concepts, word_grounding
+
         assert self.run.descriptors is not None
-        return EffectPerceiver(self.run.descriptors, self.perception.records, self.perception)
+        d = self.learned.descriptions
+        concepts = experience_concepts([frozenset(s.tokens) for s in d.sentences], d.experiment.tolist(), len(self.run))
+        grounding = word_grounding(self.run.descriptors, self.run.actions, concepts)
+        return EffectPerceiver(self.run.descriptors, self.perception.records, self.perception, naming=naming,
+                               grounding=grounding)
 
 
 def physics_learning(

@@ -147,3 +147,78 @@ def name_effect(model: WordAffordanceModel, evidence: Mapping[str, str]) -> Effe
     probs = {c: s / total for c, s in scores.items()}
     best = max(CONCEPTS, key=lambda c: probs[c])  # first in CONCEPTS wins ties
     return EffectNaming(best, MappingProxyType(probs), MappingProxyType(word_p), z0)
+
+
+def description_concepts(words: frozenset[str] | set[str]) -> dict[str, float]:
+    """The effect concept(s) one description names, from its effect words (the lexicon's
+    :data:`~langboot.data.lexicon.WORD_EFFECTS`): each concept its effect words agree on,
+    equally weighted ("moves" alone names rising, rolling and sliding alike); empty when
+    the description has no effect word."""
+    sets = [WORD_EFFECTS[w] for w in words if w in WORD_EFFECTS]
+    if not sets:
+        return {}
+    both = frozenset.intersection(*sets) or frozenset.union(*sets)
+    return {c: 1.0 / len(both) for c in CONCEPTS if c in both}
+
+
+@dataclass(frozen=True, eq=False)
+class WordGrounding:
+    """Effect words as classifiers of the robot's own percepts ("words as classifiers").
+
+    The robot has heard its experiences described: each experience has its effect
+    descriptors (continuous, as its senses measured them) and the effect words people
+    used for it. A new percept is named like the experiences it resembles most: the
+    concepts the descriptions of its ``k`` nearest experiences with the same action named
+    (distance over the standardised descriptors), averaged. So the boundary between, say,
+    a cube left in place and a cube that slid is where people's words put it, not where
+    an unsupervised clustering of the descriptors happens to fall.
+
+    Parameters
+    ----------
+    actions : sequence of str, length n
+        The action of each experience.
+    features : ndarray of shape (n, d)
+        Its effect descriptors (any fixed transform of them).
+    concepts : sequence of mapping concept -> float, length n
+        What its descriptions named (:func:`description_concepts`, averaged over its
+        descriptions).
+    k : int
+        Neighbours that vote (our choice, fixed before any measurement: 5).
+    """
+
+    actions: tuple[str, ...]
+    features: np.ndarray
+    concepts: tuple[Mapping[str, float], ...]
+    k: int = 5
+
+    def __post_init__(self) -> None:
+        X = np.asarray(self.features, dtype=np.float64)
+        if X.ndim != 2 or len(X) != len(self.actions) or len(self.concepts) != len(self.actions):
+            raise ValueError(f"WordGrounding needs one action, one feature row and one concept mapping per "
+                             f"experience; got {len(self.actions)}, {X.shape} and {len(self.concepts)}")
+        if isinstance(self.k, bool) or not isinstance(self.k, int) or self.k < 1:
+            raise ValueError(f"the parameter k of WordGrounding must be a positive integer; got {self.k!r} instead")
+        mean, sd = X.mean(axis=0), X.std(axis=0)
+        object.__setattr__(self, "_mean", mean)
+        object.__setattr__(self, "_scale", np.where(sd > 0, sd, 1.0))
+        object.__setattr__(self, "_Z", (X - mean) / np.where(sd > 0, sd, 1.0))
+        object.__setattr__(self, "_q", np.array([[c.get(n, 0.0) for n in CONCEPTS] for c in self.concepts]))
+
+    def probabilities(self, action: str, features: np.ndarray) -> dict[str, float]:
+        """P(concept | percept): the concepts named for the nearest experiences of ``action``."""
+        rows = np.flatnonzero(np.asarray(self.actions) == action)
+        named = rows[self._q[rows].sum(axis=1) > 0]  # type: ignore[attr-defined]
+        if len(named) == 0:
+            return dict.fromkeys(CONCEPTS, 0.0)
+        z = (np.asarray(features, dtype=np.float64).reshape(-1) - self._mean) / self._scale  # type: ignore[attr-defined]
+        d = ((self._Z[named] - z) ** 2).sum(axis=1)  # type: ignore[attr-defined]
+        nearest = named[np.argsort(d, kind="stable")[: self.k]]
+        p = self._q[nearest].mean(axis=0)  # type: ignore[attr-defined]
+        p = p / p.sum() if p.sum() > 0 else p
+        return {c: float(v) for c, v in zip(CONCEPTS, p, strict=True)}
+
+    def concept(self, action: str, features: np.ndarray) -> str | None:
+        """The most probable concept (the first of :data:`~langboot.data.lexicon.CONCEPTS` on ties)."""
+        p = self.probabilities(action, features)
+        best = max(CONCEPTS, key=lambda c: p[c])
+        return best if p[best] > 0 else None
