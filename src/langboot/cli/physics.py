@@ -295,7 +295,15 @@ def act_cmd(
         if list(ids) != list(corpus.experiments.ids):
             raise ValueError(f"{experience}: perception/descriptors.txt and config/affdata.txt list different "
                              f"experiments")
-        perceiver = EffectPerceiver(desc, tuple(recs))
+        # The labeled descriptions are description-major (row i describes experiment i mod n,
+        # as in the authors' file): the robot's words for each experience's effect.
+        from langboot.experiments.act import experience_concepts, word_grounding
+
+        n_exp = len(corpus.experiments.ids)
+        bags = corpus.get("labeled").bags()
+        grounding = word_grounding(desc, [r["Action"] for r in recs],
+                                   experience_concepts(bags, [i % n_exp for i in range(len(bags))], n_exp))
+        perceiver = EffectPerceiver(desc, tuple(recs), naming="words", grounding=grounding)
     world = PhysicsWorld(scene, camera=camera)
     r = act(m, table, instruction, world=world, perceiver=perceiver, seed=seed, video=video is not None,
             attempts=attempts)

@@ -402,6 +402,13 @@ def act(
     choices = r.feasible_choices()
     if r.impossible or not choices:
         return refused
+    if requested and r.judgement is not None:
+        # Asked for an effect, the robot does what most likely brings it: the feasible pairs
+        # by the likelihood of the request's words there, p(W | a, F_o) (the posterior of eq. 2
+        # also weighs how often each action was chosen while it learned), ties by eq. 2.
+        scores = r.judgement.table_scores
+        actions = model.schema_["Action"].values
+        choices = tuple(sorted(choices, key=lambda c: -scores[c.object_index][actions.index(c.action)]))
     rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
     done: list[Attempt] = []
     ep = None
@@ -479,14 +486,16 @@ class ClosedLoopReport:
             "possible_refused": sum(r.refused for r in pos),
             "impossible_refused": sum(r.refused for r in imp),
             "impossible_refused_share": sum(r.refused for r in imp) / max(1, len(imp)),
-            "perception_agrees": sum(r.perceived_effect == r.true_effect for r in self.results if not r.refused)
-            / max(1, sum(not r.refused for r in self.results)),
+            "perception_agrees": sum(a.perceived_effect == a.true_effect for r in self.results for a in r.attempts)
+            / max(1, sum(len(r.attempts) for r in self.results)),
         }
 
 
 def closed_loop_study(model, *, world, perceiver: EffectPerceiver | None, rules, table=STUDY_TABLE,
-                      instructions: Sequence[str] | None = None, seed: int = 0, progress=None) -> ClosedLoopReport:
-    """Run every built-in instruction that asks for an effect on ``table``."""
+                      instructions: Sequence[str] | None = None, seed: int = 0, progress=None,
+                      attempts: int = 2) -> ClosedLoopReport:
+    """Run every built-in instruction that asks for an effect on ``table`` (``attempts``
+    actions at most each, :func:`act`)."""
     from langboot.world.instructions import BUILTIN_INSTRUCTIONS
 
     if instructions is None:
@@ -494,7 +503,8 @@ def closed_loop_study(model, *, world, perceiver: EffectPerceiver | None, rules,
     seqs = np.random.SeedSequence(seed).spawn(len(instructions))
     results, possible = [], []
     for i, (text, sq) in enumerate(zip(instructions, seqs, strict=True)):
-        results.append(act(model, table, text, world=world, perceiver=perceiver, seed=np.random.default_rng(sq)))
+        results.append(act(model, table, text, world=world, perceiver=perceiver, seed=np.random.default_rng(sq),
+                           attempts=attempts))
         possible.append(possible_on_table(text, table, rules))
         if progress:
             progress(i + 1, len(instructions))
