@@ -173,7 +173,7 @@ def test_type_an_instruction_impossible_words_network_compare(page):
     page.get_by_label("Instruction").fill("grasps the ball")
     page.get_by_role("button", name="Follow").click()
     page.wait_for_function("document.getElementById('verdict').textContent.startsWith('Impossible')")
-    assert "Impossible in this context" in page.locator("#verdict").text_content()
+    assert "Impossible here: nothing on this table fits" in page.locator("#verdict").text_content()
 
     # The word explorer: parents and the CPT heatmap.
     page.get_by_label("Word", exact=True).select_option("ball")

@@ -93,6 +93,9 @@ class ActResponse(BaseModel):
     model: str
     instruction: str
     refused: bool = Field(description="The model found the request impossible on this table: nothing was executed.")
+    verdict: str = Field(default="possible", description='The judgement of the request: "possible", "impossible '
+                         'here", "impossible" or "not understood" (docs/refusal.md).')
+    reason: str | None = Field(default=None, description="Why, in words (the verdict's reason).")
     action: str | None
     object: str | None
     object_index: int | None

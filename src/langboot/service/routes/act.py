@@ -53,7 +53,8 @@ async def execute(model: ModelName, body: S.ActRequest, service: ServiceDep, lim
         animation=None if done.animation is None else
         f"data:image/gif;base64,{base64.b64encode(done.animation).decode('ascii')}",
         frames=done.frames, mapped={k: list(v) for k, v in r.mapped.items()}, ignored=list(r.ignored),
-        suggestions={k: list(v) for k, v in r.suggestions.items()}, refusal=r.refusal,
+        suggestions={k: list(v) for k, v in r.suggestions.items()}, refusal=r.refusal, verdict=r.verdict,
+        reason=r.reason,
     )
 
 

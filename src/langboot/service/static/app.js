@@ -138,8 +138,9 @@ function showInstruction(result) {
   $("instruct-result").hidden = false;
   const verdict = $("verdict");
   if (result.impossible) {
+    // The reason starts with the verdict: "impossible here: ...", "impossible: ...".
     verdict.textContent = result.refusal ? `Refused: ${result.refusal}.` :
-      `Impossible in this context: ${result.reason}.`;
+      `${result.reason.charAt(0).toUpperCase()}${result.reason.slice(1)}.`;
     verdict.className = "verdict impossible";
   } else {
     const b = result.best;
@@ -218,7 +219,7 @@ async function execute() {
     const verdict = $("physics-verdict");
     if (r.refused) {
       verdict.textContent = r.refusal ? `Nothing was done: ${r.refusal}.` :
-        "Nothing was done: the request is impossible on this table.";
+        `Nothing was done (${r.verdict}): ${r.reason || "the request is impossible on this table"}.`;
       verdict.className = "verdict impossible";
     } else {
       const asked = r.requested.length ? `asked for: ${r.requested.join(" or ")}; ` : "";
