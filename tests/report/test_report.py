@@ -79,7 +79,7 @@ def test_every_section_is_present_in_order(report_dir):
     assert p.sections == list(SECTIONS)
     assert set(SECTIONS) == {
         "summary", "histogram", "affordance-network", "networks", "word-groups", "table4", "table5",
-        "accuracy", "staged", "statistics", "recognizer", "iterate",
+        "accuracy", "staged", "statistics", "recognizer", "iterate", "refusals",
     }
 
 
@@ -103,6 +103,15 @@ def test_sections_hold_their_content(report_dir, corpus):
     # (the iterative-learning section needs a study, which this report was not given)
     assert set(p.notes) <= {"table4", "iterate"}, p.notes
     assert "No iteration study given" in p.text("iterate")
+    # Refusals, the paper's rule beside the calibrated one, for each training set and network.
+    refusals = p.text("refusals")
+    assert "exact zero" in refusals and "calibrated" in refusals
+    summary = json.loads((report_dir / "data" / "report.json").read_text())["refusals"]
+    assert {(f["source"], f["model"]) for f in summary} == {(d, t) for d in ("labeled", "recognized")
+                                                          for t in ("with_affordances", "without_affordances")}
+    labeled = next(f for f in summary if f["source"] == "labeled" and f["model"] == "with_affordances")
+    assert labeled["n_impossible"] == 9 and labeled["new_impossible"] >= labeled["old_impossible"]
+    assert all(f["new_possible"] == 0 for f in summary)
 
 
 def test_report_numbers_agree_with_the_core(report_dir, corpus):

@@ -20,11 +20,13 @@ from langboot.bn.model import WordAffordanceModel
 from langboot.data.conditions import LABELED, Topology
 from langboot.data.io import Corpus
 from langboot.data.paper import load_paper
+from langboot.data.schema import QUERY_NODES
 from langboot.errors import LangbootError
 from langboot.experiments.conditions import ConditionsResult, corpus_datasets, run_conditions
 from langboot.experiments.examples import ExampleTables, example_tables
 from langboot.experiments.iterate import IterateReport, read_iterate_report
 from langboot.experiments.paper import ReportPaper
+from langboot.experiments.refusals import RefusalFigures
 from langboot.experiments.structure import StructureSummary, summarize_structure
 
 if TYPE_CHECKING:
@@ -121,6 +123,9 @@ class ReportData:
     iterate: IterateReport | None = field(default=None, repr=False, metadata={"json": False})
     iterate_note: str | None = ("No iteration study given (run `langboot speech iterate --study -o OUT` and pass "
                                 "`--iterated OUT`).")
+    #: Refusals of the demo world's impossible and possible requests, the paper's rule beside
+    #: the calibrated one (docs/refusal.md), per training set and network.
+    refusals: tuple[RefusalFigures, ...] = ()
 
 
 def staged_frame(staged: StagedResult) -> pd.DataFrame:
@@ -287,6 +292,18 @@ def compute_report(
     recognizer, recognizer_note = recognizer_scores(corpus)
     step("recognizer scoring")
 
+    refusals: tuple[RefusalFigures, ...] = ()
+    if conditions is not None and set(QUERY_NODES) <= set(corpus.schema.names):
+        from langboot.experiments.refusals import refusal_figures
+
+        try:
+            refusals = tuple(refusal_figures(conditions.model(name, topo), source=name, name=str(topo),
+                                             dataset=sets[name])
+                             for name in sets for topo in Topology)
+        except (LangbootError, ValueError):
+            refusals = ()  # a vocabulary without the demo world's words: nothing to judge
+    step("refusals")
+
     schema = corpus.schema
     paper = _paper_comparisons(corpus, full, tables, conditions, staged, stats, recognizer)
     return ReportData(
@@ -300,7 +317,7 @@ def compute_report(
         tables_note=tables_note, conditions=conditions, staged_summary=summary, statistics=stats,
         statistics_note=stats_note, recognizer=recognizer, recognizer_note=recognizer_note, timings=timings,
         models=full, staged=staged, paper=paper,
-        iterate=None if iterated is None else read_iterate_report(iterated),
+        iterate=None if iterated is None else read_iterate_report(iterated), refusals=refusals,
     )
 
 

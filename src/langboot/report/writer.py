@@ -44,6 +44,7 @@ SECTIONS: dict[str, str] = {
     "statistics": "Statistics",
     "recognizer": "Recognizer scoring",
     "iterate": "Iterative learning: hearing the teachers better (beyond the paper)",
+    "refusals": "Refusing what cannot be done (beyond the paper)",
 }
 
 Progress = ReportProgress
