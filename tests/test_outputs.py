@@ -103,7 +103,7 @@ def test_outputs_that_are_inside_or_hold_an_input_are_refused(tmp_path):
         (lambda p: None, "", "file", "is empty"),
         (lambda p: None, ".", "dir", "current folder or one of its parents"),
         (lambda p: None, "..", "dir", "current folder or one of its parents"),
-        (lambda p: None, "/proc/langboot-test/x.json", "file", "cannot create the folder|not writable"),
+        (lambda p: None, "/proc/langboot-test/x.json", "file", "lies in /proc"),
         (lambda p: p.write_text("someone's"), "out", "file", "langboot did not write"),
         (lambda p: p.write_text("someone's"), "out", "dir", "existing file, not a folder"),
     ],

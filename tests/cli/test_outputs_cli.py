@@ -82,7 +82,7 @@ def test_learn_output_paths(tmp_path, shared_data, monkeypatch):
     for bad, match in ((bag, "langboot did not write"), (tmp_path / "sub", "is a folder"),
                        (bag / "x.json", "is a file, not a folder"), ("", "is empty|current folder"),
                        (".", "current folder"),
-                       ("/proc/langboot/m.json", "cannot create|not writable")):
+                       ("/proc/langboot/m.json", "lies in /proc")):
         r = run("learn", "--data", shared_data, "-o", bad)
         assert r.exit_code == 2 and "error:" in r.output, (bad, r.output)
         assert any(m in r.output for m in match.split("|")), (bad, r.output)

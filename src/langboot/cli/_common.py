@@ -90,6 +90,8 @@ class State:
 
     verbose: int = 0
     quiet: bool = False
+    #: Set while a command writes its data to standard output (see :func:`take_stdout`).
+    stdout_is_data: bool = False
 
 
 # -- options shared by the commands ------------------------------------------------------
@@ -105,8 +107,16 @@ DataOpt = Annotated[
 ]
 ModelOpt = Annotated[Path, typer.Option("--model", "-m", help="A model file written by 'langboot learn'.")]
 JsonOpt = Annotated[bool, typer.Option("--json", help="Print exactly one JSON document instead of text.")]
+class _Printed:
+    """Marks the shared "also write what is printed" option: :func:`handle_errors` checks
+    its file before the command runs (:func:`langboot.cli._outputs.printed_output`)."""
+
+
+PRINTED = _Printed()
 OutputOpt = Annotated[
-    Path | None, typer.Option("--output", "-o", help="Also write what is printed (text or JSON) to this file.")
+    Path | None,
+    typer.Option("--output", "-o", help="Also write what is printed (text or JSON) to this file (- : print only)."),
+    PRINTED,
 ]
 def _nonzero_jobs(value: int) -> int:
     if value == 0:
@@ -152,6 +162,7 @@ def handle_errors(fn: Callable[..., Any]) -> Callable[..., Any]:
     @functools.wraps(fn)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
         try:
+            _check_printed_outputs(fn, kwargs)
             return fn(*args, **kwargs)
         except ImportError as exc:
             extra = exc if isinstance(exc, LangbootError) else missing_extra(exc)
@@ -162,8 +173,65 @@ def handle_errors(fn: Callable[..., Any]) -> Callable[..., Any]:
             if isinstance(exc, KeyError) and not isinstance(exc, LangbootError):
                 exc = LangbootError(f"missing entry {exc}")
             raise fail(exc) from None
+        finally:
+            _release_stdout()
 
     return wrapper
+
+
+@functools.cache
+def _printed_parameters(fn: Callable[..., Any]) -> tuple[str, ...]:
+    """The parameters of a command that are the shared "also write what is printed" option."""
+    import typing
+
+    try:
+        hints = typing.get_type_hints(fn, include_extras=True)
+    except (NameError, TypeError):  # pragma: no cover - annotations that cannot be resolved
+        return ()
+    return tuple(name for name, h in hints.items()
+                 if typing.get_origin(h) is Annotated and any(m is PRINTED for m in h.__metadata__))
+
+
+def _paths_in(value: Any) -> list[Path]:
+    """The paths an argument names (``--extra NAME=FILE`` included)."""
+    if isinstance(value, Path):
+        return [value]
+    if isinstance(value, list | tuple):
+        out: list[Path] = []
+        for v in value:
+            if isinstance(v, Path):
+                out.append(v)
+            elif isinstance(v, str) and v:
+                out.append(Path(v.partition("=")[2] or v))
+        return out
+    return []
+
+
+def _check_printed_outputs(fn: Callable[..., Any], kwargs: dict[str, Any]) -> None:
+    """Check the file of each "also write what is printed" option before the work: every
+    other path argument of the command is an input it may not overwrite."""
+    names = _printed_parameters(fn)
+    if not names:
+        return
+    from langboot.cli._outputs import printed_output
+
+    inputs = [p for k, v in kwargs.items() if k not in names for p in _paths_in(v)]
+    for name in names:
+        if kwargs.get(name) is not None:
+            printed_output(kwargs[name], inputs=inputs)
+
+
+def take_stdout() -> None:
+    """A command's data goes to standard output (``-o -``): its messages and ``--json``
+    summary go to stderr instead, so the data stays whole."""
+    State.stdout_is_data = True
+    console.file = sys.stderr
+
+
+def _release_stdout() -> None:
+    if State.stdout_is_data:
+        State.stdout_is_data = False
+        console.file = None  # type: ignore[assignment]  # rich: back to sys.stdout
 
 
 # -- output ------------------------------------------------------------------------------
@@ -182,12 +250,13 @@ def json_document(command: str, result: Any, paper: Any = None) -> str:
 
 def emit_json(command: str, result: Any, output: Path | None = None, paper: Any = None) -> None:
     """Print exactly one JSON document (and write it to ``output``)."""
-    doc = json_document(command, result, paper)
-    if output is not None:
-        from langboot._io import write_text_atomic
+    from langboot._io import is_stdout, write_text_atomic
+    from langboot.cli._outputs import PRINTED_TAG
 
-        write_text_atomic(output, doc + "\n")
-    sys.stdout.write(doc + "\n")
+    doc = json_document(command, result, paper)
+    if output is not None and not is_stdout(output):
+        write_text_atomic(output, doc + "\n", tag=PRINTED_TAG)
+    (sys.stderr if State.stdout_is_data else sys.stdout).write(doc + "\n")
 
 
 def paper_table(comparison: Any, title: str = "Beside the paper") -> Any:
@@ -232,8 +301,15 @@ def print_paper(comparison: Any, title: str = "Beside the paper") -> None:
 
 @contextlib.contextmanager
 def recording(output: Path | None) -> Iterator[None]:
-    """Write what ``console`` prints inside the block to ``output`` as well (plain text)."""
-    if output is None:
+    """Write what ``console`` prints inside the block to ``output`` as well (plain text).
+
+    ``-`` and ``/dev/stdout`` print only. The file was checked before the work (see
+    :func:`handle_errors`); it is tagged as a printed output, so a later run may replace it.
+    """
+    from langboot._io import is_stdout, write_text_atomic
+    from langboot.cli._outputs import PRINTED_TAG
+
+    if output is None or is_stdout(output):
         yield
         return
     console.begin_capture()
@@ -244,9 +320,7 @@ def recording(output: Path | None) -> Iterator[None]:
         console.keep_whole = False
         text = console.end_capture()
         sys.stdout.write(text)
-    from langboot._io import write_text_atomic
-
-    write_text_atomic(output, text)
+    write_text_atomic(output, text, tag=PRINTED_TAG)
 
 
 # -- progress and logging ----------------------------------------------------------------

@@ -218,7 +218,9 @@ def physics_stats(
             task = bar.add_task("episodes", total=measure * 18)
             stats = effect_statistics(measure, seed=seed, progress=lambda d, n: bar.update(task, completed=d))
     else:
-        stats = json.loads(STATISTICS_FILE.read_text(encoding="utf-8"))
+        from langboot._io import read_input_json
+
+        stats = read_input_json(STATISTICS_FILE, what="effect statistics")
     if json_out:
         emit_json("world physics-stats", stats)
         return
@@ -278,10 +280,19 @@ def act_cmd(
     if learn is not None and (experience is None or record is None):
         raise typer.BadParameter("--learn needs --experience (what the model learned from) and --record (what it "
                                  "did since)")
-    if learn is not None:
-        from langboot.cli._outputs import output_file
+    # Every file and folder act writes is checked before the work (issue 19).
+    from langboot.cli._outputs import output_file, output_folder, output_suffix
 
-        output_file(learn, "model", inputs=[model, experience, record], force=force, option="--learn")
+    inputs = [model, experience, scene]
+    output_suffix(still, (".png", ".jpg", ".jpeg"), "--still")
+    for path, kind, option in ((still, "image", "--still"), (video, "video", "--video"),
+                               (learn, "model", "--learn")):
+        if path is not None:
+            output_file(path, kind, inputs=[*inputs, record], force=force, option=option)
+            inputs.append(path)
+    record_plan = None
+    if record is not None:
+        record_plan = output_folder(record, "experience", inputs=inputs, force=force, option="--record")
     m = WordAffordanceModel.load(model)
     perceiver = None
     if experience is not None:
@@ -300,10 +311,12 @@ def act_cmd(
     r = act(m, table, instruction, world=world, perceiver=perceiver, seed=seed, video=video is not None,
             attempts=attempts)
     added = 0
-    if record is not None:
+    if record_plan is not None:
+        from langboot._io import in_place
         from langboot.experiments.act import record_experience
 
-        added = record_experience(record, [r], m.schema_)
+        with in_place(record_plan, "experience"):
+            added = record_experience(record, [r], m.schema_)
     if learn is not None:
         from langboot.data import read_corpus
         from langboot.data.io import read_experiments

@@ -71,9 +71,11 @@ def tables(
                  Format.latex: T.render_latex}
     text = renderers[fmt](result)
     if output is not None:
-        from langboot._io import write_text_atomic
+        from langboot._io import is_stdout, write_text_atomic
+        from langboot.cli._outputs import PRINTED_TAG
 
-        write_text_atomic(output, text)
+        if not is_stdout(output):
+            write_text_atomic(output, text, tag=PRINTED_TAG)
     # Plain stdout: the renderings are meant to be redirected into a file.
     typer.echo(text, nl=False)
 
@@ -108,7 +110,7 @@ def staged(
     json_out: JsonOpt = False,
 ) -> None:
     """Staged learning (docs/method.md#staged): accuracy against the number of training examples."""
-    from langboot.cli._outputs import output_file
+    from langboot.cli._outputs import output_file, output_suffix
     from langboot.cli.sweep import backend
     from langboot.data import read_corpus
     from langboot.data.conditions import Topology
@@ -117,6 +119,9 @@ def staged(
     from langboot.experiments.report import staged_frame
 
     output_file(output, "staged-csv", inputs=[data], force=force)  # before the work (issue 9)
+    if plot is not None:  # the figure's file is checked like any output (issue 19)
+        output_suffix(plot, (".svg", ".png", ".pdf"), "--plot")
+        output_file(plot, "figure", inputs=[data, output], force=force, option="--plot")
     corpus = read_corpus(data)
     if corpus.instructions is None:
         raise ValueError(f"{data}: no judged instructions (data/instructions_judgement.txt)")
@@ -190,7 +195,7 @@ def report(
     from langboot.data import read_corpus
     from langboot.report import write_report
 
-    output_folder(output, "report", inputs=[data], force=force)  # fails before the work (issue 9)
+    output_folder(output, "report", inputs=[data, iterated], force=force)  # fails before the work (issue 9)
     corpus = read_corpus(data)
     t0 = time.perf_counter()
     with progress_bar() as update:

@@ -132,9 +132,10 @@ def build(
         wpm=wpm, snr_db=snr if noise else None, seed=seed, n_best=n_best, lattice=lattice,
         decoder=searches["--decoder"], lattice_wbeam=lattice_wbeam, adapt_decoder=searches["--adapt-decoder"],
     )
-    from langboot.cli._outputs import folder_in_place
+    from langboot.cli._outputs import check_cache, folder_in_place
     from langboot.cli.sweep import backend
 
+    check_cache(cache, inputs=[data])  # the cache is written: never inside the data (issue 19)
     ctx, workers = backend(scheduler, dask_workers, n_jobs(jobs))
     with ctx, Progress(
         TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
@@ -300,13 +301,12 @@ def evidence(
 ) -> None:
     """Word confidences as soft evidence vs 1-best bags, for learning and for inference."""
     require_extra("speech", *SPEECH_MODULES)
-    import json
 
     from rich.progress import Progress
 
     from langboot.data import read_corpus
     from langboot.experiments.speech_evidence import hear_instructions, word_evidence_experiment
-    from langboot.speech.corpus import BuildSettings, confidence_matrix, read_utterances
+    from langboot.speech.corpus import confidence_matrix, read_build_settings, read_utterances
 
     corpus = read_corpus(data)
     build = read_corpus(build_dir)
@@ -317,12 +317,7 @@ def evidence(
     if len(utterances) != len(recognized):
         raise LangbootError(f"{build_dir}: {len(utterances)} utterances but {len(recognized)} recognized rows")
     conf = confidence_matrix(utterances, recognized.schema.word_names)
-    settings_file = json.loads((build_dir / "speech" / "settings.json").read_text(encoding="utf-8"))
-    s = settings_file["settings"]
-    settings = BuildSettings(
-        voices=tuple(s["voices"]), wpm=int(s["wpm"]), snr_db=s["snr_db"], seed=int(s["seed"]),
-        n_best=int(s["n_best"]), lattice=True, mllr=dict(s.get("mllr") or {}),
-    )
+    settings = read_build_settings(build_dir)  # hardened reader (issue 19)
     heard_utts = None
     if heard:
         with Progress(console=_err, transient=True, disable=State.quiet) as bar:

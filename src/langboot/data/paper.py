@@ -739,8 +739,7 @@ def load_paper(path: str | Path | None = None) -> Paper:
     if path is None:
         return _packaged()
     p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise DataFormatError(f"cannot read: {exc.strerror}", path=p) from None
+    from langboot._io import read_input_text
+
+    text = read_input_text(p, what="paper file")
     return _read(p, text)

@@ -146,8 +146,9 @@ class StagedResult:
 
 def read_staged_csv(path) -> list[StagedRun]:
     """Read runs written by :meth:`StagedResult.write_csv`."""
-    with open(path, encoding="utf-8", newline="") as fh:
-        rows = list(csv.DictReader(fh))
+    from langboot._io import read_input_text
+
+    rows = list(csv.DictReader(io.StringIO(read_input_text(path, what="staged CSV"), newline="")))
     return [
         StagedRun(r["dataset"], r["topology"], int(r["size"]), int(r["repetition"]),
                   float(r["soft"]), float(r["hard"]), int(r["impossible"]))

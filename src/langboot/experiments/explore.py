@@ -251,12 +251,13 @@ def explore_physics(settings: ExploreSettings | None = None, *, progress: Progre
 
 def measured_concepts(statistics: Mapping | None = None) -> dict[tuple[str, str, str], dict[str, float]]:
     """The measured P(concept | action, shape, size) per cell (default: the shipped table)."""
-    import json
 
     from langboot.experiments.physics import STATISTICS_FILE
 
     if statistics is None:
-        statistics = json.loads(STATISTICS_FILE.read_text(encoding="utf-8"))
+        from langboot._io import read_input_json
+
+        statistics = read_input_json(STATISTICS_FILE, what="effect statistics")
     out = {}
     for key, cell in statistics["cells"].items():
         a, s, z = key.split("/")

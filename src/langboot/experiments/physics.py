@@ -26,6 +26,7 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+import os
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -33,7 +34,7 @@ from pathlib import Path
 import numpy as np
 
 from langboot import __version__
-from langboot._io import write_text_atomic
+from langboot._io import read_input_bytes, read_input_json, write_text_atomic
 from langboot.data import Experiments, Schema
 from langboot.data.descriptors import PERCEIVED_NODES, Descriptors
 from langboot.world.physics.objects import ALL_OBJECTS, PhysicalObject
@@ -102,9 +103,9 @@ class PhysicsSettings:
 
         scene = Path(self.scene) if self.scene else DEFAULT_SCENE
         h = hashlib.sha256(json.dumps(asdict(self), sort_keys=True).encode())
-        h.update(scene.read_bytes() if scene.is_file() else b"missing")
+        h.update(read_input_bytes(scene, what="scene file") if os.path.lexists(scene) else b"missing")
         for src in sorted(Path(physics_pkg.__file__).parent.glob("*.py")) + [Path(vision.__file__), Path(__file__)]:
-            h.update(src.read_bytes())
+            h.update(read_input_bytes(src, what="source file"))
         h.update(f"{__version__}/{CACHE_VERSION}".encode())
         return h.hexdigest()[:16]
 
@@ -292,10 +293,10 @@ def simulate_physics(
     n_jobs = check_n_jobs(n_jobs, "simulate_physics")
     settings = PhysicsSettings() if settings is None else settings
     cache = None if cache_dir is None else Path(cache_dir) / f"physics-{settings.key()}.json"
-    if cache is not None and cache.is_file():
-        try:
-            result = PhysicsExperiments.from_dict(json.loads(cache.read_text(encoding="utf-8")))
-        except (ValueError, KeyError, TypeError):
+    if cache is not None and os.path.lexists(cache):
+        try:  # hardened reader: a FIFO, a huge or deeply nested file is an entry simulated again (issue 19)
+            result = PhysicsExperiments.from_dict(read_input_json(cache, what="physics cache"))
+        except (ValueError, KeyError, TypeError, AttributeError):
             result = None  # a stale or damaged cache entry is simulated again
         if result is not None:
             if progress:
@@ -485,7 +486,7 @@ def physics_rules(statistics: Mapping | None = None):
     from langboot.world.rules import WorldObject, WorldRules
 
     if statistics is None:
-        statistics = json.loads(STATISTICS_FILE.read_text(encoding="utf-8"))
+        statistics = read_input_json(STATISTICS_FILE, what="effect statistics")
     table = {}
     for key, cell in statistics["cells"].items():
         a, s, z = key.split("/")

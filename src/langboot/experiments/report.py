@@ -9,6 +9,7 @@ draws the figures and renders the page from it.
 from __future__ import annotations
 
 import logging
+import os
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
@@ -217,6 +218,7 @@ def compute_report(
         the report's iterative-learning section.
     """
     timings: dict[str, float] = {}
+    iterate = None if iterated is None else read_study(iterated)  # before the work: it may be refused
 
     def step(name: str, done: int = 1, total: int = 1) -> None:
         if done == total:
@@ -300,7 +302,7 @@ def compute_report(
         tables_note=tables_note, conditions=conditions, staged_summary=summary, statistics=stats,
         statistics_note=stats_note, recognizer=recognizer, recognizer_note=recognizer_note, timings=timings,
         models=full, staged=staged, paper=paper,
-        iterate=None if iterated is None else read_iterate_report(iterated),
+        iterate=iterate,
     )
 
 
@@ -309,3 +311,16 @@ def report_json(data: ReportData) -> dict[str, Any]:
     from langboot._json import to_jsonable
 
     return to_jsonable(data)
+
+
+def read_study(iterated: str | Path) -> IterateReport:
+    """The study of ``langboot speech iterate --study`` (a folder or its ``iterate/study.json``),
+    read through the hardened reader first: a FIFO, a device, a huge or a deeply nested
+    file is an error naming it, never a hang or a traceback (issue 19)."""
+    from langboot._io import read_input_json
+
+    out = Path(iterated)
+    path = out / "iterate" / "study.json" if out.is_dir() else out
+    if os.path.lexists(path):
+        read_input_json(path, what="study")
+    return read_iterate_report(iterated)

@@ -215,14 +215,15 @@ def arc_differences(first, second) -> dict[str, list[tuple[str, str]]]:
 
 def write_graph(graph, path_stem: str | Path, renderer: GraphRenderer, formats: Sequence[str] = ("svg",)) -> dict:
     """Write ``STEM.dot`` and ``STEM.<fmt>`` for each format; returns the paths by format."""
+    from langboot._io import write_bytes_atomic, write_text_atomic
+
     stem = Path(path_stem)
-    stem.parent.mkdir(parents=True, exist_ok=True)
     source = graph.source
     paths = {"dot": stem.with_suffix(".dot")}
-    paths["dot"].write_text(source, encoding="utf-8")
+    write_text_atomic(paths["dot"], source)
     for fmt in formats:
         p = stem.with_suffix("." + fmt)
-        p.write_bytes(renderer.render(source, fmt))
+        write_bytes_atomic(p, renderer.render(source, fmt), tag="figure")
         paths[fmt] = p
     return paths
 
@@ -239,14 +240,15 @@ def _figure(width: float, height: float):
 
 
 def _save(fig, path_stem: str | Path, formats: Sequence[str]) -> dict:
+    from langboot._io import write_bytes_atomic
+
     stem = Path(path_stem)
-    stem.parent.mkdir(parents=True, exist_ok=True)
     out = {}
     for fmt in formats:
         p = stem.with_suffix("." + fmt)
         buf = io.BytesIO()
         fig.savefig(buf, format=fmt, dpi=110, metadata={"Date": None} if fmt == "svg" else None)
-        p.write_bytes(buf.getvalue())
+        write_bytes_atomic(p, buf.getvalue(), tag="figure")
         out[fmt] = p
     return out
 

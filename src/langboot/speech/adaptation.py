@@ -35,7 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
-from langboot._io import atomic_directory, write_bytes_atomic
+from langboot._io import atomic_directory, read_input_bytes, read_input_text, write_bytes_atomic
 from langboot.errors import DataFormatError, ExternalToolError
 from langboot.speech.audio import write_wav
 
@@ -82,7 +82,7 @@ def read_sendump(path: str | Path) -> np.ndarray:
         Negative log values: p = LOG_BASE ** (-q * 2**SENDUMP_SHIFT).
     """
     path = Path(path)
-    raw = path.read_bytes()
+    raw = read_input_bytes(path, what="senone dump")
     pos = 0
     header: list[str] = []
 
@@ -155,7 +155,7 @@ def _front_end_args(feat_params: Path) -> list[str]:
     keep = {"-lowerf", "-upperf", "-nfilt", "-transform", "-lifter", "-remove_noise",
             "-alpha", "-wlen", "-nfft", "-dither", "-samprate"}
     args = []
-    for line in feat_params.read_text().splitlines():
+    for line in read_input_text(feat_params, what="feat.params").splitlines():
         parts = line.split()
         if len(parts) == 2 and parts[0] in keep:
             args += parts
@@ -163,7 +163,7 @@ def _front_end_args(feat_params: Path) -> list[str]:
 
 
 def _feat_option(feat_params: Path, name: str, default: str) -> str:
-    for line in feat_params.read_text().splitlines():
+    for line in read_input_text(feat_params, what="feat.params").splitlines():
         parts = line.split()
         if len(parts) == 2 and parts[0] == name:
             return parts[1]
@@ -237,7 +237,7 @@ def estimate_mllr(
     tmp_out = workdir / "mllr_matrix"
     _run([_tool("mllr_solve"), "-meanfn", str(model / "means"), "-varfn", str(model / "variances"),
           "-outmllrfn", str(tmp_out), "-accumdir", str(acc_dir)], "mllr_solve")
-    write_bytes_atomic(out, tmp_out.read_bytes())
+    write_bytes_atomic(out, read_input_bytes(tmp_out, what="MLLR transform"))
     return out
 
 

@@ -212,13 +212,17 @@ class Cache:
 
     def get(self, key: str) -> dict[str, Any] | None:
         """The cached value of ``key``, or ``None`` (absent or unreadable)."""
+        from langboot._io import read_input_json
+        from langboot.errors import DataFormatError, LimitExceededError
+
         path = self._path(key)
-        try:
-            return json.loads(path.read_text(encoding="utf-8"))
-        except FileNotFoundError:
+        if not os.path.lexists(path):
             return None
-        except (json.JSONDecodeError, UnicodeDecodeError):
-            return None  # a damaged entry is recomputed (and overwritten)
+        try:
+            value = read_input_json(path, what="cache entry")
+        except (DataFormatError, LimitExceededError):
+            return None  # a damaged entry is recomputed (and overwritten; a FIFO or device is refused then)
+        return value if isinstance(value, dict) else None
 
     def put(self, key: str, value: dict[str, Any]) -> None:
         """Store ``value`` under ``key`` (atomically)."""
@@ -260,14 +264,17 @@ class AudioCache:
 
         import soundfile as sf
 
+        from langboot._io import read_input_bytes
+        from langboot.errors import DataFormatError, LimitExceededError
         from langboot.speech.audio import SAMPLE_RATE
 
         path = self._path(audio_key(text, synthesizer))
         try:
-            q, rate = sf.read(str(path), dtype="int16", always_2d=False)
+            raw = read_input_bytes(path, what="cached audio") if os.path.lexists(path) else b""
+            q, rate = sf.read(io.BytesIO(raw), dtype="int16", always_2d=False)
             if rate == SAMPLE_RATE and q.ndim == 1 and q.size:
                 return q / 32767.0
-        except (OSError, RuntimeError, sf.LibsndfileError):
+        except (OSError, RuntimeError, sf.LibsndfileError, DataFormatError, LimitExceededError):
             pass  # absent or damaged: synthesized again (and overwritten)
         x = synthesizer.synthesize(text)
         q = np.round(np.clip(x, -1.0, 1.0) * 32767.0).astype(np.int16)
@@ -656,18 +663,42 @@ def read_utterances(path: str | Path) -> list[Utterance]:
     path = Path(path)
     if path.is_dir():
         path = path / "speech" / "utterances.jsonl"
-    if not path.exists():
+    if not os.path.lexists(path):
         raise DataFormatError("no utterances file (run `langboot speech build` first)", path=path)
+    from langboot._io import read_input_jsonl
+
     out = []
-    for n, line in enumerate(path.read_text(encoding="utf-8").splitlines(), start=1):
-        if not line.strip():
-            continue
+    for n, d in read_input_jsonl(path, what="utterances file"):  # hardened: FIFO, size, depth (issue 19)
         try:
-            d = json.loads(line)
             out.append(Utterance(int(d["index"]), d["voice"], d["text"], Recognition.from_dict(d), d["key"]))
-        except (json.JSONDecodeError, KeyError, TypeError, ValueError) as exc:
+        except (KeyError, TypeError, ValueError, AttributeError) as exc:
             raise DataFormatError(f"bad utterance record ({exc})", path=path, line=n) from None
     return out
+
+
+def read_build_settings(build_dir: str | Path) -> BuildSettings:
+    """The settings a ``langboot speech build`` folder was built with (``speech/settings.json``).
+
+    Raises
+    ------
+    DataFormatError
+        For a missing, non-regular, non-JSON or malformed file (naming it and the field).
+    """
+    from langboot._io import read_input_json
+    from langboot.errors import DataFormatError
+
+    path = Path(build_dir) / "speech" / "settings.json"
+    doc = read_input_json(path, what="build settings")
+    try:
+        s = doc["settings"]
+        return BuildSettings(
+            voices=tuple(str(v) for v in s["voices"]), wpm=int(s["wpm"]),
+            snr_db=None if s["snr_db"] is None else float(s["snr_db"]), seed=int(s["seed"]),
+            n_best=int(s["n_best"]), lattice=True, mllr=dict(s.get("mllr") or {}),
+        )
+    except (KeyError, TypeError, ValueError, AttributeError) as exc:
+        raise DataFormatError(f"not the settings of a speech build ({type(exc).__name__}: {exc})",
+                              path=path) from None
 
 
 def transcripts(utterances: Sequence[Utterance]) -> tuple[list[tuple[str, ...]], list[tuple[str, ...]]]:

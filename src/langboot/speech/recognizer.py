@@ -71,14 +71,15 @@ def model_dir() -> Path:
 
 @functools.lru_cache(maxsize=4)
 def _cmu_dictionary(path: str) -> dict[str, tuple[str, ...]]:
+    from langboot._io import read_input_text
+
     prons: dict[str, list[str]] = {}
-    with open(path, encoding="utf-8") as fh:
-        for line in fh:
-            parts = line.split()
-            if len(parts) < 2:
-                continue
-            base = parts[0].split("(", 1)[0]
-            prons.setdefault(base, []).append(" ".join(parts[1:]))
+    for line in read_input_text(path, what="pronunciation dictionary").splitlines():
+        parts = line.split()
+        if len(parts) < 2:
+            continue
+        base = parts[0].split("(", 1)[0]
+        prons.setdefault(base, []).append(" ".join(parts[1:]))
     return {w: tuple(p) for w, p in prons.items()}
 
 
@@ -274,7 +275,9 @@ class PocketsphinxRecognizer:
         if self.mllr is not None:
             import hashlib
 
-            mllr_digest = hashlib.sha256(self.mllr.read_bytes()).hexdigest()
+            from langboot._io import read_input_bytes
+
+            mllr_digest = hashlib.sha256(read_input_bytes(self.mllr, what="MLLR transform")).hexdigest()
         return {
             "engine": "pocketsphinx",
             "pocketsphinx": pocketsphinx_version(),
@@ -388,7 +391,9 @@ class PocketsphinxRecognizer:
         os.close(fd)
         try:
             lat.write_htk(tmp)
-            text = Path(tmp).read_text(encoding="utf-8", errors="replace")
+            from langboot._io import read_input_bytes
+
+            text = read_input_bytes(tmp, what="lattice").decode("utf-8", errors="replace")
         finally:
             os.unlink(tmp)
         return _lattice.parse_htk(text)

@@ -33,7 +33,7 @@ def write_still(image: np.ndarray, path: str | Path) -> Path:
     path = Path(path)
     buf = io.BytesIO()
     iio.imwrite(buf, np.asarray(image, dtype=np.uint8), extension=path.suffix or ".png")
-    write_bytes_atomic(path, buf.getvalue())
+    write_bytes_atomic(path, buf.getvalue(), tag="image")
     return path
 
 
@@ -109,5 +109,5 @@ def write_animation(frames: np.ndarray, path: str | Path, *, frame_dt: float) ->
         data = buf.getvalue()
     else:
         raise ValueError(f"the video file must end in .gif or .mp4; got {path.name!r}")
-    write_bytes_atomic(path, data)
+    write_bytes_atomic(path, data, tag="video")
     return path
