@@ -72,10 +72,25 @@ def test_structure_refuses_its_model_and_a_users_file_then_replaces_its_own(tmp_
     r = run("structure", "--model", model, "--json", "-o", mine)
     assert r.exit_code == 2 and "langboot did not write" in r.output and mine.read_text() == "mine"
     out = tmp_path / "structure.txt"
-    for _ in range(2):  # a re-run replaces what langboot wrote
-        r = run("structure", "--model", model, "-o", out)
-        assert r.exit_code == 0, r.output
+    r = run("structure", "--model", model, "-o", out)
+    assert r.exit_code == 0, r.output
     assert "Words and their parents" in out.read_text()
+    if not _keeps_xattrs(tmp_path):
+        pytest.skip("this file system keeps no extended attributes: a printed output is not recognized")
+    r = run("structure", "--model", model, "-o", out)  # a re-run replaces what langboot wrote
+    assert r.exit_code == 0, r.output
+
+
+def _keeps_xattrs(folder: Path) -> bool:
+    probe = folder / "xattr-probe"
+    probe.write_text("")
+    try:
+        os.setxattr(probe, "user.langboot-probe", b"1")
+        return True
+    except OSError:
+        return False
+    finally:
+        probe.unlink()
 
 
 def test_rescore_and_instruct_refuse_a_device(model):

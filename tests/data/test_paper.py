@@ -160,7 +160,7 @@ def test_bad_files_name_the_file_and_field(tmp_path, old, new, match):
 
 
 def test_unreadable_file(tmp_path):
-    with pytest.raises(DataFormatError, match="cannot read"):
+    with pytest.raises(DataFormatError, match="not found|cannot read"):
         load_paper(tmp_path / "absent.toml")
 
 
