@@ -171,6 +171,7 @@ def test_the_json_caches_treat_hostile_entries_as_missing(tmp_path):
     assert cache.get(key) == {"x": 1}
 
 
+@pytest.mark.slow
 def test_the_physics_cache_entry_is_simulated_again_when_hostile(tmp_path):
     pytest.importorskip("mujoco")
     from langboot.experiments.physics import PhysicsSettings, simulate_physics

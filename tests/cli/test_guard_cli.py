@@ -133,6 +133,7 @@ def test_learn_force_never_renames_a_fifo_or_dev_null(tmp_path, data):
     assert not os.path.lexists(str(fifo) + ".orig") and not os.path.lexists("/dev/null.orig")
 
 
+@pytest.mark.slow
 def test_learn_to_standard_output_prints_the_model_and_the_message_on_stderr(tmp_path, data):
     r = cli("learn", "--data", data, "-o", "-", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
