@@ -35,12 +35,15 @@ _EXPORTS: dict[str, tuple[str, str | None]] = {
     # The describer's function is named for what it takes (experiments); the short name is the API's.
     "describe": ("langboot.language.describer", "describe_experiments"),
     "limits": ("langboot.limits", None),
-    # The iterative learner (IterativeLearner) joins here once it exists, in this table,
-    # in __all__ and in __init__.pyi: tests/test_public_api.py holds the three together.
+    # The iterative learner, and the N-best lists it learns from.
+    "IterativeLearner": ("langboot.tasks.iterative", "IterativeLearner"),
+    "NBest": ("langboot.tasks.context", "NBest"),
 }
 
 __all__ = [
     "Dataset",
+    "IterativeLearner",
+    "NBest",
     "Schema",
     "WordAffordanceModel",
     "describe",

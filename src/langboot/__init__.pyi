@@ -7,7 +7,9 @@ from langboot.data import Schema as Schema
 from langboot.data import read_corpus as read_corpus
 from langboot.evaluation import evaluate as evaluate
 from langboot.language.describer import describe_experiments as describe
+from langboot.tasks.context import NBest as NBest
 from langboot.tasks.instruct import follow_instruction as follow_instruction
+from langboot.tasks.iterative import IterativeLearner as IterativeLearner
 from langboot.tasks.rescore import rescore as rescore
 from langboot.world.simulator import simulate as simulate
 
@@ -15,6 +17,8 @@ __version__: str
 
 __all__ = [
     "Dataset",
+    "IterativeLearner",
+    "NBest",
     "Schema",
     "WordAffordanceModel",
     "describe",

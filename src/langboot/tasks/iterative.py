@@ -263,20 +263,28 @@ class IterativeLearner(EstimatorParams):
 
     Examples
     --------
-    Two experiments, each described twice, each heard as a short N-best list whose
-    first candidate is wrong half the time:
+    A robot grasped and tapped 40 times, and heard each description as two
+    candidates; for one in five the recognizer ranked the wrong one first:
 
     >>> from langboot.data import Dataset, Schema, Variable
     >>> from langboot.tasks.context import NBest
     >>> schema = Schema((Variable("Action", "affordance", ("grasp", "tap")),
     ...                  Variable.word("grasps"), Variable.word("taps")))
-    >>> words = schema.word_names
-    >>> record = Dataset(schema, [[0, 0, 0], [1, 0, 0]] * 20)  # word columns are not read
-    >>> heard = [NBest.from_hypotheses([(["grasps"], 0.6), (["taps"], 0.4)], words),
-    ...          NBest.from_hypotheses([(["grasps"], 0.5), (["taps"], 0.5)], words)] * 10 + \\
-    ...         [NBest.from_hypotheses([(["taps"], 0.6), (["grasps"], 0.4)], words),
-    ...          NBest.from_hypotheses([(["taps"], 0.7), (["grasps"], 0.3)], words)] * 10
-    >>> learner = IterativeLearner(rounds=3, lam=2.0, folds=2).fit(heard, record, groups=[0, 1] * 20)
+    >>> record = Dataset(schema, [[0, 0, 0], [1, 0, 0]] * 20)  # the word columns are not read
+    >>> said = ["grasps", "taps"] * 20  # what the teachers said: the learner never sees it
+    >>> def heard(word, right):
+    ...     other = "taps" if word == "grasps" else "grasps"
+    ...     first, second = (word, other) if right else (other, word)
+    ...     return NBest.from_hypotheses([([first], 0.6), ([second], 0.4)], schema.word_names)
+    >>> nbests = [heard(w, right=i % 5 != 0) for i, w in enumerate(said)]
+    >>> learner = IterativeLearner(rounds=3, lam=1.0, folds=2)
+    >>> learner.fit(nbests, record, groups=range(40), callback=lambda r: print(r.round, r.changed))
+    0 0
+    1 8
+    2 0
+    IterativeLearner(folds=2, lam=1.0, rounds=3)
+    >>> sum(bag == {w} for bag, w in zip(learner.transcripts_.bags(), said)), learner.n_rounds_
+    (40, 2)
     >>> learner.model_.structure_.parents_of("taps")
     ('Action',)
     """
