@@ -29,6 +29,7 @@ NAV: list[tuple[str | None, list[tuple[str, str]]]] = [
         ("The demo", "demo.md"),
         ("The command line", "cli.md"),
         ("From Python", "python.md"),
+        ("Iterative learning", "iterative.md"),
         ("Language", "language.md"),
         ("Refusing impossible requests", "refusal.md"),
         ("Exploring", "explore.md"),

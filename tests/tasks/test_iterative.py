@@ -202,3 +202,20 @@ def test_it_is_a_scikit_learn_estimator():
     assert set(learner.get_params()) == {"alpha", "anneal", "asr_floor", "context_score", "folds", "lam", "lambdas",
                                          "rounds", "seed", "soft", "with_affordances"}
     assert repr(learner) == "IterativeLearner(rounds=2, seed=4, soft=True)"
+
+
+def test_the_documentation_page_runs_and_prints_what_it_shows():
+    """docs/iterative.md: every ``pycon`` block, in order, as one doctest session."""
+    import doctest
+    import re
+    from pathlib import Path
+
+    page = Path(__file__).resolve().parents[2] / "docs" / "iterative.md"
+    text = page.read_text(encoding="utf-8")
+    blocks = re.findall(r"^```pycon\n(.*?)^```$", text, re.S | re.M)
+    assert len(blocks) == 2 and text.count("```pycon") * 2 == text.count("```")
+    test = doctest.DocTestParser().get_doctest("\n".join(blocks), {}, "docs/iterative.md", str(page), 0)
+    runner = doctest.DocTestRunner()
+    failures: list[str] = []
+    runner.run(test, out=failures.append)
+    assert runner.failures == 0, "".join(failures)

@@ -7,7 +7,9 @@
 - :mod:`.demo`: the whole method on a simulated robot (``langboot demo``);
 - :mod:`.speech_evidence`: word confidences as soft evidence (``langboot speech evidence``);
 - :mod:`.physics`, :mod:`.physics_demo`, :mod:`.act`: the MuJoCo world's experiments through
-  vision and X-means, its demo, and the closed loop (``langboot act``).
+  vision and X-means, its demo, and the closed loop (``langboot act``);
+- :mod:`.iterate`: the iterative learner (:class:`langboot.tasks.iterative.IterativeLearner`)
+  on a spoken corpus, every round measured against the truth (``langboot speech iterate``).
 
 Domain packages (tasks, evaluation, world, language, perception, speech) never import
 each other; what needs several of them lives here. Library code here prints nothing.
