@@ -31,10 +31,6 @@ ALLOWED = {
         "parses text read by read_input_text; catches RecursionError and checks max_json_depth itself",
     ("langboot/data/paper.py", "_packaged", "read_text"):
         "the paper.toml packaged with langboot, through importlib.resources (it may live in a zip)",
-    ("langboot/experiments/iterate.py", "read_iterate_report", "json.loads"):
-        "its only caller, langboot.experiments.report.read_study, reads the file through read_input_json first",
-    ("langboot/experiments/iterate.py", "read_iterate_report", "read_text"):
-        "as above: read_study checks it with the hardened reader before",
     ("langboot/service/routes/instructions.py", "speech", "json.loads"):
         "a form field of a request, not a file (the service's own limits apply to it)",
 }

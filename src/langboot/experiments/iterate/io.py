@@ -201,12 +201,14 @@ def read_iterate_report(out: str | Path) -> IterateReport:
 
     out = Path(out)
     path = out / "iterate" / "study.json" if out.is_dir() else out
+    from langboot._io import read_input_json
+
+    if not path.exists():
+        raise DataFormatError("no study (run `langboot speech iterate --study` first)", path=path)
+    doc = read_input_json(path, what="study")  # regular file, size limit, JSON depth
     try:
-        doc = json.loads(path.read_text(encoding="utf-8"))
         tables = {k: _tidy(pd.DataFrame(v)) for k, v in doc["tables"].items()}
         goals = dict(doc["goals"])
-    except FileNotFoundError:
-        raise DataFormatError("no study (run `langboot speech iterate --study` first)", path=path) from None
-    except (json.JSONDecodeError, KeyError, TypeError, AttributeError) as exc:
+    except (KeyError, TypeError, AttributeError) as exc:
         raise DataFormatError(f"not a study of `langboot speech iterate --study` ({exc})", path=path) from None
     return IterateReport(str(path), goals, tables)
