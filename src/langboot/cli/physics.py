@@ -361,7 +361,7 @@ def act_cmd(
     print_words(r.mapped, r.ignored, r.suggestions)
     if r.refused:
         why = r.reason or "no action on these objects fits the words"
-        console.print(f"[yellow]{instruction!r}: {r.verdict}[/], the robot does nothing: {escape(why)}",
+        console.print(f"[yellow]{instruction!r}: refused ({r.verdict})[/], the robot does nothing: {escape(why)}",
                       soft_wrap=True)
     else:
         asked = " or ".join(sorted(r.requested))
