@@ -44,6 +44,8 @@ def test_demo_numbers_are_unchanged(demo_results, perception):
     # which the paper's exact-zero rule carried out. Everything else is bit for bit.
     examples = []
     for w, g in zip(want["examples"], got["examples"], strict=True):
+        # The verdict and its reason are new fields: the verdict agrees with the refusal.
+        assert (g.pop("verdict") != "possible") == g["impossible"] and (g.pop("reason") is None) is False
         if g["impossible"] and not w["impossible"]:
             assert is_impossible(g["instruction"]), g
             w = g

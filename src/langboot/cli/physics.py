@@ -115,7 +115,7 @@ def physics_demo(*, seed: int, experiments: int, descriptions_per_experiment: in
     t.add_column("p(a, F_o | W)", justify="right")
     for ex in result.examples:
         if ex.impossible:
-            t.add_row(ex.instruction, "[yellow]nothing: impossible here[/]", "0")
+            t.add_row(ex.instruction, f"[yellow]nothing: {ex.verdict}[/]", "0")
         else:
             t.add_row(ex.instruction, f"{ex.action} the {ex.object}", f"{ex.probability:.3f}")
     console.print(t)

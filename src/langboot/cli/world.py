@@ -212,7 +212,7 @@ def _print_demo(result, seed, descriptions_per_experiment, data_dir, report_path
     for ex in result.examples:
         truth = "[red]impossible[/]" if is_impossible(ex.instruction) else "possible"
         if ex.impossible:
-            t.add_row(ex.instruction, "[yellow]nothing: impossible here[/]", "0", truth)
+            t.add_row(ex.instruction, f"[yellow]nothing: {ex.verdict}[/]", "0", truth)
         else:
             t.add_row(ex.instruction, f"{ex.action} the {ex.object}", f"{ex.probability:.3f}", truth)
     console.print(t)

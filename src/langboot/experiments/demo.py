@@ -60,6 +60,8 @@ class FollowExample:
     probability: float
     impossible: bool
     ranking: tuple[tuple[str, str, float], ...]
+    verdict: str = "possible"
+    reason: str | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -262,6 +264,8 @@ def follow_examples(
             probability=0.0 if best is None else best.probability,
             impossible=r.impossible,
             ranking=tuple((c.action, str(table[c.object_index]), c.probability) for c in r.choices[:3]),
+            verdict=r.verdict,
+            reason=r.refusal if r.refusal is not None or r.judgement is None else r.judgement.reason,
         ))
     return tuple(out)
 
@@ -282,7 +286,7 @@ def summary(result: DemoResult) -> dict:
         "structure_with_affordances": parents,
         "examples": [
             {"instruction": e.instruction, "action": e.action, "object": e.object, "p": e.probability,
-             "impossible": e.impossible}
+             "impossible": e.impossible, "verdict": e.verdict, "reason": e.reason}
             for e in result.examples
         ],
         "seconds": result.timings,
