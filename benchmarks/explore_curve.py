@@ -34,16 +34,16 @@ def plot(result: dict, path: Path) -> None:
     import matplotlib.pyplot as plt
 
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(11, 4.2))
-    groups = list(dict.fromkeys((r["strategy"], r["score"]) for r in result["summary"]))
+    groups = list(dict.fromkeys((r["strategy"], r["structure_score"]) for r in result["summary"]))
     for s, sc in groups:
-        rows = [r for r in result["summary"] if r["strategy"] == s and r["score"] == sc]
+        rows = [r for r in result["summary"] if r["strategy"] == s and r["structure_score"] == sc]
         n = [r["n"] for r in rows]
         label = f"{s} ({sc})"
-        style = "--" if sc != result["settings"]["score"] else "-"
+        style = "--" if sc != result["settings"]["structure_score"] else "-"
         (line,) = ax.plot(n, [r["mean_tv"] for r in rows], style, marker="o", ms=3, label=label)
         ax.fill_between(n, [r["min_tv"] for r in rows], [r["max_tv"] for r in rows], color=line.get_color(),
                         alpha=0.15)
-        if sc == result["settings"]["score"]:
+        if sc == result["settings"]["structure_score"]:
             bx.plot(n, [r["falls_seen"] for r in rows], style, marker="o", ms=3, color=line.get_color(), label=label)
     seeds = ", ".join(map(str, result["settings"]["seeds"]))
     ax.set(xlabel="experiences", ylabel="mean total variation (18 cells)",
@@ -78,18 +78,18 @@ def main() -> None:
     t0 = time.perf_counter()
     result = explore_curve(seeds=[int(s) for s in args.seeds.split(",")], strategies=args.strategies.split(","),
                            n_experiments=args.experiments, every=args.every, n_initial=args.initial,
-                           score=args.score, random_also=[s for s in args.random_also.split(",") if s])
+                           structure_score=args.score, random_also=[s for s in args.random_also.split(",") if s])
     result["seconds"] = time.perf_counter() - t0
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(result, indent=1) + "\n", encoding="utf-8")
     plot(result, args.plot)
-    groups = list(dict.fromkeys((r["strategy"], r["score"]) for r in result["summary"]))
+    groups = list(dict.fromkeys((r["strategy"], r["structure_score"]) for r in result["summary"]))
     print("n    " + "  ".join(f"{s + ' (' + sc + ')':>30}" for s, sc in groups))
     print("     " + "  ".join(f"{'TV [min-max]  falls  P(falls)':>30}" for _ in groups))
     for n in dict.fromkeys(r["n"] for r in result["summary"]):
         cells = []
         for s, sc in groups:
-            r = next(r for r in result["summary"] if r["strategy"] == s and r["score"] == sc and r["n"] == n)
+            r = next(r for r in result["summary"] if r["strategy"] == s and r["structure_score"] == sc and r["n"] == n)
             cells.append(f"{r['mean_tv']:.3f} [{r['min_tv']:.3f}-{r['max_tv']:.3f}] {r['falls_seen']:4.1f} "
                          f"{r['falls_p']:.3f}")
         print(f"{n:<4} " + "  ".join(f"{c:>30}" for c in cells))

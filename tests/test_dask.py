@@ -18,7 +18,7 @@ def test_staged_learning_and_sweep_on_dask_equal_local(data):
     sets, instructions = data
     kw = {"sizes": (100, 400), "repetitions": 2, "topologies": ("with_affordances", "without_affordances")}
     local = staged_learning(sets, instructions, seed=0, n_jobs=1, **kw)
-    grid = {"scores": ("bic", "k2"), "fan_ins": (1, 10), "sizes": (300,), "seeds": (0, 1)}
+    grid = {"structure_scores": ("bic", "k2"), "fan_ins": (1, 10), "sizes": (300,), "seeds": (0, 1)}
     table_local = sweep({"labeled": sets["labeled"]}, instructions, n_jobs=1, **grid)
     # Worker processes, as on a real cluster (tasks and results are pickled).
     with execution_backend(dask_workers=2) as client:
@@ -56,8 +56,8 @@ def test_backend_options_are_checked():
 
 def test_sweep_arguments_are_checked(data):
     sets, instructions = data
-    with pytest.raises(ValueError, match="scores of sweep takes bic, bdeu, k2; got 'aic'"):
-        sweep(sets, instructions, scores=("aic",))
+    with pytest.raises(ValueError, match="structure_scores of sweep takes bic, bdeu, k2; got 'aic'"):
+        sweep(sets, instructions, structure_scores=("aic",))
     with pytest.raises(ValueError, match="training size 5000 is outside 1..1270"):
         sweep({"labeled": sets["labeled"]}, instructions, sizes=(5000,))
     with pytest.raises(ValueError, match="Prior must be"):

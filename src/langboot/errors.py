@@ -67,6 +67,44 @@ class NotFittedError(LangbootError, ValueError, AttributeError):
     """An estimator was used before ``fit``."""
 
 
+class InvalidParameterError(LangbootError, ValueError, TypeError):
+    """A hyperparameter of an estimator is not one of the values it may take.
+
+    As scikit-learn's ``InvalidParameterError``, both a :class:`ValueError` and a
+    :class:`TypeError`. The message has one format, whatever the parameter::
+
+        the parameter NAME of OWNER must be WHAT; got VALUE instead
+
+    Parameters
+    ----------
+    owner : str
+        The estimator (class name).
+    parameter : str
+    allowed : sequence of str
+        The descriptions of the constraints, any one of which would do.
+    value : object
+        The offending value (shown by its ``repr``, shortened).
+    reason : str, optional
+        Why a near miss failed (e.g. the parser's message for ``"dirichlet:-1"``).
+    """
+
+    def __init__(self, owner: str, parameter: str, allowed: Iterable[str], value: object, reason: str = "") -> None:
+        self.owner = owner
+        self.parameter = parameter
+        self.allowed = tuple(allowed)
+        self.value = value
+        self.reason = reason
+        shown = repr(value)
+        if len(shown) > 60:
+            shown = shown[:57] + "..."
+        what = " or ".join(self.allowed)
+        super().__init__(f"the parameter {parameter} of {owner} must be {what}; got {shown} instead"
+                         + (f" ({reason})" if reason else ""))
+
+    def __reduce__(self):  # noqa: ANN204 - pickled whole, e.g. from a worker process
+        return type(self), (self.owner, self.parameter, self.allowed, self.value, self.reason)
+
+
 class ModelFormatError(LangbootError, ValueError):
     """A model file is not a valid langboot model."""
 

@@ -171,9 +171,45 @@ def test_other_bad_files(tmp_path):
     assert fuzzy != m.to_bif()
     with pytest.raises(DataFormatError, match="constraint node 'seen_rolls' must be deterministic"):
         parse_bif(fuzzy, "f.bif")
-    with pytest.raises(DataFormatError, match="invalid langboot property"):
-        (tmp_path / "s.bif").write_text(m.to_bif().replace("langboot_score = bic", "langboot_score = best"))
-        WordAffordanceModel.from_bif(tmp_path / "s.bif")
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "match"),
+    [
+        ("langboot_structure_score = bic", "langboot_structure_score = best",
+         "invalid langboot property langboot_structure_score: the parameter structure_score of WordAffordanceModel "
+         "must be one of 'bic', 'bdeu', 'k2'; got 'best' instead"),
+        ("langboot_structure_score = bic", "langboot_score = best",  # the property's name before version 2
+         "invalid langboot property langboot_score: the parameter structure_score of WordAffordanceModel"),
+        ("langboot_max_fan_in = 10", "langboot_max_fan_in = ten",
+         r"langboot_max_fan_in: the parameter max_fan_in of WordAffordanceModel must be an int in the range "
+         r"\[0, inf\); got 'ten' instead"),
+        ("langboot_max_fan_in = 10", "langboot_max_fan_in = -2", "max_fan_in .* got -2 instead"),
+        ("langboot_ess = 1.0", "langboot_ess = 0", r"langboot_ess: .* real number in the range \(0, inf\); got 0.0"),
+        ("langboot_with_affordances = True", "langboot_with_affordances = yes",
+         "langboot_with_affordances: the parameter with_affordances of WordAffordanceModel must be a bool; got 'yes'"),
+        ("langboot_word_prior = ml", "langboot_word_prior = flat", "langboot_word_prior: .*got 'flat' instead"),
+        ("langboot_n_examples = 1059", "langboot_n_examples = -1",
+         "langboot_n_examples: must be a non-negative integer"),
+    ],
+)
+def test_invalid_langboot_properties_name_the_file_and_property(tmp_path, old, new, match):
+    text = zero_row_model().to_bif()
+    assert old in text
+    path = tmp_path / "s.bif"
+    path.write_text(text.replace(old, new))
+    with pytest.raises(DataFormatError, match=match) as info:
+        WordAffordanceModel.from_bif(path)
+    assert str(info.value).startswith(f"{path}: BIF: invalid langboot property langboot_")
+
+
+def test_the_old_name_of_the_structure_score_property_is_read(tmp_path):
+    m = zero_row_model(structure_score="k2")
+    text = m.to_bif()
+    assert "langboot_structure_score = k2" in text and "langboot_score" not in text
+    (tmp_path / "old.bif").write_text(text.replace("langboot_structure_score = k2", "langboot_score = k2"))
+    back = WordAffordanceModel.from_bif(tmp_path / "old.bif")
+    assert back.settings_ == m.settings_ and back.structure_score == "k2"
 
 
 def test_names_that_clash_as_identifiers_are_refused():

@@ -8,9 +8,10 @@ Which estimator checks apply to WordAffordanceModel: the API checks that need no
 (cloning, repr, constructor stores its arguments only, defaults are immutable values,
 get_params/set_params round trips, no errors in __init__/set_params, tags). The others
 fit the estimator on numeric ``(X, y)`` matrices (finite/NaN/sparse/dtype/1-D checks,
-n_features_in_, predict/transform/score methods, sample weights, pickling after fit on
-X): its ``fit`` takes a :class:`~langboot.data.Dataset` (schema + discrete data) and it
-has no ``predict``; their intent (fit returns self, does not change the parameters,
+n_features_in_, predict/transform methods, sample weights, pickling after fit on X): its
+``fit`` takes a :class:`~langboot.data.Dataset` (schema + discrete data) and it has no
+``predict``; its ``score`` and scikit-learn's scoring and cross-validation tools are
+tested in ``tests/bn/test_estimator_scoring.py``; their intent (fit returns self, does not change the parameters,
 NaN rejected, unfitted use refused, idempotent fit) is tested here on Datasets. XMeans,
 a plain clusterer on ``X``, passes every check of ``check_estimator``.
 """
@@ -29,7 +30,7 @@ from sklearn.utils.validation import check_is_fitted
 
 from langboot.bn import Prior, WordAffordanceModel
 from langboot.bn.model import word_evidence
-from langboot.errors import NotFittedError, UnknownValueError
+from langboot.errors import InvalidParameterError, NotFittedError, UnknownValueError
 from langboot.perception import XMeans
 from tests.helpers import tiny_dataset, tiny_schema
 
@@ -71,7 +72,7 @@ def test_constructor_stores_its_arguments_unchanged():
 def test_clone_get_params_set_params(fitted):
     params = fitted.get_params(deep=True)
     assert params == fitted.get_params(deep=False) == {
-        "with_affordances": True, "score": "bic", "affordance_prior": "bdeu:1", "word_prior": "ml",
+        "with_affordances": True, "structure_score": "bic", "affordance_prior": "bdeu:1", "word_prior": "ml",
         "max_fan_in": 10, "ess": 1.0, "non_stochastic": ("Action",),
     }
     c = clone(fitted)
@@ -79,14 +80,19 @@ def test_clone_get_params_set_params(fitted):
     assert not hasattr(c, "network_")  # clone is unfitted
     with pytest.raises(NotFittedError):
         c.posterior(["Action"])
-    assert c.set_params(score="k2", max_fan_in=2) is c
-    assert c.get_params()["score"] == "k2" and fitted.score == "bic"
-    assert repr(c) == "WordAffordanceModel(max_fan_in=2, non_stochastic=('Action',), score='k2')"
-    with pytest.raises(UnknownValueError, match="unknown parameter 'scor' of WordAffordanceModel.*did you mean 'sc"):
-        c.set_params(scor="bic")
+    assert c.set_params(structure_score="k2", max_fan_in=2) is c
+    assert c.get_params()["structure_score"] == "k2" and fitted.structure_score == "bic"
+    assert repr(c) == "WordAffordanceModel(max_fan_in=2, non_stochastic=('Action',), structure_score='k2')"
+    with pytest.raises(UnknownValueError,
+                       match="unknown parameter 'structure_scor' of WordAffordanceModel.*did you mean 'structure_sc"):
+        c.set_params(structure_scor="bic")
+    # the old name is no parameter: score is the method scikit-learn calls
+    with pytest.raises(UnknownValueError, match="unknown parameter 'score' of WordAffordanceModel"):
+        c.set_params(score="bic")
+    assert callable(c.score)
     # the returned dict is a copy
-    params["score"] = "k2"
-    assert fitted.score == "bic"
+    params["structure_score"] = "k2"
+    assert fitted.structure_score == "bic"
 
 
 def test_fit_returns_self_records_its_settings_and_keeps_the_parameters():
@@ -96,7 +102,8 @@ def test_fit_returns_self_records_its_settings_and_keeps_the_parameters():
     assert m.fit(ds) is m
     assert m.get_params() == before  # fit changes no parameter
     assert dict(m.settings_) == {
-        "with_affordances": True, "score": "bic", "affordance_prior": Prior.bdeu(2.0), "word_prior": Prior.ml(),
+        "with_affordances": True, "structure_score": "bic", "affordance_prior": Prior.bdeu(2.0),
+        "word_prior": Prior.ml(),
         "max_fan_in": 10, "ess": 1.0, "non_stochastic": ("Action",),
     }
     assert m.to_dict()["settings"]["affordance_prior"] == {"kind": "bdeu", "strength": 2.0}
@@ -145,13 +152,23 @@ def test_nan_and_bad_input_are_rejected(fitted):
         fitted.posterior_batch(["ObjVel"], ["rolls", "rolls"], evidence={"Action": np.array([0.0, 0.5])})
     with pytest.raises(ValueError, match="soft evidence on 'Action' must be finite"):
         fitted.posterior(["ObjVel"], soft_evidence={"Action": [np.nan, 1.0]})
-    for bad, match in [({"score": "nope"}, "score of WordAffordanceModel must be one of"),
-                       ({"ess": float("nan")}, "ess of WordAffordanceModel must be a positive finite number"),
-                       ({"with_affordances": "yes"}, "with_affordances of WordAffordanceModel must be a bool"),
-                       ({"word_prior": 3}, "word_prior of WordAffordanceModel must be a Prior"),
-                       ({"word_prior": "flat"}, "word_prior of WordAffordanceModel: the parameter kind of Prior"),
-                       ({"non_stochastic": "Action"}, "non_stochastic of WordAffordanceModel must be a sequence")]:
-        with pytest.raises(ValueError, match=match):
+    for bad, match in [
+        ({"structure_score": "nope"}, "the parameter structure_score of WordAffordanceModel must be one of 'bic', "
+                                      "'bdeu', 'k2'; got 'nope' instead"),
+        ({"ess": float("nan")}, r"the parameter ess of WordAffordanceModel must be a real number in the range "
+                                r"\(0, inf\); got nan instead"),
+        ({"ess": float("inf")}, "ess of WordAffordanceModel must be a real number in the range"),
+        ({"with_affordances": "yes"}, "the parameter with_affordances of WordAffordanceModel must be a bool; "
+                                      "got 'yes' instead"),
+        ({"word_prior": 3}, "the parameter word_prior of WordAffordanceModel must be a Prior or a str in "
+                            "Prior.parse's notation .*; got 3 instead$"),
+        ({"word_prior": "flat"}, "word_prior of WordAffordanceModel must be a Prior or .*; got 'flat' instead "
+                                 r"\(the parameter kind of Prior"),
+        ({"max_fan_in": -1}, r"max_fan_in of WordAffordanceModel must be an int in the range \[0, inf\); got -1"),
+        ({"max_fan_in": 2.0}, "max_fan_in of WordAffordanceModel must be an int"),
+        ({"non_stochastic": "Action"}, "non_stochastic of WordAffordanceModel must be a sequence of node names"),
+    ]:
+        with pytest.raises(InvalidParameterError, match=match):
             WordAffordanceModel(**bad).fit(ds)
     # integral floats are indices: 1.0 is value 1
     a = fitted.posterior(["ObjVel"], evidence={"Action": 1.0}).probabilities  # type: ignore[dict-item]
@@ -217,7 +234,7 @@ def test_mutating_returned_objects_cannot_change_a_later_result(fitted):
     with pytest.raises(ValueError, match="read-only"):
         fitted.network_.cpts["rolls"][0, 0] = 1.0
     with pytest.raises(TypeError):
-        fitted.settings_["score"] = "k2"  # type: ignore[index]
+        fitted.settings_["structure_score"] = "k2"  # type: ignore[index]
     # what is handed out as a fresh object can be changed freely: it is the caller's copy
     fitted.structure_.parents["rolls"] = ()
     fitted.candidates(fitted.schema_)[0].clear()

@@ -22,7 +22,8 @@ def test_save_load_round_trip(tmp_path, labeled_model):
     path = tmp_path / "m.json"
     labeled_model.save(path)
     d = json.loads(path.read_text())
-    assert d["format_version"] == 1 and d["langboot_version"]
+    assert d["format_version"] == 2 and d["langboot_version"]
+    assert d["settings"]["structure_score"] == "bic" and "score" not in d["settings"]
     assert d["settings"]["word_prior"] == {"kind": "ml", "strength": 0.0}
     back = WordAffordanceModel.load(path)
     assert back.structure_ == labeled_model.structure_

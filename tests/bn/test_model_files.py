@@ -30,14 +30,28 @@ def load_text(tmp_path, text):
     [
         (lambda d: d.update(structure=list(d["structure"].items())), "'structure' must be an object; got a list"),
         (lambda d: d.update(cpts=list(d["cpts"].values())), "'cpts' must be an object; got a list"),
-        (lambda d: d["settings"].update(max_fan_in="1e999"), "settings.max_fan_in must be a non-negative integer"),
+        (lambda d: d["settings"].update(max_fan_in="1e999"),
+         r"settings.max_fan_in: the parameter max_fan_in of WordAffordanceModel must be an int in the range "
+         r"\[0, inf\); got '1e999' instead"),
+        (lambda d: d["settings"].update(structure_score="aic"),
+         "settings.structure_score: the parameter structure_score of WordAffordanceModel must be one of 'bic', "
+         "'bdeu', 'k2'; got 'aic' instead"),
+        (lambda d: d["settings"].pop("structure_score"), "settings.structure_score is missing"),
+        (lambda d: d["settings"].update(with_affordances=1),
+         "settings.with_affordances: the parameter with_affordances of WordAffordanceModel must be a bool; got 1"),
+        (lambda d: d["settings"].update(non_stochastic="Action"),
+         "settings.non_stochastic: the parameter non_stochastic of WordAffordanceModel must be a sequence"),
+        (lambda d: d["settings"].update(ess=-1), r"settings.ess: .* real number in the range \(0, inf\); got -1"),
+        (lambda d: d["settings"].update(word_prior="ml"), r"settings.word_prior: .*got 'ml' instead \(a prior must "
+                                                           "be an object"),
         (lambda d: d["training"].update(n_examples=-3), "training.n_examples must be a non-negative integer"),
         (lambda d: d["schema"][0].update(name=""), "must be a non-empty string"),
         (lambda d: d["schema"][0].update(values=[1, 2]), "values must be non-empty strings"),
         (lambda d: d["structure"].update(Action=["rises"]), "not a node|cycle|shape"),
         (lambda d: d["cpts"].pop("rises"), "no CPT for node"),
         (lambda d: d["cpts"].update(Action=[float("nan")] * 3), "NaN or infinite"),
-        (lambda d: d["settings"]["word_prior"].update(strength=float("inf"), kind="dirichlet"), "finite number > 0"),
+        (lambda d: d["settings"]["word_prior"].update(strength=float("inf"), kind="dirichlet"),
+         "settings.word_prior: the parameter word_prior of WordAffordanceModel must be .*finite number > 0"),
     ],
 )
 def test_invalid_model_files_name_the_problem(tmp_path, model_dict, edit, match):
@@ -49,7 +63,8 @@ def test_invalid_model_files_name_the_problem(tmp_path, model_dict, edit, match)
 
 def test_infinite_numbers_huge_integers_and_deep_nesting(tmp_path, model_dict):
     text = json.dumps(model_dict)
-    with pytest.raises(ModelFormatError, match="settings.max_fan_in must be a non-negative integer; got inf"):
+    with pytest.raises(ModelFormatError, match="settings.max_fan_in: the parameter max_fan_in of WordAffordanceModel "
+                                               r"must be an int in the range \[0, inf\); got inf instead"):
         load_text(tmp_path, text.replace('"max_fan_in": 10', '"max_fan_in": 1e999'))
     with pytest.raises(ModelFormatError, match="training.n_examples must be a non-negative integer; got inf"):
         load_text(tmp_path, text.replace('"n_examples": 1270', '"n_examples": 1e999'))
@@ -125,3 +140,48 @@ def test_limits_come_from_the_environment(monkeypatch):
     with pytest.raises(ValueError, match="unknown limit"):
         limits.get("max_everything")
     assert issubclass(LimitExceededError, LangbootError)
+
+
+def as_version_1(d: dict) -> dict:
+    """A model file as langboot wrote it before format version 2: the structure score under ``score``."""
+    old = copy.deepcopy(d)
+    old["format_version"] = 1
+    old["settings"] = {("score" if k == "structure_score" else k): v for k, v in old["settings"].items()}
+    return old
+
+
+def test_version_1_files_still_load_and_are_saved_as_version_2(tmp_path, labeled_model, model_dict):
+    from langboot.bn.persistence import FORMAT_VERSION, READABLE_VERSIONS
+
+    assert (FORMAT_VERSION, READABLE_VERSIONS) == (2, (1, 2))
+    old = as_version_1(model_dict)
+    old["settings"]["score"] = "bdeu"  # the setting is read from the old key, not defaulted
+    back = load_text(tmp_path, json.dumps(old))
+    assert back.settings_ == {**labeled_model.settings_, "structure_score": "bdeu"}
+    assert back.structure_score == "bdeu" and back.structure_ == labeled_model.structure_
+    a = labeled_model.posterior(["Action", "Size"], words="the robot taps the big box")
+    b = back.posterior(["Action", "Size"], words="the robot taps the big box")
+    np.testing.assert_array_equal(a.probabilities, b.probabilities)
+    back.save(tmp_path / "again.json")
+    again = json.loads((tmp_path / "again.json").read_text())
+    assert again["format_version"] == 2 and again["settings"]["structure_score"] == "bdeu"
+    assert "score" not in again["settings"]
+
+
+@pytest.mark.parametrize(
+    ("edit", "match"),
+    [
+        # each version has its own key: the new key in a version-1 file, the old one in a version-2 file
+        (lambda d: {**as_version_1(d), "settings": d["settings"]}, "settings.score is missing"),
+        (lambda d: {**d, "settings": as_version_1(d)["settings"]}, "settings.structure_score is missing"),
+        (lambda d: {**as_version_1(d), "settings": {**as_version_1(d)["settings"], "score": "mdl"}},
+         "settings.score: the parameter structure_score of WordAffordanceModel must be one of 'bic', 'bdeu', 'k2'; "
+         "got 'mdl' instead"),
+        (lambda d: {**d, "format_version": True},
+         r"unsupported model format_version True \(this langboot reads 1, 2\)"),
+        (lambda d: {**d, "format_version": 2.0}, "unsupported model format_version 2.0"),
+    ],
+)
+def test_each_format_version_is_read_by_its_own_rules(tmp_path, model_dict, edit, match):
+    with pytest.raises(ModelFormatError, match="m.json: " + match):
+        load_text(tmp_path, json.dumps(edit(model_dict)))

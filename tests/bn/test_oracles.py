@@ -411,7 +411,7 @@ def test_k2_bic_structure_matches_slow_reference(shared_data, corpus, which, wit
     assert rows == ds.data.tolist()
     want = slow_k2(names, values, rows, with_affordances)
 
-    model = WordAffordanceModel(with_affordances=with_affordances, score="bic").fit(ds)
+    model = WordAffordanceModel(with_affordances=with_affordances, structure_score="bic").fit(ds)
     got_parents = {n: set(ps) for n, ps in model.structure_}
     want_parents = {n: {p for p, _ in steps[1:]} for n, steps in want.items()}
     assert got_parents == want_parents

@@ -26,7 +26,7 @@ def datasets(draw):
 @given(datasets(), st.sampled_from(["bic", "bdeu", "k2"]), st.booleans(), st.sampled_from(["ml", "dirichlet:0.5"]))
 def test_json_round_trip(ds, score, with_aff, word_prior):
     m = WordAffordanceModel(
-        score=score, with_affordances=with_aff, word_prior=Prior.parse(word_prior), non_stochastic=("Action",)
+        structure_score=score, with_affordances=with_aff, word_prior=Prior.parse(word_prior), non_stochastic=("Action",)
     ).fit(ds)
     back = WordAffordanceModel.from_dict(json.loads(json.dumps(m.to_dict())))
     assert back.structure_ == m.structure_

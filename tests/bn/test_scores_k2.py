@@ -143,8 +143,8 @@ def test_duplicated_rows_equal_doubled_counts(corpus):
 
 
 def test_bad_settings_are_rejected(corpus):
-    with pytest.raises(ValueError, match="parameter score of WordAffordanceModel must be one of"):
-        WordAffordanceModel(score="mdl").fit(corpus.labeled)
+    with pytest.raises(ValueError, match="parameter structure_score of WordAffordanceModel must be one of"):
+        WordAffordanceModel(structure_score="mdl").fit(corpus.labeled)
     with pytest.raises(ValueError, match="max_fan_in"):
         WordAffordanceModel(max_fan_in=-1).fit(corpus.labeled)
     with pytest.raises(ValueError, match="Prior"):
@@ -153,7 +153,7 @@ def test_bad_settings_are_rejected(corpus):
 
 @pytest.mark.parametrize("score", ["bdeu", "k2"])
 def test_other_scores_learn_sensible_structures(corpus, score):
-    m = WordAffordanceModel(score=score).fit(corpus.labeled)
+    m = WordAffordanceModel(structure_score=score).fit(corpus.labeled)
     assert m.structure_.parents_of("yellow") == ("Color",)
     assert m.structure_.parents_of("the") == ()
 

@@ -24,7 +24,7 @@ def test_reproduce_json_is_one_document(shared_data, conditions):
         (n, t) for n in ("labeled", "recognized") for t in ("with_affordances", "without_affordances")]
     for got, want in zip(d["scores"], conditions.scores, strict=True):
         assert (got["soft"], got["hard"]) == (want.soft, want.hard)
-    assert d["score"] == "bic" and d["word_prior"] == "ml" and d["n_instructions"] == 53
+    assert d["structure_score"] == "bic" and d["word_prior"] == "ml" and d["n_instructions"] == 53
     assert d["sources"]["labeled"].endswith("sent-1-5_lab_aff_bag.txt")
     assert d["sources"]["recognized"].endswith("sent-all_mllr3_aff_bag.txt")
 

@@ -111,8 +111,8 @@ def test_a_backend_chosen_by_the_caller_gives_the_same_numbers(sets, corpus, bac
 
 def test_a_failing_worker_is_reported(sets, corpus):
     # an invalid model parameter fails inside the worker processes and in this one
-    with pytest.raises(ValueError, match="score of WordAffordanceModel"):
-        staged_learning(sets, corpus.instructions, sizes=(50,), repetitions=8, n_jobs=2, score="nope")
+    with pytest.raises(ValueError, match="structure_score of WordAffordanceModel"):
+        staged_learning(sets, corpus.instructions, sizes=(50,), repetitions=8, n_jobs=2, structure_score="nope")
 
 
 def test_seed_0_runs_are_the_numbers_recorded_before_joblib(sets, corpus):

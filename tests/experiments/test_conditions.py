@@ -32,17 +32,17 @@ def test_table6_is_unchanged(conditions):
 
 
 def test_score_setting_reaches_every_network(corpus):
-    bdeu = paper_conditions(corpus, score="bdeu")
-    assert bdeu.score == "bdeu"
+    bdeu = paper_conditions(corpus, structure_score="bdeu")
+    assert bdeu.structure_score == "bdeu"
     for c in bdeu.scores:
         want = GOLDEN["table6_bdeu"][c.descriptions][c.topology.value]
         assert (c.soft, c.hard) == (want["soft"], want["hard"]), c
-    assert {m.score for m in bdeu.models.values()} == {"bdeu"}
+    assert {m.structure_score for m in bdeu.models.values()} == {"bdeu"}
 
 
 def test_result_is_frozen_with_a_pandas_view(conditions):
     with pytest.raises(dataclasses.FrozenInstanceError):
-        conditions.score = "k2"  # type: ignore[misc]
+        conditions.structure_score = "k2"  # type: ignore[misc]
     f = conditions.frame()
     assert list(f.columns) == ["descriptions", "topology", "soft", "hard", "n_arcs"]
     assert len(f) == 4

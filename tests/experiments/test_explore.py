@@ -90,8 +90,8 @@ def test_settings_reject_bad_values():
         ExploreSettings(strategy="greedy")
     with pytest.raises(ValueError, match="n_initial of ExploreSettings must be >= 1 for a model-based strategy"):
         ExploreSettings(n_initial=0)
-    with pytest.raises(ValueError, match="score of ExploreSettings must be one of"):
-        ExploreSettings(score="aic")
+    with pytest.raises(ValueError, match="structure_score of ExploreSettings must be one of"):
+        ExploreSettings(structure_score="aic")
 
 
 def test_cli_explore_writes_the_authors_layout(tmp_path):
@@ -111,7 +111,7 @@ def test_cli_explore_writes_the_authors_layout(tmp_path):
 def test_cli_explore_curve_and_bad_strategy():
     doc = cli_json("explore", "--curve", "--experiments", 3, "--initial", 2, "--every", 3, "--seeds", "0",
                    "--strategies", "info,random", "--random-also", "bic")
-    groups = {(r["strategy"], r["score"]) for r in doc["summary"]}
+    groups = {(r["strategy"], r["structure_score"]) for r in doc["summary"]}
     assert groups == {("info", "bdeu"), ("random", "bdeu"), ("random", "bic")}
     # Same seed: both strategies start from the same two experiments.
     a, b = (next(c for c in doc["choices"] if c["strategy"] == s) for s in ("info", "random"))

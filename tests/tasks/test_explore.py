@@ -90,9 +90,9 @@ def test_fit_names_a_missing_node_and_needs_records():
 
 def test_fit_uses_the_estimators_settings():
     recs = [_record(a, "blue") for a in ("grasp", "tap") for _ in range(3)]
-    est = WordAffordanceModel(score="k2")
+    est = WordAffordanceModel(structure_score="k2")
     b = AffordanceBelief.fit(recs, estimator=est)
-    assert b.model.settings_["score"] == "k2" and not hasattr(est, "network_")
+    assert b.model.settings_["structure_score"] == "k2" and not hasattr(est, "network_")
 
 
 def test_choose_breaks_ties_with_the_generator_only():

@@ -80,25 +80,14 @@ def _unique(names, what: str) -> list[str]:
     return out
 
 
-def _network(model_or_net: Any) -> tuple[BayesNet, dict[str, str]]:
-    """The network, and langboot properties (settings) when given a fitted model."""
+def _network(model_or_net: Any) -> BayesNet:
+    """The network of a :class:`BayesNet` or a fitted ``WordAffordanceModel``."""
     net = getattr(model_or_net, "network_", model_or_net)
     if not isinstance(net, BayesNet):
         raise ValueError(
             f"the BIF export needs a BayesNet or a fitted WordAffordanceModel; got {type(model_or_net).__name__}"
         )
-    props: dict[str, str] = {}
-    settings = getattr(model_or_net, "settings_", None)
-    if settings is not None:
-        for key, value in model_or_net._params_to_dict(settings).items():
-            if isinstance(value, dict):  # a prior: Prior.parse's notation
-                value = "ml" if value["kind"] == "ml" else f"{value['kind']}:{value['strength']!r}"
-            elif isinstance(value, list):
-                value = " ".join(value)
-            props[f"langboot_{key}"] = str(value)
-        props["langboot_n_examples"] = str(model_or_net.n_examples_)
-        props["langboot_word_confidences"] = str(model_or_net.trained_on_confidences_)
-    return net, props
+    return net
 
 
 def _zero_rows(net: BayesNet) -> dict[str, np.ndarray]:
@@ -113,7 +102,7 @@ def _zero_rows(net: BayesNet) -> dict[str, np.ndarray]:
 
 def constraint_nodes(model_or_net: Any) -> dict[str, str]:
     """Constraint node -> the node whose unseen rows it marks, as :func:`to_bif` writes them."""
-    net, _ = _network(model_or_net)
+    net = _network(model_or_net)
     taken = set(_unique(net.schema.names, "nodes"))
     out = {}
     for node in _zero_rows(net):
@@ -134,13 +123,20 @@ def _num(x: float) -> str:
     return repr(float(x))  # shortest repr: parses back to the same double
 
 
-def to_bif(model_or_net: Any, name: str = "langboot") -> str:
-    """BIF text of a :class:`BayesNet` or a fitted ``WordAffordanceModel`` (module docstring).
+def to_bif(model_or_net: Any, name: str = "langboot", *, properties: Mapping[str, str] | None = None) -> str:
+    """BIF text of the network of a :class:`BayesNet` or a fitted ``WordAffordanceModel`` (module docstring).
 
-    A model's settings are written as ``langboot_*`` network properties, so that
+    ``properties`` are written as network properties (``property key = value ;``). For
+    a fitted model they default to its settings as ``langboot_*`` properties
+    (:func:`langboot.bn.persistence.bif_properties`), so that
     ``WordAffordanceModel.from_bif`` restores them.
     """
-    net, props = _network(model_or_net)
+    net = _network(model_or_net)
+    if properties is None and net is not model_or_net:
+        from langboot.bn.persistence import bif_properties
+
+        properties = bif_properties(model_or_net)
+    props = dict(properties or {})
     schema = net.schema
     ids = dict(zip(schema.names, _unique(schema.names, "nodes"), strict=True))
     for v in schema:
@@ -193,8 +189,10 @@ def to_bif(model_or_net: Any, name: str = "langboot") -> str:
     return "\n".join(lines) + "\n"
 
 
-def write_bif(model_or_net: Any, path: str | Path, name: str = "langboot") -> None:
-    """Write ``model_or_net`` as a BIF file (see :func:`to_bif`), atomically.
+def write_bif(
+    model_or_net: Any, path: str | Path, name: str = "langboot", *, properties: Mapping[str, str] | None = None,
+) -> None:
+    """Write the network of ``model_or_net`` as a BIF file (see :func:`to_bif`), atomically.
 
     Parameters
     ----------
@@ -202,8 +200,10 @@ def write_bif(model_or_net: Any, path: str | Path, name: str = "langboot") -> No
     path : path-like
     name : str
         The network's name in the file.
+    properties : mapping of str to str, optional
+        Network properties (a model's settings: :meth:`WordAffordanceModel.write_bif`).
     """
-    write_text_atomic(path, to_bif(model_or_net, name))
+    write_text_atomic(path, to_bif(model_or_net, name, properties=properties))
 
 
 # -- import ----------------------------------------------------------------------------

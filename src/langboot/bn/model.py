@@ -3,19 +3,28 @@
 from __future__ import annotations
 
 import functools
-import json
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
-import langboot
 from langboot import limits
 from langboot._estimator import EstimatorParams
 from langboot._frozen import FrozenMapping
-from langboot._io import write_text_atomic
+from langboot._param_validation import (
+    Boolean,
+    Constraint,
+    InstanceOf,
+    Interval,
+    Options,
+    Parsed,
+    SequenceOf,
+    validate_params,
+)
+from langboot.bn import persistence
+from langboot.bn.accuracy import own_cells, score_posteriors
 from langboot.bn.counting import CompressedData
 from langboot.bn.cpt import fit_cpts, soft_word_evidence
 from langboot.bn.inference import InferenceEngine, Posterior
@@ -25,15 +34,17 @@ from langboot.bn.priors import Prior
 from langboot.bn.scores import SCORES
 from langboot.bn.structure import Structure
 from langboot.data.dataset import Dataset
+from langboot.data.instructions import Instructions
 from langboot.data.reading import Reading, read_words
-from langboot.data.schema import NON_STOCHASTIC_NODES, Schema
+from langboot.data.schema import NON_STOCHASTIC_NODES, QUERY_NODES, Schema
 from langboot.data.vocabulary import normalize, tokenize
-from langboot.errors import LimitExceededError, ModelFormatError, NotFittedError
+from langboot.errors import NotFittedError
 
 if TYPE_CHECKING:
     from langboot.bn.refusal import RefusalCalibration
 
-FORMAT_VERSION = 1
+#: The model file version written (:mod:`langboot.bn.persistence`).
+FORMAT_VERSION = persistence.FORMAT_VERSION
 #: The paper's priors (docs/method.md#priors). Priors are frozen, so sharing them is safe.
 PAPER_AFFORDANCE_PRIOR = Prior.bdeu(1.0)
 PAPER_WORD_PRIOR = Prior.ml()
@@ -166,19 +177,26 @@ class WordAffordanceModel(EstimatorParams):
     nodes only. Parameters by docs/method.md#parameters.
 
     A scikit-learn style estimator (see :mod:`langboot._estimator`): the constructor
-    only stores its keyword arguments; they are checked by :meth:`fit`, which records
-    the settings it used in ``settings_``; :func:`sklearn.base.clone`,
-    ``get_params``/``set_params`` and :func:`sklearn.utils.validation.check_is_fitted`
-    work. A fitted model is immutable in effect: every array it returns is read-only
-    and changing its parameters afterwards changes nothing until the next ``fit``.
+    only stores its keyword arguments; they are checked by :meth:`fit` against one
+    declarative table (``_parameter_constraints``, also used for the settings read from
+    model and BIF files), and ``fit`` records the settings it used in ``settings_``;
+    :func:`sklearn.base.clone`, ``get_params``/``set_params`` and
+    :func:`sklearn.utils.validation.check_is_fitted` work. ``fit(X)`` takes descriptions
+    (a :class:`Dataset`, which scikit-learn can split by rows) and :meth:`score` gives the
+    soft accuracy on judged instructions or held-out descriptions, so
+    :func:`sklearn.metrics.check_scoring` and
+    :func:`sklearn.model_selection.cross_val_score` work (docs/estimator.md). A fitted
+    model is immutable in effect: every array it returns is read-only and changing its
+    parameters afterwards changes nothing until the next ``fit``.
 
     Parameters
     ----------
     with_affordances : bool
         ``False`` is the paper's baseline: no arcs among affordance nodes and at most one
         affordance parent per word.
-    score : {"bic", "bdeu", "k2"}
-        Family score of the structure search (the paper: BIC).
+    structure_score : {"bic", "bdeu", "k2"}
+        Family score of the structure search (the paper: BIC). Not ``score``: that is the
+        name of the method scikit-learn calls (:meth:`score`).
     affordance_prior : Prior or str
         CPT prior of affordance nodes (the paper: BDeu, ESS 1). A string is read by
         :meth:`Prior.parse` (``"bdeu:1"``, ``"ml"``, ``"dirichlet:0.5"``); strings as
@@ -224,11 +242,31 @@ class WordAffordanceModel(EstimatorParams):
     array([[0.006, 0.994]])
     """
 
+    #: What each hyperparameter may be (any one constraint of its list), as in
+    #: scikit-learn's ``_parameter_constraints``: checked by :meth:`fit` and by every
+    #: reader of stored settings (:mod:`langboot.bn.persistence`). The first constraint
+    #: a value satisfies gives its canonical form (a prior's string becomes a Prior).
+    _parameter_constraints: ClassVar[dict[str, list[Constraint]]] = {
+        "with_affordances": [Boolean()],
+        "structure_score": [Options(tuple(SCORES))],
+        "affordance_prior": [
+            InstanceOf(Prior, "a Prior"),
+            Parsed(Prior.parse, "a str in Prior.parse's notation ('ml', 'bdeu:1', 'dirichlet:0.5')"),
+        ],
+        "word_prior": [
+            InstanceOf(Prior, "a Prior"),
+            Parsed(Prior.parse, "a str in Prior.parse's notation ('ml', 'bdeu:1', 'dirichlet:0.5')"),
+        ],
+        "max_fan_in": [Interval("int", 0, None, closed="left")],
+        "ess": [Interval("real", 0, None, closed="neither")],
+        "non_stochastic": [SequenceOf(str, "a sequence of node names (not a str)")],
+    }
+
     def __init__(
         self,
         *,
         with_affordances: bool = True,
-        score: str = "bic",
+        structure_score: str = "bic",
         affordance_prior: Prior | str = "bdeu:1",
         word_prior: Prior | str = "ml",
         max_fan_in: int = 10,
@@ -236,7 +274,7 @@ class WordAffordanceModel(EstimatorParams):
         non_stochastic: Sequence[str] = NON_STOCHASTIC_NODES,
     ) -> None:
         self.with_affordances = with_affordances
-        self.score = score
+        self.structure_score = structure_score
         self.affordance_prior = affordance_prior
         self.word_prior = word_prior
         self.max_fan_in = max_fan_in
@@ -245,79 +283,27 @@ class WordAffordanceModel(EstimatorParams):
 
     # -- settings ---------------------------------------------------------------------
     def _validated_params(self) -> dict[str, Any]:
-        """The parameters, checked (scikit-learn style: at fit time), as immutable values."""
-        if self.score not in SCORES:
-            raise ValueError(
-                f"the parameter score of WordAffordanceModel must be one of {', '.join(SCORES)}; "
-                f"got {self.score!r} instead"
-            )
-        if isinstance(self.max_fan_in, bool) or not isinstance(self.max_fan_in, int) or self.max_fan_in < 0:
-            raise ValueError(
-                "the parameter max_fan_in of WordAffordanceModel must be a non-negative int; "
-                f"got {self.max_fan_in!r} instead"
-            )
-        priors = {}
-        for name in ("affordance_prior", "word_prior"):
-            value = getattr(self, name)
-            try:
-                priors[name] = Prior.parse(value) if isinstance(value, str) else value
-            except ValueError as exc:
-                raise ValueError(f"the parameter {name} of WordAffordanceModel: {exc}") from None
-            if not isinstance(priors[name], Prior):
-                raise ValueError(
-                    f"the parameter {name} of WordAffordanceModel must be a Prior (or a string such as 'bdeu:1'); "
-                    f"got {value!r} instead"
-                )
-        if not isinstance(self.with_affordances, bool | np.bool_):
-            raise ValueError(
-                "the parameter with_affordances of WordAffordanceModel must be a bool; "
-                f"got {self.with_affordances!r} instead"
-            )
-        if isinstance(self.ess, bool) or not isinstance(self.ess, int | float) or not 0 < self.ess < np.inf:
-            raise ValueError(
-                f"the parameter ess of WordAffordanceModel must be a positive finite number; got {self.ess!r} instead"
-            )
-        ns = self.non_stochastic
-        if isinstance(ns, str) or not isinstance(ns, Sequence) or not all(isinstance(n, str) for n in ns):
-            raise ValueError(
-                "the parameter non_stochastic of WordAffordanceModel must be a sequence of node names; "
-                f"got {ns!r} instead"
-            )
-        return {
-            "with_affordances": bool(self.with_affordances),
-            "score": self.score,
-            "affordance_prior": priors["affordance_prior"],
-            "word_prior": priors["word_prior"],
-            "max_fan_in": int(self.max_fan_in),
-            "ess": float(self.ess),
-            "non_stochastic": tuple(ns),
-        }
+        """The parameters, checked against ``_parameter_constraints`` (scikit-learn style: at
+        fit time), as immutable canonical values, in the table's order.
 
-    @staticmethod
-    def _params_to_dict(params: Mapping[str, Any]) -> dict:
-        """Validated parameters as JSON values (the ``settings`` of a model file)."""
-        return {
-            "with_affordances": params["with_affordances"],
-            "score": params["score"],
-            "affordance_prior": params["affordance_prior"].to_dict(),
-            "word_prior": params["word_prior"].to_dict(),
-            "max_fan_in": params["max_fan_in"],
-            "ess": params["ess"],
-            "non_stochastic": list(params["non_stochastic"]),
-        }
+        Raises
+        ------
+        InvalidParameterError
+            ``the parameter X of WordAffordanceModel must be Z; got W instead``.
+        """
+        table = self._parameter_constraints
+        return validate_params(type(self).__name__, table, {name: getattr(self, name) for name in table})
 
     @classmethod
     def from_params(cls, params: Mapping) -> WordAffordanceModel:
-        """An unfitted model from JSON settings (as written in a model file's ``settings``)."""
-        return cls(
-            with_affordances=bool(params["with_affordances"]),
-            score=params["score"],
-            affordance_prior=Prior.from_dict(params["affordance_prior"]),
-            word_prior=Prior.from_dict(params["word_prior"]),
-            max_fan_in=int(params["max_fan_in"]),
-            ess=float(params.get("ess", 1.0)),
-            non_stochastic=tuple(params.get("non_stochastic", NON_STOCHASTIC_NODES)),
-        )
+        """An unfitted model from JSON settings (as written in a model file's ``settings``).
+
+        Raises
+        ------
+        ModelFormatError
+            Naming the invalid setting.
+        """
+        return cls(**persistence.settings_from_json(cls, params))
 
     def priors(self, schema: Schema) -> dict[str, Prior]:
         """CPT prior of every node of ``schema`` under the current parameters."""
@@ -363,12 +349,19 @@ class WordAffordanceModel(EstimatorParams):
             raise ValueError("cannot fit on an empty dataset")
         return dataset
 
-    def fit(self, dataset: Dataset, *, word_confidences: np.ndarray | None = None) -> WordAffordanceModel:
+    def fit(
+        self, dataset: Dataset, y: None = None, *, word_confidences: np.ndarray | None = None,
+    ) -> WordAffordanceModel:
         """Learn structure and parameters.
 
         Parameters
         ----------
         dataset : Dataset
+            The descriptions: scikit-learn's ``X`` (cross-validation splits it by rows,
+            see :meth:`score`).
+        y : None
+            Ignored: the words and the affordances are both columns of ``dataset``.
+            Present for scikit-learn's API.
         word_confidences : ndarray of shape (n_examples, n_words), optional
             Probability that each word was said (e.g. recognizer posteriors) used as soft
             observations of the word nodes instead of the dataset's 0/1 presence: counts
@@ -395,7 +388,7 @@ class WordAffordanceModel(EstimatorParams):
             candidates=cands,
             max_fan_in=fan,
             priors=priors,
-            score=params["score"],
+            score=params["structure_score"],
             ess=params["ess"],
             soft=soft,
             table=table,
@@ -405,11 +398,63 @@ class WordAffordanceModel(EstimatorParams):
         self._set_network(BayesNet._from_fitted(schema, structure, cpts), len(dataset), params, soft is not None)
         return self
 
+    def score(self, X: Instructions | Dataset, y: None = None) -> float:
+        """Soft prediction accuracy: the mean posterior mass on the compatible actions and objects.
+
+        This is the method scikit-learn's tools call (:func:`sklearn.metrics.check_scoring`,
+        :func:`sklearn.model_selection.cross_val_score`; docs/estimator.md).
+
+        Parameters
+        ----------
+        X : Instructions or Dataset
+            Judged instructions (:class:`~langboot.data.instructions.Instructions`): the
+            paper's soft accuracy, the same number as
+            :func:`langboot.evaluation.evaluate` ``(model, X).soft``. Or descriptions (a
+            :class:`Dataset` of the model's schema, e.g. the held-out fold of a
+            cross-validation): each description is an instruction whose only compatible
+            action and object are those of its own experiment
+            (:func:`langboot.bn.accuracy.own_cells`).
+        y : None
+            Ignored (the judgements are part of ``X``).
+
+        Returns
+        -------
+        float in [0, 1]
+
+        Raises
+        ------
+        NotFittedError
+            Before :meth:`fit`.
+        ValueError
+            For an empty ``X``, another type, or descriptions of another schema.
+        """
+        self._check_fitted()
+        if isinstance(X, Instructions | Dataset) and len(X) == 0:
+            raise ValueError("the parameter X of WordAffordanceModel.score holds no instructions")
+        if isinstance(X, Instructions):
+            post = self.posterior_batch(QUERY_NODES, list(X.texts))
+            compatible = X.compatible_masks(self.schema_, QUERY_NODES)
+        elif isinstance(X, Dataset):
+            if X.schema != self.schema_:
+                raise ValueError("the parameter X of WordAffordanceModel.score must be descriptions of the "
+                                 "model's schema")
+            words = self.schema_.word_names
+            evidence = {w: np.where(col == 1, 1, -1) for w, col in zip(words, X.word_matrix.T, strict=True)}
+            post = self.posterior_batch(QUERY_NODES, [""] * len(X), evidence=evidence)
+            compatible = own_cells(X, QUERY_NODES)
+        else:
+            raise ValueError(
+                "the parameter X of WordAffordanceModel.score must be judged Instructions or a Dataset of "
+                f"descriptions; got {type(X).__name__} instead"
+            )
+        soft, _ = score_posteriors(post.probabilities, compatible)
+        return float(soft.mean())
+
     def fit_parameters(self, dataset: Dataset, structure: Structure) -> WordAffordanceModel:
         """Fit only the parameters (CPTs), on a given structure; returns ``self``.
 
         The structure search of :meth:`fit` is skipped, so ``with_affordances``,
-        ``score``, ``max_fan_in``, ``ess`` and ``non_stochastic`` play no part (they are
+        ``structure_score``, ``max_fan_in``, ``ess`` and ``non_stochastic`` play no part (they are
         still recorded in ``settings_``); the priors do.
         """
         params = self._validated_params()
@@ -659,87 +704,38 @@ class WordAffordanceModel(EstimatorParams):
             ev = {**word_evidence(key, vocab), **ev}
         return self.engine.query_batch(targets, ev, soft, n_queries=B)
 
-    # -- persistence ------------------------------------------------------------------
+    # -- persistence (langboot.bn.persistence) -----------------------------------------
     def to_dict(self) -> dict:
-        """The fitted model as JSON values (its settings are the ones ``fit`` used)."""
-        self._check_fitted()
-        d = {
-            "format": "langboot-model",
-            "format_version": FORMAT_VERSION,
-            "langboot_version": langboot.__version__,
-            "settings": self._params_to_dict(self.settings_),
-            "training": {
-                "n_examples": self.n_examples_,
-                "word_confidences": self.trained_on_confidences_,
-            },
-        }
-        d.update(self.network_.to_dict())
-        refusal = getattr(self, "refusal_", None)
-        if refusal is not None:
-            d["refusal"] = refusal.to_dict()
-        return d
+        """The fitted model as JSON values (its settings are the ones ``fit`` used).
+
+        See :func:`langboot.bn.persistence.model_to_dict`.
+        """
+        return persistence.model_to_dict(self)
 
     @classmethod
     def from_dict(cls, d: Mapping) -> WordAffordanceModel:
         """The model of :meth:`to_dict` (a model file's content), checked.
 
+        See :func:`langboot.bn.persistence.model_from_dict`.
+
         Raises
         ------
         ModelFormatError
-            If it is not a langboot model or has another ``format_version``.
+            If it is not a langboot model, has a ``format_version`` this langboot does not
+            read, or an invalid field (named in the message).
         """
-        if not isinstance(d, Mapping) or d.get("format") != "langboot-model":
-            raise ModelFormatError('not a langboot model (missing "format": "langboot-model")')
-        version = d.get("format_version")
-        if version != FORMAT_VERSION:
-            raise ModelFormatError(
-                f"unsupported model format_version {str(version)[:40]} (this langboot reads {FORMAT_VERSION})"
-            )
-        try:
-            for key, kind in (("settings", Mapping), ("training", Mapping), ("schema", list),
-                              ("structure", Mapping), ("cpts", Mapping)):
-                if not isinstance(d.get(key), kind):
-                    what = "an object" if kind is Mapping else "a list"
-                    got = "missing" if key not in d else f"a {type(d[key]).__name__}"
-                    raise ModelFormatError(f"{key!r} must be {what}; got {got}")
-            settings = d["settings"]
-            fan = settings.get("max_fan_in")
-            if isinstance(fan, bool) or not isinstance(fan, int) or fan < 0:
-                raise ModelFormatError(f"settings.max_fan_in must be a non-negative integer; got {str(fan)[:40]}")
-            ess = settings.get("ess", 1.0)
-            if isinstance(ess, bool) or not isinstance(ess, (int, float)) or not 0 < ess < float("inf"):
-                raise ModelFormatError(f"settings.ess must be a finite number > 0; got {str(ess)[:40]}")
-            model = cls.from_params(settings)
-            model._validated_params()
-            net = BayesNet.from_dict(d)
-            n = d["training"]["n_examples"]
-            if isinstance(n, bool) or not isinstance(n, int) or n < 0:
-                raise ModelFormatError(f"training.n_examples must be a non-negative integer; got {str(n)[:40]}")
-            model._set_network(
-                net, n, model._validated_params(), bool(d["training"].get("word_confidences", False)),
-            )
-            if d.get("refusal") is not None:
-                from langboot.bn.refusal import RefusalCalibration
-
-                model.refusal_ = RefusalCalibration.from_dict(d["refusal"], net)
-        except (ModelFormatError, LimitExceededError):
-            raise
-        except KeyError as exc:
-            raise ModelFormatError(f"invalid model file: missing key {exc}") from None
-        except (TypeError, ValueError, OverflowError, AttributeError, RecursionError) as exc:
-            raise ModelFormatError(f"invalid model file: {str(exc)[:300]}") from None
-        return model
+        return persistence.model_from_dict(cls, d)
 
     def to_bif(self, name: str = "langboot") -> str:
         """The network as BIF text, for pgmpy and pyAgrum (see :mod:`langboot.bn.bif`).
 
         Unseen parent configurations become constraint nodes: add
-        :meth:`bif_evidence` to every query there to get this model's posteriors.
+        :meth:`bif_evidence` to every query there to get this model's posteriors. The
+        settings are written as ``langboot_*`` properties
+        (:func:`langboot.bn.persistence.model_to_bif`).
         """
-        from langboot.bn.bif import to_bif
-
         self._check_fitted()
-        return to_bif(self, name)
+        return persistence.model_to_bif(self, name)
 
     def bif_evidence(self) -> dict[str, str]:
         """The evidence that the BIF export needs in every query (constraint node -> ``"seen"``)."""
@@ -750,11 +746,12 @@ class WordAffordanceModel(EstimatorParams):
 
     def write_bif(self, path: str | Path, name: str = "langboot") -> None:
         """Write :meth:`to_bif` to ``path`` (atomically)."""
-        write_text_atomic(path, self.to_bif(name))
+        self._check_fitted()
+        persistence.write_model_bif(self, path, name)
 
     @classmethod
     def from_bif(cls, path: str | Path) -> WordAffordanceModel:
-        """A fitted model from a BIF file (:func:`langboot.bn.bif.read_bif`).
+        """A fitted model from a BIF file (:func:`langboot.bn.persistence.model_from_bif`).
 
         The settings, number of examples and confidence flag come from the
         ``langboot_*`` properties that :meth:`to_bif` writes; a file from another tool
@@ -766,41 +763,18 @@ class WordAffordanceModel(EstimatorParams):
         DataFormatError
             Malformed file (with file and line) or invalid langboot property.
         """
-        from langboot.bn.bif import read_bif
-        from langboot.errors import DataFormatError
-
-        doc = read_bif(path)
-        props = {k[len("langboot_"):]: v for k, v in doc.properties.items() if k.startswith("langboot_")}
-        params: dict[str, Any] = {}
-        try:
-            if "with_affordances" in props:
-                if props["with_affordances"] not in ("True", "False"):
-                    raise ValueError(f"with_affordances must be True or False; got {props['with_affordances']!r}")
-                params["with_affordances"] = props["with_affordances"] == "True"
-            for key in ("score", "affordance_prior", "word_prior"):
-                if key in props:
-                    params[key] = props[key]
-            if "max_fan_in" in props:
-                params["max_fan_in"] = int(props["max_fan_in"])
-            if "ess" in props:
-                params["ess"] = float(props["ess"])
-            if "non_stochastic" in props:
-                params["non_stochastic"] = tuple(props["non_stochastic"].split())
-            n_examples = int(props.get("n_examples", 0))
-            model = cls(**params)
-            settings = model._validated_params()
-        except ValueError as exc:
-            raise DataFormatError(f"BIF: invalid langboot property ({exc})", path=path) from None
-        model._set_network(doc.network, n_examples, settings, props.get("word_confidences") == "True")
-        return model
+        return persistence.model_from_bif(cls, path)
 
     def save(self, path: str | Path) -> None:
-        """Write the model as JSON (atomically)."""
-        write_text_atomic(path, json.dumps(self.to_dict(), indent=1) + "\n")
+        """Write the model as JSON (atomically; :func:`langboot.bn.persistence.save_model`)."""
+        persistence.save_model(self, path)
 
     @classmethod
     def load(cls, path: str | Path) -> WordAffordanceModel:
         """Read a model file written by :meth:`save` (JSON; never unpickled or evaluated).
+
+        Files of every format version in
+        :data:`langboot.bn.persistence.READABLE_VERSIONS` are read.
 
         Raises
         ------
@@ -809,41 +783,4 @@ class WordAffordanceModel(EstimatorParams):
         LimitExceededError
             For a file, nesting depth or network over a :mod:`langboot.limits` limit.
         """
-        from langboot import limits
-        from langboot._io import read_input_text
-
-        path = Path(path)
-        text = read_input_text(path, what="model file", error=ModelFormatError)
-        try:
-            d = json.loads(text)
-        except RecursionError:
-            raise LimitExceededError(
-                "JSON nesting depth", limit="max_json_depth", value="hundreds of levels",
-                maximum=limits.get("max_json_depth"), path=path,
-            ) from None
-        except json.JSONDecodeError as exc:
-            raise ModelFormatError(f"{path}: not valid JSON ({exc})") from None
-        except ValueError as exc:  # e.g. an integer of thousands of digits
-            raise ModelFormatError(f"{path}: not a valid model file ({str(exc)[:200]})") from None
-        limits.check("max_json_depth", json_depth(d), "JSON nesting depth", path=path)
-        try:
-            return cls.from_dict(d)
-        except ModelFormatError as exc:
-            raise ModelFormatError(f"{path}: {exc}") from None
-        except LimitExceededError as exc:
-            raise exc.at(path) from None
-
-
-def json_depth(obj: object) -> int:
-    """Nesting depth of parsed JSON (iterative: no recursion on deep input)."""
-    depth = 0
-    stack: list[tuple[object, int]] = [(obj, 1)]
-    while stack:
-        o, k = stack.pop()
-        if isinstance(o, dict):
-            depth = max(depth, k)
-            stack.extend((v, k + 1) for v in o.values())
-        elif isinstance(o, list):
-            depth = max(depth, k)
-            stack.extend((v, k + 1) for v in o)
-    return depth
+        return persistence.load_model(cls, path)

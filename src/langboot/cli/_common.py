@@ -124,7 +124,7 @@ ForceOpt = Annotated[
                                        "(to NAME.orig) instead of refusing; nothing is ever deleted.")
 ]
 SeedOpt = Annotated[int, typer.Option("--seed", min=0, help="Seed of every random choice.")]
-ScoreOpt = Annotated[Score, typer.Option("--score", help="Structure score of K2.")]
+ScoreOpt = Annotated[Score, typer.Option("--score", help="Structure score of K2 (the model's structure_score).")]
 PriorOpt = Annotated[str, typer.Option("--word-prior", help="Word CPT prior: ml (paper), dirichlet:A or bdeu:ESS.")]
 
 

@@ -33,7 +33,7 @@ RECOGNIZERS = {
     "bif": partial(starts_with, pattern=BIF_FILE),
     "staged-csv": partial(starts_with, pattern=STAGED_CSV),
     # langboot sweep: its CSV header, or its JSON records (first key "dataset")
-    "sweep": partial(starts_with, pattern=r'dataset,score,word_prior,|\s*\[\s*\{\s*"dataset"'),
+    "sweep": partial(starts_with, pattern=r'dataset,(?:structure_)?score,word_prior,|\s*\[\s*\{\s*"dataset"'),
 }
 
 

@@ -61,7 +61,7 @@ def reproduce(
     data: DataOpt,
     json_out: JsonOpt = False,
     output: OutputOpt = None,
-    score: ScoreOpt = Score.bic,
+    structure_score: ScoreOpt = Score.bic,
     word_prior: PriorOpt = "ml",
     extra: Annotated[
         list[str] | None,
@@ -94,7 +94,7 @@ def reproduce(
 
         extras.update(reproduce_extras(iterated, corpus.schema))
     with progress_bar() as update:
-        result = paper_conditions(corpus, extra=extras, score=score.value, word_prior=word_prior,
+        result = paper_conditions(corpus, extra=extras, structure_score=structure_score.value, word_prior=word_prior,
                                   progress=lambda d, t: update("learning the networks", d, t))
     result = dataclasses.replace(result, sources={**result.sources, **extra_files})
     from langboot.experiments.paper import beside_paper, compare_accuracy
@@ -107,7 +107,7 @@ def reproduce(
         console.print(accuracy_table(result))
         print_paper(paper, "Table VI beside the paper")
         console.print(
-            f"[dim]{result.n_instructions} instructions; learned with K2/{result.score.upper()}, "
+            f"[dim]{result.n_instructions} instructions; learned with K2/{result.structure_score.upper()}, "
             f"word CPTs {result.word_prior}; data: {corpus.root}[/]"
         )
         console.print("[dim]files: " + escape("; ".join(f"{k} {v}" for k, v in result.sources.items())) + "[/]",
@@ -138,7 +138,7 @@ def learn(
         bool, typer.Option("--affordances/--no-affordances",
                            help="Let words attach to affordance nodes (--no-affordances: the paper's baseline).")
     ] = True,
-    score: ScoreOpt = Score.bic,
+    structure_score: ScoreOpt = Score.bic,
     word_prior: PriorOpt = "ml",
     bif: Annotated[Path | None, typer.Option(
         help="Also export the network as BIF for pgmpy/pyAgrum (its seen_* nodes: see the file).")] = None,
@@ -159,7 +159,7 @@ def learn(
         output_file(bif, "bif", inputs=[data, output], force=force, option="--bif")
     corpus = read_corpus(data)
     dataset = corpus.get(descriptions)
-    model = WordAffordanceModel(with_affordances=affordances, score=score.value,
+    model = WordAffordanceModel(with_affordances=affordances, structure_score=structure_score.value,
                                 word_prior=Prior.parse(word_prior)).fit(dataset)
     try:
         model.calibrate_refusal(dataset, false_refusal_rate=false_refusal_rate)

@@ -47,8 +47,9 @@ def explore_cmd(
                                                         "(--strategies, --seeds).")] = False,
     strategies: Annotated[str, typer.Option(help="--curve: the strategies, comma-separated.")] = "info,random",
     seeds: Annotated[str, typer.Option(help="--curve: the seeds, comma-separated.")] = "0,1,2",
-    score: Annotated[str, typer.Option(help="Structure score of the robot's network: bdeu (default, matches the "
-                                            "BDeu posteriors), bic (the paper's) or k2.")] = "bdeu",
+    structure_score: Annotated[str, typer.Option(
+        "--score", help="Structure score of the robot's network: bdeu (default, matches the BDeu posteriors), "
+                        "bic (the paper's) or k2.")] = "bdeu",
     random_also: Annotated[str, typer.Option(help="--curve: also judge the random runs under these structure "
                                                   "scores, comma-separated (e.g. bic).")] = "",
     json_out: JsonOpt = False,
@@ -73,7 +74,7 @@ def explore_cmd(
         with _bar() as bar:
             task = bar.add_task("experiments", total=len(seed_list) * len(strategy_list) * experiments)
             result = explore_curve(seeds=seed_list, strategies=strategy_list, n_experiments=experiments, every=every,
-                                   n_initial=initial, score=score,
+                                   n_initial=initial, structure_score=structure_score,
                                    random_also=[x.strip() for x in random_also.split(",") if x.strip()],
                                    progress=lambda d, n: bar.update(task, completed=d, total=n))
         if json_out:
@@ -85,7 +86,7 @@ def explore_cmd(
         console.print(f"[dim]done in {time.perf_counter() - t0:.1f} s[/]")
         return
     settings = ExploreSettings(n_experiments=experiments, seed=seed, strategy=strategy, n_initial=initial,
-                               score=score)
+                               structure_score=structure_score)
     import contextlib
 
     from langboot.cli._outputs import folder_in_place
@@ -133,14 +134,14 @@ def curve_table(summary: list[dict], title: str) -> Table:
     one group of columns per strategy and structure score."""
     t = Table(title=title)
     t.add_column("experiences", justify="right")
-    groups = list(dict.fromkeys((r["strategy"], r["score"]) for r in summary))
+    groups = list(dict.fromkeys((r["strategy"], r["structure_score"]) for r in summary))
     for s, sc in groups:
         for col in ("TV", "falls seen", "P(falls)"):
             t.add_column(f"{s} ({sc}): {col}", justify="right")
     for n in dict.fromkeys(r["n"] for r in summary):
         cells = [str(n)]
         for s, sc in groups:
-            r = next(r for r in summary if r["strategy"] == s and r["score"] == sc and r["n"] == n)
+            r = next(r for r in summary if r["strategy"] == s and r["structure_score"] == sc and r["n"] == n)
             cells += [f"{r['mean_tv']:.3f}", f"{r['falls_seen']:.1f}", f"{r['falls_p']:.3f}"]
         t.add_row(*cells)
     return t

@@ -47,7 +47,9 @@ def _words(text: str) -> list[str]:
 def sweep(
     data: Annotated[Path, typer.Option("--data", help="A bayesian_net/ folder in the authors' layout.")],
     output: Annotated[Path, typer.Option("--output", "-o", help="The table: .csv or .json (by suffix).")],
-    score: Annotated[str, typer.Option("--score", help="Structure scores, comma separated (bic, bdeu, k2).")] = "bic",
+    structure_score: Annotated[
+        str, typer.Option("--score", help="Structure scores, comma separated (bic, bdeu, k2).")
+    ] = "bic",
     word_prior: Annotated[
         str, typer.Option("--word-prior", help="Word CPT priors, comma separated (ml, dirichlet:A, bdeu:ESS).")
     ] = "ml",
@@ -67,7 +69,7 @@ def sweep(
     dask_workers: DaskWorkersOpt = None,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress display.")] = False,
 ) -> None:
-    """A grid over score, word prior, fan-in, training size and seed: one tidy table (CSV/JSON)."""
+    """A grid over structure score, word prior, fan-in, training size and seed: one tidy table (CSV/JSON)."""
     from langboot._io import write_text_atomic
     from langboot.data import read_corpus
     from langboot.experiments.sweep import sweep as run_sweep
@@ -89,15 +91,15 @@ def sweep(
     t0 = time.perf_counter()
     with ctx:
         if quiet:
-            table = _run(run_sweep, sets, corpus, score, word_prior, fan_in, sizes, seeds, without_affordances,
-                         n_jobs, None)
+            table = _run(run_sweep, sets, corpus, structure_score, word_prior, fan_in, sizes, seeds,
+                         without_affordances, n_jobs, None)
         else:
             from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
             with Progress(TextColumn("sweep"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
                           console=err_console, transient=True) as bar:
                 task = bar.add_task("sweep", total=None)
-                table = _run(run_sweep, sets, corpus, score, word_prior, fan_in, sizes, seeds,
+                table = _run(run_sweep, sets, corpus, structure_score, word_prior, fan_in, sizes, seeds,
                              without_affordances, n_jobs, lambda d, t: bar.update(task, completed=d, total=t))
     elapsed = time.perf_counter() - t0
     if output.suffix.lower() == ".csv":
@@ -110,9 +112,10 @@ def sweep(
     console.print(f"{len(table)} points in {elapsed:.1f} s ({where}) -> {output}", soft_wrap=True)
 
 
-def _run(fn, sets, corpus, score, word_prior, fan_in, sizes, seeds, without_affordances, n_jobs, progress):
+def _run(fn, sets, corpus, structure_score, word_prior, fan_in, sizes, seeds, without_affordances, n_jobs,
+         progress):
     return fn(
-        sets, corpus.instructions, scores=_words(score), word_priors=_words(word_prior),
+        sets, corpus.instructions, structure_scores=_words(structure_score), word_priors=_words(word_prior),
         fan_ins=_ints(fan_in, "--fan-in"), sizes=_ints(sizes, "--sizes") if sizes else None,
         seeds=_ints(seeds, "--seeds"), with_affordances=(True, False) if without_affordances else (True,),
         n_jobs=n_jobs, progress=progress,

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -75,6 +76,55 @@ class Dataset:
 
     def __len__(self) -> int:
         return self.data.shape[0]
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        """``(n_examples, n_variables)``, the shape of :attr:`data`.
+
+        With ``len`` and row indexing (``dataset[rows]``), what scikit-learn's
+        cross-validation needs to split a dataset into folds (docs/estimator.md).
+        """
+        return (int(self.data.shape[0]), int(self.data.shape[1]))
+
+    def __getitem__(self, rows: slice | Sequence[int] | np.ndarray | tuple) -> Dataset:
+        """The examples at ``rows`` as a new dataset: integer indices, a boolean mask or a slice.
+
+        ``dataset[rows, ...]`` (NumPy's notation for "these rows, all columns", which
+        scikit-learn uses to split arrays) is the same. A single integer is refused, as is
+        iterating over a dataset: an example alone is not a dataset (use
+        ``dataset[[i]]`` or :attr:`data`).
+
+        Examples
+        --------
+        >>> from langboot.data import Schema, Variable
+        >>> schema = Schema((Variable("Action", "affordance", ("grasp", "tap")), Variable.word("rolls")))
+        >>> ds = Dataset(schema, [[0, 0], [1, 1], [1, 0]])
+        >>> ds[[2, 0]].data.tolist(), ds[ds.column("Action") == 1].data.tolist(), len(ds[1:])
+        ([[1, 0], [0, 0]], [[1, 1], [1, 0]], 2)
+        """
+        key: Any = rows
+        if isinstance(key, tuple):
+            if not (len(key) == 2 and key[1] is Ellipsis):
+                raise IndexError("a Dataset is indexed by rows only: dataset[rows] or dataset[rows, ...]")
+            key = key[0]
+        if isinstance(key, int | np.integer) or (isinstance(key, np.ndarray) and key.ndim == 0):
+            raise TypeError(f"dataset[{key}]: an example alone is not a Dataset; index with a list (dataset[[{key}]])")
+        if isinstance(key, slice):
+            return Dataset(self.schema, self.data[key])
+        index = np.asarray(key)
+        if index.dtype == bool:
+            if index.shape != (len(self),):
+                raise IndexError(f"a boolean mask over a Dataset must have shape ({len(self)},); got {index.shape}")
+            return Dataset(self.schema, self.data[index])
+        if index.size == 0:
+            index = index.astype(np.int64)
+        if index.ndim != 1 or not np.issubdtype(index.dtype, np.integer):
+            raise IndexError(f"a Dataset is indexed by a 1-D array of row numbers or a mask; got {index.dtype} "
+                             f"of shape {index.shape}")
+        return self.subset(index)
+
+    #: Not iterable (``__getitem__`` would otherwise make ``iter`` try integers).
+    __iter__ = None
 
     @property
     def n_examples(self) -> int:

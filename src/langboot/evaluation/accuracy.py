@@ -1,4 +1,8 @@
-"""Soft and hard prediction accuracy on judged instructions (docs/method.md#evaluation)."""
+"""Soft and hard prediction accuracy on judged instructions (docs/method.md#evaluation).
+
+The arithmetic (:func:`score_posteriors`) lives in :mod:`langboot.bn.accuracy`, where the
+estimator's own ``score`` method uses it too; it is re-exported here.
+"""
 
 from __future__ import annotations
 
@@ -6,6 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from langboot.bn.accuracy import score_posteriors
 from langboot.bn.model import WordAffordanceModel
 from langboot.data.instructions import Instructions
 from langboot.data.schema import QUERY_NODES
@@ -40,22 +45,6 @@ class Evaluation:
     def hard(self) -> float:
         """Hard prediction accuracy: the mean of ``hard_scores``."""
         return float(self.hard_scores.mean())
-
-
-def score_posteriors(posteriors: np.ndarray, compatible: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Soft and hard scores of posteriors of shape (B, ...) against masks of that shape.
-
-    The hard prediction is the first maximum in row-major order over
-    (Action, Color, Shape, Size); an all-zero posterior therefore predicts the first cell
-    (grasp, green1, circle, small), as the reference implementation did.
-    """
-    B = posteriors.shape[0]
-    flat_p = posteriors.reshape(B, -1)
-    flat_c = compatible.reshape(B, -1)
-    soft = (flat_p * flat_c).sum(axis=1)
-    best = flat_p.argmax(axis=1)
-    hard = flat_c[np.arange(B), best].astype(np.float64)
-    return soft, hard
 
 
 def evaluate(

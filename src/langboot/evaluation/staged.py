@@ -212,7 +212,7 @@ def staged_learning(
     progress : callable (done, total) -> None, optional
         Called in this process as runs complete.
     **model_params
-        Passed to :class:`WordAffordanceModel` (e.g. ``score``, ``word_prior``).
+        Passed to :class:`WordAffordanceModel` (e.g. ``structure_score``, ``word_prior``).
 
     Returns
     -------

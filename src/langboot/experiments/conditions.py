@@ -51,7 +51,7 @@ class ConditionsResult:
     scores : tuple of ConditionScore
         Descriptions-major, topologies in :class:`Topology` order.
     n_instructions : int
-    score, word_prior : str
+    structure_score, word_prior : str
         The structure score and word CPT prior the networks were learned with.
     models, evaluations : mapping (descriptions, topology) -> WordAffordanceModel / Evaluation
         Not part of the JSON view.
@@ -62,7 +62,7 @@ class ConditionsResult:
 
     scores: tuple[ConditionScore, ...]
     n_instructions: int
-    score: str
+    structure_score: str
     word_prior: str
     models: Mapping[tuple[str, str], WordAffordanceModel] = field(repr=False, metadata={"json": False})
     evaluations: Mapping[tuple[str, str], Evaluation] = field(repr=False, metadata={"json": False})
@@ -111,7 +111,7 @@ def run_conditions(
     instructions: Instructions,
     *,
     topologies: Iterable[Topology | str] = tuple(Topology),
-    score: str = "bic",
+    structure_score: str = "bic",
     word_prior: str | Prior = "ml",
     progress: ConditionsProgress | None = None,
     sources: Mapping[str, str] | None = None,
@@ -126,7 +126,7 @@ def run_conditions(
         The judged instructions every network is scored on.
     topologies : iterable of Topology
         Default: with, then without affordances.
-    score : {"bic", "bdeu", "k2"}
+    structure_score : {"bic", "bdeu", "k2"}
         Structure score of K2.
     word_prior : str or Prior
         Word CPT prior: ``"ml"`` (the paper), ``"dirichlet:A"`` or ``"bdeu:ESS"``.
@@ -142,7 +142,8 @@ def run_conditions(
     scores, models, evaluations = [], {}, {}
     for name, ds in datasets.items():
         for top in tops:
-            model = WordAffordanceModel(with_affordances=top.with_affordances, score=score, word_prior=prior).fit(ds)
+            model = WordAffordanceModel(with_affordances=top.with_affordances, structure_score=structure_score,
+                                        word_prior=prior).fit(ds)
             ev = evaluate(model, instructions)
             models[(name, top.value)] = model
             evaluations[(name, top.value)] = ev
@@ -153,7 +154,7 @@ def run_conditions(
                 progress(len(scores), total)
     prior_text = word_prior if isinstance(word_prior, str) else (
         prior.kind if prior.kind == "ml" else f"{prior.kind}:{prior.strength:g}")
-    return ConditionsResult(tuple(scores), len(instructions), score, prior_text, MappingProxyType(models),
+    return ConditionsResult(tuple(scores), len(instructions), structure_score, prior_text, MappingProxyType(models),
                             MappingProxyType(evaluations), MappingProxyType(dict(sources or {})))
 
 
@@ -176,7 +177,7 @@ def paper_conditions(
     corpus: Corpus,
     *,
     extra: Mapping[str, Dataset] | None = None,
-    score: str = "bic",
+    structure_score: str = "bic",
     word_prior: str | Prior = "ml",
     progress: ConditionsProgress | None = None,
 ) -> ConditionsResult:
@@ -186,5 +187,5 @@ def paper_conditions(
     """
     if corpus.instructions is None:
         raise ValueError(f"{corpus.root}: no instructions (data/instructions_judgement.txt)")
-    return run_conditions(corpus_datasets(corpus, extra), corpus.instructions, score=score, word_prior=word_prior,
-                          progress=progress, sources=corpus.sources())
+    return run_conditions(corpus_datasets(corpus, extra), corpus.instructions, structure_score=structure_score,
+                          word_prior=word_prior, progress=progress, sources=corpus.sources())

@@ -62,7 +62,7 @@ class ExploreSettings:
         ones, with the same outcomes, for every strategy with the same seed).
     objects : tuple of str
         The object kinds the robot may choose (``str(PhysicalObject)``); default all 24.
-    score : {"bdeu", "bic", "k2"}
+    structure_score : {"bdeu", "bic", "k2"}
         The K2 structure score of the robot's network. Default BDeu (ESS 1), the Bayesian
         score that matches the BDeu CPT posteriors the information gain is computed from;
         the paper's BIC leaves the effect node with a single parent at these sizes (see
@@ -78,7 +78,7 @@ class ExploreSettings:
     strategy: str = "info"
     n_initial: int = 6
     objects: tuple[str, ...] = field(default_factory=lambda: tuple(str(o) for o in ALL_OBJECTS))
-    score: str = "bdeu"
+    structure_score: str = "bdeu"
     noise: float = 1.0
     scene: str | None = None
 
@@ -95,9 +95,9 @@ class ExploreSettings:
         if self.strategy != "random" and self.n_initial < 1:
             raise ValueError("the parameter n_initial of ExploreSettings must be >= 1 for a model-based strategy "
                              "(the model needs some experience to fit)")
-        if self.score not in SCORES:
-            raise ValueError(f"the parameter score of ExploreSettings must be one of {', '.join(SCORES)}; "
-                             f"got {self.score!r} instead")
+        if self.structure_score not in SCORES:
+            raise ValueError(f"the parameter structure_score of ExploreSettings must be one of {', '.join(SCORES)}; "
+                             f"got {self.structure_score!r} instead")
         if len(self.objects) == 0:
             raise ValueError("the parameter objects of ExploreSettings must name at least one object; got none")
         object.__setattr__(self, "objects", tuple(str(PhysicalObject.parse(o)) for o in self.objects))
@@ -108,7 +108,7 @@ class ExploreSettings:
 
     def estimator(self) -> WordAffordanceModel:
         """The (unfitted) network estimator the robot refits after every experiment."""
-        return WordAffordanceModel(score=self.score)
+        return WordAffordanceModel(structure_score=self.structure_score)
 
 
 @dataclass(frozen=True, eq=False)
@@ -308,20 +308,20 @@ def curve_points(n_experiments: int, every: int, n_initial: int) -> list[int]:
 
 
 def run_curve(run: ExploreRun, points: Sequence[int], measured: Mapping | None = None, *,
-              score: str | None = None) -> list[dict]:
+              structure_score: str | None = None) -> list[dict]:
     """The distance to the measured statistics after each of ``points`` experiences of ``run``,
-    with the run's structure score (or ``score``: e.g. the random run's experience judged by
+    with the run's structure score (or ``structure_score``: e.g. the random run's experience judged by
     another model; the random choices do not depend on the model)."""
     measured = measured_concepts() if measured is None else measured
-    score = run.settings.score if score is None else score
-    estimator = WordAffordanceModel(score=score)
+    score = run.settings.structure_score if structure_score is None else structure_score
+    estimator = WordAffordanceModel(structure_score=score)
     out = []
     for n in points:
         belief = AffordanceBelief.fit(run.records[:n], estimator=estimator)
         err = effect_error(belief, measured)
         rare_cell = err["predicted"].get("grasp/box/medium", {})
         out.append({
-            "strategy": run.settings.strategy, "score": score, "seed": run.settings.seed, "n": n,
+            "strategy": run.settings.strategy, "structure_score": score, "seed": run.settings.seed, "n": n,
             "mean_tv": err["mean_tv"],
             "falls_seen": sum(e == RARE_EVENT for e in run.events[:n]),
             "falls_p_grasp_box_medium": rare_cell.get(RARE_CONCEPT),
@@ -332,7 +332,8 @@ def run_curve(run: ExploreRun, points: Sequence[int], measured: Mapping | None =
 
 def explore_curve(
     *, seeds: Sequence[int] = (0, 1, 2), strategies: Sequence[str] = ("info", "random"), n_experiments: int = 150,
-    every: int = 10, n_initial: int = 6, objects: Sequence[str] | None = None, score: str = "bdeu",
+    every: int = 10, n_initial: int = 6, objects: Sequence[str] | None = None,
+    structure_score: str = "bdeu",
     random_also: Sequence[str] = (), progress: Progress | None = None,
 ) -> dict:
     """Learning curves of several strategies with the same seeds (module docstring).
@@ -341,7 +342,7 @@ def explore_curve(
     ----------
     seeds, strategies : sequences
         Every strategy runs once per seed.
-    n_experiments, every, n_initial, objects, score
+    n_experiments, every, n_initial, objects, structure_score
         As :class:`ExploreSettings` and :func:`curve_points`.
     random_also : sequence of str
         Structure scores under which the random runs' experience is judged too (free:
@@ -352,8 +353,8 @@ def explore_curve(
     -------
     dict
         ``{"rows": [...], "summary": [...], "settings": {...}, "choices": [...]}``: one row per
-        strategy, score, seed and size (:func:`run_curve`); the summary averages them over the
-        seeds per strategy, score and size (mean TV, its min and max over seeds, mean falls
+        strategy, structure score, seed and size (:func:`run_curve`); the summary averages them
+        over the seeds per strategy, structure score and size (mean TV, its min and max over seeds, mean falls
         seen, mean P(falls | grasp, box, medium)); the choices count each run's experiments
         per action, shape and size.
     """
@@ -366,7 +367,7 @@ def explore_curve(
     for seed in seeds:
         for strategy in strategies:
             settings = ExploreSettings(n_experiments=n_experiments, seed=seed, strategy=strategy,
-                                       n_initial=n_initial, score=score)
+                                       n_initial=n_initial, structure_score=structure_score)
             if objects is not None:
                 settings = dataclasses.replace(settings, objects=tuple(objects))
             run = explore_physics(settings, progress=None if progress is None else _offset(progress, done, total))
@@ -375,17 +376,18 @@ def explore_curve(
             rows += run_curve(run, pts, measured)
             if strategy == "random":
                 for other in random_also:
-                    rows += run_curve(run, pts, measured, score=other)
+                    rows += run_curve(run, pts, measured, structure_score=other)
     summary = []
-    for strategy, sc in dict.fromkeys((r["strategy"], r["score"]) for r in rows):
+    for strategy, sc in dict.fromkeys((r["strategy"], r["structure_score"]) for r in rows):
         for n in pts:
-            sel = [r for r in rows if r["strategy"] == strategy and r["score"] == sc and r["n"] == n]
+            sel = [r for r in rows if r["strategy"] == strategy and r["structure_score"] == sc and r["n"] == n]
             tv = [r["mean_tv"] for r in sel]
-            summary.append({"strategy": strategy, "score": sc, "n": n, "mean_tv": float(np.mean(tv)), "min_tv": min(tv),
-                            "max_tv": max(tv), "falls_seen": float(np.mean([r["falls_seen"] for r in sel])),
+            summary.append({"strategy": strategy, "structure_score": sc, "n": n, "mean_tv": float(np.mean(tv)),
+                            "min_tv": min(tv), "max_tv": max(tv),
+                            "falls_seen": float(np.mean([r["falls_seen"] for r in sel])),
                             "falls_p": float(np.mean([r["falls_p_grasp_box_medium"] for r in sel]))})
     return {"settings": {"seeds": list(seeds), "strategies": list(strategies), "n_experiments": n_experiments,
-                         "every": every, "n_initial": n_initial, "score": score,
+                         "every": every, "n_initial": n_initial, "structure_score": structure_score,
                          "random_also": list(random_also)}, "rows": rows, "summary": summary,
             "choices": [{"strategy": r.settings.strategy, "seed": r.settings.seed,
                          "cells": _cell_counts(r)} for r in runs]}

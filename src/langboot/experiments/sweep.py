@@ -28,7 +28,7 @@ from langboot.evaluation.staged import run_sample
 
 #: Columns of the sweep table, in order.
 COLUMNS = (
-    "dataset", "score", "word_prior", "max_fan_in", "with_affordances", "size", "seed",
+    "dataset", "structure_score", "word_prior", "max_fan_in", "with_affordances", "size", "seed",
     "soft", "hard", "impossible", "arcs", "word_arcs",
 )
 
@@ -38,7 +38,7 @@ class SweepPoint:
     """One point of the grid and its scores (one row of the table)."""
 
     dataset: str
-    score: str
+    structure_score: str
     word_prior: str
     max_fan_in: int
     with_affordances: bool
@@ -52,16 +52,17 @@ class SweepPoint:
 
 
 def _point(dataset: Dataset, name: str, instructions: Instructions, spec: tuple) -> SweepPoint:
-    score, prior_text, fan_in, with_aff, size, seed = spec
+    structure_score, prior_text, fan_in, with_aff, size, seed = spec
     rows = run_sample(seed, name, len(dataset), size, 0)
     model = WordAffordanceModel(
-        with_affordances=with_aff, score=score, word_prior=Prior.parse(prior_text), max_fan_in=fan_in
+        with_affordances=with_aff, structure_score=structure_score, word_prior=Prior.parse(prior_text),
+        max_fan_in=fan_in,
     ).fit(dataset.subset(rows))
     ev = evaluate(model, instructions)
     words = set(dataset.schema.word_names)
     arcs = sum(len(ps) for _, ps in model.structure_)
     word_arcs = sum(len(ps) for n, ps in model.structure_ if n in words)
-    return SweepPoint(name, score, prior_text, fan_in, with_aff, size, seed, ev.soft, ev.hard,
+    return SweepPoint(name, structure_score, prior_text, fan_in, with_aff, size, seed, ev.soft, ev.hard,
                       int(ev.impossible.sum()), arcs, word_arcs)
 
 
@@ -69,7 +70,7 @@ def sweep(
     datasets: Mapping[str, Dataset],
     instructions: Instructions,
     *,
-    scores: Sequence[str] = ("bic",),
+    structure_scores: Sequence[str] = ("bic",),
     word_priors: Sequence[str] = ("ml",),
     fan_ins: Sequence[int] = (10,),
     sizes: Sequence[int] | None = None,
@@ -84,7 +85,8 @@ def sweep(
     ----------
     datasets : mapping name -> Dataset
     instructions : Instructions
-    scores : sequence of {"bic", "bdeu", "k2"}
+    structure_scores : sequence of {"bic", "bdeu", "k2"}
+        Structure scores (``structure_score``).
     word_priors : sequence of str
         Word CPT priors as :meth:`Prior.parse` reads them: ``"ml"`` (the paper),
         ``"dirichlet:0.5"``, ``"bdeu:1"``.
@@ -102,15 +104,15 @@ def sweep(
     Returns
     -------
     pandas.DataFrame
-        One row per point, columns :data:`COLUMNS`, in grid order (datasets, scores,
-        priors, fan-ins, topologies, sizes, seeds).
+        One row per point, columns :data:`COLUMNS`, in grid order (datasets, structure
+        scores, priors, fan-ins, topologies, sizes, seeds).
     """
     import pandas as pd
 
     n_jobs = check_n_jobs(n_jobs, "sweep")
-    for s in scores:
+    for s in structure_scores:
         if s not in SCORES:
-            raise ValueError(f"the parameter scores of sweep takes {', '.join(SCORES)}; got {s!r}")
+            raise ValueError(f"the parameter structure_scores of sweep takes {', '.join(SCORES)}; got {s!r}")
     for p in word_priors:
         Prior.parse(p)  # raises with the bad text
     for f in fan_ins:
@@ -125,7 +127,7 @@ def sweep(
             if not 1 <= size <= len(ds):
                 raise ValueError(f"training size {size} is outside 1..{len(ds)} (dataset {name!r})")
         for score, prior, fan, aff, size, seed in itertools.product(
-            scores, word_priors, fan_ins, with_affordances, point_sizes, seeds
+            structure_scores, word_priors, fan_ins, with_affordances, point_sizes, seeds
         ):
             specs.append((name, (score, prior, int(fan), bool(aff), int(size), int(seed))))
     tasks = (delayed(_point)(datasets[name], name, instructions, spec) for name, spec in specs)
