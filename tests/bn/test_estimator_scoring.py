@@ -154,3 +154,20 @@ def test_the_parameter_error_survives_pickling():
     back = pickle.loads(pickle.dumps(info.value))
     assert type(back) is InvalidParameterError and str(back) == str(info.value)
     assert (back.parameter, back.value, back.allowed) == ("max_fan_in", -1, info.value.allowed)
+
+
+def test_the_estimator_page_runs_and_prints_what_it_shows(shared_data):
+    """docs/estimator.md: its ``pycon`` blocks, in order, as one doctest session on the authors' data."""
+    import doctest
+    import re
+    from pathlib import Path
+
+    page = Path(__file__).resolve().parents[2] / "docs" / "estimator.md"
+    text = page.read_text(encoding="utf-8")
+    session = "\n".join(re.findall(r"^```pycon\n(.*?)^```$", text, re.S | re.M))
+    test = doctest.DocTestParser().get_doctest(session, {"D": shared_data}, "docs/estimator.md", str(page), 0)
+    assert len(test.examples) >= 15
+    runner = doctest.DocTestRunner(optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)
+    failures: list[str] = []
+    runner.run(test, out=failures.append)
+    assert runner.failures == 0, "".join(failures)
