@@ -27,8 +27,6 @@ SRC = Path(langboot.__file__).parent
 ALLOWED = {
     ("langboot/_process.py", "child_pids", "read_text"):
         "the kernel's list of a process's children under /proc, not a user's file",
-    ("langboot/bn/model.py", "load", "json.loads"):
-        "parses text read by read_input_text; catches RecursionError and checks max_json_depth itself",
     ("langboot/data/paper.py", "_packaged", "read_text"):
         "the paper.toml packaged with langboot, through importlib.resources (it may live in a zip)",
     ("langboot/service/routes/instructions.py", "speech", "json.loads"):

@@ -35,8 +35,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import langboot
-from langboot import limits
-from langboot._io import read_input_text, write_text_atomic
+from langboot._io import read_input_json, write_text_atomic
 from langboot.bn.network import BayesNet
 from langboot.bn.priors import Prior
 from langboot.errors import DataFormatError, InvalidParameterError, LimitExceededError, ModelFormatError
@@ -225,40 +224,14 @@ def load_model(cls: type[WordAffordanceModel], path: str | Path) -> WordAffordan
         For a file, nesting depth or network over a :mod:`langboot.limits` limit.
     """
     path = Path(path)
-    text = read_input_text(path, what="model file", error=ModelFormatError)
-    try:
-        d = json.loads(text)
-    except RecursionError:
-        raise LimitExceededError(
-            "JSON nesting depth", limit="max_json_depth", value="hundreds of levels",
-            maximum=limits.get("max_json_depth"), path=path,
-        ) from None
-    except json.JSONDecodeError as exc:
-        raise ModelFormatError(f"{path}: not valid JSON ({exc})") from None
-    except ValueError as exc:  # e.g. an integer of thousands of digits
-        raise ModelFormatError(f"{path}: not a valid model file ({str(exc)[:200]})") from None
-    limits.check("max_json_depth", json_depth(d), "JSON nesting depth", path=path)
+    # Regular file, size limit, valid JSON, nesting depth: the one hardened reader.
+    d = read_input_json(path, what="model file", error=ModelFormatError)
     try:
         return model_from_dict(cls, d)
     except ModelFormatError as exc:
         raise ModelFormatError(f"{path}: {exc}") from None
     except LimitExceededError as exc:
         raise exc.at(path) from None
-
-
-def json_depth(obj: object) -> int:
-    """Nesting depth of parsed JSON (iterative: no recursion on deep input)."""
-    depth = 0
-    stack: list[tuple[object, int]] = [(obj, 1)]
-    while stack:
-        o, k = stack.pop()
-        if isinstance(o, dict):
-            depth = max(depth, k)
-            stack.extend((v, k + 1) for v in o.values())
-        elif isinstance(o, list):
-            depth = max(depth, k)
-            stack.extend((v, k + 1) for v in o)
-    return depth
 
 
 # -- BIF ---------------------------------------------------------------------------------
