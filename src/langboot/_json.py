@@ -1,10 +1,43 @@
 """Results as JSON: one conversion for every result dataclass (no hand-written ``to_dict``).
 
-:func:`to_jsonable` turns dataclasses (fields in order; a field whose metadata says
-``{"json": False}`` is left out: fitted models, per-instruction arrays), enums, numpy
-scalars and arrays, pandas frames (a list of row records), mappings (tuple keys joined
-with ``"/"``), sequences and paths into plain JSON data. Non-finite floats become
-``null`` so that the output is strict JSON.
+:func:`to_jsonable` turns dataclasses, enums, numpy scalars and arrays, pandas frames (a
+list of row records), mappings (tuple keys joined with ``"/"``), sequences and paths into
+plain JSON data. Non-finite floats become ``null`` so that the output is strict JSON.
+
+A dataclass becomes an object of its fields, in order, then of its JSON properties. Its
+declaration says everything else, so that no result needs a ``to_dict`` of its own:
+
+- Field metadata (``dataclasses.field(metadata=...)``):
+
+  ``{"json": False}``
+      leaves the field out (fitted models, arrays, videos, what only the code needs);
+  ``{"json": "p"}``
+      writes the field under another key (the attribute ``probability`` as ``"p"``);
+  ``{"json_value": f}``
+      converts the value with ``f`` first (e.g. :func:`name` for an object written as
+      its name, ``dict`` for ``(key, value)`` pairs written as an object);
+  ``{"json_omit_none": True}``
+      leaves the key out when the value is None.
+
+- ``__json_properties__``, a class attribute: a tuple of attribute names (properties,
+  usually), or of ``(key, attribute)`` pairs, written after the fields. This is how
+  derived values a reader needs (``verdict``, ``impossible``, ``achieved``) reach the
+  JSON without being stored twice.
+
+Examples
+--------
+>>> from dataclasses import dataclass, field
+>>> @dataclass(frozen=True)
+... class Choice:
+...     __json_properties__ = ("likely",)
+...     action: str
+...     probability: float = field(metadata={"json": "p"})
+...     cache: dict = field(default_factory=dict, metadata={"json": False})
+...     @property
+...     def likely(self) -> bool:
+...         return self.probability > 0.5
+>>> to_jsonable(Choice("tap", 0.75))
+{'action': 'tap', 'p': 0.75, 'likely': True}
 """
 
 from __future__ import annotations
@@ -12,9 +45,11 @@ from __future__ import annotations
 import dataclasses
 import enum
 import math
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from pathlib import PurePath
 from typing import Any
+
+__all__ = ["json_items", "name", "names", "to_jsonable"]
 
 
 def to_jsonable(obj: Any) -> Any:
@@ -28,11 +63,7 @@ def to_jsonable(obj: Any) -> Any:
     if isinstance(obj, float):
         return float(obj) if math.isfinite(obj) else None
     if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
-        return {
-            f.name: to_jsonable(getattr(obj, f.name))
-            for f in dataclasses.fields(obj)
-            if f.metadata.get("json", True)
-        }
+        return {k: to_jsonable(v) for k, v in json_items(obj)}
     if isinstance(obj, PurePath):
         return str(obj)
     if isinstance(obj, Mapping):
@@ -48,6 +79,46 @@ def to_jsonable(obj: Any) -> Any:
             return to_jsonable(obj.to_dict(orient="records"))
         return to_jsonable(obj.tolist())
     raise TypeError(f"cannot convert {type(obj).__name__} to JSON")
+
+
+def json_items(obj: Any) -> list[tuple[str, Any]]:
+    """The (key, value) pairs :func:`to_jsonable` writes for the dataclass instance ``obj``,
+    values not yet converted (see the module docstring for the metadata it follows).
+
+    Raises
+    ------
+    TypeError
+        When an entry of ``__json_properties__`` is neither a name nor a (key, name) pair.
+    """
+    out: list[tuple[str, Any]] = []
+    for f in dataclasses.fields(obj):
+        key = f.metadata.get("json", True)
+        if key is False:
+            continue
+        value = getattr(obj, f.name)
+        if value is None and f.metadata.get("json_omit_none", False):
+            continue
+        convert = f.metadata.get("json_value")
+        out.append((f.name if key is True else str(key), value if convert is None else convert(value)))
+    for entry in getattr(type(obj), "__json_properties__", ()):
+        if isinstance(entry, str):
+            out.append((entry, getattr(obj, entry)))
+        elif isinstance(entry, tuple) and len(entry) == 2 and all(isinstance(x, str) for x in entry):
+            out.append((entry[0], getattr(obj, entry[1])))
+        else:
+            raise TypeError(f"{type(obj).__name__}.__json_properties__: {entry!r} is neither an attribute name "
+                            "nor a (key, attribute) pair")
+    return out
+
+
+def name(obj: Any) -> str | None:
+    """An object written as its name, ``str(obj)`` (None stays None): a ``json_value``."""
+    return None if obj is None else str(obj)
+
+
+def names(objs: Iterable[Any]) -> list[str]:
+    """Objects written as their names: a ``json_value``."""
+    return [str(o) for o in objs]
 
 
 def _key(k: Any) -> str:

@@ -258,7 +258,7 @@ def instruct(
     if json_out:
         from langboot._json import to_jsonable
 
-        emit_json("instruct", {**(to_jsonable(spoken) if spoken else {}), **result.to_dict()}, output)
+        emit_json("instruct", {**(to_jsonable(spoken) if spoken else {}), **to_jsonable(result)}, output)
         return
     with recording(output):
         _print_instruction(result, spoken, instruction, k)
@@ -267,8 +267,8 @@ def instruct(
 def _print_instruction(result, spoken, instruction: str, k: int) -> None:
     if spoken is not None:
         console.print("[bold]heard[/] (N-best, rescored with the objects on the table):")
-        for h in spoken.rescored["hypotheses"]:
-            console.print(f"  {h['asr_p']:.3f} -> {h['score']:.3g}  {h['words']}")
+        for h in spoken.rescored.hypotheses:
+            console.print(f"  {h.asr_p:.3f} -> {h.score:.3g}  {h.text}")
         console.print(f"[bold]using[/] {instruction!r}")
         if spoken.note:
             console.print(f"[yellow]{escape(spoken.note)}[/]", soft_wrap=True)
@@ -324,7 +324,7 @@ def rescore(
     objs = _objects(m, objects)
     result = run(m, objs, hypotheses)
     if json_out:
-        emit_json("rescore", result.to_dict(), output)
+        emit_json("rescore", result, output)
         return
     with recording(output):
         t = Table(title="N-best rescoring with context")

@@ -22,14 +22,14 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from langboot.bn.model import WordAffordanceModel
-from langboot.tasks import TableObject, action_object_table, rescore
+from langboot.tasks import ObjectProbability, TableObject, action_object_table, rescore
 
 if TYPE_CHECKING:
     import pandas as pd
 
 __all__ = [
-    "DASH_BELOW", "PAPER_INPUTS", "PAPER_NBEST", "PAPER_OBJECTS", "ActionChoice", "ExampleTables",
-    "ObjectProbability", "RescoredHypothesis", "RescoringTable", "SelectionEntry", "example_tables", "table4",
+    "DASH_BELOW", "PAPER_INPUTS", "PAPER_NBEST", "PAPER_OBJECTS", "BestAction", "ExampleTables",
+    "ObjectProbability", "RescoringRow", "RescoringTable", "SelectionEntry", "example_tables", "table4",
     "table5",
 ]
 
@@ -54,8 +54,12 @@ DASH_BELOW = 0.005
 
 
 @dataclass(frozen=True)
-class ActionChoice:
-    """The most probable action on one object, and p(a, F_o | W_s)."""
+class BestAction:
+    """A cell of Table IV: the most probable action on one object, and p(a, F_o | W_s).
+
+    (Not :class:`langboot.tasks.ActionChoice`, one ranked pair of an instruction's
+    answer: this is the table's printed summary of an object's column.)
+    """
 
     object: str
     action: str
@@ -67,24 +71,18 @@ class SelectionEntry:
     """One verbal input of Table IV: each object's best action and the best pair overall."""
 
     input: str
-    rows: tuple[ActionChoice, ...]
-    best: ActionChoice | None  # None: every pair has probability 0 (impossible in this context)
+    rows: tuple[BestAction, ...]
+    best: BestAction | None  # None: every pair has probability 0 (impossible in this context)
 
-    def is_best(self, row: ActionChoice) -> bool:
+    def is_best(self, row: BestAction) -> bool:
         """Whether ``row`` is the best (object, action) pair of this input."""
         return self.best is not None and (row.object, row.action) == (self.best.object, self.best.action)
 
 
 @dataclass(frozen=True)
-class ObjectProbability:
-    """One object's product of word probabilities in Table V."""
-    object: str
-    p: float
-
-
-@dataclass(frozen=True)
-class RescoredHypothesis:
-    """One hypothesis of Table V: p(W), prod_w p(w | X_o) per object, and its score (eq. 3)."""
+class RescoringRow:
+    """A row of Table V: a hypothesis' words, p(W), prod_w p(w | X_o) per object, and its
+    score (eq. 3): the printed part of a :class:`langboot.tasks.ScoredHypothesis`."""
 
     words: str
     asr_p: float
@@ -95,7 +93,7 @@ class RescoredHypothesis:
 @dataclass(frozen=True)
 class RescoringTable:
     """Table V for one network: each hypothesis rescored, and the winner (``None`` when every score is 0)."""
-    hypotheses: tuple[RescoredHypothesis, ...]
+    hypotheses: tuple[RescoringRow, ...]
     best: str | None  # the winner's words; None when every score is 0
 
 
@@ -155,11 +153,11 @@ def table4(
     out = []
     for i, text in enumerate(inputs):
         P = probs[i]
-        rows = tuple(ActionChoice(str(obj), actions[int(np.argmax(P[o]))], float(P[o].max()))
+        rows = tuple(BestAction(str(obj), actions[int(np.argmax(P[o]))], float(P[o].max()))
                      for o, obj in enumerate(objs))
         flat = int(np.argmax(P))  # first maximum in (object, action) order
         o, a = divmod(flat, P.shape[1])
-        best = ActionChoice(str(objs[o]), actions[a], float(P[o, a])) if P[o, a] > 0 else None
+        best = BestAction(str(objs[o]), actions[a], float(P[o, a])) if P[o, a] > 0 else None
         out.append(SelectionEntry(text, rows, best))
     return tuple(out)
 
@@ -176,13 +174,10 @@ def table5(
     RescoringTable
     """
     result = rescore(model, list(objects), list(nbest))
-    names = [str(o) for o in result.objects]
     best = result.best
     return RescoringTable(
         tuple(
-            RescoredHypothesis(h.hypothesis.text, h.hypothesis.probability,
-                               tuple(ObjectProbability(n, float(p)) for n, p in zip(names, h.per_object, strict=True)),
-                               float(h.score))
+            RescoringRow(h.text, h.asr_p, h.object_probabilities, float(h.score))
             for h in result.hypotheses
         ),
         None if best is None else best.hypothesis.text,

@@ -8,14 +8,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from langboot.bn.model import WordAffordanceModel
-from langboot.tasks import TableObject, rescore
-
-
-@dataclass(frozen=True)
-class HeardHypothesis:
-    """One hypothesis of a spoken instruction's N-best list and its probability."""
-    words: str
-    p: float
+from langboot.tasks import Hypothesis, RescoreResult, TableObject, rescore
 
 
 @dataclass(frozen=True)
@@ -23,8 +16,8 @@ class SpokenInstruction:
     """What was heard, the N-best list, its rescoring in context, and the text to follow."""
 
     heard: str
-    nbest: tuple[HeardHypothesis, ...]
-    rescored: dict
+    nbest: tuple[Hypothesis, ...]
+    rescored: RescoreResult
     text: str
     note: str | None = None  # e.g. audio too long for a lattice: answered from the 1-best
 
@@ -45,5 +38,5 @@ def interpret_audio(
     result = rescore(model, list(objects), nbest)
     best = result.best
     text = best.hypothesis.text if best is not None else nbest[0][0]
-    return SpokenInstruction(" ".join(rec.words), tuple(HeardHypothesis(w, p) for w, p in nbest),
-                             result.to_dict(), text, rec.note or None)
+    return SpokenInstruction(" ".join(rec.words), tuple(Hypothesis(w, p) for w, p in nbest),
+                             result, text, rec.note or None)

@@ -8,14 +8,23 @@ from langboot.tasks.instruct import (
 )
 from langboot.tasks.objects import TableObject
 from langboot.tasks.perceive import EffectNaming, name_effect
-from langboot.tasks.rescore import Hypothesis, RescoreResult, rescore, word_probabilities
+from langboot.tasks.rescore import (
+    Hypothesis,
+    ObjectProbability,
+    RescoreResult,
+    ScoredHypothesis,
+    rescore,
+    word_probabilities,
+)
 
 __all__ = [
     "ActionChoice",
     "EffectNaming",
     "Hypothesis",
     "InstructionResult",
+    "ObjectProbability",
     "RescoreResult",
+    "ScoredHypothesis",
     "TableObject",
     "action_object_table",
     "follow_instruction",

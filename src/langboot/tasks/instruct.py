@@ -8,6 +8,7 @@ from types import MappingProxyType
 
 import numpy as np
 
+from langboot._json import name
 from langboot.bn.inference import Posterior
 from langboot.bn.model import WordAffordanceModel, WordEvidence
 from langboot.data.lexicon import WORD_ACTION, WORD_EFFECTS
@@ -26,9 +27,9 @@ class ActionChoice:
     """
 
     action: str
-    object: TableObject
+    object: TableObject = field(metadata={"json_value": name})
     object_index: int
-    probability: float
+    probability: float = field(metadata={"json": "p"})
     feasible: bool | None = None
     afforded: bool | None = None
 
@@ -69,7 +70,13 @@ class InstructionResult:
         names an action, an object or an effect.
     judgement : Judgement or None
         The calibrated verdict (a calibrated model only).
+
+    Its JSON (:func:`langboot._json.to_jsonable`) adds the verdicts and the judgement's
+    reason, score and threshold (``__json_properties__``); each choice's probability is
+    ``"p"``.
     """
+
+    __json_properties__ = ("verdict", "reason", "impossible", "exact_zero", "inconsistent", "score", "threshold")
 
     words: tuple[str, ...]
     out_of_vocabulary: tuple[str, ...]
@@ -79,7 +86,7 @@ class InstructionResult:
     ignored: tuple[str, ...] = ()
     suggestions: Mapping[str, tuple[str, ...]] = field(default_factory=lambda: MappingProxyType({}))
     refusal: str | None = None
-    judgement: Judgement | None = None
+    judgement: Judgement | None = field(default=None, metadata={"json": False})
 
     @property
     def inconsistent(self) -> bool:
@@ -120,34 +127,21 @@ class InstructionResult:
         """The ``k`` most probable pairs the robot may carry out (fewer if there are not ``k``)."""
         return () if self.impossible else self.feasible_choices()[:k]
 
-    def to_dict(self) -> dict:
-        """JSON-ready fields: words (used, mapped, ignored, suggested), verdicts and the ranked choices."""
+    @property
+    def reason(self) -> str | None:
+        """Why: the refusal, else the calibrated judgement's reason (None without either)."""
         j = self.judgement
-        return {
-            "words": list(self.words),
-            "out_of_vocabulary": list(self.out_of_vocabulary),
-            "mapped": {k: list(v) for k, v in self.mapped.items()},
-            "ignored": list(self.ignored),
-            "suggestions": {k: list(v) for k, v in self.suggestions.items()},
-            "refusal": self.refusal,
-            "verdict": self.verdict,
-            "reason": self.refusal if j is None or self.refusal is not None else j.reason,
-            "impossible": self.impossible,
-            "exact_zero": self.exact_zero,
-            "inconsistent": self.inconsistent,
-            "evidence_probability": self.evidence_probability,
-            "score": None if j is None else _finite(j.score),
-            "threshold": None if j is None else _finite(j.threshold),
-            "choices": [
-                {"action": c.action, "object": str(c.object), "object_index": c.object_index, "p": c.probability,
-                 "feasible": c.feasible, "afforded": c.afforded}
-                for c in self.choices
-            ],
-        }
+        return self.refusal if j is None or self.refusal is not None else j.reason
 
+    @property
+    def score(self) -> float | None:
+        """The calibrated judgement's score (None without a calibration)."""
+        return None if self.judgement is None else self.judgement.score
 
-def _finite(x: float) -> float | None:
-    return x if np.isfinite(x) else None
+    @property
+    def threshold(self) -> float | None:
+        """The calibrated refusal threshold the score is held against (None without a calibration)."""
+        return None if self.judgement is None else self.judgement.threshold
 
 
 def action_object_table(

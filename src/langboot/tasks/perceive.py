@@ -57,11 +57,6 @@ class EffectNaming:
     word_probabilities: Mapping[str, float]
     evidence_probability: float
 
-    def to_dict(self) -> dict:
-        """JSON-ready fields."""
-        return {"concept": self.concept, "concept_probabilities": dict(self.concept_probabilities),
-                "word_probabilities": dict(self.word_probabilities),
-                "evidence_probability": self.evidence_probability}
 
 
 def _own_phrases(concept: str) -> tuple[tuple[str, ...], ...]:

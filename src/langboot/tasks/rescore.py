@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -13,10 +13,10 @@ from langboot.tasks.objects import TableObject
 
 @dataclass(frozen=True)
 class Hypothesis:
-    """One recognizer hypothesis and its probability p(W_s^j)."""
+    """One recognizer hypothesis and its probability p(W_s^j) (JSON: ``"words"``, ``"p"``)."""
 
-    text: str
-    probability: float
+    text: str = field(metadata={"json": "words"})
+    probability: float = field(metadata={"json": "p"})
 
     @classmethod
     def parse(cls, text: str) -> Hypothesis:
@@ -36,6 +36,14 @@ class Hypothesis:
 
 
 @dataclass(frozen=True)
+class ObjectProbability:
+    """One object's product of word probabilities prod_{w in W} p(w | X_o)."""
+
+    object: str
+    p: float
+
+
+@dataclass(frozen=True)
 class ScoredHypothesis:
     """One hypothesis rescored with the objects in context (eq. 3).
 
@@ -52,19 +60,49 @@ class ScoredHypothesis:
     verdict : str or None
         With a calibrated model, whether the hypothesis could be carried out on this table
         (:func:`langboot.tasks.feasibility.judge`); None otherwise.
+    objects : tuple of TableObject
+        The objects of ``per_object``, in order.
+
+    Its JSON gives the hypothesis' ``"words"`` (its text) and ``"asr_p"``, and
+    ``"per_object"`` as :class:`ObjectProbability` entries.
     """
-    hypothesis: Hypothesis
-    words: tuple[str, ...]
+
+    __json_properties__ = (("words", "text"), "asr_p", ("per_object", "object_probabilities"))
+
+    hypothesis: Hypothesis = field(metadata={"json": False})
+    words: tuple[str, ...] = field(metadata={"json": False})
     out_of_vocabulary: tuple[str, ...]
-    per_object: tuple[float, ...]
+    per_object: tuple[float, ...] = field(metadata={"json": False})
     score: float
     verdict: str | None = None
+    objects: tuple[TableObject, ...] = field(default=(), metadata={"json": False})
+
+    @property
+    def text(self) -> str:
+        """The hypothesis' words, as the recognizer gave them."""
+        return self.hypothesis.text
+
+    @property
+    def asr_p(self) -> float:
+        """The recognizer's probability p(W)."""
+        return self.hypothesis.probability
+
+    @property
+    def object_probabilities(self) -> tuple[ObjectProbability, ...]:
+        """``per_object`` paired with the objects' names."""
+        return tuple(ObjectProbability(str(o), p) for o, p in zip(self.objects, self.per_object, strict=True))
 
 
 @dataclass(frozen=True)
 class RescoreResult:
-    """An N-best list rescored in context: the objects and each hypothesis' scores."""
-    objects: tuple[TableObject, ...]
+    """An N-best list rescored in context: the objects and each hypothesis' scores.
+
+    Its JSON: the hypotheses, and the words of :attr:`best` and :attr:`best_by_score`.
+    """
+
+    __json_properties__ = (("best", "best_text"), ("best_by_score", "best_by_score_text"))
+
+    objects: tuple[TableObject, ...] = field(metadata={"json": False})
     hypotheses: tuple[ScoredHypothesis, ...]
 
     @property
@@ -84,24 +122,16 @@ class RescoreResult:
             return max(feasible, key=lambda h: h.score)
         return self.best_by_score
 
-    def to_dict(self) -> dict:
-        """JSON-ready fields: per hypothesis its words, p(W), unknown words, per-object products, score; the winner."""
-        b = self.best
-        return {
-            "hypotheses": [
-                {
-                    "words": h.hypothesis.text,
-                    "asr_p": h.hypothesis.probability,
-                    "out_of_vocabulary": list(h.out_of_vocabulary),
-                    "per_object": [{"object": str(o), "p": p} for o, p in zip(self.objects, h.per_object, strict=True)],
-                    "score": h.score,
-                    "verdict": h.verdict,
-                }
-                for h in self.hypotheses
-            ],
-            "best": None if b is None else b.hypothesis.text,
-            "best_by_score": None if self.best_by_score is None else self.best_by_score.hypothesis.text,
-        }
+    @property
+    def best_text(self) -> str | None:
+        """The words of :attr:`best` (None when there is none)."""
+        return None if self.best is None else self.best.text
+
+    @property
+    def best_by_score_text(self) -> str | None:
+        """The words of :attr:`best_by_score` (None when there is none)."""
+        return None if self.best_by_score is None else self.best_by_score.text
+
 
 
 def word_probabilities(model: WordAffordanceModel, objects: Sequence[TableObject], words: Sequence[str]) -> np.ndarray:
@@ -173,7 +203,8 @@ def rescore(
         verdict = judge(model, e.words, objs).verdict if calibrated else None
         scored.append(
             ScoredHypothesis(
-                h, e.words, e.out_of_vocabulary, tuple(map(float, prod)), float(prod.sum() * h.probability), verdict
+                h, e.words, e.out_of_vocabulary, tuple(map(float, prod)), float(prod.sum() * h.probability), verdict,
+                objs,
             )
         )
     return RescoreResult(objs, tuple(scored))

@@ -13,6 +13,7 @@ from typing import Annotated, Any
 import pydantic_core
 from fastapi import APIRouter, File, Form, Response, UploadFile
 
+from langboot._json import to_jsonable
 from langboot.service import schemas as S
 from langboot.service.deps import LimitsDep, ModelName, RecognitionDep, ServiceDep, json_body, upload_body
 from langboot.service.errors import ERRORS, ApiError
@@ -39,19 +40,14 @@ def reason(result: InstructionResult) -> str | None:
 
 def instruct_response(model: str, text: str, objects: list[TableObject], result: InstructionResult) -> dict[str, Any]:
     """The fields of :class:`~langboot.service.schemas.InstructResponse` for ``result``, as JSON values."""
-    names = [str(o) for o in objects]
-    choices = [
-        {"rank": k + 1, "action": c.action, "object": names[c.object_index], "object_index": c.object_index,
-         "p": c.probability}
-        for k, c in enumerate(result.choices)
-    ]
+    d = to_jsonable(result)  # the one JSON of an instruction's answer, as the CLI's --json prints it
+    choices = [{"rank": k + 1, **{key: c[key] for key in ("action", "object", "object_index", "p")}}
+               for k, c in enumerate(d["choices"])]
+    shared = ("words", "out_of_vocabulary", "mapped", "ignored", "suggestions", "refusal", "verdict", "impossible")
     return {
-        "model": model, "instruction": text, "words": list(result.words),
-        "out_of_vocabulary": list(result.out_of_vocabulary), "mapped": {k: list(v) for k, v in result.mapped.items()},
-        "ignored": list(result.ignored), "suggestions": {k: list(v) for k, v in result.suggestions.items()},
-        "refusal": result.refusal, "verdict": result.verdict, "impossible": result.impossible,
-        "reason": reason(result), "evidence_probability": result.evidence_probability,
-        "objects": [{"name": n, "features": dict(o.features)} for n, o in zip(names, objects, strict=True)],
+        "model": model, "instruction": text, **{key: d[key] for key in shared},
+        "reason": reason(result), "evidence_probability": d["evidence_probability"],
+        "objects": [{"name": str(o), "features": dict(o.features)} for o in objects],
         "choices": choices, "best": None if result.best is None else choices[result.choices.index(result.best)],
     }
 
