@@ -27,6 +27,8 @@ import os
 import sys
 from pathlib import Path
 
+from langboot._json import to_jsonable
+
 GOALS = {"achieved": (">=", 0.90), "refused_impossible": (">=", 0.85), "refused_possible": ("<=", 0.05),
          "perception": (">=", 0.95)}
 
@@ -76,7 +78,7 @@ def main(argv: list[str] | None = None) -> int:
                 "requests": [{"text": q.text, "kind": q.kind, "table": [str(o) for o in q.table],
                               "possible": q.possible, "refused": res.refused, "verdict": res.verdict,
                               "achieved": res.achieved,
-                              "attempts": [a.to_dict() for a in res.attempts]} for q, res in zip(requests, results,
+                              "attempts": to_jsonable(res.attempts)} for q, res in zip(requests, results,
                                                                                                strict=True)],
             }
     total = {m: ClosedLoopRates(*(sum(getattr(r, f) for r in rs) for f in ClosedLoopRates.__dataclass_fields__))

@@ -26,6 +26,8 @@ import os
 import sys
 from pathlib import Path
 
+from langboot._json import to_jsonable
+
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
 os.environ.setdefault("MUJOCO_GL", "egl")
 
@@ -63,7 +65,7 @@ def measure(seeds=(1, 2, 3), episodes: int = 80, cache: Path | None = None, n_jo
     paper = dataclasses.replace(run, descriptors=run.descriptors.in_layout("paper"))
     ari_before = perceive_physics(paper, random_state=np.random.default_rng(0).spawn(2)[1]).report(run.truth).ari
     ari_after = training.report.ari
-    return {"seeds": list(seeds), "episodes_per_seed": episodes, **table.to_dict(),
+    return {"seeds": list(seeds), "episodes_per_seed": episodes, **to_jsonable(table),
             "ari": {n: {"before": ari_before[n], "after": ari_after[n]} for n in EFFECT_NODES}}
 
 

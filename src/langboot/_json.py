@@ -17,10 +17,13 @@ declaration says everything else, so that no result needs a ``to_dict`` of its o
       converts the value with ``f`` first (e.g. :func:`name` for an object written as
       its name, ``dict`` for ``(key, value)`` pairs written as an object);
   ``{"json_omit_none": True}``
-      leaves the key out when the value is None.
+      leaves the key out when the value is None;
+  ``{"json_inline": True}``
+      writes the keys of the value (a dataclass or mapping) in place of the field.
 
-- ``__json_properties__``, a class attribute: a tuple of attribute names (properties,
-  usually), or of ``(key, attribute)`` pairs, written after the fields. This is how
+- ``__json_properties__``, a class attribute: a tuple of attribute names (properties, or
+  methods that take no argument: they are called), or of ``(key, attribute)`` pairs,
+  written after the fields. This is how
   derived values a reader needs (``verdict``, ``impossible``, ``achieved``) reach the
   JSON without being stored twice.
 
@@ -77,7 +80,12 @@ def to_jsonable(obj: Any) -> Any:
     if module.startswith("pandas"):
         if hasattr(obj, "to_dict") and hasattr(obj, "columns"):
             return to_jsonable(obj.to_dict(orient="records"))
-        return to_jsonable(obj.tolist())
+        if hasattr(obj, "tolist"):
+            return to_jsonable(obj.tolist())
+        import pandas as pd
+
+        if obj is pd.NA or obj is pd.NaT:  # a missing cell
+            return None
     raise TypeError(f"cannot convert {type(obj).__name__} to JSON")
 
 
@@ -99,15 +107,22 @@ def json_items(obj: Any) -> list[tuple[str, Any]]:
         if value is None and f.metadata.get("json_omit_none", False):
             continue
         convert = f.metadata.get("json_value")
-        out.append((f.name if key is True else str(key), value if convert is None else convert(value)))
+        if convert is not None:
+            value = convert(value)
+        if f.metadata.get("json_inline", False):
+            out.extend(json_items(value) if dataclasses.is_dataclass(value) else value.items())
+            continue
+        out.append((f.name if key is True else str(key), value))
     for entry in getattr(type(obj), "__json_properties__", ()):
         if isinstance(entry, str):
-            out.append((entry, getattr(obj, entry)))
+            key, attribute = entry, entry
         elif isinstance(entry, tuple) and len(entry) == 2 and all(isinstance(x, str) for x in entry):
-            out.append((entry[0], getattr(obj, entry[1])))
+            key, attribute = entry
         else:
             raise TypeError(f"{type(obj).__name__}.__json_properties__: {entry!r} is neither an attribute name "
                             "nor a (key, attribute) pair")
+        value = getattr(obj, attribute)
+        out.append((key, value() if callable(value) else value))
     return out
 
 

@@ -7,6 +7,7 @@ import os
 import numpy as np
 import pytest
 
+from langboot._json import to_jsonable
 from langboot.bn import WordAffordanceModel
 from langboot.data import Dataset, Schema
 from langboot.data.descriptors import EMBODIED_COLUMNS, Descriptors
@@ -152,6 +153,6 @@ def test_the_robot_tries_again_when_it_sees_it_failed(tmp_path):
         assert (a.perceived_effect == "rises") == (last and r.perceived_achieved)
         assert a.descriptors is not None and a.readings
     assert r.achieved == any(a.true_effect == "rises" for a in r.attempts)
-    d = r.to_dict()
+    d = to_jsonable(r)
     assert len(d["attempts"]) == len(r.attempts) and "descriptors" not in d["attempts"][0]
     assert isinstance(perceiver.descriptors, Descriptors)

@@ -7,6 +7,8 @@ import os
 import numpy as np
 import pytest
 
+from langboot._json import to_jsonable
+
 os.environ.setdefault("MUJOCO_GL", "egl")  # before mujoco is imported: headless rendering
 pytest.importorskip("mujoco")
 gym = pytest.importorskip("gymnasium")
@@ -69,7 +71,7 @@ def test_gym_scores_are_paired_seeded_and_rewards_follow_the_requests(model):
     again = gym_scores(model, **kw)
     for a, b in zip(s.scores, again.scores, strict=True):
         np.testing.assert_array_equal(a.rewards, b.rewards)
-    d = s.to_dict()
+    d = to_jsonable(s)
     diff, _ = s.difference()
     assert d["difference"]["mean"] == pytest.approx(diff)
     assert diff == pytest.approx(s.scores[1].mean - s.scores[0].mean)

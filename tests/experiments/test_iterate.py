@@ -14,6 +14,7 @@ import json
 import numpy as np
 import pytest
 
+from langboot._json import to_jsonable
 from langboot.data import read_corpus
 from langboot.experiments.iterate import (
     ITERATED_NAME,
@@ -155,7 +156,7 @@ def test_refusal_gaps_name_the_wrong_transcripts(real):
         # A cell that is 0 from the true descriptions and > 0 from the transcripts needs
         # a transcript with the word where it was not said, or another parent set.
         assert any(w["false"] > 0 or set(w["parents"]) != set(w["reference_parents"]) for w in g.words.values())
-    assert real.to_dict()["refusal_gaps"][0]["text"] == real.refusal_gaps[0].text
+    assert to_jsonable(real)["refusal_gaps"][0]["text"] == real.refusal_gaps[0].text
 
 
 def test_the_nbest_oracle_is_the_ceiling_of_rescoring(spoken, real):
@@ -170,7 +171,7 @@ def test_the_nbest_oracle_is_the_ceiling_of_rescoring(spoken, real):
     assert orc.structure_differences == {} and orc.n_arcs == real.reference.n_arcs
     frame = real.rounds_frame()
     assert list(frame["round"])[-2:] == ["N-best oracle", "transcriptions"]
-    assert real.to_dict()["oracle"]["transcripts"]["bag_errors"] == 0
+    assert to_jsonable(real)["oracle"]["transcripts"]["bag_errors"] == 0
     # Without the true bag in the lists, the oracle still has the fewest errors any choice has.
     from dataclasses import replace
 
@@ -265,7 +266,7 @@ def test_study_tables_goals_and_report_round_trip(real, control, tmp_path):
     assert goals["hard-control"]["bag_errors"][1] > g["bag_errors"][1]
     assert study.seeds["hard"].std("bag_errors") == pytest.approx(np.std([10, 14], ddof=1))
     path = tmp_path / "study.json"
-    path.write_text(json.dumps(study.to_dict()))
+    path.write_text(json.dumps(to_jsonable(study)))
     rep = read_iterate_report(path)
     assert rep.goals == json.loads(json.dumps(goals))
     assert list(rep.tables["rounds_hard"]["round"])[0] == "1-best"

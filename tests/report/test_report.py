@@ -10,6 +10,7 @@ from pathlib import Path
 import pytest
 from typer.testing import CliRunner
 
+from langboot._json import to_jsonable
 from langboot.cli import app
 from langboot.report import SECTIONS, write_report
 
@@ -208,7 +209,7 @@ def test_iterate_section_shows_a_study(corpus, tmp_path):
     runs = {k: iterate(spoken, IterateSettings(rounds=1, lam=1.0, soft=k == "soft")) for k in ("hard", "soft")}
     out = tmp_path / "it"
     (out / "iterate").mkdir(parents=True)
-    (out / "iterate" / "study.json").write_text(json.dumps(IterateStudy(runs, {}).to_dict()))
+    (out / "iterate" / "study.json").write_text(json.dumps(to_jsonable(IterateStudy(runs, {}))))
     small = dataclasses.replace(corpus, descriptions={corpus.labeled_name: corpus.labeled}, instructions=None)
     p = parse(write_report(small, tmp_path / "r", renderer=FakeRenderer(), iterated=out))
     assert p.sections == list(SECTIONS)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from langboot._json import to_jsonable
 from langboot.errors import ModelFormatError
 from langboot.service import ModelRegistry, ServedModel, ServiceLimits, UnknownModelError
 from langboot.service.registry import models_from_data, models_from_files, parse_model_spec
@@ -68,7 +69,7 @@ def test_models_from_data_learns_the_four_conditions(shared_data, corpus):
 
 
 def test_limits_are_validated():
-    assert ServiceLimits().to_dict()["max_objects"] == 20
+    assert to_jsonable(ServiceLimits())["max_objects"] == 20
     with pytest.raises(ValueError, match="max_objects of ServiceLimits must be a positive number"):
         ServiceLimits(max_objects=0)
     with pytest.raises(ValueError, match="max_json_bytes of ServiceLimits must not exceed"):

@@ -7,6 +7,7 @@ import struct
 import numpy as np
 import pytest
 
+from langboot._json import to_jsonable
 from langboot.errors import DataFormatError
 from langboot.speech import EspeakSynthesizer, PocketsphinxRecognizer
 from langboot.speech.adaptation import (
@@ -88,7 +89,7 @@ def test_build_with_mllr_iterations_is_cached(espeak, adaptation_tools, corpus, 
     assert first.n_computed == 16
     again = build_corpus(small, None, n_jobs=1, cache_dir=tmp_path, mllr_iterations=1)
     assert (again.n_computed, again.n_cached) == (0, 16)
-    assert [u.to_dict() for u in again.utterances] == [u.to_dict() for u in first.utterances]
+    assert [to_jsonable(u) for u in again.utterances] == [to_jsonable(u) for u in first.utterances]
 
 
 @pytest.mark.slow

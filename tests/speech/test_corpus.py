@@ -7,6 +7,7 @@ import json
 import numpy as np
 import pytest
 
+from langboot._json import to_jsonable
 from langboot.data import read_corpus
 from langboot.speech.corpus import (
     RECOGNIZED_NAME,
@@ -50,13 +51,13 @@ def test_build_writes_a_recognized_corpus_and_reruns_from_cache(espeak, pocketsp
         assert bag == frozenset(u.recognition.words) & set(small.schema.word_names)
     assert back.instructions is not None and back.experiments is not None
     utts = read_utterances(out)
-    assert [u.to_dict() for u in utts] == [u.to_dict() for u in first.utterances]
+    assert [to_jsonable(u) for u in utts] == [to_jsonable(u) for u in first.utterances]
     meta = json.loads((out / "speech" / "settings.json").read_text())
     assert meta["settings"]["snr_db"] == 25.0
 
     again = build_corpus(small, out, settings=BuildSettings(), n_jobs=1, corpus=corpus)
     assert (again.n_computed, again.n_cached) == (0, N)
-    assert [u.to_dict() for u in again.utterances] == [u.to_dict() for u in first.utterances]
+    assert [to_jsonable(u) for u in again.utterances] == [to_jsonable(u) for u in first.utterances]
 
     # A changed setting (noise level, recognizer) invalidates the cache.
     louder = build_corpus(small, out, settings=BuildSettings(snr_db=30.0), n_jobs=1)
@@ -86,7 +87,7 @@ def test_interrupted_build_resumes_and_parallel_equals_serial(espeak, pocketsphi
     resumed = build_corpus(small, None, n_jobs=2, cache_dir=cache)
     assert (resumed.n_computed, resumed.n_cached) == (N - 3, 3)
     serial = build_corpus(small, None, n_jobs=1, cache_dir=tmp_path / "other")
-    assert [u.to_dict() for u in resumed.utterances] == [u.to_dict() for u in serial.utterances]
+    assert [to_jsonable(u) for u in resumed.utterances] == [to_jsonable(u) for u in serial.utterances]
 
 
 def test_damaged_cache_entry_is_recomputed(tmp_path):
@@ -112,7 +113,7 @@ def test_cached_audio_decodes_exactly_as_fresh_synthesis(espeak, pocketsphinx, t
     (path,) = tmp_path.rglob("*.flac")
     again = cache.speak(syn, text)
     assert to_pcm16(first) == to_pcm16(again) == to_pcm16(fresh)  # what the decoder and bw read
-    assert speak_and_recognize(syn, rec, text, cache).to_dict() == speak_and_recognize(syn, rec, text).to_dict()
+    assert to_jsonable(speak_and_recognize(syn, rec, text, cache)) == to_jsonable(speak_and_recognize(syn, rec, text))
     path.write_bytes(b"not flac")  # a damaged entry is synthesized again
     assert to_pcm16(cache.speak(syn, text)) == to_pcm16(fresh)
     assert path.read_bytes()[:4] == b"fLaC"

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from langboot import limits
+from langboot._json import to_jsonable
 from langboot.errors import LimitExceededError
 
 
@@ -30,7 +31,7 @@ def test_no_lattice_beyond_max_lattice_seconds(spoken, recognizer):
         short = recognizer.recognize(spoken)
     assert short.confidences is None and short.nbest == [(short.words, 1.0)]
     assert "max_lattice_seconds" in short.note and short.words == full.words
-    assert short.to_dict()["note"] == short.note
+    assert to_jsonable(short)["note"] == short.note
 
 
 def test_a_three_minute_recording_is_refused_at_once(spoken, recognizer):

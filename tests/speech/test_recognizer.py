@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 import soundfile as sf
 
+from langboot._json import to_jsonable
 from langboot.data import PAPER_VOCABULARY
 from langboot.speech import (
     DEFAULT_VOICES,
@@ -179,7 +180,7 @@ def test_recognition_json_round_trip(espeak, lattice_recognizer):
     import json
 
     r = lattice_recognizer.recognize(EspeakSynthesizer(snr_db=30).synthesize(SENTENCES[7]))
-    back = Recognition.from_dict(json.loads(json.dumps(r.to_dict())))
+    back = Recognition.from_dict(json.loads(json.dumps(to_jsonable(r))))
     assert back == r
 
 

@@ -13,6 +13,7 @@ import unicodedata
 import numpy as np
 import pytest
 
+from langboot._json import to_jsonable
 from langboot.bn import WordAffordanceModel
 from langboot.data import Schema, lexicon
 from langboot.data.reading import read_words
@@ -114,7 +115,7 @@ def test_unknown_words_are_refused_and_listed_with_suggestions(world_model):
     assert r.refusal is not None and "action, an object or an effect" in r.refusal
     assert r.choices == () and r.impossible and r.best is None
     assert r.ignored == ("flibber", "wug") and set(r.suggestions) == {"flibber", "wug"}
-    d = json.loads(json.dumps(r.to_dict()))
+    d = json.loads(json.dumps(to_jsonable(r)))
     assert d["ignored"] == ["flibber", "wug"] and d["refusal"] == r.refusal and d["choices"] == []
     # A typo gets the word it was meant to be.
     r = follow_instruction(world_model, TABLE, "grapsed the ball")

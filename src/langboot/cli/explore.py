@@ -10,6 +10,7 @@ from typing import Annotated
 import typer
 from rich.table import Table
 
+from langboot._json import to_jsonable
 from langboot.cli import app
 from langboot.cli._common import ForceOpt, JsonOpt, SeedOpt, console, emit_json, handle_errors
 from langboot.errors import require_extra
@@ -105,10 +106,10 @@ def explore_cmd(
 
             n_desc, n_instr = write_physics_corpus(run.physics_experiments(), output,
                                                    descriptions_per_experiment=descriptions_per_experiment, seed=seed)
-            write_text_atomic(output / "physics" / "explore.json", json.dumps({**run.to_dict(), "curve": rows}))
+            write_text_atomic(output / "physics" / "explore.json", json.dumps({**to_jsonable(run), "curve": rows}))
             written = {"folder": str(output), "descriptions": n_desc, "instructions": n_instr}
     if json_out:
-        emit_json("explore", {**run.to_dict(), "curve": rows, "written": written,
+        emit_json("explore", {**to_jsonable(run), "curve": rows, "written": written,
                               "seconds": time.perf_counter() - t0})
         return
     t = Table(title=f"What the robot chose ({strategy}, seed {seed})")

@@ -13,6 +13,7 @@ from rich.markup import escape
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
+from langboot._json import to_jsonable
 from langboot.cli import app
 from langboot.cli._common import (
     DEFAULT_JOBS,
@@ -73,7 +74,7 @@ def physics_demo(*, seed: int, experiments: int, descriptions_per_experiment: in
     elapsed = time.perf_counter() - t0
     if json_out:
         emit_json("demo", {"physics": summary(result), "symbolic": summary(symbolic), "events": _counts(run.events),
-                    "closed_loop": loop.summary(), "closed_loop_results": [r.to_dict() for r in loop.results],
+                    "closed_loop": loop.summary(), "closed_loop_results": to_jsonable(loop.results),
                     "data": str(data_dir), "model": str(model_path), "seconds": elapsed})
         return
     console.print(f"[bold]Physics world (MuJoCo)[/]: {len(run)} experiments x {descriptions_per_experiment} "
@@ -353,7 +354,7 @@ def act_cmd(
             world.reset(placements(table), np.random.default_rng(seed))
             write_still(world.render(CameraSettings().still), still)
     if json_out:
-        emit_json("act", {**r.to_dict(), "recorded": added, "learned": None if learn is None else str(learn)})
+        emit_json("act", {**to_jsonable(r), "recorded": added, "learned": None if learn is None else str(learn)})
         return
     from langboot.cli._words import print_words
 
@@ -461,16 +462,15 @@ def gym_score(
         result = gym_scores(m, episodes=episodes, seeds=seed_list, n_objects=objects, n_requests=requests,
                             progress=lambda: bar.advance(task))
     if json_out:
-        emit_json("world gym-score", result.to_dict())
+        emit_json("world gym-score", result)
         return
     t = Table(title=f"{INSTRUCTION_ENV_ID}: {len(seed_list)} seed(s) x {episodes} episodes x {requests} requests, "
                     f"{objects} objects per table")
     for col in ("agent", "mean reward", "95% CI", "action and object fit the words", "refused (acted at random)"):
         t.add_column(col, justify="left" if col == "agent" else "right")
     for s in result.scores:
-        d = s.to_dict()
-        t.add_row(s.agent, f"{d['mean_reward']:.3f}", f"± {d['ci95']:.3f}", f"{100 * d['fits_share']:.0f}%",
-                  str(d["refused"]) if s.agent != "random" else "")
+        t.add_row(s.agent, f"{s.mean:.3f}", f"± {s.ci95:.3f}", f"{100 * s.fits_share:.0f}%",
+                  str(s.refused) if s.agent != "random" else "")
     diff, hw = result.difference()
     t.add_row("difference (paired)", f"{diff:+.3f}", f"± {hw:.3f}", "", "")
     console.print(t)

@@ -259,7 +259,9 @@ def listen(
 
     r = recognize_file(audio, n_best=n_best, lattice=lattice, mllr=mllr)
     if json_out:
-        emit_json("listen", {"text": r.text, "duration": r.duration, **r.to_dict()}, output)
+        from langboot._json import to_jsonable
+
+        emit_json("listen", {"text": r.text, "duration": r.duration, **to_jsonable(r)}, output)
         return
     with recording(output):
         _print_heard(r, lattice, min_confidence)
@@ -430,9 +432,7 @@ def iterate_cmd(
     as_json: JsonOpt = False,
 ) -> None:
     """Rescore the training descriptions' N-best lists with what the robot did and saw, relearn, repeat."""
-    import json
 
-    from langboot._io import write_text_atomic
     from langboot.cli._outputs import folder_in_place
     from langboot.experiments.iterate import (
         IterateSettings,
@@ -440,6 +440,7 @@ def iterate_cmd(
         iterate_study,
         load_spoken_corpus,
         write_iterated,
+        write_study,
     )
 
     # Checked before the work (issue 9); marked complete when written.
@@ -462,11 +463,13 @@ def iterate_cmd(
                 iterate(spoken, settings, progress=lambda s: status.update(s))
             write_iterated(result, spoken, out)
             if st is not None:
-                write_text_atomic(out / "iterate" / "study.json", json.dumps(st.to_dict(), indent=1) + "\n")
+                write_study(st, out)
     if as_json:
-        d = result.to_dict()
+        from langboot._json import to_jsonable
+
+        d = to_jsonable(result)
         if st is not None:
-            d["study"] = st.to_dict()
+            d["study"] = to_jsonable(st)
         emit_json("speech iterate", d)
         return
     for table in rounds_tables(result, title=f"Iterated context rescoring ({'soft' if soft else 'hard'})"):

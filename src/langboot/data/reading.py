@@ -82,13 +82,6 @@ class Reading:
         """Whether anything said refers to an action, an object or an effect."""
         return bool(self.content_words)
 
-    def to_dict(self) -> dict:
-        """JSON-ready fields: ``mapped`` and ``suggestions`` as objects of lists."""
-        return {
-            "words": list(self.words), "out_of_vocabulary": list(self.out_of_vocabulary),
-            "groups": [list(g) for g in self.groups], "mapped": {k: list(v) for k, v in self.mapped.items()},
-            "ignored": list(self.ignored), "suggestions": {k: list(v) for k, v in self.suggestions.items()},
-        }
 
 
 def tokens_of(text: str | Iterable[str]) -> list[str]:

@@ -26,6 +26,8 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from langboot._frozen import FrozenMapping
+from langboot._json import name, names
 from langboot.data.descriptors import Descriptors, layout_of
 from langboot.data.lexicon import EFFECT_WORD_CONCEPTS, effect_concept
 from langboot.data.reading import read_words
@@ -210,22 +212,16 @@ class Attempt:
     """
 
     action: str
-    object: PhysicalObject
+    object: PhysicalObject = field(metadata={"json_value": name})
     object_index: int
     probability: float
     perceived_effect: str | None
     true_effect: str
     event: str
-    readings: tuple[tuple[str, str], ...] = ()
-    descriptors: Mapping[str, np.ndarray] | None = field(default=None, compare=False, repr=False)
-    params: tuple[tuple[str, float], ...] = ()
-
-    def to_dict(self) -> dict:
-        """JSON-ready fields (without the descriptors)."""
-        return {"action": self.action, "object": str(self.object), "object_index": self.object_index,
-                "probability": self.probability, "perceived_effect": self.perceived_effect,
-                "true_effect": self.true_effect, "event": self.event, "readings": dict(self.readings),
-                "params": dict(self.params)}
+    readings: tuple[tuple[str, str], ...] = field(default=(), metadata={"json_value": dict})
+    descriptors: Mapping[str, np.ndarray] | None = field(default=None, compare=False, repr=False,
+                                                         metadata={"json": False})
+    params: tuple[tuple[str, float], ...] = field(default=(), metadata={"json_value": dict})
 
     def record(self) -> dict[str, str] | None:
         """The experience as the robot perceived it (action, object, effect symbols), or None
@@ -266,23 +262,25 @@ class ActResult:
         Every action carried out, in order (the fields above are the last one's).
     """
 
+    __json_properties__ = ("achieved", "perceived_achieved")
+
     instruction: str
-    table: tuple[PhysicalObject, ...]
+    table: tuple[PhysicalObject, ...] = field(metadata={"json_value": names})
     refused: bool
     action: str | None
-    object: PhysicalObject | None
+    object: PhysicalObject | None = field(metadata={"json_value": name})
     probability: float
     requested: frozenset[str]
     perceived_effect: str | None = None
     true_effect: str | None = None
     event: str | None = None
     ranking: tuple[tuple[str, str, float], ...] = ()
-    video: np.ndarray | None = None
-    video_dt: float = 0.0
-    still: np.ndarray | None = None
-    mapped: Mapping[str, tuple[str, ...]] = field(default_factory=dict)
+    video: np.ndarray | None = field(default=None, metadata={"json": False})
+    video_dt: float = field(default=0.0, metadata={"json": False})
+    still: np.ndarray | None = field(default=None, metadata={"json": False})
+    mapped: Mapping[str, tuple[str, ...]] = field(default_factory=FrozenMapping)
     ignored: tuple[str, ...] = ()
-    suggestions: Mapping[str, tuple[str, ...]] = field(default_factory=dict)
+    suggestions: Mapping[str, tuple[str, ...]] = field(default_factory=FrozenMapping)
     refusal: str | None = None
     verdict: str = "possible"
     reason: str | None = None
@@ -307,20 +305,6 @@ class ActResult:
             return any(a.perceived_effect in self.requested for a in self.attempts)
         return self.perceived_effect in self.requested
 
-    def to_dict(self) -> dict:
-        """JSON-ready fields of one executed (or refused) instruction."""
-        return {
-            "instruction": self.instruction, "table": [str(o) for o in self.table], "refused": self.refused,
-            "action": self.action, "object": None if self.object is None else str(self.object),
-            "probability": self.probability, "requested": sorted(self.requested),
-            "perceived_effect": self.perceived_effect, "true_effect": self.true_effect, "event": self.event,
-            "achieved": self.achieved, "perceived_achieved": self.perceived_achieved,
-            "ranking": [list(r) for r in self.ranking],
-            "mapped": {k: list(v) for k, v in self.mapped.items()}, "ignored": list(self.ignored),
-            "suggestions": {k: list(v) for k, v in self.suggestions.items()}, "refusal": self.refusal,
-            "verdict": self.verdict, "reason": self.reason,
-            "attempts": [a.to_dict() for a in self.attempts],
-        }
 
 
 def requested_effects(text: str) -> frozenset[str]:

@@ -57,9 +57,9 @@ class FollowExample:
     instruction: str
     action: str | None
     object: str | None
-    probability: float
+    probability: float = field(metadata={"json": "p"})
     impossible: bool
-    ranking: tuple[tuple[str, str, float], ...]
+    ranking: tuple[tuple[str, str, float], ...] = field(metadata={"json": False})
     verdict: str = "possible"
     reason: str | None = None
 
@@ -272,6 +272,8 @@ def follow_examples(
 
 def summary(result: DemoResult) -> dict:
     """What the demo measured, as plain JSON-able data."""
+    from langboot._json import to_jsonable
+
     parents = {
         name: model.structure_.to_dict() for (name, cond), model in result.models.items()
         if cond == Topology.WITH_AFFORDANCES
@@ -282,13 +284,9 @@ def summary(result: DemoResult) -> dict:
         "n_instructions": len(result.instructions),
         "table6": table6(result.conditions),
         "by_kind": {name: result.accuracy_by_kind(name) for name in result.datasets},
-        "clusters": None if result.cluster_report is None else result.cluster_report.to_dict(),
+        "clusters": to_jsonable(result.cluster_report),
         "structure_with_affordances": parents,
-        "examples": [
-            {"instruction": e.instruction, "action": e.action, "object": e.object, "p": e.probability,
-             "impossible": e.impossible, "verdict": e.verdict, "reason": e.reason}
-            for e in result.examples
-        ],
+        "examples": to_jsonable(result.examples),
         "seconds": result.timings,
     }
 

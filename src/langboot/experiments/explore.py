@@ -111,6 +111,20 @@ class ExploreSettings:
         return WordAffordanceModel(score=self.score)
 
 
+@dataclass(frozen=True)
+class ExploredExperiment:
+    """One experiment of an exploration run, as its JSON lists it (:attr:`ExploreRun.experiment_rows`)."""
+
+    id: str
+    action: str
+    object: str
+    chosen_by: str
+    score: float | None
+    tied: int
+    event: str
+    effect: str
+
+
 @dataclass(frozen=True, eq=False)
 class ExploreRun:
     """The experience an exploration gathered, in order.
@@ -135,15 +149,41 @@ class ExploreRun:
         Each action's drawn parameters.
     """
 
-    settings: ExploreSettings
-    trials: tuple[Trial, ...]
-    records: tuple[Mapping[str, str], ...]
-    events: tuple[str, ...]
-    chosen_by: tuple[str, ...]
-    scores: tuple[float | None, ...]
-    n_tied: tuple[int, ...]
-    measures: Mapping[str, np.ndarray]
-    params: tuple[Mapping[str, float], ...]
+    # JSON: what the robot chose and what happened, one row per experiment.
+    __json_properties__ = ("strategy", "seed", "n_initial", ("experiments", "experiment_rows"))
+
+    settings: ExploreSettings = field(metadata={"json": False})
+    trials: tuple[Trial, ...] = field(metadata={"json": False})
+    records: tuple[Mapping[str, str], ...] = field(metadata={"json": False})
+    events: tuple[str, ...] = field(metadata={"json": False})
+    chosen_by: tuple[str, ...] = field(metadata={"json": False})
+    scores: tuple[float | None, ...] = field(metadata={"json": False})
+    n_tied: tuple[int, ...] = field(metadata={"json": False})
+    measures: Mapping[str, np.ndarray] = field(metadata={"json": False})
+    params: tuple[Mapping[str, float], ...] = field(metadata={"json": False})
+
+    @property
+    def strategy(self) -> str:
+        """The settings' strategy."""
+        return self.settings.strategy
+
+    @property
+    def seed(self) -> int:
+        """The settings' seed."""
+        return self.settings.seed
+
+    @property
+    def n_initial(self) -> int:
+        """The settings' number of initial random experiments."""
+        return self.settings.n_initial
+
+    @property
+    def experiment_rows(self) -> tuple[ExploredExperiment, ...]:
+        """Each experiment: its id, the trial, why it was chosen, its score and ties, what happened."""
+        return tuple(
+            ExploredExperiment(str(i + 1), t.action, str(t.object), by, sc, nt, ev, r[EFFECT_NODE])
+            for i, (t, r, ev, by, sc, nt) in enumerate(zip(self.trials, self.records, self.events, self.chosen_by,
+                                                           self.scores, self.n_tied, strict=True)))
 
     def __len__(self) -> int:
         return len(self.trials)
@@ -168,17 +208,6 @@ class ExploreRun:
             ids=tuple(str(i + 1) for i in range(len(self))), truth=truth, events=self.events,
             concepts=self.concepts, measures=self.measures, descriptors=None, params=self.params)
 
-    def to_dict(self) -> dict:
-        """What the robot chose and what happened, JSON-ready."""
-        return {
-            "strategy": self.settings.strategy, "seed": self.settings.seed, "n_initial": self.settings.n_initial,
-            "experiments": [
-                {"id": str(i + 1), "action": t.action, "object": str(t.object), "chosen_by": by, "score": sc,
-                 "tied": nt, "event": ev, "effect": r[EFFECT_NODE]}
-                for i, (t, r, ev, by, sc, nt) in enumerate(zip(self.trials, self.records, self.events,
-                                                               self.chosen_by, self.scores, self.n_tied,
-                                                               strict=True))],
-        }
 
 
 def _table_object(obj: PhysicalObject) -> TableObject:

@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -125,10 +125,27 @@ class AgentScore:
         Requests the model found impossible (answered at random).
     """
 
+    __json_properties__ = (("mean_reward", "mean"), "ci95", "fits_share", "episodes", "requests")
+
     agent: str
-    rewards: np.ndarray
-    fits: np.ndarray
+    rewards: np.ndarray = field(metadata={"json": False})
+    fits: np.ndarray = field(metadata={"json": False})
     refused: int
+
+    @property
+    def fits_share(self) -> float:
+        """The share of requests whose chosen action and object fitted the words."""
+        return float(self.fits.mean())
+
+    @property
+    def episodes(self) -> int:
+        """Episodes played."""
+        return int(self.rewards.shape[0])
+
+    @property
+    def requests(self) -> int:
+        """Requests answered in all."""
+        return int(self.rewards.size)
 
     @property
     def episode_means(self) -> np.ndarray:
@@ -145,11 +162,6 @@ class AgentScore:
         """Half width of the 95% confidence interval of :attr:`mean` (Student t over episodes)."""
         return _half_width(self.episode_means)
 
-    def to_dict(self) -> dict:
-        """JSON-ready summary."""
-        return {"agent": self.agent, "mean_reward": self.mean, "ci95": self.ci95,
-                "fits_share": float(self.fits.mean()), "refused": self.refused,
-                "episodes": int(self.rewards.shape[0]), "requests": int(self.rewards.size)}
 
 
 def _half_width(x: np.ndarray) -> float:
@@ -165,11 +177,24 @@ def _half_width(x: np.ndarray) -> float:
 class GymScores:
     """Both agents on the same episodes (:func:`gym_scores`)."""
 
-    scores: tuple[AgentScore, ...]
+    __json_properties__ = ("env", ("difference", "paired_difference"), "per_seed")
+
+    scores: tuple[AgentScore, ...] = field(metadata={"json": "agents"})
     seeds: tuple[int, ...]
     episodes_per_seed: int
     n_objects: int
     n_requests: int
+
+    @property
+    def env(self) -> str:
+        """The Gymnasium id of the environment the agents were scored in."""
+        return INSTRUCTION_ENV_ID
+
+    @property
+    def paired_difference(self) -> dict[str, float]:
+        """:meth:`difference` as ``{"mean": ..., "ci95": ...}``."""
+        diff, hw = self.difference()
+        return {"mean": diff, "ci95": hw}
 
     def difference(self) -> tuple[float, float]:
         """Mean reward of the second agent minus the first, and the 95% half width of
@@ -177,15 +202,6 @@ class GymScores:
         a, b = self.scores[0], self.scores[1]
         d = b.episode_means - a.episode_means
         return float(d.mean()), _half_width(d)
-
-    def to_dict(self) -> dict:
-        """JSON-ready summary."""
-        diff, hw = self.difference()
-        return {"env": INSTRUCTION_ENV_ID, "seeds": list(self.seeds), "episodes_per_seed": self.episodes_per_seed,
-                "n_objects": self.n_objects, "n_requests": self.n_requests,
-                "agents": [s.to_dict() for s in self.scores],
-                "difference": {"mean": diff, "ci95": hw},
-                "per_seed": self.per_seed()}
 
     def per_seed(self) -> dict[str, dict[str, float]]:
         """Mean reward of each agent on each seed's episodes."""

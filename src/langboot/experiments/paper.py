@@ -4,7 +4,7 @@ Each ``compare_*`` function takes one of our results and returns, per published 
 a :class:`FigureComparison`: ours, printed at the paper's precision, the paper's figure,
 the difference, whether the two agree as printed, and the documented reason when they
 do not (``langboot.data.paper``). :func:`comparison_frame` is the pandas view the CLI
-and the report render; ``to_dict`` of each comparison goes into the JSON documents.
+and the report render; ``to_jsonable`` of each comparison goes into the JSON documents.
 
 Examples
 --------
@@ -79,10 +79,6 @@ class FigureComparison:
     agrees: bool
     note: str
     source: str
-
-    def to_dict(self) -> dict:
-        """JSON-ready fields."""
-        return asdict(self)
 
 
 def compare_figure(key: str, ours: float | None, *, printed: Printed | None = None, label: str = "",
@@ -233,10 +229,6 @@ class FindingComparison:
     holds: bool
     note: str
     source: str
-
-    def to_dict(self) -> dict:
-        """JSON-ready fields."""
-        return asdict(self)
 
 
 def compare_structure(parents: Mapping[str, Mapping[str, Sequence[str]]], datasets: Mapping | None = None,

@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -56,8 +56,15 @@ class AgreementRow:
 class AgreementTable:
     """Perception agreement per (action, true event), rows in action then event order."""
 
+    __json_properties__ = ("n", ("share", "shares"))
+
     rows: tuple[AgreementRow, ...]
-    methods: tuple[str, ...] = METHODS
+    methods: tuple[str, ...] = field(default=METHODS, metadata={"json": False})
+
+    @property
+    def shares(self) -> dict[str, float]:
+        """:meth:`share` of each method."""
+        return {m: self.share(m) for m in self.methods}
 
     @property
     def n(self) -> int:
@@ -68,10 +75,6 @@ class AgreementTable:
         """The share of all episodes where ``method`` saw what happened."""
         return sum(r.agree[method] for r in self.rows) / self.n if self.n else float("nan")
 
-    def to_dict(self) -> dict:
-        """JSON-ready: per row action, event, n and agreements; the overall shares."""
-        return {"rows": [{"action": r.action, "event": r.event, "n": r.n, "agree": dict(r.agree)} for r in self.rows],
-                "n": self.n, "share": {m: self.share(m) for m in self.methods}}
 
 
 def perceived_concepts(run: PhysicsExperiments, perceiver: EffectPerceiver, model, *,

@@ -185,18 +185,22 @@ class ClusterScore:
     experiments whose named value is the true one.
     """
 
-    node: str
+    node: str = field(metadata={"json": False})  # the key of its report's JSON
     n_true: int
     n_found: int
     ari: float
     agreement: float
 
 
+def _by_node(scores: tuple[ClusterScore, ...]) -> dict[str, ClusterScore]:
+    return {s.node: s for s in scores}
+
+
 @dataclass(frozen=True)
 class ClusterReport:
-    """Per perceived node, a :class:`ClusterScore`."""
+    """Per perceived node, a :class:`ClusterScore` (JSON: an object of the scores by node)."""
 
-    scores: tuple[ClusterScore, ...]
+    scores: tuple[ClusterScore, ...] = field(metadata={"json_inline": True, "json_value": _by_node})
 
     def __getitem__(self, node: str) -> ClusterScore:
         for s in self.scores:
@@ -209,10 +213,6 @@ class ClusterReport:
         """Adjusted Rand index of the discovered clusters against the true categories, per node."""
         return {s.node: s.ari for s in self.scores}
 
-    def to_dict(self) -> dict[str, dict[str, float | int]]:
-        """Per node: true and found numbers of categories, adjusted Rand index and agreement."""
-        return {s.node: {"n_true": s.n_true, "n_found": s.n_found, "ari": s.ari, "agreement": s.agreement}
-                for s in self.scores}
 
 
 def perceive(

@@ -47,6 +47,5 @@ class ServiceLimits:
         if self.max_json_bytes > self.max_body_bytes:
             raise ValueError("the parameter max_json_bytes of ServiceLimits must not exceed max_body_bytes")
 
-    def to_dict(self) -> dict:
         """JSON-ready limits."""
         return asdict(self)

@@ -21,6 +21,7 @@ from concurrent.futures.process import BrokenProcessPool
 from typing import Any
 
 from langboot import limits
+from langboot._json import to_jsonable
 from langboot.errors import ExternalToolError
 from langboot.limits import Limits
 
@@ -77,7 +78,7 @@ def _recognize(data: bytes, vocabulary: tuple[str, ...], n_best: int, snapshot: 
     try:
         with limits.override(snapshot):
             samples = decode_audio_bytes(data, source="upload")
-            return "ok", _recognizer(vocabulary, n_best).recognize(samples).to_dict()
+            return "ok", to_jsonable(_recognizer(vocabulary, n_best).recognize(samples))
     except AudioError as exc:
         return "audio", str(exc)
     except (LangbootError, ValueError) as exc:
@@ -148,7 +149,7 @@ class RecognitionPool:
             f.result()
 
     async def recognize(self, data: bytes, vocabulary: tuple[str, ...]) -> dict:
-        """Recognition of ``data`` as :meth:`langboot.speech.Recognition.to_dict`.
+        """Recognition of ``data`` as ``to_jsonable`` of a :class:`langboot.speech.Recognition`.
 
         Raises
         ------

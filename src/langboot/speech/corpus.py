@@ -45,6 +45,7 @@ from joblib import delayed
 
 import langboot
 from langboot._io import write_bytes_atomic, write_text_atomic
+from langboot._json import to_jsonable
 from langboot._parallel import check_n_jobs, effective_workers, run_tasks
 from langboot.data.dataset import Dataset
 from langboot.data.io import Corpus, write_corpus
@@ -142,16 +143,6 @@ class BuildSettings:
         return PocketsphinxRecognizer(
             n_best=self.n_best, lattice=self.lattice, mllr=self.mllr.get(voice), config=config or None,
         )
-
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready settings (part of the cache keys)."""
-        return {
-            "voices": list(self.voices), "wpm": self.wpm, "snr_db": self.snr_db, "seed": self.seed,
-            "n_best": self.n_best, "lattice": self.lattice, "mllr": dict(self.mllr),
-            "decoder": dict(self.decoder),
-            "lattice_wbeam": self.lattice_wbeam,
-            "adapt_decoder": dict(self.adapt_decoder),
-        }
 
 
 #: pocketsphinx search settings a build may change (beams are probabilities; the
@@ -309,7 +300,7 @@ def _recognize_chunk(
     for index, text, voice in jobs:
         if voice not in parts:
             parts[voice] = (settings.synthesizer(voice), settings.recognizer(voice))
-        out.append((index, speak_and_recognize(*parts[voice], text, audio).to_dict()))
+        out.append((index, to_jsonable(speak_and_recognize(*parts[voice], text, audio))))
     return out
 
 
@@ -344,7 +335,7 @@ class Utterance:
     index: int
     voice: str
     text: str
-    recognition: Recognition
+    recognition: Recognition = field(metadata={"json_inline": True})
     key: str
 
     @property
@@ -352,29 +343,19 @@ class Utterance:
         """The reference words (the spoken sentence)."""
         return tuple(self.text.split())
 
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready fields: index, voice, text, cache key and the recognition."""
-        return {"index": self.index, "voice": self.voice, "text": self.text, "key": self.key,
-                **self.recognition.to_dict()}
-
 
 @dataclass(frozen=True)
 class PassSummary:
     """One recognition pass of a build (pass 0: no adaptation; pass k: k-th MLLR)."""
 
-    index: int
+    index: int = field(metadata={"json": "pass"})
     seconds: float
-    n_computed: int
-    n_cached: int
+    n_computed: int = field(metadata={"json": "computed"})
+    n_cached: int = field(metadata={"json": "cached"})
     word_accuracy: float
     mllr: dict[str, str]
-    n_utterances: int = 0  # recognized in this pass (a subset before the last, see mllr_subset)
-
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready fields of one recognition pass."""
-        return {"pass": self.index, "seconds": self.seconds, "computed": self.n_computed,
-                "cached": self.n_cached, "word_accuracy": self.word_accuracy, "mllr": dict(self.mllr),
-                "utterances": self.n_utterances}
+    # recognized in this pass (a subset before the last, see mllr_subset)
+    n_utterances: int = field(default=0, metadata={"json": "utterances"})
 
 
 @dataclass(frozen=True)
@@ -638,11 +619,11 @@ def write_build(
         ),
         out,
     )
-    lines = "".join(json.dumps(u.to_dict(), sort_keys=True) + "\n" for u in result.utterances)
+    lines = "".join(json.dumps(to_jsonable(u), sort_keys=True) + "\n" for u in result.utterances)
     write_text_atomic(out / "speech" / "utterances.jsonl", lines)
     meta = {
         "langboot": langboot.__version__,
-        "settings": settings.to_dict(),
+        "settings": to_jsonable(settings),
         "source": None if corpus is None else str(corpus.root),
         "labeled": labeled_name,
         "recognized": RECOGNIZED_NAME,
@@ -650,7 +631,7 @@ def write_build(
         "seconds": result.seconds,
         "computed": result.n_computed,
         "cached": result.n_cached,
-        "passes": [p.to_dict() for p in result.passes],
+        "passes": to_jsonable(result.passes),
         "cpu_count": os.cpu_count(),
     }
     write_text_atomic(out / "speech" / "settings.json", json.dumps(meta, indent=2, sort_keys=True) + "\n")

@@ -118,6 +118,10 @@ def loop_grammar(vocabulary: Sequence[str] = PAPER_VOCABULARY, name: str = "loop
     return f"#JSGF V1.0;\ngrammar {name};\npublic <utterance> = ( {alternatives} )* ;\n"
 
 
+def _nbest_json(nbest: Sequence[tuple[Sequence[str], float]]) -> list[dict[str, Any]]:
+    return [{"words": list(w), "prob": p} for w, p in nbest]
+
+
 @dataclass(frozen=True)
 class Recognition:
     """What the recognizer heard in one utterance.
@@ -141,10 +145,10 @@ class Recognition:
     """
 
     words: tuple[str, ...]
-    nbest: list[tuple[tuple[str, ...], float]] = field(default_factory=list)
+    nbest: list[tuple[tuple[str, ...], float]] = field(default_factory=list, metadata={"json_value": _nbest_json})
     confidences: dict[str, float] | None = None
     duration: float = 0.0
-    note: str | None = None
+    note: str | None = field(default=None, metadata={"json_omit_none": True})
 
     @property
     def text(self) -> str:
@@ -156,21 +160,9 @@ class Recognition:
         """The 1-best words as a bag (the paper flattens the recognizer's output so)."""
         return frozenset(self.words)
 
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready fields (words, N-best list, confidences, duration, note)."""
-        d = {
-            "words": list(self.words),
-            "nbest": [{"words": list(w), "prob": p} for w, p in self.nbest],
-            "confidences": self.confidences,
-            "duration": self.duration,
-        }
-        if self.note is not None:
-            d["note"] = self.note
-        return d
-
     @classmethod
     def from_dict(cls, d: Mapping[str, Any]) -> Recognition:
-        """The recognition of :meth:`to_dict` (cached results are read back so)."""
+        """The recognition of its JSON, ``to_jsonable(recognition)`` (cached results are read back so)."""
         return cls(
             words=tuple(d["words"]),
             nbest=[(tuple(h["words"]), float(h["prob"])) for h in d["nbest"]],

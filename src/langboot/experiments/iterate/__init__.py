@@ -24,6 +24,7 @@ from langboot.experiments.iterate.io import (
     reproduce_extras,
     spoken_corpus,
     write_iterated,
+    write_study,
 )
 from langboot.experiments.iterate.results import (
     LOCK_IN_WEIGHT,
@@ -92,4 +93,5 @@ __all__ = [
     "spoken_corpus",
     "transcript_quality",
     "write_iterated",
+    "write_study",
 ]

@@ -4,27 +4,25 @@ Input: the output folder of ``langboot speech build --lattice`` (:func:`load_spo
 Output: an iterated corpus in the authors' layout (:func:`write_iterated`), so
 ``--data OUT`` works with every command, with ``OUT/iterate/result.json`` (one run),
 ``OUT/iterate/weights.jsonl`` (per utterance) and, from ``--study``,
-``OUT/iterate/study.json`` (:func:`read_iterate_report` reads it back for the report).
+``OUT/iterate/study.json`` (:func:`write_study`; :func:`read_iterate_report` reads it back
+for the report). Both JSON files are ``to_jsonable`` of the result (:mod:`langboot._json`).
 """
 
 from __future__ import annotations
 
 import json
 from collections.abc import Sequence
-from dataclasses import asdict
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
+from langboot._json import to_jsonable
 from langboot.data.dataset import Dataset
 from langboot.data.io import Corpus, read_corpus, write_corpus
 from langboot.experiments.iterate.results import IterateReport, IterateResult, IterateStudy, _tidy
-from langboot.experiments.iterate.study import IterateSettings, SpokenCorpus, experiment_ids
+from langboot.experiments.iterate.study import SpokenCorpus, experiment_ids
 from langboot.tasks.context import NBest, with_words
-
-if TYPE_CHECKING:
-    import pandas as pd
 
 #: Name of the iterated bag file in an output corpus (``data/<name>_aff_bag.txt``).
 ITERATED_NAME = "sent-all_langboot_iterated"
@@ -80,64 +78,6 @@ def load_spoken_corpus(build: str | Path) -> SpokenCorpus:
 
 
 
-# -- JSON -----------------------------------------------------------------------------
-
-
-def settings_json(settings: IterateSettings) -> dict[str, Any]:
-    """JSON-ready settings."""
-    d = asdict(settings)
-    d["lambdas"] = list(settings.lambdas)
-    return d
-
-
-def result_json(result: IterateResult) -> dict[str, Any]:
-    """One run: settings, the chosen lambda and its scores, convergence, rounds (``result.json``)."""
-    return {
-        "settings": settings_json(result.settings),
-        "lam": result.lam,
-        "lambda_scores": {str(k): v for k, v in result.lambda_scores.items()},
-        "converged": result.converged,
-        "reference": _plain(result.reference),
-        "rounds": [_plain(r) for r in result.rounds],
-        "refusal_gaps": [_plain(g) for g in result.refusal_gaps],
-        "oracle": None if result.oracle is None else _plain(result.oracle),
-    }
-
-
-def study_json(study: IterateStudy) -> dict[str, Any]:
-    """The study: goals, tables, runs and per-seed values (``study.json``)."""
-    return {
-        "goals": study.goals(),
-        "tables": {k: _records(f) for k, f in study.tables().items()},
-        "runs": {k: result_json(v) for k, v in study.runs.items()},
-        "seeds": {k: {"seeds": list(v.seeds), "values": {a: list(b) for a, b in v.values.items()}}
-                  for k, v in study.seeds.items()},
-        "impossible_corpus": {k: result_json(v) for k, v in study.impossible_corpus.items()},
-    }
-
-
-def _records(frame: pd.DataFrame) -> list[dict[str, Any]]:
-    """Rows as JSON-able dicts (missing cells None, not NaN)."""
-    import pandas as pd
-
-    return [{k: (None if v is pd.NA or (isinstance(v, float) and v != v) else _plain(v)) for k, v in row.items()}
-            for row in frame.to_dict("records")]
-
-
-def _plain(obj: Any) -> Any:
-    if hasattr(obj, "__dataclass_fields__"):
-        return {k: _plain(v) for k, v in asdict(obj).items()}
-    if isinstance(obj, dict):
-        return {str(k): _plain(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_plain(v) for v in obj]
-    if isinstance(obj, np.generic):
-        return obj.item()
-    return obj
-
-
-
-
 # -- the iterated corpus -------------------------------------------------------------
 
 
@@ -175,8 +115,18 @@ def write_iterated(result: IterateResult, spoken: SpokenCorpus, out: str | Path)
             "chosen": int(result.chosen[i]),
         }) + "\n")
     write_text_atomic(out / "iterate" / "weights.jsonl", "".join(lines))
-    write_text_atomic(out / "iterate" / "result.json", json.dumps(result.to_dict(), indent=1) + "\n")
+    write_text_atomic(out / "iterate" / "result.json", json.dumps(to_jsonable(result), indent=1) + "\n")
     return out
+
+
+def write_study(study: IterateStudy, out: str | Path) -> Path:
+    """Write ``OUT/iterate/study.json`` (:func:`read_iterate_report` reads it back): the
+    study's runs, seeds, goals and tables, ``to_jsonable(study)``."""
+    from langboot._io import write_text_atomic
+
+    path = Path(out) / "iterate" / "study.json"
+    write_text_atomic(path, json.dumps(to_jsonable(study), indent=1) + "\n")
+    return path
 
 
 def reproduce_extras(out: str | Path, schema: Any) -> dict[str, Dataset]:

@@ -190,9 +190,9 @@ class IterateResult:
     rounds: tuple[RoundRecord, ...]
     reference: Reference
     converged: bool
-    chosen: np.ndarray
-    weights: list[np.ndarray]
-    dataset: Dataset
+    chosen: np.ndarray = field(metadata={"json": False})  # in weights.jsonl (write_iterated)
+    weights: list[np.ndarray] = field(metadata={"json": False})
+    dataset: Dataset = field(metadata={"json": False})  # the iterated corpus's bag file
     refusal_gaps: tuple[RefusalGap, ...] = ()
     oracle: Oracle | None = None
 
@@ -231,11 +231,6 @@ class IterateResult:
                      **_refusal_cells(ref.refusals), "parent sets differing": 0, "arcs": ref.n_arcs})
         return pd.DataFrame(rows)
 
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready fields: settings, the chosen lambda and its scores, convergence, rounds."""
-        from langboot.experiments.iterate.io import result_json
-
-        return result_json(self)
 
 
 def _transcript_cells(q: TranscriptQuality) -> dict[str, float | int]:
@@ -287,6 +282,9 @@ class SeedSummary:
 @dataclass(frozen=True, eq=False)
 class IterateStudy:
     """The runs the report shows (see :func:`iterate_study`)."""
+
+    # JSON (``study.json``): the runs and seeds, and the goals and tables the report shows.
+    __json_properties__ = ("goals", "tables")
 
     runs: dict[str, IterateResult]
     seeds: dict[str, SeedSummary]
@@ -419,11 +417,6 @@ class IterateStudy:
         out["runs"] = _tidy(self.runs_frame())
         return out
 
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready fields: goals, tables, runs and per-seed values."""
-        from langboot.experiments.iterate.io import study_json
-
-        return study_json(self)
 
 
 @dataclass(frozen=True, eq=False)

@@ -202,11 +202,6 @@ class IterateSettings:
                   "context_score": self.context_score, "seed": self.seed}
         return IterativeLearner(**{**params, **changes})
 
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready settings."""
-        from langboot.experiments.iterate.io import settings_json
-
-        return settings_json(self)
 
 
 # -- the control ----------------------------------------------------------------------

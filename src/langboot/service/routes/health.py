@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from fastapi import APIRouter
 
+from langboot._json import to_jsonable
 from langboot.service import schemas as S
 from langboot.service.deps import LimitsDep, RendererDep, ServiceDep
 
@@ -20,7 +21,7 @@ async def health(service: ServiceDep, renderer: RendererDep) -> S.Health:
 @router.get("/limits")
 def get_limits(limits: LimitsDep) -> dict:
     """The limits every request is checked against before work starts."""
-    return limits.to_dict()
+    return to_jsonable(limits)
 
 
 __all__ = ["router"]
