@@ -8,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from langboot.errors import NotFittedError
-from langboot.perception import XMeans, bic_score
+from langboot.perception import XMeans, clustering_bic
 
 
 def blobs(rng, centers, sizes, sd, anisotropic=False):
@@ -50,9 +50,9 @@ def test_bic_prefers_the_true_partition():
     rng = np.random.default_rng(1)
     X, lab = blobs(rng, [(0, 0), (8, 8)], [60, 60], 1.0)
     centers = np.array([X[lab == k].mean(0) for k in range(2)])
-    one = bic_score(X, np.zeros(len(X), dtype=int), X.mean(0, keepdims=True))
+    one = clustering_bic(X, np.zeros(len(X), dtype=int), X.mean(0, keepdims=True))
     for cov in ("full", "spherical"):
-        assert bic_score(X, lab, centers, cov) > bic_score(X, np.zeros(len(X), dtype=int),
+        assert clustering_bic(X, lab, centers, cov) > clustering_bic(X, np.zeros(len(X), dtype=int),
                                                            X.mean(0, keepdims=True), cov)
     assert math.isfinite(one)
 
@@ -63,7 +63,7 @@ def test_bic_known_value_spherical_one_cluster():
     R, sse = 4, 5.0
     s2 = sse / (R - 1)
     expected = -R / 2 * math.log(2 * math.pi * s2) - (R - 1) / 2 - 2 / 2 * math.log(R)
-    assert bic_score(X, np.zeros(4, dtype=int), X.mean(0, keepdims=True), "spherical") == pytest.approx(expected)
+    assert clustering_bic(X, np.zeros(4, dtype=int), X.mean(0, keepdims=True), "spherical") == pytest.approx(expected)
 
 
 def test_predict_and_not_fitted():

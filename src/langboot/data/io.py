@@ -334,7 +334,7 @@ def write_instructions(instructions: Instructions, path: str | Path) -> None:
             fh.write("\t".join([text] + [str(x) for x in row]) + "\n")
 
 
-class Descriptions(Mapping[str, Dataset]):
+class BagFiles(Mapping[str, Dataset]):
     """Bag files of a ``data/`` folder by name, each read only when first used.
 
     Reading lazily means a file nobody asked for (a stray copy, a FIFO, a link to
@@ -348,7 +348,7 @@ class Descriptions(Mapping[str, Dataset]):
         self._loaded: dict[str, Dataset] = {}
 
     @classmethod
-    def of(cls, datasets: Mapping[str, Dataset]) -> Descriptions:
+    def of(cls, datasets: Mapping[str, Dataset]) -> BagFiles:
         """A collection of datasets already in memory (named as if read from ``<name>_aff_bag.txt``)."""
         out = cls({}, Schema(()))
         out._loaded = dict(datasets)
@@ -392,8 +392,8 @@ class Corpus:
     instructions: Instructions | None = None
 
     def __post_init__(self) -> None:
-        if not isinstance(self.descriptions, Descriptions):
-            object.__setattr__(self, "descriptions", Descriptions.of(self.descriptions))
+        if not isinstance(self.descriptions, BagFiles):
+            object.__setattr__(self, "descriptions", BagFiles.of(self.descriptions))
 
     def _one(self, which: str, names: list[str]) -> str | None:
         if len(names) > 1:
@@ -459,7 +459,7 @@ class Corpus:
         """The bag file behind ``"labeled"``, ``"recognized"`` or a name."""
         name = self.resolve(which)
         d = self.descriptions
-        return d.path(name) if isinstance(d, Descriptions) else self.root / DATA_DIR / f"{name}{BAG_SUFFIX}"
+        return d.path(name) if isinstance(d, BagFiles) else self.root / DATA_DIR / f"{name}{BAG_SUFFIX}"
 
     def sources(self) -> dict[str, str]:
         """The files each part was read from: schema, labeled, recognized, experiments, instructions."""
@@ -477,7 +477,7 @@ class Corpus:
 def read_corpus(root: str | Path, *, n_judges: int = 5) -> Corpus:
     """Read a ``bayesian_net/`` folder in the authors' layout.
 
-    Bag files are read when first used (:class:`Descriptions`).
+    Bag files are read when first used (:class:`BagFiles`).
     """
     root = Path(root)
     if not root.exists():
@@ -486,7 +486,7 @@ def read_corpus(root: str | Path, *, n_judges: int = 5) -> Corpus:
         raise DataFormatError("expected a data folder (config/, data/), found a file", path=root)
     schema = read_schema(root / NETWORK_DEFINITION)
     bags = sorted((root / DATA_DIR).glob(f"*{BAG_SUFFIX}"))
-    descriptions = Descriptions({p.name[: -len(BAG_SUFFIX)]: p for p in bags}, schema)
+    descriptions = BagFiles({p.name[: -len(BAG_SUFFIX)]: p for p in bags}, schema)
     exp_path = root / EXPERIMENTS
     experiments = read_experiments(exp_path, schema) if os.path.lexists(exp_path) else None
     ins_path = root / INSTRUCTIONS

@@ -9,7 +9,7 @@ from langboot.perception.clustering import (
     perceive,
     transform,
 )
-from langboot.perception.xmeans import XMeans, bic_score
+from langboot.perception.xmeans import XMeans, clustering_bic
 
-__all__ = ["ClusterReport", "ClusterScore", "NodeClusters", "Perception", "XMeans", "bic_score", "name_clusters",
+__all__ = ["ClusterReport", "ClusterScore", "NodeClusters", "Perception", "XMeans", "clustering_bic", "name_clusters",
            "perceive", "transform"]

@@ -57,7 +57,7 @@ class XMeansNotFittedError(NotFittedError, SklearnNotFittedError):
     """langboot's :class:`~langboot.errors.NotFittedError` that is scikit-learn's too."""
 
 
-def bic_score(X: np.ndarray, labels: np.ndarray, centers: np.ndarray, covariance: str = "full") -> float:
+def clustering_bic(X: np.ndarray, labels: np.ndarray, centers: np.ndarray, covariance: str = "full") -> float:
     """BIC of a k-means partition (module docstring).
 
     Parameters
@@ -129,7 +129,7 @@ class XMeans(ClusterMixin, BaseEstimator):
         Seeds the k-means runs. A Generator is drawn from (so two fits differ); an int
         gives the same result at every fit.
     covariance : {"full", "spherical"}
-        The cluster model of the BIC (see :func:`bic_score`).
+        The cluster model of the BIC (see :func:`clustering_bic`).
 
     Attributes
     ----------
@@ -210,7 +210,7 @@ class XMeans(ClusterMixin, BaseEstimator):
                 warnings.simplefilter("ignore", ConvergenceWarning)
                 km.fit(X)
             labels = km.labels_.astype(np.int64)
-            score = bic_score(X, labels, km.cluster_centers_, self.covariance)
+            score = clustering_bic(X, labels, km.cluster_centers_, self.covariance)
             bic[k] = score
             if best is None or score > best[0]:
                 best = (score, k, labels, km.cluster_centers_)

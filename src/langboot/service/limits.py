@@ -46,6 +46,3 @@ class ServiceLimits:
                 raise ValueError(f"the parameter {name} of ServiceLimits must be a positive number; got {value!r}")
         if self.max_json_bytes > self.max_body_bytes:
             raise ValueError("the parameter max_json_bytes of ServiceLimits must not exceed max_body_bytes")
-
-        """JSON-ready limits."""
-        return asdict(self)
