@@ -16,8 +16,9 @@ def test_every_report_section_shows_the_paper(report_dir):
     page = (report_dir / "index.html").read_text(encoding="utf-8")
     bodies = dict(re.findall(r'<section id="([a-z0-9-]+)">(.*?)</section>', page, flags=re.S))
     # The iteration section is beyond the paper: its conclusions only suggest iterating,
-    # they publish no figure to show beside ours.
-    beyond_the_paper = {"iterate"}
+    # they publish no figure to show beside ours. So is the refusal section: the paper
+    # counts no refusals (its Table IV only marks inputs of probability 0, shown above).
+    beyond_the_paper = {"iterate", "refusals"}
     for sid in SECTIONS:
         if sid in beyond_the_paper:
             continue
