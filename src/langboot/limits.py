@@ -62,6 +62,12 @@ class Limits:
         Entries of one array built from the input: a count table, a CPT, a posterior
         batch or an intermediate factor of exact inference (2**25 float64 entries =
         256 MiB; the paper's largest: about 10,000).
+    max_model_cells : int
+        Entries of all the CPTs of one model together (the sum of their table sizes),
+        checked for a model file (JSON) and a BIF file before any table is allocated:
+        many tables, each under ``max_table_size`` (e.g. filled from one BIF ``default``
+        row), could otherwise add up to gigabytes (2**24 float64 entries = 128 MiB;
+        the paper's models: at most a few thousand).
     max_json_depth : int
         Nesting depth of a model file (a langboot model: at most 14).
     max_audio_seconds : float
@@ -74,6 +80,12 @@ class Limits:
         Sample rates accepted before resampling to 16 kHz (Hz).
     max_audio_channels : int
         Channels of one recording.
+    max_audio_samples : int
+        Samples decoded from one recording: sample rate x channels x seconds, checked
+        from the header before decoding (and again while decoding, in blocks, for a
+        header that understates its length). A few kilobytes of compressed audio can
+        claim a minute at 384 kHz on 8 channels, 180 million samples (2**23 = 60 s of
+        48 kHz stereo with room to spare; a spoken instruction at 16 kHz: 64,000).
     max_evidence_terms : int
         Terms of the inclusion-exclusion sum that gives the evidence of one utterance
         whose words stand for families of vocabulary words (docs/language.md; "tap the
@@ -85,12 +97,14 @@ class Limits:
     max_cardinality: int = 1_000
     max_joint_size: int = 10_000_000
     max_table_size: int = 2**25
+    max_model_cells: int = 2**24
     max_json_depth: int = 64
     max_audio_seconds: float = 60.0
     max_lattice_seconds: float = 10.0
     min_sample_rate: int = 4_000
     max_sample_rate: int = 384_000
     max_audio_channels: int = 64
+    max_audio_samples: int = 2**23
     max_evidence_terms: int = 4096
 
 

@@ -44,7 +44,7 @@ import re
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -225,72 +225,136 @@ class BifDocument:
     properties: Mapping[str, str]
 
 
-_TOKEN = re.compile(r'\s+|"[^"\n]*"|[{}\[\]()|,;=]|[^\s{}\[\]()|,;="]+')
+#: One token at a position: white space, a quoted name, a punctuation mark, a comment
+#: opener, or a name (which may hold a ``/`` that does not open a comment).
+_TOKEN = re.compile(r'\s+|"[^"\n]*"|[{}\[\]()|,;=]|/[/*]|(?:[^\s{}\[\]()|,;="/]|/(?![/*]))+')
+#: Where a property's raw text may end or a comment start inside it.
+_PROPERTY_STOP = re.compile(r"[;\n]|/[/*]")
 
 
-@dataclass
-class _Tok:
+def _short(text: str, n: int = 40) -> str:
+    """``text`` for an error message: at most ``n`` characters (a 900-digit number is not repeated)."""
+    return text if len(text) <= n else f"{text[:n]}... ({len(text)} characters)"
+
+
+class _Tok(NamedTuple):
     text: str
     line: int
 
 
 class _Parser:
+    """A recursive-descent reader over a stream of tokens.
+
+    The tokenizer is a generator that scans the text once, left to right (comments
+    included: the end of a ``/*`` comment is looked up once, so a file of unclosed
+    ``/*`` costs linear time), and the parser holds only the tokens it has peeked at:
+    its memory is the text plus the tables, whatever the number of tokens.
+    Every table is checked against ``max_table_size``, and the sum of all of them
+    against ``max_model_cells``, before it is allocated.
+    """
+
     def __init__(self, text: str, path: str | Path | None) -> None:
         self.path = path
-        self.text = _strip_comments(text)
-        self.toks = list(self._tokens())
-        self.i = 0
+        self.text = text
+        self._stream = self._tokens()
+        self._pending: list[_Tok] = []  # peeked or put back, the next one last
+        self._line = 1  # line of the last token read
+        self.cells = 0  # entries of the tables allocated so far
 
     def error(self, message: str, line: int | None = None) -> DataFormatError:
         if line is None:
-            line = self.toks[min(self.i, len(self.toks) - 1)].line if self.toks else 1
+            line = self._pending[-1].line if self._pending else self._line
         return DataFormatError(f"BIF: {message}", path=self.path, line=line)
+
+    def _comment_end(self, pos: int, line: int) -> int:
+        """The position after the comment that starts at ``pos`` (``//`` or ``/*``)."""
+        text = self.text
+        if text.startswith("//", pos):
+            end = text.find("\n", pos)
+            return len(text) if end < 0 else end
+        end = text.find("*/", pos + 2)
+        if end < 0:
+            raise DataFormatError("BIF: unterminated /* comment (no closing */)", path=self.path, line=line)
+        return end + 2
 
     def _tokens(self) -> Iterator[_Tok]:
         line, pos, text = 1, 0, self.text
+        match = _TOKEN.match
         while pos < len(text):
-            m = _TOKEN.match(text, pos)
+            m = match(text, pos)
             if m is None:  # only an unterminated quote matches nothing
                 raise DataFormatError('BIF: unterminated quoted name (no closing " on this line)',
                                       path=self.path, line=line)
             tok = m.group(0)
-            if tok == "property":  # raw text up to ';'
-                end = text.find(";", m.end())
-                if end < 0:
-                    raise DataFormatError("BIF: property without ';'", path=self.path, line=line)
-                yield _Tok("property", line)
-                yield _Tok(text[m.end():end].strip(), line)
+            if tok in ("//", "/*"):
+                end = self._comment_end(pos, line)
                 line += text.count("\n", pos, end)
-                pos = end  # the ';' comes next
+                pos = end
+                continue
+            if tok == "property":  # raw text up to ';', comments blanked
+                yield _Tok("property", line)
+                start, raw, pos = line, [], m.end()
+                while True:
+                    stop = _PROPERTY_STOP.search(text, pos)
+                    if stop is None:
+                        raise DataFormatError("BIF: property without ';'", path=self.path, line=start)
+                    raw.append(text[pos:stop.start()])
+                    if stop.group(0) == ";":
+                        pos = stop.start()  # the ';' comes next
+                        break
+                    if stop.group(0) == "\n":
+                        raw.append("\n")
+                        line += 1
+                        pos = stop.end()
+                        continue
+                    end = self._comment_end(stop.start(), line)
+                    line += text.count("\n", stop.start(), end)
+                    raw.append(" ")
+                    pos = end
+                yield _Tok("".join(raw).strip(), start)
                 continue
             if not tok.isspace():
                 yield _Tok(tok[1:-1] if tok.startswith('"') else tok, line)
-            line += tok.count("\n")
+            else:
+                line += tok.count("\n")
             pos = m.end()
 
     # -- token helpers
     def peek(self) -> str | None:
-        return self.toks[self.i].text if self.i < len(self.toks) else None
+        if not self._pending:
+            tok = next(self._stream, None)
+            if tok is None:
+                return None
+            self._pending.append(tok)
+        return self._pending[-1].text
 
     def next(self, what: str) -> _Tok:
-        if self.i >= len(self.toks):
-            last = self.toks[-1].line if self.toks else 1
-            raise self.error(f"unexpected end of file; expected {what}", line=last)
-        tok = self.toks[self.i]
-        self.i += 1
+        if self.peek() is None:
+            raise self.error(f"unexpected end of file; expected {what}", line=self._line)
+        tok = self._pending.pop()
+        self._line = tok.line
         return tok
+
+    def unread(self, tok: _Tok) -> None:
+        """Put ``tok`` back: it is the next token again (errors point at it)."""
+        self._pending.append(tok)
+
+    def skip(self, text: str) -> None:
+        """Read the next token if it is ``text``."""
+        if self.peek() == text:
+            self.next(repr(text))
 
     def expect(self, text: str) -> _Tok:
         tok = self.next(repr(text))
         if tok.text != text:
-            self.i -= 1
-            raise self.error(f"expected {text!r}, got {tok.text!r}")
+            self.unread(tok)
+            raise self.error(f"expected {text!r}, got {_short(tok.text)!r}")
         return tok
 
     def name(self, what: str) -> _Tok:
         tok = self.next(what)
-        if tok.text in "{}[]()|,;=":
-            self.i -= 1
+        if tok.text in ("{", "}", "[", "]", "(", ")", "|", ",", ";", "="):
+            self.unread(tok)
             raise self.error(f"expected {what}, got {tok.text!r}")
         return tok
 
@@ -299,19 +363,18 @@ class _Parser:
         try:
             x = float(tok.text)
         except ValueError:
-            self.i -= 1
-            raise self.error(f"expected a probability, got {tok.text!r}") from None
+            self.unread(tok)
+            raise self.error(f"expected a probability, got {_short(tok.text)!r}") from None
         if not (np.isfinite(x) and 0.0 <= x <= 1.0):
-            self.i -= 1
-            raise self.error(f"probabilities must lie in [0, 1]; got {tok.text}")
+            self.unread(tok)
+            raise self.error(f"probabilities must lie in [0, 1]; got {_short(tok.text)}")
         return x
 
     def numbers(self) -> list[float]:
         out = []
         while self.peek() not in (";", None):
             out.append(self.number())
-            if self.peek() == ",":
-                self.i += 1
+            self.skip(",")
         self.expect(";")
         return out
 
@@ -320,9 +383,12 @@ class _Parser:
             line = self.next("property").line
             raw = self.next("a property").text
             key, eq, value = raw.partition("=")
-            out[key.strip() if eq else raw] = value.strip() if eq else ""
             if not raw:
                 raise self.error("empty property", line=line)
+            key = key.strip() if eq else raw
+            if key in out:
+                raise self.error(f"property {_short(key)!r} is given twice", line=line)
+            out[key] = value.strip() if eq else ""
             self.expect(";")
 
     # -- grammar
@@ -346,8 +412,8 @@ class _Parser:
             elif kw.text == "probability":
                 self.probability(kw, variables, tables)
             else:
-                self.i -= 1
-                raise self.error(f"expected 'network', 'variable' or 'probability', got {kw.text!r}")
+                self.unread(kw)
+                raise self.error(f"expected 'network', 'variable' or 'probability', got {_short(kw.text)!r}")
         if not seen_network:
             raise self.error("no network block", line=1)
         if not variables:
@@ -360,16 +426,17 @@ class _Parser:
     def variable(self, kw: _Tok, variables: dict) -> None:
         name = self.name("a variable name")
         if name.text in variables:
-            raise self.error(f"variable {name.text!r} is declared twice", line=name.line)
+            raise self.error(f"variable {_short(name.text)!r} is declared twice", line=name.line)
         self.expect("{")
         props: dict[str, str] = {}
         self.properties(props)
         t = self.name("'type'")
         if t.text != "type":
-            self.i -= 1
-            raise self.error(f"expected 'type', got {t.text!r}")
-        if self.name("'discrete'").text != "discrete":
-            self.i -= 1
+            self.unread(t)
+            raise self.error(f"expected 'type', got {_short(t.text)!r}")
+        d = self.name("'discrete'")
+        if d.text != "discrete":
+            self.unread(d)
             raise self.error("only discrete variables are supported")
         self.expect("[")
         n_tok = self.name("the number of values")
@@ -378,19 +445,20 @@ class _Parser:
         values: list[str] = []
         while self.peek() != "}":
             values.append(self.name("a value name").text)
-            if self.peek() == ",":
-                self.i += 1
+            limits.check("max_cardinality", len(values), f"variable {_short(name.text)!r} has too many values",
+                         path=self.path)
+            self.skip(",")
         self.expect("}")
         self.expect(";")
         self.properties(props)
         self.expect("}")
         if not n_tok.text.isdigit() or int(n_tok.text) != len(values):
-            raise self.error(f"variable {name.text!r} declares [{n_tok.text}] values but lists {len(values)}",
-                             line=n_tok.line)
-        limits.check("max_cardinality", len(values), f"variable {name.text!r} has too many values", path=self.path)
+            raise self.error(f"variable {_short(name.text)!r} declares [{_short(n_tok.text)}] values but lists "
+                             f"{len(values)}", line=n_tok.line)
         limits.check("max_nodes", len(variables) + 1, "number of BIF variables", path=self.path)
         if len(set(values)) != len(values) or len(values) < 2:
-            raise self.error(f"variable {name.text!r} needs at least 2 distinct values; got {values}",
+            raise self.error(f"variable {_short(name.text)!r} needs at least 2 distinct values; got "
+                             f"{_short(str(values))}",
                              line=n_tok.line)
         variables[name.text] = (tuple(values), props, name.line)
 
@@ -399,15 +467,14 @@ class _Parser:
         node = self.name("a variable name")
         parents: list[_Tok] = []
         if self.peek() == "|":
-            self.i += 1
+            self.next("'|'")
             while self.peek() != ")":
                 parents.append(self.name("a parent name"))
-                if self.peek() == ",":
-                    self.i += 1
+                self.skip(",")
         self.expect(")")
         for tok in (node, *parents):
             if tok.text not in variables:
-                raise self.error(f"probability of an undeclared variable {tok.text!r}", line=tok.line)
+                raise self.error(f"probability of an undeclared variable {_short(tok.text)!r}", line=tok.line)
         if node.text in tables:
             raise self.error(f"second probability block for {node.text!r}", line=node.line)
         pnames = tuple(p.text for p in parents)
@@ -417,7 +484,11 @@ class _Parser:
         card = len(variables[node.text][0])
         pvals = [variables[p][0] for p in pnames]
         shape = tuple(len(v) for v in pvals) + (card,)
-        limits.check("max_table_size", math.prod(shape), f"CPT of {node.text!r} (entries)", path=self.path)
+        size = math.prod(shape)
+        limits.check("max_table_size", size, f"CPT of {node.text!r} (entries)", path=self.path)
+        limits.check("max_model_cells", self.cells + size,
+                     f"entries of all CPTs up to that of {node.text!r} (sum of the table sizes)", path=self.path)
+        self.cells += size
         table = np.full(shape, np.nan)
         default = None
         self.properties({})
@@ -439,20 +510,19 @@ class _Parser:
                     if k >= len(pnames):
                         raise self.error(f"too many parent values for {node.text!r}", line=v.line)
                     if v.text not in pvals[k]:
-                        raise self.error(f"unknown value {v.text!r} of parent {pnames[k]!r} (known: "
-                                         f"{', '.join(pvals[k])})", line=v.line)
+                        raise self.error(f"unknown value {_short(v.text)!r} of parent {pnames[k]!r} (known: "
+                                         f"{_short(', '.join(pvals[k]), 200)})", line=v.line)
                     combo.append(pvals[k].index(v.text))
-                    if self.peek() == ",":
-                        self.i += 1
+                    self.skip(",")
                 self.expect(")")
                 if len(combo) != len(pnames):
                     raise self.error(f"row of {node.text!r} names {len(combo)} parent values, expected "
                                      f"{len(pnames)}", line=tok.line)
                 table[tuple(combo)] = self._row(node.text, card, tok.line)
             else:
-                self.i -= 1
+                self.unread(tok)
                 raise self.error(f"expected '(', 'table' or 'default' in the probability block of "
-                                 f"{node.text!r}, got {tok.text!r}")
+                                 f"{node.text!r}, got {_short(tok.text)!r}")
             self.properties({})
         self.expect("}")
         missing = np.isnan(table[..., 0])
@@ -481,14 +551,6 @@ class _Parser:
         if len(row) != card:
             raise self.error(f"a row of {node!r} has {len(row)} probabilities, expected {card}", line=line)
         return np.array(row)
-
-
-def _strip_comments(text: str) -> str:
-    """Blank out // and /* */ comments, keeping line breaks (for line numbers)."""
-    def blank(m: re.Match) -> str:
-        return re.sub(r"[^\n]", " ", m.group(0))
-
-    return re.sub(r"/\*.*?\*/|//[^\n]*", blank, text, flags=re.DOTALL)
 
 
 def _looks_like_constraint(name: str, values: tuple[str, ...], variables: dict, tables: dict) -> str | None:
@@ -547,6 +609,9 @@ def parse_bif(text: str, path: str | Path | None = None) -> BifDocument:
     # langboot's order: affordance nodes, then words (each in file order)
     vars_out.sort(key=lambda var: var.kind == "word")
     schema = Schema(tuple(vars_out))
+    # The same size limits as a model file's (BayesNet.from_dict): a network read here
+    # can be saved and loaded again.
+    limits.check_schema({v.name: v.cardinality for v in schema}, list(schema.affordance_names), path=path)
     cpts = {v: tables[v][1] for v in nodes}
     parents = {v: tables[v][0] for v in nodes}
     for c, target in constraints.items():
@@ -571,6 +636,83 @@ def parse_bif(text: str, path: str | Path | None = None) -> BifDocument:
     except ValueError as exc:
         raise DataFormatError(f"BIF: {exc}", path=path) from None
     return BifDocument(net, FrozenMapping(net_props))
+
+
+def langboot_settings(doc: BifDocument, path: str | Path | None = None) -> tuple[dict[str, Any], int, bool]:
+    """The model settings that :func:`to_bif` writes as ``langboot_*`` network properties, checked.
+
+    Parameters
+    ----------
+    doc : BifDocument
+        A parsed file (:func:`read_bif`); a file from another tool has no such
+        properties and gets ``({}, 0, False)``.
+    path : path-like, optional
+        Names the file in errors.
+
+    Returns
+    -------
+    params : dict
+        Keyword arguments of ``WordAffordanceModel`` (still to be validated by it).
+    n_examples : int
+        ``langboot_n_examples``: a non-negative integer.
+    word_confidences : bool
+        ``langboot_word_confidences``: ``True`` or ``False``.
+
+    Raises
+    ------
+    DataFormatError
+        For a value of the wrong kind (shortened in the message), or a
+        ``langboot_non_stochastic`` node that is not a parentless affordance node of the
+        network. (The constructor's default names the paper's nodes and holds for any
+        network: those may be absent.)
+    """
+    from langboot.data.schema import NON_STOCHASTIC_NODES
+
+    props = {k[len("langboot_"):]: v for k, v in doc.properties.items() if k.startswith("langboot_")}
+
+    def bad(key: str, want: str) -> DataFormatError:
+        return DataFormatError(f"BIF: invalid langboot property (langboot_{key} must be {want}; got "
+                               f"{_short(props[key])!r})", path=path)
+
+    def boolean(key: str) -> bool:
+        if props[key] not in ("True", "False"):
+            raise bad(key, "True or False")
+        return props[key] == "True"
+
+    def natural(key: str) -> int:
+        text = props[key]
+        if not (text.isascii() and text.isdigit()) or len(text) > 20:
+            raise bad(key, "a non-negative integer")
+        return int(text)
+
+    params: dict[str, Any] = {}
+    if "with_affordances" in props:
+        params["with_affordances"] = boolean("with_affordances")
+    for key in ("score", "affordance_prior", "word_prior"):
+        if key in props:
+            params[key] = props[key]
+    if "max_fan_in" in props:
+        params["max_fan_in"] = natural("max_fan_in")
+    if "ess" in props:
+        try:
+            params["ess"] = float(props["ess"])
+        except ValueError:
+            raise bad("ess", "a number") from None
+    if "non_stochastic" in props:
+        names = tuple(props["non_stochastic"].split())
+        net = doc.network
+        for n in names:
+            if n in net.schema.names:
+                if net.schema[n].kind != "affordance" or net.structure.parents_of(n):
+                    raise DataFormatError(f"BIF: invalid langboot property (langboot_non_stochastic names "
+                                          f"{_short(n)!r}, which is not a parentless affordance node)", path=path)
+            elif n not in NON_STOCHASTIC_NODES:
+                raise DataFormatError(f"BIF: invalid langboot property (langboot_non_stochastic names "
+                                      f"{_short(n)!r}, which is not a node of the network)", path=path)
+        params["non_stochastic"] = names
+    n_examples = natural("n_examples") if "n_examples" in props else 0
+    on_confidences = boolean("word_confidences") if "word_confidences" in props else False
+    return params, n_examples, on_confidences
 
 
 def read_bif(path: str | Path) -> BifDocument:

@@ -766,32 +766,17 @@ class WordAffordanceModel(EstimatorParams):
         DataFormatError
             Malformed file (with file and line) or invalid langboot property.
         """
-        from langboot.bn.bif import read_bif
+        from langboot.bn.bif import langboot_settings, read_bif
         from langboot.errors import DataFormatError
 
         doc = read_bif(path)
-        props = {k[len("langboot_"):]: v for k, v in doc.properties.items() if k.startswith("langboot_")}
-        params: dict[str, Any] = {}
+        params, n_examples, on_confidences = langboot_settings(doc, path)
         try:
-            if "with_affordances" in props:
-                if props["with_affordances"] not in ("True", "False"):
-                    raise ValueError(f"with_affordances must be True or False; got {props['with_affordances']!r}")
-                params["with_affordances"] = props["with_affordances"] == "True"
-            for key in ("score", "affordance_prior", "word_prior"):
-                if key in props:
-                    params[key] = props[key]
-            if "max_fan_in" in props:
-                params["max_fan_in"] = int(props["max_fan_in"])
-            if "ess" in props:
-                params["ess"] = float(props["ess"])
-            if "non_stochastic" in props:
-                params["non_stochastic"] = tuple(props["non_stochastic"].split())
-            n_examples = int(props.get("n_examples", 0))
             model = cls(**params)
             settings = model._validated_params()
         except ValueError as exc:
-            raise DataFormatError(f"BIF: invalid langboot property ({exc})", path=path) from None
-        model._set_network(doc.network, n_examples, settings, props.get("word_confidences") == "True")
+            raise DataFormatError(f"BIF: invalid langboot property ({str(exc)[:300]})", path=path) from None
+        model._set_network(doc.network, n_examples, settings, on_confidences)
         return model
 
     def save(self, path: str | Path) -> None:

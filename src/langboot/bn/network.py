@@ -97,12 +97,15 @@ class BayesNet:
         missing = [n for n in structure.nodes if n not in d["cpts"]]
         if missing:
             raise ValueError(f"no CPT for node(s) {', '.join(map(repr, missing[:5]))}")
-        cpts = {}
-        for n, v in d["cpts"].items():
+        total = 0  # entries of all CPTs: checked against max_model_cells before any is allocated
+        for n in d["cpts"]:
             if n in schema and n in structure.parents:
                 size = schema[n].cardinality
                 for p in structure.parents[n]:
                     size *= schema[p].cardinality if p in schema else 1
                 limits.check("max_table_size", size, f"entries of the CPT of {n!r}")
-            cpts[n] = np.asarray(v, dtype=np.float64)
+                total += size
+                limits.check("max_model_cells", total, f"entries of all CPTs up to that of {n!r} (sum of the "
+                             "table sizes)")
+        cpts = {n: np.asarray(v, dtype=np.float64) for n, v in d["cpts"].items()}
         return cls(schema, structure, cpts)
