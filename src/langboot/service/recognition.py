@@ -71,14 +71,14 @@ def _recognizer(vocabulary: tuple[str, ...], n_best: int) -> Any:
 def _recognize(data: bytes, vocabulary: tuple[str, ...], n_best: int, snapshot: Limits) -> tuple[str, Any]:
     """Worker: decode and recognize under the web process's limits; errors come back as
     ("audio" | "tool", message)."""
-    from langboot.errors import LangbootError
+    from langboot.errors import LangbootError, LimitExceededError
     from langboot.speech.audio import AudioError, decode_audio_bytes
 
     try:
         with limits.override(snapshot):
             samples = decode_audio_bytes(data, source="upload")
             return "ok", _recognizer(vocabulary, n_best).recognize(samples).to_dict()
-    except AudioError as exc:
+    except (AudioError, LimitExceededError) as exc:  # the recording's fault (422), not the recognizer's (503)
         return "audio", str(exc)
     except (LangbootError, ValueError) as exc:
         return "tool", str(exc)

@@ -113,8 +113,8 @@ class Service:
                     out.append(TableObject.from_mapping(o, nodes))
             except UnknownValueError as exc:
                 raise ApiError(422, "unknown_value", f"{field}[{i}]: {exc}", f"{field}[{i}]") from None
-            except ValueError as exc:
-                raise ApiError(422, "invalid_object", f"{field}[{i}]: {exc}", f"{field}[{i}]") from None
+            except (ValueError, TypeError) as exc:  # TypeError: a value that is a list or a mapping
+                raise ApiError(422, "invalid_object", f"{field}[{i}]: {str(exc)[:300]}", f"{field}[{i}]") from None
         return out
 
     def _parse(self, served: ServedModel, text: str) -> TableObject:

@@ -7,13 +7,14 @@ unless a function says otherwise.
 from __future__ import annotations
 
 import io
+import struct
 from math import gcd
 from pathlib import Path
 
 import numpy as np
 
 from langboot._io import write_bytes_atomic
-from langboot.errors import DataFormatError
+from langboot.errors import DataFormatError, LangbootError, LimitExceededError
 
 #: The recognizer's sample rate (the pocketsphinx en-us model is trained at 16 kHz).
 SAMPLE_RATE = 16000
@@ -81,9 +82,11 @@ def check_header(rate: int, channels: int, frames: int, *, source: str | Path | 
     """Check what an audio header claims before any sample is read or resampled.
 
     A header claiming 1 Hz would be resampled to hundreds of millions of samples; one
-    claiming hours of audio would be decoded for hours. Raises
+    claiming hours of audio would be decoded for hours; a minute at 384 kHz on 8
+    channels fits in 200 KB of FLAC and decodes to 1.4 GB. Raises
     :class:`~langboot.errors.LimitExceededError` (naming the limit) for a sample rate,
-    channel count or duration outside :mod:`langboot.limits`.
+    channel count, duration or number of decoded samples (rate x channels x seconds)
+    outside :mod:`langboot.limits`.
     """
     from langboot import limits
 
@@ -92,18 +95,77 @@ def check_header(rate: int, channels: int, frames: int, *, source: str | Path | 
     limits.check("max_audio_channels", channels, "channels in the audio header", path=source)
     seconds = frames / rate
     limits.check("max_audio_seconds", round(seconds, 2), "duration of the audio in seconds", path=source)
+    limits.check("max_audio_samples", frames * channels,
+                 "samples to decode (sample rate x channels x seconds) in the audio header", path=source)
+
+
+#: Frames decoded at a time (times the channels: at most 2**20 samples, 8 MiB, per block).
+_BLOCK_SAMPLES = 2**20
+
+
+def _wav_bits_problem(head: bytes) -> str | None:
+    """Why a RIFF/WAVE header's PCM sample size cannot be decoded faithfully, or None.
+
+    libsndfile reads a PCM ``fmt`` chunk claiming, say, 7 or 12 bits per sample as the
+    next whole byte, whatever the samples hold: the result may be noise, which the
+    recognizer would then "hear" as words.
+    """
+    if len(head) < 12 or head[:4] not in (b"RIFF", b"RIFX") or head[8:12] != b"WAVE":
+        return None
+    order = "<" if head[:4] == b"RIFF" else ">"
+    pos = 12
+    for _ in range(64):  # the fmt chunk comes first in practice; never walk far
+        if pos + 8 > len(head):
+            return None
+        cid, size = head[pos:pos + 4], struct.unpack(order + "I", head[pos + 4:pos + 8])[0]
+        if cid == b"fmt " and size >= 16 and pos + 24 <= len(head):
+            tag, _, _, _, _, bits = struct.unpack(order + "HHIIHH", head[pos + 8:pos + 24])
+            if tag == 0xFFFE and size >= 40 and pos + 40 <= len(head):  # WAVE_FORMAT_EXTENSIBLE
+                tag = struct.unpack(order + "H", head[pos + 32:pos + 34])[0]
+            if tag in (1, 3) and bits % 8:  # PCM or IEEE float
+                return (f"the WAV header claims {bits} bits per sample; only whole bytes (8, 16, 24 or 32 "
+                        "bits) can be decoded as they were written")
+            return None
+        pos += 8 + size + (size & 1)
+    return None
 
 
 def _read(source, name: str | Path) -> tuple[np.ndarray, int]:
+    """Decode to mono float64 in blocks, checking the header first and the samples as they come."""
     import soundfile as sf
 
+    from langboot import limits
+
+    if isinstance(source, io.BytesIO) and (problem := _wav_bits_problem(source.getbuffer()[:4096].tobytes())):
+        raise AudioError(problem, path=name)
     try:
         with sf.SoundFile(source) as f:
-            check_header(f.samplerate, f.channels, f.frames, source=name)
-            samples = f.read(dtype="float64", always_2d=True)
-            rate = f.samplerate
-    except (sf.LibsndfileError, RuntimeError, TypeError) as exc:
+            rate, channels = f.samplerate, f.channels
+            check_header(rate, channels, f.frames, source=name)
+            # Never more than the limits allow, even if the stream holds more than its header says.
+            by_samples = int(limits.get("max_audio_samples")) // channels
+            by_seconds = int(limits.get("max_audio_seconds") * rate)
+            most = min(by_samples, by_seconds)
+            block = max(1, _BLOCK_SAMPLES // channels)
+            parts, n = [], 0
+            while True:
+                # frames= is required for streams libsndfile cannot seek in (GSM 6.10, G.721 in memory)
+                x = f.read(frames=min(block, most + 1 - n), dtype="float64", always_2d=True)
+                if not len(x):
+                    break
+                n += len(x)
+                if n > most:
+                    name_ = "max_audio_samples" if by_samples <= by_seconds else "max_audio_seconds"
+                    raise LimitExceededError(
+                        "audio decoded beyond what its header claims", limit=name_,
+                        value=f"more than {n * channels if name_ == 'max_audio_samples' else round(n / rate, 2)}",
+                        maximum=limits.get(name_), path=str(name))
+                parts.append(x[:, 0] if channels == 1 else x.mean(axis=1))
+    except LangbootError:
+        raise
+    except (sf.LibsndfileError, RuntimeError, TypeError, ValueError) as exc:
         raise AudioError(f"not a readable WAV/FLAC file ({exc})", path=name) from None
+    samples = np.concatenate(parts) if parts else np.zeros(0)
     return samples, rate
 
 
@@ -122,7 +184,7 @@ def load_audio(path: str | Path) -> np.ndarray:
     if not data:
         raise AudioError("the audio file is empty (0 bytes)", path=path)
     samples, rate = _read(io.BytesIO(data), path)
-    return check_audio(resample(to_mono(samples), rate), source=path)
+    return check_audio(resample(samples, rate), source=path)
 
 
 def decode_audio_bytes(data: bytes, *, source: str = "<bytes>") -> np.ndarray:
@@ -130,7 +192,7 @@ def decode_audio_bytes(data: bytes, *, source: str = "<bytes>") -> np.ndarray:
     if not data:
         raise AudioError("the audio data is empty (0 bytes)", path=source)
     samples, rate = _read(io.BytesIO(data), source)
-    return check_audio(resample(to_mono(samples), rate), source=source)
+    return check_audio(resample(samples, rate), source=source)
 
 
 def to_pcm16(samples: np.ndarray) -> bytes:

@@ -99,10 +99,7 @@ async def speech(
 ) -> S.SpeechResponse:
     """Recognize a spoken instruction, rescore the N-best list with the table (eq. 3), follow the winner."""
     served = service.model(model)
-    try:
-        listed = json.loads(objects)
-    except json.JSONDecodeError as exc:
-        raise ApiError(400, "malformed_json", f"objects: not valid JSON ({exc})", "objects") from None
+    listed = objects_field(objects)
     if not isinstance(listed, list) or not all(isinstance(o, str | dict) for o in listed):
         raise ApiError(422, "invalid_field", "objects: must be a JSON list of object names or mappings",
                        "objects")
@@ -131,6 +128,34 @@ async def speech(
     return speech_response(served, table, rec)
 
 
+def objects_field(text: str) -> Any:
+    """The ``objects`` form field parsed as JSON, nested no deeper than ``max_json_depth``.
+
+    Raises
+    ------
+    ApiError
+        400 for text that is not JSON, 422 for JSON nested too deeply (which the JSON
+        decoder would meet with a ``RecursionError``).
+    """
+    from langboot import limits as decoding_limits
+    from langboot.bn.model import json_depth
+
+    maximum = int(decoding_limits.get("max_json_depth"))
+    too_deep = False
+    try:
+        listed = json.loads(text)
+    except RecursionError:
+        listed, too_deep = None, True
+    except json.JSONDecodeError as exc:
+        raise ApiError(400, "malformed_json", f"objects: not valid JSON ({exc})", "objects") from None
+    except ValueError as exc:  # e.g. an integer of thousands of digits
+        raise ApiError(422, "invalid_field", f"objects: {str(exc)[:200]}", "objects") from None
+    if too_deep or json_depth(listed) > maximum:
+        raise ApiError(422, "invalid_field", f"objects: nested deeper than {maximum} levels (the limit "
+                       "max_json_depth); a list of names or mappings is 2 or 3 deep", "objects")
+    return listed
+
+
 def speech_response(served: ServedModel, table: list[TableObject], rec: dict) -> S.SpeechResponse:
     """The answer to a recording: what was heard, the N-best list rescored with the table, the winner followed."""
     nbest = [(" ".join(h["words"]), float(h["prob"])) for h in rec["nbest"] if h["words"]]
@@ -156,4 +181,4 @@ def speech_response(served: ServedModel, table: list[TableObject], rec: dict) ->
                             changed_by_context=winner is not None and winner != nbest[0][0], instruction=instruction)
 
 
-__all__ = ["follow", "instruct_response", "reason", "router", "speech_response"]
+__all__ = ["follow", "instruct_response", "objects_field", "reason", "router", "speech_response"]
