@@ -79,6 +79,10 @@ class ImpossibleRequestError(LangbootError, ValueError):
     """The evidence has probability zero under the model."""
 
 
+class InvalidRequestError(LangbootError, ValueError):
+    """A request that cannot be acted on as given: no objects on the table, an empty instruction."""
+
+
 class MissingExtraError(LangbootError, ImportError):
     """An optional part of langboot is not installed; the message names the pip extra.
 

@@ -28,3 +28,17 @@ def test_the_action_is_not_an_object_feature(labeled_model, text, match):
     with pytest.raises(ValueError, match=match):
         TableObject.parse(text, labeled_model.schema_)
     assert str(TableObject.parse("Color=green1 small circle", labeled_model.schema_)) == "green1 small circle"
+
+
+def test_no_objects_or_no_words_raise_the_projects_error(labeled_model):
+    from langboot.errors import InvalidRequestError, LangbootError
+    from langboot.tasks import follow_instruction
+
+    for call, match in [
+        (lambda: follow_instruction(labeled_model, [], "grasp the ball"), "no objects on the table"),
+        (lambda: follow_instruction(labeled_model, ["green1 small circle"], ""), "the instruction is empty"),
+        (lambda: rescore(labeled_model, [], ["grasps the ball:1.0"]), "no objects on the table"),
+    ]:
+        with pytest.raises(InvalidRequestError, match=match) as info:
+            call()
+        assert isinstance(info.value, LangbootError) and isinstance(info.value, ValueError)  # callers catching either

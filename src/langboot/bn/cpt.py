@@ -114,6 +114,11 @@ def fit_cpts(
         a = [priors.get(fams[i][0], _ML).pseudo_count(q, r) for i, q in zip(idx, q_of, strict=True)]
         total = counts + np.repeat(np.array(a, dtype=np.float64), q_of)[:, None]
         norm = total.sum(axis=-1, keepdims=True)
+        if not np.isfinite(norm).all():
+            row = int(np.argwhere(~np.isfinite(norm[:, 0]))[0, 0])
+            node = fams[idx[int(np.searchsorted(off, row, side="right")) - 1]][0]
+            raise ValueError(f"the counts and prior pseudo counts of the CPT of {node!r} "
+                             f"({priors.get(node, _ML).kind}:{priors.get(node, _ML).strength:g}) overflow a float")
         seen = norm > 0
         cpt = np.where(seen, total / np.where(seen, norm, 1.0), 0.0)
         cpt.flags.writeable = False  # the views below are read-only too

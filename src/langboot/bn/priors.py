@@ -3,8 +3,14 @@
 from __future__ import annotations
 
 import math
+import sys
 from dataclasses import dataclass
 from typing import Literal
+
+
+def _largest(cells: int) -> float:
+    """The largest per-cell pseudo count whose sum over ``cells`` cells (twice over) stays finite."""
+    return sys.float_info.max / (2 * cells)
 
 
 @dataclass(frozen=True)
@@ -31,6 +37,17 @@ class Prior:
             raise ValueError(f"the parameter kind of Prior must be 'ml', 'bdeu' or 'dirichlet'; got {self.kind!r}")
         if self.kind != "ml" and not (isinstance(self.strength, (int, float)) and 0 < self.strength < math.inf):
             raise ValueError(f"the parameter strength of Prior must be a finite number > 0; got {self.strength!r}")
+        if self.kind == "dirichlet":
+            from langboot import limits
+
+            # The pseudo counts of a row (and of any table within the limits) must add up to
+            # a finite number: dirichlet:1e308 overflowed into all-zero tables.
+            cells = int(limits.get("max_table_size"))
+            if not math.isfinite(float(self.strength) * cells * 2):
+                raise ValueError(
+                    f"the parameter strength of Prior is too large: {self.strength!r} pseudo counts in each of up to "
+                    f"{cells} cells (max_table_size) overflow a float; use at most {_largest(cells):.3g}"
+                )
 
     @classmethod
     def ml(cls) -> Prior:

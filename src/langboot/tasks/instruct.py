@@ -11,6 +11,7 @@ import numpy as np
 from langboot.bn.inference import Posterior
 from langboot.bn.model import WordAffordanceModel, WordEvidence
 from langboot.data.lexicon import WORD_ACTION, WORD_EFFECTS
+from langboot.errors import InvalidRequestError
 from langboot.tasks.feasibility import Judgement, afforded, is_calibrated, judge
 from langboot.tasks.objects import TableObject
 
@@ -211,15 +212,15 @@ def follow_instruction(
 
     Raises
     ------
-    ValueError
-        If there are no objects or the instruction has no words at all.
+    langboot.errors.InvalidRequestError
+        If there are no objects or the instruction has no words at all (a ``ValueError``).
     """
     objs = [o if isinstance(o, TableObject) else TableObject.parse(o, model.schema_) for o in objects]
     if not objs:
-        raise ValueError("there are no objects on the table: give at least one object")
+        raise InvalidRequestError("there are no objects on the table: give at least one object")
     ev = model.words(instruction)
     if not ev.words and not ev.out_of_vocabulary:
-        raise ValueError("the instruction is empty: say what to do, e.g. 'grasp the ball'")
+        raise InvalidRequestError("the instruction is empty: say what to do, e.g. 'grasp the ball'")
     calibrated = is_calibrated(model)
     refusal = _refusal(ev)
     if refusal is not None:

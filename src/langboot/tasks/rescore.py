@@ -7,6 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from langboot.errors import InvalidRequestError
 from langboot.bn.model import WordAffordanceModel
 from langboot.tasks.objects import TableObject
 
@@ -149,7 +150,7 @@ def rescore(
     """
     objs = tuple(o if isinstance(o, TableObject) else TableObject.parse(o, model.schema_) for o in objects)
     if not objs:
-        raise ValueError("there are no objects on the table: give at least one object")
+        raise InvalidRequestError("there are no objects on the table: give at least one object")
     hyps = []
     for h in hypotheses:
         if isinstance(h, Hypothesis):
