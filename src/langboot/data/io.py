@@ -300,6 +300,7 @@ def read_instructions(
     if len(lines) < 2:
         raise DataFormatError("no instructions: the file holds only its header", path=path)
     texts, votes = [], []
+    first_line: dict[str, int] = {}
     for i, line in enumerate(lines[1:], start=2):
         f = [x.strip() for x in line.split("\t")]
         if len(f) != len(header):
@@ -321,6 +322,24 @@ def read_instructions(
             if not 0 <= k <= n_judges:
                 raise DataFormatError(f"vote count {k} is outside 0..{n_judges}", path=path, line=i, column=j)
             row.append(k)
+        # A judged node none of whose values has a majority has an empty compatible set:
+        # every answer would be scored wrong, without a word.
+        for node in dict.fromkeys(n for n, _ in columns):
+            js = [j for j, (n, _) in enumerate(columns) if n == node]
+            if not any(row[j] > n_judges / 2 for j in js):
+                shown = ", ".join(f"{columns[j][1]} {row[j]}" for j in js[:8]) + (", ..." if len(js) > 8 else "")
+                raise DataFormatError(
+                    f"no value of {node} has a majority of the {n_judges} judges (votes: {shown}), so no answer "
+                    f"could be right; give the value(s) the judges found compatible more than {n_judges // 2} votes",
+                    path=path, line=i, column=js[0] + 2,
+                )
+        key = " ".join(f[0].lower().split())  # instructions read the same once tokenised
+        if key in first_line:
+            raise DataFormatError(
+                f"instruction {_short(f[0])!r} repeats line {first_line[key]}: it would count twice in every "
+                "score; keep one row per instruction", path=path, line=i, column=1,
+            )
+        first_line[key] = i
         texts.append(f[0])
         votes.append(row)
     return Instructions(tuple(texts), tuple(columns), np.asarray(votes, dtype=np.int64), n_judges)
