@@ -220,6 +220,9 @@ def print_paper(comparison: Any, title: str = "Beside the paper") -> None:
     if comparison.figures:
         console.print(table)
     for f in comparison.findings:
+        if not f.applicable:
+            console.print(f"[bold]{escape(f.id)}[/] ({f.data}): {escape(f.note)}", soft_wrap=False)
+            continue
         verdict = "holds" if f.holds else f"differs (ours: {' '.join(f.held) or 'none'})"
         console.print(f"[bold]{escape(f.id)}[/] ({f.data}): {verdict}", soft_wrap=False)
         if f.note:

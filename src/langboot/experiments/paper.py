@@ -19,12 +19,12 @@ Examples
 from __future__ import annotations
 
 from collections.abc import Iterable, Mapping, Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from typing import TYPE_CHECKING
 
 import numpy as np
 
-from langboot.data.paper import Paper, Printed, load_paper
+from langboot.data.paper import Paper, Printed, StructureFinding, load_paper
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -223,6 +223,10 @@ class FindingComparison:
     both gives one comparison per network; ``both`` for findings about the data of both);
     ``expected`` are the words the finding names, ``held`` those for which it holds in
     ours (for data findings: the finding's words when it holds, else none).
+    ``applicable`` is False when our network (or data) has no node the finding names,
+    e.g. a custom vocabulary without "falling": the finding is then not held against
+    it (``holds`` is False and ``note`` says which nodes are absent), and it is not
+    counted among the comparisons.
     """
 
     id: str
@@ -233,6 +237,7 @@ class FindingComparison:
     holds: bool
     note: str
     source: str
+    applicable: bool = True
 
     def to_dict(self) -> dict:
         """JSON-ready fields."""
@@ -253,10 +258,26 @@ def compare_structure(parents: Mapping[str, Mapping[str, Sequence[str]]], datase
     """
     paper = paper or load_paper()
     out = []
+
+    def absent(f: StructureFinding, nodes: Iterable[str]) -> FindingComparison | None:
+        """The finding as not applicable when a node it names is missing from ``nodes``."""
+        have = set(nodes)
+        named = (*f.words, *f.nodes, *(n for n in (f.node, f.given) if n))
+        missing = list(dict.fromkeys(n for n in named if n not in have))
+        if not missing:
+            return None
+        note = f"not applicable: this network has no {'node' if len(missing) == 1 else 'nodes'} " + ", ".join(
+            map(repr, missing))
+        return FindingComparison(f.id, f.data, f.quote, f.expected(), (), False, note, f.source, applicable=False)
+
     for f in paper.structure:
         names = ("labeled", "recognized") if f.data == "both" else (f.data,)
         if f.about_data:
             if datasets is None or any(n not in datasets for n in names):
+                continue
+            na = next((a for n in names if (a := absent(f, datasets[n].schema.names)) is not None), None)
+            if na is not None:
+                out.append(na)
                 continue
             ok = all(f.holds_in(datasets[n]) for n in names)
             out.append(FindingComparison(f.id, f.data, f.quote, f.words, f.words if ok else (), ok, "", f.source))
@@ -269,6 +290,11 @@ def compare_structure(parents: Mapping[str, Mapping[str, Sequence[str]]], datase
         diff = paper.difference(f"structure.{f.id}")
         for n in names:
             if n not in parents:
+                continue
+            keys = set(parents[n]) & (set(parents["labeled"]) if f.check in ("same_in_both", "swapped") else
+                                      set(parents[n]))
+            if (na := absent(f, keys)) is not None:
+                out.append(replace(na, data=f.data if f.data != "both" else n))
                 continue
             held = f.holds_for(parents[n], labeled=parents.get("labeled"))
             ok = held == f.expected()
@@ -439,8 +465,8 @@ class PaperComparison:
 
     @property
     def n_compared(self) -> int:
-        """How many figures and findings were compared."""
-        return len(self.figures) + len(self.findings)
+        """How many figures and findings were compared (findings that are not applicable are not)."""
+        return len(self.figures) + sum(f.applicable for f in self.findings)
 
 
 def beside_paper(figures: Iterable[FigureComparison] = (), findings: Iterable[FindingComparison] = (),
