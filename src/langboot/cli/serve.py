@@ -30,6 +30,14 @@ def serve(
         str, typer.Option(help="How the table is shown: auto (the physics world's camera when installed, else "
                                "a drawing), physics, or svg.")
     ] = "auto",
+    request_timeout: Annotated[
+        float, typer.Option(min=0.1, help="Seconds a request may take to arrive whole (headers and body); "
+                                          "a slower client gets 408 and is disconnected.")
+    ] = 10.0,
+    max_connections: Annotated[
+        int, typer.Option(min=1, help="Open connections at most (also kept below the open-file limit); beyond it "
+                                      "the connection waiting longest for its request is closed.")
+    ] = 200,
 ) -> None:
     """Serve the page and JSON API: put objects on the table, type or say an instruction, explore words.
 
@@ -58,8 +66,29 @@ def serve(
                      warm_recognizer=True)
     console.print(f"serving on http://{host}:{port}/  (API docs: http://{host}:{port}/docs; Ctrl-C stops)",
                   highlight=False)
+    from langboot.service.connections import protocol_class
+
+    cap = connection_cap(max_connections)
     # No access log: one line per request is CPU on the event loop that serves the others.
-    uvicorn.run(web, host=host, port=port, log_level="warning", access_log=False)
+    # Slow or half-open clients: a deadline per request and a cap on connections
+    # (langboot.service.connections); idle keep-alive connections close after 5 s.
+    uvicorn.run(web, host=host, port=port, log_level="warning", access_log=False,
+                http=protocol_class(request_timeout=request_timeout, max_connections=cap),  # type: ignore[arg-type]
+                timeout_keep_alive=5, h11_max_incomplete_event_size=16 * 1024)
+
+
+#: File descriptors kept for the process itself (models, the recognizer's pipes, logs).
+RESERVED_FDS = 64
+
+
+def connection_cap(requested: int) -> int:
+    """``requested``, kept below the process's open-file limit less :data:`RESERVED_FDS`."""
+    import resource
+
+    soft, _ = resource.getrlimit(resource.RLIMIT_NOFILE)
+    if soft == resource.RLIM_INFINITY:
+        return requested
+    return max(1, min(requested, soft - RESERVED_FDS))
 
 
 def _scene(kind: str):
