@@ -49,9 +49,11 @@ bench: system-deps $(STAMP)
 	$(BIN)/python benchmarks/bench_physics.py
 	$(BIN)/python benchmarks/bench_web.py
 
-# Fuzz every reader (issue 9): 15,000 Hypothesis cases per reader (>= 100,000 in all);
-# prints the cases run and the crashes found (any crash fails the run).
-FUZZ_EXAMPLES ?= 15000
+# Fuzz every reader (issues 9 and 19): mutated files, BIF networks from a grammar, audio in
+# every format libsndfile writes, the service's form fields: 9,200 Hypothesis cases for each
+# of 11 readers (>= 100,000 in all), each under a memory cap (address space + 1 GiB) and
+# 10 s; prints the cases, the slowest case and peak memory, and the crashes (any fails the run).
+FUZZ_EXAMPLES ?= 9200
 fuzz: $(STAMP)
 	rm -f .fuzz-report.jsonl
 	LANGBOOT_FUZZ_EXAMPLES=$(FUZZ_EXAMPLES) LANGBOOT_FUZZ_REPORT=$(CURDIR)/.fuzz-report.jsonl \

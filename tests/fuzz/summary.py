@@ -1,4 +1,4 @@
-"""Print the figures of a ``make fuzz`` run: cases per reader, total, crashes."""
+"""Print the figures of a ``make fuzz`` run: cases per reader, slowest case, peak memory, crashes."""
 
 from __future__ import annotations
 
@@ -10,15 +10,24 @@ from pathlib import Path
 
 def main(report: str, status: str) -> None:
     cases: Counter[str] = Counter()
+    slowest: dict[str, float] = {}
+    growth = 0  # largest growth of a process's peak resident memory over its size after setup, bytes
+    cap = 0
     path = Path(report)
     if path.exists():
         for line in path.read_text(encoding="utf-8").splitlines():
             d = json.loads(line)
             cases[d["reader"]] += d["cases"]
+            slowest[d["reader"]] = max(slowest.get(d["reader"], 0.0), d.get("max_seconds", 0.0))
+            growth = max(growth, d.get("max_rss", 0) - d.get("base_rss", 0))
+            cap = max(cap, d.get("cap_bytes", 0))
     for reader, n in sorted(cases.items()):
-        print(f"  {reader:<14} {n:>8,} cases")
+        print(f"  {reader:<16} {n:>8,} cases, slowest {slowest[reader]:6.2f} s")
     crashes = "0" if status == "0" else "at least 1 (see the failing test above)"
     print(f"fuzz: {sum(cases.values()):,} cases over {len(cases)} readers; crashes: {crashes}")
+    if cases:
+        print(f"fuzz: slowest case {max(slowest.values()):.2f} s (limit 10 s); peak memory above the setup "
+              f"{growth / 2**20:,.0f} MiB (cap {cap / 2**30:g} GiB of address space per process)")
 
 
 if __name__ == "__main__":

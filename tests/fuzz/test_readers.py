@@ -36,7 +36,38 @@ FUZZ = settings(
     suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large, HealthCheck.filter_too_much],
 )
 CASES: Counter[str] = Counter()
+#: Slowest case of each reader, in seconds.
+SLOWEST: dict[str, float] = {}
+#: No case may take longer (seconds) or grow the process by more (bytes): the address
+#: space is capped at what it is now plus this, so a case that asks for more fails with
+#: a MemoryError (a crash) instead of being measured after the fact.
+MAX_CASE_SECONDS = 10.0
+MAX_CASE_BYTES = 2**30
 WORK = Path(tempfile.mkdtemp(prefix="langboot-fuzz-"))
+
+
+def _vm_bytes() -> int:
+    with open("/proc/self/status", encoding="ascii") as fh:
+        for line in fh:
+            if line.startswith("VmSize:"):
+                return int(line.split()[1]) * 1024
+    raise RuntimeError("no VmSize in /proc/self/status")
+
+
+def _rss_bytes() -> int:
+    import resource
+
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+
+
+def limit_memory() -> int:
+    """Cap this process's address space at its current size plus :data:`MAX_CASE_BYTES`."""
+    import resource
+
+    cap = _vm_bytes() + MAX_CASE_BYTES
+    _, hard = resource.getrlimit(resource.RLIMIT_AS)
+    resource.setrlimit(resource.RLIMIT_AS, (cap if hard == resource.RLIM_INFINITY else min(cap, hard), hard))
+    return cap
 
 
 def _report() -> None:
@@ -47,7 +78,9 @@ def _report() -> None:
     if out and CASES:
         with open(out, "a", encoding="utf-8") as fh:
             for reader, n in sorted(CASES.items()):
-                fh.write(json.dumps({"reader": reader, "cases": n, "pid": os.getpid()}) + "\n")
+                fh.write(json.dumps({"reader": reader, "cases": n, "pid": os.getpid(),
+                                     "max_seconds": SLOWEST.get(reader, 0.0), "base_rss": BASE_RSS,
+                                     "max_rss": _rss_bytes(), "cap_bytes": MAX_CASE_BYTES}) + "\n")
 
 
 atexit.register(_report)
@@ -88,6 +121,9 @@ def _seeds() -> dict[str, bytes]:
 
 
 SEEDS = _seeds()
+BASE_RSS = _rss_bytes()
+if os.environ.get("LANGBOOT_FUZZ_REPORT"):  # make fuzz: every case under the memory cap
+    limit_memory()
 
 TOKENS = [
     b"\t", b"\n", b"\r\n", b"\r", b"\xef\xbb\xbf", b"-", b"", b" ", b"9" * 5000, b"1e999", b"-1e999", b"nan",
@@ -164,11 +200,18 @@ def _path(name: str, data: bytes) -> Path:
 
 
 def _run(reader: str, fn) -> None:
+    import time
+
     CASES[reader] += 1
+    start = time.perf_counter()
     try:
         fn()
     except LangbootError:
         pass
+    finally:
+        took = time.perf_counter() - start
+        SLOWEST[reader] = max(SLOWEST.get(reader, 0.0), took)
+    assert took < MAX_CASE_SECONDS, f"a {reader} case took {took:.1f} s"
 
 
 @pytest.fixture(scope="module")

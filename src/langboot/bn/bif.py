@@ -661,7 +661,7 @@ def langboot_settings(doc: BifDocument, path: str | Path | None = None) -> tuple
     Raises
     ------
     DataFormatError
-        For a value of the wrong kind (shortened in the message), or a
+        For a network without affordance nodes, a value of the wrong kind (shortened in the message), or a
         ``langboot_non_stochastic`` node that is not a parentless affordance node of the
         network. (The constructor's default names the paper's nodes and holds for any
         network: those may be absent.)
@@ -669,6 +669,8 @@ def langboot_settings(doc: BifDocument, path: str | Path | None = None) -> tuple
     from langboot.data.schema import NON_STOCHASTIC_NODES
 
     props = {k[len("langboot_"):]: v for k, v in doc.properties.items() if k.startswith("langboot_")}
+    if not doc.network.schema.affordance_names:  # as fit refuses such data
+        raise DataFormatError("BIF: the network has no affordance nodes, only words: a model needs some", path=path)
 
     def bad(key: str, want: str) -> DataFormatError:
         return DataFormatError(f"BIF: invalid langboot property (langboot_{key} must be {want}; got "

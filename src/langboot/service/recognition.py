@@ -11,7 +11,6 @@ renders.
 from __future__ import annotations
 
 import asyncio
-import io
 import multiprocessing
 import os
 import re
@@ -39,12 +38,12 @@ def audio_info(data: bytes) -> tuple[float, int]:
     """
     import soundfile as sf
 
-    from langboot.speech.audio import AudioError
+    from langboot.speech.audio import AudioBuffer, AudioError
 
     if not data:
         raise AudioError("the audio data is empty (0 bytes)", path="upload")
     try:
-        info = sf.info(io.BytesIO(data))
+        info = sf.info(AudioBuffer(data))
     except (sf.LibsndfileError, RuntimeError, TypeError) as exc:
         # libsndfile names the BytesIO object ("Error opening <_io.BytesIO ...>: "): keep only the reason.
         reason = re.sub(r"^Error opening .*?: ", "", str(exc)).strip() or "unknown format"

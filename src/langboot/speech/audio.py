@@ -99,6 +99,19 @@ def check_header(rate: int, channels: int, frames: int, *, source: str | Path | 
                  "samples to decode (sample rate x channels x seconds) in the audio header", path=source)
 
 
+class AudioBuffer(io.BytesIO):
+    """Audio bytes for libsndfile's virtual I/O: a seek before the start goes to the start.
+
+    libsndfile asks corrupt files for negative positions; ``BytesIO.seek`` raises there,
+    inside a C callback, which Python reports on stderr ("Exception ignored") and
+    libsndfile takes as position 0. This gives the same position without the report.
+    """
+
+    def seek(self, offset: int, whence: int = io.SEEK_SET) -> int:
+        base = {io.SEEK_SET: 0, io.SEEK_CUR: self.tell(), io.SEEK_END: len(self.getbuffer())}.get(whence, 0)
+        return super().seek(max(0, base + offset), io.SEEK_SET)
+
+
 #: Frames decoded at a time (times the channels: at most 2**20 samples, 8 MiB, per block).
 _BLOCK_SAMPLES = 2**20
 
@@ -183,7 +196,7 @@ def load_audio(path: str | Path) -> np.ndarray:
     data = read_input_bytes(path, what="audio file", error=AudioError)
     if not data:
         raise AudioError("the audio file is empty (0 bytes)", path=path)
-    samples, rate = _read(io.BytesIO(data), path)
+    samples, rate = _read(AudioBuffer(data), path)
     return check_audio(resample(samples, rate), source=path)
 
 
@@ -191,7 +204,7 @@ def decode_audio_bytes(data: bytes, *, source: str = "<bytes>") -> np.ndarray:
     """Like :func:`load_audio`, for the bytes of a WAV/FLAC file."""
     if not data:
         raise AudioError("the audio data is empty (0 bytes)", path=source)
-    samples, rate = _read(io.BytesIO(data), source)
+    samples, rate = _read(AudioBuffer(data), source)
     return check_audio(resample(samples, rate), source=source)
 
 

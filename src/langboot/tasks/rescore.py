@@ -7,8 +7,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from langboot.errors import InvalidRequestError
 from langboot.bn.model import WordAffordanceModel
+from langboot.errors import InvalidRequestError
 from langboot.tasks.objects import TableObject
 
 
