@@ -11,6 +11,7 @@ from pathlib import Path
 def main(report: str, status: str) -> None:
     cases: Counter[str] = Counter()
     slowest: dict[str, float] = {}
+    wall: dict[str, float] = {}
     growth = 0  # largest growth of a process's peak resident memory over its size after setup, bytes
     cap = 0
     path = Path(report)
@@ -19,14 +20,16 @@ def main(report: str, status: str) -> None:
             d = json.loads(line)
             cases[d["reader"]] += d["cases"]
             slowest[d["reader"]] = max(slowest.get(d["reader"], 0.0), d.get("max_seconds", 0.0))
+            wall[d["reader"]] = max(wall.get(d["reader"], 0.0), d.get("max_wall_seconds", 0.0))
             growth = max(growth, d.get("max_rss", 0) - d.get("base_rss", 0))
             cap = max(cap, d.get("cap_bytes", 0))
     for reader, n in sorted(cases.items()):
-        print(f"  {reader:<16} {n:>8,} cases, slowest {slowest[reader]:6.2f} s")
+        print(f"  {reader:<16} {n:>8,} cases, slowest {slowest[reader]:6.2f} s CPU ({wall[reader]:6.2f} s wall)")
     crashes = "0" if status == "0" else "at least 1 (see the failing test above)"
     print(f"fuzz: {sum(cases.values()):,} cases over {len(cases)} readers; crashes: {crashes}")
     if cases:
-        print(f"fuzz: slowest case {max(slowest.values()):.2f} s (limit 10 s); peak memory above the setup "
+        print(f"fuzz: slowest case {max(slowest.values()):.2f} s of CPU time (limit 10 s), "
+              f"{max(wall.values()):.2f} s wall; peak memory above the setup "
               f"{growth / 2**20:,.0f} MiB (cap {cap / 2**30:g} GiB of address space per process)")
 
 

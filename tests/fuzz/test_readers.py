@@ -38,6 +38,7 @@ FUZZ = settings(
 CASES: Counter[str] = Counter()
 #: Slowest case of each reader, in seconds.
 SLOWEST: dict[str, float] = {}
+SLOWEST_WALL: dict[str, float] = {}
 #: No case may take longer (seconds) or grow the process by more (bytes): the address
 #: space is capped at what it is now plus this, so a case that asks for more fails with
 #: a MemoryError (a crash) instead of being measured after the fact.
@@ -79,7 +80,8 @@ def _report() -> None:
         with open(out, "a", encoding="utf-8") as fh:
             for reader, n in sorted(CASES.items()):
                 fh.write(json.dumps({"reader": reader, "cases": n, "pid": os.getpid(),
-                                     "max_seconds": SLOWEST.get(reader, 0.0), "base_rss": BASE_RSS,
+                                     "max_seconds": SLOWEST.get(reader, 0.0),
+                                     "max_wall_seconds": SLOWEST_WALL.get(reader, 0.0), "base_rss": BASE_RSS,
                                      "max_rss": _rss_bytes(), "cap_bytes": MAX_CASE_BYTES}) + "\n")
 
 
@@ -200,18 +202,24 @@ def _path(name: str, data: bytes) -> Path:
 
 
 def _run(reader: str, fn) -> None:
+    """Run one case: success or a langboot error, within :data:`MAX_CASE_SECONDS` of CPU time.
+
+    CPU time of this process, not wall time: the machine may be shared, and a case's own
+    cost is what the limit is about (the wall time is reported beside it).
+    """
     import time
 
     CASES[reader] += 1
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     try:
         fn()
     except LangbootError:
         pass
     finally:
-        took = time.perf_counter() - start
+        took, wall = time.process_time() - cpu, time.perf_counter() - start
         SLOWEST[reader] = max(SLOWEST.get(reader, 0.0), took)
-    assert took < MAX_CASE_SECONDS, f"a {reader} case took {took:.1f} s"
+        SLOWEST_WALL[reader] = max(SLOWEST_WALL.get(reader, 0.0), wall)
+    assert took < MAX_CASE_SECONDS, f"a {reader} case took {took:.1f} s of CPU time"
 
 
 @pytest.fixture(scope="module")
