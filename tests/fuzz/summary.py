@@ -12,7 +12,7 @@ def main(report: str, status: str) -> None:
     cases: Counter[str] = Counter()
     slowest: dict[str, float] = {}
     wall: dict[str, float] = {}
-    growth = 0  # largest growth of a process's peak resident memory over its size after setup, bytes
+    largest: dict[str, int] = {}  # largest growth of the resident size during one case, bytes
     cap = 0
     path = Path(report)
     if path.exists():
@@ -21,16 +21,17 @@ def main(report: str, status: str) -> None:
             cases[d["reader"]] += d["cases"]
             slowest[d["reader"]] = max(slowest.get(d["reader"], 0.0), d.get("max_seconds", 0.0))
             wall[d["reader"]] = max(wall.get(d["reader"], 0.0), d.get("max_wall_seconds", 0.0))
-            growth = max(growth, d.get("max_rss", 0) - d.get("base_rss", 0))
+            largest[d["reader"]] = max(largest.get(d["reader"], 0), d.get("max_case_bytes", 0))
             cap = max(cap, d.get("cap_bytes", 0))
     for reader, n in sorted(cases.items()):
-        print(f"  {reader:<16} {n:>8,} cases, slowest {slowest[reader]:6.2f} s CPU ({wall[reader]:6.2f} s wall)")
+        print(f"  {reader:<16} {n:>8,} cases, slowest {slowest[reader]:6.2f} s CPU ({wall[reader]:6.2f} s wall), "
+              f"largest {largest[reader] / 2**20:7.1f} MiB")
     crashes = "0" if status == "0" else "at least 1 (see the failing test above)"
     print(f"fuzz: {sum(cases.values()):,} cases over {len(cases)} readers; crashes: {crashes}")
     if cases:
         print(f"fuzz: slowest case {max(slowest.values()):.2f} s of CPU time (limit 10 s), "
-              f"{max(wall.values()):.2f} s wall; peak memory above the setup "
-              f"{growth / 2**20:,.0f} MiB (cap {cap / 2**30:g} GiB of address space per process)")
+              f"{max(wall.values()):.2f} s wall; largest case {max(largest.values()) / 2**20:,.1f} MiB of resident "
+              f"memory (each case capped at {cap / 2**30:g} GiB more address space)")
 
 
 if __name__ == "__main__":

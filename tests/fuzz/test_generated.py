@@ -223,10 +223,8 @@ def test_service_form_fields(service_client, objects, instruction, model, audio)
         r = service_client.post(f"/api/models/{model}/speech", files={"audio": ("a.wav", audio, "audio/wav")},
                                 data={"objects": objects})
         assert r.status_code < 500, r.text[:300]
-        body = {"objects": json.loads(objects) if objects.startswith(("[", "{")) and len(objects) < 2000 else objects,
-                "instruction": instruction}
-        try:
-            content = json.dumps(body)
+        try:  # the same values as a JSON body, where they parse (else the raw text is the body)
+            content = json.dumps({"objects": json.loads(objects), "instruction": instruction})
         except (TypeError, ValueError, RecursionError):
             content = objects
         r = service_client.post(f"/api/models/{model}/instruct", content=content,

@@ -39,6 +39,10 @@ CASES: Counter[str] = Counter()
 #: Slowest case of each reader, in seconds.
 SLOWEST: dict[str, float] = {}
 SLOWEST_WALL: dict[str, float] = {}
+#: Largest growth of the resident size during one case of each reader, in bytes.
+LARGEST: dict[str, int] = {}
+#: ``make fuzz`` (a report is asked for): every case under the memory cap, its peak measured.
+CAPPED = bool(os.environ.get("LANGBOOT_FUZZ_REPORT"))
 #: No case may take longer (seconds) or grow the process by more (bytes): the address
 #: space is capped at what it is now plus this, so a case that asks for more fails with
 #: a MemoryError (a crash) instead of being measured after the fact.
@@ -47,12 +51,13 @@ MAX_CASE_BYTES = 2**30
 WORK = Path(tempfile.mkdtemp(prefix="langboot-fuzz-"))
 
 
-def _vm_bytes() -> int:
+def _status(field: str) -> int:
+    """A size from ``/proc/self/status`` (``VmSize``, ``VmRSS``, ``VmHWM``), in bytes."""
     with open("/proc/self/status", encoding="ascii") as fh:
         for line in fh:
-            if line.startswith("VmSize:"):
+            if line.startswith(field + ":"):
                 return int(line.split()[1]) * 1024
-    raise RuntimeError("no VmSize in /proc/self/status")
+    raise RuntimeError(f"no {field} in /proc/self/status")
 
 
 def _rss_bytes() -> int:
@@ -62,12 +67,16 @@ def _rss_bytes() -> int:
 
 
 def limit_memory() -> int:
-    """Cap this process's address space at its current size plus :data:`MAX_CASE_BYTES`."""
+    """Before a case: cap the address space at its current size plus :data:`MAX_CASE_BYTES`
+    (a case asking for more gets a MemoryError, a crash), and reset the peak resident
+    size (``VmHWM``) so that the case's own peak can be read after it."""
     import resource
 
-    cap = _vm_bytes() + MAX_CASE_BYTES
+    cap = _status("VmSize") + MAX_CASE_BYTES
     _, hard = resource.getrlimit(resource.RLIMIT_AS)
     resource.setrlimit(resource.RLIMIT_AS, (cap if hard == resource.RLIM_INFINITY else min(cap, hard), hard))
+    with open("/proc/self/clear_refs", "w", encoding="ascii") as fh:
+        fh.write("5")
     return cap
 
 
@@ -81,7 +90,8 @@ def _report() -> None:
             for reader, n in sorted(CASES.items()):
                 fh.write(json.dumps({"reader": reader, "cases": n, "pid": os.getpid(),
                                      "max_seconds": SLOWEST.get(reader, 0.0),
-                                     "max_wall_seconds": SLOWEST_WALL.get(reader, 0.0), "base_rss": BASE_RSS,
+                                     "max_wall_seconds": SLOWEST_WALL.get(reader, 0.0),
+                                     "max_case_bytes": LARGEST.get(reader, 0), "base_rss": BASE_RSS,
                                      "max_rss": _rss_bytes(), "cap_bytes": MAX_CASE_BYTES}) + "\n")
 
 
@@ -124,8 +134,6 @@ def _seeds() -> dict[str, bytes]:
 
 SEEDS = _seeds()
 BASE_RSS = _rss_bytes()
-if os.environ.get("LANGBOOT_FUZZ_REPORT"):  # make fuzz: every case under the memory cap
-    limit_memory()
 
 TOKENS = [
     b"\t", b"\n", b"\r\n", b"\r", b"\xef\xbb\xbf", b"-", b"", b" ", b"9" * 5000, b"1e999", b"-1e999", b"nan",
@@ -210,6 +218,9 @@ def _run(reader: str, fn) -> None:
     import time
 
     CASES[reader] += 1
+    if CAPPED:
+        limit_memory()
+        base = _status("VmRSS")
     start, cpu = time.perf_counter(), time.process_time()
     try:
         fn()
@@ -219,6 +230,8 @@ def _run(reader: str, fn) -> None:
         took, wall = time.process_time() - cpu, time.perf_counter() - start
         SLOWEST[reader] = max(SLOWEST.get(reader, 0.0), took)
         SLOWEST_WALL[reader] = max(SLOWEST_WALL.get(reader, 0.0), wall)
+        if CAPPED:
+            LARGEST[reader] = max(LARGEST.get(reader, 0), _status("VmHWM") - base)
     assert took < MAX_CASE_SECONDS, f"a {reader} case took {took:.1f} s of CPU time"
 
 
