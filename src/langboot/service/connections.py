@@ -38,6 +38,7 @@ class DeadlineH11Protocol(H11Protocol):
     max_connections: int = 200
 
     def connection_made(self, transport: asyncio.Transport) -> None:  # type: ignore[override]
+        """Start the request deadline; over the cap, close the connection waiting longest."""
         self._deadline: asyncio.TimerHandle | None = None
         self._waiting_since = time.monotonic()
         super().connection_made(transport)
@@ -62,6 +63,7 @@ class DeadlineH11Protocol(H11Protocol):
             self._deadline = None
 
     def data_received(self, data: bytes) -> None:
+        """Parse ``data``; the deadline holds while a request is still arriving."""
         super().data_received(data)
         # Armed while a request is still arriving; the keep-alive timer covers idleness.
         if self.conn.their_state in (h11.IDLE, h11.SEND_BODY) and self.conn.our_state is h11.IDLE:
@@ -70,10 +72,12 @@ class DeadlineH11Protocol(H11Protocol):
             self._disarm()
 
     def on_response_complete(self) -> None:
+        """Stop the deadline (the keep-alive timeout takes over)."""
         self._disarm()
         super().on_response_complete()
 
     def connection_lost(self, exc: Exception | None) -> None:
+        """Stop the deadline."""
         self._disarm()
         super().connection_lost(exc)
 

@@ -108,6 +108,7 @@ class AudioBuffer(io.BytesIO):
     """
 
     def seek(self, offset: int, whence: int = io.SEEK_SET) -> int:
+        """Seek as ``BytesIO`` does, but to 0 for a position before the start."""
         base = {io.SEEK_SET: 0, io.SEEK_CUR: self.tell(), io.SEEK_END: len(self.getbuffer())}.get(whence, 0)
         return super().seek(max(0, base + offset), io.SEEK_SET)
 
