@@ -174,7 +174,8 @@ def _read(source, name: str | Path) -> tuple[np.ndarray, int]:
                         "audio decoded beyond what its header claims", limit=name_,
                         value=f"more than {n * channels if name_ == 'max_audio_samples' else round(n / rate, 2)}",
                         maximum=limits.get(name_), path=str(name))
-                parts.append(x[:, 0] if channels == 1 else x.mean(axis=1))
+                with np.errstate(over="ignore", invalid="ignore"):  # huge float samples: check_audio refuses them
+                    parts.append(x[:, 0] if channels == 1 else x.mean(axis=1))
     except LangbootError:
         raise
     except (sf.LibsndfileError, RuntimeError, TypeError, ValueError) as exc:
