@@ -29,7 +29,7 @@ ALLOWED = {
         "the kernel's list of a process's children under /proc, not a user's file",
     ("langboot/data/paper.py", "_packaged", "read_text"):
         "the paper.toml packaged with langboot, through importlib.resources (it may live in a zip)",
-    ("langboot/service/routes/instructions.py", "speech", "json.loads"):
+    ("langboot/service/routes/instructions.py", "objects_field", "json.loads"):
         "a form field of a request, not a file (the service's own limits apply to it)",
 }
 

@@ -107,7 +107,7 @@ class Interval(Constraint):
         number = Integral if self.kind == "int" else Real
         if isinstance(value, bool | np.bool_) or not isinstance(value, number):
             return ""
-        if math.isnan(value):
+        if isinstance(value, float | np.floating) and math.isnan(value):  # an int of any size is not NaN
             return ""
         if self.left is not None and (
             value < self.left or (value == self.left and self.closed in ("right", "neither"))

@@ -36,7 +36,48 @@ FUZZ = settings(
     suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large, HealthCheck.filter_too_much],
 )
 CASES: Counter[str] = Counter()
+#: Slowest case of each reader, in seconds.
+SLOWEST: dict[str, float] = {}
+SLOWEST_WALL: dict[str, float] = {}
+#: Largest growth of the resident size during one case of each reader, in bytes.
+LARGEST: dict[str, int] = {}
+#: ``make fuzz`` (a report is asked for): every case under the memory cap, its peak measured.
+CAPPED = bool(os.environ.get("LANGBOOT_FUZZ_REPORT"))
+#: No case may take longer (seconds) or grow the process by more (bytes): the address
+#: space is capped at what it is now plus this, so a case that asks for more fails with
+#: a MemoryError (a crash) instead of being measured after the fact.
+MAX_CASE_SECONDS = 10.0
+MAX_CASE_BYTES = 2**30
 WORK = Path(tempfile.mkdtemp(prefix="langboot-fuzz-"))
+
+
+def _status(field: str) -> int:
+    """A size from ``/proc/self/status`` (``VmSize``, ``VmRSS``, ``VmHWM``), in bytes."""
+    with open("/proc/self/status", encoding="ascii") as fh:
+        for line in fh:
+            if line.startswith(field + ":"):
+                return int(line.split()[1]) * 1024
+    raise RuntimeError(f"no {field} in /proc/self/status")
+
+
+def _rss_bytes() -> int:
+    import resource
+
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+
+
+def limit_memory() -> int:
+    """Before a case: cap the address space at its current size plus :data:`MAX_CASE_BYTES`
+    (a case asking for more gets a MemoryError, a crash), and reset the peak resident
+    size (``VmHWM``) so that the case's own peak can be read after it."""
+    import resource
+
+    cap = _status("VmSize") + MAX_CASE_BYTES
+    _, hard = resource.getrlimit(resource.RLIMIT_AS)
+    resource.setrlimit(resource.RLIMIT_AS, (cap if hard == resource.RLIM_INFINITY else min(cap, hard), hard))
+    with open("/proc/self/clear_refs", "w", encoding="ascii") as fh:
+        fh.write("5")
+    return cap
 
 
 def _report() -> None:
@@ -47,7 +88,11 @@ def _report() -> None:
     if out and CASES:
         with open(out, "a", encoding="utf-8") as fh:
             for reader, n in sorted(CASES.items()):
-                fh.write(json.dumps({"reader": reader, "cases": n, "pid": os.getpid()}) + "\n")
+                fh.write(json.dumps({"reader": reader, "cases": n, "pid": os.getpid(),
+                                     "max_seconds": SLOWEST.get(reader, 0.0),
+                                     "max_wall_seconds": SLOWEST_WALL.get(reader, 0.0),
+                                     "max_case_bytes": LARGEST.get(reader, 0), "base_rss": BASE_RSS,
+                                     "max_rss": _rss_bytes(), "cap_bytes": MAX_CASE_BYTES}) + "\n")
 
 
 atexit.register(_report)
@@ -88,6 +133,7 @@ def _seeds() -> dict[str, bytes]:
 
 
 SEEDS = _seeds()
+BASE_RSS = _rss_bytes()
 
 TOKENS = [
     b"\t", b"\n", b"\r\n", b"\r", b"\xef\xbb\xbf", b"-", b"", b" ", b"9" * 5000, b"1e999", b"-1e999", b"nan",
@@ -164,11 +210,29 @@ def _path(name: str, data: bytes) -> Path:
 
 
 def _run(reader: str, fn) -> None:
+    """Run one case: success or a langboot error, within :data:`MAX_CASE_SECONDS` of CPU time.
+
+    CPU time of this process, not wall time: the machine may be shared, and a case's own
+    cost is what the limit is about (the wall time is reported beside it).
+    """
+    import time
+
     CASES[reader] += 1
+    if CAPPED:
+        limit_memory()
+        base = _status("VmRSS")
+    start, cpu = time.perf_counter(), time.process_time()
     try:
         fn()
     except LangbootError:
         pass
+    finally:
+        took, wall = time.process_time() - cpu, time.perf_counter() - start
+        SLOWEST[reader] = max(SLOWEST.get(reader, 0.0), took)
+        SLOWEST_WALL[reader] = max(SLOWEST_WALL.get(reader, 0.0), wall)
+        if CAPPED:
+            LARGEST[reader] = max(LARGEST.get(reader, 0), _status("VmHWM") - base)
+    assert took < MAX_CASE_SECONDS, f"a {reader} case took {took:.1f} s of CPU time"
 
 
 @pytest.fixture(scope="module")

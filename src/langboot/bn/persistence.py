@@ -29,7 +29,6 @@ WordAffordanceModel must be an int in the range [0, inf); got -1 instead``.
 from __future__ import annotations
 
 import json
-import re
 from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -281,7 +280,7 @@ def model_from_bif(cls: type[WordAffordanceModel], path: str | Path) -> WordAffo
     DataFormatError
         Malformed file (with file and line) or invalid langboot property (naming it).
     """
-    from langboot.bn.bif import read_bif
+    from langboot.bn.bif import langboot_settings, read_bif
 
     doc = read_bif(path)
     props = {k[len("langboot_"):]: v for k, v in doc.properties.items() if k.startswith("langboot_")}
@@ -297,11 +296,8 @@ def model_from_bif(cls: type[WordAffordanceModel], path: str | Path) -> WordAffo
     except InvalidParameterError as exc:
         key = prop_of.get(exc.parameter, exc.parameter)
         raise DataFormatError(f"BIF: invalid langboot property langboot_{key}: {exc}", path=path) from None
-    n_text = props.get("n_examples", "0")
-    if not re.fullmatch(r"[0-9]{1,18}", n_text):
-        raise DataFormatError(
-            f"BIF: invalid langboot property langboot_n_examples: must be a non-negative integer; got {n_text[:40]!r}",
-            path=path,
-        )
-    model._set_network(doc.network, int(n_text), settings, props.get("word_confidences") == "True")
+    # The rest of the properties, and the network itself (affordance nodes, the named
+    # non-stochastic nodes), are checked with the grammar.
+    _, n_examples, on_confidences = langboot_settings(doc, path)
+    model._set_network(doc.network, n_examples, settings, on_confidences)
     return model

@@ -11,7 +11,6 @@ renders.
 from __future__ import annotations
 
 import asyncio
-import io
 import multiprocessing
 import os
 import re
@@ -40,12 +39,12 @@ def audio_info(data: bytes) -> tuple[float, int]:
     """
     import soundfile as sf
 
-    from langboot.speech.audio import AudioError
+    from langboot.speech.audio import AudioBuffer, AudioError
 
     if not data:
         raise AudioError("the audio data is empty (0 bytes)", path="upload")
     try:
-        info = sf.info(io.BytesIO(data))
+        info = sf.info(AudioBuffer(data))
     except (sf.LibsndfileError, RuntimeError, TypeError) as exc:
         # libsndfile names the BytesIO object ("Error opening <_io.BytesIO ...>: "): keep only the reason.
         reason = re.sub(r"^Error opening .*?: ", "", str(exc)).strip() or "unknown format"
@@ -72,14 +71,14 @@ def _recognizer(vocabulary: tuple[str, ...], n_best: int) -> Any:
 def _recognize(data: bytes, vocabulary: tuple[str, ...], n_best: int, snapshot: Limits) -> tuple[str, Any]:
     """Worker: decode and recognize under the web process's limits; errors come back as
     ("audio" | "tool", message)."""
-    from langboot.errors import LangbootError
+    from langboot.errors import LangbootError, LimitExceededError
     from langboot.speech.audio import AudioError, decode_audio_bytes
 
     try:
         with limits.override(snapshot):
             samples = decode_audio_bytes(data, source="upload")
             return "ok", to_jsonable(_recognizer(vocabulary, n_best).recognize(samples))
-    except AudioError as exc:
+    except (AudioError, LimitExceededError) as exc:  # the recording's fault (422), not the recognizer's (503)
         return "audio", str(exc)
     except (LangbootError, ValueError) as exc:
         return "tool", str(exc)

@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from langboot.bn.model import WordAffordanceModel
+from langboot.errors import InvalidRequestError
 from langboot.tasks.objects import TableObject
 
 
@@ -179,7 +180,7 @@ def rescore(
     """
     objs = tuple(o if isinstance(o, TableObject) else TableObject.parse(o, model.schema_) for o in objects)
     if not objs:
-        raise ValueError("there are no objects on the table: give at least one object")
+        raise InvalidRequestError("there are no objects on the table: give at least one object")
     hyps = []
     for h in hypotheses:
         if isinstance(h, Hypothesis):
