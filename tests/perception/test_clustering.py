@@ -88,4 +88,4 @@ def test_new_experiences_take_the_symbols_the_clusters_gave_the_old(perception, 
         got = perception.symbols(row)
         assert got == {n: perception.records[i][n] for n in PERCEIVED_NODES}
     assert set(perception.clusters) == set(PERCEIVED_NODES)
-    assert perception.clusters["Color"].pca is not None and perception.clusters["Contact"].pca is None
+    assert perception.clusters["Color"].components is not None and perception.clusters["Contact"].components is None

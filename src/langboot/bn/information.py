@@ -32,7 +32,6 @@ import string
 from collections.abc import Mapping, Sequence
 
 import numpy as np
-from scipy.special import digamma
 
 from langboot.bn.counting import family_counts
 from langboot.bn.priors import Prior
@@ -115,6 +114,8 @@ def dirichlet_information(alpha: np.ndarray) -> np.ndarray:
                          f"axis; got shape {alpha.shape}")
     if not (np.isfinite(alpha).all() and (alpha > 0).all()):
         raise ValueError("the parameter alpha of dirichlet_information must be positive and finite")
+    from scipy.special import digamma  # only exploration scores information: a model loads and answers without SciPy
+
     a0 = alpha.sum(axis=-1)
     p = alpha / a0[..., None]
     h_mean = -(p * np.log(p)).sum(axis=-1)

@@ -31,7 +31,7 @@ from langboot.data.lexicon import EFFECT_WORD_CONCEPTS, effect_concept
 from langboot.data.reading import read_words
 from langboot.data.vocabulary import PAPER_VOCABULARY
 from langboot.experiments.physics import run_one_on_table
-from langboot.perception.clustering import Perception, transform
+from langboot.perception.symbols import Perception, transform
 from langboot.tasks.perceive import EffectNaming
 from langboot.world.physics.objects import PhysicalObject
 from langboot.world.physics.world import Placement

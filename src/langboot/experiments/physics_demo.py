@@ -30,7 +30,7 @@ from langboot.experiments.physics import (
     physics_rules,
     simulate_physics,
 )
-from langboot.perception.clustering import ClusterReport, Perception
+from langboot.perception.symbols import ClusterReport, Perception
 from langboot.world.rules import WorldObject
 from langboot.world.simulator import Simulation
 

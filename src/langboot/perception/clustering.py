@@ -17,49 +17,31 @@ by minimum total distance; clusters beyond the number of values take the name of
 nearest value (fewer clusters leave values unused). This is the step the paper's
 authors did by hand when they called their clusters "sphere" or "fast" (their Table I);
 the clustering itself never sees the names nor the true categories.
+
+Fitting needs scikit-learn (k-means, PCA) and SciPy (the one-to-one matching); what the
+fit returns (:class:`~langboot.perception.symbols.Perception`, one
+:class:`~langboot.perception.symbols.NodeClusters` per node) perceives new experiences
+with numpy alone (:mod:`langboot.perception.symbols`).
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
 from types import MappingProxyType
 
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 from sklearn.decomposition import PCA
-from sklearn.metrics import adjusted_rand_score
 from threadpoolctl import threadpool_limits
 
 from langboot.data.descriptors import PERCEIVED_NODES, Descriptors
 from langboot.data.vocabulary import PAPER_AFFORDANCE_VALUES
+from langboot.perception.symbols import ClusterReport, ClusterScore, NodeClusters, Perception, transform
 from langboot.perception.xmeans import XMeans
 
-# Offsets of the log scale, per column (the paper's columns first, then those of the
-# embodied layout, langboot.data.descriptors.EMBODIED_COLUMNS): speeds can be about 0, a
-# contact can last 0 s; displacements and height gains (metres) are about 0 for an object
-# that stayed put, and differences under 5 mm (the depth camera's noise, a finger's
-# nudge) are not worth telling apart.
-_LOG_SCALE = {"Size": (0.0, 0.0), "ObjVel": (0.05, 0.005, 0.005), "ObjHandVel": (0.05,), "HandVel": (0.05,),
-              "Contact": (0.1, 0.1)}
-
-
-def transform(node: str, X: np.ndarray) -> np.ndarray:
-    """The descriptors of ``node`` as clustered (log scale for magnitudes, square root of
-    the hue histogram)."""
-    X = np.asarray(X, dtype=float)
-    if node == "Color":
-        # Square roots of bin frequencies (the Hellinger embedding) stabilise the
-        # variance of counts: on raw frequencies, the busiest bins' noise made X-means
-        # split colours (measured: the right number of colours in 5 of 20 simulated
-        # runs raw, 20 of 20 with the square root).
-        return np.sqrt(np.clip(X, 0.0, None))
-    if node in _LOG_SCALE:
-        offsets = _LOG_SCALE[node]
-        if X.ndim != 2 or X.shape[1] > len(offsets):
-            raise ValueError(f"descriptors of node {node!r} must have shape (n, <= {len(offsets)}); got {X.shape}")
-        return np.log(np.abs(X) + np.asarray(offsets[:X.shape[1]]) + 1e-9)
-    return X
+# The result types and the transform live with the numpy-only pieces a new experience
+# needs (langboot.perception.symbols); they are fitted and returned here.
+__all__ = ["ClusterReport", "ClusterScore", "NodeClusters", "Perception", "name_clusters", "perceive", "transform"]
 
 
 def name_clusters(centers: np.ndarray, prototypes: np.ndarray) -> np.ndarray:
@@ -79,140 +61,6 @@ def name_clusters(centers: np.ndarray, prototypes: np.ndarray) -> np.ndarray:
     rows, cols = linear_sum_assignment(cost)
     names[rows] = cols
     return names
-
-
-@dataclass(frozen=True, eq=False)
-class NodeClusters:
-    """One node's fitted perception: what turns its descriptors into symbols.
-
-    Attributes
-    ----------
-    node : str
-    pca : sklearn.decomposition.PCA or None
-        The projection of groups with more than ``max_dims`` descriptors.
-    xmeans : XMeans
-        Fitted on the (transformed, projected) descriptors of the experiences.
-    names : tuple of str
-        The value name of each cluster.
-    """
-
-    node: str
-    pca: PCA | None
-    xmeans: XMeans
-    names: tuple[str, ...]
-
-    def embed(self, X: np.ndarray) -> np.ndarray:
-        """Descriptors (n, n_columns) in the space the clusters live in (:func:`transform`,
-        then the projection if any)."""
-        Z = transform(self.node, np.atleast_2d(np.asarray(X, dtype=float)))
-        return Z if self.pca is None else self.pca.transform(Z)
-
-    def predict(self, X: np.ndarray) -> tuple[str, ...]:
-        """The symbol of each row of ``X``: the name of its nearest cluster centre, the
-        rule by which k-means labelled the experiences themselves."""
-        return tuple(self.names[k] for k in self.xmeans.predict(self.embed(X)))
-
-
-@dataclass(frozen=True, eq=False)
-class Perception:
-    """Symbols the robot perceived.
-
-    Attributes
-    ----------
-    records : tuple of dict
-        Per experiment, the value of each affordance node (Action from the motor
-        command, the others from the named clusters).
-    labels : mapping of node -> ndarray of shape (n_experiments,)
-        The raw cluster of each experiment.
-    n_clusters : mapping of node -> int
-        Number of clusters X-means chose.
-    cluster_names : mapping of node -> tuple of str
-        The value name given to each cluster.
-    clusters : mapping of node -> NodeClusters
-        The fitted clustering of each node, to perceive new experiences the same way
-        (:meth:`symbols`); empty when not kept.
-    """
-
-    records: tuple[Mapping[str, str], ...]
-    labels: Mapping[str, np.ndarray]
-    n_clusters: Mapping[str, int]
-    cluster_names: Mapping[str, tuple[str, ...]]
-    clusters: Mapping[str, NodeClusters] = field(default_factory=lambda: MappingProxyType({}))
-
-    def symbols(self, descriptors: Mapping[str, np.ndarray], nodes: Sequence[str] | None = None) -> dict[str, str]:
-        """The symbol of each node (default: every perceived node) for one new
-        experience's descriptors (node -> vector), by the fitted clusters.
-
-        Raises
-        ------
-        ValueError
-            When the clusters of a node were not kept.
-        """
-        out = {}
-        for node in PERCEIVED_NODES if nodes is None else nodes:
-            if node not in self.clusters:
-                raise ValueError(f"this Perception keeps no fitted clusters of node {node!r}")
-            out[node] = self.clusters[node].predict(np.atleast_2d(descriptors[node]))[0]
-        return out
-
-    def __len__(self) -> int:
-        return len(self.records)
-
-    def report(self, truth: Sequence[Mapping[str, str]]) -> ClusterReport:
-        """How well the clusters match the true categories (see :class:`ClusterReport`)."""
-        if len(truth) != len(self.records):
-            raise ValueError(f"got {len(truth)} true records for {len(self.records)} experiments")
-        rows = []
-        for node in PERCEIVED_NODES:
-            true = np.array([r[node] for r in truth])
-            named = np.array([r[node] for r in self.records])
-            rows.append(ClusterScore(
-                node=node,
-                n_true=len(np.unique(true)),
-                n_found=int(self.n_clusters[node]),
-                ari=float(adjusted_rand_score(true, self.labels[node])),
-                agreement=float((true == named).mean()),
-            ))
-        return ClusterReport(tuple(rows))
-
-
-@dataclass(frozen=True)
-class ClusterScore:
-    """One node's clustering against the truth.
-
-    ``ari`` is the adjusted Rand index of the raw clusters (1 = the same partition,
-    about 0 = chance; independent of the names); ``agreement`` the share of
-    experiments whose named value is the true one.
-    """
-
-    node: str
-    n_true: int
-    n_found: int
-    ari: float
-    agreement: float
-
-
-@dataclass(frozen=True)
-class ClusterReport:
-    """Per perceived node, a :class:`ClusterScore`."""
-
-    scores: tuple[ClusterScore, ...]
-
-    def __getitem__(self, node: str) -> ClusterScore:
-        for s in self.scores:
-            if s.node == node:
-                return s
-        raise KeyError(node)
-
-    @property
-    def ari(self) -> dict[str, float]:
-        """Adjusted Rand index of the discovered clusters against the true categories, per node."""
-        return {s.node: s.ari for s in self.scores}
-
-    def to_dict(self) -> dict[str, dict[str, float | int]]:
-        """Per node: true and found numbers of categories, adjusted Rand index and agreement."""
-        return {s.node: {"n_true": s.n_true, "n_found": s.n_found, "ari": s.ari, "agreement": s.agreement}
-                for s in self.scores}
 
 
 def perceive(
@@ -263,13 +111,13 @@ def perceive(
     labels, n_clusters, names, fitted = {}, {}, {}, {}
     with threadpool_limits(limits=1):  # see XMeans.fit: small problems, costly thread pools
         for node in PERCEIVED_NODES:
-            fitted[node] = _cluster_group(
+            fitted[node], lab = _cluster_group(
                 node, descriptors[node], np.asarray(prototypes[node], dtype=float),
                 k_max=k_max, n_init=n_init, max_dims=max_dims, rng=rng,
             )
-            lab = np.asarray(fitted[node].xmeans.labels_, dtype=np.int64)
+            lab = np.asarray(lab, dtype=np.int64)
             lab.flags.writeable = False
-            labels[node], n_clusters[node], names[node] = lab, int(fitted[node].xmeans.n_clusters_), fitted[node].names
+            labels[node], n_clusters[node], names[node] = lab, len(fitted[node].centers), fitted[node].names
     records = tuple(
         {"Action": a, **{node: names[node][labels[node][i]] for node in PERCEIVED_NODES}}
         for i, a in enumerate(actions)
@@ -281,15 +129,17 @@ def perceive(
 def _cluster_group(
     node: str, X: np.ndarray, prototypes: np.ndarray, *, k_max: int, n_init: int, max_dims: int,
     rng: np.random.Generator,
-) -> NodeClusters:
-    """Cluster one descriptor group and name its clusters."""
+) -> tuple[NodeClusters, np.ndarray]:
+    """Cluster one descriptor group and name its clusters: the fitted clusters, and the
+    cluster of each row of ``X``."""
     X = transform(node, X)
     protos = transform(node, prototypes)
-    pca = None
+    mean = components = None
     if X.shape[1] > max_dims:
         pca = PCA(n_components=max_dims, random_state=0).fit(X)
         X, protos = pca.transform(X), pca.transform(protos)
+        mean, components = pca.mean_, pca.components_
     xm = XMeans(k_max=k_max, n_init=n_init, random_state=rng).fit(X)
     node_values = PAPER_AFFORDANCE_VALUES[node]
     names = tuple(node_values[i] for i in name_clusters(xm.cluster_centers_, protos))
-    return NodeClusters(node, pca, xm, names)
+    return NodeClusters(node, xm.cluster_centers_, names, mean=mean, components=components), xm.labels_
