@@ -49,7 +49,8 @@ bench: system-deps $(STAMP)
 	$(BIN)/python benchmarks/bench_physics.py
 	$(BIN)/python benchmarks/bench_web.py
 
-# Fuzz every reader (issue 9): 15,000 Hypothesis cases per reader (>= 100,000 in all);
+# Fuzz every reader (hostile and careless files must give clear errors, never a crash):
+# 15,000 Hypothesis cases per reader (>= 100,000 in all);
 # prints the cases run and the crashes found (any crash fails the run).
 FUZZ_EXAMPLES ?= 15000
 fuzz: $(STAMP)

@@ -1,7 +1,7 @@
 """Start-up of the CLI: whole-process times of ``langboot instruct`` and ``langboot act``,
 and where their imports go.
 
-    python benchmarks/bench_startup.py [--demo DIR] [--runs 7] [--json]
+    python benchmarks/bench_startup.py [--demo DIR] [--runs 7] [--src DIR] [--json]
 
 ``--demo`` is the output folder of ``langboot demo --world physics -o DIR`` (its
 ``model.json`` and ``data/``); without it the script makes one in a temporary folder
@@ -20,6 +20,10 @@ hyperfine``; wall-clock mean, median, and user + system CPU time), else from rep
 ``python -X importtime``; the table gives the median import time per top-level package
 (the sum of its modules' own times, so nested packages are not counted twice) and the
 median of the whole import.
+
+``--src`` times another source tree's langboot (e.g. an earlier commit, ``git archive
+COMMIT src | tar -x -C /tmp/before``, then ``--src /tmp/before/src``) with the same
+inputs, for a before/after under the same load.
 
 The machine is shared: the output starts with ``uptime``, and CPU time (user + system)
 is printed beside wall time because other sessions' load inflates the latter. Nothing
@@ -44,9 +48,10 @@ INSTRUCTION = "rolls the ball"
 OBJECTS = ("small yellow circle", "medium green1 box")
 
 
-def _env() -> dict[str, str]:
+def environment(src: Path) -> dict[str, str]:
+    """The environment of the timed processes: ``src``'s langboot first on the path."""
     env = dict(os.environ)
-    env["PYTHONPATH"] = os.pathsep.join([str(REPO / "src"), *filter(None, [env.get("PYTHONPATH")])])
+    env["PYTHONPATH"] = os.pathsep.join([str(src), *filter(None, [env.get("PYTHONPATH")])])
     env.setdefault("MUJOCO_GL", "egl")
     return env
 
@@ -64,14 +69,14 @@ def commands(demo: Path) -> dict[str, list[str]]:
     }
 
 
-def make_demo(where: Path) -> Path:
+def make_demo(where: Path, env: dict[str, str]) -> Path:
     """Run the physics demo into ``where`` (its model and experience are the inputs)."""
     subprocess.run([sys.executable, "-m", "langboot", "demo", "--world", "physics", "-o", str(where), "--json"],
-                   check=True, env=_env(), stdout=subprocess.DEVNULL)
+                   check=True, env=env, stdout=subprocess.DEVNULL)
     return where
 
 
-def hyperfine(cmds: dict[str, list[str]], runs: int) -> dict[str, dict[str, float]]:
+def hyperfine(cmds: dict[str, list[str]], runs: int, env: dict[str, str]) -> dict[str, dict[str, float]]:
     """Whole-process times with hyperfine: name -> mean, median, stddev, user, system (s)."""
     import shlex
 
@@ -81,13 +86,13 @@ def hyperfine(cmds: dict[str, list[str]], runs: int) -> dict[str, dict[str, floa
         args = ["hyperfine", "-N", "-w", "1", "-r", str(runs), "--export-json", str(out), "--style", "none"]
         for name in names:
             args += ["-n", name, shlex.join(cmds[name])]
-        subprocess.run(args, check=True, env=_env(), stdout=subprocess.DEVNULL)
+        subprocess.run(args, check=True, env=env, stdout=subprocess.DEVNULL)
         results = json.loads(out.read_text())["results"]
     return {name: {k: float(r[k]) for k in ("mean", "median", "stddev", "user", "system")}
             for name, r in zip(names, results, strict=True)}
 
 
-def subprocess_times(cmds: dict[str, list[str]], runs: int) -> dict[str, dict[str, float]]:
+def subprocess_times(cmds: dict[str, list[str]], runs: int, env: dict[str, str]) -> dict[str, dict[str, float]]:
     """Whole-process times by repeated ``subprocess`` runs: name -> median wall, user and system (s)."""
     import resource
     import time
@@ -98,7 +103,7 @@ def subprocess_times(cmds: dict[str, list[str]], runs: int) -> dict[str, dict[st
         for k in range(runs + 1):
             before = resource.getrusage(resource.RUSAGE_CHILDREN)
             t0 = time.perf_counter()
-            subprocess.run(cmd, check=True, env=_env(), stdout=subprocess.DEVNULL)
+            subprocess.run(cmd, check=True, env=env, stdout=subprocess.DEVNULL)
             wall = time.perf_counter() - t0
             after = resource.getrusage(resource.RUSAGE_CHILDREN)
             if k:  # the first run warms the file cache
@@ -132,12 +137,12 @@ def by_package(own: dict[str, int]) -> dict[str, int]:
     return dict(out)
 
 
-def import_profile(cmd: list[str], runs: int) -> tuple[dict[str, float], float]:
+def import_profile(cmd: list[str], runs: int, env: dict[str, str]) -> tuple[dict[str, float], float]:
     """Median import time (s) per package over ``runs`` runs, and the median total."""
     per: dict[str, list[float]] = defaultdict(list)
     totals = []
     for _ in range(runs):
-        proc = subprocess.run([cmd[0], "-X", "importtime", *cmd[1:]], env=_env(), stdout=subprocess.DEVNULL,
+        proc = subprocess.run([cmd[0], "-X", "importtime", *cmd[1:]], env=env, stdout=subprocess.DEVNULL,
                               stderr=subprocess.PIPE, text=True, check=True)
         packages = by_package(parse_importtime(proc.stderr))
         totals.append(sum(packages.values()) / 1e6)
@@ -153,27 +158,32 @@ def main() -> None:
     ap.add_argument("--demo", type=Path, help="Output folder of `langboot demo --world physics -o DIR`.")
     ap.add_argument("--runs", type=int, default=7, help="Runs per command (after one warm-up run).")
     ap.add_argument("--top", type=int, default=12, help="Packages shown per command.")
+    ap.add_argument("--src", type=Path, default=REPO / "src", help="The source tree whose langboot is timed.")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
+    src = args.src.resolve()
+    if not (src / "langboot" / "__init__.py").is_file():
+        ap.error(f"--src {args.src}: no langboot package there")
+    env = environment(src)
     tmp = None
     if args.demo is None:
         tmp = tempfile.TemporaryDirectory()
-        args.demo = make_demo(Path(tmp.name) / "demo")
+        args.demo = make_demo(Path(tmp.name) / "demo", env)
     try:
         cmds = commands(args.demo)
         uptime = subprocess.run(["uptime"], capture_output=True, text=True).stdout.strip()
         timer = "hyperfine" if shutil.which("hyperfine") else "subprocess"
-        times = hyperfine(cmds, args.runs) if timer == "hyperfine" else subprocess_times(cmds, args.runs)
-        imports = {name: import_profile(cmds[name], args.runs) for name in ("instruct", "act")}
+        times = (hyperfine if timer == "hyperfine" else subprocess_times)(cmds, args.runs, env)
+        imports = {name: import_profile(cmds[name], args.runs, env) for name in ("instruct", "act")}
         uptime_after = subprocess.run(["uptime"], capture_output=True, text=True).stdout.strip()
     finally:
         if tmp is not None:
             tmp.cleanup()
     if args.json:
-        print(json.dumps({"uptime": [uptime, uptime_after], "timer": timer, "times": times,
+        print(json.dumps({"src": str(src), "uptime": [uptime, uptime_after], "timer": timer, "times": times,
                           "imports": {n: {"total": t, "packages": p} for n, (p, t) in imports.items()}}, indent=1))
         return
-    print(f"uptime before: {uptime}\nuptime after:  {uptime_after}\n")
+    print(f"langboot from {src}\nuptime before: {uptime}\nuptime after:  {uptime_after}\n")
     print(f"whole process ({timer}, {args.runs} runs after a warm-up), seconds:")
     print(f"{'command':<16} {'median':>7} {'mean':>7} {'sd':>6} {'user+sys':>9}")
     for name, t in times.items():

@@ -14,7 +14,7 @@ world noise:
 * **after**: the calibrated refusal (docs/refusal.md), the embodied percepts named with
   the learned words, up to two attempts.
 
-Printed per seed and pooled: the four rates of issue 17 (possible effect requests whose
+Printed per seed and pooled: the four rates the closed loop is judged by (possible effect requests whose
 effect happened, impossible requests refused, possible requests refused, perception
 agreement on executed actions). Nothing here asserts a figure.
 """

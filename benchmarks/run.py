@@ -101,7 +101,8 @@ TRAINING_PHASES = {
     "pgmpy": ("structure", "parameters"),
     "pyagrum": ("structure", "parameters"),
 }
-#: Goals of issue 13, as (numerator, what, at least).
+#: The speed goals: langboot at least this many times faster than the reference, as
+#: (reference, what is timed, at least).
 GOALS = (
     ("pyagrum", "training", 10.0),
     ("pyagrum", "total", 30.0),
@@ -394,7 +395,7 @@ def main(argv: list[str] | None = None) -> int:
             say(f"  training ratio {k}: {v:.1f}x wall-clock, {t['training_cpu_ratios'][k]:.1f}x CPU time")
     for kind in ("cold", "warm"):
         say()
-        say(f"goals (issue 13), {kind} timing, measured side by side in this run:")
+        say(f"speed goals, {kind} timing, measured side by side in this run:")
         for g in timings[kind]["goals"]:
             what = "training alone" if g["what"] == "training" else "training + evaluation"
             say(f"  {what:22s} vs {g['reference']:8s} >= {g['at_least']:5.0f}x: {g['wall_ratio']:7.1f}x wall "

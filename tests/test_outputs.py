@@ -1,4 +1,4 @@
-"""Output-path safety (langboot._io): nothing langboot did not write is ever lost (issue 9)."""
+"""Output-path safety (langboot._io): nothing langboot did not write is ever lost."""
 
 from __future__ import annotations
 

@@ -57,7 +57,7 @@ def test_prefer_threads_is_only_a_hint():
 
 def test_a_signal_whose_clean_up_fails_still_ends_as_the_signal(monkeypatch):
     """SIGTERM caught loky starting an executor; its shutdown then raised RuntimeError,
-    and the CLI exited 1 with a traceback instead of 143 (issue 9, seen in CI)."""
+    and the CLI exited 1 with a traceback instead of 143 (seen in CI)."""
     import os
     import signal
 

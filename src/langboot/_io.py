@@ -386,12 +386,6 @@ BIF_FILE = r"network langboot\b"
 STAGED_CSV = r"dataset,topology,size,repetition,"
 
 
-def is_marked_output(path: str | Path, kind: str | None = None) -> bool:
-    """True for a folder langboot wrote as a whole (of ``kind``, when given)."""
-    m = read_marker(path)
-    return m is not None and (kind is None or m.get("kind") == kind)
-
-
 # -- atomic writing ------------------------------------------------------------------
 def _fsync_dir(path: Path) -> None:
     with contextlib.suppress(OSError):

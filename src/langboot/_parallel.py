@@ -86,7 +86,8 @@ def run_tasks(tasks: Iterable[Any], n_jobs: int | None, *, prefer: str | None = 
 
     from langboot._process import PARENT_ENV
 
-    # Workers started from here exit when this process dies, even by SIGKILL (issue 9).
+    # Workers started from here exit when this process dies, even by SIGKILL: a killed
+    # command must not leave workers running, still writing its outputs.
     os.environ[PARENT_ENV] = str(os.getpid())
     tasks = ((_DieWithParent(f), args, kwargs) for f, args, kwargs in tasks)
     # Results as they come where the backend can (loky, threads, Dask); the

@@ -75,10 +75,6 @@ class ExternalToolError(LangbootError, RuntimeError):
     """An external program (espeak-ng, pocketsphinx, graphviz, chromium) is missing or failed."""
 
 
-class ImpossibleRequestError(LangbootError, ValueError):
-    """The evidence has probability zero under the model."""
-
-
 class MissingExtraError(LangbootError, ImportError):
     """An optional part of langboot is not installed; the message names the pip extra.
 

@@ -1,4 +1,5 @@
-"""WordAffordanceModel and XMeans follow scikit-learn's estimator contract (issue 8, item 4).
+"""WordAffordanceModel and XMeans follow scikit-learn's estimator contract, so that
+scikit-learn's tools (clone, pipelines, model selection) work on them.
 
 Checked with scikit-learn's own tools: ``sklearn.base.clone``,
 ``sklearn.utils.validation.check_is_fitted`` and the checks of

@@ -1,4 +1,4 @@
-"""Hostile model files and oversized networks: clear errors, bounded memory (issue 9)."""
+"""Hostile model files and oversized networks: clear errors, bounded memory."""
 
 from __future__ import annotations
 

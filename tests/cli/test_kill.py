@@ -1,4 +1,4 @@
-"""Killing langboot at any point loses nothing and leaves nothing behind (issue 9).
+"""Killing langboot at any point loses nothing and leaves nothing behind.
 
 The CLI (``report -j 2``) is killed with SIGTERM and SIGKILL at several points of its
 work: once its hidden build folder exists, and once it has worker processes. Each time

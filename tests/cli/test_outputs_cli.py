@@ -1,4 +1,4 @@
-"""Output folders filled in place by the CLI (demo, simulate, speech build) (issue 9)."""
+"""Output folders filled in place by the CLI (demo, simulate, speech build)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Readers meet careless and hostile files with clear errors, and never score silently wrong (issue 9)."""
+"""Readers meet careless and hostile files with clear errors, and never score silently wrong."""
 
 from __future__ import annotations
 

@@ -1,4 +1,5 @@
-"""Word nodes must be words an instruction can say (issue 19): refused with file and line otherwise."""
+"""Word nodes must be words an instruction can say (a node no tokenized instruction
+matches is never evidence): refused with file and line otherwise."""
 
 from __future__ import annotations
 

@@ -117,7 +117,7 @@ def test_a_failing_worker_is_reported(sets, corpus):
 
 def test_seed_0_runs_are_the_numbers_recorded_before_joblib(sets, corpus):
     """tests/golden/before_refactor.json ``staged_seed0_r3`` was recorded with the
-    hand-written scheduler (before joblib, issue 8 item 5): every run, bit for bit."""
+    hand-written scheduler (before staged learning moved to joblib): every run, bit for bit."""
     import json
     from pathlib import Path
 

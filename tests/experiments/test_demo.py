@@ -1,4 +1,4 @@
-"""What the model learned from the simulated world must show (issue 5), on a fixed seed.
+"""What the model learned from the simulated world must show, on a fixed seed.
 
 The claims are checked against the world's own rules: a node "carries" a concept when,
 under the exact joint distribution of the simulated experiments

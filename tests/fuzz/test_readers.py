@@ -1,4 +1,5 @@
-"""Fuzzing every reader: mutated real-looking files and random input (issue 9).
+"""Fuzzing every reader: mutated real-looking files and random input: a hostile or
+careless file must give one of langboot's errors, never a crash or a silent wrong answer.
 
 Each reader gets real-looking files that langboot itself wrote (a simulated corpus in
 the authors' layout, descriptors, a fitted model, a WAV), mutated by Hypothesis (bytes

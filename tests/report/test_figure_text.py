@@ -1,4 +1,4 @@
-"""Words are data, not matplotlib markup (issue 9)."""
+"""Words are data, not matplotlib markup: a word with ``$`` signs is drawn as written."""
 
 from __future__ import annotations
 

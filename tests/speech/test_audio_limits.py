@@ -1,4 +1,4 @@
-"""Audio headers are checked before anything is read or resampled; long audio is bounded (issue 9)."""
+"""Audio headers are checked before anything is read or resampled; long audio is bounded."""
 
 from __future__ import annotations
 

@@ -61,7 +61,7 @@ def test_bad_audio_is_a_clear_error(model_file, tmp_path):
 
 def test_lattice_control_and_long_audio(espeak, pocketsphinx, model_file, tmp_path):
     """``--no-lattice`` answers from the 1-best; audio over max_lattice_seconds gets no lattice and says so,
-    and a recording over max_audio_seconds is refused at once (issue 9)."""
+    and a recording over max_audio_seconds is refused at once, before any decoding."""
     import numpy as np
 
     wav = speak(tmp_path, "the robot rises the yellow ball")

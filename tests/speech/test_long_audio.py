@@ -1,4 +1,4 @@
-"""The recognizer's cost is bounded: lattices only where affordable, long audio refused (issue 9)."""
+"""The recognizer's cost is bounded: lattices only where affordable, long audio refused."""
 
 from __future__ import annotations
 

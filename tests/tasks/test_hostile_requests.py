@@ -1,4 +1,4 @@
-"""Requests that used to be answered silently wrong (issue 9)."""
+"""Requests that used to be answered silently wrong: now answered as impossible, or refused with an error."""
 
 from __future__ import annotations
 

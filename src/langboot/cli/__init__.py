@@ -70,7 +70,7 @@ def main() -> None:
     Usage errors (an unknown option, a bad value) follow the one error policy too:
     one line naming the option, exit status 2. SIGTERM (and SIGHUP) clean up exactly
     like Ctrl-C: temporary outputs are removed, worker processes are stopped, and the
-    old output stays as it was (issue 9).
+    old output stays as it was.
     """
     import sys
 

@@ -1,4 +1,4 @@
-"""Output paths of the commands, checked before any work (issue 9; see :mod:`langboot._io`).
+"""Output paths of the commands, checked before any work (see :mod:`langboot._io`).
 
 Each command that writes calls one of these first, so a path that would lose someone's
 file, overwrite an input, or cannot be written fails at once with a one-line error,

@@ -154,7 +154,7 @@ def learn(
     from langboot.cli._outputs import output_file
     from langboot.data import read_corpus
 
-    output_file(output, "model", inputs=[data], force=force)  # before the work (issue 9)
+    output_file(output, "model", inputs=[data], force=force)  # a bad path fails now, not after the work
     if bif is not None:
         output_file(bif, "bif", inputs=[data, output], force=force, option="--bif")
     corpus = read_corpus(data)

@@ -116,7 +116,7 @@ def staged(
     from langboot.experiments.conditions import corpus_datasets
     from langboot.experiments.report import staged_frame
 
-    output_file(output, "staged-csv", inputs=[data], force=force)  # before the work (issue 9)
+    output_file(output, "staged-csv", inputs=[data], force=force)  # a bad path fails now, not after the work
     corpus = read_corpus(data)
     if corpus.instructions is None:
         raise ValueError(f"{data}: no judged instructions (data/instructions_judgement.txt)")
@@ -190,7 +190,7 @@ def report(
     from langboot.data import read_corpus
     from langboot.report import write_report
 
-    output_folder(output, "report", inputs=[data], force=force)  # fails before the work (issue 9)
+    output_folder(output, "report", inputs=[data], force=force)  # a bad path fails now, not after the work
     corpus = read_corpus(data)
     t0 = time.perf_counter()
     with progress_bar() as update:

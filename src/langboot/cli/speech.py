@@ -447,7 +447,7 @@ def iterate_cmd(
         write_iterated,
     )
 
-    # Checked before the work (issue 9); marked complete when written.
+    # Checked before the work (a bad path fails at once, not after minutes); marked complete when written.
     with folder_in_place(out, "iterated-corpus", inputs=[build_dir, impossible_build]):
         spoken = load_spoken_corpus(build_dir)
         settings = IterateSettings(rounds=rounds, soft=soft, lam=lam, folds=folds, asr_floor=asr_floor,

@@ -76,7 +76,7 @@ def sweep(
         raise ValueError(f"--output must end in .csv or .json; got {output}")
     from langboot.cli._outputs import output_file
 
-    output_file(output, "sweep", inputs=[data])  # before the work (issue 9)
+    output_file(output, "sweep", inputs=[data])  # a bad path fails now, not after the work
     corpus = read_corpus(data)
     if corpus.instructions is None:
         raise ValueError(f"{data}: no judged instructions (data/instructions_judgement.txt)")

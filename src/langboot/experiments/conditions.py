@@ -163,7 +163,7 @@ def corpus_datasets(corpus: Corpus, extra: Mapping[str, Dataset] | None = None) 
     if corpus.recognized_name is not None:
         sets[RECOGNIZED] = corpus.recognized
     for name in extra or {}:
-        if name in sets:  # silently replacing the real column would change the table (issue 9)
+        if name in sets:  # silently replacing the real column would change the table
             raise ValueError(
                 f"an extra description set named {name!r} would replace the corpus's own {name} descriptions "
                 f"({corpus.file_of(name)}); give it another name"

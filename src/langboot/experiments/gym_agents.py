@@ -1,4 +1,4 @@
-"""Agents on the verbal-request environment, and their scores (issue 17).
+"""Agents on the verbal-request environment, and their scores.
 
 Importing this module registers ``langboot/TabletopInstruction-v0``:
 :class:`~langboot.world.physics.gym_env.TabletopInstructionEnv` on the physics world's

@@ -302,10 +302,3 @@ def compute_report(
         models=full, staged=staged, paper=paper,
         iterate=None if iterated is None else read_iterate_report(iterated),
     )
-
-
-def report_json(data: ReportData) -> dict[str, Any]:
-    """``data/report.json``: the numbers of the report as plain JSON."""
-    from langboot._json import to_jsonable
-
-    return to_jsonable(data)

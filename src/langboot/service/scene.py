@@ -149,8 +149,3 @@ class SvgSceneRenderer:
         if highlight is not None and 0 <= highlight < len(objects):
             text += f" The robot will {action or 'act on'} object {highlight + 1} ({objects[highlight]})."
         return text
-
-
-def default_renderer() -> SceneRenderer:
-    """The drawn scene (the physics world's camera, when that package is present, is wired by the app)."""
-    return SvgSceneRenderer()

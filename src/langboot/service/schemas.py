@@ -138,13 +138,6 @@ class SpeechResponse(BaseModel):
     instruction: InstructResponse | None = Field(description="What the robot does for the winner.")
 
 
-class FeatureValues(BaseModel):
-    """The values of the object features a model knows."""
-    Color: list[str]
-    Shape: list[str]
-    Size: list[str]
-
-
 class ModelSummary(BaseModel):
     """A served model: name, description, topology and size."""
     name: str

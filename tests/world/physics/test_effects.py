@@ -1,4 +1,4 @@
-"""Effects emerge from the physics (issue 10): relations on a fixed seed, rates printed.
+"""Effects emerge from the physics, not from rules: relations on a fixed seed, rates printed.
 
 Nothing here is scripted: each episode is a controller acting on a MuJoCo scene; the
 event is read from the simulator's true state (langboot.world.physics.outcome).

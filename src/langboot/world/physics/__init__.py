@@ -1,4 +1,4 @@
-"""An embodied robot: a MuJoCo tabletop where actions really happen (issue 10).
+"""An embodied robot: a MuJoCo tabletop where actions really happen, not a table of rules.
 
 The scene (``scene.xml``, our own design) is a table and a robot with a head camera and
 a two-finger hand; spheres and cubes in the paper's four colours and three sizes lie
