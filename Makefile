@@ -6,7 +6,7 @@ PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
-APT_PACKAGES := espeak-ng graphviz chromium sox sphinxtrain sphinxbase-utils pocketsphinx libegl1 libegl-mesa0 libgl1-mesa-dri libgles2 libosmesa6
+APT_PACKAGES := espeak-ng graphviz chromium sox sphinxtrain sphinxbase-utils pocketsphinx libegl1 libegl-mesa0 libgl1-mesa-dri libgles2 libosmesa6 hyperfine
 SHARED := ../shared/AffordancesAndSpeech/bayesian_net
 
 .PHONY: demo test test-fast bench lint docs fuzz system-deps install clean serve
@@ -48,6 +48,7 @@ bench: system-deps $(STAMP)
 	$(BIN)/python benchmarks/bench_speech.py
 	$(BIN)/python benchmarks/bench_physics.py
 	$(BIN)/python benchmarks/bench_web.py
+	$(BIN)/python benchmarks/bench_startup.py
 
 # Fuzz every reader (hostile and careless files must give clear errors, never a crash):
 # 15,000 Hypothesis cases per reader (>= 100,000 in all);

@@ -89,3 +89,36 @@ def test_new_experiences_take_the_symbols_the_clusters_gave_the_old(perception, 
         assert got == {n: perception.records[i][n] for n in PERCEIVED_NODES}
     assert set(perception.clusters) == set(PERCEIVED_NODES)
     assert perception.clusters["Color"].components is not None and perception.clusters["Contact"].components is None
+
+
+def test_fitted_clusters_perceive_with_numpy_as_scikit_learn_does(simulation):
+    """NodeClusters keeps the fitted arrays: its projection is PCA.transform's and its
+    nearest centre XMeans.predict's, to the last bit."""
+    from sklearn.decomposition import PCA
+
+    from langboot.perception import NodeClusters, XMeans, transform
+
+    raw = simulation.descriptors["Color"]
+    pca = PCA(n_components=3, random_state=0).fit(transform("Color", raw))
+    Z = pca.transform(transform("Color", raw))
+    xm = XMeans(random_state=0).fit(Z)
+    names = tuple(f"c{k}" for k in range(xm.n_clusters_))
+    nc = NodeClusters("Color", xm.cluster_centers_, names, mean=pca.mean_, components=pca.components_)
+    assert np.array_equal(nc.embed(raw), Z)
+    assert nc.predict(raw) == tuple(names[k] for k in xm.predict(Z))
+    assert not nc.centers.flags.writeable and not nc.components.flags.writeable
+
+
+def test_node_clusters_bad_inputs():
+    from langboot.perception import NodeClusters
+
+    centers = np.zeros((2, 3))
+    with pytest.raises(ValueError, match="1 names for 2 cluster centres"):
+        NodeClusters("Color", centers, ("a",))
+    with pytest.raises(ValueError, match="give both mean and components"):
+        NodeClusters("Color", centers, ("a", "b"), mean=np.zeros(16))
+    nc = NodeClusters("Color", centers, ("a", "b"), mean=np.zeros(16), components=np.eye(3, 16))
+    with pytest.raises(ValueError, match="the Color descriptors have 4 columns; the clusters were fitted on 16"):
+        nc.predict(np.ones((1, 4)))
+    with pytest.raises(ValueError, match="the Contact descriptors have 2 columns; the clusters were fitted on 3"):
+        NodeClusters("Contact", centers, ("a", "b")).predict(np.ones((1, 2)))

@@ -6,11 +6,10 @@ from __future__ import annotations
 import json
 import time
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 from rich.markup import escape
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
 from langboot.cli import app
@@ -28,6 +27,9 @@ from langboot.cli._common import (
 from langboot.cli.world import world_app
 from langboot.errors import require_extra
 
+if TYPE_CHECKING:
+    from rich.progress import Progress
+
 #: What the physics world needs (the physics extra).
 PHYSICS_MODULES = ("mujoco", "imageio", "PIL", "skimage", "sklearn")
 
@@ -35,6 +37,8 @@ DEFAULT_CACHE = Path.home() / ".cache" / "langboot" / "physics"
 
 
 def _bar() -> Progress:
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
     return Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
                     console=err_console, transient=True, disable=State.quiet)
 
