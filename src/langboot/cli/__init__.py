@@ -4,9 +4,12 @@ Every command follows one policy (:mod:`langboot.cli._common`): ``--json`` print
 exactly one JSON document ``{"command", "langboot_version", "result"}``; ``-o/--output``
 names the file a command writes; ``-j/--jobs`` counts worker processes (-1 = all
 cores); errors are one line on stderr and exit status 2; text stays within 100 columns.
-"""
 
-from __future__ import annotations
+The command modules do without ``from __future__ import annotations``: typer reads the
+annotations of every registered command at each start, and as strings they would each
+be compiled and evaluated first (about 50 ms of every command's start-up, measured with
+``benchmarks/bench_startup.py``).
+"""
 
 from typing import Annotated
 

@@ -1,7 +1,5 @@
 """Core commands: reproduce, learn, structure, instruct, rescore."""
 
-from __future__ import annotations
-
 import dataclasses
 import math
 from dataclasses import dataclass

@@ -1,8 +1,6 @@
 """``langboot explore``: the robot chooses its experiments where its model is least sure
 (registered on import; the loop is :mod:`langboot.experiments.explore`)."""
 
-from __future__ import annotations
-
 import time
 from pathlib import Path
 from typing import Annotated

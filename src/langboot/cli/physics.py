@@ -1,8 +1,6 @@
 """CLI of the physics world (registered on import): ``act``, ``world physics-stats`` and the
 physics variants of ``demo`` and ``world simulate`` (called from :mod:`langboot.cli.world`)."""
 
-from __future__ import annotations
-
 import json
 import time
 from pathlib import Path
@@ -36,7 +34,7 @@ PHYSICS_MODULES = ("mujoco", "imageio", "PIL", "skimage", "sklearn")
 DEFAULT_CACHE = Path.home() / ".cache" / "langboot" / "physics"
 
 
-def _bar() -> Progress:
+def _bar() -> "Progress":
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
     return Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),

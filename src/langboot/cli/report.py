@@ -1,7 +1,5 @@
 """CLI commands of the report part (registered on import): ``tables``, ``staged``, ``report``."""
 
-from __future__ import annotations
-
 import enum
 import time
 from dataclasses import dataclass

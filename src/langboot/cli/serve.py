@@ -1,7 +1,5 @@
 """``langboot serve``: the web app (FastAPI under uvicorn)."""
 
-from __future__ import annotations
-
 from pathlib import Path
 from typing import Annotated
 

@@ -1,7 +1,5 @@
 """CLI commands of the speech part (registered on import): ``speech build``, ``speech score``, ``listen``."""
 
-from __future__ import annotations
-
 import enum
 from pathlib import Path
 from typing import Annotated

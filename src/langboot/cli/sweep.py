@@ -1,8 +1,6 @@
 """CLI command ``sweep`` (registered on import), and the Dask options shared by the
 commands that run parallel work (``sweep``, ``staged``, ``speech build``)."""
 
-from __future__ import annotations
-
 import time
 from pathlib import Path
 from typing import Annotated

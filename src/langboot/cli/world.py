@@ -1,7 +1,5 @@
 """CLI commands of the world part (registered on import): ``demo`` and ``world simulate``."""
 
-from __future__ import annotations
-
 import enum
 import time
 from pathlib import Path
