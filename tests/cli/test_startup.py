@@ -134,3 +134,20 @@ def test_act_simulates_without_scikit_learn(model_file, tmp_path):
                                   "--object", "medium green1 box", "rolls the ball")
     assert {"mujoco", "langboot.perception.vision"} <= loaded  # it simulated and looked
     assert heavy(loaded, NOT_FOR_ACT) == []
+
+
+def test_the_benchmark_reads_an_importtime_log(monkeypatch):
+    """benchmarks/bench_startup.py sums a real ``-X importtime`` log per package."""
+    monkeypatch.syspath_prepend(str(ROOT / "benchmarks"))
+    import bench_startup
+
+    proc = subprocess.run([sys.executable, "-X", "importtime", "-c", "import json, langboot.errors"],
+                          capture_output=True, text=True, env=_env(), check=True)
+    own = bench_startup.parse_importtime(proc.stderr)
+    assert {"json", "json.decoder", "langboot", "langboot.errors"} <= set(own)
+    packages = bench_startup.by_package(own)
+    assert packages["json"] == sum(us for m, us in own.items() if m == "json" or m.startswith("json."))
+    # langboot is split one level down, so its own __init__ is counted apart from langboot.errors
+    assert packages["langboot.errors"] == own["langboot.errors"] and packages["langboot"] == own["langboot"]
+    assert sum(packages.values()) == sum(own.values())
+    sys.modules.pop("bench_startup", None)
