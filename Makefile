@@ -6,7 +6,7 @@ PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
-APT_PACKAGES := espeak-ng graphviz chromium sox sphinxtrain sphinxbase-utils pocketsphinx libegl1 libegl-mesa0 libgl1-mesa-dri libgles2 libosmesa6
+APT_PACKAGES := espeak-ng graphviz chromium sox sphinxtrain sphinxbase-utils pocketsphinx libegl1 libegl-mesa0 libgl1-mesa-dri libgles2 libosmesa6 hyperfine
 SHARED := ../shared/AffordancesAndSpeech/bayesian_net
 
 .PHONY: demo test test-fast bench lint docs fuzz system-deps install clean serve
@@ -48,8 +48,9 @@ bench: system-deps $(STAMP)
 	$(BIN)/python benchmarks/bench_speech.py
 	$(BIN)/python benchmarks/bench_physics.py
 	$(BIN)/python benchmarks/bench_web.py
+	$(BIN)/python benchmarks/bench_startup.py
 
-# Fuzz every reader (issues 9 and 19): mutated files, BIF networks from a grammar, audio in
+# Fuzz every reader (hostile and careless files must give clear errors, never a crash): mutated files, BIF networks from a grammar, audio in
 # every format libsndfile writes, the service's form fields: 9,200 Hypothesis cases for each
 # of 11 readers (>= 100,000 in all), each under a memory cap (address space + 1 GiB) and
 # 10 s; prints the cases, the slowest case and peak memory, and the crashes (any fails the run).

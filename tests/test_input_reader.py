@@ -1,4 +1,4 @@
-"""Every file langboot reads goes through the hardened reader of :mod:`langboot._io` (issue 19).
+"""Every file langboot reads goes through the hardened reader of :mod:`langboot._io`.
 
 The reader refuses anything but a regular file (a FIFO would hang, ``/dev/zero`` would
 exhaust memory), files over ``max_file_bytes``, and JSON nested deeper than
@@ -85,7 +85,7 @@ def test_the_walk_finds_each_kind_of_read():
                                                          "json.loads"]
 
 
-# -- the readers that went around it (issue 19, item 6) -------------------------------------
+# -- the readers that went around it -------------------------------------
 @contextlib.contextmanager
 def no_hang(seconds: int = 5):
     """Fail (instead of hanging the suite) when the block blocks, e.g. opening a FIFO."""

@@ -1,4 +1,4 @@
-"""The one output guard (issue 19): what is never written, standard output, folders filled in
+"""The one output guard: what is never written, standard output, folders filled in
 place, and write errors that name the file.
 
 As root, a test could replace ``/dev/null``: these tests only check that the guard refuses

@@ -113,10 +113,6 @@ class ExternalToolError(LangbootError, RuntimeError):
     """An external program (espeak-ng, pocketsphinx, graphviz, chromium) is missing or failed."""
 
 
-class ImpossibleRequestError(LangbootError, ValueError):
-    """The evidence has probability zero under the model."""
-
-
 class InvalidRequestError(LangbootError, ValueError):
     """A request that cannot be acted on as given: no objects on the table, an empty instruction."""
 

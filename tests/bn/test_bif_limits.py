@@ -1,4 +1,4 @@
-"""What a BIF file may cost (issue 19, items 3, 4 and 15): the sum of its tables, the joint
+"""What a BIF file may cost: the sum of its tables, the joint
 size, a linear-time tokenizer, short error messages, and checked ``langboot_*`` properties."""
 
 from __future__ import annotations

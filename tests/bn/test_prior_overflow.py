@@ -1,4 +1,4 @@
-"""A prior whose pseudo counts overflow a float is refused, not fitted into all-zero tables (issue 19, item 12)."""
+"""A prior whose pseudo counts overflow a float is refused, not fitted into all-zero tables."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Every path a command writes goes through the one output guard (issue 19, items 1, 2, 10, 15).
+"""Every path a command writes goes through the one output guard.
 
 The authors' data is copied to ``tmp_path`` first: on the code before the guard, these
 commands overwrote their inputs. Devices are simulated with FIFOs; ``/dev/null`` itself

@@ -1,4 +1,4 @@
-"""Judgement rows that would change every score without a word (issue 19, item 14): a judged node
+"""Judgement rows that would change every score without a word: a judged node
 none of whose values has a majority, and an instruction given twice."""
 
 from __future__ import annotations

@@ -1,5 +1,5 @@
 """Findings about words a custom vocabulary lacks are "not applicable", not an error at the
-end of ``report`` (issue 19, item 11)."""
+end of ``report``."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Fuzzing from grammars (issue 19): generated BIF networks, audio in every format libsndfile
+"""Fuzzing from grammars: generated BIF networks, audio in every format libsndfile
 writes, and the service's form fields.
 
 Mutations of one seed file mostly stop at the first malformed token; a grammar reaches

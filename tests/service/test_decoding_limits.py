@@ -1,4 +1,4 @@
-"""The speech endpoint on hostile form fields and audio (issue 19, items 5, 7, 8 and 15):
+"""The speech endpoint on hostile form fields and audio:
 nested ``objects``, codecs libsndfile cannot seek in memory, headers that claim too much."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Slow and half-open clients cannot shut others out of the server (issue 19, item 13).
+"""Slow and half-open clients cannot shut others out of the server.
 
 Real sockets on 127.0.0.1: a server process with the protocol ``langboot serve`` uses,
 under an open-file limit of 256, and 231 clients that send half a request and wait.

@@ -1,5 +1,5 @@
 """What audio may cost is checked from its header, before decoding, and decoding goes in
-blocks (issue 19, items 5, 8 and 15): samples decoded, GSM 6.10 and G.721 in memory, and
+blocks: samples decoded, GSM 6.10 and G.721 in memory, and
 sample sizes that are not whole bytes."""
 
 from __future__ import annotations

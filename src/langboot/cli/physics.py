@@ -1,16 +1,13 @@
 """CLI of the physics world (registered on import): ``act``, ``world physics-stats`` and the
 physics variants of ``demo`` and ``world simulate`` (called from :mod:`langboot.cli.world`)."""
 
-from __future__ import annotations
-
 import json
 import time
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 from rich.markup import escape
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
 from langboot._json import to_jsonable
@@ -29,13 +26,18 @@ from langboot.cli._common import (
 from langboot.cli.world import world_app
 from langboot.errors import require_extra
 
+if TYPE_CHECKING:
+    from rich.progress import Progress
+
 #: What the physics world needs (the physics extra).
 PHYSICS_MODULES = ("mujoco", "imageio", "PIL", "skimage", "sklearn")
 
 DEFAULT_CACHE = Path.home() / ".cache" / "langboot" / "physics"
 
 
-def _bar() -> Progress:
+def _bar() -> "Progress":
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
     return Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
                     console=err_console, transient=True, disable=State.quiet)
 
@@ -281,7 +283,7 @@ def act_cmd(
     if learn is not None and (experience is None or record is None):
         raise typer.BadParameter("--learn needs --experience (what the model learned from) and --record (what it "
                                  "did since)")
-    # Every file and folder act writes is checked before the work (issue 19).
+    # Every file and folder act writes is checked before the work.
     from langboot.cli._outputs import output_file, output_folder, output_suffix
 
     inputs = [model, experience, scene]

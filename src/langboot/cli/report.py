@@ -1,7 +1,5 @@
 """CLI commands of the report part (registered on import): ``tables``, ``staged``, ``report``."""
 
-from __future__ import annotations
-
 import enum
 import time
 from dataclasses import dataclass
@@ -118,8 +116,8 @@ def staged(
     from langboot.experiments.conditions import corpus_datasets
     from langboot.experiments.report import staged_frame
 
-    output_file(output, "staged-csv", inputs=[data], force=force)  # before the work (issue 9)
-    if plot is not None:  # the figure's file is checked like any output (issue 19)
+    output_file(output, "staged-csv", inputs=[data], force=force)  # a bad path fails now, not after the work
+    if plot is not None:  # the figure's file is checked like any output
         output_suffix(plot, (".svg", ".png", ".pdf"), "--plot")
         output_file(plot, "figure", inputs=[data, output], force=force, option="--plot")
     corpus = read_corpus(data)
@@ -195,7 +193,7 @@ def report(
     from langboot.data import read_corpus
     from langboot.report import write_report
 
-    output_folder(output, "report", inputs=[data, iterated], force=force)  # fails before the work (issue 9)
+    output_folder(output, "report", inputs=[data, iterated], force=force)  # a bad path fails now, not after the work
     corpus = read_corpus(data)
     t0 = time.perf_counter()
     with progress_bar() as update:

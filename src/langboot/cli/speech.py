@@ -1,7 +1,5 @@
 """CLI commands of the speech part (registered on import): ``speech build``, ``speech score``, ``listen``."""
 
-from __future__ import annotations
-
 import enum
 from pathlib import Path
 from typing import Annotated
@@ -135,7 +133,7 @@ def build(
     from langboot.cli._outputs import check_cache, folder_in_place
     from langboot.cli.sweep import backend
 
-    check_cache(cache, inputs=[data])  # the cache is written: never inside the data (issue 19)
+    check_cache(cache, inputs=[data])  # the cache is written: never inside the data
     ctx, workers = backend(scheduler, dask_workers, n_jobs(jobs))
     with ctx, Progress(
         TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
@@ -319,7 +317,7 @@ def evidence(
     if len(utterances) != len(recognized):
         raise LangbootError(f"{build_dir}: {len(utterances)} utterances but {len(recognized)} recognized rows")
     conf = confidence_matrix(utterances, recognized.schema.word_names)
-    settings = read_build_settings(build_dir)  # hardened reader (issue 19)
+    settings = read_build_settings(build_dir)  # hardened reader
     heard_utts = None
     if heard:
         with Progress(console=_err, transient=True, disable=State.quiet) as bar:
@@ -443,7 +441,7 @@ def iterate_cmd(
         write_study,
     )
 
-    # Checked before the work (issue 9); marked complete when written.
+    # Checked before the work (a bad path fails at once, not after minutes); marked complete when written.
     with folder_in_place(out, "iterated-corpus", inputs=[build_dir, impossible_build]):
         spoken = load_spoken_corpus(build_dir)
         settings = IterateSettings(rounds=rounds, soft=soft, lam=lam, folds=folds, asr_floor=asr_floor,

@@ -294,7 +294,7 @@ def simulate_physics(
     settings = PhysicsSettings() if settings is None else settings
     cache = None if cache_dir is None else Path(cache_dir) / f"physics-{settings.key()}.json"
     if cache is not None and os.path.lexists(cache):
-        try:  # hardened reader: a FIFO, a huge or deeply nested file is an entry simulated again (issue 19)
+        try:  # hardened reader: a FIFO, a huge or deeply nested file is an entry simulated again
             result = PhysicsExperiments.from_dict(read_input_json(cache, what="physics cache"))
         except (ValueError, KeyError, TypeError, AttributeError):
             result = None  # a stale or damaged cache entry is simulated again

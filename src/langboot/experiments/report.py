@@ -323,17 +323,10 @@ def compute_report(
     )
 
 
-def report_json(data: ReportData) -> dict[str, Any]:
-    """``data/report.json``: the numbers of the report as plain JSON."""
-    from langboot._json import to_jsonable
-
-    return to_jsonable(data)
-
-
 def read_study(iterated: str | Path) -> IterateReport:
     """The study of ``langboot speech iterate --study`` (a folder or its ``iterate/study.json``),
     read through the hardened reader first: a FIFO, a device, a huge or a deeply nested
-    file is an error naming it, never a hang or a traceback (issue 19)."""
+    file is an error naming it, never a hang or a traceback."""
     from langboot._io import read_input_json
 
     out = Path(iterated)

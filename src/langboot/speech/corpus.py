@@ -649,7 +649,7 @@ def read_utterances(path: str | Path) -> list[Utterance]:
     from langboot._io import read_input_jsonl
 
     out = []
-    for n, d in read_input_jsonl(path, what="utterances file"):  # hardened: FIFO, size, depth (issue 19)
+    for n, d in read_input_jsonl(path, what="utterances file"):  # hardened: FIFO, size, depth
         try:
             out.append(Utterance(int(d["index"]), d["voice"], d["text"], Recognition.from_dict(d), d["key"]))
         except (KeyError, TypeError, ValueError, AttributeError) as exc:

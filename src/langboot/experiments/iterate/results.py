@@ -327,7 +327,7 @@ class IterateStudy:
         return pd.DataFrame(rows)
 
     def goals(self) -> dict[str, Any]:
-        """Issue 12's goals, measured on the last round of each run (never the best one).
+        """The study's goals, measured on the last round of each run (never the best one).
 
         ``bag_error_reduction``: 1 - bag errors / the 1-best's (goal >= 0.30);
         ``soft_gap_recovered``: (iterated - 1-best) / (transcriptions - 1-best) soft
@@ -436,10 +436,5 @@ class IterateReport:
     source: str
     goals: dict[str, Any]
     tables: dict[str, pd.DataFrame]
-
-    @classmethod
-    def from_study(cls, study: IterateStudy, source: str = "computed") -> IterateReport:
-        """The report part of a computed study."""
-        return cls(source, study.goals(), study.tables())
 
 
