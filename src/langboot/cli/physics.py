@@ -1,6 +1,7 @@
 """CLI of the physics world (registered on import): ``act``, ``world physics-stats`` and the
 physics variants of ``demo`` and ``world simulate`` (called from :mod:`langboot.cli.world`)."""
 
+import contextlib
 import json
 import time
 from pathlib import Path
@@ -318,43 +319,45 @@ def act_cmd(
         grounding = word_grounding(desc, [r["Action"] for r in recs],
                                    experience_concepts(bags, [i % n_exp for i in range(len(bags))], n_exp))
         perceiver = EffectPerceiver(desc, tuple(recs), naming="words", grounding=grounding)
-    world = PhysicsWorld(scene, camera=camera)
-    r = act(m, table, instruction, world=world, perceiver=perceiver, seed=seed, video=video is not None,
-            attempts=attempts)
-    added = 0
-    if record_plan is not None:
-        from langboot._io import in_place
-        from langboot.experiments.act import record_experience
+    # Closed here, on this thread: a GL context left to the garbage collector is freed at any
+    # moment, which releases whatever context is current, also another world's mid-render.
+    with contextlib.closing(PhysicsWorld(scene, camera=camera)) as world:
+        r = act(m, table, instruction, world=world, perceiver=perceiver, seed=seed, video=video is not None,
+                attempts=attempts)
+        added = 0
+        if record_plan is not None:
+            from langboot._io import in_place
+            from langboot.experiments.act import record_experience
 
-        with in_place(record_plan, "experience"):
-            added = record_experience(record, [r], m.schema_)
-    if learn is not None:
-        from langboot.data import read_corpus
-        from langboot.data.io import read_experiments
+            with in_place(record_plan, "experience"):
+                added = record_experience(record, [r], m.schema_)
+        if learn is not None:
+            from langboot.data import read_corpus
+            from langboot.data.io import read_experiments
 
-        assert experience is not None and record is not None
-        trained = read_corpus(experience)
-        data = trained.get("labeled")
-        per = max(1, len(data) // max(1, len(trained.experiments.ids)))
-        recorded = read_experiments(record / "config" / "affdata.txt", m.schema_)
-        m.with_experience(data, recorded.dataset, weight=per).save(learn)
-    if video is not None and r.video is not None:
-        from langboot.world.physics.media import write_animation
+            assert experience is not None and record is not None
+            trained = read_corpus(experience)
+            data = trained.get("labeled")
+            per = max(1, len(data) // max(1, len(trained.experiments.ids)))
+            recorded = read_experiments(record / "config" / "affdata.txt", m.schema_)
+            m.with_experience(data, recorded.dataset, weight=per).save(learn)
+        if video is not None and r.video is not None:
+            from langboot.world.physics.media import write_animation
 
-        write_animation(r.video, video, frame_dt=r.video_dt)
-    if still is not None:
-        from langboot.world.physics.media import write_still
-        from langboot.world.physics.world import CameraSettings
+            write_animation(r.video, video, frame_dt=r.video_dt)
+        if still is not None:
+            from langboot.world.physics.media import write_still
+            from langboot.world.physics.world import CameraSettings
 
-        if r.still is not None:
-            write_still(r.still, still)
-        else:  # refused: show the scene as it is
-            import numpy as np
+            if r.still is not None:
+                write_still(r.still, still)
+            else:  # refused: show the scene as it is
+                import numpy as np
 
-            from langboot.experiments.act import placements
+                from langboot.experiments.act import placements
 
-            world.reset(placements(table), np.random.default_rng(seed))
-            write_still(world.render(CameraSettings().still), still)
+                world.reset(placements(table), np.random.default_rng(seed))
+                write_still(world.render(CameraSettings().still), still)
     if json_out:
         emit_json("act", {**to_jsonable(r), "recorded": added, "learned": None if learn is None else str(learn)})
         return
