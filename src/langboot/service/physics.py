@@ -96,7 +96,18 @@ class SharedWorld:
         self.run(lambda world: None)
 
     def close(self) -> None:
-        """Stop the worker thread of the physics world."""
+        """Close the world on its own thread, then stop that thread.
+
+        Its GL contexts are current on that thread: left to the garbage collector, they
+        would be freed later from another thread, where EGL refuses them (EGL_BAD_ACCESS)
+        and the failed release can spoil the rendering of other worlds in the process.
+        """
+        world, self._world = self._world, None
+        if world is not None:
+            try:
+                self._executor.submit(world.close).result()
+            except RuntimeError:  # the thread was already stopped
+                pass
         self._executor.shutdown(wait=True, cancel_futures=True)
 
 
