@@ -584,9 +584,9 @@ def check_output(
     if not parent.is_dir():
         raise OutputPathError(f"{option} {text!r}: {parent} is not a folder")
     try:
-        fd, probe = tempfile.mkstemp(prefix=f"{_tmp_prefix(p)}{os.getpid()}-probe-", dir=parent)
-        os.close(fd)
-        os.unlink(probe)
+        # An unnamed file (O_TMPFILE on Linux): a signal in the middle leaves nothing behind.
+        with tempfile.TemporaryFile(dir=parent):
+            pass
     except OSError as exc:
         raise OutputPathError(f"{option} {text!r}: the folder {parent} is not writable ({exc.strerror})") from None
     remove_stale(p)

@@ -54,7 +54,6 @@ def _attempt(action, obj, readings, seed):
 def test_record_experience_appends_in_the_authors_layout(tmp_path):
     from dataclasses import replace
 
-    from langboot.data import read_corpus  # noqa: F401 - the layout's reader
     from langboot.data.descriptors import read_descriptors
     from langboot.data.io import read_experiments
     from langboot.experiments.act import ActResult, record_experience

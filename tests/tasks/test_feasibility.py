@@ -43,7 +43,8 @@ def test_calibration_sees_only_the_robots_own_descriptions(world_data, monkeypat
     assert len(seen) == cal.n_cases == len(world_data)
     assert all(any(set(case) <= b for b in bags) for case in seen)
     impossible = {tuple(content_words(m.words(t).words)) for t in ("rolls the big box", "slides the yellow ball")}
-    assert not impossible & set(seen) or all(any(set(c) <= b for b in bags) for c in impossible & set(seen))
+    # Boxes never roll and balls never slide in this world: no case is the impossible requests' words.
+    assert not impossible & set(seen)
 
 
 def test_threshold_refuses_the_stated_share_of_held_out_cases(world_data):
