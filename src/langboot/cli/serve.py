@@ -36,6 +36,23 @@ def serve(
         int, typer.Option(min=1, help="Open connections at most (also kept below the open-file limit); beyond it "
                                       "the connection waiting longest for its request is closed.")
     ] = 200,
+    database: Annotated[
+        str | None, typer.Option(help="Teach mode's database: a SQLAlchemy URL or an SQLite file (default "
+                                      "~/.local/share/langboot/teach.sqlite; env LANGBOOT_DATABASE).",
+                                 envvar="LANGBOOT_DATABASE")
+    ] = None,
+    token: Annotated[
+        str | None, typer.Option(help="Teaching (writes under /api/teach) needs 'Authorization: Bearer TOKEN'. "
+                                      "Without it a server bound beyond this machine is read-only.",
+                                 envvar="LANGBOOT_TOKEN")
+    ] = None,
+    perception_experiments: Annotated[
+        int, typer.Option(min=4, help="Physics experiments the robot explores alone before it is taught; its "
+                                      "effect perception clusters them (simulated once, then cached).")
+    ] = 30,
+    physics_cache: Annotated[
+        Path | None, typer.Option(help="Cache of simulated physics experiments (default ~/.cache/langboot/physics).")
+    ] = None,
 ) -> None:
     """Serve the page and JSON API: put objects on the table, type or say an instruction, explore words.
 
@@ -60,8 +77,9 @@ def serve(
     for m in registry.values():
         console.print(f"model [bold]{m.name}[/]: {m.description}", highlight=False)
     renderer, actor = _scene(scene)
+    teach = _teach(registry, database, token, host, actor, data, perception_experiments, physics_cache)
     web = create_app(registry, recognition=RecognitionPool(n_workers=asr_workers), renderer=renderer, actor=actor,
-                     warm_recognizer=True)
+                     warm_recognizer=True, teach=teach)
     console.print(f"serving on http://{host}:{port}/  (API docs: http://{host}:{port}/docs; Ctrl-C stops)",
                   highlight=False)
     from langboot.service.connections import protocol_class
@@ -73,6 +91,32 @@ def serve(
     uvicorn.run(web, host=host, port=port, log_level="warning", access_log=False,
                 http=protocol_class(request_timeout=request_timeout, max_connections=cap),  # type: ignore[arg-type]
                 timeout_keep_alive=5, h11_max_incomplete_event_size=16 * 1024)
+
+
+def _teach(registry, database: str | None, token: str | None, host: str, actor, data: Path | None,
+           perception_experiments: int, physics_cache: Path | None):
+    """Teach mode's sessions over the database (None when the teach extra is missing: /teach answers 503)."""
+    try:
+        from langboot.store import TeachStore
+    except ImportError:
+        console.print("[yellow]teach mode is off:[/] it needs pip install 'langboot[teach]'", highlight=False)
+        return None
+    from langboot.experiments.teach import RobotSenses, Teacher
+    from langboot.service.teach import LOCAL_HOSTS, TeachService
+
+    store = TeachStore.open(database)
+    cache = physics_cache if physics_cache is not None else Path.home() / ".cache" / "langboot" / "physics"
+
+    def senses() -> RobotSenses:
+        return RobotSenses.learn(perception_experiments, cache_dir=cache)
+
+    run = None if actor is None else actor.world.run_fn
+    teacher = Teacher(store, senses=senses, run_in_world=run)
+    local = host in LOCAL_HOSTS
+    service = TeachService(teacher, registry, token=token, local_only=local,
+                           authors_root=data)
+    console.print(f"teach mode: {store.url} ({service.policy}; the page: /teach)", highlight=False)
+    return service
 
 
 #: File descriptors kept for the process itself (models, the recognizer's pipes, logs).

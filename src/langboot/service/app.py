@@ -39,6 +39,7 @@ from langboot.service.routes import ROUTERS
 from langboot.service.routes.pages import mount_static
 from langboot.service.scene import SceneRenderer, SvgSceneRenderer
 from langboot.service.state import Service, speech_available
+from langboot.service.teach import TeachService
 
 DESCRIPTION = ("A robot that learned what words mean follows typed and spoken instructions on a table of "
                "objects (Salvi et al., IEEE TSMC-B 2012). Limits: see `GET /api/limits`.")
@@ -48,6 +49,11 @@ DESCRIPTION = ("A robot that learned what words mean follows typed and spoken in
 async def lifespan(app: FastAPI, *, warm_recognizer: bool = False) -> AsyncIterator[None]:
     """Start the recognizer workers (when ``warm_recognizer``); on the way out, stop them and close the scene."""
     service: Service = app.state.service
+    teach = getattr(app.state, "teach", None)
+    if teach is not None:  # the learners' models served from the start (instruct works before any teaching)
+        import anyio.to_thread
+
+        await anyio.to_thread.run_sync(teach.serve_all)
     if warm_recognizer and service.recognition is not None:
         import anyio.to_thread
 
@@ -55,6 +61,8 @@ async def lifespan(app: FastAPI, *, warm_recognizer: bool = False) -> AsyncItera
         await anyio.to_thread.run_sync(service.recognition.warm, vocabularies)
     yield
     service.close()
+    if teach is not None:
+        teach.teacher.store.close()
 
 
 def create_app(
@@ -65,6 +73,7 @@ def create_app(
     renderer: SceneRenderer | None = None,
     actor: PhysicsActor | None = None,
     warm_recognizer: bool = False,
+    teach: TeachService | None = None,
 ) -> FastAPI:
     """The web application serving ``registry``'s models.
 
@@ -83,6 +92,9 @@ def create_app(
         endpoint answers 503.
     warm_recognizer : bool
         Start the recognizer workers at start-up instead of on the first recording.
+    teach : TeachService, optional
+        Teach mode's sessions over a teaching store (``/teach``, ``/api/teach``); without
+        it those routes answer 503. Its registry must be ``registry``.
     """
     limits = limits or ServiceLimits()
     service = Service(registry, limits, recognition or RecognitionPool(), renderer or SvgSceneRenderer(),
@@ -91,6 +103,7 @@ def create_app(
                   redoc_url=None, lifespan=functools.partial(lifespan, warm_recognizer=warm_recognizer),
                   exception_handlers=EXCEPTION_HANDLERS)
     app.state.service = service
+    app.state.teach = teach
     app.add_middleware(BodyLimitMiddleware, limits=limits)
     mount_static(app)
     for router in ROUTERS:

@@ -83,7 +83,7 @@ RendererDep = Annotated[SceneRenderer, Depends(get_renderer)]
 ActorDep = Annotated[PhysicsActor | None, Depends(get_actor)]
 
 #: The path parameter naming a served model.
-ModelName = Annotated[str, Path(description="A served model's name (GET /api/models).", max_length=40)]
+ModelName = Annotated[str, Path(description="A served model's name (GET /api/models).", max_length=70)]
 
 
 def content_type(allowed: tuple[str, ...]) -> Callable[[Request], Awaitable[None]]:

@@ -17,8 +17,11 @@ from langboot.data.conditions import LABELED, Topology
 from langboot.data.schema import OBJECT_FEATURES
 from langboot.errors import UnknownValueError
 
-#: What a model name may look like (it appears in URLs).
-NAME_PATTERN = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,39}$")
+#: What a model name may look like (it appears in URLs); ``teach:NAME`` names a learner's
+#: model (teach mode, :mod:`langboot.service.teach`).
+NAME_PATTERN = re.compile(r"^(?:[A-Za-z0-9][A-Za-z0-9_.-]{0,39}|teach:[A-Za-z0-9_.-]{1,64})$")
+#: The prefix of the names of learners' models.
+TEACH_PREFIX = "teach:"
 
 
 class UnknownModelError(UnknownValueError):
@@ -38,7 +41,8 @@ class ServedModel:
     def __post_init__(self) -> None:
         if not NAME_PATTERN.match(self.name):
             raise ValueError(
-                f"model name {self.name!r} must be 1-40 letters, digits, '.', '_' or '-' (it is part of URLs)"
+                f"model name {self.name!r} must be 1-40 letters, digits, '.', '_' or '-' (it is part of URLs), or "
+                f"{TEACH_PREFIX}LEARNER"
             )
         missing = [n for n in ("Action", *OBJECT_FEATURES) if n not in self.model.schema_]
         if missing:
@@ -67,7 +71,12 @@ class ServedModel:
 
 
 class ModelRegistry(Mapping[str, ServedModel]):
-    """An ordered, read-only collection of :class:`ServedModel` by name (the first is the default)."""
+    """An ordered collection of :class:`ServedModel` by name (the first is the default).
+
+    The models given at start-up are read-only; teach mode adds, replaces and removes
+    its learners' models (names ``teach:LEARNER``) with :meth:`put` and :meth:`remove`,
+    thread-safely. A served model is immutable: a request that got one keeps using it.
+    """
 
     def __init__(self, models: Sequence[ServedModel]) -> None:
         if not models:
@@ -77,6 +86,26 @@ class ModelRegistry(Mapping[str, ServedModel]):
             if m.name in self._models:
                 raise ValueError(f"two models are named {m.name!r}; give each --model its own NAME=")
             self._models[m.name] = m
+        self._fixed = frozenset(self._models)
+        self._write = threading.Lock()
+
+    def put(self, model: ServedModel) -> None:
+        """Add or replace a learner's model (its name must start with :data:`TEACH_PREFIX`)."""
+        if not model.name.startswith(TEACH_PREFIX):
+            raise ValueError(f"only learners' models ({TEACH_PREFIX}NAME) can be added; got {model.name!r}")
+        with self._write:
+            models = dict(self._models)
+            models[model.name] = model
+            self._models = models  # a new dict: readers iterating the old one are not disturbed
+
+    def remove(self, name: str) -> None:
+        """Drop a learner's model (nothing when it is not served)."""
+        if name in self._fixed:
+            raise ValueError(f"model {name!r} was given at start-up and cannot be removed")
+        with self._write:
+            models = dict(self._models)
+            models.pop(name, None)
+            self._models = models
 
     def __getitem__(self, name: str) -> ServedModel:
         try:

@@ -11,6 +11,7 @@ module                 routes
 :mod:`.act`            ``.../act`` (the physics world)
 :mod:`.words`          ``.../words``, ``.../words/{word}``, ``.../network.svg``
 :mod:`.compare`        ``/api/compare``, ``/api/compare.svg``
+:mod:`.teach`          ``/teach`` (teach mode's page), ``/api/teach/...``
 =====================  ==============================================================
 
 A route reads the app's state through :mod:`langboot.service.deps` and raises
@@ -21,11 +22,11 @@ from __future__ import annotations
 
 from fastapi import APIRouter
 
-from langboot.service.routes import act, compare, health, instructions, models, pages, table, words
+from langboot.service.routes import act, compare, health, instructions, models, pages, table, teach, words
 
 ROUTERS: tuple[APIRouter, ...] = (
     pages.router, health.router, models.router, table.router, instructions.router, act.router, words.router,
-    compare.router,
+    compare.router, teach.router,
 )
 
 __all__ = ["ROUTERS"]
