@@ -143,6 +143,7 @@ EXTRA_OF_MODULE: dict[str, str] = {
     "markupsafe": "report", "tabulate": "report",
     "pgmpy": "oracles", "pyagrum": "oracles",
     "fastapi": "web", "uvicorn": "web", "multipart": "web", "httpx": "web",
+    "sqlalchemy": "teach", "alembic": "teach", "psycopg": "postgres",
     "mujoco": "physics", "gymnasium": "physics", "imageio": "physics", "PIL": "physics", "skimage": "physics",
 }
 
