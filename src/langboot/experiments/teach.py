@@ -444,10 +444,10 @@ class Teacher:
                 note = note or Path(model_path).name
             from langboot.bn.persistence import settings_to_json
 
-            learner = self.store.create_learner(name, origin="model", note=note,
-                                                schema={"settings": settings_to_json(model.settings_)})
+            learner = self.store.create_learner(name, origin="model", note=note)
             self.store.save_model(name, version=0, model_json=json.dumps(model.to_dict()),
-                                  summary={**model_summary(model), "from": note})
+                                  summary={**model_summary(model), "from": note,
+                                           "settings": settings_to_json(model.settings_)})
         elif origin == "authors":
             if authors_root is None:
                 raise ValueError("a learner from the authors' data needs their folder")
@@ -472,9 +472,9 @@ class Teacher:
         return records, texts
 
     def _estimator(self, name: str) -> WordAffordanceModel | None:
-        """The settings a learner from a model file learns with (the file's)."""
-        schema = self.store.learner(name).schema or {}
-        settings = schema.get("settings")
+        """The settings a learner from a model file learns with (the file's, kept with model version 0)."""
+        first = next((m for m in self.store.models(name) if m.version == 0), None)
+        settings = None if first is None else first.summary.get("settings")
         if not settings:
             return None
         return WordAffordanceModel.from_params(settings)
@@ -515,9 +515,9 @@ class Teacher:
             model = self._stored_model(name)  # the file's network until the first description
         else:
             model = learn(records, texts, estimator=self._estimator(name))
-            self.store.save_model(name, version=learner.version,
-                                  model_json="" if model is None else json.dumps(model.to_dict()),
-                                  summary=model_summary(model))
+            if model is not None:  # nothing described: no model to keep
+                self.store.save_model(name, version=learner.version, model_json=json.dumps(model.to_dict()),
+                                      summary=model_summary(model))
         self._remember(name, learner.version, model)
         return model
 
@@ -562,10 +562,13 @@ class Teacher:
         seconds = time.perf_counter() - started
         changes = model_changes(before, model)
         if word is None:
-            if changes:
-                word = changes[0].word
-            elif description is not None and model is not None:
-                word = next((w for w in tokenize(description.text) if w in model.schema_.word_names), None)
+            # The first word that gained or lost a parent, else the description's first linked
+            # word, else its first known word.
+            linked = [c.word for c in changes if c.after or c.before]
+            said = [] if description is None or model is None else \
+                [w for w in tokenize(description.text) if w in model.schema_.word_names]
+            with_parents = [w for w in said if model is not None and model.structure_.parents_of(w)]
+            word = next(iter(linked + with_parents + said + [c.word for c in changes]), None)
         return Relearned(self.store.learner(name), description, changes, word,
                          word_table(before, word) if word else None, word_table(model, word) if word else None,
                          seconds, tuple(rescored))
