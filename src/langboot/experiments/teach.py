@@ -408,6 +408,7 @@ class Teacher:
         self._locks_lock = threading.Lock()
         self._models: dict[str, _Cached] = {}
         self._previous: dict[str, _Cached] = {}
+        self._records: dict[str, dict[int, dict[str, str]]] = {}
         self._senses_lock = threading.Lock()
 
     # -- learners --------------------------------------------------------------------------
@@ -464,12 +465,12 @@ class Teacher:
     # -- the model -------------------------------------------------------------------------
     def training(self, name: str) -> tuple[list[dict[str, str]], list[str]]:
         """The records and texts the learner's model is learned from (one per active description)."""
-        exps = {e.id: e for e in self.store.experiences(name)}
-        records, texts = [], []
-        for d in self.store.descriptions(name):
-            records.append(dict(exps[d.experience_id].record))
-            texts.append(d.text)
-        return records, texts
+        descriptions = self.store.descriptions(name)
+        # Experiences never change once stored: read again only when one is new here.
+        known = self._records.setdefault(name, {})
+        if any(d.experience_id not in known for d in descriptions):
+            known.update({e.id: dict(e.record) for e in self.store.experiences(name)})
+        return [dict(known[d.experience_id]) for d in descriptions], [d.text for d in descriptions]
 
     def _estimator(self, name: str) -> WordAffordanceModel | None:
         """The settings a learner from a model file learns with (the file's, kept with model version 0)."""
