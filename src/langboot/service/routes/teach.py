@@ -234,7 +234,14 @@ async def media(learner: Learner, experience: ExperienceId, kind: str, teach: Te
     """An experience's clip (``clip``) or camera still (``still0``)."""
     if not MEDIA_KIND.match(kind):
         raise ApiError(404, "not_found", f"media {kind!r}: it is 'clip' or 'still0'..'still9'")
-    data, mime = await _thread(teach.teacher.store.media, learner, experience, kind)
+    from langboot.store import InvalidFieldError
+
+    def read() -> tuple[bytes, str]:
+        try:
+            return teach.teacher.store.media(learner, experience, kind)
+        except InvalidFieldError as exc:  # an experience without that picture
+            raise ApiError(404, "not_found", str(exc).partition(": ")[2] or str(exc)) from None
+    data, mime = await _thread(read)
     return Response(data, media_type=mime, headers={"Cache-Control": "private, max-age=3600"})
 
 
