@@ -415,19 +415,23 @@ def describing_records(experiments: PhysicsExperiments) -> tuple[dict[str, str],
     record's ObjVel and Contact are set to the readings that the event's concept implies
     (long contact for a lift, a still object for a miss, ...). Everything else is the truth.
     """
-    out = []
-    for rec, concept in zip(experiments.truth, experiments.concepts, strict=True):
-        r = dict(rec)
-        if concept == "rises":
-            r["Contact"] = "long"
-        else:
-            r["Contact"] = "short" if r["Action"] == "grasp" else r["Contact"]
-            if concept == "still":
-                r["ObjVel"] = "slow"
-            elif r["ObjVel"] == "slow":
-                r["ObjVel"] = "medium"
-        out.append(r)
-    return tuple(out)
+    return tuple(describing_record(rec, concept)
+                 for rec, concept in zip(experiments.truth, experiments.concepts, strict=True))
+
+
+def describing_record(truth: Mapping[str, str], concept: str) -> dict[str, str]:
+    """One record of :func:`describing_records`: the truth, with ObjVel and Contact set to
+    the readings that ``concept`` (what really happened) implies."""
+    r = dict(truth)
+    if concept == "rises":
+        r["Contact"] = "long"
+    else:
+        r["Contact"] = "short" if r["Action"] == "grasp" else r["Contact"]
+        if concept == "still":
+            r["ObjVel"] = "slow"
+        elif r["ObjVel"] == "slow":
+            r["ObjVel"] = "medium"
+    return r
 
 
 # -- effect statistics ------------------------------------------------------------------------

@@ -654,8 +654,24 @@ class Teacher:
                 "before": None if a is None else a.to_dict(), "after": None if b is None else b.to_dict()}
 
 
+
+
+def witnessed_record(truth: Mapping[str, str], event: str) -> dict[str, str]:
+    """What a person who watched an experience's clip saw happen, as a record the
+    describer can put in words (:func:`langboot.experiments.physics.describing_record` of
+    the simulator's truth and the event's concept). For simulated teachers (tests,
+    benchmarks): the robot never learns from the truth itself."""
+    from langboot.experiments.physics import describing_record
+    from langboot.world.physics.outcome import EVENT_CONCEPT
+
+    concept = EVENT_CONCEPT[event]
+    if concept is None:  # a touch that pushed the object
+        concept = "rolls" if truth["Shape"] == "circle" else "slides"
+    return describing_record(truth, concept)
+
+
 __all__ = [
     "ACTIONS", "EFFECT_NODES", "Performed", "Relearned", "RobotSenses", "Teacher", "WordChange", "WordTable",
     "choose_trial", "learn", "learner_schema", "linked_words", "model_changes", "model_summary", "perform",
-    "vocabulary_of", "word_table",
+    "vocabulary_of", "witnessed_record", "word_table",
 ]

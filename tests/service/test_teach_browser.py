@@ -1,0 +1,240 @@
+"""Teaching an empty learner in a real browser (Debian's Chromium, driven by Playwright).
+
+``langboot serve`` runs for real, with the physics world and a fresh database. Through
+the teach page, the robot does 40 things in MuJoCo (the object and action drawn as the
+experimenter of the physics runs draws them), and each clip is described three times by
+typing into the page: the project's describer writes the sentences, from what a person
+watching the clip saw (:func:`langboot.experiments.teach.witnessed_record`). Then the
+learned network links every colour word to Color and "rolls" to an effect node, the
+taught model follows "rolls the ball", the learner and its model survive a restart, and
+one description spoken through Chromium's fake microphone joins an experience with the
+recognizer's N-best list.
+
+With ``LANGBOOT_SCREENSHOTS=DIR`` the test saves the page's states as PNG files there
+(docs/images/teach-*.png are made so).
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import time
+from pathlib import Path
+
+import httpx
+import numpy as np
+import pytest
+
+from tests.service.conftest import require
+from tests.service.test_browser import FLAGS, LANGBOOT, _chromium, _free_port
+from tests.helpers import IN_CI
+
+pytestmark = pytest.mark.slow
+pytest.importorskip("sqlalchemy")
+pytest.importorskip("mujoco")
+
+N_EXPERIENCES = 40
+N_DESCRIPTIONS = 3
+SPOKEN = "the robot taps the ball and the ball rolls"
+SHOTS = os.environ.get("LANGBOOT_SCREENSHOTS")
+
+
+class Server:
+    """``langboot serve`` with the physics world over one database; restartable."""
+
+    def __init__(self, tmp: Path, model_file: Path) -> None:
+        self.tmp, self.model_file = tmp, model_file
+        self.db = tmp / "teach.sqlite"
+        self.log = tmp / "serve.log"
+        self.proc: subprocess.Popen | None = None
+        self.url = ""
+
+    def start(self) -> None:
+        port = _free_port()
+        with open(self.log, "ab") as out:
+            self.proc = subprocess.Popen(
+                [LANGBOOT, "serve", "--model", f"demo={self.model_file}", "--scene", "physics", "--database",
+                 str(self.db), "--physics-cache", str(self.tmp / "physics"), "--port", str(port)],
+                stdout=out, stderr=subprocess.STDOUT, env={**os.environ, "COLUMNS": "200"})
+        self.url = f"http://127.0.0.1:{port}"
+        deadline = time.monotonic() + 120
+        while True:
+            if self.proc.poll() is not None:
+                pytest.fail(f"langboot serve exited with {self.proc.returncode}:\n{self.log.read_text()}")
+            try:
+                if httpx.get(f"{self.url}/api/teach", timeout=2).status_code == 200:
+                    return
+            except httpx.TransportError:
+                pass
+            if time.monotonic() > deadline:
+                pytest.fail(f"langboot serve did not start:\n{self.log.read_text()}")
+            time.sleep(0.3)
+
+    def stop(self) -> None:
+        if self.proc is not None:
+            self.proc.terminate()
+            self.proc.wait(timeout=60)
+            self.proc = None
+
+
+@pytest.fixture(scope="module")
+def server(web_extra, registry, tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("teach-serve")
+    model_file = tmp / "demo.json"
+    registry["demo"].model.save(model_file)
+    s = Server(tmp, model_file)
+    s.start()
+    yield s
+    s.stop()
+
+
+@pytest.fixture(scope="module")
+def microphone(tmp_path_factory) -> tuple[Path, float]:
+    """The WAV Chromium's fake microphone plays: a description spoken by espeak-ng."""
+    require(shutil.which("espeak-ng") is not None, "espeak-ng", "apt-get install espeak-ng")
+    path = tmp_path_factory.mktemp("mic") / "description.wav"
+    subprocess.run([LANGBOOT, "speech", "say", SPOKEN, "-o", str(path)], check=True, capture_output=True)
+    import soundfile as sf
+
+    return path, sf.info(str(path)).duration
+
+
+@pytest.fixture(scope="module")
+def browser(tmp_path_factory, microphone):
+    try:
+        from playwright.sync_api import sync_playwright
+    except ImportError:
+        if IN_CI:
+            pytest.fail("CI needs playwright (pip install playwright)")
+        pytest.skip("playwright is not installed")
+    wav, _ = microphone
+    flags = FLAGS + ["--use-fake-device-for-media-stream", "--use-fake-ui-for-media-stream",
+                     f"--use-file-for-fake-audio-capture={wav}"]
+    with sync_playwright() as p:
+        context = p.chromium.launch_persistent_context(
+            str(tmp_path_factory.mktemp("profile")), executable_path=_chromium(), headless=True, args=flags,
+            viewport={"width": 1100, "height": 1000})
+        yield context
+        context.close()
+
+
+def _shot(page, name: str, selector: str | None = None) -> None:
+    if not SHOTS:
+        return
+    Path(SHOTS).mkdir(parents=True, exist_ok=True)
+    target = page.locator(selector) if selector else page
+    target.screenshot(path=str(Path(SHOTS) / f"teach-{name}.png"), **({} if selector else {"full_page": True}))
+
+
+def _plan(n: int, seed: int = 0) -> list[tuple[str, str, str, str]]:
+    """(colour, size, shape, action) of each experience, drawn as the physics runs' experimenter draws them."""
+    from langboot.experiments.physics import ACTION_PROBABILITIES, ACTIONS
+    from langboot.world.physics.objects import ALL_OBJECTS
+
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(n):
+        o = ALL_OBJECTS[int(rng.integers(len(ALL_OBJECTS)))]
+        out.append((o.color, o.size, o.shape, ACTIONS[int(rng.choice(3, p=ACTION_PROBABILITIES))]))
+    return out
+
+
+def _act(page, colour: str, size: str, shape: str, action: str, expected_id: int) -> dict:
+    page.get_by_role("button", name="Clear").click()
+    page.get_by_label("Colour").select_option(colour)
+    page.get_by_label("Size").select_option(size)
+    page.get_by_label("Shape").select_option(shape)
+    page.get_by_role("button", name="Add object").click()
+    page.get_by_label("Action").select_option(action)
+    page.locator("#target").select_option("0")
+    page.get_by_role("button", name="Act", exact=True).click()
+    page.wait_for_selector(f"#experience[data-id='{expected_id}']", timeout=90000)
+    return page.evaluate("state.experience")
+
+
+def _teach(page, text: str, version: int) -> None:
+    page.get_by_label("Description").fill(text)
+    page.get_by_role("button", name="Teach", exact=True).click()
+    page.wait_for_selector(f"body[data-version='{version + 1}']", timeout=30000)
+
+
+def test_teach_an_empty_learner(server, browser, microphone):
+    from langboot.data.lexicon import COLOR_WORDS
+    from langboot.experiments.teach import EFFECT_NODES, witnessed_record
+    from langboot.language.describer import Describer
+
+    started = time.monotonic()
+    page = browser.new_page()
+    problems: list[str] = []
+    page.on("console", lambda m: problems.append(f"console {m.type}: {m.text}") if m.type == "error" else None)
+    page.on("pageerror", lambda e: problems.append(f"page error: {e}"))
+    page.goto(f"{server.url}/teach", wait_until="load")
+    page.wait_for_function("document.getElementById('next').textContent.includes('creating a learner')")
+    _shot(page, "new-learner")
+    page.get_by_label("Name").fill("kid")
+    page.get_by_role("button", name="Create").click()
+    page.wait_for_function("document.getElementById('next').textContent.includes('Put one or more objects')")
+
+    describer = Describer(seed=0)
+    version = 0
+    for i, (colour, size, shape, action) in enumerate(_plan(N_EXPERIENCES)):
+        e = _act(page, colour, size, shape, action, i + 1)
+        assert e["action"] == action and e["record"]["Color"] == colour and e["truth"] is not None
+        if i == 0:
+            _shot(page, "clip", "#act-section")
+        seen = witnessed_record(e["truth"], e["event"])
+        for _ in range(N_DESCRIPTIONS):
+            _teach(page, describer.describe(seen, group=i).text, version)
+            version += 1
+        if i == 0:
+            _shot(page, "typed")
+    assert version == N_EXPERIENCES * N_DESCRIPTIONS
+    page.get_by_label("Show a word").select_option("rolls")
+    page.wait_for_selector("#tables .side table")
+    _shot(page, "word-changes", "#learned-section")
+    taught = time.monotonic() - started
+
+    info = httpx.get(f"{server.url}/api/teach/learners/kid", timeout=30).json()
+    assert info["n_descriptions"] == 120 and info["n_experiences"] == 40
+    links = info["links"]
+    for word in sorted(set(COLOR_WORDS.values())):
+        assert links.get(word) == ["Color"], (word, links.get(word))
+    assert set(links.get("rolls", ())) & set(EFFECT_NODES), links.get("rolls")
+    # Instruct mode with the taught model: "rolls the ball" taps the ball.
+    assert page.locator("#instruct").get_attribute("href") == "/?model=teach%3Akid"
+    r = httpx.post(f"{server.url}/api/models/teach:kid/instruct", timeout=30,
+                   json={"objects": ["yellow small circle", "green1 big box"], "instruction": "rolls the ball"})
+    assert r.status_code == 200, r.text
+    assert (r.json()["best"]["action"], r.json()["best"]["object"]) == ("tap", "yellow small circle")
+
+    # A restart: the learner, its descriptions and its model are still there.
+    server.stop()
+    server.start()
+    again = httpx.get(f"{server.url}/api/teach/learners/kid", timeout=30).json()
+    assert again["version"] == info["version"] and again["links"] == links and again["model"] == "teach:kid"
+    assert "teach:kid" in [m["name"] for m in httpx.get(f"{server.url}/api/models", timeout=30).json()]
+
+    # One description spoken through the fake microphone joins the newest experience.
+    _, duration = microphone
+    page.goto(f"{server.url}/teach?learner=kid", wait_until="load")
+    page.wait_for_selector("#experience[data-id='40']")
+    page.get_by_role("button", name="Say it instead").click()
+    page.wait_for_function("document.getElementById('record').getAttribute('aria-pressed') === 'true'")
+    page.wait_for_timeout(int((duration + 0.6) * 1000))
+    page.get_by_role("button", name="Stop and send").click()
+    page.wait_for_selector("#heard-box:not([hidden])", timeout=60000)
+    page.wait_for_selector(f"body[data-version='{version + 1}']")
+    _shot(page, "spoken", "#describe-section")
+    spoken = [d for d in httpx.get(f"{server.url}/api/teach/learners/kid", timeout=30).json()["descriptions"]
+              if d["source"] == "spoken"]
+    assert len(spoken) == 1 and spoken[0]["experience_id"] == 40 and spoken[0]["has_audio"]
+    assert len(spoken[0]["nbest"]) >= 2 and spoken[0]["text"] in [h[0] for h in spoken[0]["nbest"]]
+    assert {"ball", "rolls"} <= set(spoken[0]["text"].split())
+    if SHOTS:
+        page.set_viewport_size({"width": 390, "height": 900})
+        _shot(page, "phone")
+    assert problems == []
+    assert page.locator("#error").is_hidden(), page.locator("#error").text_content()
+    page.close()
+    print(f"taught 40 experiences x 3 descriptions through the page in {taught:.1f} s")
