@@ -101,7 +101,7 @@ def test_session_relearns_after_each_description(store, teacher):
     ids = _add(store, "kid", records)
     recs, texts = _described(records, 3, 0)
     version = 0
-    for k, (r, t) in enumerate(zip(recs, texts, strict=True)):
+    for k, t in enumerate(texts):
         out = teacher.describe("kid", ids[k % 40], t, expected_version=version, request_id=f"r{k}")
         version += 1
         assert out.learner.version == version and out.description.text == t

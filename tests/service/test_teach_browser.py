@@ -26,9 +26,9 @@ import httpx
 import numpy as np
 import pytest
 
+from tests.helpers import IN_CI
 from tests.service.conftest import require
 from tests.service.test_browser import FLAGS, LANGBOOT, _chromium, _free_port
-from tests.helpers import IN_CI
 
 pytestmark = pytest.mark.slow
 pytest.importorskip("sqlalchemy")
@@ -117,6 +117,31 @@ def browser(tmp_path_factory, microphone):
             viewport={"width": 1100, "height": 1000})
         yield context
         context.close()
+
+
+# Text whose colour has a contrast below 4.5:1 with the background it is drawn on (WCAG 2
+# relative luminance; the background is the nearest ancestor's opaque background colour).
+LOW_CONTRAST = """() => {
+  const lum = (c) => {
+    const [r, g, b] = c.match(/[0-9.]+/g).slice(0, 3).map((x) => {
+      const v = Number(x) / 255;
+      return v <= 0.03928 ? v / 12.92 : ((v + 0.055) / 1.055) ** 2.4;
+    });
+    return 0.2126 * r + 0.7152 * g + 0.0722 * b;
+  };
+  const opaque = (c) => { const m = c.match(/[0-9.]+/g); return m && (m.length < 4 || Number(m[3]) === 1); };
+  const out = [];
+  for (const e of document.querySelectorAll("body *")) {
+    const text = [...e.childNodes].some((n) => n.nodeType === 3 && n.textContent.trim());
+    if (!text || !e.checkVisibility()) continue;
+    let b = e, bg = null;
+    while (b && !bg) { const c = getComputedStyle(b).backgroundColor; if (opaque(c)) bg = c; b = b.parentElement; }
+    const fg = lum(getComputedStyle(e).color), back = lum(bg || "rgb(255,255,255)");
+    const ratio = (Math.max(fg, back) + 0.05) / (Math.min(fg, back) + 0.05);
+    if (ratio < 4.5) out.push(`${e.tagName}#${e.id}.${e.className}: ${ratio.toFixed(2)}`);
+  }
+  return out;
+}"""
 
 
 def _shot(page, name: str, selector: str | None = None) -> None:
@@ -231,9 +256,12 @@ def test_teach_an_empty_learner(server, browser, microphone):
     assert len(spoken) == 1 and spoken[0]["experience_id"] == 40 and spoken[0]["has_audio"]
     assert len(spoken[0]["nbest"]) >= 2 and spoken[0]["text"] in [h[0] for h in spoken[0]["nbest"]]
     assert {"ball", "rolls"} <= set(spoken[0]["text"].split())
+    # A phone: one column, nothing wider than the screen; and every text readable.
+    page.set_viewport_size({"width": 390, "height": 900})
+    assert page.evaluate("document.documentElement.scrollWidth") <= 390
     if SHOTS:
-        page.set_viewport_size({"width": 390, "height": 900})
-        _shot(page, "phone")
+        page.screenshot(path=str(Path(SHOTS) / "teach-phone.png"))
+    assert page.evaluate(LOW_CONTRAST) == []
     assert problems == []
     assert page.locator("#error").is_hidden(), page.locator("#error").text_content()
     page.close()

@@ -15,8 +15,8 @@ action, the camera's still) are at ``GET .../experiences/{id}/media/{kind}``.
 from __future__ import annotations
 
 import re
-from importlib import resources
 from dataclasses import asdict
+from importlib import resources
 from typing import Annotated, Any
 
 from fastapi import APIRouter, File, Form, Path, Request, UploadFile

@@ -313,8 +313,9 @@ async function undo() {
 }
 
 function showDescriptions(list) {
-  const items = list.slice().reverse().slice(0, 30).map((d) => {
-    const li = el("li", null, { "data-id": d.id });
+  const shown = 10;
+  const items = list.map((d, i) => [d, i + 1]).reverse().slice(0, shown).map(([d, number]) => {
+    const li = el("li", null, { "data-id": d.id, value: String(number) });
     li.append(el("span", d.text), el("span", `experience ${d.experience_id}, ${d.source}`, { class: "source" }), document.createTextNode(" "));
     const fix = el("button", "Correct", { type: "button", "aria-label": `Correct "${d.text}"` });
     fix.addEventListener("click", () => {
@@ -333,6 +334,8 @@ function showDescriptions(list) {
     return li;
   });
   $("descriptions").replaceChildren(...items);
+  $("descriptions-more").textContent = list.length > shown
+    ? `The newest ${shown} of ${list.length}, newest first.` : list.length ? "Newest first." : "None yet.";
   $("undo").disabled = list.length === 0;
 }
 
