@@ -70,3 +70,24 @@ def descriptions(simulation):
     from langboot.language.describer import describe_experiments
 
     return describe_experiments(simulation.records, 5, seed=0)
+
+
+@pytest.fixture(scope="session")
+def postgres_url():
+    """A throwaway PostgreSQL server (Debian's postgresql) for the session: the URL of its
+    ``postgres`` database. Skips without PostgreSQL, fails under CI=true (tests/postgres.py)."""
+    from tests import postgres
+
+    server = postgres.start()
+    try:
+        yield server.url
+    finally:
+        server.stop()
+
+
+@pytest.fixture
+def postgres_database(postgres_url):
+    """The URL of a new, empty database on the session's PostgreSQL server."""
+    from tests.postgres import fresh_database
+
+    return fresh_database(postgres_url)
