@@ -42,6 +42,7 @@ from langboot.store.errors import (
     UnknownExperienceError,
     UnknownLearnerError,
 )
+from langboot.store.layout import TEACH_JSON, export_learner, import_learner
 from langboot.store.records import Description, Experience, Learner, ModelVersion
 
 __all__ = [
@@ -60,6 +61,7 @@ __all__ = [
     "ModelVersion",
     "NothingToUndoError",
     "StaleVersionError",
+    "TEACH_JSON",
     "StoreError",
     "StoreSizeError",
     "TeachStore",
@@ -67,6 +69,8 @@ __all__ = [
     "UnknownLearnerError",
     "database_url",
     "default_database",
+    "export_learner",
+    "import_learner",
     "learner_schema",
     "mask_url",
 ]

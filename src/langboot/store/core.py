@@ -9,6 +9,7 @@ UPDATE``), so writes to one learner are serial and none is lost or doubled.
 
 from __future__ import annotations
 
+import contextvars
 import math
 import os
 import re
@@ -336,6 +337,8 @@ class TeachStore:
         self._url = url
         self.url: str = mask_url(url)
         self._password = url.password
+        self._batch: contextvars.ContextVar[tuple[str, Session, LearnerRow] | None] = contextvars.ContextVar(
+            f"langboot_store_batch_{id(self)}", default=None)
 
     # -- opening ----------------------------------------------------------------------
     @classmethod
@@ -437,8 +440,32 @@ class TeachStore:
             yield s
 
     @contextmanager
+    def batch(self, learner: str) -> Iterator[None]:
+        """Make every write to ``learner`` in the block one transaction: all or nothing, and fast.
+
+        Reads in the block see the database as it was before it. Writes to other
+        learners in the block are an error.
+        """
+        if self._batch.get() is not None:
+            raise InvalidFieldError("learner", "a batch is already open in this thread")
+        with self._write(learner) as (s, row):
+            token = self._batch.set((learner, s, row))
+            try:
+                yield
+            finally:
+                self._batch.reset(token)
+
+    @contextmanager
     def _write(self, name: str) -> Iterator[tuple[Session, LearnerRow]]:
         """A transaction holding the lock of learner ``name``'s row."""
+        batch = self._batch.get()
+        if batch is not None:
+            if batch[0] != name:
+                raise InvalidFieldError("learner", f"a batch of writes to {batch[0]!r} is open; {name!r} waits")
+            s, row = batch[1], batch[2]
+            with s.begin_nested():  # a failed write undoes itself, not the batch
+                yield s, row
+            return
         with self._db_errors(), Session(self._wengine, expire_on_commit=False) as s, s.begin():
             row = s.scalars(select(LearnerRow).where(LearnerRow.name == name).with_for_update()).one_or_none()
             if row is None:
@@ -691,7 +718,7 @@ class TeachStore:
             return _description(d, learner)
 
     def correct(self, learner: str, description_id: int, text: str, *,
-                expected_version: int | None = None) -> Description:
+                expected_version: int | None = None, created: datetime | None = None) -> Description:
         """Replace an active description's text: the old one is kept as ``replaced``.
 
         The new description has the same experience, source, audio and n-best list.
@@ -719,7 +746,8 @@ class TeachStore:
                                                           f"{old.status}{by}: only an active one can be corrected")
             did = (s.scalar(select(func.max(DescriptionRow.id)).where(DescriptionRow.learner_id == row.id)) or 0) + 1
             version = self._log(s, row, "correct", did)
-            new = DescriptionRow(learner_id=row.id, id=did, experience_id=old.experience_id, created=_now(),
+            new = DescriptionRow(learner_id=row.id, id=did, experience_id=old.experience_id,
+                                 created=_utc(created) if created else _now(),
                                  text=txt, source=old.source, status="active", replaced_by=None, audio=old.audio,
                                  audio_type=old.audio_type, nbest=old.nbest, request_id=None, version=version)
             s.add(new)
