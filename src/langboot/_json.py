@@ -46,6 +46,7 @@ Examples
 from __future__ import annotations
 
 import dataclasses
+import datetime
 import enum
 import math
 from collections.abc import Iterable, Mapping
@@ -69,6 +70,8 @@ def to_jsonable(obj: Any) -> Any:
         return {k: to_jsonable(v) for k, v in json_items(obj)}
     if isinstance(obj, PurePath):
         return str(obj)
+    if isinstance(obj, datetime.date):  # datetimes too: ISO 8601, with their time zone
+        return obj.isoformat()
     if isinstance(obj, Mapping):
         return {_key(k): to_jsonable(v) for k, v in obj.items()}
     if isinstance(obj, list | tuple | set | frozenset):

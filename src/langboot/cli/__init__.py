@@ -64,6 +64,7 @@ from langboot.cli import report as _report  # noqa: E402,F401
 from langboot.cli import serve as _serve  # noqa: E402,F401
 from langboot.cli import speech as _speech  # noqa: E402,F401
 from langboot.cli import sweep as _sweep  # noqa: E402,F401
+from langboot.cli import teach as _teach  # noqa: E402,F401
 from langboot.cli import world as _world  # noqa: E402,F401
 
 
