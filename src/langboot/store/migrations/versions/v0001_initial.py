@@ -17,6 +17,7 @@ depends_on = None
 
 
 def upgrade() -> None:
+    """Create every table."""
     op.create_table(
         "learners",
         sa.Column("id", sa.Integer(), autoincrement=True, nullable=False),
@@ -117,6 +118,7 @@ def upgrade() -> None:
 
 
 def downgrade() -> None:
+    """Drop every table."""
     op.drop_table("media")
     op.drop_table("descriptions")
     op.drop_table("model_versions")
