@@ -199,3 +199,20 @@ def test_the_integrity_check_finds_a_broken_history(store):
     problems = store.check_integrity()
     assert any("version 7 but its 1 description writes are numbered [2]" in p for p in problems), problems
     assert any("1 writes made descriptions, but 2 are stored" in p for p in problems), problems
+
+
+def test_a_batch_is_all_or_nothing(store):
+    _with_experiences(store, n=1)
+    with pytest.raises(UnknownExperienceError):
+        with store.batch("alice"):
+            store.add_description("alice", 1, text="one")
+            store.add_description("alice", 1, text="two")
+            store.add_description("alice", 5, text="no such experience")
+    assert store.learner("alice").version == 0 and store.descriptions("alice") == []
+    with store.batch("alice"):
+        store.add_description("alice", 1, text="one")
+        with pytest.raises(StaleVersionError):  # a failed write inside undoes only itself
+            store.add_description("alice", 1, text="two", expected_version=0)
+        store.add_description("alice", 1, text="three")
+    assert [d.text for d in store.descriptions("alice")] == ["one", "three"]
+    assert store.check_integrity() == []

@@ -462,15 +462,14 @@ class TeachStore:
         if batch is not None:
             if batch[0] != name:
                 raise InvalidFieldError("learner", f"a batch of writes to {batch[0]!r} is open; {name!r} waits")
-            s, row = batch[1], batch[2]
-            with s.begin_nested():  # a failed write undoes itself, not the batch
-                yield s, row
+            with batch[1].begin_nested():  # a failed write undoes itself, not the batch
+                yield batch[1], batch[2]
             return
         with self._db_errors(), Session(self._wengine, expire_on_commit=False) as s, s.begin():
-            row = s.scalars(select(LearnerRow).where(LearnerRow.name == name).with_for_update()).one_or_none()
-            if row is None:
+            found = s.scalars(select(LearnerRow).where(LearnerRow.name == name).with_for_update()).one_or_none()
+            if found is None:
                 raise UnknownLearnerError(name, s.scalars(select(LearnerRow.name).order_by(LearnerRow.name)))
-            yield s, row
+            yield s, found
 
     def _learner_row(self, s: Session, name: str) -> LearnerRow:
         row = s.scalars(select(LearnerRow).where(LearnerRow.name == name)).one_or_none()

@@ -154,7 +154,7 @@ def export_learner(store: TeachStore, name: str, root: str | os.PathLike[str], *
         "descriptions": doc_descs,
         "writes": [list(w) for w in store.writes(name)],
     }
-    with atomic_directory(root, kind="teach-export", force=force) as tmp:
+    with atomic_directory(Path(root), kind="teach-export", force=force) as tmp:
         write_schema(schema, tmp / NETWORK_DEFINITION)
         write_experiments(experiments, tmp / EXPERIMENTS)
         write_bag_dataset(bag, tmp / bag_file)
