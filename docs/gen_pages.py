@@ -34,6 +34,7 @@ NAV: list[tuple[str | None, list[tuple[str, str]]]] = [
         ("Refusing impossible requests", "refusal.md"),
         ("Exploring", "explore.md"),
         ("The web app", "web.md"),
+        ("Teach mode", "teach.md"),
         ("The teaching store", "store.md"),
         ("Sweeps and Dask", "sweeps.md"),
         ("Limits and safety", "limits.md"),

@@ -29,7 +29,6 @@ from langboot.service.teach import TeachDep, TeachService, TeachWriterDep, model
 
 STATIC = resources.files("langboot.service") / "static"
 router = APIRouter(tags=["teach"], responses=ERRORS)
-pages = APIRouter(include_in_schema=False)
 
 Learner = Annotated[str, Path(description="A learner's name (GET /api/teach).", max_length=64,
                               pattern=r"^[A-Za-z0-9_.-]{1,64}$")]
@@ -150,7 +149,7 @@ async def _thread(fn, *args, **kwargs):
     return await anyio.to_thread.run_sync(lambda: _call(fn, *args, **kwargs))
 
 
-@pages.get("/teach")
+@router.get("/teach", include_in_schema=False)
 def teach_page() -> FileResponse:
     """The teach page."""
     return FileResponse(str(STATIC / "teach.html"), media_type="text/html")
@@ -322,7 +321,5 @@ async def word_diff(learner: Learner, word: Annotated[str, Path(max_length=40)],
     """A word's table now and before the learner's last change."""
     return await _thread(teach.teacher.diff, learner, word)
 
-
-router.include_router(pages)
 
 __all__ = ["router"]
