@@ -110,7 +110,7 @@ def _teach(registry, database: str | None, token: str | None, host: str, actor, 
     def senses() -> RobotSenses:
         return RobotSenses.learn(perception_experiments, cache_dir=cache)
 
-    run = None if actor is None else actor.world.run_fn
+    run = None if actor is None else actor.world.run
     teacher = Teacher(store, senses=senses, run_in_world=run)
     local = host in LOCAL_HOSTS
     service = TeachService(teacher, registry, token=token, local_only=local,

@@ -423,7 +423,10 @@ class Teacher:
             if self._senses is None:
                 self._senses = RobotSenses.learn()
             elif not isinstance(self._senses, RobotSenses):
-                self._senses = self._senses()
+                # On the world's thread when there is one: the exploration renders, and a GL
+                # context belongs to the thread that made it.
+                factory = self._senses
+                self._senses = factory() if self.run_in_world is None else self.run_in_world(lambda _: factory())
             return self._senses
 
     def create(self, name: str, *, origin: str = "empty", model_path: str | Path | None = None,

@@ -91,10 +91,6 @@ class SharedWorld:
         context = contextvars.copy_context()
         return self._executor.submit(context.run, lambda: fn(self._get(), *args)).result()
 
-    def run_fn(self, fn: Callable[[Any], T]) -> T:
-        """``fn(world)`` on the world's thread (what teach mode's sessions act through)."""
-        return self.run(fn)
-
     def start(self) -> None:
         """Make the world now (compiling the scene, opening the GL context)."""
         self.run(lambda world: None)
