@@ -9,7 +9,7 @@ STAMP  := $(VENV)/.installed-stamp
 APT_PACKAGES := espeak-ng graphviz chromium sox sphinxtrain sphinxbase-utils pocketsphinx libegl1 libegl-mesa0 libgl1-mesa-dri libgles2 libosmesa6 hyperfine
 SHARED := ../shared/AffordancesAndSpeech/bayesian_net
 
-.PHONY: demo test test-fast bench lint docs fuzz system-deps install clean serve
+.PHONY: demo test test-fast bench lint docs fuzz system-deps install clean serve axe
 
 install: $(STAMP)
 
@@ -17,7 +17,19 @@ $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install -q --upgrade pip
 	$(BIN)/python -m pip install -q -e '.[dev]'
+	$(MAKE) --no-print-directory axe
 	touch $@
+
+# axe-core (npm), for the page's accessibility checks in the browser tests: into
+# .venv/node_modules, never committed (tests/service/test_page.py finds it there).
+AXE := $(VENV)/node_modules/axe-core/axe.min.js
+axe: $(AXE)
+
+$(AXE):
+	@command -v npm >/dev/null || { if [ "$$(id -u)" = 0 ]; then SUDO=; else SUDO=sudo; fi; \
+	  $$SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq --no-install-recommends npm >/dev/null; }
+	npm install --prefix $(VENV) --no-save --no-audit --no-fund --loglevel=error 'axe-core@^4'
+	test -f $@
 
 system-deps:
 	@missing=""; for p in $(APT_PACKAGES); do \

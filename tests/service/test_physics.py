@@ -58,6 +58,11 @@ def test_camera_picture_of_the_table(physics_client):
     assert marked > 20  # the marker above the chosen object
     # The same table looks the same; without the marker, no marker pixels.
     assert physics_client.post("/api/models/demo/scene", json=body).json()["image"] == a["image"]
+    # Another action on the same object: the same picture (from the cache), the caption of that action.
+    grasp = physics_client.post("/api/models/demo/scene", json={**body, "action": "grasp"}).json()
+    assert "The robot will tap object 1" in a["alt"]
+    assert "The robot will grasp object 1" in grasp["alt"] and "tap" not in grasp["alt"]
+    assert grasp["image"] == a["image"]
     plain = _image(physics_client.post("/api/models/demo/scene", json={"objects": TABLE}).json()["image"])
     assert np.all(plain == [255, 127, 14], axis=-1).sum() < marked
     # A table the world cannot set (two identical objects) is drawn instead.

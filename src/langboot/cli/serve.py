@@ -36,6 +36,10 @@ def serve(
         int, typer.Option(min=1, help="Open connections at most (also kept below the open-file limit); beyond it "
                                       "the connection waiting longest for its request is closed.")
     ] = 200,
+    access_log: Annotated[
+        bool, typer.Option("--access-log", help="Print one line per request to standard error (client, method, "
+                                                "path, status, bytes, ms; never a body or the query).")
+    ] = False,
 ) -> None:
     """Serve the page and JSON API: put objects on the table, type or say an instruction, explore words.
 
@@ -61,18 +65,36 @@ def serve(
         console.print(f"model [bold]{m.name}[/]: {m.description}", highlight=False)
     renderer, actor = _scene(scene)
     web = create_app(registry, recognition=RecognitionPool(n_workers=asr_workers), renderer=renderer, actor=actor,
-                     warm_recognizer=True)
+                     warm_recognizer=True, access_log=access_log)
+    if access_log:
+        _log_requests_to_stderr()
     console.print(f"serving on http://{host}:{port}/  (API docs: http://{host}:{port}/docs; Ctrl-C stops)",
                   highlight=False)
     from langboot.service.connections import protocol_class
 
     cap = connection_cap(max_connections)
-    # No access log: one line per request is CPU on the event loop that serves the others.
+    # uvicorn's own access log stays off; --access-log turns on the app's (langboot.service.headers),
+    # which logs every request, the ones refused before routing included.
     # Slow or half-open clients: a deadline per request and a cap on connections
     # (langboot.service.connections); idle keep-alive connections close after 5 s.
     uvicorn.run(web, host=host, port=port, log_level="warning", access_log=False,
                 http=protocol_class(request_timeout=request_timeout, max_connections=cap),  # type: ignore[arg-type]
                 timeout_keep_alive=5, h11_max_incomplete_event_size=16 * 1024)
+
+
+def _log_requests_to_stderr() -> None:
+    """Send the service's access log (one line per request) to standard error, each line timestamped."""
+    import logging
+    import sys
+
+    from langboot.service.headers import ACCESS_LOGGER
+
+    handler = logging.StreamHandler(sys.stderr)
+    handler.setFormatter(logging.Formatter("%(asctime)s %(message)s"))
+    logger = logging.getLogger(ACCESS_LOGGER)
+    logger.addHandler(handler)
+    logger.setLevel(logging.INFO)
+    logger.propagate = False
 
 
 #: File descriptors kept for the process itself (models, the recognizer's pipes, logs).

@@ -30,6 +30,7 @@ from fastapi import FastAPI
 
 import langboot
 from langboot.service.errors import EXCEPTION_HANDLERS, ApiError
+from langboot.service.headers import SecureApp
 from langboot.service.limits import ServiceLimits
 from langboot.service.middleware import BodyLimitMiddleware
 from langboot.service.physics import PhysicsActor
@@ -65,6 +66,7 @@ def create_app(
     renderer: SceneRenderer | None = None,
     actor: PhysicsActor | None = None,
     warm_recognizer: bool = False,
+    access_log: bool = False,
 ) -> FastAPI:
     """The web application serving ``registry``'s models.
 
@@ -83,13 +85,19 @@ def create_app(
         endpoint answers 503.
     warm_recognizer : bool
         Start the recognizer workers at start-up instead of on the first recording.
+    access_log : bool
+        Log one line per request to the ``langboot.service.access`` logger (no bodies).
+
+    Every response carries the security headers of :mod:`langboot.service.headers`
+    (Content-Security-Policy, X-Content-Type-Options, Referrer-Policy, X-Frame-Options),
+    errors and static files included.
     """
     limits = limits or ServiceLimits()
     service = Service(registry, limits, recognition or RecognitionPool(), renderer or SvgSceneRenderer(),
                       actor=actor, speech=speech_available())
-    app = FastAPI(title="langboot", version=langboot.__version__, description=DESCRIPTION, docs_url=None,
-                  redoc_url=None, lifespan=functools.partial(lifespan, warm_recognizer=warm_recognizer),
-                  exception_handlers=EXCEPTION_HANDLERS)
+    app = SecureApp(access_log=access_log, title="langboot", version=langboot.__version__, description=DESCRIPTION,
+                    docs_url=None, redoc_url=None, lifespan=functools.partial(lifespan, warm_recognizer=warm_recognizer),
+                    exception_handlers=EXCEPTION_HANDLERS)
     app.state.service = service
     app.add_middleware(BodyLimitMiddleware, limits=limits)
     mount_static(app)

@@ -8,6 +8,9 @@ answered as ``{"error": {"status", "code", "message", "field"}}``; a 503 adds
 
 from __future__ import annotations
 
+import functools
+import os
+import re
 from collections.abc import Callable, Coroutine
 from typing import Any
 
@@ -32,6 +35,35 @@ ERRORS: dict[int | str, dict[str, Any]] = {
 SVG_RESPONSES: dict[int | str, dict[str, Any]] = {**ERRORS, 200: {"content": {"image/svg+xml": {}}}}
 
 
+@functools.cache
+def _server_paths() -> re.Pattern[str]:
+    """Absolute paths that start in one of this machine's top-level folders (``/home/...``, ``/tmp/...``)."""
+    try:
+        tops = sorted(e.name for e in os.scandir("/") if e.is_dir())
+    except OSError:
+        tops = []
+    tops = [t for t in tops if t not in ("api", "static", "docs", "docs-assets")] or ["_none_"]
+    alternatives = "|".join(re.escape(t) for t in tops)
+    return re.compile(rf"(?<![\w.:/])/(?:{alternatives})(?:/[^\s'\"<>:,;()]*)*")
+
+
+def hide_paths(text: str) -> str:
+    """``text`` with every absolute path of this machine replaced by its last part.
+
+    A message may quote an exception that names a file (``/srv/models/m.json``); the
+    client learns the file's name (``m.json``), never where the server keeps it. The
+    API's own paths (``/api/...``) are not folders of the machine and stay.
+
+    Examples
+    --------
+    >>> hide_paths("no such file: /tmp/langboot/data/world.bif (read at start-up)")
+    'no such file: world.bif (read at start-up)'
+    >>> hide_paths("POST /api/models/demo/act")
+    'POST /api/models/demo/act'
+    """
+    return _server_paths().sub(lambda m: m.group(0).rstrip("/").rsplit("/", 1)[-1] or "/", text)
+
+
 class ApiError(Exception):
     """An error answered as ``{"error": {status, code, message, field}}``."""
 
@@ -41,7 +73,8 @@ class ApiError(Exception):
 
     def response(self) -> JSONResponse:
         """The error as a JSON response (``{"error": {...}}``; 503 adds ``Retry-After``)."""
-        body = {"error": {"status": self.status, "code": self.code, "message": self.message, "field": self.field}}
+        body = {"error": {"status": self.status, "code": self.code, "message": hide_paths(self.message),
+                          "field": self.field}}
         headers = {"Retry-After": "5"} if self.status == 503 else None
         return JSONResponse(body, status_code=self.status, headers=headers)
 
@@ -101,4 +134,4 @@ EXCEPTION_HANDLERS: dict[int | type[Exception], Callable[[Request, Any], Corouti
     ExternalToolError: tool_unavailable,
 }
 
-__all__ = ["ERRORS", "EXCEPTION_HANDLERS", "SVG_RESPONSES", "ApiError", "too_large", "validation_error"]
+__all__ = ["ERRORS", "EXCEPTION_HANDLERS", "SVG_RESPONSES", "ApiError", "hide_paths", "too_large", "validation_error"]

@@ -14,11 +14,13 @@ UPLOAD_TYPES = ("multipart/form-data",)
 
 
 class BodyLimitMiddleware:
-    """Refuse bodies over the limit (413) before they are read.
+    """Refuse bodies of a type no endpoint takes (415) and bodies over the limit (413), before they are read.
 
     From ``Content-Length`` when the client sends one; otherwise while the body streams
     in, as soon as it passes the limit. Uploads (multipart) may be up to
-    ``max_body_bytes``, everything else up to ``max_json_bytes``.
+    ``max_body_bytes``, everything else up to ``max_json_bytes``. A body of any other
+    content type (a raw ``audio/wav``, say) is refused as such (415) whatever its size:
+    no endpoint takes it, and a size limit would misname the problem.
     """
 
     def __init__(self, app: ASGIApp, limits: ServiceLimits) -> None:
@@ -31,6 +33,12 @@ class BodyLimitMiddleware:
             return
         headers = dict(scope["headers"])
         ctype = headers.get(b"content-type", b"").decode("latin-1").lower()
+        kind = ctype.split(";")[0].strip()
+        if kind and kind not in JSON_TYPES + UPLOAD_TYPES:
+            await ApiError(415, "unsupported_media_type",
+                           f"the API takes {' or '.join(JSON_TYPES + UPLOAD_TYPES)} bodies; got {kind!r}")\
+                .response()(scope, receive, send)
+            return
         limit = self.limits.max_body_bytes if ctype.startswith(UPLOAD_TYPES) else self.limits.max_json_bytes
         declared = headers.get(b"content-length")
         if declared is not None:

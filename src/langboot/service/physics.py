@@ -135,7 +135,9 @@ class PhysicsSceneRenderer:
     """The robot's camera picture of the table; the SVG drawing for a table the world cannot set.
 
     Pictures are cached by table and marked object (the world is deterministic for a
-    given table: the objects are placed without noise).
+    given table: the objects are placed without noise); the text that goes with a
+    picture (which action on which object) is written for every request, never cached,
+    so a caption always names the action asked about.
     """
 
     name = "physics"
@@ -143,7 +145,7 @@ class PhysicsSceneRenderer:
     def __init__(self, world: SharedWorld | None = None, *, cache_size: int = 64) -> None:
         self.world = world or SharedWorld()
         self._svg = SvgSceneRenderer()
-        self._cache: OrderedDict[tuple, SceneImage] = OrderedDict()
+        self._cache: OrderedDict[tuple, bytes] = OrderedDict()
         self._lock = threading.Lock()
         self._cache_size = cache_size
 
@@ -155,18 +157,18 @@ class PhysicsSceneRenderer:
             table = physical_table(objects)
         except ValueError as exc:
             return SceneImage(svg.media_type, svg.data, f"{svg.alt} (Drawn: {exc}.)")
-        key = (tuple(objects), highlight)
+        alt = f"The robot's camera view. {svg.alt}"
+        key = (tuple(objects), highlight)  # the picture: the action only changes the words
         with self._lock:
             if key in self._cache:
                 self._cache.move_to_end(key)
-                return self._cache[key]
-        image = self.world.run(self._picture, table, highlight)
-        out = SceneImage("image/png", _png(image), f"The robot's camera view. {svg.alt}")
+                return SceneImage("image/png", self._cache[key], alt)
+        png = _png(self.world.run(self._picture, table, highlight))
         with self._lock:
-            self._cache[key] = out
+            self._cache[key] = png
             if len(self._cache) > self._cache_size:
                 self._cache.popitem(last=False)
-        return out
+        return SceneImage("image/png", png, alt)
 
     def close(self) -> None:
         """Release the physics world."""

@@ -136,7 +136,7 @@ def models_from_data(root: str | Path) -> list[ServedModel]:
         for topology in Topology:
             model = WordAffordanceModel(with_affordances=topology.with_affordances).fit(dataset)
             out.append(ServedModel(_name(descriptions, topology), model,
-                                   f"{descriptions} descriptions of {corpus.root}: {len(dataset)} examples, "
+                                   f"{descriptions} descriptions of {Path(corpus.root).name}/: {len(dataset)} examples, "
                                    f"{topology.label}"))
     return out
 
