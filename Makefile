@@ -48,7 +48,7 @@ serve: system-deps $(STAMP)
 	$(BIN)/langboot serve
 
 # --doctest-modules src/langboot: the docstring examples run too (none is skipped).
-test: system-deps $(STAMP)
+test: system-deps $(STAMP) $(AXE)
 	$(BIN)/python -m pytest -n 2 -q -rs --doctest-modules src/langboot tests
 
 test-fast: $(STAMP)

@@ -60,7 +60,7 @@ def main() -> None:
             if page.locator("#execute").is_visible():  # with the physics world
                 page.get_by_role("button", name="Do it in the physics world").click()
                 page.wait_for_selector("#physics-result:not([hidden])", timeout=120000)
-                page.wait_for_function("document.getElementById('animation').naturalWidth > 0")
+                page.wait_for_function("() => document.getElementById('animation').naturalWidth > 0")
             page.get_by_label("Word", exact=True).select_option("rolls")
             page.get_by_role("button", name="Explore word").click()
             page.wait_for_selector("#word-detail:not([hidden])")

@@ -134,7 +134,7 @@ def _set_table(page, objects: list[tuple[str, str, str]]) -> None:
         page.get_by_label("Size").select_option(size)
         page.get_by_label("Shape").select_option(shape)
         page.get_by_role("button", name="Add object").click()
-    page.wait_for_function(f"document.querySelectorAll('#objects li').length === {len(objects)}")
+    page.wait_for_function(f"() => document.querySelectorAll('#objects li').length === {len(objects)}")
 
 
 def _unnamed_controls(page) -> tuple[list[dict], int]:
@@ -158,13 +158,13 @@ def test_type_an_instruction_impossible_words_network_compare(page):
     assert first.nth(1).text_content() == "grasp" and first.nth(2).text_content() == "1: yellow small circle"
     assert page.locator("#verdict").text_content().startswith("The robot will grasp the yellow small circle")
     assert page.locator("#oov-words").text_content() == "please"
-    page.wait_for_function("document.getElementById('scene').alt.includes('The robot will grasp object 1')")
+    page.wait_for_function("() => document.getElementById('scene').alt.includes('The robot will grasp object 1')")
     assert page.evaluate("document.getElementById('scene').naturalWidth") > 0
     # The physics world (installed in CI): the camera's picture, then the executed action.
     assert page.locator("#scene").get_attribute("src").startswith("data:image/png")
     page.get_by_role("button", name="Do it in the physics world").click()
     page.wait_for_selector("#physics-result:not([hidden])", timeout=90000)
-    page.wait_for_function("document.getElementById('animation').complete && "
+    page.wait_for_function("() => document.getElementById('animation').complete && "
                            "document.getElementById('animation').naturalWidth > 0")
     assert page.locator("#physics-verdict").text_content().startswith("The robot did grasp the yellow small circle")
 
@@ -172,7 +172,7 @@ def test_type_an_instruction_impossible_words_network_compare(page):
     _set_table(page, [("green2", "small", "box"), ("blue", "big", "box")])
     page.get_by_label("Instruction").fill("grasps the ball")
     page.get_by_role("button", name="Follow").click()
-    page.wait_for_function("document.getElementById('verdict').textContent.startsWith('Impossible')")
+    page.wait_for_function("() => document.getElementById('verdict').textContent.startsWith('Impossible')")
     assert "Impossible here: nothing on this table fits" in page.locator("#verdict").text_content()
 
     # The word explorer: parents and the CPT heatmap.
@@ -187,13 +187,13 @@ def test_type_an_instruction_impossible_words_network_compare(page):
 
     # The network as SVG, and two models side by side.
     page.get_by_role("button", name="Show the network").click()
-    page.wait_for_function("document.getElementById('network').complete && "
+    page.wait_for_function("() => document.getElementById('network').complete && "
                            "document.getElementById('network').naturalWidth > 0")
     page.get_by_label("Second model").select_option("demo-no-affordances")
     page.get_by_role("button", name="Compare").click()
     page.wait_for_selector("#compare-result:not([hidden])")
     page.get_by_text("The arcs of both networks in one drawing").click()
-    page.wait_for_function("document.getElementById('compare-graph').complete && "
+    page.wait_for_function("() => document.getElementById('compare-graph').complete && "
                            "document.getElementById('compare-graph').naturalWidth > 0")
     assert page.locator("#compare-words tbody tr").count() >= 1
     assert "impossible" in page.locator("#side-first").text_content()
@@ -203,7 +203,7 @@ def test_type_an_instruction_impossible_words_network_compare(page):
 
     # Switching models: the page now asks the model without affordances.
     page.get_by_label("Model", exact=True).select_option("demo-no-affordances")
-    page.wait_for_function("document.getElementById('model-description').textContent.includes('without')")
+    page.wait_for_function("() => document.getElementById('model-description').textContent.includes('without')")
     with page.expect_response(lambda r: "/api/models/demo-no-affordances/instruct" in r.url) as answer:
         page.get_by_role("button", name="Follow").click()
     assert answer.value.json()["model"] == "demo-no-affordances"
@@ -214,7 +214,7 @@ def test_speak_through_the_microphone(page, spoken_instruction):
     _set_table(page, [("yellow", "small", "circle"), ("green1", "medium", "box"), ("blue", "big", "box")])
     record = page.get_by_role("button", name="Record instruction")
     record.click()
-    page.wait_for_function("document.getElementById('record').getAttribute('aria-pressed') === 'true'")
+    page.wait_for_function("() => document.getElementById('record').getAttribute('aria-pressed') === 'true'")
     page.wait_for_timeout(int((duration + 0.6) * 1000))
     page.get_by_role("button", name="Stop and send").click()
     page.wait_for_selector("#speech-result:not([hidden])", timeout=60000)
@@ -242,6 +242,6 @@ def test_page_lists_mapped_ignored_and_refused_words(page):
     assert page.locator("#verdict").text_content().startswith("The robot will tap the yellow small circle")
     page.get_by_label("Instruction").fill("flibber the wug")
     page.get_by_role("button", name="Follow").click()
-    page.wait_for_function("document.getElementById('verdict').textContent.startsWith('Refused:')")
+    page.wait_for_function("() => document.getElementById('verdict').textContent.startsWith('Refused:')")
     assert page.locator("#oov-words").text_content() == "flibber wug"
     assert page.locator("#mapped-line").is_hidden() and page.locator("#physics-controls").is_hidden()

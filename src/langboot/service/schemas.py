@@ -50,6 +50,29 @@ class SceneRequest(_Strict):
     action: str | None = Field(None, description="The action drawn above the marked object.")
 
 
+class ExamplesRequest(_Strict):
+    """The objects on the table, for example instructions that fit them."""
+    objects: list[ObjectIn]
+
+
+class ExampleOut(BaseModel):
+    """An example instruction, in words the model knows, and what the robot does for it."""
+    instruction: str
+    action: str
+    object: str
+    object_index: int = Field(description="0-based index of the object on the table.")
+    p: float = Field(description="p(action, object | words), as in an instruction's choices.")
+
+
+class ExamplesResponse(BaseModel):
+    """Example instructions for a table, each made of words of the model's vocabulary."""
+    model: str
+    names: dict[str, dict[str, str]] = Field(
+        description="For each feature or action value, the word of the vocabulary that names it best, "
+                    "e.g. {'Shape': {'circle': 'ball'}}; a value no word names is left out.")
+    examples: list[ExampleOut]
+
+
 class TableObjectOut(BaseModel):
     """An object on the table: its name and feature values."""
     name: str = Field(description="'color size shape', the paper's way of naming an object.")

@@ -8,6 +8,7 @@ module                 routes
 :mod:`.models`         ``/api/models``, ``/api/models/{model}``
 :mod:`.table`          ``.../random-scene``, ``.../scene``
 :mod:`.instructions`   ``.../instruct`` (eq. 2), ``.../speech`` (eq. 3)
+:mod:`.examples`       ``.../examples`` (instructions in words the model knows)
 :mod:`.act`            ``.../act`` (the physics world)
 :mod:`.words`          ``.../words``, ``.../words/{word}``, ``.../network.svg``
 :mod:`.compare`        ``/api/compare``, ``/api/compare.svg``
@@ -21,10 +22,10 @@ from __future__ import annotations
 
 from fastapi import APIRouter
 
-from langboot.service.routes import act, compare, health, instructions, models, pages, table, words
+from langboot.service.routes import act, compare, examples, health, instructions, models, pages, table, words
 
 ROUTERS: tuple[APIRouter, ...] = (
-    pages.router, health.router, models.router, table.router, instructions.router, act.router, words.router,
+    pages.router, health.router, models.router, table.router, instructions.router, examples.router, act.router, words.router,
     compare.router,
 )
 

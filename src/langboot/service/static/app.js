@@ -3,7 +3,9 @@
 "use strict";
 
 const $ = (id) => document.getElementById(id);
-const state = { model: null, info: null, objects: [], limits: null, lastInstruction: "" };
+// result: the answer on screen, with the table and instruction it was for (null: none);
+// stale: the table or the instruction changed since (the answer is marked, "Do it" is off).
+const state = { model: null, info: null, objects: [], limits: null, lastInstruction: "", result: null, stale: false };
 
 function showError(message) {
   const box = $("error");
@@ -70,16 +72,26 @@ async function selectModel(name) {
   fillSelect($("pick-size"), f.Size, $("pick-size").value);
   fillSelect($("pick-shape"), f.Shape, $("pick-shape").value);
   fillSelect($("word"), state.info.vocabulary, $("word").value);
+  $("vocabulary-size").textContent = String(state.info.vocabulary.length);
+  $("vocabulary").textContent = state.info.vocabulary.join(" ");
+  clearResults();
   // Objects of another model may not exist here: keep only the ones this model knows.
   state.objects = state.objects.filter((o) => Object.entries(o).every(([k, v]) => (f[k] || []).includes(v)));
   if (state.objects.length === 0) await randomScene();
-  else await renderTable();
+  else await tableChanged();
   $("network-figure").hidden = true;
   $("word-detail").hidden = true;
 }
 
 // -- the table ---------------------------------------------------------------------
 const objectName = (o) => `${o.Color} ${o.Size} ${o.Shape}`;
+
+// The table changed (an object added or removed, a new scene): the answer on screen no
+// longer holds, and the examples are made again for the new table.
+function tableChanged() {
+  markStale();
+  return Promise.all([renderTable(), loadExamples()]);
+}
 
 async function renderTable(highlight = null, action = null) {
   const list = $("objects");
@@ -88,7 +100,7 @@ async function renderTable(highlight = null, action = null) {
     const item = el("li");
     item.append(el("span", objectName(o)));
     const remove = el("button", "remove", { type: "button", "aria-label": `Remove object ${i + 1}: ${objectName(o)}` });
-    remove.addEventListener("click", () => { state.objects.splice(i, 1); renderTable(); });
+    remove.addEventListener("click", () => { state.objects.splice(i, 1); run(tableChanged); });
     item.append(" ", remove);
     list.append(item);
   });
@@ -110,7 +122,7 @@ async function randomScene() {
   const n = Math.max(1, Math.min(Number($("random-n").value) || 5, state.limits.max_random_objects));
   const scene = await api(modelPath(`/random-scene?n=${n}`));
   state.objects = scene.objects.map((o) => o.features);
-  await renderTable();
+  await tableChanged();
 }
 
 async function addObject() {
@@ -118,10 +130,31 @@ async function addObject() {
     throw new Error(`at most ${state.limits.max_objects} objects fit on the table`);
   }
   state.objects.push({ Color: $("pick-color").value, Shape: $("pick-shape").value, Size: $("pick-size").value });
-  await renderTable();
+  await tableChanged();
 }
 
 // -- instructions ------------------------------------------------------------------
+// Example instructions for the table, made of words the model knows (POST .../examples).
+async function loadExamples() {
+  const box = $("examples");
+  if (state.objects.length === 0) {
+    box.replaceChildren();
+    $("examples-line").hidden = true;
+    return;
+  }
+  const r = await postJSON(modelPath("/examples"), { objects: state.objects });
+  box.replaceChildren(...r.examples.map((e) => {
+    const b = el("button", e.instruction, { type: "button", class: "example",
+      title: `The robot would ${e.action} object ${e.object_index + 1} (${e.object})` });
+    b.addEventListener("click", () => {
+      $("instruction").value = e.instruction;
+      run(follow);
+    });
+    return b;
+  }));
+  $("examples-line").hidden = r.examples.length === 0;
+}
+
 // Which words were mapped onto the model's words, which were ignored, and "did you mean".
 function showWords(result) {
   const mapped = Object.entries(result.mapped || {});
@@ -132,6 +165,45 @@ function showWords(result) {
   const hints = Object.entries(result.suggestions || {}).map(([w, s]) =>
     s.length ? `${w}: did you mean ${s.join(", ")}?` : `${w}: unknown`);
   $("suggested").textContent = hints.length ? `(${hints.join("; ")})` : "";
+}
+
+const percent = (x) => `${Math.round(100 * x)}%`;
+
+// How many (action, kind of object) pairs the model's p is a share of: every action on
+// every combination of feature values it knows, not only the objects on the table.
+function pairsKnown() {
+  const kinds = Object.values(state.info.features).reduce((n, values) => n * values.length, 1);
+  return { actions: state.info.actions.length, kinds, pairs: kinds * state.info.actions.length };
+}
+
+// Every probability in plain words: what the best pair's p is a share of, and its share
+// among the pairs on this table.
+function explanation(result) {
+  const total = result.choices.reduce((sum, c) => sum + c.p, 0);
+  if (result.impossible) {
+    if (result.refusal) return "Nothing to rank: the robot did not find anything to act on in these words.";
+    return `Every (action, object) pair on this table has probability ${total > 0 ? "too low to act on" : "0"} ` +
+      "for these words, so the robot does nothing rather than guess.";
+  }
+  const b = result.best;
+  const k = pairsKnown();
+  const same = result.choices.filter((c) => c.object_index === b.object_index);
+  const objectTotal = same.reduce((sum, c) => sum + c.p, 0);
+  let text = `Of all actions on these objects, this is the most likely: ${percent(b.p / total)} of what the ` +
+    `words point to on this table (the "share on this table" column adds up to 100%). `;
+  text += `The model's own number, p = ${fmt(b.p)}, is a share of something larger: every action on every kind ` +
+    `of object the model knows (${k.actions} actions \u00d7 ${k.kinds} kinds = ${k.pairs} pairs), most of them not on ` +
+    `this table. `;
+  if (total < 0.5) {
+    text += `Here the pairs on the table get ${fmt(total)} of it in all; the rest goes to objects the words fit ` +
+      "as well but that are not here (a ball of another colour or size, say), so even the only object that fits " +
+      "can show a small p. ";
+  }
+  if (same.length > 1) {
+    text += `Object ${b.object_index + 1}'s actions: ${same.map((c) => `${c.action} ${fmt(c.p)}`).join(", ")}` +
+      ` (together ${fmt(objectTotal)}).`;
+  }
+  return text.trim();
 }
 
 function showInstruction(result) {
@@ -147,28 +219,68 @@ function showInstruction(result) {
     verdict.textContent = `The robot will ${b.action} the ${b.object} (object ${b.object_index + 1}), p = ${fmt(b.p)}.`;
     verdict.className = "verdict chosen";
   }
+  $("explain").textContent = explanation(result);
   $("used-words").textContent = result.words.length ? result.words.join(" ") : "none";
   showWords(result);
+  const total = result.choices.reduce((sum, c) => sum + c.p, 0);
   const rows = result.choices.slice(0, 12).map((c) => {
     const tr = el("tr");
     if (!result.impossible && c.rank === 1) tr.className = "best";
     tr.append(el("td", String(c.rank)), el("td", c.action), el("td", `${c.object_index + 1}: ${c.object}`));
+    const share = total > 0 ? c.p / total : 0;
     const td = el("td");
     const bar = el("span", "", { class: "bar", "aria-hidden": "true" });
-    bar.style.width = `${Math.round(100 * c.p)}px`;
-    td.append(bar, el("span", fmt(c.p)));
-    tr.append(td);
+    bar.style.width = `${Math.round(60 * share)}px`;
+    td.append(bar, el("span", percent(share)));
+    tr.append(td, el("td", fmt(c.p)));
     return tr;
   });
   $("ranking").tBodies[0].replaceChildren(...rows);
+  state.result = { objects: JSON.parse(JSON.stringify(state.objects)), instruction: result.instruction,
+    impossible: result.impossible };
+  setStale(false);
   $("physics-controls").hidden = !state.physics || result.impossible;
   $("physics-result").hidden = true;
+  announce(verdict.textContent);
   const best = result.best;
   return renderTable(best ? best.object_index : null, best ? best.action : null);
 }
 
+// The answer on screen no longer fits the table or the instruction: say so, and "Do it" is off.
+function markStale() {
+  if (state.result && !state.stale) setStale(true);
+}
+
+function setStale(stale) {
+  state.stale = stale;
+  $("stale-note").hidden = !stale;
+  for (const id of ["instruct-result", "speech-result"]) $(id).classList.toggle("stale", stale);
+  $("execute").disabled = stale;
+  if (stale) {
+    $("physics-controls").hidden = true;
+    announce("The table or the instruction changed: the answer shown is out of date.");
+  }
+}
+
+function clearResults() {
+  state.result = null;
+  setStale(false);
+  for (const id of ["instruct-result", "speech-result", "physics-controls"]) $(id).hidden = true;
+}
+
+// One sentence for screen readers (an aria-live region) for every new result.
+function announce(text) {
+  $("announce").textContent = "";
+  // A new text node, even for the same sentence, so that it is read again.
+  setTimeout(() => { $("announce").textContent = text; }, 50);
+}
+
+function instructionEdited() {
+  if (state.result && $("instruction").value.trim() !== state.result.instruction.trim()) markStale();
+}
+
 async function follow(event) {
-  event.preventDefault();
+  if (event) event.preventDefault();
   const instruction = $("instruction").value;
   state.lastInstruction = instruction;
   const result = await postJSON(modelPath("/instruct"), { objects: state.objects, instruction });
@@ -176,10 +288,50 @@ async function follow(event) {
   await showInstruction(result);
 }
 
-function showSpeech(result) {
+// The voice path in plain words: what was heard, the candidates, which one the table chose and why.
+function voiceSteps(result) {
+  const steps = [];
+  const heard = result.recognition.words.join(" ");
+  const first = result.rescored.length ? result.rescored[0] : null;
+  steps.push(heard ? `Heard: \u201c${heard}\u201d. This is the recognizer's single best guess (its 1-best), ` +
+    "from the sound alone." : "Heard: nothing the recognizer could turn into words.");
+  if (first) {
+    let text = `Candidates: the recognizer also wrote down its ${result.rescored.length} most likely word ` +
+      `strings (its N-best list), first \u201c${first.words}\u201d (p from the sound = ${fmt(first.asr_p)}).`;
+    if (first.words !== heard) {
+      text += " The list is computed from all the paths the recognizer considered, the 1-best from a single " +
+        "path, so the two can begin differently.";
+    }
+    steps.push(text);
+  }
+  const chosen = result.rescored.find((h) => h.words === result.winner);
+  if (!chosen) {
+    steps.push("Chosen: none. No candidate's words fit any object on this table (every score is 0), " +
+      "so the robot does nothing.");
+  } else if (chosen.rank === 1) {
+    steps.push(`Chosen with the table: \u201c${chosen.words}\u201d, the recognizer's first candidate: its words ` +
+      `also fit the objects here best (${percent(chosen.p_context)} of the candidates' scores).`);
+  } else {
+    let why = `its score with the table is ${fmt(chosen.score)}`;
+    why += first.score === 0 ? `, while \u201c${first.words}\u201d fits no object on this table (score 0)` :
+      `, against ${fmt(first.score)} for \u201c${first.words}\u201d`;
+    if (first.out_of_vocabulary.length) {
+      why += `; the first candidate's words ${first.out_of_vocabulary.join(", ")} are not words the robot knows`;
+    }
+    steps.push(`Chosen with the table: \u201c${chosen.words}\u201d (candidate ${chosen.rank}), not the ` +
+      `recognizer's first: ${why}. A candidate's score is its p from the sound times how well its words fit ` +
+      "the objects on the table, added up over the objects (eq. 3).");
+  }
+  return steps;
+}
+
+// Show the answer to a recording (the JSON of POST .../speech). The voice module calls it
+// as window.langboot.showSpokenResult(json).
+function showSpokenResult(result) {
   $("speech-result").hidden = false;
   $("heard").textContent = result.recognition.words.length ? result.recognition.words.join(" ") : "(nothing)";
   $("heard-duration").textContent = `(${result.recognition.duration.toFixed(1)} s of audio)`;
+  $("voice-steps").replaceChildren(...voiceSteps(result).map((t) => el("li", t)));
   const rows = result.rescored.map((h) => {
     const tr = el("tr");
     if (h.words === result.winner) tr.className = "best";
@@ -196,7 +348,17 @@ function showSpeech(result) {
     return showInstruction(result.instruction);
   }
   $("instruct-result").hidden = true;
+  state.result = { objects: JSON.parse(JSON.stringify(state.objects)), instruction: "", impossible: true };
+  setStale(false);
+  announce(`Heard ${result.recognition.words.join(" ") || "nothing"}; no candidate fits the table.`);
   return null;
+}
+// The recording path (sendAudio) calls it by its former name.
+const showSpeech = showSpokenResult;
+
+// A line of status for the recording path ("Recording…", "Recognizing…", "queued", "decoding").
+function showStatus(text) {
+  $("record-status").textContent = text;
 }
 
 async function sendAudio(blob, filename) {
@@ -211,10 +373,13 @@ async function sendAudio(blob, filename) {
 
 // -- the physics world ----------------------------------------------------------------
 async function execute() {
+  // Only under the verdict on screen, for the table and the instruction it was given for.
+  if (!state.result || state.stale || state.result.impossible) return;
   $("execute-status").textContent = "The robot is acting…";
   $("execute").disabled = true;
   try {
-    const r = await postJSON(modelPath("/act"), { objects: state.objects, instruction: state.lastInstruction });
+    const r = await postJSON(modelPath("/act"), { objects: state.result.objects,
+      instruction: state.result.instruction });
     $("physics-result").hidden = false;
     const verdict = $("physics-verdict");
     if (r.refused) {
@@ -229,13 +394,14 @@ async function execute() {
         `${r.true_effect} (${r.event}).${outcome}`;
       verdict.className = r.achieved === false ? "verdict impossible" : "verdict chosen";
     }
+    announce(verdict.textContent);
     if (r.animation) {
       $("animation").src = r.animation;
       $("animation").alt = `The robot doing ${r.action} on the ${r.object} in the physics world`;
     }
   } finally {
     $("execute-status").textContent = "";
-    $("execute").disabled = false;
+    $("execute").disabled = state.stale;
   }
 }
 
@@ -300,6 +466,13 @@ function toggleRecording() {
 }
 
 // -- what words mean ---------------------------------------------------------------
+// Black or white text, whichever contrasts more with the cell's colour (blue at opacity p on white).
+function heatmapInk(p) {
+  const channel = (c) => { const v = c / 255; return v <= 0.03928 ? v / 12.92 : ((v + 0.055) / 1.055) ** 2.4; };
+  const mix = [31, 95, 191].map((c) => 255 + p * (c - 255));
+  const L = 0.2126 * channel(mix[0]) + 0.7152 * channel(mix[1]) + 0.0722 * channel(mix[2]);
+  return (L + 0.05) / 0.05 >= 1.05 / (L + 0.05) ? "black" : "white";
+}
 async function exploreWord() {
   const word = $("word").value;
   const info = await api(modelPath(`/words/${encodeURIComponent(word)}`));
@@ -320,7 +493,7 @@ async function exploreWord() {
       if (p === null) td.className = "unseen";
       else {
         td.style.backgroundColor = `rgba(31, 95, 191, ${p.toFixed(3)})`;
-        td.style.color = p > 0.55 ? "white" : "black";
+        td.style.color = heatmapInk(p);
       }
       tr.append(td);
     });
@@ -394,7 +567,8 @@ document.addEventListener("DOMContentLoaded", () => {
   $("model").addEventListener("change", (e) => run(selectModel, e.target.value));
   $("add-object").addEventListener("click", () => run(addObject));
   $("random-scene").addEventListener("click", () => run(randomScene));
-  $("clear-table").addEventListener("click", () => { state.objects = []; run(renderTable); });
+  $("clear-table").addEventListener("click", () => { state.objects = []; run(tableChanged); });
+  $("instruction").addEventListener("input", instructionEdited);
   $("instruct-form").addEventListener("submit", (e) => run(follow, e));
   $("record").addEventListener("click", () => run(toggleRecording));
   $("upload").addEventListener("change", (e) => {
@@ -408,3 +582,13 @@ document.addEventListener("DOMContentLoaded", () => {
   $("execute").addEventListener("click", () => run(execute));
   run(loadModels).then(() => document.body.setAttribute("data-ready", "true"));
 });
+
+// What other scripts of the page (the recording path, static/voice.js) call: show the
+// JSON answer of POST .../speech (explained, as a typed result is), a status line, an error.
+window.langboot = {
+  showSpokenResult: (json) => run(showSpokenResult, json),
+  showStatus,
+  showError,
+  state,
+  modelPath,
+};
