@@ -271,6 +271,9 @@ def test_speech_recognizes_rescores_and_follows(client, registry, spoken_wav):
     best = max(body["rescored"], key=lambda h: h["score"])
     assert body["winner"] == best["words"] == lib.best.hypothesis.text
     assert body["changed_by_context"] == (body["winner"] != nbest[0][0])
+    # Added fields: each candidate's verdict on this table, and the highest score whatever the verdict.
+    assert [h["verdict"] for h in body["rescored"]] == [h.verdict for h in lib.hypotheses]
+    assert body["best_by_score"] == lib.best_by_score.hypothesis.text
     # The chosen action is instruction following on the winner.
     follow = client.post("/api/models/demo/instruct", json={"objects": TABLE, "instruction": body["winner"]}).json()
     assert body["instruction"] == follow

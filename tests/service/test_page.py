@@ -163,7 +163,8 @@ def test_typed_result_explained_then_stale(browser, server):
     _follow(page, "grasps the ball")
     assert page.locator("#verdict").text_content().startswith("Impossible")
     assert not execute.is_visible()
-    assert page.locator("#explain").text_content().startswith("Every (action, object) pair on this table")
+    assert page.locator("#explain li").first.text_content().startswith(("Every (action, object) pair on this table",
+                                                                      "Some pairs on this table"))
     assert problems == [] and page.locator("#error").is_hidden()
     page.close()
 

@@ -96,8 +96,8 @@ def create_app(
     service = Service(registry, limits, recognition or RecognitionPool(), renderer or SvgSceneRenderer(),
                       actor=actor, speech=speech_available())
     app = SecureApp(access_log=access_log, title="langboot", version=langboot.__version__, description=DESCRIPTION,
-                    docs_url=None, redoc_url=None, lifespan=functools.partial(lifespan, warm_recognizer=warm_recognizer),
-                    exception_handlers=EXCEPTION_HANDLERS)
+                    docs_url=None, redoc_url=None, exception_handlers=EXCEPTION_HANDLERS,
+                    lifespan=functools.partial(lifespan, warm_recognizer=warm_recognizer))
     app.state.service = service
     app.add_middleware(BodyLimitMiddleware, limits=limits)
     mount_static(app)

@@ -136,8 +136,8 @@ def models_from_data(root: str | Path) -> list[ServedModel]:
         for topology in Topology:
             model = WordAffordanceModel(with_affordances=topology.with_affordances).fit(dataset)
             out.append(ServedModel(_name(descriptions, topology), model,
-                                   f"{descriptions} descriptions of {Path(corpus.root).name}/: {len(dataset)} examples, "
-                                   f"{topology.label}"))
+                                   f"{descriptions} descriptions of {Path(corpus.root).name}/: {len(dataset)} "
+                                   f"examples, {topology.label}"))
     return out
 
 

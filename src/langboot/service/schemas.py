@@ -145,6 +145,9 @@ class HypothesisOut(BaseModel):
     per_object: list[float] = Field(description="prod_w p(w | X_o) for each object on the table.")
     score: float = Field(description="sum_o prod_w p(w | X_o) * p(W^j) (eq. 3).")
     p_context: float = Field(description="score renormalised over the list.")
+    verdict: str | None = Field(None, description="With a calibrated model, whether the robot could carry the "
+                                                  "hypothesis out on this table ('possible', 'impossible here', "
+                                                  "...); None otherwise.")
 
 
 class RecognitionOut(BaseModel):
@@ -159,7 +162,11 @@ class SpeechResponse(BaseModel):
     model: str
     recognition: RecognitionOut
     rescored: list[HypothesisOut] = Field(description="The N-best list in the recognizer's order, with eq. 3 scores.")
-    winner: str | None = Field(description="The hypothesis that fits the table best; None when none fits.")
+    winner: str | None = Field(description="The hypothesis to act on: the highest-scoring one that is possible on "
+                                           "the table (with a calibrated model), else the highest score; None when "
+                                           "none fits.")
+    best_by_score: str | None = Field(None, description="The hypothesis of the highest score (eq. 3), possible "
+                                                        "or not; None when every score is 0.")
     changed_by_context: bool = Field(description="True when the winner is not the recognizer's 1-best.")
     instruction: InstructResponse | None = Field(description="What the robot does for the winner.")
 

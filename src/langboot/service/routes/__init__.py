@@ -25,8 +25,8 @@ from fastapi import APIRouter
 from langboot.service.routes import act, compare, examples, health, instructions, models, pages, table, words
 
 ROUTERS: tuple[APIRouter, ...] = (
-    pages.router, health.router, models.router, table.router, instructions.router, examples.router, act.router, words.router,
-    compare.router,
+    pages.router, health.router, models.router, table.router, instructions.router, examples.router, act.router,
+    words.router, compare.router,
 )
 
 __all__ = ["ROUTERS"]

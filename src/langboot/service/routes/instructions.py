@@ -159,13 +159,13 @@ def speech_response(served: ServedModel, table: list[TableObject], rec: dict) ->
                                    nbest=[{"words": w, "p": p} for w, p in nbest])
     if not nbest:
         return S.SpeechResponse(model=served.name, recognition=recognition, rescored=[], winner=None,
-                                changed_by_context=False, instruction=None)
+                                best_by_score=None, changed_by_context=False, instruction=None)
     result = rescore(served.model, table, nbest)
     total = sum(h.score for h in result.hypotheses)
     rescored = [
         S.HypothesisOut(rank=k + 1, words=h.hypothesis.text, asr_p=h.hypothesis.probability,
                         out_of_vocabulary=list(h.out_of_vocabulary), per_object=list(h.per_object), score=h.score,
-                        p_context=h.score / total if total > 0 else 0.0)
+                        p_context=h.score / total if total > 0 else 0.0, verdict=h.verdict)
         for k, h in enumerate(result.hypotheses)
     ]
     best = result.best
@@ -173,7 +173,9 @@ def speech_response(served: ServedModel, table: list[TableObject], rec: dict) ->
     instruction = None
     if winner is not None:
         instruction = S.InstructResponse.model_validate(follow(served, table, winner))
+    by_score = result.best_by_score
     return S.SpeechResponse(model=served.name, recognition=recognition, rescored=rescored, winner=winner,
+                            best_by_score=None if by_score is None else by_score.hypothesis.text,
                             changed_by_context=winner is not None and winner != nbest[0][0], instruction=instruction)
 
 

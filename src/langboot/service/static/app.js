@@ -176,34 +176,43 @@ function pairsKnown() {
   return { actions: state.info.actions.length, kinds, pairs: kinds * state.info.actions.length };
 }
 
-// Every probability in plain words: what the best pair's p is a share of, and its share
-// among the pairs on this table.
+// Every probability in plain words, as a few sentences: what the best pair's p is a share
+// of, its share among the pairs on this table, and the chosen object's other actions.
 function explanation(result) {
   const total = result.choices.reduce((sum, c) => sum + c.p, 0);
   if (result.impossible) {
-    if (result.refusal) return "Nothing to rank: the robot did not find anything to act on in these words.";
-    return `Every (action, object) pair on this table has probability ${total > 0 ? "too low to act on" : "0"} ` +
-      "for these words, so the robot does nothing rather than guess.";
+    if (result.refusal) return ["Nothing to rank: the robot found nothing to act on in these words."];
+    const lines = [total > 0 ?
+      "Some pairs on this table have a probability above 0 (see the table), but the words fit them too badly " +
+      "to act on, so the robot does nothing rather than guess." :
+      "Every (action, object) pair on this table has probability 0 for these words, so the robot does nothing " +
+      "rather than guess."];
+    if ((result.reason || "").includes("threshold")) {
+      lines.push("The score says how well the words fit the best object here: about 0 when every word fits, " +
+        "lower by the log of how much less likely each word is for it than for the thing it fits best. Below " +
+        "the threshold (set from requests that could be carried out) the robot refuses.");
+    }
+    return lines;
   }
   const b = result.best;
   const k = pairsKnown();
   const same = result.choices.filter((c) => c.object_index === b.object_index);
-  const objectTotal = same.reduce((sum, c) => sum + c.p, 0);
-  let text = `Of all actions on these objects, this is the most likely: ${percent(b.p / total)} of what the ` +
-    `words point to on this table (the "share on this table" column adds up to 100%). `;
-  text += `The model's own number, p = ${fmt(b.p)}, is a share of something larger: every action on every kind ` +
-    `of object the model knows (${k.actions} actions \u00d7 ${k.kinds} kinds = ${k.pairs} pairs), most of them not on ` +
-    `this table. `;
-  if (total < 0.5) {
-    text += `Here the pairs on the table get ${fmt(total)} of it in all; the rest goes to objects the words fit ` +
-      "as well but that are not here (a ball of another colour or size, say), so even the only object that fits " +
-      "can show a small p. ";
+  const fitting = new Set(result.choices.filter((c) => c.p > 0).map((c) => c.object_index));
+  const lines = [`Of all actions on these objects, this is the most likely: ${percent(b.p / total)} of what the ` +
+    "words point to on this table (the column \u201cshare on this table\u201d adds up to 100%)."];
+  let p = `p = ${fmt(b.p)} is the model's own number: a share of every action on every kind of object it knows ` +
+    `(${k.actions} actions \u00d7 ${k.kinds} kinds = ${k.pairs} pairs), not only of the pairs on this table.`;
+  if (total < 0.9) {
+    p += ` The pairs on this table get ${fmt(total)} of it in all; the rest goes to objects that the words fit ` +
+      "as well but that are not here (another colour or size, say)";
+    p += fitting.size === 1 ? ", which is why even the only object that fits shows a small p." : ".";
   }
+  lines.push(p);
   if (same.length > 1) {
-    text += `Object ${b.object_index + 1}'s actions: ${same.map((c) => `${c.action} ${fmt(c.p)}`).join(", ")}` +
-      ` (together ${fmt(objectTotal)}).`;
+    lines.push(`Object ${b.object_index + 1}'s actions: ${same.map((c) => `${c.action} ${fmt(c.p)}`).join(", ")}` +
+      ` (together ${fmt(same.reduce((sum, c) => sum + c.p, 0))}).`);
   }
-  return text.trim();
+  return lines;
 }
 
 function showInstruction(result) {
@@ -219,7 +228,7 @@ function showInstruction(result) {
     verdict.textContent = `The robot will ${b.action} the ${b.object} (object ${b.object_index + 1}), p = ${fmt(b.p)}.`;
     verdict.className = "verdict chosen";
   }
-  $("explain").textContent = explanation(result);
+  $("explain").replaceChildren(...explanation(result).map((t) => el("li", t)));
   $("used-words").textContent = result.words.length ? result.words.join(" ") : "none";
   showWords(result);
   const total = result.choices.reduce((sum, c) => sum + c.p, 0);
@@ -312,9 +321,20 @@ function voiceSteps(result) {
     steps.push(`Chosen with the table: \u201c${chosen.words}\u201d, the recognizer's first candidate: its words ` +
       `also fit the objects here best (${percent(chosen.p_context)} of the candidates' scores).`);
   } else {
-    let why = `its score with the table is ${fmt(chosen.score)}`;
-    why += first.score === 0 ? `, while \u201c${first.words}\u201d fits no object on this table (score 0)` :
-      `, against ${fmt(first.score)} for \u201c${first.words}\u201d`;
+    const notHere = (h) => h.verdict && h.verdict !== "possible";
+    const higher = result.rescored.filter((h) => h.score > chosen.score);
+    let why;
+    if (higher.length === 0) {
+      why = `its score with the table, ${fmt(chosen.score)}, is the highest`;
+      why += first.score === 0 ? `; “${first.words}” fits no object on this table (score 0)` :
+        `; “${first.words}” fits the objects here less (score ${fmt(first.score)})`;
+    } else {
+      why = `${higher.map((h) => `“${h.words}”`).join(", ")} ${higher.length > 1 ? "score" : "scores"} ` +
+        `higher (${higher.map((h) => fmt(h.score)).join(", ")}), but the robot could not carry ` +
+        `${higher.length > 1 ? "them" : "it"} out on this table (${higher.filter(notHere).map((h) => h.verdict)
+          .join(", ") || "not possible"}); ` + `“${chosen.words}” is the best candidate it can carry out ` +
+        `(score ${fmt(chosen.score)})`;
+    }
     if (first.out_of_vocabulary.length) {
       why += `; the first candidate's words ${first.out_of_vocabulary.join(", ")} are not words the robot knows`;
     }
@@ -335,7 +355,9 @@ function showSpokenResult(result) {
   const rows = result.rescored.map((h) => {
     const tr = el("tr");
     if (h.words === result.winner) tr.className = "best";
-    tr.append(el("td", String(h.rank)), el("td", h.words), el("td", fmt(h.asr_p)), el("td", fmt(h.score)),
+    const words = el("td", h.words);
+    if (h.verdict && h.verdict !== "possible") words.append(" ", el("span", `(${h.verdict})`, { class: "muted" }));
+    tr.append(el("td", String(h.rank)), words, el("td", fmt(h.asr_p)), el("td", fmt(h.score)),
       el("td", fmt(h.p_context)));
     return tr;
   });
