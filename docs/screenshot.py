@@ -57,6 +57,7 @@ def follow(page, text: str) -> None:
     page.get_by_role("button", name="Follow").click()
     page.wait_for_function("""text => { const r = window.langboot.state.result;
         return r !== null && r.instruction === text && !window.langboot.state.stale; }""", arg=text)
+    page.mouse.move(0, 0)  # no button left highlighted under the pointer
     page.wait_for_timeout(400)  # the table's picture with the chosen object marked
 
 

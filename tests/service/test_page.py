@@ -11,6 +11,7 @@ JSON for an espeak-ng recording, shown through ``window.langboot.showSpokenResul
 from __future__ import annotations
 
 import os
+import re
 import subprocess
 import sys
 import time
@@ -51,11 +52,11 @@ def _axe_problems(page) -> list[str]:
 
 @pytest.fixture(scope="module")
 def svg_server(web_extra, tmp_path_factory):
-    """``langboot serve --scene svg``: a server without the physics world."""
+    """``langboot serve --scene svg --access-log``: a server without the physics world, logging requests."""
     port = _free_port()
     log = tmp_path_factory.mktemp("serve-svg") / "serve.log"
     with open(log, "wb") as out:
-        proc = subprocess.Popen([LANGBOOT, "serve", "--port", str(port), "--scene", "svg", "--seed", "1"],
+        proc = subprocess.Popen([LANGBOOT, "serve", "--port", str(port), "--scene", "svg", "--seed", "1", "--access-log"],
                                 stdout=out, stderr=subprocess.STDOUT, env={**os.environ, "COLUMNS": "200"})
     url = f"http://127.0.0.1:{port}"
     try:
@@ -71,7 +72,7 @@ def svg_server(web_extra, tmp_path_factory):
             if time.monotonic() > deadline:
                 pytest.fail(f"langboot serve did not start in 90 s:\n{log.read_text()}")
             time.sleep(0.3)
-        yield url
+        yield url, log
     finally:
         proc.terminate()
         proc.wait(timeout=30)
@@ -171,6 +172,7 @@ def test_typed_result_explained_then_stale(browser, server):
 
 def test_no_physics_no_do_it_button(browser, svg_server):
     """--scene svg: no physics world, so no button whose click could only give a 503."""
+    svg_server, log = svg_server
     page, problems = _ready(browser, svg_server)
     assert httpx.get(f"{svg_server}/api/health").json()["physics"] is False
     _set_table(page, [("yellow", "small", "circle"), ("blue", "big", "box")])
@@ -180,6 +182,15 @@ def test_no_physics_no_do_it_button(browser, svg_server):
     assert page.locator("#scene").get_attribute("src").startswith("data:image/svg+xml")
     assert problems == []
     page.close()
+    # --access-log: one line per request, the instruction's words never in it.
+    line = re.compile(r'\d{4}-\d\d-\d\d \d\d:\d\d:\d\d,\d+ 127\.0\.0\.1 "(GET|POST) (\S+)" (\d{3}) \d+ \d+\.\dms')
+    lines = [m.groups() for m in map(line.fullmatch, log.read_text().splitlines()) if m]
+    assert ("GET", "/", "200") in lines and ("GET", "/static/app.js", "200") in lines
+    assert ("POST", "/api/models/demo/instruct", "200") in lines
+    lines = [line for line in log.read_text().splitlines() if '" ' in line]
+    assert any('"POST /api/models/demo/instruct" 200 ' in line for line in lines)
+    assert any('"GET /static/app.js" 200 ' in line for line in lines)
+    assert not any("picks" in line for line in lines)
 
 
 def test_spoken_result_explained(browser, server, spoken_instruction):
