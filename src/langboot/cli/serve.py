@@ -53,6 +53,10 @@ def serve(
     physics_cache: Annotated[
         Path | None, typer.Option(help="Cache of simulated physics experiments (default ~/.cache/langboot/physics).")
     ] = None,
+    access_log: Annotated[
+        bool, typer.Option("--access-log", help="Print one line per request to standard error (client, method, "
+                                                "path, status, bytes, ms; never a body or the query).")
+    ] = False,
 ) -> None:
     """Serve the page and JSON API: put objects on the table, type or say an instruction, explore words.
 
@@ -79,13 +83,16 @@ def serve(
     renderer, actor = _scene(scene)
     teach = _teach(registry, database, token, host, actor, data, perception_experiments, physics_cache)
     web = create_app(registry, recognition=RecognitionPool(n_workers=asr_workers), renderer=renderer, actor=actor,
-                     warm_recognizer=True, teach=teach)
+                     warm_recognizer=True, teach=teach, access_log=access_log)
+    if access_log:
+        _log_requests_to_stderr()
     console.print(f"serving on http://{host}:{port}/  (API docs: http://{host}:{port}/docs; Ctrl-C stops)",
                   highlight=False)
     from langboot.service.connections import protocol_class
 
     cap = connection_cap(max_connections)
-    # No access log: one line per request is CPU on the event loop that serves the others.
+    # uvicorn's own access log stays off; --access-log turns on the app's (langboot.service.headers),
+    # which logs every request, the ones refused before routing included.
     # Slow or half-open clients: a deadline per request and a cap on connections
     # (langboot.service.connections); idle keep-alive connections close after 5 s.
     uvicorn.run(web, host=host, port=port, log_level="warning", access_log=False,
@@ -117,6 +124,19 @@ def _teach(registry, database: str | None, token: str | None, host: str, actor, 
                            authors_root=data)
     console.print(f"teach mode: {store.url} ({service.policy}; the page: /teach)", highlight=False)
     return service
+def _log_requests_to_stderr() -> None:
+    """Send the service's access log (one line per request) to standard error, each line timestamped."""
+    import logging
+    import sys
+
+    from langboot.service.headers import ACCESS_LOGGER
+
+    handler = logging.StreamHandler(sys.stderr)
+    handler.setFormatter(logging.Formatter("%(asctime)s %(message)s"))
+    logger = logging.getLogger(ACCESS_LOGGER)
+    logger.addHandler(handler)
+    logger.setLevel(logging.INFO)
+    logger.propagate = False
 
 
 #: File descriptors kept for the process itself (models, the recognizer's pipes, logs).

@@ -50,6 +50,29 @@ class SceneRequest(_Strict):
     action: str | None = Field(None, description="The action drawn above the marked object.")
 
 
+class ExamplesRequest(_Strict):
+    """The objects on the table, for example instructions that fit them."""
+    objects: list[ObjectIn]
+
+
+class ExampleOut(BaseModel):
+    """An example instruction, in words the model knows, and what the robot does for it."""
+    instruction: str
+    action: str
+    object: str
+    object_index: int = Field(description="0-based index of the object on the table.")
+    p: float = Field(description="p(action, object | words), as in an instruction's choices.")
+
+
+class ExamplesResponse(BaseModel):
+    """Example instructions for a table, each made of words of the model's vocabulary."""
+    model: str
+    names: dict[str, dict[str, str]] = Field(
+        description="For each feature or action value, the word of the vocabulary that names it best, "
+                    "e.g. {'Shape': {'circle': 'ball'}}; a value no word names is left out.")
+    examples: list[ExampleOut]
+
+
 class TableObjectOut(BaseModel):
     """An object on the table: its name and feature values."""
     name: str = Field(description="'color size shape', the paper's way of naming an object.")
@@ -122,6 +145,9 @@ class HypothesisOut(BaseModel):
     per_object: list[float] = Field(description="prod_w p(w | X_o) for each object on the table.")
     score: float = Field(description="sum_o prod_w p(w | X_o) * p(W^j) (eq. 3).")
     p_context: float = Field(description="score renormalised over the list.")
+    verdict: str | None = Field(None, description="With a calibrated model, whether the robot could carry the "
+                                                  "hypothesis out on this table ('possible', 'impossible here', "
+                                                  "...); None otherwise.")
 
 
 class RecognitionOut(BaseModel):
@@ -136,7 +162,11 @@ class SpeechResponse(BaseModel):
     model: str
     recognition: RecognitionOut
     rescored: list[HypothesisOut] = Field(description="The N-best list in the recognizer's order, with eq. 3 scores.")
-    winner: str | None = Field(description="The hypothesis that fits the table best; None when none fits.")
+    winner: str | None = Field(description="The hypothesis to act on: the highest-scoring one that is possible on "
+                                           "the table (with a calibrated model), else the highest score; None when "
+                                           "none fits.")
+    best_by_score: str | None = Field(None, description="The hypothesis of the highest score (eq. 3), possible "
+                                                        "or not; None when every score is 0.")
     changed_by_context: bool = Field(description="True when the winner is not the recognizer's 1-best.")
     instruction: InstructResponse | None = Field(description="What the robot does for the winner.")
 
