@@ -57,7 +57,8 @@ def svg_server(web_extra, tmp_path_factory):
     log = tmp_path_factory.mktemp("serve-svg") / "serve.log"
     with open(log, "wb") as out:
         proc = subprocess.Popen([LANGBOOT, "serve", "--port", str(port), "--scene", "svg", "--seed", "1",
-                                 "--access-log"], stdout=out, stderr=subprocess.STDOUT, env={**os.environ, "COLUMNS": "200"})
+                                 "--access-log"], stdout=out, stderr=subprocess.STDOUT,
+                                env={**os.environ, "COLUMNS": "200"})
     url = f"http://127.0.0.1:{port}"
     try:
         deadline = time.monotonic() + 90

@@ -195,11 +195,11 @@ def test_teach_an_empty_learner(server, browser, microphone):
     page.on("console", lambda m: problems.append(f"console {m.type}: {m.text}") if m.type == "error" else None)
     page.on("pageerror", lambda e: problems.append(f"page error: {e}"))
     page.goto(f"{server.url}/teach", wait_until="load")
-    page.wait_for_function("document.getElementById('next').textContent.includes('creating a learner')")
+    page.wait_for_function("() => document.getElementById('next').textContent.includes('creating a learner')")
     _shot(page, "new-learner")
     page.get_by_label("Name").fill("kid")
     page.get_by_role("button", name="Create").click()
-    page.wait_for_function("document.getElementById('next').textContent.includes('Put one or more objects')")
+    page.wait_for_function("() => document.getElementById('next').textContent.includes('Put one or more objects')")
 
     describer = Describer(seed=0)
     version = 0
@@ -245,7 +245,7 @@ def test_teach_an_empty_learner(server, browser, microphone):
     page.goto(f"{server.url}/teach?learner=kid", wait_until="load")
     page.wait_for_selector("#experience[data-id='40']")
     page.get_by_role("button", name="Say it instead").click()
-    page.wait_for_function("document.getElementById('record').getAttribute('aria-pressed') === 'true'")
+    page.wait_for_function("() => document.getElementById('record').getAttribute('aria-pressed') === 'true'")
     page.wait_for_timeout(int((duration + 0.6) * 1000))
     page.get_by_role("button", name="Stop and send").click()
     page.wait_for_selector("#heard-box:not([hidden])", timeout=60000)

@@ -258,7 +258,9 @@ function table(side, title) {
     const tr = el("tr");
     row.values.forEach((v) => tr.append(el("td", v)));
     const td = el("td");
-    td.append(el("span", null, { class: "pbar", style: `width:${Math.round(60 * row.p)}px` }), document.createTextNode(row.p.toFixed(2)));
+    const bar = el("span", null, { class: "pbar" });
+    bar.style.width = `${Math.round(60 * row.p)}px`; // a property set from script: allowed by the CSP (no style attribute)
+    td.append(bar, document.createTextNode(row.p.toFixed(2)));
     tr.append(td);
     t.append(tr);
   }
