@@ -78,7 +78,8 @@ def test_openapi_and_docs_are_local(client):
 def test_page_and_static_files(client):
     page = client.get("/")
     assert page.status_code == 200 and page.headers["content-type"].startswith("text/html")
-    for asset in ("/static/app.js", "/static/style.css", "/static/recorder-worklet.js", "/static/favicon.svg"):
+    for asset in ("/static/app.js", "/static/voice.js", "/static/style.css", "/static/recorder-worklet.js",
+                  "/static/favicon.svg"):
         assert client.get(asset).status_code == 200, asset
     # Nothing from the internet: no absolute URLs in the page or its script.
     for text in (page.text, client.get("/static/app.js").text, client.get("/static/style.css").text):

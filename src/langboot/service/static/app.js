@@ -239,64 +239,30 @@ async function execute() {
   }
 }
 
-// -- recording: WebAudio samples -> 16-bit PCM WAV ------------------------------------
-const recorder = { context: null, stream: null, node: null, chunks: [], timer: null };
-
-function encodeWav(chunks, rate) {
-  const n = chunks.reduce((s, c) => s + c.length, 0);
-  const buffer = new ArrayBuffer(44 + 2 * n);
-  const v = new DataView(buffer);
-  const text = (o, s) => { for (let i = 0; i < s.length; i++) v.setUint8(o + i, s.charCodeAt(i)); };
-  text(0, "RIFF"); v.setUint32(4, 36 + 2 * n, true); text(8, "WAVE");
-  text(12, "fmt "); v.setUint32(16, 16, true); v.setUint16(20, 1, true); v.setUint16(22, 1, true);
-  v.setUint32(24, rate, true); v.setUint32(28, 2 * rate, true); v.setUint16(32, 2, true); v.setUint16(34, 16, true);
-  text(36, "data"); v.setUint32(40, 2 * n, true);
-  let o = 44;
-  for (const c of chunks) {
-    for (let i = 0; i < c.length; i++, o += 2) {
-      const s = Math.max(-1, Math.min(1, c[i]));
-      v.setInt16(o, s < 0 ? s * 0x8000 : s * 0x7fff, true);
-    }
-  }
-  return new Blob([buffer], { type: "audio/wav" });
-}
+// -- recording: static/voice.js records; the page decides what to do with the result --
+let recorder = null;
 
 async function startRecording() {
-  const stream = await navigator.mediaDevices.getUserMedia({
-    audio: { channelCount: 1, echoCancellation: false, noiseSuppression: false, autoGainControl: false },
-  });
-  const context = new AudioContext();
-  await context.audioWorklet.addModule("/static/recorder-worklet.js");
-  const source = context.createMediaStreamSource(stream);
-  const node = new AudioWorkletNode(context, "recorder-processor");
-  const mute = context.createGain();
-  mute.gain.value = 0;
-  Object.assign(recorder, { context, stream, node, chunks: [] });
-  node.port.onmessage = (e) => recorder.chunks.push(e.data);
-  source.connect(node).connect(mute).connect(context.destination);
+  recorder = LangbootVoice.createRecorder({ maxSeconds: state.limits.max_audio_seconds - 0.5,
+    onAutoStop: () => run(stopRecording) });
+  await recorder.start();
   $("record").setAttribute("aria-pressed", "true");
   $("record").textContent = "Stop and send";
   $("record-status").textContent = "Recording… speak now.";
-  const seconds = state.limits.max_audio_seconds - 0.5;
-  recorder.timer = setTimeout(() => run(stopRecording), seconds * 1000);
 }
 
 async function stopRecording() {
-  if (!recorder.context) return;
-  clearTimeout(recorder.timer);
-  const { context, stream, node, chunks } = recorder;
-  Object.assign(recorder, { context: null, stream: null, node: null, chunks: [] });
-  node.port.onmessage = null;
-  stream.getTracks().forEach((t) => t.stop());
-  const rate = context.sampleRate;
-  await context.close();
+  if (!recorder || !recorder.recording) return;
+  const active = recorder;
+  recorder = null;
+  const blob = await active.stop();
   $("record").setAttribute("aria-pressed", "false");
   $("record").textContent = "Record instruction";
-  await sendAudio(encodeWav(chunks, rate), "recording.wav");
+  await sendAudio(blob, "recording.wav");
 }
 
 function toggleRecording() {
-  return recorder.context ? stopRecording() : startRecording();
+  return recorder && recorder.recording ? stopRecording() : startRecording();
 }
 
 // -- what words mean ---------------------------------------------------------------
@@ -386,7 +352,7 @@ async function run(fn, ...args) {
     await fn(...args);
   } catch (err) {
     showError(err.message || String(err));
-    if (recorder.context === null) $("record-status").textContent = "";
+    if (!recorder || !recorder.recording) $("record-status").textContent = "";
   }
 }
 
