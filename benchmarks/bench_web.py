@@ -20,11 +20,24 @@ request the benchmark checks the status (200) and the shape of the JSON answer; 
 other outcome is an error, and every request sent must get an answer (``lost`` counts
 the ones that did not). The exit status is 1 on any error or lost request.
 
+Then the *voice* phase (``--voice-utterances`` > 0): the page in Debian's headless
+Chromium (Playwright), its microphone Chromium's fake capture device playing a 3 s
+espeak-ng utterance (``--use-file-for-fake-audio-capture``). A browser client presses
+**Record**, waits 3 s, presses **Stop**; the time from the click on Stop to the result on
+the page (the heard words written into ``#heard``, in the same task as the verdict) is
+measured inside the page (``performance.now()``, a ``MutationObserver``), so
+Playwright's own round trips are not counted. First one client, ``--voice-utterances``
+times (default 20; the first utterance after start-up is reported on its own), then
+``--voice-clients`` browser contexts (default 5) recording at once, in rounds that
+start and stop together. Each result says whether the chosen action was the right one
+(the only ball on the table).
+
 Side by side, in the same run: the library call that the text endpoint makes
 (:func:`langboot.tasks.follow_instruction`, in this process, on the same tables and
 instructions) and the health probe; the report gives text latency as ratios of both.
 
-Run: ``.venv/bin/python benchmarks/bench_web.py [--clients 50] [--duration 60] [--json]``.
+Run: ``.venv/bin/python benchmarks/bench_web.py [--clients 50] [--duration 60] [--json]``;
+``--voice-only`` runs the voice phase alone, ``--voice-utterances 0`` skips it.
 """
 
 from __future__ import annotations
@@ -219,6 +232,146 @@ def _spoken(tables: list[list[str]]) -> list[tuple[bytes, list[str]]]:
     return out
 
 
+# -- the voice phase: Chromium, the fake microphone, Stop -> result on the page ---------
+CHROMIUM = "/usr/bin/chromium"
+CHROMIUM_FLAGS = ["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+                  "--disable-background-networking", "--disable-component-update", "--disable-sync",
+                  "--autoplay-policy=no-user-gesture-required",
+                  "--use-fake-ui-for-media-stream", "--use-fake-device-for-media-stream"]
+VOICE_SENTENCE = "the robot picks the small ball"
+# The table of every voice client: the only ball is object 1.
+VOICE_TABLE = ("yellow small circle", "green1 medium box", "blue big box")
+RECORD_SECONDS = 3.0
+
+# In the page: press Stop (the record button), resolve when the result is written into
+# #heard; the time is taken by the page's own clock.
+_STOP_TO_RESULT = """async (timeoutMs) => {
+  const heard = document.getElementById('heard');
+  heard.textContent = '';
+  const done = new Promise((resolve, reject) => {
+    const timer = setTimeout(() => reject(new Error('no result in ' + timeoutMs + ' ms')), timeoutMs);
+    const observer = new MutationObserver(() => {
+      if (heard.textContent) { observer.disconnect(); clearTimeout(timer); resolve(performance.now()); }
+    });
+    observer.observe(heard, { childList: true, characterData: true, subtree: true });
+  });
+  const t0 = performance.now();
+  document.getElementById('record').click();
+  const t1 = await done;
+  return { ms: t1 - t0, heard: heard.textContent,
+           verdict: (document.getElementById('verdict') || {}).textContent || '' };
+}"""
+
+
+def _voice_wav(path: Path) -> None:
+    """A 3 s WAV of VOICE_SENTENCE (espeak-ng), 0.3 s of silence before it, silence after."""
+    import soundfile as sf
+
+    from langboot.speech import EspeakSynthesizer
+
+    speech = np.clip(EspeakSynthesizer(voice="en-us+m3").synthesize(VOICE_SENTENCE), -1, 1)
+    n = int(RECORD_SECONDS * 16000)
+    lead = int(0.3 * 16000)
+    if lead + speech.size > n:
+        raise SystemExit(f"the utterance {VOICE_SENTENCE!r} is longer than {RECORD_SECONDS} s")
+    samples = np.zeros(n)
+    samples[lead:lead + speech.size] = speech
+    sf.write(str(path), samples, 16000, subtype="PCM_16")
+
+
+async def _voice_page(browser, url: str):
+    context = await browser.new_context(viewport={"width": 1200, "height": 900})
+    page = await context.new_page()
+    problems: list[str] = []
+    page.on("pageerror", lambda e: problems.append(f"page error: {e}"))
+    await page.goto(url, wait_until="load")
+    await page.wait_for_selector("body[data-ready=true]", timeout=60000)
+    # The table, through the page's own controls.
+    await page.get_by_role("button", name="Clear table").click()
+    for name in VOICE_TABLE:
+        color, size, shape = name.split()
+        await page.get_by_label("Colour").select_option(color)
+        await page.get_by_label("Size").select_option(size)
+        await page.get_by_label("Shape").select_option(shape)
+        await page.get_by_role("button", name="Add object").click()
+    await page.wait_for_function(f"document.querySelectorAll('#objects li').length === {len(VOICE_TABLE)}")
+    return context, page, problems
+
+
+async def _utterance(page, start_at: float) -> dict:
+    """Record from ``start_at`` (loop time) for RECORD_SECONDS, press Stop, wait for the result."""
+    loop = asyncio.get_running_loop()
+    await asyncio.sleep(max(0.0, start_at - loop.time()))
+    await page.evaluate("document.getElementById('record').click()")
+    await page.wait_for_function("document.getElementById('record').getAttribute('aria-pressed') === 'true'")
+    await asyncio.sleep(max(0.0, start_at + RECORD_SECONDS - loop.time()))
+    try:
+        r = await page.evaluate(_STOP_TO_RESULT, 60000)
+    except Exception as exc:  # noqa: BLE001 - a page error is this utterance's outcome, reported
+        return {"error": f"{type(exc).__name__}: {str(exc)[:200]}"}
+    right = "ball" in r["heard"].split() and "yellow small circle" in r["verdict"]
+    # Wait for the page to settle (the table's picture) before the next recording.
+    await page.wait_for_function("document.getElementById('record').getAttribute('aria-pressed') !== 'true'")
+    await asyncio.sleep(0.3)
+    return {"ms": r["ms"], "right": right, "heard": r["heard"]}
+
+
+def _voice_summary(results: list[dict]) -> dict:
+    ok = [r for r in results if "ms" in r]
+    ms = [r["ms"] for r in ok]
+    return {"n": len(ms), "errors": len(results) - len(ok), "right": sum(r["right"] for r in ok),
+            "p50_ms": percentile(ms, 50), "p95_ms": percentile(ms, 95), "max_ms": max(ms, default=float("nan")),
+            "error_examples": [r["error"] for r in results if "error" in r][:3],
+            "heard_examples": sorted({r["heard"] for r in ok})[:3]}
+
+
+async def _voice(url: str, wav: Path, utterances: int, n_clients: int, rounds: int) -> dict:
+    from playwright.async_api import async_playwright
+
+    chromium = CHROMIUM if Path(CHROMIUM).exists() else None
+    async with async_playwright() as p:
+        browser = await p.chromium.launch(executable_path=chromium, headless=True,
+                                          args=[*CHROMIUM_FLAGS, f"--use-file-for-fake-audio-capture={wav}"])
+        try:
+            loop = asyncio.get_running_loop()
+            context, page, problems = await _voice_page(browser, url)
+            first = await _utterance(page, loop.time())
+            load0 = os.getloadavg()
+            one = [await _utterance(page, loop.time()) for _ in range(utterances)]
+            load1 = os.getloadavg()
+            await context.close()
+            pages = [await _voice_page(browser, url) for _ in range(n_clients)]
+            load2 = os.getloadavg()
+            many: list[dict] = []
+            for _ in range(rounds):
+                start = loop.time() + 0.5
+                many += await asyncio.gather(*(_utterance(pg, start) for _, pg, _ in pages))
+            load3 = os.getloadavg()
+            for ctx, _, more in pages:
+                problems += more
+                await ctx.close()
+        finally:
+            await browser.close()
+    return {"first": first, "one_client": {**_voice_summary(one), "loadavg": [load0, load1]},
+            "clients": n_clients, "many_clients": {**_voice_summary(many), "loadavg": [load2, load3]},
+            "page_errors": problems[:5], "record_seconds": RECORD_SECONDS, "sentence": VOICE_SENTENCE}
+
+
+def _print_voice(v: dict) -> None:
+    print(f"\nvoice (Chromium, fake microphone, {v['record_seconds']:.0f} s of {v['sentence']!r}); "
+          "Stop -> result on the page")
+    f = v["first"]
+    print(f"  first utterance after start-up: {f.get('ms', float('nan')):.0f} ms {f.get('error', '')}")
+    for name, s in (("1 client", v["one_client"]), (f"{v['clients']} clients at once", v["many_clients"])):
+        print(f"  {name:<18} n={s['n']:<4} p50 {s['p50_ms']:7.0f} ms   p95 {s['p95_ms']:7.0f} ms   max "
+              f"{s['max_ms']:7.0f} ms   right action {s['right']}/{s['n']}   errors {s['errors']}   load average "
+              f"{s['loadavg'][0][0]:.2f} -> {s['loadavg'][1][0]:.2f}")
+        for e in s["error_examples"]:
+            print(f"    error: {e}")
+    for e in v["page_errors"]:
+        print(f"  {e}")
+
+
 def _start_server(asr_workers: int) -> tuple[subprocess.Popen, str, Path]:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
@@ -251,29 +404,56 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--audio-share", type=float, default=0.2)
     ap.add_argument("--asr-workers", type=int, default=1)
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--voice-utterances", type=int, default=20, help="Utterances of the one voice client (0: none).")
+    ap.add_argument("--voice-clients", type=int, default=5)
+    ap.add_argument("--voice-rounds", type=int, default=4, help="Rounds of the voice clients recording at once.")
+    ap.add_argument("--voice-only", action="store_true", help="Only the voice phase.")
     ap.add_argument("--json", action="store_true", help="Print one JSON object.")
     args = ap.parse_args(argv)
 
     tables = _tables(64, args.seed)
-    audio = _spoken(tables)
-    library = _library_ms(tables, args.seed)
-    proc, url, log = _start_server(args.asr_workers)
-    try:
-        # Warm-up: every kind of request once (the recognizer is warmed at start-up).
-        asyncio.run(_phase(url, proc.pid, 2, 0.5, 3.0, args.seed, tables, audio))
-        phases = [asyncio.run(_phase(url, proc.pid, n, args.audio_share, duration, args.seed + k, tables, audio))
-                  for k, (n, duration) in enumerate(((args.goal_clients, args.goal_duration),
-                                                     (args.clients, args.duration)), start=1)]
-    finally:
-        proc.terminate()
-        proc.wait(timeout=30)
-    result = {"library_follow_instruction": library, "phases": phases, "cpus": os.cpu_count(),
+    voice = None
+    if args.voice_utterances > 0:
+        # The voice phase first, on a server that has answered nothing yet: its first
+        # utterance is a user's first.
+        proc, url, log = _start_server(args.asr_workers)
+        try:
+            with tempfile.TemporaryDirectory(prefix="bench-voice-") as tmp:
+                wav = Path(tmp, "utterance.wav")
+                _voice_wav(wav)
+                voice = asyncio.run(_voice(url, wav, args.voice_utterances, args.voice_clients, args.voice_rounds))
+        finally:
+            proc.terminate()
+            proc.wait(timeout=30)
+    phases: list[dict] = []
+    library = None
+    if not args.voice_only:
+        audio = _spoken(tables)
+        library = _library_ms(tables, args.seed)
+        proc, url, log = _start_server(args.asr_workers)
+        try:
+            # Warm-up: every kind of request once (the recognizer is warmed at start-up).
+            asyncio.run(_phase(url, proc.pid, 2, 0.5, 3.0, args.seed, tables, audio))
+            phases = [asyncio.run(_phase(url, proc.pid, n, args.audio_share, duration, args.seed + k, tables,
+                                         audio))
+                      for k, (n, duration) in enumerate(((args.goal_clients, args.goal_duration),
+                                                         (args.clients, args.duration)), start=1)]
+        finally:
+            proc.terminate()
+            proc.wait(timeout=30)
+    result = {"library_follow_instruction": library, "phases": phases, "voice": voice, "cpus": os.cpu_count(),
               "asr_workers": args.asr_workers, "audio_share": args.audio_share}
-    failed = any(p["errors"] or p["lost"] for p in phases)
+    failed = any(p["errors"] or p["lost"] for p in phases) or bool(
+        voice and (voice["one_client"]["errors"] or voice["many_clients"]["errors"] or "error" in voice["first"]))
     if args.json:
         print(json.dumps(result, indent=1))
         return int(failed)
-    print(f"machine: {os.cpu_count()} CPUs; library follow_instruction in-process: "
+    print(f"machine: {os.cpu_count()} CPUs; load average now {os.getloadavg()[0]:.2f}")
+    if voice is not None:
+        _print_voice(voice)
+    if library is None:
+        return int(failed)
+    print(f"\nlibrary follow_instruction in-process: "
           f"p50 {library['p50_ms']:.2f} ms, p95 {library['p95_ms']:.2f} ms")
     for p in phases:
         t, a, h = p["text"], p["audio"], p["health"]

@@ -409,8 +409,7 @@ def test_a_dead_recognizer_worker_is_replaced(registry, spoken_wav):
     with TestClient(app) as c:
         first = c.post("/api/models/demo/speech", files=files, data={"objects": json.dumps(TABLE)})
         assert first.status_code == 200
-        pool = app.state.service.recognition._executor
-        for pid in list(pool._processes):
+        for pid in app.state.service.recognition.worker_pids():
             os.kill(pid, signal.SIGKILL)
         dead = c.post("/api/models/demo/speech", files=files, data={"objects": json.dumps(TABLE)})
         assert error_of(dead, 503, "tool_unavailable")["message"].startswith("the recognizer's worker process died")
@@ -471,6 +470,6 @@ def test_recognizer_workers_run_at_the_lowest_priority(client, spoken_wav):
 
     files = {"audio": ("i.wav", spoken_wav.read_bytes(), "audio/wav")}
     assert client.post("/api/models/demo/speech", files=files, data={"objects": json.dumps(TABLE)}).status_code == 200
-    pool = client.app.state.service.recognition._executor
-    assert pool._processes
-    assert {os.getpriority(os.PRIO_PROCESS, pid) for pid in pool._processes} == {19}
+    pids = client.app.state.service.recognition.worker_pids()
+    assert pids
+    assert {os.getpriority(os.PRIO_PROCESS, pid) for pid in pids} == {19}

@@ -16,6 +16,8 @@ limit                  default    what happens beyond it
                                   recognizer), instead of an ever longer queue
 ``max_pending_act``    4          503 with ``Retry-After`` (actions waiting for the physics
                                   world, a few seconds each)
+``max_stream_block``   64 KiB     a streamed recording's block of samples
+``_bytes``                        (``.../speech/stream``): error 413, connection closed
 =====================  =========  ========================================================
 
 A 15 s, 48 kHz, 16-bit mono WAV (what a browser records) is 1.4 MB, well inside
@@ -39,6 +41,7 @@ class ServiceLimits:
     max_random_objects: int = 12
     max_pending_audio: int = 32
     max_pending_act: int = 4
+    max_stream_block_bytes: int = 64 * 1024
 
     def __post_init__(self) -> None:
         for name, value in asdict(self).items():

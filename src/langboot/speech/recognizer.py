@@ -28,9 +28,20 @@ from typing import Any, Protocol, runtime_checkable
 import numpy as np
 
 from langboot.data.vocabulary import PAPER_VOCABULARY
-from langboot.errors import ExternalToolError, UnknownValueError
+from langboot.errors import ExternalToolError, LimitExceededError, UnknownValueError
 from langboot.speech import lattice as _lattice
-from langboot.speech.audio import SAMPLE_RATE, check_audio, load_audio, to_pcm16
+from langboot.speech.audio import (
+    MIN_DURATION,
+    SAMPLE_RATE,
+    SILENCE_PEAK,
+    AudioError,
+    check_audio,
+    load_audio,
+    to_pcm16,
+)
+
+#: Decoders a recognizer keeps for streamed utterances (:meth:`PocketsphinxRecognizer.start_utterance`).
+MAX_SPARE_DECODERS = 16
 
 POCKETSPHINX_INSTALL = "pip install 'langboot[speech]'  (or: pip install pocketsphinx)"
 
@@ -259,6 +270,9 @@ class PocketsphinxRecognizer:
         self._grammar = loop_grammar(self.vocabulary)
         # A pocketsphinx decoder is not thread-safe: each thread builds its own (on first use).
         self._local = threading.local()
+        # Decoders of finished streamed utterances (start_utterance), kept for the next ones.
+        self._spare: list[tuple[Any, Any]] = []
+        self._spare_lock = threading.Lock()
 
     @property
     def settings(self) -> dict[str, Any]:
@@ -284,46 +298,100 @@ class PocketsphinxRecognizer:
             "config": {k: repr(v) for k, v in sorted(self.config.items())},
         }
 
+    def _new_decoder(self) -> tuple[Any, Any]:
+        """A new pocketsphinx decoder of this recognizer's settings and its initial cepstral mean."""
+        ps = _pocketsphinx()
+        with tempfile.TemporaryDirectory(prefix="langboot-asr-") as tmp:
+            dic = Path(tmp, "vocabulary.dict")
+            gram = Path(tmp, "loop.gram")
+            dic.write_text(self._dictionary, encoding="utf-8")
+            gram.write_text(self._grammar, encoding="utf-8")
+            kwargs: dict[str, Any] = {
+                "hmm": str(model_dir() / "en-us"),
+                "dict": str(dic),
+                "jsgf": str(gram),
+                "loglevel": "FATAL",
+                "samprate": SAMPLE_RATE,
+                # The forward (Viterbi) pass gives the 1-best; the lattice, when asked
+                # for, is read separately. bestpath=True would build the lattice for
+                # every utterance (about 0.7 s against 0.12 s for the forward pass).
+                "bestpath": False,
+            }
+            if self.mllr is not None:
+                kwargs["mllr"] = str(self.mllr)
+            kwargs.update(self.config)
+            try:
+                decoder = ps.Decoder(**kwargs)
+            except (RuntimeError, ValueError, KeyError) as exc:
+                raise ExternalToolError(f"pocketsphinx could not start: {exc}") from None
+        return decoder, decoder.get_cmn()
+
     def _get_decoder(self) -> tuple[Any, str]:
         """This thread's decoder and its initial cepstral mean (built on the thread's first call)."""
         decoder = getattr(self._local, "decoder", None)
         if decoder is None:
-            ps = _pocketsphinx()
-            with tempfile.TemporaryDirectory(prefix="langboot-asr-") as tmp:
-                dic = Path(tmp, "vocabulary.dict")
-                gram = Path(tmp, "loop.gram")
-                dic.write_text(self._dictionary, encoding="utf-8")
-                gram.write_text(self._grammar, encoding="utf-8")
-                kwargs: dict[str, Any] = {
-                    "hmm": str(model_dir() / "en-us"),
-                    "dict": str(dic),
-                    "jsgf": str(gram),
-                    "loglevel": "FATAL",
-                    "samprate": SAMPLE_RATE,
-                    # The forward (Viterbi) pass gives the 1-best; the lattice, when asked
-                    # for, is read separately. bestpath=True would build the lattice for
-                    # every utterance (about 0.7 s against 0.12 s for the forward pass).
-                    "bestpath": False,
-                }
-                if self.mllr is not None:
-                    kwargs["mllr"] = str(self.mllr)
-                kwargs.update(self.config)
-                try:
-                    decoder = ps.Decoder(**kwargs)
-                except (RuntimeError, ValueError, KeyError) as exc:
-                    raise ExternalToolError(f"pocketsphinx could not start: {exc}") from None
-            self._local.decoder, self._local.initial_cmn = decoder, decoder.get_cmn()
+            self._local.decoder, self._local.initial_cmn = self._new_decoder()
+            decoder = self._local.decoder
         return decoder, self._local.initial_cmn
+
+    def start_utterance(self) -> Utterance:
+        """Start decoding an utterance whose samples arrive while it is spoken.
+
+        The samples are searched as they are fed (:meth:`Utterance.feed_pcm16`), so
+        that :meth:`Utterance.finish` has only the end of the search, the lattice and
+        the N-best list left to do. Each open utterance holds a decoder of its own,
+        taken from this recognizer's spare decoders (a new one, some 20 ms, when none
+        is spare) and given back when it finishes, so several can be open at once in
+        one thread or process.
+
+        The search is the same as :meth:`recognize`'s, but fed in blocks: the front
+        end's running estimates (cepstral mean, noise) are updated block by block
+        rather than over the whole recording, so the result can differ a little from
+        :meth:`recognize` on the same samples.
+        """
+        with self._spare_lock:
+            spare = self._spare.pop() if self._spare else None
+        decoder, initial_cmn = spare if spare is not None else self._new_decoder()
+        return Utterance(self, decoder, initial_cmn)
+
+    def _give_back(self, decoder: Any, initial_cmn: Any) -> None:
+        with self._spare_lock:
+            if len(self._spare) < MAX_SPARE_DECODERS:
+                self._spare.append((decoder, initial_cmn))
+
+    def _result(self, decoder: Any, duration: float) -> Recognition:
+        """The recognition of the utterance ``decoder`` has just ended (1-best, then the lattice's N-best)."""
+        from langboot import limits
+
+        use_lattice = self.lattice and duration <= limits.get("max_lattice_seconds")
+        note = None
+        if self.lattice and not use_lattice:
+            note = (f"no lattice (N-best list, word confidences): the audio is {duration:.1f} s long, over the "
+                    f"limit max_lattice_seconds = {limits.get('max_lattice_seconds')} "
+                    f"(raise it with {limits.env_name('max_lattice_seconds')}=N)")
+        hyp = decoder.hyp()
+        words = tuple(hyp.hypstr.split()) if hyp is not None and hyp.hypstr else ()
+        if not use_lattice or hyp is None:
+            return Recognition(words, [(words, 1.0)], None, duration, note)
+        lat = self._read_lattice(decoder)
+        if lat is None:
+            return Recognition(words, [(words, 1.0)], None, duration)
+        nb = _lattice.nbest(lat, self.vocabulary, self.n_best, acoustic_scale=self.acoustic_scale)
+        conf = _lattice.word_posteriors(
+            lat, self.vocabulary, acoustic_scale=self.acoustic_scale, floor=self.confidence_floor
+        )
+        return Recognition(words, nb or [(words, 1.0)], conf, duration)
 
     def __getstate__(self) -> dict[str, Any]:
         # The decoders are C objects of this process's threads: each process builds its own.
         state = self.__dict__.copy()
-        del state["_local"]
+        del state["_local"], state["_spare"], state["_spare_lock"]
         return state
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         self.__dict__.update(state)
         self._local = threading.local()
+        self._spare, self._spare_lock = [], threading.Lock()
 
     def recognize(self, samples: np.ndarray) -> Recognition:
         """Recognize 16 kHz mono samples (float in [-1, 1], shape (n,)).
@@ -338,38 +406,15 @@ class PocketsphinxRecognizer:
         x = check_audio(samples)
         duration = x.size / SAMPLE_RATE
         limits.check("max_audio_seconds", round(duration, 2), "duration of the audio in seconds")
-        use_lattice = self.lattice and duration <= limits.get("max_lattice_seconds")
-        note = None
-        if self.lattice and not use_lattice:
-            note = (f"no lattice (N-best list, word confidences): the audio is {duration:.1f} s long, over the "
-                    f"limit max_lattice_seconds = {limits.get('max_lattice_seconds')} "
-                    f"(raise it with {limits.env_name('max_lattice_seconds')}=N)")
         d, initial_cmn = self._get_decoder()
         # Every utterance starts from the same state, so that its result does not depend
         # on the utterances decoded before it (noise statistics of the front end, and the
         # cepstral mean, are otherwise carried over): results are then reproducible in
         # any order and any process, which the corpus cache relies on.
-        with warnings.catch_warnings():
-            # pocketsphinx 5 calls start_stream "deprecated and unnecessary", but without
-            # it the noise statistics of the previous utterance change the next result.
-            warnings.simplefilter("ignore", DeprecationWarning)
-            d.start_stream()
-        d.set_cmn(initial_cmn)
-        d.start_utt()
+        _reset(d, initial_cmn)
         d.process_raw(to_pcm16(x), no_search=False, full_utt=True)
         d.end_utt()
-        hyp = d.hyp()
-        words = tuple(hyp.hypstr.split()) if hyp is not None and hyp.hypstr else ()
-        if not use_lattice or hyp is None:
-            return Recognition(words, [(words, 1.0)], None, duration, note)
-        lat = self._read_lattice(d)
-        if lat is None:
-            return Recognition(words, [(words, 1.0)], None, duration)
-        nb = _lattice.nbest(lat, self.vocabulary, self.n_best, acoustic_scale=self.acoustic_scale)
-        conf = _lattice.word_posteriors(
-            lat, self.vocabulary, acoustic_scale=self.acoustic_scale, floor=self.confidence_floor
-        )
-        return Recognition(words, nb or [(words, 1.0)], conf, duration)
+        return self._result(d, duration)
 
     @staticmethod
     def _read_lattice(decoder: Any) -> _lattice.Lattice | None:
@@ -393,6 +438,109 @@ class PocketsphinxRecognizer:
     def recognize_file(self, path: str | Path) -> Recognition:
         """Recognize a WAV/FLAC file (any rate, any channels)."""
         return self.recognize(load_audio(path))
+
+
+def _reset(decoder: Any, initial_cmn: Any) -> None:
+    """Start an utterance on ``decoder`` from its initial state (see :meth:`PocketsphinxRecognizer.recognize`)."""
+    with warnings.catch_warnings():
+        # pocketsphinx 5 calls start_stream "deprecated and unnecessary", but without
+        # it the noise statistics of the previous utterance change the next result.
+        warnings.simplefilter("ignore", DeprecationWarning)
+        decoder.start_stream()
+    decoder.set_cmn(initial_cmn)
+    decoder.start_utt()
+
+
+class Utterance:
+    """An utterance decoded while it is spoken (from :meth:`PocketsphinxRecognizer.start_utterance`).
+
+    Feed 16 kHz mono 16-bit PCM as it arrives (:meth:`feed_pcm16`), then
+    :meth:`finish` for the :class:`Recognition`, or :meth:`cancel`. The checks of
+    :meth:`PocketsphinxRecognizer.recognize` apply: the length is checked against the
+    ``max_audio_seconds`` limit as the samples arrive (so a stream that goes on is
+    stopped at the limit, not at its end), and an empty, too short or silent utterance
+    is an :class:`~langboot.speech.AudioError` at :meth:`finish`. Not thread-safe: one
+    thread feeds one utterance.
+    """
+
+    def __init__(self, recognizer: PocketsphinxRecognizer, decoder: Any, initial_cmn: Any) -> None:
+        self._recognizer = recognizer
+        self._decoder: Any = decoder
+        self._initial_cmn = initial_cmn
+        self.samples = 0
+        self.peak = 0
+        self._odd = b""  # half a sample left over from the last block
+        _reset(decoder, initial_cmn)
+
+    @property
+    def duration(self) -> float:
+        """Seconds of audio fed so far."""
+        return self.samples / SAMPLE_RATE
+
+    def _decoder_or_raise(self) -> Any:
+        if self._decoder is None:
+            raise ValueError("this utterance is finished (or cancelled): start another one")
+        return self._decoder
+
+    def feed_pcm16(self, data: bytes) -> None:
+        """Search the next block of samples: little-endian signed 16-bit PCM, 16 kHz, mono.
+
+        Raises
+        ------
+        langboot.errors.LimitExceededError
+            When the utterance passes the ``max_audio_seconds`` limit (the utterance
+            is then cancelled).
+        ValueError
+            If the utterance is finished.
+        """
+        from langboot import limits
+
+        decoder = self._decoder_or_raise()
+        data = self._odd + bytes(data)
+        cut = len(data) - len(data) % 2
+        data, self._odd = data[:cut], data[cut:]
+        if not data:
+            return
+        block = np.frombuffer(data, dtype="<i2")
+        try:
+            limits.check("max_audio_seconds", round((self.samples + block.size) / SAMPLE_RATE, 2),
+                         "duration of the audio in seconds")
+        except LimitExceededError:
+            self.cancel()
+            raise
+        self.samples += block.size
+        self.peak = max(self.peak, int(np.max(np.abs(block.astype(np.int32)))))
+        decoder.process_raw(data, no_search=False, full_utt=False)
+
+    def finish(self) -> Recognition:
+        """End the utterance: its recognition (1-best; N-best list and word confidences from the lattice).
+
+        Raises
+        ------
+        AudioError
+            For an utterance that is empty, shorter than 0.1 s, or silent.
+        """
+        decoder = self._decoder_or_raise()
+        self._decoder = None
+        decoder.end_utt()
+        try:
+            if self.samples == 0:
+                raise AudioError("the audio is empty (no samples)")
+            if self.samples < MIN_DURATION * SAMPLE_RATE:
+                raise AudioError(f"the audio is {self.duration:.3f} s long; at least {MIN_DURATION} s is needed")
+            if self.peak / 32767.0 < SILENCE_PEAK:
+                raise AudioError(f"the audio is silent (peak amplitude {self.peak / 32767.0:.2g}, below "
+                                 f"{SILENCE_PEAK:g})")
+            return self._recognizer._result(decoder, self.duration)
+        finally:
+            self._recognizer._give_back(decoder, self._initial_cmn)
+
+    def cancel(self) -> None:
+        """Stop decoding and give the decoder back (nothing to do if already finished)."""
+        decoder, self._decoder = self._decoder, None
+        if decoder is not None:
+            decoder.end_utt()
+            self._recognizer._give_back(decoder, self._initial_cmn)
 
 
 @functools.lru_cache(maxsize=4)
