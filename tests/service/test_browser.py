@@ -245,3 +245,62 @@ def test_page_lists_mapped_ignored_and_refused_words(page):
     page.wait_for_function("document.getElementById('verdict').textContent.startsWith('Refused:')")
     assert page.locator("#oov-words").text_content() == "flibber wug"
     assert page.locator("#mapped-line").is_hidden() and page.locator("#physics-controls").is_hidden()
+
+
+def _watch_voice(page) -> None:
+    """Record every level the meter shows and every status the page says, while it runs."""
+    page.evaluate("""() => {
+      window.__levels = []; window.__statuses = [];
+      const meter = document.getElementById('record-level');
+      const status = document.getElementById('record-status');
+      new MutationObserver(() => window.__statuses.push(status.textContent))
+        .observe(status, { childList: true, characterData: true, subtree: true });
+      const tick = () => { if (!meter.hidden) window.__levels.push(meter.value); requestAnimationFrame(tick); };
+      tick();
+    }""")
+
+
+def test_recording_shows_the_level_and_the_status_and_streams(page, spoken_instruction):
+    _, duration = spoken_instruction
+    _set_table(page, [("yellow", "small", "circle"), ("blue", "big", "box")])
+    _watch_voice(page)
+    streams = []
+    page.on("websocket", lambda ws: streams.append(ws.url))
+    page.get_by_role("button", name="Record instruction").click()
+    page.wait_for_function("document.getElementById('record').getAttribute('aria-pressed') === 'true'")
+    page.wait_for_selector("#record-level:not([hidden])")
+    page.wait_for_timeout(int((duration + 0.3) * 1000))
+    page.get_by_role("button", name="Stop and send").click()
+    page.wait_for_selector("#speech-result:not([hidden])", timeout=60000)
+    levels = page.evaluate("window.__levels")
+    statuses = page.evaluate("window.__statuses")
+    # The meter moved with the voice: silence and speech both shown.
+    assert len(levels) > 10 and max(levels) > 0.5 and max(levels) - min(levels) > 0.3
+    assert any(s.startswith("Recording") for s in statuses)
+    assert any(s.startswith(("Decoding", "Queued")) for s in statuses), statuses
+    assert statuses[-1] == "Done."
+    assert page.locator("#record-level").is_hidden()
+    # Streamed over the WebSocket, not uploaded.
+    assert [u.split("/api/")[1] for u in streams] == ["models/demo/speech/stream"]
+    assert "ball" in page.locator("#winner").text_content().split()
+
+
+def test_push_to_talk_on_the_space_bar(page, spoken_instruction):
+    _, duration = spoken_instruction
+    _set_table(page, [("yellow", "small", "circle"), ("blue", "big", "box")])
+    # In a text field the space bar types a space and records nothing.
+    field = page.get_by_label("Instruction")
+    field.fill("the")
+    field.press("Space")
+    assert field.input_value() == "the " and page.locator("#record").get_attribute("aria-pressed") == "false"
+    page.locator("#record-status").evaluate("e => e.textContent = ''")
+    # Elsewhere: held down, it records; released, it sends.
+    page.locator("h1").click()
+    page.keyboard.down("Space")
+    page.wait_for_function("document.getElementById('record').getAttribute('aria-pressed') === 'true'")
+    page.wait_for_timeout(int((duration + 0.3) * 1000))
+    assert page.locator("#record").get_attribute("aria-pressed") == "true"  # key repeats do not stop it
+    page.keyboard.up("Space")
+    page.wait_for_selector("#speech-result:not([hidden])", timeout=60000)
+    assert page.locator("#record").get_attribute("aria-pressed") == "false"
+    assert "ball" in page.locator("#winner").text_content().split()

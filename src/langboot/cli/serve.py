@@ -24,6 +24,12 @@ def serve(
     port: Annotated[int, typer.Option(min=0, max=65535, help="Port to listen on.")] = 8000,
     seed: Annotated[int, typer.Option(min=0, help="Seed of the embedded demo world (without --model/--data).")] = 0,
     asr_workers: Annotated[int, typer.Option(min=1, help="Recognizer worker processes.")] = 1,
+    asr_nice: Annotated[int, typer.Option(min=0, max=19, help="Niceness of the recognizer workers (19: typed "
+                                                              "instructions first; 0: recordings as urgent).")] = 19,
+    stream_search: Annotated[
+        str, typer.Option(help="When a recording streamed from the page is searched: batch (at Stop, the same "
+                               "result as uploading it) or live (while it is spoken: less work at Stop).")
+    ] = "batch",
     scene: Annotated[
         str, typer.Option(help="How the table is shown: auto (the physics world's camera when installed, else "
                                "a drawing), physics, or svg.")
@@ -60,8 +66,10 @@ def serve(
     for m in registry.values():
         console.print(f"model [bold]{m.name}[/]: {m.description}", highlight=False)
     renderer, actor = _scene(scene)
-    web = create_app(registry, recognition=RecognitionPool(n_workers=asr_workers), renderer=renderer, actor=actor,
-                     warm_recognizer=True)
+    if stream_search not in ("batch", "live"):
+        raise typer.BadParameter(f"batch or live; got {stream_search!r}", param_hint="--stream-search")
+    pool = RecognitionPool(n_workers=asr_workers, nice=asr_nice, stream_search=stream_search)
+    web = create_app(registry, recognition=pool, renderer=renderer, actor=actor, warm_recognizer=True)
     console.print(f"serving on http://{host}:{port}/  (API docs: http://{host}:{port}/docs; Ctrl-C stops)",
                   highlight=False)
     from langboot.service.connections import protocol_class

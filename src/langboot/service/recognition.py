@@ -104,13 +104,13 @@ def _timed_recognize(data: bytes, vocabulary: tuple[str, ...], n_best: int, snap
     return status, payload, time.perf_counter() - t0
 
 
-def _stream_open(sid: int, vocabulary: tuple[str, ...], n_best: int, snapshot: Limits) -> tuple[str, Any]:
+def _stream_open(sid: int, vocabulary: tuple[str, ...], n_best: int, live: bool, snapshot: Limits) -> tuple[str, Any]:
     """Worker: start stream ``sid`` (a decoder of its own)."""
     from langboot.errors import LangbootError
 
     try:
         with limits.override(snapshot):
-            _STREAMS[sid] = _recognizer(vocabulary, n_best).start_utterance()
+            _STREAMS[sid] = _recognizer(vocabulary, n_best).start_utterance(live=live)
     except (LangbootError, ValueError) as exc:
         return "tool", str(exc)
     return "ok", None
@@ -158,7 +158,7 @@ def _stream_cancel(sid: int) -> None:
         utterance.cancel()
 
 
-def _warm(vocabulary: tuple[str, ...], n_best: int, snapshot: Limits) -> None:
+def _warm(vocabulary: tuple[str, ...], n_best: int, live: bool, snapshot: Limits) -> None:
     """Worker: build the recognizer, run its decoder on noise, and start decoders for streams.
 
     The noise goes through both ways in (a whole recording, and a stream to its end
@@ -172,7 +172,7 @@ def _warm(vocabulary: tuple[str, ...], n_best: int, snapshot: Limits) -> None:
     with limits.override(snapshot):
         recognizer = _recognizer(vocabulary, n_best)
         recognizer.recognize(noise)
-        utterances = [recognizer.start_utterance() for _ in range(WARM_STREAM_DECODERS)]
+        utterances = [recognizer.start_utterance(live=live) for _ in range(WARM_STREAM_DECODERS)]
         for u in utterances:
             u.feed_pcm16(to_pcm16(noise))
             try:
@@ -286,8 +286,9 @@ class RecognitionStream:
         self.timings: dict[str, float] = {}
 
     async def _open(self) -> None:
-        status, payload = await self._worker.call(_stream_open, self._sid, self._vocabulary, self._worker.pool.n_best,
-                                                  self._snapshot)
+        pool = self._worker.pool
+        status, payload = await self._worker.call(_stream_open, self._sid, self._vocabulary, pool.n_best,
+                                                  pool.stream_search == "live", self._snapshot)
         if status != "ok":
             raise ExternalToolError(f"the recognizer failed: {payload}")
 
@@ -409,13 +410,26 @@ class RecognitionPool:
         queued behind it waited that much longer. Recordings are never starved
         outright (a niced process still gets its small share), and the queue of
         waiting recordings is bounded by ``ServiceLimits.max_pending_audio``.
+    stream_search : {"batch", "live"}
+        When a stream's samples are searched (:meth:`PocketsphinxRecognizer.start_utterance
+        <langboot.speech.PocketsphinxRecognizer.start_utterance>`): "batch" (the
+        default) at the end, all at once, exactly as an upload of the same samples;
+        "live" as they arrive, which leaves about half the work for the end, but
+        estimates the cepstral mean as the samples come, so the words heard can differ
+        from an upload's.
     """
 
-    def __init__(self, *, n_workers: int = 1, n_best: int = 10, nice: int = 19) -> None:
+    def __init__(self, *, n_workers: int = 1, n_best: int = 10, nice: int = 19,
+                 stream_search: str = "batch") -> None:
         if isinstance(n_workers, bool) or not isinstance(n_workers, int) or n_workers < 1:
             raise ValueError(
                 f"the parameter n_workers of RecognitionPool must be a positive integer; got {n_workers!r}"
             )
+        if stream_search not in ("batch", "live"):
+            raise ValueError(
+                f"the parameter stream_search of RecognitionPool must be 'batch' or 'live'; got {stream_search!r}"
+            )
+        self.stream_search = stream_search
         self.n_workers = n_workers
         self.n_best = n_best
         self.nice = nice
@@ -435,7 +449,7 @@ class RecognitionPool:
         """Start the workers and their decoders now (blocks until they are ready)."""
         self.check_available()
         snapshot = limits.current()
-        futures = [w.executor_or_new().submit(_warm, v, self.n_best, snapshot)
+        futures = [w.executor_or_new().submit(_warm, v, self.n_best, self.stream_search == "live", snapshot)
                    for v in vocabularies for w in self._workers]
         for f in futures:
             f.result()

@@ -270,8 +270,8 @@ class PocketsphinxRecognizer:
         self._grammar = loop_grammar(self.vocabulary)
         # A pocketsphinx decoder is not thread-safe: each thread builds its own (on first use).
         self._local = threading.local()
-        # Decoders of finished streamed utterances (start_utterance), kept for the next ones.
-        self._spare: list[tuple[Any, Any]] = []
+        # Decoders of finished streamed utterances (start_utterance), by mode (live or not).
+        self._spare: dict[bool, list[tuple[Any, Any]]] = {}
         self._spare_lock = threading.Lock()
 
     @property
@@ -334,30 +334,40 @@ class PocketsphinxRecognizer:
             decoder = self._local.decoder
         return decoder, self._local.initial_cmn
 
-    def start_utterance(self) -> Utterance:
-        """Start decoding an utterance whose samples arrive while it is spoken.
+    def start_utterance(self, *, live: bool = False) -> Utterance:
+        """Start an utterance whose samples arrive while it is spoken.
 
-        The samples are searched as they are fed (:meth:`Utterance.feed_pcm16`), so
-        that :meth:`Utterance.finish` has only the end of the search, the lattice and
-        the N-best list left to do. Each open utterance holds a decoder of its own,
-        taken from this recognizer's spare decoders (a new one, some 20 ms, when none
-        is spare) and given back when it finishes, so several can be open at once in
-        one thread or process.
+        Parameters
+        ----------
+        live : bool
+            False (the default): the samples are kept as they are fed
+            (:meth:`Utterance.feed_pcm16`) and searched at :meth:`Utterance.finish`,
+            exactly as :meth:`recognize` searches them (the same result). True: they
+            are searched as they are fed, so that :meth:`Utterance.finish` has only
+            the end of the search, the lattice and the N-best list left (about half
+            the work at the end); but the cepstral mean is then estimated as the
+            samples come (pocketsphinx's live mode) instead of over the whole
+            recording, so the result can differ from :meth:`recognize`'s, for better
+            or worse.
 
-        The search is the same as :meth:`recognize`'s, but fed in blocks: the front
-        end's running estimates (cepstral mean, noise) are updated block by block
-        rather than over the whole recording, so the result can differ a little from
-        :meth:`recognize` on the same samples.
+        Each open utterance holds a decoder of its own, taken from this recognizer's
+        spare decoders of its mode (a new one, some 20 ms, when none is spare) and
+        given back when it finishes, so several can be open at once in one thread or
+        process.
         """
         with self._spare_lock:
-            spare = self._spare.pop() if self._spare else None
+            spares = self._spare.setdefault(live, [])
+            spare = spares.pop() if spares else None
         decoder, initial_cmn = spare if spare is not None else self._new_decoder()
-        return Utterance(self, decoder, initial_cmn)
+        return Utterance(self, decoder, initial_cmn, live=live)
 
-    def _give_back(self, decoder: Any, initial_cmn: Any) -> None:
+    def _give_back(self, decoder: Any, initial_cmn: Any, live: bool) -> None:
+        # A decoder that has searched in live mode stays in it (pocketsphinx switches its
+        # cepstral mean to live for good): the two modes never share decoders.
         with self._spare_lock:
-            if len(self._spare) < MAX_SPARE_DECODERS:
-                self._spare.append((decoder, initial_cmn))
+            spares = self._spare.setdefault(live, [])
+            if len(spares) < MAX_SPARE_DECODERS:
+                spares.append((decoder, initial_cmn))
 
     def _result(self, decoder: Any, duration: float) -> Recognition:
         """The recognition of the utterance ``decoder`` has just ended (1-best, then the lattice's N-best)."""
@@ -391,7 +401,7 @@ class PocketsphinxRecognizer:
     def __setstate__(self, state: dict[str, Any]) -> None:
         self.__dict__.update(state)
         self._local = threading.local()
-        self._spare, self._spare_lock = [], threading.Lock()
+        self._spare, self._spare_lock = {}, threading.Lock()
 
     def recognize(self, samples: np.ndarray) -> Recognition:
         """Recognize 16 kHz mono samples (float in [-1, 1], shape (n,)).
@@ -452,7 +462,7 @@ def _reset(decoder: Any, initial_cmn: Any) -> None:
 
 
 class Utterance:
-    """An utterance decoded while it is spoken (from :meth:`PocketsphinxRecognizer.start_utterance`).
+    """An utterance fed while it is spoken (from :meth:`PocketsphinxRecognizer.start_utterance`).
 
     Feed 16 kHz mono 16-bit PCM as it arrives (:meth:`feed_pcm16`), then
     :meth:`finish` for the :class:`Recognition`, or :meth:`cancel`. The checks of
@@ -463,14 +473,18 @@ class Utterance:
     thread feeds one utterance.
     """
 
-    def __init__(self, recognizer: PocketsphinxRecognizer, decoder: Any, initial_cmn: Any) -> None:
+    def __init__(self, recognizer: PocketsphinxRecognizer, decoder: Any, initial_cmn: Any, *,
+                 live: bool = False) -> None:
         self._recognizer = recognizer
         self._decoder: Any = decoder
         self._initial_cmn = initial_cmn
+        self.live = live
         self.samples = 0
         self.peak = 0
         self._odd = b""  # half a sample left over from the last block
-        _reset(decoder, initial_cmn)
+        self._kept: list[bytes] = []  # not live: the samples, searched at finish
+        if live:
+            _reset(decoder, initial_cmn)
 
     @property
     def duration(self) -> float:
@@ -483,7 +497,7 @@ class Utterance:
         return self._decoder
 
     def feed_pcm16(self, data: bytes) -> None:
-        """Search the next block of samples: little-endian signed 16-bit PCM, 16 kHz, mono.
+        """The next block of samples: little-endian signed 16-bit PCM, 16 kHz, mono.
 
         Raises
         ------
@@ -510,7 +524,10 @@ class Utterance:
             raise
         self.samples += block.size
         self.peak = max(self.peak, int(np.max(np.abs(block.astype(np.int32)))))
-        decoder.process_raw(data, no_search=False, full_utt=False)
+        if self.live:
+            decoder.process_raw(data, no_search=False, full_utt=False)
+        else:
+            self._kept.append(data)
 
     def finish(self) -> Recognition:
         """End the utterance: its recognition (1-best; N-best list and word confidences from the lattice).
@@ -522,8 +539,9 @@ class Utterance:
         """
         decoder = self._decoder_or_raise()
         self._decoder = None
-        decoder.end_utt()
         try:
+            if self.live:
+                decoder.end_utt()
             if self.samples == 0:
                 raise AudioError("the audio is empty (no samples)")
             if self.samples < MIN_DURATION * SAMPLE_RATE:
@@ -531,16 +549,27 @@ class Utterance:
             if self.peak / 32767.0 < SILENCE_PEAK:
                 raise AudioError(f"the audio is silent (peak amplitude {self.peak / 32767.0:.2g}, below "
                                  f"{SILENCE_PEAK:g})")
+            if not self.live:
+                # As recognize() searches the same samples read from a 16 kHz WAV: all at
+                # once (the cepstral mean of the whole recording), through the same
+                # float conversion, so that the result is the upload's to the bit.
+                samples = np.frombuffer(b"".join(self._kept), dtype="<i2") / 32768.0
+                _reset(decoder, self._initial_cmn)
+                decoder.process_raw(to_pcm16(samples), no_search=False, full_utt=True)
+                decoder.end_utt()
             return self._recognizer._result(decoder, self.duration)
         finally:
-            self._recognizer._give_back(decoder, self._initial_cmn)
+            self._kept = []
+            self._recognizer._give_back(decoder, self._initial_cmn, self.live)
 
     def cancel(self) -> None:
-        """Stop decoding and give the decoder back (nothing to do if already finished)."""
+        """Stop and give the decoder back (nothing to do if already finished)."""
         decoder, self._decoder = self._decoder, None
+        self._kept = []
         if decoder is not None:
-            decoder.end_utt()
-            self._recognizer._give_back(decoder, self._initial_cmn)
+            if self.live:
+                decoder.end_utt()
+            self._recognizer._give_back(decoder, self._initial_cmn, self.live)
 
 
 @functools.lru_cache(maxsize=4)

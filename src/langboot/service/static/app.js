@@ -201,10 +201,8 @@ function showSpeech(result) {
 
 async function sendAudio(blob, filename) {
   $("record-status").textContent = "Recognizing…";
-  const form = new FormData();
-  form.append("audio", blob, filename);
-  form.append("objects", JSON.stringify(state.objects));
-  const result = await api(modelPath("/speech"), { method: "POST", body: form });
+  const result = await LangbootVoice.uploadWav(modelPath("/speech"), blob,
+    { objects: JSON.stringify(state.objects) }, filename);
   $("record-status").textContent = "Done.";
   await showSpeech(result);
 }
@@ -239,30 +237,62 @@ async function execute() {
   }
 }
 
-// -- recording: static/voice.js records; the page decides what to do with the result --
+// -- recording: static/voice.js records and streams; the page shows what it says ----------
+const STATUS_TEXT = {
+  recording: () => "Recording… speak now (release the space bar, or press Stop, when done).",
+  sending: () => "Sending…",
+  queued: (ahead) => `Queued: ${ahead} recording${ahead === 1 ? "" : "s"} ahead of yours…`,
+  decoding: () => "Decoding…",
+  done: () => "Done.",
+};
 let recorder = null;
+let starting = null; // the start of a recording, while getUserMedia and the worklet load
+
+function showLevel(x) {
+  const meter = $("record-level");
+  meter.value = x;
+  meter.hidden = false;
+}
 
 async function startRecording() {
-  recorder = LangbootVoice.createRecorder({ maxSeconds: state.limits.max_audio_seconds - 0.5,
-    onAutoStop: () => run(stopRecording) });
-  await recorder.start();
+  if (recorder && recorder.recording) return;
+  recorder = LangbootVoice.createRecorder({
+    maxSeconds: state.limits.max_audio_seconds - 0.5,
+    onAutoStop: () => run(stopRecording),
+    onLevel: showLevel,
+    onStatus: (status, detail) => { $("record-status").textContent = STATUS_TEXT[status](detail); },
+  });
   $("record").setAttribute("aria-pressed", "true");
   $("record").textContent = "Stop and send";
-  $("record-status").textContent = "Recording… speak now.";
+  starting = recorder.start({ url: modelPath("/speech/stream"), startMessage: { objects: state.objects } });
+  try {
+    await starting;
+    showLevel(0);
+  } catch (err) {
+    recorder = null;
+    $("record").setAttribute("aria-pressed", "false");
+    $("record").textContent = "Record instruction";
+    throw err;
+  } finally {
+    starting = null;
+  }
 }
 
 async function stopRecording() {
+  if (starting) await starting.catch(() => {});
   if (!recorder || !recorder.recording) return;
   const active = recorder;
   recorder = null;
-  const blob = await active.stop();
   $("record").setAttribute("aria-pressed", "false");
   $("record").textContent = "Record instruction";
-  await sendAudio(blob, "recording.wav");
+  const { result, wav } = await active.stop();
+  $("record-level").hidden = true;
+  if (result) await showSpeech(result);
+  else await sendAudio(wav, "recording.wav"); // no stream (browser or server): upload the WAV
 }
 
 function toggleRecording() {
-  return recorder && recorder.recording ? stopRecording() : startRecording();
+  return (recorder && recorder.recording) || starting ? stopRecording() : startRecording();
 }
 
 // -- what words mean ---------------------------------------------------------------
@@ -352,7 +382,10 @@ async function run(fn, ...args) {
     await fn(...args);
   } catch (err) {
     showError(err.message || String(err));
-    if (!recorder || !recorder.recording) $("record-status").textContent = "";
+    if (!recorder || !recorder.recording) {
+      $("record-status").textContent = "";
+      $("record-level").hidden = true;
+    }
   }
 }
 
@@ -363,6 +396,8 @@ document.addEventListener("DOMContentLoaded", () => {
   $("clear-table").addEventListener("click", () => { state.objects = []; run(renderTable); });
   $("instruct-form").addEventListener("submit", (e) => run(follow, e));
   $("record").addEventListener("click", () => run(toggleRecording));
+  // Push-to-talk: hold the space bar to speak (not while typing in a field).
+  LangbootVoice.bindPushToTalk(() => run(startRecording), () => run(stopRecording));
   $("upload").addEventListener("change", (e) => {
     const file = e.target.files[0];
     if (file) run(sendAudio, file, file.name);
