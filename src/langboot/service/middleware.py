@@ -14,7 +14,7 @@ UPLOAD_TYPES = ("multipart/form-data",)
 
 
 class BodyLimitMiddleware:
-    """Refuse bodies over the limit (413) before they are read.
+    """Refuse bodies over the limit (413), or of a type no endpoint takes (415), before they are read.
 
     From ``Content-Length`` when the client sends one; otherwise while the body streams
     in, as soon as it passes the limit. Uploads (multipart) may be up to
@@ -33,6 +33,14 @@ class BodyLimitMiddleware:
         ctype = headers.get(b"content-type", b"").decode("latin-1").lower()
         limit = self.limits.max_body_bytes if ctype.startswith(UPLOAD_TYPES) else self.limits.max_json_bytes
         declared = headers.get(b"content-length")
+        has_body = b"transfer-encoding" in headers or declared not in (None, b"0")
+        if has_body and ctype and not ctype.startswith(JSON_TYPES + UPLOAD_TYPES):
+            # No endpoint takes this body (e.g. a raw audio/wav): 415 before its size matters.
+            got = ctype.split(";")[0].strip()
+            await ApiError(415, "unsupported_media_type", f"the endpoints take {' or '.join(JSON_TYPES + UPLOAD_TYPES)}"
+                           f" bodies; got {got!r} (send audio as a multipart upload, field 'audio')")\
+                .response()(scope, receive, send)
+            return
         if declared is not None:
             try:
                 size = int(declared)
