@@ -372,13 +372,14 @@ def _print_voice(v: dict) -> None:
         print(f"  {e}")
 
 
-def _start_server(asr_workers: int) -> tuple[subprocess.Popen, str, Path]:
+def _start_server(asr_workers: int, extra: list[str] | None = None) -> tuple[subprocess.Popen, str, Path]:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
     log = Path(tempfile.mkstemp(prefix="bench-web-", suffix=".log")[1])
     with open(log, "wb") as fh:
-        proc = subprocess.Popen([LANGBOOT, "serve", "--port", str(port), "--asr-workers", str(asr_workers)],
+        proc = subprocess.Popen([LANGBOOT, "serve", "--port", str(port), "--asr-workers", str(asr_workers),
+                                 *(extra or [])],
                                 stdout=fh, stderr=subprocess.STDOUT)
     url = f"http://127.0.0.1:{port}"
     deadline = time.monotonic() + 120
@@ -408,6 +409,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--voice-clients", type=int, default=5)
     ap.add_argument("--voice-rounds", type=int, default=4, help="Rounds of the voice clients recording at once.")
     ap.add_argument("--voice-only", action="store_true", help="Only the voice phase.")
+    ap.add_argument("--serve-args", default="", help="More options of langboot serve, e.g. '--asr-nice 0'.")
     ap.add_argument("--json", action="store_true", help="Print one JSON object.")
     args = ap.parse_args(argv)
 
@@ -416,7 +418,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.voice_utterances > 0:
         # The voice phase first, on a server that has answered nothing yet: its first
         # utterance is a user's first.
-        proc, url, log = _start_server(args.asr_workers)
+        proc, url, log = _start_server(args.asr_workers, args.serve_args.split())
         try:
             with tempfile.TemporaryDirectory(prefix="bench-voice-") as tmp:
                 wav = Path(tmp, "utterance.wav")
@@ -430,7 +432,7 @@ def main(argv: list[str] | None = None) -> int:
     if not args.voice_only:
         audio = _spoken(tables)
         library = _library_ms(tables, args.seed)
-        proc, url, log = _start_server(args.asr_workers)
+        proc, url, log = _start_server(args.asr_workers, args.serve_args.split())
         try:
             # Warm-up: every kind of request once (the recognizer is warmed at start-up).
             asyncio.run(_phase(url, proc.pid, 2, 0.5, 3.0, args.seed, tables, audio))
@@ -441,7 +443,8 @@ def main(argv: list[str] | None = None) -> int:
         finally:
             proc.terminate()
             proc.wait(timeout=30)
-    result = {"library_follow_instruction": library, "phases": phases, "voice": voice, "cpus": os.cpu_count(),
+    result = {"serve_args": args.serve_args, "library_follow_instruction": library, "phases": phases, "voice": voice,
+              "cpus": os.cpu_count(),
               "asr_workers": args.asr_workers, "audio_share": args.audio_share}
     failed = any(p["errors"] or p["lost"] for p in phases) or bool(
         voice and (voice["one_client"]["errors"] or voice["many_clients"]["errors"] or "error" in voice["first"]))
