@@ -7,8 +7,8 @@ module                 routes
 :mod:`.health`         ``/api/health``, ``/api/limits``
 :mod:`.models`         ``/api/models``, ``/api/models/{model}``
 :mod:`.table`          ``.../random-scene``, ``.../scene``
-:mod:`.instructions`   ``.../instruct`` (eq. 2), ``.../speech`` (eq. 3)
-:mod:`.voice`          ``.../speech/stream`` (a WebSocket: eq. 3 while the person speaks)
+:mod:`.instructions`   ``.../instruct`` (eq. 2), ``.../speech`` (eq. 3), ``.../speech/stream``
+                       (a WebSocket: the recording sent while it is spoken)
 :mod:`.act`            ``.../act`` (the physics world)
 :mod:`.words`          ``.../words``, ``.../words/{word}``, ``.../network.svg``
 :mod:`.compare`        ``/api/compare``, ``/api/compare.svg``
@@ -22,11 +22,11 @@ from __future__ import annotations
 
 from fastapi import APIRouter
 
-from langboot.service.routes import act, compare, health, instructions, models, pages, table, voice, words
+from langboot.service.routes import act, compare, health, instructions, models, pages, table, words
 
 ROUTERS: tuple[APIRouter, ...] = (
-    pages.router, health.router, models.router, table.router, instructions.router, voice.router, act.router,
-    words.router, compare.router,
+    pages.router, health.router, models.router, table.router, instructions.router, act.router, words.router,
+    compare.router,
 )
 
 __all__ = ["ROUTERS"]
