@@ -78,7 +78,8 @@ def test_openapi_and_docs_are_local(client):
 def test_page_and_static_files(client):
     page = client.get("/")
     assert page.status_code == 200 and page.headers["content-type"].startswith("text/html")
-    for asset in ("/static/app.js", "/static/style.css", "/static/recorder-worklet.js", "/static/favicon.svg"):
+    for asset in ("/static/app.js", "/static/voice.js", "/static/style.css", "/static/recorder-worklet.js",
+                  "/static/favicon.svg"):
         assert client.get(asset).status_code == 200, asset
     # Nothing from the internet: no absolute URLs in the page or its script.
     for text in (page.text, client.get("/static/app.js").text, client.get("/static/style.css").text):
@@ -411,8 +412,7 @@ def test_a_dead_recognizer_worker_is_replaced(registry, spoken_wav):
     with TestClient(app) as c:
         first = c.post("/api/models/demo/speech", files=files, data={"objects": json.dumps(TABLE)})
         assert first.status_code == 200
-        pool = app.state.service.recognition._executor
-        for pid in list(pool._processes):
+        for pid in app.state.service.recognition.worker_pids():
             os.kill(pid, signal.SIGKILL)
         dead = c.post("/api/models/demo/speech", files=files, data={"objects": json.dumps(TABLE)})
         assert error_of(dead, 503, "tool_unavailable")["message"].startswith("the recognizer's worker process died")
@@ -473,6 +473,6 @@ def test_recognizer_workers_run_at_the_lowest_priority(client, spoken_wav):
 
     files = {"audio": ("i.wav", spoken_wav.read_bytes(), "audio/wav")}
     assert client.post("/api/models/demo/speech", files=files, data={"objects": json.dumps(TABLE)}).status_code == 200
-    pool = client.app.state.service.recognition._executor
-    assert pool._processes
-    assert {os.getpriority(os.PRIO_PROCESS, pid) for pid in pool._processes} == {19}
+    pids = client.app.state.service.recognition.worker_pids()
+    assert pids
+    assert {os.getpriority(os.PRIO_PROCESS, pid) for pid in pids} == {19}

@@ -36,7 +36,8 @@ class BodyLimitMiddleware:
         kind = ctype.split(";")[0].strip()
         if kind and kind not in JSON_TYPES + UPLOAD_TYPES:
             await ApiError(415, "unsupported_media_type",
-                           f"the API takes {' or '.join(JSON_TYPES + UPLOAD_TYPES)} bodies; got {kind!r}")\
+                           f"the API takes {' or '.join(JSON_TYPES + UPLOAD_TYPES)} bodies; got {kind!r}"
+                           " (send audio as a multipart upload, field 'audio')")\
                 .response()(scope, receive, send)
             return
         limit = self.limits.max_body_bytes if ctype.startswith(UPLOAD_TYPES) else self.limits.max_json_bytes

@@ -7,7 +7,8 @@ module                 routes
 :mod:`.health`         ``/api/health``, ``/api/limits``
 :mod:`.models`         ``/api/models``, ``/api/models/{model}``
 :mod:`.table`          ``.../random-scene``, ``.../scene``
-:mod:`.instructions`   ``.../instruct`` (eq. 2), ``.../speech`` (eq. 3)
+:mod:`.instructions`   ``.../instruct`` (eq. 2), ``.../speech`` (eq. 3), ``.../speech/stream``
+                       (a WebSocket: the recording sent while it is spoken)
 :mod:`.examples`       ``.../examples`` (instructions in words the model knows)
 :mod:`.act`            ``.../act`` (the physics world)
 :mod:`.words`          ``.../words``, ``.../words/{word}``, ``.../network.svg``

@@ -385,10 +385,8 @@ function showStatus(text) {
 
 async function sendAudio(blob, filename) {
   $("record-status").textContent = "Recognizing…";
-  const form = new FormData();
-  form.append("audio", blob, filename);
-  form.append("objects", JSON.stringify(state.objects));
-  const result = await api(modelPath("/speech"), { method: "POST", body: form });
+  const result = await LangbootVoice.uploadWav(modelPath("/speech"), blob,
+    { objects: JSON.stringify(state.objects) }, filename);
   $("record-status").textContent = "Done.";
   await showSpeech(result);
 }
@@ -427,64 +425,62 @@ async function execute() {
   }
 }
 
-// -- recording: WebAudio samples -> 16-bit PCM WAV ------------------------------------
-const recorder = { context: null, stream: null, node: null, chunks: [], timer: null };
+// -- recording: static/voice.js records and streams; the page shows what it says ----------
+const STATUS_TEXT = {
+  recording: () => "Recording… speak now (release the space bar, or press Stop, when done).",
+  sending: () => "Sending…",
+  queued: (ahead) => `Queued: ${ahead} recording${ahead === 1 ? "" : "s"} ahead of yours…`,
+  decoding: () => "Decoding…",
+  done: () => "Done.",
+};
+let recorder = null;
+let starting = null; // the start of a recording, while getUserMedia and the worklet load
 
-function encodeWav(chunks, rate) {
-  const n = chunks.reduce((s, c) => s + c.length, 0);
-  const buffer = new ArrayBuffer(44 + 2 * n);
-  const v = new DataView(buffer);
-  const text = (o, s) => { for (let i = 0; i < s.length; i++) v.setUint8(o + i, s.charCodeAt(i)); };
-  text(0, "RIFF"); v.setUint32(4, 36 + 2 * n, true); text(8, "WAVE");
-  text(12, "fmt "); v.setUint32(16, 16, true); v.setUint16(20, 1, true); v.setUint16(22, 1, true);
-  v.setUint32(24, rate, true); v.setUint32(28, 2 * rate, true); v.setUint16(32, 2, true); v.setUint16(34, 16, true);
-  text(36, "data"); v.setUint32(40, 2 * n, true);
-  let o = 44;
-  for (const c of chunks) {
-    for (let i = 0; i < c.length; i++, o += 2) {
-      const s = Math.max(-1, Math.min(1, c[i]));
-      v.setInt16(o, s < 0 ? s * 0x8000 : s * 0x7fff, true);
-    }
-  }
-  return new Blob([buffer], { type: "audio/wav" });
+function showLevel(x) {
+  const meter = $("record-level");
+  meter.value = x;
+  meter.hidden = false;
 }
 
 async function startRecording() {
-  const stream = await navigator.mediaDevices.getUserMedia({
-    audio: { channelCount: 1, echoCancellation: false, noiseSuppression: false, autoGainControl: false },
+  if (recorder && recorder.recording) return;
+  recorder = LangbootVoice.createRecorder({
+    maxSeconds: state.limits.max_audio_seconds - 0.5,
+    onAutoStop: () => run(stopRecording),
+    onLevel: showLevel,
+    onStatus: (status, detail) => { $("record-status").textContent = STATUS_TEXT[status](detail); },
   });
-  const context = new AudioContext();
-  await context.audioWorklet.addModule("/static/recorder-worklet.js");
-  const source = context.createMediaStreamSource(stream);
-  const node = new AudioWorkletNode(context, "recorder-processor");
-  const mute = context.createGain();
-  mute.gain.value = 0;
-  Object.assign(recorder, { context, stream, node, chunks: [] });
-  node.port.onmessage = (e) => recorder.chunks.push(e.data);
-  source.connect(node).connect(mute).connect(context.destination);
   $("record").setAttribute("aria-pressed", "true");
   $("record").textContent = "Stop and send";
-  $("record-status").textContent = "Recording… speak now.";
-  const seconds = state.limits.max_audio_seconds - 0.5;
-  recorder.timer = setTimeout(() => run(stopRecording), seconds * 1000);
+  starting = recorder.start({ url: modelPath("/speech/stream"), startMessage: { objects: state.objects } });
+  try {
+    await starting;
+    showLevel(0);
+  } catch (err) {
+    recorder = null;
+    $("record").setAttribute("aria-pressed", "false");
+    $("record").textContent = "Record instruction";
+    throw err;
+  } finally {
+    starting = null;
+  }
 }
 
 async function stopRecording() {
-  if (!recorder.context) return;
-  clearTimeout(recorder.timer);
-  const { context, stream, node, chunks } = recorder;
-  Object.assign(recorder, { context: null, stream: null, node: null, chunks: [] });
-  node.port.onmessage = null;
-  stream.getTracks().forEach((t) => t.stop());
-  const rate = context.sampleRate;
-  await context.close();
+  if (starting) await starting.catch(() => {});
+  if (!recorder || !recorder.recording) return;
+  const active = recorder;
+  recorder = null;
   $("record").setAttribute("aria-pressed", "false");
   $("record").textContent = "Record instruction";
-  await sendAudio(encodeWav(chunks, rate), "recording.wav");
+  const { result, wav } = await active.stop();
+  $("record-level").hidden = true;
+  if (result) await showSpeech(result);
+  else await sendAudio(wav, "recording.wav"); // no stream (browser or server): upload the WAV
 }
 
 function toggleRecording() {
-  return recorder.context ? stopRecording() : startRecording();
+  return (recorder && recorder.recording) || starting ? stopRecording() : startRecording();
 }
 
 // -- what words mean ---------------------------------------------------------------
@@ -581,7 +577,10 @@ async function run(fn, ...args) {
     await fn(...args);
   } catch (err) {
     showError(err.message || String(err));
-    if (recorder.context === null) $("record-status").textContent = "";
+    if (!recorder || !recorder.recording) {
+      $("record-status").textContent = "";
+      $("record-level").hidden = true;
+    }
   }
 }
 
@@ -593,6 +592,8 @@ document.addEventListener("DOMContentLoaded", () => {
   $("instruction").addEventListener("input", instructionEdited);
   $("instruct-form").addEventListener("submit", (e) => run(follow, e));
   $("record").addEventListener("click", () => run(toggleRecording));
+  // Push-to-talk: hold the space bar to speak (not while typing in a field).
+  LangbootVoice.bindPushToTalk(() => run(startRecording), () => run(stopRecording));
   $("upload").addEventListener("change", (e) => {
     const file = e.target.files[0];
     if (file) run(sendAudio, file, file.name);
