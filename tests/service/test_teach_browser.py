@@ -228,6 +228,8 @@ def test_teach_an_empty_learner(server, browser, microphone):
     assert set(links.get("rolls", ())) & set(EFFECT_NODES), links.get("rolls")
     # Instruct mode with the taught model: "rolls the ball" taps the ball.
     assert page.locator("#instruct").get_attribute("href") == "/?model=teach%3Akid"
+    page.locator("#instruct").click()
+    page.wait_for_function("() => document.getElementById('model').value === 'teach:kid'")
     r = httpx.post(f"{server.url}/api/models/teach:kid/instruct", timeout=30,
                    json={"objects": ["yellow small circle", "green1 big box"], "instruction": "rolls the ball"})
     assert r.status_code == 200, r.text

@@ -55,12 +55,15 @@ async function loadModels() {
   state.physics = health.physics;
   state.models = models;
   const names = models.map((m) => m.name);
-  fillSelect($("model"), names);
+  // ?model=NAME (the teach page's "instruct with what it has learned") preselects a served model.
+  const asked = new URLSearchParams(window.location.search).get("model");
+  const first = names.includes(asked) ? asked : names[0];
+  fillSelect($("model"), names, first);
   fillSelect($("compare-first"), names, names[0]);
   fillSelect($("compare-second"), names, names[1] || names[0]);
   $("random-n").max = String(limits.max_random_objects);
   $("instruction").maxLength = limits.max_instruction;
-  await selectModel(names[0]);
+  await selectModel(first);
 }
 
 async function selectModel(name) {
