@@ -31,6 +31,8 @@ ALLOWED = {
         "the paper.toml packaged with langboot, through importlib.resources (it may live in a zip)",
     ("langboot/service/routes/instructions.py", "objects_field", "json.loads"):
         "a form field of a request, not a file (the service's own limits apply to it)",
+    ("langboot/cli/serve.py", "_teach", "open"): "TeachStore.open connects to the teaching database, reads no file",
+    ("langboot/cli/teach.py", "_open", "open"): "TeachStore.open connects to the teaching database, reads no file",
 }
 
 

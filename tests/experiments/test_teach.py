@@ -173,7 +173,7 @@ def test_spoken_description_is_chosen_in_context(store, teacher):
     assert out.description.text == right
     assert out.description.source == "spoken" and out.description.has_audio
     assert [h for h, _ in out.description.nbest] == [h for h, _ in nbest]
-    assert out.rescored[1][2] > out.rescored[0][2]
+    assert out.rescored[1].score > out.rescored[0].score
     # An empty learner has no context: the recognizer's first.
     teacher.create("new")
     e = _add(store, "new", records[:1])[0]
@@ -189,7 +189,7 @@ def test_tables_and_changes():
     assert changes["blue"].after == ("Color",)
     table = word_table(big, "blue")
     assert table.parents == ("Color",) and len(table.rows) == 4
-    by_colour = {v[0]: p for v, p in table.rows}
+    by_colour = {r.values[0]: r.p for r in table.rows}
     assert by_colour["blue"] > 0.2 and max(by_colour[c] for c in by_colour if c != "blue") < 0.05
     assert word_table(big, "nonsense") is None and word_table(None, "blue") is None
 

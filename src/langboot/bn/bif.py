@@ -452,7 +452,8 @@ class _Parser:
         self.expect(";")
         self.properties(props)
         self.expect("}")
-        if not n_tok.text.isdigit() or int(n_tok.text) != len(values):
+        declared = n_tok.text
+        if not (declared.isascii() and declared.isdigit()) or len(declared) > 20 or int(declared) != len(values):
             raise self.error(f"variable {_short(name.text)!r} declares [{_short(n_tok.text)}] values but lists "
                              f"{len(values)}", line=n_tok.line)
         limits.check("max_nodes", len(variables) + 1, "number of BIF variables", path=self.path)

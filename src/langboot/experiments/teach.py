@@ -53,6 +53,8 @@ from typing import Any
 
 import numpy as np
 
+from langboot._io import parse_json
+from langboot._json import to_jsonable
 from langboot.bn.model import WordAffordanceModel
 from langboot.data.schema import AFFORDANCE_NODES, OBJECT_FEATURES, Schema
 from langboot.data.vocabulary import PAPER_AFFORDANCE_VALUES, tokenize
@@ -120,6 +122,23 @@ def learn(records: Sequence[Mapping[str, str]], texts: Sequence[str], *,
 
 
 @dataclass(frozen=True)
+class TableRow:
+    """One configuration of a word's parents, and the probability that the word is said there."""
+
+    values: tuple[str, ...]
+    p: float
+
+
+@dataclass(frozen=True)
+class Hypothesis:
+    """A recognizer hypothesis of a spoken description, scored in context (eq. 3)."""
+
+    text: str
+    asr_p: float
+    score: float
+
+
+@dataclass(frozen=True)
 class WordTable:
     """p(word | its parents): one row per configuration of the parents' values.
 
@@ -133,12 +152,7 @@ class WordTable:
 
     word: str
     parents: tuple[str, ...]
-    rows: tuple[tuple[tuple[str, ...], float], ...]
-
-    def to_dict(self) -> dict:
-        """JSON form: ``{"word", "parents", "rows": [{"values": [...], "p": ...}]}``."""
-        return {"word": self.word, "parents": list(self.parents),
-                "rows": [{"values": list(v), "p": p} for v, p in self.rows]}
+    rows: tuple[TableRow, ...]
 
 
 def word_table(model: WordAffordanceModel | None, word: str) -> WordTable | None:
@@ -154,7 +168,7 @@ def word_table(model: WordAffordanceModel | None, word: str) -> WordTable | None
     rows = []
     for idx in itertools.product(*(range(len(schema[p].values)) for p in parents)):
         values = tuple(schema[p].values[i] for p, i in zip(parents, idx, strict=True))
-        rows.append((values, float(cpt[idx][on])))
+        rows.append(TableRow(values, float(cpt[idx][on])))
     return WordTable(word, parents, tuple(rows))
 
 
@@ -165,11 +179,6 @@ class WordChange:
     word: str
     before: tuple[str, ...] | None
     after: tuple[str, ...] | None
-
-    def to_dict(self) -> dict:
-        """JSON form."""
-        return {"word": self.word, "before": None if self.before is None else list(self.before),
-                "after": None if self.after is None else list(self.after)}
 
 
 def model_changes(before: WordAffordanceModel | None, after: WordAffordanceModel | None) -> tuple[WordChange, ...]:
@@ -347,7 +356,7 @@ class Relearned:
     seconds : float
         How long the relearning took.
     rescored : tuple, optional
-        For a spoken description: (text, recognizer probability, context score) per hypothesis.
+        For a spoken description: each hypothesis, its recognizer probability and context score.
     """
 
     learner: Any
@@ -357,19 +366,7 @@ class Relearned:
     before: WordTable | None
     after: WordTable | None
     seconds: float
-    rescored: tuple[tuple[str, float, float], ...] = ()
-
-    def to_dict(self) -> dict:
-        """JSON form (the learner and description as the store's dataclasses' fields)."""
-        from dataclasses import asdict
-
-        return {"learner": asdict(self.learner),
-                "description": None if self.description is None else asdict(self.description),
-                "changes": [c.to_dict() for c in self.changes], "word": self.word,
-                "before": None if self.before is None else self.before.to_dict(),
-                "after": None if self.after is None else self.after.to_dict(),
-                "seconds": self.seconds,
-                "rescored": [{"text": t, "asr_p": p, "score": s} for t, p, s in self.rescored]}
+    rescored: tuple[Hypothesis, ...] = ()
 
 
 @dataclass
@@ -487,7 +484,8 @@ class Teacher:
         mv = self.store.latest_model(name)
         if mv is None or not mv.model_json:
             return None
-        return WordAffordanceModel.from_dict(json.loads(mv.model_json))
+        where = f"the database's model of learner {name!r}, version {mv.version}"
+        return WordAffordanceModel.from_dict(parse_json(mv.model_json, where))
 
     def model(self, name: str) -> WordAffordanceModel | None:
         """The learner's current model (None for a learner that has learned nothing)."""
@@ -607,12 +605,12 @@ class Teacher:
 
             obj = TableObject.from_mapping({n: exp.record[n] for n in OBJECT_FEATURES}, OBJECT_FEATURES)
             result = rescore(model, [obj], list(nbest))
-            scored = tuple((h.hypothesis.text, h.hypothesis.probability, h.score) for h in result.hypotheses)
+            scored = tuple(Hypothesis(h.hypothesis.text, h.hypothesis.probability, h.score) for h in result.hypotheses)
             best = result.best_by_score
             if best is not None and best.score > 0:
                 return best.hypothesis.text, scored
             return nbest[0][0], scored
-        return nbest[0][0], tuple((t, p, 0.0) for t, p in nbest)
+        return nbest[0][0], tuple(Hypothesis(t, p, 0.0) for t, p in nbest)
 
     def describe_spoken(self, name: str, experience_id: int, nbest: Sequence[tuple[str, float]], *,
                         audio: bytes | None = None, audio_type: str | None = None,
@@ -654,7 +652,7 @@ class Teacher:
         a = word_table(prev.model, word) if prev is not None else None
         b = word_table(now, word)
         return {"word": word, "since": None if prev is None else prev.version, "version": learner.version,
-                "before": None if a is None else a.to_dict(), "after": None if b is None else b.to_dict()}
+                "before": to_jsonable(a), "after": to_jsonable(b)}
 
 
 

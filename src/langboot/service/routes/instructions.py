@@ -15,8 +15,9 @@ from typing import Annotated, Any
 import pydantic_core
 from fastapi import APIRouter, File, Form, Response, UploadFile, WebSocket, WebSocketDisconnect
 
+from langboot._io import parse_json
 from langboot._json import to_jsonable
-from langboot.errors import ExternalToolError
+from langboot.errors import DataFormatError, ExternalToolError, LimitExceededError
 from langboot.service import schemas as S
 from langboot.service.deps import LimitsDep, ModelName, RecognitionDep, ServiceDep, json_body, upload_body
 from langboot.service.errors import ERRORS, ApiError
@@ -294,8 +295,8 @@ async def speech_stream(websocket: WebSocket, model: str) -> None:
                     continue
                 text = message.get("text") or ""
                 try:
-                    kind = json.loads(text).get("type") if text.startswith("{") else None
-                except json.JSONDecodeError:
+                    kind = parse_json(text, "the stream's message").get("type") if text.startswith("{") else None
+                except (DataFormatError, LimitExceededError):
                     kind = None
                 if kind != "stop":
                     raise ApiError(400, "bad_message", 'after the first message, only binary samples and '

@@ -23,6 +23,7 @@ from fastapi import APIRouter, File, Form, Path, Request, UploadFile
 from fastapi.responses import FileResponse, JSONResponse, Response
 from pydantic import BaseModel, ConfigDict, Field
 
+from langboot._json import to_jsonable
 from langboot.service.deps import LimitsDep, RecognitionDep, ServiceDep, json_body, upload_body
 from langboot.service.errors import ERRORS, ApiError
 from langboot.service.teach import TeachDep, TeachService, TeachWriterDep, model_name
@@ -249,7 +250,7 @@ async def describe(learner: Learner, experience: ExperienceId, body: DescribeIn,
     """Say what happened (typed): stored, the model relearned, what changed returned."""
     r = await _thread(teach.teacher.describe, learner, experience, body.text, expected_version=body.version,
                       request_id=body.request_id, word=body.word)
-    return r.to_dict()
+    return to_jsonable(r)
 
 
 @router.post("/api/teach/learners/{learner}/experiences/{experience}/speech", dependencies=[upload_body])
@@ -295,7 +296,7 @@ async def describe_spoken(
     r = await _thread(teach.teacher.describe_spoken, learner, experience, nbest, audio=data,
                       audio_type=(audio.content_type or "audio/wav")[:60], expected_version=version,
                       request_id=request_id)
-    out: dict[str, Any] = r.to_dict()
+    out: dict[str, Any] = to_jsonable(r)
     out["heard"] = " ".join(rec["words"])
     out["nbest"] = [{"text": t, "p": p} for t, p in nbest]
     return out
@@ -305,7 +306,7 @@ async def describe_spoken(
 async def undo(learner: Learner, body: VersionIn, teach: TeachWriterDep) -> dict:
     """Undo the newest description."""
     r = await _thread(teach.teacher.undo, learner, expected_version=body.version)
-    return r.to_dict()
+    return to_jsonable(r)
 
 
 @router.post("/api/teach/learners/{learner}/descriptions/{description}/correct", dependencies=[json_body])
@@ -313,7 +314,7 @@ async def correct(learner: Learner, description: ExperienceId, body: CorrectIn, 
     """Replace a description's text (a misheard one); the old one is kept, marked replaced."""
     r = await _thread(teach.teacher.correct, learner, description, body.text, expected_version=body.version,
                       word=body.word)
-    return r.to_dict()
+    return to_jsonable(r)
 
 
 @router.get("/api/teach/learners/{learner}/words/{word}")
