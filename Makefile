@@ -9,7 +9,7 @@ STAMP  := $(VENV)/.installed-stamp
 APT_PACKAGES := espeak-ng graphviz chromium sox sphinxtrain sphinxbase-utils pocketsphinx libegl1 libegl-mesa0 libgl1-mesa-dri libgles2 libosmesa6 hyperfine postgresql
 SHARED := ../shared/AffordancesAndSpeech/bayesian_net
 
-.PHONY: demo test test-fast bench lint docs fuzz system-deps install clean serve axe
+.PHONY: demo test test-slow test-all bench lint docs fuzz system-deps install clean serve axe
 
 install: $(STAMP)
 
@@ -47,12 +47,19 @@ demo: system-deps $(STAMP)
 serve: system-deps $(STAMP)
 	$(BIN)/langboot serve
 
+# The suite (under 5 minutes on 2 cores): everything but the end-to-end checks marked slow.
 # --doctest-modules src/langboot: the docstring examples run too (none is skipped).
 test: system-deps $(STAMP) $(AXE)
-	$(BIN)/python -m pytest -n 2 -q -rs --doctest-modules src/langboot tests
+	$(BIN)/python -m pytest -n 2 -q -rs -m "not slow" --doctest-modules src/langboot tests
 
-test-fast: $(STAMP)
-	$(BIN)/python -m pytest -n 2 -q -m "not slow" --doctest-modules src/langboot tests
+# The end-to-end checks (a whole demo, a browser teaching a learner, a killed server, a real
+# PostgreSQL server): .ci/run runs them after `make test`.
+test-slow: system-deps $(STAMP) $(AXE)
+	$(BIN)/python -m pytest -n 2 -q -rs -m slow tests
+
+# Both in one run.
+test-all: system-deps $(STAMP) $(AXE)
+	$(BIN)/python -m pytest -n 2 -q -rs --doctest-modules src/langboot tests
 
 bench: system-deps $(STAMP)
 	$(BIN)/python benchmarks/run.py
