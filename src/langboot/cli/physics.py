@@ -317,7 +317,8 @@ def act_cmd(
         n_exp = len(corpus.experiments.ids)
         bags = corpus.get("labeled").bags()
         grounding = word_grounding(desc, [r["Action"] for r in recs],
-                                   experience_concepts(bags, [i % n_exp for i in range(len(bags))], n_exp))
+                                   experience_concepts(bags, [i % n_exp for i in range(len(bags))], n_exp),
+                                   [r["Shape"] for r in recs])
         perceiver = EffectPerceiver(desc, tuple(recs), naming="words", grounding=grounding)
     # Closed here, on this thread: a GL context left to the garbage collector is freed at any
     # moment, which releases whatever context is current, also another world's mid-render.

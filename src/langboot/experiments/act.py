@@ -80,10 +80,14 @@ def experience_concepts(bags: Sequence[frozenset[str]], experiment: Sequence[int
     return tuple({c: v / counts[i] for c, v in s.items()} if counts[i] else {} for i, s in enumerate(sums))
 
 
-def word_grounding(descriptors: Descriptors, actions: Sequence[str], concepts) -> WordGrounding:
+def word_grounding(descriptors: Descriptors, actions: Sequence[str], concepts,
+                   shapes: Sequence[str] | None = None) -> WordGrounding:
     """The robot's effect words as classifiers of its effect descriptors
-    (:class:`~langboot.tasks.perceive.WordGrounding`), from its described experiences."""
-    return WordGrounding(tuple(actions), effect_features(descriptors), tuple(concepts))
+    (:class:`~langboot.tasks.perceive.WordGrounding`, its default settings), from its
+    described experiences; with ``shapes`` (of each experience's object) a percept is
+    compared with experiences of the same action on the same shape."""
+    return WordGrounding(tuple(actions), effect_features(descriptors), tuple(concepts),
+                         shapes=None if shapes is None else tuple(shapes))
 
 
 @dataclass(frozen=True)
@@ -170,7 +174,8 @@ class EffectPerceiver:
         """
         readings = self.readings(descriptors)
         if self.naming == "words" and self.grounding is not None:
-            return self.grounding.concept(action, effect_features(descriptors, self.descriptors)), readings, None
+            feats = effect_features(descriptors, self.descriptors)
+            return self.grounding.concept(action, feats, obj.shape), readings, None
         if model is None or self.naming == "rule":
             return effect_concept(action, obj.shape, readings), readings, None
         from itertools import combinations

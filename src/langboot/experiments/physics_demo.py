@@ -82,7 +82,8 @@ class PhysicsLearning:
         assert self.run.descriptors is not None
         d = self.learned.descriptions
         concepts = experience_concepts([frozenset(s.tokens) for s in d.sentences], d.experiment.tolist(), len(self.run))
-        grounding = word_grounding(self.run.descriptors, self.run.actions, concepts)
+        grounding = word_grounding(self.run.descriptors, self.run.actions, concepts,
+                                   [r["Shape"] for r in self.run.truth])
         return EffectPerceiver(self.run.descriptors, self.perception.records, self.perception, naming=naming,
                                grounding=grounding)
 
