@@ -128,3 +128,32 @@ def test_rendering_unavailable_says_how_to_enable_egl():
     assert "ERR the robot's camera cannot render here" in out, out
     assert "MUJOCO_GL=egl" in out and "libegl1" in out and "camera=False" in out
     assert "NOCAM OK False" in out
+
+
+def test_one_camera_renders_every_size_as_mujocos_renderer_does(camera_world):
+    # The world keeps one OpenGL and one MuJoCo render context for all its image sizes;
+    # its colour, depth and segmentation images are mujoco.Renderer's, pixel for pixel.
+    import mujoco
+
+    obj = PhysicalObject("yellow", "circle", "small")
+    camera_world.reset([Placement(obj, 0.0, 0.0), Placement(PhysicalObject("green1", "box", "medium"), 0.2, 0.0)],
+                       np.random.default_rng(3))
+    cam = mujoco.mj_name2id(camera_world.model, mujoco.mjtObj.mjOBJ_CAMERA, "eye")
+    for shape in (camera_world.camera_settings.track, camera_world.camera_settings.still):
+        with mujoco.Renderer(camera_world.model, *shape) as r:
+            r.update_scene(camera_world.data, camera=cam)
+            rgb = r.render()
+            r.enable_depth_rendering()
+            depth = r.render()
+            r.disable_depth_rendering()
+            r.enable_segmentation_rendering()
+            r.update_scene(camera_world.data, camera=cam)
+            r.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = False
+            r.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = False
+            seg = r.render()
+        ids = seg[:, :, 0].astype(np.int64)
+        ids[seg[:, :, 1] != int(mujoco.mjtObj.mjOBJ_GEOM)] = -1
+        np.testing.assert_array_equal(camera_world.render(shape), rgb)
+        np.testing.assert_array_equal(camera_world.render(shape, depth=True), depth)
+        np.testing.assert_array_equal(camera_world.render(shape, segmentation=True), ids)
+        assert len(np.unique(ids)) >= 3  # background, table and objects: a real segmentation

@@ -206,24 +206,25 @@ class PhysicsWorld:
         mj.mj_resetData(m, self.data)
         mj.mj_forward(m, self.data)
         self.home = self.data.xpos[self._hand_body].copy()
-        self._renderers: dict[tuple[int, int], Any] = {}
+        self._view: Any = None
         if self.camera:
-            self._renderer(self.camera_settings.track)  # fail now, not in the middle of a run
+            self._camera_view()  # fail now, not in the middle of a run
 
     # -- rendering ---------------------------------------------------------------------
-    def _renderer(self, shape: tuple[int, int]):
-        r = self._renderers.get(shape)
-        if r is None:
-            h, w = shape
-            if self.model.vis.global_.offwidth < w or self.model.vis.global_.offheight < h:
-                self.model.vis.global_.offwidth = max(w, self.model.vis.global_.offwidth)
-                self.model.vis.global_.offheight = max(h, self.model.vis.global_.offheight)
+    def _camera_view(self):
+        """The one offscreen camera every image is rendered with (one OpenGL and one MuJoCo
+        render context for the still, the tracking frames and the video:
+        :mod:`langboot.world.physics.camera`)."""
+        if self._view is None:
+            from langboot.world.physics.camera import OffscreenCamera
+
+            cs = self.camera_settings
+            largest = (max(cs.still[0], cs.track[0], cs.video[0]), max(cs.still[1], cs.track[1], cs.video[1]))
             try:
-                r = self._mj.Renderer(self.model, h, w)
+                self._view = OffscreenCamera(self._mj, self.model, self._cam, largest)
             except Exception as exc:  # no GL context: EGL/OSMesa missing or broken
                 raise RenderingUnavailableError(f"{type(exc).__name__}: {exc}") from None
-            self._renderers[shape] = r
-        return r
+        return self._view
 
     def render(self, shape: tuple[int, int] | None = None, *, segmentation: bool = False,
                depth: bool = False) -> np.ndarray:
@@ -234,25 +235,20 @@ class PhysicsWorld:
             raise RenderingUnavailableError("the world was made with camera=False")
         if segmentation and depth:
             raise ValueError("render either segmentation or depth, not both")
-        r = self._renderer(self.camera_settings.still if shape is None else shape)
-        r.disable_segmentation_rendering()
-        r.disable_depth_rendering()
-        if segmentation:
-            r.enable_segmentation_rendering()
-        elif depth:
-            r.enable_depth_rendering()
-        r.update_scene(self.data, camera=self._cam)
+        view = self._camera_view()
+        view.update(self.data)
         if segmentation:  # shadows and reflections do not change which geom a pixel shows
-            r.scene.flags[self._mj.mjtRndFlag.mjRND_SHADOW] = False
-            r.scene.flags[self._mj.mjtRndFlag.mjRND_REFLECTION] = False
-        img = r.render()
+            view.scene.flags[self._mj.mjtRndFlag.mjRND_SHADOW] = False
+            view.scene.flags[self._mj.mjtRndFlag.mjRND_REFLECTION] = False
+        img = view.render(self.camera_settings.still if shape is None else shape,
+                          "segmentation" if segmentation else "depth" if depth else "rgb")
         if depth:
-            return np.asarray(img, dtype=float).copy()
+            return np.asarray(img, dtype=float)
         if segmentation:
             ids = img[:, :, 0].astype(np.int64)
             ids[img[:, :, 1] != int(self._mj.mjtObj.mjOBJ_GEOM)] = -1
             return ids
-        return img.copy()
+        return img
 
     def _noisy_image(self, img: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         sd = self.camera_settings.pixel_noise * self.noise
@@ -287,10 +283,10 @@ class PhysicsWorld:
         return np.column_stack([w / 2 + f * pc[:, 0] / depth, h / 2 - f * pc[:, 1] / depth])
 
     def close(self) -> None:
-        """Release the renderers."""
-        for r in self._renderers.values():
-            r.close()
-        self._renderers.clear()
+        """Release the camera's render and OpenGL contexts."""
+        if self._view is not None:
+            self._view.close()
+            self._view = None
 
     # -- set-up --------------------------------------------------------------------------
     def reset(self, placements: Sequence[Placement], rng: np.random.Generator) -> None:

@@ -1,0 +1,142 @@
+"""One offscreen camera for every image size the robot takes.
+
+``mujoco.Renderer`` makes its own OpenGL context and MuJoCo render context
+(``MjrContext``: the scene's meshes and textures uploaded, shaders compiled, about
+0.15 s each) for one image size, so a world that takes its still picture at 240 x 320
+and its tracking frames at 60 x 80 paid for two. :class:`OffscreenCamera` keeps one of
+each and renders any size that fits its offscreen framebuffer into a viewport of that
+size, with the steps of ``mujoco.Renderer`` (MuJoCo 3-4: the same scene update, the
+same segmentation and depth conversions), so the images are the same pixels.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+
+class OffscreenCamera:
+    """A fixed camera of a MuJoCo model rendering colour, depth or segmentation images.
+
+    Parameters
+    ----------
+    mj : module
+        The ``mujoco`` module.
+    model : mujoco.MjModel
+        Its offscreen framebuffer (``vis.global_.offwidth/offheight``) is enlarged to
+        ``shape`` when smaller.
+    camera_id : int
+        The model camera that looks.
+    shape : tuple of int
+        (height, width) of the largest image to be rendered; larger ones make a new
+        render context.
+    max_geom : int
+        Geoms the scene can hold (``mujoco.Renderer``'s default).
+    """
+
+    def __init__(self, mj: Any, model: Any, camera_id: int, shape: tuple[int, int], max_geom: int = 10000) -> None:
+        self._mj = mj
+        self._model = model
+        self._gl = None
+        self._ctx = None
+        self._scene = mj.MjvScene(model=model, maxgeom=max_geom)
+        self._option = mj.MjvOption()
+        self._camera = mj.MjvCamera()
+        self._camera.fixedcamid = int(camera_id)
+        self._camera.type = mj.mjtCamera.mjCAMERA_FIXED
+        self._open(shape)
+
+    @property
+    def scene(self):
+        """The ``MjvScene`` of the last :meth:`update` (its flags can be changed before
+        :meth:`render`)."""
+        return self._scene
+
+    def _open(self, shape: tuple[int, int]) -> None:
+        mj, g = self._mj, self._model.vis.global_
+        h, w = int(shape[0]), int(shape[1])
+        g.offwidth, g.offheight = max(w, g.offwidth), max(h, g.offheight)
+        from mujoco import gl_context
+
+        if getattr(gl_context, "GLContext", None) is None:
+            raise RuntimeError("mujoco found no OpenGL backend (set MUJOCO_GL to egl or osmesa)")
+        self._gl = gl_context.GLContext(g.offwidth, g.offheight)
+        self._gl.make_current()
+        self._ctx = mj.MjrContext(self._model, mj.mjtFontScale.mjFONTSCALE_150.value)
+        mj.mjr_setBuffer(mj.mjtFramebuffer.mjFB_OFFSCREEN.value, self._ctx)
+        self._ctx.readDepthMap = mj.mjtDepthMap.mjDEPTH_ZEROFAR
+        self._size = (g.offheight, g.offwidth)
+
+    def update(self, data: Any) -> None:
+        """Take the scene from ``data`` (the model's state) as the camera sees it."""
+        mj = self._mj
+        mj.mjv_updateScene(self._model, data, self._option, None, self._camera, mj.mjtCatBit.mjCAT_ALL.value,
+                           self._scene)
+
+    def render(self, shape: tuple[int, int], mode: str = "rgb") -> np.ndarray:
+        """The image of the last :meth:`update` at ``shape`` (height, width).
+
+        ``mode`` ``"rgb"``: (h, w, 3) uint8; ``"depth"``: (h, w) float32 metres along the
+        optical axis; ``"segmentation"``: (h, w, 2) int32 (object id, object type), -1
+        for the background.
+        """
+        mj = self._mj
+        h, w = int(shape[0]), int(shape[1])
+        if self._ctx is None:
+            raise RuntimeError("the camera was closed")
+        if h > self._size[0] or w > self._size[1]:
+            self.close()
+            self._open((h, w))
+        assert self._gl is not None and self._ctx is not None
+        flags = self._scene.flags.copy()
+        try:
+            if mode in ("depth", "segmentation"):
+                self._scene.flags[mj.mjtRndFlag.mjRND_SEGMENT] = True
+                self._scene.flags[mj.mjtRndFlag.mjRND_IDCOLOR] = True
+            self._gl.make_current()
+            rect = mj.MjrRect(0, 0, w, h)
+            mj.mjr_render(rect, self._scene, self._ctx)
+            if mode == "depth":
+                buf = np.empty((h, w), dtype=np.float32)
+                mj.mjr_readPixels(None, buf, rect, self._ctx)
+                extent = self._model.stat.extent
+                znear = np.float32(self._model.vis.map.znear * extent)
+                zfar = np.float32(self._model.vis.map.zfar * extent)
+                z = buf.astype(np.float64)
+                if self._scene.camera[0].orthographic:
+                    z = zfar - z * (zfar - znear)
+                else:  # reversed Z: undo the perspective projection
+                    c = np.float32(-0.5) * (-(zfar + znear) / (zfar - znear)) - np.float32(0.5)
+                    d = np.float32(-0.5) * (-(np.float32(2) * zfar * znear) / (zfar - znear))
+                    z = d / (z + c)
+                out: np.ndarray = z.astype(np.float32)
+            elif mode == "segmentation":
+                rgb = np.empty((h, w, 3), dtype=np.uint8)
+                mj.mjr_readPixels(rgb, None, rect, self._ctx)
+                im = rgb.astype(np.uint32)
+                segid = im[:, :, 0] + im[:, :, 1] * (2 ** 8) + im[:, :, 2] * (2 ** 16)
+                n = self._scene.ngeom
+                table = np.full((n + 1, 2), -1, dtype=np.int32)
+                visible = [g for g in self._scene.geoms[:n] if g.segid != -1]
+                ids = np.array([g.segid + 1 for g in visible], np.int32)
+                table[ids, 0] = np.array([g.objid for g in visible], np.int32)
+                table[ids, 1] = np.array([g.objtype for g in visible], np.int32)
+                out = table[segid]
+            elif mode == "rgb":
+                out = np.empty((h, w, 3), dtype=np.uint8)
+                mj.mjr_readPixels(out, None, rect, self._ctx)
+            else:
+                raise ValueError(f"the mode of OffscreenCamera.render must be rgb, depth or segmentation; got {mode!r}")
+            return np.flipud(out).copy()  # OpenGL's rows run bottom to top
+        finally:
+            np.copyto(self._scene.flags, flags)
+
+    def close(self) -> None:
+        """Free the render context, then the OpenGL context (on this thread)."""
+        if self._ctx is not None and self._gl is not None:
+            self._gl.make_current()
+            self._ctx.free()
+            self._gl.free()
+        self._ctx = None
+        self._gl = None
