@@ -14,6 +14,10 @@ Measured, each command run as its own process (``python -m langboot ...``):
   (``--experience``: the robot also perceives the effect), no video;
 * ``python -c pass`` and ``import numpy``: the floor any Python command sits on.
 
+The timed trees' bytecode is compiled first, as an installed package's is
+(``--source-only``: not, so that with ``PYTHONDONTWRITEBYTECODE=1`` every start compiles
+langboot's modules from source, about 0.1 s for ``instruct``).
+
 Whole-process times come from hyperfine when it is installed (``apt-get install
 hyperfine``; ``make system-deps`` does), else from repeated ``subprocess`` runs; both give
 the median wall-clock time and the user + system CPU time. Then every command runs
@@ -181,6 +185,8 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--demo", type=Path, help="Output folder of `langboot demo --world physics -o DIR`.")
     ap.add_argument("--runs", type=int, default=7, help="Runs per command (after one warm-up run).")
+    ap.add_argument("--source-only", action="store_true",
+                    help="Do not compile the trees' bytecode first (time compiling from source too).")
     ap.add_argument("--before", type=Path, help="Another source tree (its src folder), timed alternately.")
     ap.add_argument("--top", type=int, default=12, help="Packages shown per command.")
     ap.add_argument("--json", action="store_true")
@@ -190,6 +196,13 @@ def main() -> None:
         if not (src / "langboot" / "__init__.py").is_file():
             ap.error(f"{tree}: no langboot package in {src}")
     envs = {tree: environment(src) for tree, src in trees.items()}
+    if not args.source_only:
+        # An installed package has its bytecode (pip compiles it); a source tree run with
+        # PYTHONDONTWRITEBYTECODE=1 would compile every module on every start instead.
+        import compileall
+
+        for src in trees.values():
+            compileall.compile_dir(str(src / "langboot"), quiet=1)
     tmp = None
     if args.demo is None:
         tmp = tempfile.TemporaryDirectory()

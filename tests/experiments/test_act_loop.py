@@ -43,6 +43,54 @@ def test_word_grounding_puts_the_boundary_where_the_words_do():
         WordGrounding(("tap",), np.zeros((1, 1)), ({"still": 1.0},), k=0)
 
 
+def _taps(n, seed):
+    """Tapped cubes and balls: travel decides for cubes (slides from 3 cm), a ball that
+    travels rolls; a second descriptor (the hand's speed) is noise, wider than the travel."""
+    rng = np.random.default_rng(seed)
+    shapes = rng.choice(["box", "circle"], n)
+    travel = np.where(shapes == "box", rng.uniform(0.0, 0.06, n), rng.uniform(0.04, 0.3, n))
+    X = np.column_stack([travel, rng.normal(0.0, 1.0, n)])
+    concepts = tuple({"rolls": 1.0} if s == "circle" else {"slides": 1.0} if t >= 0.03 else {"still": 1.0}
+                     for s, t in zip(shapes, travel, strict=True))
+    return ("tap",) * n, X, concepts, tuple(shapes)
+
+
+def test_fisher_weights_and_shapes_keep_noise_and_other_shapes_out():
+    actions, X, concepts, shapes = _taps(300, 0)
+    _, Xt, truth, shapes_t = _taps(400, 1)
+    plain = WordGrounding(actions, X, concepts, k=5, weighting="standard")
+    weighed = WordGrounding(actions, X, concepts, shapes=shapes)
+
+    def wrong(g):
+        return sum(g.concept("tap", x, s) != max(c, key=c.get) for x, c, s in zip(Xt, truth, shapes_t, strict=True))
+
+    # The noisy descriptor blurs the 3 cm boundary and mixes short rolls with slides ...
+    assert wrong(plain) > 40
+    # ... weighed by its Fisher ratio it hardly counts, and balls meet only balls.
+    assert wrong(weighed) < 15
+    assert all(weighed.concept("tap", x, "circle") == "rolls" for x in Xt[:50])
+    # A shape never experienced falls back to the action's experiences.
+    assert weighed.concept("tap", np.array([0.2, 0.0]), "cylinder") is not None
+    with pytest.raises(ValueError, match="parameter weighting of WordGrounding"):
+        WordGrounding(actions, X, concepts, weighting="euclid")
+
+
+def test_grounding_cv_leaves_each_experience_out():
+    from langboot.tasks.perceive import fisher_ratios, grounding_cv
+
+    actions, X, concepts, shapes = _taps(120, 2)
+    scores = grounding_cv(actions, X, concepts, shapes, ks=(1, 5))
+    assert len(scores) == 2 * 2 * 2 and all(s.n == 120 for s in scores)
+    assert [s.agree for s in scores] == sorted((s.agree for s in scores), reverse=True)
+    best = scores[0]
+    assert best.by_shape and best.weighting == "fisher" and best.agree > 110
+    # Left out means left out: one experience alone cannot name itself.
+    alone = grounding_cv(("tap", "touch"), np.zeros((2, 1)), ({"slides": 1.0}, {"still": 1.0}), ("box", "box"),
+                         ks=(1,), weightings=("standard",), by_shape=(False,))
+    assert alone[0].agree == 0
+    assert fisher_ratios(np.ones((4, 2)), np.zeros(4)).tolist() == [1.0, 1.0]
+
+
 def _attempt(action, obj, readings, seed):
     from langboot.experiments.act import Attempt
 

@@ -359,7 +359,7 @@ def grounding_cv(actions, features, concepts, shapes, *, ks=CV_KS, weightings=WE
     q = np.array([[c.get(n, 0.0) for n in CONCEPTS] for c in concepts]).reshape(len(X), len(CONCEPTS))
     named = np.flatnonzero(q.sum(axis=1) > 0)
     keep = np.ones(len(X), dtype=bool)
-    out = []
+    out: list[GroundingScore] = []
     for s in by_shape:
         for weighting in weightings:
             hits = dict.fromkeys(ks, 0)
@@ -373,11 +373,11 @@ def grounding_cv(actions, features, concepts, shapes, *, ks=CV_KS, weightings=WE
                 if len(rows) == 0:
                     continue
                 z = (X[i] - g._mean) / g._scale  # type: ignore[attr-defined]
-                order = rows[np.argsort((((g._Z[rows] - z) ** 2) * w).sum(axis=1), kind="stable")]  # type: ignore[attr-defined]
+                nearest = rows[np.argsort((((g._Z[rows] - z) ** 2) * w).sum(axis=1), kind="stable")]  # type: ignore[attr-defined]
                 best = q[i] >= q[i].max() - 1e-12
                 for k in ks:
-                    p = g._q[order[:k]].mean(axis=0)  # type: ignore[attr-defined]
+                    p = g._q[nearest[:k]].mean(axis=0)  # type: ignore[attr-defined]
                     hits[k] += bool(p.sum() > 0 and best[int(p.argmax())])
             out.extend(GroundingScore(bool(s), weighting, k, hits[k], len(named)) for k in ks)
-    order = sorted(range(len(out)), key=lambda j: (-out[j].agree, j))
-    return tuple(out[j] for j in order)
+    ranked = sorted(range(len(out)), key=lambda j: (-out[j].agree, j))
+    return tuple(out[j] for j in ranked)

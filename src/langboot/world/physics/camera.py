@@ -38,8 +38,8 @@ class OffscreenCamera:
     def __init__(self, mj: Any, model: Any, camera_id: int, shape: tuple[int, int], max_geom: int = 10000) -> None:
         self._mj = mj
         self._model = model
-        self._gl = None
-        self._ctx = None
+        self._gl: Any = None
+        self._ctx: Any = None
         self._scene = mj.MjvScene(model=model, maxgeom=max_geom)
         self._option = mj.MjvOption()
         self._camera = mj.MjvCamera()
@@ -61,11 +61,12 @@ class OffscreenCamera:
 
         if getattr(gl_context, "GLContext", None) is None:
             raise RuntimeError("mujoco found no OpenGL backend (set MUJOCO_GL to egl or osmesa)")
-        self._gl = gl_context.GLContext(g.offwidth, g.offheight)
-        self._gl.make_current()
-        self._ctx = mj.MjrContext(self._model, mj.mjtFontScale.mjFONTSCALE_150.value)
-        mj.mjr_setBuffer(mj.mjtFramebuffer.mjFB_OFFSCREEN.value, self._ctx)
-        self._ctx.readDepthMap = mj.mjtDepthMap.mjDEPTH_ZEROFAR
+        gl = gl_context.GLContext(g.offwidth, g.offheight)
+        gl.make_current()
+        ctx = mj.MjrContext(self._model, mj.mjtFontScale.mjFONTSCALE_150.value)
+        mj.mjr_setBuffer(mj.mjtFramebuffer.mjFB_OFFSCREEN.value, ctx)
+        ctx.readDepthMap = mj.mjtDepthMap.mjDEPTH_ZEROFAR
+        self._gl, self._ctx = gl, ctx
         self._size = (g.offheight, g.offwidth)
 
     def update(self, data: Any) -> None:
