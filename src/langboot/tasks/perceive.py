@@ -284,8 +284,8 @@ def fisher_ratios(Z: np.ndarray, labels: np.ndarray) -> np.ndarray:
     Examples
     --------
     >>> Z = np.array([[0.0, 5.0], [0.1, -5.0], [1.0, 5.1], [1.1, -5.0]])
-    >>> np.round(fisher_ratios(Z, np.array([0, 0, 1, 1])), 2)
-    array([1.e+02, 0.e+00])
+    >>> np.round(fisher_ratios(Z, np.array([0, 0, 1, 1])), 2).tolist()
+    [100.0, 0.0]
     """
     Z = np.asarray(Z, dtype=np.float64)
     labels = np.asarray(labels)
