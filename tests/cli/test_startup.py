@@ -23,6 +23,9 @@ NEVER = ("sklearn", "pandas", "matplotlib", "joblib", "jinja2", "fastapi", "pock
 NOT_FOR_INSTRUCT = (*NEVER, "scipy", "mujoco", "skimage", "imageio", "PIL")
 #: Also not by ``act`` without --video: the parts of SciPy that only fitting and statistics use.
 NOT_FOR_ACT = (*NEVER, "scipy.optimize", "scipy.stats", "imageio", "PIL")
+#: Also not by ``act`` when it writes no experience (--record): SciPy and scikit-image at all
+#: (its blur and its regions are numpy; the object's own descriptors are not computed).
+NOT_FOR_ACT_WITHOUT_RECORD = (*NOT_FOR_ACT, "scipy", "skimage")
 
 #: Runs the langboot command of argv[2:] as ``python -m langboot`` does, then writes the
 #: names of the loaded modules to argv[1].
@@ -133,7 +136,7 @@ def test_act_simulates_without_scikit_learn(model_file, tmp_path):
     loaded = loaded_after_command(tmp_path, "act", "--model", str(model_file), "--object", "small yellow ball",
                                   "--object", "medium green1 box", "rolls the ball")
     assert {"mujoco", "langboot.perception.vision"} <= loaded  # it simulated and looked
-    assert heavy(loaded, NOT_FOR_ACT) == []
+    assert heavy(loaded, NOT_FOR_ACT_WITHOUT_RECORD) == []
 
 
 def test_the_benchmark_reads_an_importtime_log(monkeypatch):

@@ -111,3 +111,26 @@ def test_empty_mask_is_a_clear_error():
     with pytest.raises(VisionError, match="does not match"):
         describe(np.zeros((5, 5, 3), np.uint8), np.ones((5, 5), bool), np.ones((3, 4, 4), bool), np.zeros((2, 2)),
                  np.zeros((3, 2)), 0.01)
+
+
+def test_largest_component_is_scipys_largest_label():
+    # The numpy labelling keeps act free of scipy.ndimage; it must find SciPy's region,
+    # ties included (SciPy's labels follow row-major order).
+    from scipy import ndimage
+
+    from langboot.perception.vision import largest_component
+
+    rng = np.random.default_rng(0)
+    for _ in range(300):
+        h, w = rng.integers(1, 40, 2)
+        m = rng.random((h, w)) < rng.random()
+        rows, cols = largest_component(m)
+        lab, n = ndimage.label(m)
+        if n == 0:
+            assert len(rows) == 0
+            continue
+        want = np.nonzero(lab == 1 + int(np.bincount(lab.ravel())[1:].argmax()))
+        np.testing.assert_array_equal(rows, want[0])
+        np.testing.assert_array_equal(cols, want[1])
+    # two regions of one pixel each: the first in row-major order
+    assert [a.tolist() for a in largest_component(np.eye(2, dtype=bool))] == [[0], [0]]

@@ -323,8 +323,9 @@ def act_cmd(
     # Closed here, on this thread: a GL context left to the garbage collector is freed at any
     # moment, which releases whatever context is current, also another world's mid-render.
     with contextlib.closing(PhysicsWorld(scene, camera=camera)) as world:
+        # The object's own descriptors (scikit-image) only when they are written as experience.
         r = act(m, table, instruction, world=world, perceiver=perceiver, seed=seed, video=video is not None,
-                attempts=attempts)
+                attempts=attempts, object_descriptors=record is not None)
         added = 0
         if record_plan is not None:
             from langboot._io import in_place

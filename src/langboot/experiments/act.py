@@ -350,6 +350,7 @@ def act(
     seed: int | np.random.Generator | None = 0,
     video: bool = False,
     attempts: int = 1,
+    object_descriptors: bool = True,
 ) -> ActResult:
     """Follow ``instruction`` on ``table`` in ``world`` (see the module docstring).
 
@@ -373,6 +374,10 @@ def act(
     video : bool
         Keep the frames of the executed action (the last one).
     attempts : int >= 1
+    object_descriptors : bool
+        Also describe the object (colour, shape and size descriptors, as
+        :func:`record_experience` needs them); False: the effect nodes' descriptors only,
+        all that perceiving the effect takes (``Attempt.descriptors`` then has those only).
     """
     from langboot.tasks import TableObject, follow_instruction
 
@@ -404,7 +409,8 @@ def act(
     for k in range(attempts):
         c = choices[k % len(choices)]
         obj = table[c.object_index]
-        ep, out, desc = run_one_on_table(world, c.action, places, c.object_index, rng, video=video, strict=False)
+        ep, out, desc = run_one_on_table(world, c.action, places, c.object_index, rng, video=video, strict=False,
+                                         effects_only=not object_descriptors)
         perceived: str | None = None
         readings: dict[str, str] = {}
         if perceiver is not None and desc is not None:

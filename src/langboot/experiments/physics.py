@@ -214,22 +214,24 @@ def run_one(world, action: str, obj: PhysicalObject, rng: np.random.Generator, *
 
 
 def run_one_on_table(world, action: str, placements, target: int, rng: np.random.Generator, *,
-                     video: bool = False, strict: bool = True):
+                     video: bool = False, strict: bool = True, effects_only: bool = False):
     """Execute ``action`` on ``placements[target]``; returns (episode, outcome, descriptors
     or None without camera). With ``strict=False`` an object the camera cannot see (hidden
-    behind another) gives None descriptors instead of a VisionError."""
+    behind another) gives None descriptors instead of a VisionError; with ``effects_only``
+    the descriptors are the effect nodes' only (:func:`perceive_episode`)."""
     from langboot.world.physics.outcome import outcome
 
     ep = world.run(action, list(placements), target, rng=rng, video=video)
     out = outcome(ep)
-    return ep, out, perceive_episode(ep, strict=strict) if world.camera else None
+    return ep, out, perceive_episode(ep, strict=strict, effects_only=effects_only) if world.camera else None
 
 
-def perceive_episode(episode, *, strict: bool = True):
+def perceive_episode(episode, *, strict: bool = True, effects_only: bool = False):
     """The robot's descriptors of one episode (:func:`langboot.perception.vision.describe`,
     the embodied layout): only what its camera (colour, masks, depth), its joints and its
     touch sensors recorded, never the simulator's state. With ``strict=False`` an object
-    the camera cannot see gives None instead of a VisionError."""
+    the camera cannot see gives None instead of a VisionError; with ``effects_only`` only
+    the effect nodes' descriptors (what perceiving the effect needs)."""
     from langboot.perception.vision import Camera, VisionError, describe
 
     ep = episode
@@ -237,7 +239,7 @@ def perceive_episode(episode, *, strict: bool = True):
         return describe(ep.still_image, ep.still_mask, ep.masks, ep.hand_pixels, ep.touch, ep.touch_dt,
                         depth=ep.still_depth, focal_length=ep.still_focal, track_depth=ep.track_depth,
                         camera=Camera(ep.camera_position, ep.camera_rotation, ep.track_focal),
-                        frame_every=int(round(ep.frame_dt / ep.touch_dt)))
+                        frame_every=int(round(ep.frame_dt / ep.touch_dt)), effects_only=effects_only)
     except VisionError:
         if strict:
             raise

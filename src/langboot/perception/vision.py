@@ -179,22 +179,53 @@ def metric_size(mask: np.ndarray, depth: np.ndarray, focal_length: float) -> np.
     return np.array([long_side * float(np.median(scale)), math.sqrt(4.0 * area / math.pi)])
 
 
+def largest_component(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Rows and columns of the largest 4-connected region of a 2-D mask (empty when the
+    mask is); of equal regions, the one met first in row-major order.
+
+    The same region as the largest label of ``scipy.ndimage.label(mask)`` (whose labels
+    follow row-major order), in numpy: each pixel takes the smallest row-major index
+    among its 4-neighbours' until nothing changes, so a region's label is the index of
+    its first pixel (``tests/perception/test_vision.py`` compares it with SciPy's).
+
+    Examples
+    --------
+    >>> rows, cols = largest_component(np.array([[1, 0, 1], [0, 0, 1], [1, 0, 1]], bool))
+    >>> rows.tolist(), cols.tolist()
+    ([0, 1, 2], [2, 2, 2])
+    """
+    m = np.asarray(mask, dtype=bool)
+    if m.ndim != 2:
+        raise VisionError(f"the mask must be a 2-D boolean array; got shape {m.shape}")
+    if not m.any():
+        return np.zeros(0, dtype=np.intp), np.zeros(0, dtype=np.intp)
+    big = m.size
+    lab = np.where(m, np.arange(big).reshape(m.shape), big)
+    while True:
+        p = np.pad(lab, 1, constant_values=big)
+        new = np.minimum.reduce([lab, p[:-2, 1:-1], p[2:, 1:-1], p[1:-1, :-2], p[1:-1, 2:]])
+        new = np.where(m, new, big)
+        # jump: each pixel takes its label's label (paths shorten fast), never below a region's own minimum
+        new = np.where(m, new.ravel()[np.minimum(new, big - 1)].reshape(m.shape), big)
+        if np.array_equal(new, lab):
+            break
+        lab = new
+    labels, counts = np.unique(lab[m], return_counts=True)
+    return np.nonzero(lab == labels[int(counts.argmax())])
+
+
 def track(masks: np.ndarray) -> np.ndarray:
     """Centroid (column, row) of the object in each frame, shape (n_frames, 2); NaN where
     the object is out of view. Each frame's largest connected region is tracked, so
     specks of segmentation noise elsewhere do not move it."""
-    from scipy import ndimage
-
     masks = np.asarray(masks, dtype=bool)
     if masks.ndim != 3:
         raise VisionError(f"the masks must have shape (n_frames, h, w); got {masks.shape}")
     out = np.full((masks.shape[0], 2), np.nan)
     for i, m in enumerate(masks):
-        lab, n = ndimage.label(m)
-        if n == 0:
+        rows, cols = largest_component(m)
+        if len(rows) == 0:
             continue
-        sizes = np.bincount(lab.ravel())[1:]
-        rows, cols = np.nonzero(lab == 1 + int(sizes.argmax()))
         out[i] = (cols.mean(), rows.mean())
     return out
 
@@ -278,8 +309,6 @@ def object_positions(masks: np.ndarray, depths: np.ndarray, camera: Camera) -> n
     does, and the median ignores the few pixels of a frayed mask that fall on the table
     or the hand behind.
     """
-    from scipy import ndimage
-
     masks = np.asarray(masks, dtype=bool)
     depths = np.asarray(depths, dtype=float)
     if masks.ndim != 3:
@@ -288,11 +317,9 @@ def object_positions(masks: np.ndarray, depths: np.ndarray, camera: Camera) -> n
         raise VisionError(f"depth images of shape {depths.shape} do not match masks of shape {masks.shape}")
     out = np.full((masks.shape[0], 3), np.nan)
     for i, (m, z) in enumerate(zip(masks, depths, strict=True)):
-        lab, n = ndimage.label(m)
-        if n == 0:
+        rows, cols = largest_component(m)
+        if len(rows) == 0:
             continue
-        sizes = np.bincount(lab.ravel())[1:]
-        rows, cols = np.nonzero(lab == 1 + int(sizes.argmax()))
         d = z[rows, cols]
         ok = np.isfinite(d) & (d > 0)
         if not ok.any():
@@ -392,6 +419,7 @@ def describe(
     track_depth: np.ndarray | None = None,
     camera: Camera | None = None,
     frame_every: int | None = None,
+    effects_only: bool = False,
 ) -> dict[str, np.ndarray]:
     """Every descriptor of one experiment (see the module docstring).
 
@@ -424,6 +452,10 @@ def describe(
     frame_every : int, optional
         Touch readings per tracking frame (frame ``i`` was taken with reading
         ``i * frame_every``).
+    effects_only : bool
+        Only the effect nodes' descriptors (what perceiving an effect needs; the object's
+        colour, shape and size descriptors, which need scikit-image, are left out). The
+        still's mask is still checked: an object not in view raises as before.
 
     Returns
     -------
@@ -439,11 +471,17 @@ def describe(
         raise VisionError("the embodied descriptors need track_depth, camera and frame_every together; got only "
                           + ", ".join(n for n, g in zip(("track_depth", "camera", "frame_every"), given,
                                                         strict=True) if g))
-    out = {
-        "Color": hue_histogram(image, mask),
-        "Shape": shape_descriptors(mask),
-        "Size": size_descriptors(mask) if depth is None or focal_length is None
-        else metric_size(mask, depth, focal_length),
+    if effects_only:
+        _check_mask(mask)
+        out = {}
+    else:
+        out = {
+            "Color": hue_histogram(image, mask),
+            "Shape": shape_descriptors(mask),
+            "Size": size_descriptors(mask) if depth is None or focal_length is None
+            else metric_size(mask, depth, focal_length),
+        }
+    out |= {
         "ObjVel": np.array([path_slope(obj)]),
         "ObjHandVel": np.array([path_slope(obj - hand)]),
         "HandVel": np.array([path_slope(hand)]),

@@ -257,7 +257,7 @@ class PhysicsWorld:
         return np.clip(img + rng.normal(0.0, sd, img.shape), 0, 255).astype(np.uint8)
 
     def _segment(self, exact: np.ndarray, rng: np.random.Generator, scale: float = 1.0) -> np.ndarray:
-        from scipy.ndimage import gaussian_filter
+        from langboot.world.physics._filters import gaussian_filter
 
         cs = self.camera_settings
         blur = cs.segmentation_blur * scale * self.noise
