@@ -211,7 +211,8 @@ def largest_component(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
             break
         lab = new
     labels, counts = np.unique(lab[m], return_counts=True)
-    return np.nonzero(lab == labels[int(counts.argmax())])
+    rows, cols = np.nonzero(lab == labels[int(counts.argmax())])
+    return rows, cols
 
 
 def track(masks: np.ndarray) -> np.ndarray:
