@@ -157,3 +157,7 @@ def test_one_camera_renders_every_size_as_mujocos_renderer_does(camera_world):
         np.testing.assert_array_equal(camera_world.render(shape, depth=True), depth)
         np.testing.assert_array_equal(camera_world.render(shape, segmentation=True), ids)
         assert len(np.unique(ids)) >= 3  # background, table and objects: a real segmentation
+        # one drawing for both: the same segmentation and the same depth
+        both = camera_world.render_segmentation_and_depth(shape)
+        np.testing.assert_array_equal(both[0], ids)
+        np.testing.assert_array_equal(both[1], depth)

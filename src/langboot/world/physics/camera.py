@@ -82,6 +82,25 @@ class OffscreenCamera:
         optical axis; ``"segmentation"``: (h, w, 2) int32 (object id, object type), -1
         for the background.
         """
+        if mode not in ("rgb", "depth", "segmentation"):
+            raise ValueError(f"the mode of OffscreenCamera.render must be rgb, depth or segmentation; got {mode!r}")
+        rgb, depth = self._draw(shape, ids=mode != "rgb", rgb=mode != "depth", depth=mode == "depth")
+        if mode == "depth":
+            assert depth is not None
+            return depth
+        assert rgb is not None
+        return self._segments(rgb) if mode == "segmentation" else rgb
+
+    def render_segmentation_and_depth(self, shape: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`render` ``"segmentation"`` and ``"depth"`` of one drawing: the depth
+        buffer of the segmentation pass is the depth pass's (both draw flat id colours;
+        the depth does not depend on shadows or reflections either, which a segmentation
+        may switch off), so one draw and one read give both."""
+        rgb, depth = self._draw(shape, ids=True, rgb=True, depth=True)
+        assert rgb is not None and depth is not None
+        return self._segments(rgb), depth
+
+    def _draw(self, shape: tuple[int, int], *, ids: bool, rgb: bool, depth: bool):
         mj = self._mj
         h, w = int(shape[0]), int(shape[1])
         if self._ctx is None:
@@ -89,49 +108,50 @@ class OffscreenCamera:
         if h > self._size[0] or w > self._size[1]:
             self.close()
             self._open((h, w))
-        assert self._gl is not None and self._ctx is not None
         flags = self._scene.flags.copy()
         try:
-            if mode in ("depth", "segmentation"):
+            if ids:  # as mujoco.Renderer draws segmentation and depth
                 self._scene.flags[mj.mjtRndFlag.mjRND_SEGMENT] = True
                 self._scene.flags[mj.mjtRndFlag.mjRND_IDCOLOR] = True
             self._gl.make_current()
             rect = mj.MjrRect(0, 0, w, h)
             mj.mjr_render(rect, self._scene, self._ctx)
-            if mode == "depth":
-                buf = np.empty((h, w), dtype=np.float32)
-                mj.mjr_readPixels(None, buf, rect, self._ctx)
-                extent = self._model.stat.extent
-                znear = np.float32(self._model.vis.map.znear * extent)
-                zfar = np.float32(self._model.vis.map.zfar * extent)
-                z = buf.astype(np.float64)
-                if self._scene.camera[0].orthographic:
-                    z = zfar - z * (zfar - znear)
-                else:  # reversed Z: undo the perspective projection
-                    c = np.float32(-0.5) * (-(zfar + znear) / (zfar - znear)) - np.float32(0.5)
-                    d = np.float32(-0.5) * (-(np.float32(2) * zfar * znear) / (zfar - znear))
-                    z = d / (z + c)
-                out: np.ndarray = z.astype(np.float32)
-            elif mode == "segmentation":
-                rgb = np.empty((h, w, 3), dtype=np.uint8)
-                mj.mjr_readPixels(rgb, None, rect, self._ctx)
-                im = rgb.astype(np.uint32)
-                segid = im[:, :, 0] + im[:, :, 1] * (2 ** 8) + im[:, :, 2] * (2 ** 16)
-                n = self._scene.ngeom
-                table = np.full((n + 1, 2), -1, dtype=np.int32)
-                visible = [g for g in self._scene.geoms[:n] if g.segid != -1]
-                ids = np.array([g.segid + 1 for g in visible], np.int32)
-                table[ids, 0] = np.array([g.objid for g in visible], np.int32)
-                table[ids, 1] = np.array([g.objtype for g in visible], np.int32)
-                out = table[segid]
-            elif mode == "rgb":
-                out = np.empty((h, w, 3), dtype=np.uint8)
-                mj.mjr_readPixels(out, None, rect, self._ctx)
-            else:
-                raise ValueError(f"the mode of OffscreenCamera.render must be rgb, depth or segmentation; got {mode!r}")
-            return np.flipud(out).copy()  # OpenGL's rows run bottom to top
+            colour = np.empty((h, w, 3), dtype=np.uint8) if rgb else None
+            z = np.empty((h, w), dtype=np.float32) if depth else None
+            mj.mjr_readPixels(colour, z, rect, self._ctx)
+            # OpenGL's rows run bottom to top
+            return (None if colour is None else np.flipud(colour).copy(),
+                    None if z is None else np.flipud(self._metres(z)).copy())
         finally:
             np.copyto(self._scene.flags, flags)
+
+    def _metres(self, buf: np.ndarray) -> np.ndarray:
+        """Depth buffer values as metres along the optical axis (``mujoco.Renderer``'s
+        conversion: float32 clipping planes, float64 arithmetic, float32 result)."""
+        extent = self._model.stat.extent
+        znear = np.float32(self._model.vis.map.znear * extent)
+        zfar = np.float32(self._model.vis.map.zfar * extent)
+        z = buf.astype(np.float64)
+        if self._scene.camera[0].orthographic:
+            z = zfar - z * (zfar - znear)
+        else:  # reversed Z: undo the perspective projection
+            c = np.float32(-0.5) * (-(zfar + znear) / (zfar - znear)) - np.float32(0.5)
+            d = np.float32(-0.5) * (-(np.float32(2) * zfar * znear) / (zfar - znear))
+            z = d / (z + c)
+        return z.astype(np.float32)
+
+    def _segments(self, rgb: np.ndarray) -> np.ndarray:
+        """(object id, object type) of each pixel from the id colours of a segmentation
+        drawing (-1 for the background)."""
+        im = rgb.astype(np.uint32)
+        segid = im[:, :, 0] + im[:, :, 1] * (2 ** 8) + im[:, :, 2] * (2 ** 16)
+        n = self._scene.ngeom
+        table = np.full((n + 1, 2), -1, dtype=np.int32)
+        visible = [g for g in self._scene.geoms[:n] if g.segid != -1]
+        ids = np.array([g.segid + 1 for g in visible], np.int32)
+        table[ids, 0] = np.array([g.objid for g in visible], np.int32)
+        table[ids, 1] = np.array([g.objtype for g in visible], np.int32)
+        return table[segid]
 
     def close(self) -> None:
         """Free the render context, then the OpenGL context (on this thread)."""

@@ -250,6 +250,21 @@ class PhysicsWorld:
             return ids
         return img
 
+    def render_segmentation_and_depth(self, shape: tuple[int, int] | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """``render(shape, segmentation=True)`` and ``render(shape, depth=True)`` from one
+        drawing of the scene (the same two images: the segmentation pass's depth buffer is
+        the depth pass's)."""
+        if not self.camera:
+            raise RenderingUnavailableError("the world was made with camera=False")
+        view = self._camera_view()
+        view.update(self.data)
+        view.scene.flags[self._mj.mjtRndFlag.mjRND_SHADOW] = False
+        view.scene.flags[self._mj.mjtRndFlag.mjRND_REFLECTION] = False
+        seg, depth = view.render_segmentation_and_depth(self.camera_settings.still if shape is None else shape)
+        ids = seg[:, :, 0].astype(np.int64)
+        ids[seg[:, :, 1] != int(self._mj.mjtObj.mjOBJ_GEOM)] = -1
+        return ids, np.asarray(depth, dtype=float)
+
     def _noisy_image(self, img: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         sd = self.camera_settings.pixel_noise * self.noise
         if sd <= 0:
@@ -403,8 +418,8 @@ class PhysicsWorld:
         still_image = still_mask = still_depth = None
         if self.camera:
             still_image = self._noisy_image(self.render(cs.still), rng)
-            still_mask = self._segment(self.render(cs.still, segmentation=True) == gid, rng)
-            still_depth = self.render(cs.still, depth=True)
+            ids, still_depth = self.render_segmentation_and_depth(cs.still)
+            still_mask = self._segment(ids == gid, rng)
             if cs.depth_noise * self.noise > 0:  # its own stream: the draws after it stay the same
                 still_depth = still_depth + rng.spawn(1)[0].normal(0.0, cs.depth_noise * self.noise,
                                                                    still_depth.shape)
@@ -446,9 +461,8 @@ class PhysicsWorld:
                     hand.append(self.hand_position())
                     obj_pos.append(self.object_position(obj))
                     if self.camera:
-                        masks.append(self._segment(self.render(cs.track, segmentation=True) == gid, rng,
-                                                   scale=cs.track[0] / cs.still[0]))
-                        z = self.render(cs.track, depth=True)
+                        ids, z = self.render_segmentation_and_depth(cs.track)
+                        masks.append(self._segment(ids == gid, rng, scale=cs.track[0] / cs.still[0]))
                         if depth_sd > 0 and depth_rng is not None:
                             z = z + depth_rng.normal(0.0, depth_sd, z.shape)
                         depths.append(z)
