@@ -323,9 +323,10 @@ def act_cmd(
     # Closed here, on this thread: a GL context left to the garbage collector is freed at any
     # moment, which releases whatever context is current, also another world's mid-render.
     with contextlib.closing(PhysicsWorld(scene, camera=camera)) as world:
-        # The object's own descriptors (scikit-image) only when they are written as experience.
+        # The object's own descriptors (scikit-image) only when they are written as experience,
+        # the colour still only when it is one of them or is written.
         r = act(m, table, instruction, world=world, perceiver=perceiver, seed=seed, video=video is not None,
-                attempts=attempts, object_descriptors=record is not None)
+                attempts=attempts, object_descriptors=record is not None, still=still is not None)
         added = 0
         if record_plan is not None:
             from langboot._io import in_place

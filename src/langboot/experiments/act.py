@@ -351,6 +351,7 @@ def act(
     video: bool = False,
     attempts: int = 1,
     object_descriptors: bool = True,
+    still: bool = True,
 ) -> ActResult:
     """Follow ``instruction`` on ``table`` in ``world`` (see the module docstring).
 
@@ -378,6 +379,9 @@ def act(
         Also describe the object (colour, shape and size descriptors, as
         :func:`record_experience` needs them); False: the effect nodes' descriptors only,
         all that perceiving the effect takes (``Attempt.descriptors`` then has those only).
+    still : bool
+        Keep the colour still picture (``ActResult.still``); without it and without the
+        object's descriptors the camera takes none (the episode is the same).
     """
     from langboot.tasks import TableObject, follow_instruction
 
@@ -410,7 +414,7 @@ def act(
         c = choices[k % len(choices)]
         obj = table[c.object_index]
         ep, out, desc = run_one_on_table(world, c.action, places, c.object_index, rng, video=video, strict=False,
-                                         effects_only=not object_descriptors)
+                                         effects_only=not object_descriptors, colour=object_descriptors or still)
         perceived: str | None = None
         readings: dict[str, str] = {}
         if perceiver is not None and desc is not None:

@@ -214,14 +214,18 @@ def run_one(world, action: str, obj: PhysicalObject, rng: np.random.Generator, *
 
 
 def run_one_on_table(world, action: str, placements, target: int, rng: np.random.Generator, *,
-                     video: bool = False, strict: bool = True, effects_only: bool = False):
+                     video: bool = False, strict: bool = True, effects_only: bool = False, colour: bool = True):
     """Execute ``action`` on ``placements[target]``; returns (episode, outcome, descriptors
     or None without camera). With ``strict=False`` an object the camera cannot see (hidden
     behind another) gives None descriptors instead of a VisionError; with ``effects_only``
-    the descriptors are the effect nodes' only (:func:`perceive_episode`)."""
+    the descriptors are the effect nodes' only (:func:`perceive_episode`), and with
+    ``colour=False`` (only with ``effects_only``) no colour still is taken
+    (:meth:`~langboot.world.physics.world.PhysicsWorld.run`; the same episode)."""
     from langboot.world.physics.outcome import outcome
 
-    ep = world.run(action, list(placements), target, rng=rng, video=video)
+    if not colour and not effects_only:
+        raise ValueError("the object's descriptors need the colour still: colour=False goes with effects_only=True")
+    ep = world.run(action, list(placements), target, rng=rng, video=video, colour=colour)
     out = outcome(ep)
     return ep, out, perceive_episode(ep, strict=strict, effects_only=effects_only) if world.camera else None
 

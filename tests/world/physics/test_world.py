@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import subprocess
 import sys
 
@@ -128,6 +129,45 @@ def test_rendering_unavailable_says_how_to_enable_egl():
     assert "ERR the robot's camera cannot render here" in out, out
     assert "MUJOCO_GL=egl" in out and "libegl1" in out and "camera=False" in out
     assert "NOCAM OK False" in out
+
+
+def _renderer_images(world, shape):
+    """colour, depth and segmentation ids of ``world`` now, by mujoco.Renderer."""
+    import mujoco
+
+    cam = mujoco.mj_name2id(world.model, mujoco.mjtObj.mjOBJ_CAMERA, "eye")
+    with mujoco.Renderer(world.model, *shape) as r:
+        r.update_scene(world.data, camera=cam)
+        rgb = r.render()
+        r.enable_depth_rendering()
+        depth = r.render()
+        r.disable_depth_rendering()
+        r.enable_segmentation_rendering()
+        r.update_scene(world.data, camera=cam)
+        r.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = False
+        r.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = False
+        seg = r.render()
+    ids = seg[:, :, 0].astype(np.int64)
+    ids[seg[:, :, 1] != int(mujoco.mjtObj.mjOBJ_GEOM)] = -1
+    return rgb, depth, ids
+
+
+def test_segmentation_and_depth_first_then_colour_as_mujocos_renderer():
+    # A world that is first asked for segmentation and depth only makes its render context
+    # without the shadow map; the first colour image remakes it with the map. Every image
+    # is still mujoco.Renderer's.
+    from langboot.world.physics.world import PhysicsWorld
+
+    with contextlib.closing(PhysicsWorld(camera=True)) as world:
+        world.reset([Placement(PhysicalObject("blue", "box", "big"), 0.1, 0.1)], np.random.default_rng(4))
+        shape = world.camera_settings.track
+        rgb, depth, ids = _renderer_images(world, shape)
+        seg2, depth2 = world.render_segmentation_and_depth(shape)
+        assert not world._view._shadows  # no shadow map was made for these
+        np.testing.assert_array_equal(seg2, ids)
+        np.testing.assert_array_equal(depth2, depth)
+        np.testing.assert_array_equal(world.render(shape), rgb)
+        assert world._view._shadows
 
 
 def test_one_camera_renders_every_size_as_mujocos_renderer_does(camera_world):

@@ -6,7 +6,10 @@
 and its tracking frames at 60 x 80 paid for two. :class:`OffscreenCamera` keeps one of
 each and renders any size that fits its offscreen framebuffer into a viewport of that
 size, with the steps of ``mujoco.Renderer`` (MuJoCo 3-4: the same scene update, the
-same segmentation and depth conversions), so the images are the same pixels.
+same segmentation and depth conversions), so the images are the same pixels. The render
+context is first made without the model's shadow map (4096 x 4096, most of the context's
+cost), which segmentation and depth do not draw, and made again with it at the first
+colour image.
 """
 
 from __future__ import annotations
@@ -40,12 +43,22 @@ class OffscreenCamera:
         self._model = model
         self._gl: Any = None
         self._ctx: Any = None
+        self._shadows = False
+        self._size = (0, 0)
         self._scene = mj.MjvScene(model=model, maxgeom=max_geom)
         self._option = mj.MjvOption()
         self._camera = mj.MjvCamera()
         self._camera.fixedcamid = int(camera_id)
         self._camera.type = mj.mjtCamera.mjCAMERA_FIXED
-        self._open(shape)
+        g = model.vis.global_
+        g.offwidth, g.offheight = max(int(shape[1]), g.offwidth), max(int(shape[0]), g.offheight)
+        from mujoco import gl_context
+
+        if getattr(gl_context, "GLContext", None) is None:
+            raise RuntimeError("mujoco found no OpenGL backend (set MUJOCO_GL to egl or osmesa)")
+        self._gl = gl_context.GLContext(g.offwidth, g.offheight)
+        self._gl.make_current()
+        self._context(g.offheight, g.offwidth, shadows=False)  # fails here when there is no OpenGL
 
     @property
     def scene(self):
@@ -53,21 +66,28 @@ class OffscreenCamera:
         :meth:`render`)."""
         return self._scene
 
-    def _open(self, shape: tuple[int, int]) -> None:
-        mj, g = self._mj, self._model.vis.global_
-        h, w = int(shape[0]), int(shape[1])
+    def _context(self, h: int, w: int, shadows: bool) -> Any:
+        """The render context, made when first needed: with the model's shadow map only
+        once a colour image is asked for (segmentation and depth draw no shadows, and the
+        4096-pixel map is most of the context's cost), larger when the image is."""
+        if self._gl is None:
+            raise RuntimeError("the camera was closed")
+        if self._ctx is not None and h <= self._size[0] and w <= self._size[1] and (self._shadows or not shadows):
+            return self._ctx
+        mj, g, q = self._mj, self._model.vis.global_, self._model.vis.quality
+        self._free_context()
         g.offwidth, g.offheight = max(w, g.offwidth), max(h, g.offheight)
-        from mujoco import gl_context
-
-        if getattr(gl_context, "GLContext", None) is None:
-            raise RuntimeError("mujoco found no OpenGL backend (set MUJOCO_GL to egl or osmesa)")
-        gl = gl_context.GLContext(g.offwidth, g.offheight)
-        gl.make_current()
-        ctx = mj.MjrContext(self._model, mj.mjtFontScale.mjFONTSCALE_150.value)
+        self._gl.make_current()
+        size = q.shadowsize
+        q.shadowsize = size if shadows else 0
+        try:
+            ctx = mj.MjrContext(self._model, mj.mjtFontScale.mjFONTSCALE_150.value)
+        finally:
+            q.shadowsize = size
         mj.mjr_setBuffer(mj.mjtFramebuffer.mjFB_OFFSCREEN.value, ctx)
         ctx.readDepthMap = mj.mjtDepthMap.mjDEPTH_ZEROFAR
-        self._gl, self._ctx = gl, ctx
-        self._size = (g.offheight, g.offwidth)
+        self._ctx, self._shadows, self._size = ctx, shadows, (g.offheight, g.offwidth)
+        return ctx
 
     def update(self, data: Any) -> None:
         """Take the scene from ``data`` (the model's state) as the camera sees it."""
@@ -103,11 +123,7 @@ class OffscreenCamera:
     def _draw(self, shape: tuple[int, int], *, ids: bool, rgb: bool, depth: bool):
         mj = self._mj
         h, w = int(shape[0]), int(shape[1])
-        if self._ctx is None:
-            raise RuntimeError("the camera was closed")
-        if h > self._size[0] or w > self._size[1]:
-            self.close()
-            self._open((h, w))
+        ctx = self._context(h, w, shadows=not ids)
         flags = self._scene.flags.copy()
         try:
             if ids:  # as mujoco.Renderer draws segmentation and depth
@@ -115,10 +131,10 @@ class OffscreenCamera:
                 self._scene.flags[mj.mjtRndFlag.mjRND_IDCOLOR] = True
             self._gl.make_current()
             rect = mj.MjrRect(0, 0, w, h)
-            mj.mjr_render(rect, self._scene, self._ctx)
+            mj.mjr_render(rect, self._scene, ctx)
             colour = np.empty((h, w, 3), dtype=np.uint8) if rgb else None
             z = np.empty((h, w), dtype=np.float32) if depth else None
-            mj.mjr_readPixels(colour, z, rect, self._ctx)
+            mj.mjr_readPixels(colour, z, rect, ctx)
             # OpenGL's rows run bottom to top
             return (None if colour is None else np.flipud(colour).copy(),
                     None if z is None else np.flipud(self._metres(z)).copy())
@@ -153,11 +169,15 @@ class OffscreenCamera:
         table[ids, 1] = np.array([g.objtype for g in visible], np.int32)
         return table[segid]
 
-    def close(self) -> None:
-        """Free the render context, then the OpenGL context (on this thread)."""
-        if self._ctx is not None and self._gl is not None:
+    def _free_context(self) -> None:
+        if self._ctx is not None:
             self._gl.make_current()
             self._ctx.free()
+            self._ctx = None
+
+    def close(self) -> None:
+        """Free the render context, then the OpenGL context (on this thread)."""
+        if self._gl is not None:
+            self._free_context()
             self._gl.free()
-        self._ctx = None
         self._gl = None

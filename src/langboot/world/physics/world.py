@@ -384,7 +384,8 @@ class PhysicsWorld:
 
     # -- one action ------------------------------------------------------------------------
     def run(self, action: str, placements: Sequence[Placement], target: int = 0, *,
-            rng: np.random.Generator, params: dict | None = None, video: bool = False) -> Episode:
+            rng: np.random.Generator, params: dict | None = None, video: bool = False,
+            colour: bool = True) -> Episode:
         """Execute ``action`` on ``placements[target]`` and record the senses.
 
         Parameters
@@ -401,6 +402,10 @@ class PhysicsWorld:
             :func:`~langboot.world.physics.controllers.sample_parameters`).
         video : bool
             Also record colour frames of the whole action (needs the camera).
+        colour : bool
+            Take the colour still (``Episode.still_image``); False: only its segmentation
+            and depth (what perceiving an effect needs). The random draws of the still's
+            pixel noise are made either way, so the episode is the same.
         """
         if action not in ACTIONS:
             raise ValueError(f"the parameter action must be one of {', '.join(ACTIONS)}; got {action!r} instead")
@@ -417,7 +422,10 @@ class PhysicsWorld:
         cs = self.camera_settings
         still_image = still_mask = still_depth = None
         if self.camera:
-            still_image = self._noisy_image(self.render(cs.still), rng)
+            if colour:
+                still_image = self._noisy_image(self.render(cs.still), rng)
+            elif cs.pixel_noise * self.noise > 0:
+                rng.normal(0.0, cs.pixel_noise * self.noise, (*cs.still, 3))  # the same stream as with the image
             ids, still_depth = self.render_segmentation_and_depth(cs.still)
             still_mask = self._segment(ids == gid, rng)
             if cs.depth_noise * self.noise > 0:  # its own stream: the draws after it stay the same
