@@ -317,13 +317,16 @@ def act_cmd(
         n_exp = len(corpus.experiments.ids)
         bags = corpus.get("labeled").bags()
         grounding = word_grounding(desc, [r["Action"] for r in recs],
-                                   experience_concepts(bags, [i % n_exp for i in range(len(bags))], n_exp))
+                                   experience_concepts(bags, [i % n_exp for i in range(len(bags))], n_exp),
+                                   [r["Shape"] for r in recs])
         perceiver = EffectPerceiver(desc, tuple(recs), naming="words", grounding=grounding)
     # Closed here, on this thread: a GL context left to the garbage collector is freed at any
     # moment, which releases whatever context is current, also another world's mid-render.
     with contextlib.closing(PhysicsWorld(scene, camera=camera)) as world:
+        # The object's own descriptors (scikit-image) only when they are written as experience,
+        # the colour still only when it is one of them or is written.
         r = act(m, table, instruction, world=world, perceiver=perceiver, seed=seed, video=video is not None,
-                attempts=attempts)
+                attempts=attempts, object_descriptors=record is not None, still=still is not None)
         added = 0
         if record_plan is not None:
             from langboot._io import in_place

@@ -80,10 +80,14 @@ def experience_concepts(bags: Sequence[frozenset[str]], experiment: Sequence[int
     return tuple({c: v / counts[i] for c, v in s.items()} if counts[i] else {} for i, s in enumerate(sums))
 
 
-def word_grounding(descriptors: Descriptors, actions: Sequence[str], concepts) -> WordGrounding:
+def word_grounding(descriptors: Descriptors, actions: Sequence[str], concepts,
+                   shapes: Sequence[str] | None = None) -> WordGrounding:
     """The robot's effect words as classifiers of its effect descriptors
-    (:class:`~langboot.tasks.perceive.WordGrounding`), from its described experiences."""
-    return WordGrounding(tuple(actions), effect_features(descriptors), tuple(concepts))
+    (:class:`~langboot.tasks.perceive.WordGrounding`, its default settings), from its
+    described experiences; with ``shapes`` (of each experience's object) a percept is
+    compared with experiences of the same action on the same shape."""
+    return WordGrounding(tuple(actions), effect_features(descriptors), tuple(concepts),
+                         shapes=None if shapes is None else tuple(shapes))
 
 
 @dataclass(frozen=True)
@@ -170,7 +174,8 @@ class EffectPerceiver:
         """
         readings = self.readings(descriptors)
         if self.naming == "words" and self.grounding is not None:
-            return self.grounding.concept(action, effect_features(descriptors, self.descriptors)), readings, None
+            feats = effect_features(descriptors, self.descriptors)
+            return self.grounding.concept(action, feats, obj.shape), readings, None
         if model is None or self.naming == "rule":
             return effect_concept(action, obj.shape, readings), readings, None
         from itertools import combinations
@@ -345,6 +350,8 @@ def act(
     seed: int | np.random.Generator | None = 0,
     video: bool = False,
     attempts: int = 1,
+    object_descriptors: bool = True,
+    still: bool = True,
 ) -> ActResult:
     """Follow ``instruction`` on ``table`` in ``world`` (see the module docstring).
 
@@ -368,6 +375,13 @@ def act(
     video : bool
         Keep the frames of the executed action (the last one).
     attempts : int >= 1
+    object_descriptors : bool
+        Also describe the object (colour, shape and size descriptors, as
+        :func:`record_experience` needs them); False: the effect nodes' descriptors only,
+        all that perceiving the effect takes (``Attempt.descriptors`` then has those only).
+    still : bool
+        Keep the colour still picture (``ActResult.still``); without it and without the
+        object's descriptors the camera takes none (the episode is the same).
     """
     from langboot.tasks import TableObject, follow_instruction
 
@@ -399,7 +413,8 @@ def act(
     for k in range(attempts):
         c = choices[k % len(choices)]
         obj = table[c.object_index]
-        ep, out, desc = run_one_on_table(world, c.action, places, c.object_index, rng, video=video, strict=False)
+        ep, out, desc = run_one_on_table(world, c.action, places, c.object_index, rng, video=video, strict=False,
+                                         effects_only=not object_descriptors, colour=object_descriptors or still)
         perceived: str | None = None
         readings: dict[str, str] = {}
         if perceiver is not None and desc is not None:

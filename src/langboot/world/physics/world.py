@@ -206,24 +206,25 @@ class PhysicsWorld:
         mj.mj_resetData(m, self.data)
         mj.mj_forward(m, self.data)
         self.home = self.data.xpos[self._hand_body].copy()
-        self._renderers: dict[tuple[int, int], Any] = {}
+        self._view: Any = None
         if self.camera:
-            self._renderer(self.camera_settings.track)  # fail now, not in the middle of a run
+            self._camera_view()  # fail now, not in the middle of a run
 
     # -- rendering ---------------------------------------------------------------------
-    def _renderer(self, shape: tuple[int, int]):
-        r = self._renderers.get(shape)
-        if r is None:
-            h, w = shape
-            if self.model.vis.global_.offwidth < w or self.model.vis.global_.offheight < h:
-                self.model.vis.global_.offwidth = max(w, self.model.vis.global_.offwidth)
-                self.model.vis.global_.offheight = max(h, self.model.vis.global_.offheight)
+    def _camera_view(self):
+        """The one offscreen camera every image is rendered with (one OpenGL and one MuJoCo
+        render context for the still, the tracking frames and the video:
+        :mod:`langboot.world.physics.camera`)."""
+        if self._view is None:
+            from langboot.world.physics.camera import OffscreenCamera
+
+            cs = self.camera_settings
+            largest = (max(cs.still[0], cs.track[0], cs.video[0]), max(cs.still[1], cs.track[1], cs.video[1]))
             try:
-                r = self._mj.Renderer(self.model, h, w)
+                self._view = OffscreenCamera(self._mj, self.model, self._cam, largest)
             except Exception as exc:  # no GL context: EGL/OSMesa missing or broken
                 raise RenderingUnavailableError(f"{type(exc).__name__}: {exc}") from None
-            self._renderers[shape] = r
-        return r
+        return self._view
 
     def render(self, shape: tuple[int, int] | None = None, *, segmentation: bool = False,
                depth: bool = False) -> np.ndarray:
@@ -234,25 +235,35 @@ class PhysicsWorld:
             raise RenderingUnavailableError("the world was made with camera=False")
         if segmentation and depth:
             raise ValueError("render either segmentation or depth, not both")
-        r = self._renderer(self.camera_settings.still if shape is None else shape)
-        r.disable_segmentation_rendering()
-        r.disable_depth_rendering()
-        if segmentation:
-            r.enable_segmentation_rendering()
-        elif depth:
-            r.enable_depth_rendering()
-        r.update_scene(self.data, camera=self._cam)
+        view = self._camera_view()
+        view.update(self.data)
         if segmentation:  # shadows and reflections do not change which geom a pixel shows
-            r.scene.flags[self._mj.mjtRndFlag.mjRND_SHADOW] = False
-            r.scene.flags[self._mj.mjtRndFlag.mjRND_REFLECTION] = False
-        img = r.render()
+            view.scene.flags[self._mj.mjtRndFlag.mjRND_SHADOW] = False
+            view.scene.flags[self._mj.mjtRndFlag.mjRND_REFLECTION] = False
+        img = view.render(self.camera_settings.still if shape is None else shape,
+                          "segmentation" if segmentation else "depth" if depth else "rgb")
         if depth:
-            return np.asarray(img, dtype=float).copy()
+            return np.asarray(img, dtype=float)
         if segmentation:
             ids = img[:, :, 0].astype(np.int64)
             ids[img[:, :, 1] != int(self._mj.mjtObj.mjOBJ_GEOM)] = -1
             return ids
-        return img.copy()
+        return img
+
+    def render_segmentation_and_depth(self, shape: tuple[int, int] | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """``render(shape, segmentation=True)`` and ``render(shape, depth=True)`` from one
+        drawing of the scene (the same two images: the segmentation pass's depth buffer is
+        the depth pass's)."""
+        if not self.camera:
+            raise RenderingUnavailableError("the world was made with camera=False")
+        view = self._camera_view()
+        view.update(self.data)
+        view.scene.flags[self._mj.mjtRndFlag.mjRND_SHADOW] = False
+        view.scene.flags[self._mj.mjtRndFlag.mjRND_REFLECTION] = False
+        seg, depth = view.render_segmentation_and_depth(self.camera_settings.still if shape is None else shape)
+        ids = seg[:, :, 0].astype(np.int64)
+        ids[seg[:, :, 1] != int(self._mj.mjtObj.mjOBJ_GEOM)] = -1
+        return ids, np.asarray(depth, dtype=float)
 
     def _noisy_image(self, img: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         sd = self.camera_settings.pixel_noise * self.noise
@@ -261,7 +272,7 @@ class PhysicsWorld:
         return np.clip(img + rng.normal(0.0, sd, img.shape), 0, 255).astype(np.uint8)
 
     def _segment(self, exact: np.ndarray, rng: np.random.Generator, scale: float = 1.0) -> np.ndarray:
-        from scipy.ndimage import gaussian_filter
+        from langboot.world.physics._filters import gaussian_filter
 
         cs = self.camera_settings
         blur = cs.segmentation_blur * scale * self.noise
@@ -287,10 +298,10 @@ class PhysicsWorld:
         return np.column_stack([w / 2 + f * pc[:, 0] / depth, h / 2 - f * pc[:, 1] / depth])
 
     def close(self) -> None:
-        """Release the renderers."""
-        for r in self._renderers.values():
-            r.close()
-        self._renderers.clear()
+        """Release the camera's render and OpenGL contexts."""
+        if self._view is not None:
+            self._view.close()
+            self._view = None
 
     # -- set-up --------------------------------------------------------------------------
     def reset(self, placements: Sequence[Placement], rng: np.random.Generator) -> None:
@@ -373,7 +384,8 @@ class PhysicsWorld:
 
     # -- one action ------------------------------------------------------------------------
     def run(self, action: str, placements: Sequence[Placement], target: int = 0, *,
-            rng: np.random.Generator, params: dict | None = None, video: bool = False) -> Episode:
+            rng: np.random.Generator, params: dict | None = None, video: bool = False,
+            colour: bool = True) -> Episode:
         """Execute ``action`` on ``placements[target]`` and record the senses.
 
         Parameters
@@ -390,6 +402,10 @@ class PhysicsWorld:
             :func:`~langboot.world.physics.controllers.sample_parameters`).
         video : bool
             Also record colour frames of the whole action (needs the camera).
+        colour : bool
+            Take the colour still (``Episode.still_image``); False: only its segmentation
+            and depth (what perceiving an effect needs). The random draws of the still's
+            pixel noise are made either way, so the episode is the same.
         """
         if action not in ACTIONS:
             raise ValueError(f"the parameter action must be one of {', '.join(ACTIONS)}; got {action!r} instead")
@@ -406,9 +422,12 @@ class PhysicsWorld:
         cs = self.camera_settings
         still_image = still_mask = still_depth = None
         if self.camera:
-            still_image = self._noisy_image(self.render(cs.still), rng)
-            still_mask = self._segment(self.render(cs.still, segmentation=True) == gid, rng)
-            still_depth = self.render(cs.still, depth=True)
+            if colour:
+                still_image = self._noisy_image(self.render(cs.still), rng)
+            elif cs.pixel_noise * self.noise > 0:
+                rng.normal(0.0, cs.pixel_noise * self.noise, (*cs.still, 3))  # the same stream as with the image
+            ids, still_depth = self.render_segmentation_and_depth(cs.still)
+            still_mask = self._segment(ids == gid, rng)
             if cs.depth_noise * self.noise > 0:  # its own stream: the draws after it stay the same
                 still_depth = still_depth + rng.spawn(1)[0].normal(0.0, cs.depth_noise * self.noise,
                                                                    still_depth.shape)
@@ -450,9 +469,8 @@ class PhysicsWorld:
                     hand.append(self.hand_position())
                     obj_pos.append(self.object_position(obj))
                     if self.camera:
-                        masks.append(self._segment(self.render(cs.track, segmentation=True) == gid, rng,
-                                                   scale=cs.track[0] / cs.still[0]))
-                        z = self.render(cs.track, depth=True)
+                        ids, z = self.render_segmentation_and_depth(cs.track)
+                        masks.append(self._segment(ids == gid, rng, scale=cs.track[0] / cs.still[0]))
                         if depth_sd > 0 and depth_rng is not None:
                             z = z + depth_rng.normal(0.0, depth_sd, z.shape)
                         depths.append(z)

@@ -1,0 +1,183 @@
+"""One offscreen camera for every image size the robot takes.
+
+``mujoco.Renderer`` makes its own OpenGL context and MuJoCo render context
+(``MjrContext``: the scene's meshes and textures uploaded, shaders compiled, about
+0.15 s each) for one image size, so a world that takes its still picture at 240 x 320
+and its tracking frames at 60 x 80 paid for two. :class:`OffscreenCamera` keeps one of
+each and renders any size that fits its offscreen framebuffer into a viewport of that
+size, with the steps of ``mujoco.Renderer`` (MuJoCo 3-4: the same scene update, the
+same segmentation and depth conversions), so the images are the same pixels. The render
+context is first made without the model's shadow map (4096 x 4096, most of the context's
+cost), which segmentation and depth do not draw, and made again with it at the first
+colour image.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+
+class OffscreenCamera:
+    """A fixed camera of a MuJoCo model rendering colour, depth or segmentation images.
+
+    Parameters
+    ----------
+    mj : module
+        The ``mujoco`` module.
+    model : mujoco.MjModel
+        Its offscreen framebuffer (``vis.global_.offwidth/offheight``) is enlarged to
+        ``shape`` when smaller.
+    camera_id : int
+        The model camera that looks.
+    shape : tuple of int
+        (height, width) of the largest image to be rendered; larger ones make a new
+        render context.
+    max_geom : int
+        Geoms the scene can hold (``mujoco.Renderer``'s default).
+    """
+
+    def __init__(self, mj: Any, model: Any, camera_id: int, shape: tuple[int, int], max_geom: int = 10000) -> None:
+        self._mj = mj
+        self._model = model
+        self._gl: Any = None
+        self._ctx: Any = None
+        self._shadows = False
+        self._size = (0, 0)
+        self._scene = mj.MjvScene(model=model, maxgeom=max_geom)
+        self._option = mj.MjvOption()
+        self._camera = mj.MjvCamera()
+        self._camera.fixedcamid = int(camera_id)
+        self._camera.type = mj.mjtCamera.mjCAMERA_FIXED
+        g = model.vis.global_
+        g.offwidth, g.offheight = max(int(shape[1]), g.offwidth), max(int(shape[0]), g.offheight)
+        from mujoco import gl_context
+
+        if getattr(gl_context, "GLContext", None) is None:
+            raise RuntimeError("mujoco found no OpenGL backend (set MUJOCO_GL to egl or osmesa)")
+        self._gl = gl_context.GLContext(g.offwidth, g.offheight)
+        self._gl.make_current()
+        self._context(g.offheight, g.offwidth, shadows=False)  # fails here when there is no OpenGL
+
+    @property
+    def scene(self):
+        """The ``MjvScene`` of the last :meth:`update` (its flags can be changed before
+        :meth:`render`)."""
+        return self._scene
+
+    def _context(self, h: int, w: int, shadows: bool) -> Any:
+        """The render context, made when first needed: with the model's shadow map only
+        once a colour image is asked for (segmentation and depth draw no shadows, and the
+        4096-pixel map is most of the context's cost), larger when the image is."""
+        if self._gl is None:
+            raise RuntimeError("the camera was closed")
+        if self._ctx is not None and h <= self._size[0] and w <= self._size[1] and (self._shadows or not shadows):
+            return self._ctx
+        mj, g, q = self._mj, self._model.vis.global_, self._model.vis.quality
+        self._free_context()
+        g.offwidth, g.offheight = max(w, g.offwidth), max(h, g.offheight)
+        self._gl.make_current()
+        size = q.shadowsize
+        q.shadowsize = size if shadows else 0
+        try:
+            ctx = mj.MjrContext(self._model, mj.mjtFontScale.mjFONTSCALE_150.value)
+        finally:
+            q.shadowsize = size
+        mj.mjr_setBuffer(mj.mjtFramebuffer.mjFB_OFFSCREEN.value, ctx)
+        ctx.readDepthMap = mj.mjtDepthMap.mjDEPTH_ZEROFAR
+        self._ctx, self._shadows, self._size = ctx, shadows, (g.offheight, g.offwidth)
+        return ctx
+
+    def update(self, data: Any) -> None:
+        """Take the scene from ``data`` (the model's state) as the camera sees it."""
+        mj = self._mj
+        mj.mjv_updateScene(self._model, data, self._option, None, self._camera, mj.mjtCatBit.mjCAT_ALL.value,
+                           self._scene)
+
+    def render(self, shape: tuple[int, int], mode: str = "rgb") -> np.ndarray:
+        """The image of the last :meth:`update` at ``shape`` (height, width).
+
+        ``mode`` ``"rgb"``: (h, w, 3) uint8; ``"depth"``: (h, w) float32 metres along the
+        optical axis; ``"segmentation"``: (h, w, 2) int32 (object id, object type), -1
+        for the background.
+        """
+        if mode not in ("rgb", "depth", "segmentation"):
+            raise ValueError(f"the mode of OffscreenCamera.render must be rgb, depth or segmentation; got {mode!r}")
+        rgb, depth = self._draw(shape, ids=mode != "rgb", rgb=mode != "depth", depth=mode == "depth")
+        if mode == "depth":
+            assert depth is not None
+            return depth
+        assert rgb is not None
+        return self._segments(rgb) if mode == "segmentation" else rgb
+
+    def render_segmentation_and_depth(self, shape: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`render` ``"segmentation"`` and ``"depth"`` of one drawing: the depth
+        buffer of the segmentation pass is the depth pass's (both draw flat id colours;
+        the depth does not depend on shadows or reflections either, which a segmentation
+        may switch off), so one draw and one read give both."""
+        rgb, depth = self._draw(shape, ids=True, rgb=True, depth=True)
+        assert rgb is not None and depth is not None
+        return self._segments(rgb), depth
+
+    def _draw(self, shape: tuple[int, int], *, ids: bool, rgb: bool, depth: bool):
+        mj = self._mj
+        h, w = int(shape[0]), int(shape[1])
+        ctx = self._context(h, w, shadows=not ids)
+        flags = self._scene.flags.copy()
+        try:
+            if ids:  # as mujoco.Renderer draws segmentation and depth
+                self._scene.flags[mj.mjtRndFlag.mjRND_SEGMENT] = True
+                self._scene.flags[mj.mjtRndFlag.mjRND_IDCOLOR] = True
+            self._gl.make_current()
+            rect = mj.MjrRect(0, 0, w, h)
+            mj.mjr_render(rect, self._scene, ctx)
+            colour = np.empty((h, w, 3), dtype=np.uint8) if rgb else None
+            z = np.empty((h, w), dtype=np.float32) if depth else None
+            mj.mjr_readPixels(colour, z, rect, ctx)
+            # OpenGL's rows run bottom to top
+            return (None if colour is None else np.flipud(colour).copy(),
+                    None if z is None else np.flipud(self._metres(z)).copy())
+        finally:
+            np.copyto(self._scene.flags, flags)
+
+    def _metres(self, buf: np.ndarray) -> np.ndarray:
+        """Depth buffer values as metres along the optical axis (``mujoco.Renderer``'s
+        conversion: float32 clipping planes, float64 arithmetic, float32 result)."""
+        extent = self._model.stat.extent
+        znear = np.float32(self._model.vis.map.znear * extent)
+        zfar = np.float32(self._model.vis.map.zfar * extent)
+        z = buf.astype(np.float64)
+        if self._scene.camera[0].orthographic:
+            z = zfar - z * (zfar - znear)
+        else:  # reversed Z: undo the perspective projection
+            c = np.float32(-0.5) * (-(zfar + znear) / (zfar - znear)) - np.float32(0.5)
+            d = np.float32(-0.5) * (-(np.float32(2) * zfar * znear) / (zfar - znear))
+            z = d / (z + c)
+        return z.astype(np.float32)
+
+    def _segments(self, rgb: np.ndarray) -> np.ndarray:
+        """(object id, object type) of each pixel from the id colours of a segmentation
+        drawing (-1 for the background)."""
+        im = rgb.astype(np.uint32)
+        segid = im[:, :, 0] + im[:, :, 1] * (2 ** 8) + im[:, :, 2] * (2 ** 16)
+        n = self._scene.ngeom
+        table = np.full((n + 1, 2), -1, dtype=np.int32)
+        visible = [g for g in self._scene.geoms[:n] if g.segid != -1]
+        ids = np.array([g.segid + 1 for g in visible], np.int32)
+        table[ids, 0] = np.array([g.objid for g in visible], np.int32)
+        table[ids, 1] = np.array([g.objtype for g in visible], np.int32)
+        return table[segid]
+
+    def _free_context(self) -> None:
+        if self._ctx is not None:
+            self._gl.make_current()
+            self._ctx.free()
+            self._ctx = None
+
+    def close(self) -> None:
+        """Free the render context, then the OpenGL context (on this thread)."""
+        if self._gl is not None:
+            self._free_context()
+            self._gl.free()
+        self._gl = None
