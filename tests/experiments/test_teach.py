@@ -62,6 +62,15 @@ def teacher(store):
     return Teacher(store)
 
 
+@pytest.fixture(params=["sqlite", "postgres"])
+def any_store(request, tmp_path):
+    """The store on SQLite and on a real PostgreSQL server (tests/postgres.py): `serve --database URL`."""
+    url = str(tmp_path / "teach.sqlite") if request.param == "sqlite" else request.getfixturevalue("postgres_database")
+    s = TeachStore.open(url)
+    yield s, url
+    s.close()
+
+
 def _add(store, name: str, records) -> list[int]:
     return [store.add_experience(name, action=r["Action"], object=f"{r['Size']} {r['Color']} {r['Shape']}",
                                  record=r, truth=r).id for r in records]
@@ -117,7 +126,9 @@ def test_session_relearns_after_each_description(store, teacher):
     assert store.check_integrity() == []
 
 
-def test_retry_stale_version_undo_and_correct(store, teacher):
+def test_retry_stale_version_undo_and_correct(any_store):
+    store, url = any_store
+    teacher = Teacher(store)
     teacher.create("kid")
     records = _records(12, 1)
     ids = _add(store, "kid", records)
@@ -151,6 +162,15 @@ def test_retry_stale_version_undo_and_correct(store, teacher):
     kept = [d for d in store.descriptions("kid", active_only=False) if d.id == first.id]
     assert kept[0].status == "replaced"
     assert store.check_integrity() == []
+    # Another process on the same database (a restart): the same model from the stored version.
+    again = TeachStore.open(url)
+    try:
+        reread = Teacher(again).model("kid")
+        assert reread.schema_.word_names == teacher.model("kid").schema_.word_names
+        assert all(reread.structure_.parents_of(w) == teacher.model("kid").structure_.parents_of(w)
+                   for w in reread.schema_.word_names)
+    finally:
+        again.close()
 
 
 def test_spoken_description_is_chosen_in_context(store, teacher):
