@@ -12,7 +12,7 @@ from langboot.bn.refusal import WordLikelihoods, calibrate, content_words, exper
 from langboot.data import Schema
 from langboot.errors import ModelFormatError
 from langboot.tasks import follow_instruction
-from langboot.tasks.feasibility import IMPOSSIBLE, IMPOSSIBLE_HERE, NOT_UNDERSTOOD, POSSIBLE, judge
+from langboot.tasks.feasibility import IMPOSSIBLE, IMPOSSIBLE_HERE, NOT_UNDERSTOOD, POSSIBLE, judge, request_scores
 
 
 @pytest.fixture(scope="module")
@@ -56,11 +56,11 @@ def test_threshold_refuses_the_stated_share_of_held_out_cases(world_data):
         bags = request_bags(world_data.word_matrix, world_data.schema.word_names, cal.seed)
         below = 0
         for k in range(cal.n_folds):
-            from langboot.bn.refusal import smoothed_model, word_row_counts
+            from langboot.bn.refusal import judgement_model
 
             train = world_data.subset(np.flatnonzero(folds != k))
             fm = WordAffordanceModel().fit(train)
-            twin = smoothed_model(fm, word_row_counts(train, fm.structure_))
+            twin = judgement_model(fm, train)
             test = np.flatnonzero(folds == k)
             S = WordLikelihoods.of(twin).scores(twin, [bags[i] for i in test])
             idx = world_data.columns(("Action", "Color", "Shape", "Size"))[test]
@@ -207,3 +207,79 @@ def test_uncalibrated_model_keeps_the_papers_rule(world_data):
     m.calibrate_refusal(world_data)
     m.fit(world_data)  # a new fit invalidates the calibration
     assert m.refusal_ is None
+
+
+@pytest.fixture(scope="module")
+def rare_fall_data(lift_data):
+    """``lift_data`` and one experience more: a grasped small box that slipped and fell,
+    with a combination of effect values of its own (each value also seen elsewhere),
+    described three times, once with "falls"."""
+    from langboot.data import Dataset
+
+    schema = lift_data.schema
+    records = [dict(zip(schema.affordance_names, (schema[n].values[i] for n, i in zip(
+        schema.affordance_names, row, strict=True)), strict=True))
+        for row in lift_data.columns(schema.affordance_names)]
+    bags = [list(b) for b in lift_data.bags()]
+    fall = {"Action": "grasp", "Color": "blue", "Shape": "box", "Size": "small", "ObjVel": "medium",
+            "ObjHandVel": "slow", "HandVel": "fast", "Contact": "long"}
+    for effect in (["falls"], [], []):
+        records.append(fall)
+        bags.append(["the", "robot", "grasps", "small", "blue", "box"] + effect)
+    return Dataset.from_experiences(schema, records, bags)
+
+
+def test_a_word_left_without_parents_is_judged_against_its_context(rare_fall_data):
+    from langboot.bn.refusal import context_counts, effect_context, smoothed_model, word_row_counts
+
+    model = WordAffordanceModel().fit(rare_fall_data).calibrate_refusal(rare_fall_data)
+    # Said in 3 of 903 descriptions: the structure gives "falls" no parents, so its
+    # likelihood is the same everywhere and the model's own rows could never refuse it.
+    assert model.structure_.parents_of("falls") == ()
+    ctx = model.refusal_.context
+    assert set(ctx) == {"falls"} and ctx["falls"].parents == effect_context(model.schema_)
+    assert ctx["falls"].parents == ("Action", "ObjVel", "ObjHandVel", "HandVel", "Contact")
+    assert int(ctx["falls"].counts[..., 1].sum()) == 1
+    # Among the configurations the robot experienced, "falls" fits best where it fell: a
+    # grasp of a small box (of any colour: the effects do not depend on it), and far worse
+    # (by a likelihood ratio of more than e^2) where the action never has those effects.
+    S = request_scores(model, [("falls",)])[0]
+    seen = model.refusal_.counts > 0
+    schema = model.schema_
+    grasp, box, small = schema.encode("Action", "grasp"), schema.encode("Shape", "box"), schema.encode("Size", "small")
+    where = np.zeros_like(seen)
+    where[grasp, :, box, small] = True
+    assert S[where].min() > S[seen & ~where].max() + 2
+    r = follow_instruction(model, ["blue big circle"], "the big ball falls")
+    assert r.verdict == IMPOSSIBLE and r.judgement.weakest_word == "falls" and " 0 of " in r.judgement.reason
+    assert judge(model, model.words("taps the box falls").words).verdict == IMPOSSIBLE
+    # Without the context rows (the old judgement) the same request was carried out.
+    old = smoothed_model(model, word_row_counts(rare_fall_data, model.structure_))
+    S = WordLikelihoods.of(old).scores(old, [("falls",)])[0]
+    assert np.allclose(S, 0.0)
+    # A word never said, and the function words, get no context rows.
+    assert not context_counts(rare_fall_data.subset(np.arange(len(rare_fall_data) - 3)), model.structure_)
+
+
+def test_context_rows_round_trip_and_old_files_still_load(rare_fall_data):
+    model = WordAffordanceModel().fit(rare_fall_data).calibrate_refusal(rare_fall_data)
+    back = WordAffordanceModel.from_dict(model.to_dict())
+    assert np.array_equal(back.refusal_.context["falls"].counts, model.refusal_.context["falls"].counts)
+    text = "the big ball falls"
+    assert judge(model, model.words(text).words).verdict == IMPOSSIBLE
+    assert judge(back, back.words(text).words) == judge(model, model.words(text).words)
+    d = model.to_dict()
+    d["refusal"]["context"]["falls"]["counts"] = [[-1]]
+    with pytest.raises(ModelFormatError, match="context.falls.counts"):
+        WordAffordanceModel.from_dict(d)
+    d = model.to_dict()
+    d["refusal"]["context"]["rolls"] = d["refusal"]["context"].pop("falls")
+    with pytest.raises(ModelFormatError, match="context.rolls"):
+        WordAffordanceModel.from_dict(d)
+    # A refusal block of version 1 has no context: read, and judged as before.
+    d = model.to_dict()
+    d["refusal"]["format_version"] = 1
+    del d["refusal"]["context"]
+    old = WordAffordanceModel.from_dict(d)
+    assert not old.refusal_.context
+    assert judge(old, old.words(text).words).verdict == POSSIBLE

@@ -22,6 +22,13 @@ question about the *likelihood* of its words, p(W | a, F), and this module answe
   gives the affordance nodes (BDeu, equivalent sample size 1) from the row's training
   counts (:func:`word_row_counts`, kept in the model file); the posteriors that rank the
   pairs, and every figure of the paper, still use the model's own tables;
+* a content word the structure left without parents (``"falls"``, said after one drop
+  in 254 experiments) has the same likelihood everywhere, so no request could be refused
+  for it. For the judgement only, such a word's row is estimated against the context the
+  robot experienced it in, the action and the effect nodes (:func:`effect_context`,
+  :func:`context_counts`), with the same prior; the effects are marginalised as for every
+  word, so the word is likely where the action is likely to have the effects it was said
+  with;
 * :func:`calibrate` sets the threshold from the robot's own experience only: the
   scores of held-out training descriptions at the configuration they describe (K folds
   grouped by experience, :func:`experience_folds`), whose lower ``false_refusal_rate`` quantile is the threshold.
@@ -45,8 +52,9 @@ from langboot.data.dataset import Dataset
 from langboot.data.lexicon import NON_REFERENTIAL
 from langboot.data.schema import QUERY_NODES
 
-#: Version of the ``refusal`` block of a model file.
-FORMAT_VERSION = 1
+#: Version of the ``refusal`` block of a model file (2 adds ``context``; 1 is still read).
+FORMAT_VERSION = 2
+READABLE_VERSIONS = (1, 2)
 #: The default share of the robot's own held-out descriptions that the threshold refuses.
 DEFAULT_FALSE_REFUSAL_RATE = 0.02
 #: The prior of the word rows of the judgement's likelihoods (the paper's affordance prior).
@@ -74,17 +82,93 @@ def word_row_counts(dataset: Dataset, structure) -> dict[str, np.ndarray]:
     return out
 
 
-def smoothed_model(model, row_counts: Mapping[str, np.ndarray], prior: Prior = JUDGEMENT_WORD_PRIOR):
+def effect_context(schema) -> tuple[str, ...]:
+    """The nodes a parentless word's judgement rows are estimated against: Action and the
+    effect nodes (the affordance nodes that are not the object's features), schema order."""
+    return tuple(n for n in schema.affordance_names if n == "Action" or n not in QUERY_NODES)
+
+
+@dataclass(frozen=True, eq=False)
+class ContextCounts:
+    """A parentless word's training counts against :func:`effect_context`.
+
+    Attributes
+    ----------
+    parents : tuple of str
+        The context nodes, schema order.
+    counts : int ndarray of shape (card(parent_1), ..., card(parent_k), card(word))
+        Training descriptions per context configuration and word value.
+    """
+
+    parents: tuple[str, ...]
+    counts: np.ndarray
+
+
+def context_counts(dataset: Dataset, structure) -> dict[str, ContextCounts]:
+    """The counts of every content word that ``structure`` left parentless and that was said.
+
+    A word with no parents in the learned structure has one likelihood for every
+    configuration, so the judgement could never refuse a request for it; its counts
+    against the action and the effects it was said with (:func:`effect_context`) give it
+    rows that say where it can happen. A word never said carries no such evidence and is
+    left out, as are the words of :data:`~langboot.data.lexicon.NON_REFERENTIAL`.
+    """
+    schema = dataset.schema
+    ctx = effect_context(schema)
+    out: dict[str, ContextCounts] = {}
+    if not ctx or len(dataset) == 0:
+        return out
+    cols = np.asarray(dataset.columns(ctx), dtype=np.int64)
+    words = np.asarray(dataset.word_matrix, dtype=np.int64)
+    for j, w in enumerate(schema.word_names):
+        if structure.parents_of(w) or w in NON_REFERENTIAL or not (words[:, j] > 0).any():
+            continue
+        shape = tuple(schema[p].cardinality for p in ctx) + (schema[w].cardinality,)
+        counts = np.zeros(shape, dtype=np.int64)
+        np.add.at(counts, tuple(np.concatenate([cols, words[:, j:j + 1]], axis=1).T), 1)
+        counts.flags.writeable = False
+        out[w] = ContextCounts(ctx, counts)
+    return out
+
+
+def _context_rows(k: np.ndarray, prior: Prior) -> np.ndarray:
+    """A context word's CPT from its counts ``k`` (context configurations x word values).
+
+    A configuration the robot experienced gets the prior's row (k + a) / (N + 2 a); one it
+    never experienced holds no evidence about the word, and keeps the estimate the word
+    has without context (its smoothed rate over all the experience).
+    """
+    card = k.shape[-1]
+    n = k.sum(axis=-1, keepdims=True)
+    q = max(1, int(np.prod(k.shape[:-1], dtype=np.int64)))
+    a = prior.pseudo_count(q, card)
+    total = k.reshape(-1, card).sum(axis=0)
+    a1 = prior.pseudo_count(1, card)
+    overall = (total + a1) / (total.sum() + card * a1)
+    return np.where(n > 0, (k + a) / (n + card * a), overall)
+
+
+def smoothed_model(model, row_counts: Mapping[str, np.ndarray], prior: Prior = JUDGEMENT_WORD_PRIOR,
+                   context: Mapping[str, ContextCounts] | None = None):
     """``model`` with every word CPT row smoothed by ``prior`` from its training counts.
 
     A row of the maximum-likelihood table p(w | pa) seen in N examples held k = p N
     positives; the smoothed row is (k + a) / (N + 2 a) with the prior's pseudo count a.
-    Affordance CPTs are the model's own.
+    A word of ``context`` (:func:`context_counts`) gets the context nodes as its parents
+    and its rows from those counts, smoothed the same way (a context configuration never
+    experienced keeps the word's smoothed rate over all the experience). Affordance CPTs
+    are the model's own.
     """
+    from langboot.bn.structure import Structure
+
     net = model.network_
     schema = net.schema
+    context = dict(context or {})
     cpts = dict(net.cpts)
     for w in schema.word_names:
+        if w in context:
+            cpts[w] = _context_rows(np.asarray(context[w].counts, dtype=np.float64), prior)
+            continue
         cpt = net.cpt(w)
         n = np.asarray(row_counts[w], dtype=np.float64)
         if n.shape != cpt.shape[:-1]:
@@ -92,9 +176,22 @@ def smoothed_model(model, row_counts: Mapping[str, np.ndarray], prior: Prior = J
         q = max(1, int(np.prod(cpt.shape[:-1], dtype=np.int64)))
         a = prior.pseudo_count(q, cpt.shape[-1])
         cpts[w] = (cpt * n[..., None] + a) / (n[..., None] + cpt.shape[-1] * a)
+    structure = net.structure
+    if context:
+        parents = dict(structure.parents)
+        parents.update({w: c.parents for w, c in context.items()})
+        structure = Structure.from_parents(parents, schema)
     twin = type(model)(**model.get_params())
-    twin._set_network(BayesNet(schema, net.structure, cpts), model.n_examples_, model.settings_, False)
+    twin._set_network(BayesNet(schema, structure, cpts), model.n_examples_, model.settings_, False)
     return twin
+
+
+def judgement_model(model, dataset: Dataset, prior: Prior = JUDGEMENT_WORD_PRIOR):
+    """The model whose likelihoods judge requests, from ``model`` and the data it was fitted
+    on: word rows smoothed (:func:`smoothed_model`), parentless words given their context
+    (:func:`context_counts`)."""
+    structure = model.structure_
+    return smoothed_model(model, word_row_counts(dataset, structure), prior, context_counts(dataset, structure))
 
 
 def query_nodes(schema) -> tuple[str, ...]:
@@ -248,6 +345,9 @@ class RefusalCalibration:
     row_counts : mapping word -> int ndarray
         Training examples per parent configuration of each word (:func:`word_row_counts`),
         for the smoothed likelihoods (:func:`smoothed_model`).
+    context : mapping word -> ContextCounts
+        The parentless words' counts against the action and the effects
+        (:func:`context_counts`); empty in a model file of version 1.
     """
 
     threshold: float
@@ -260,10 +360,12 @@ class RefusalCalibration:
     word_counts: np.ndarray
     vocabulary: tuple[str, ...]
     row_counts: Mapping[str, np.ndarray]
+    context: Mapping[str, ContextCounts] = field(default_factory=dict)
 
     def likelihood_model(self, model):
-        """The model whose likelihoods judge requests: ``model`` with smoothed word rows."""
-        return smoothed_model(model, self.row_counts)
+        """The model whose likelihoods judge requests: ``model`` with smoothed word rows,
+        the parentless words estimated against their context."""
+        return smoothed_model(model, self.row_counts, context=self.context)
 
     def to_dict(self) -> dict:
         """The ``refusal`` block of a model file (JSON values; -inf as ``null``)."""
@@ -277,6 +379,8 @@ class RefusalCalibration:
             "counts": self.counts.tolist(), "word_counts": self.word_counts.tolist(),
             "vocabulary": list(self.vocabulary),
             "row_counts": {w: np.asarray(c).tolist() for w, c in self.row_counts.items()},
+            "context": {w: {"parents": list(c.parents), "counts": np.asarray(c.counts).tolist()}
+                        for w, c in self.context.items()},
         }
 
     @classmethod
@@ -290,9 +394,10 @@ class RefusalCalibration:
         """
         if not isinstance(d, Mapping):
             raise ValueError(f"refusal must be an object; got a {type(d).__name__}")
-        if d.get("format_version") != FORMAT_VERSION:
-            got = str(d.get("format_version"))[:40]
-            raise ValueError(f"refusal.format_version must be {FORMAT_VERSION}; got {got}")
+        version = d.get("format_version")
+        if isinstance(version, bool) or version not in READABLE_VERSIONS:
+            raise ValueError(f"refusal.format_version must be one of {', '.join(map(str, READABLE_VERSIONS))}; "
+                             f"got {str(version)[:40]}")
 
         def number(key: str, v, lo: float = -math.inf, hi: float = math.inf) -> float:
             if v is None:
@@ -323,6 +428,25 @@ class RefusalCalibration:
                 raise ValueError(f"refusal.row_counts.{w} must be non-negative counts of shape {list(want)}")
             c.flags.writeable = False
             row_counts[w] = c
+        context = {}
+        raw = d.get("context", {}) if version >= 2 else {}
+        if not isinstance(raw, Mapping) or not set(raw) <= set(vocab):
+            raise ValueError("refusal.context must be an object whose keys are words of the model")
+        ctx = effect_context(schema)
+        for w, c in raw.items():
+            if network.structure.parents_of(w) or not isinstance(c, Mapping) or \
+                    tuple(c.get("parents", ())) != ctx:
+                raise ValueError(f"refusal.context.{w} must be a parentless word's counts, with parents "
+                                 f"{list(ctx)}")
+            want = tuple(schema[p].cardinality for p in ctx) + (schema[w].cardinality,)
+            try:
+                k = np.asarray(c.get("counts"), dtype=np.int64)
+            except (TypeError, ValueError, OverflowError):
+                k = np.zeros(0, dtype=np.int64)
+            if k.shape != want or (k < 0).any():
+                raise ValueError(f"refusal.context.{w}.counts must be non-negative counts of shape {list(want)}")
+            k.flags.writeable = False
+            context[w] = ContextCounts(ctx, k)
         q = d.get("quantiles")
         if not isinstance(q, Mapping):
             raise ValueError("refusal.quantiles must be an object")
@@ -341,6 +465,7 @@ class RefusalCalibration:
             n_cases=integer("n_cases"), n_folds=integer("n_folds"), seed=integer("seed"),
             quantiles={str(k): number(f"quantiles.{k}", v, hi=1e6) for k, v in q.items()},
             counts=counts, word_counts=word_counts, vocabulary=tuple(vocab), row_counts=row_counts,
+            context=context,
         )
 
 
@@ -420,7 +545,7 @@ def calibrate(
     """The refusal threshold from held-out descriptions of the robot's own experience.
 
     Each fold's descriptions are scored (S at the configuration they describe) by a model
-    with ``model``'s hyperparameters fitted on the other folds; the threshold is the score
+    with ``model``'s hyperparameters fitted on the other folds (:func:`judgement_model`); the threshold is the score
     below which a share ``false_refusal_rate`` of them falls. Nothing but ``dataset`` (the
     descriptions ``model`` was trained on) is seen.
 
@@ -459,7 +584,7 @@ def calibrate(
         test = np.flatnonzero(folds == k)
         train = dataset.subset(np.flatnonzero(folds != k))
         fold_model = type(model)(**params).fit(train)
-        twin = smoothed_model(fold_model, word_row_counts(train, fold_model.structure_))
+        twin = judgement_model(fold_model, train)
         S = WordLikelihoods.of(twin).scores(twin, [bags[i] for i in test])
         scores[test] = S[(np.arange(len(test)),) + tuple(idx[test].T)]
     srt = np.sort(scores)
@@ -476,4 +601,4 @@ def calibrate(
     for c in row_counts.values():
         c.flags.writeable = False
     return RefusalCalibration(threshold, float(false_refusal_rate), len(dataset), n_folds, seed, qs, counts,
-                              word_counts, vocab, row_counts)
+                              word_counts, vocab, row_counts, context_counts(dataset, model.structure_))
