@@ -591,10 +591,10 @@ class Teacher:
             return self._after_write(name, before, d, word, started)
 
     def choose_hypothesis(self, name: str, experience_id: int,
-                          nbest: Sequence[tuple[str, float]]) -> tuple[str, tuple[tuple[str, float, float], ...]]:
+                          nbest: Sequence[tuple[str, float]]) -> tuple[str, tuple[Hypothesis, ...]]:
         """The hypothesis of the N-best list the learner's current model finds likeliest for
         the experience's object (paper eq. 3, :func:`langboot.tasks.rescore`), and every
-        hypothesis' (text, recognizer p, score). Without a model, or when no hypothesis has a
+        hypothesis (:class:`Hypothesis`: text, recognizer p, score). Without a model, or when no hypothesis has a
         word the model knows, the recognizer's first."""
         if not nbest:
             raise ValueError("the recognizer heard nothing: no hypothesis to describe with")
