@@ -97,6 +97,12 @@ def smoothed_model(model, row_counts: Mapping[str, np.ndarray], prior: Prior = J
     return twin
 
 
+def _read_only(a) -> np.ndarray:
+    out = np.array(a)
+    out.flags.writeable = False
+    return out
+
+
 def query_nodes(schema) -> tuple[str, ...]:
     """The nodes a request is judged over: those of Action, Color, Shape, Size the schema has."""
     return tuple(n for n in QUERY_NODES if n in schema.names)
@@ -107,11 +113,20 @@ def content_words(words: Sequence[str]) -> tuple[str, ...]:
     return tuple(dict.fromkeys(w for w in words if w not in NON_REFERENTIAL))
 
 
-def config_log_likelihoods(model, utterances: Sequence[Sequence[str]]) -> np.ndarray:
+def config_log_likelihoods(model, utterances: Sequence[Sequence[str]], *, prior: np.ndarray | None = None
+                           ) -> np.ndarray:
     """log p(W | x) for each utterance and each configuration x of the query nodes.
 
     p(W | x) = p(x | W) p(W) / p(x), with the model's own p(x) (zero where a word's
     CPT row was never seen, docs/method.md#parameters); -inf where it is 0.
+
+    Parameters
+    ----------
+    model : WordAffordanceModel
+    utterances : sequence of sequence of str
+    prior : ndarray of shape (*query cardinalities), optional
+        p(x) of ``model`` as ``model.posterior(query_nodes(schema))`` gives it (the same
+        for every request: :class:`WordLikelihoods` keeps it); computed when not given.
 
     Returns
     -------
@@ -119,7 +134,8 @@ def config_log_likelihoods(model, utterances: Sequence[Sequence[str]]) -> np.nda
     """
     nodes = query_nodes(model.schema_)
     post = model.posterior_batch(nodes, [tuple(u) for u in utterances])
-    prior = model.posterior(nodes).probabilities[0]
+    if prior is None:
+        prior = model.posterior(nodes).probabilities[0]
     P = post.probabilities
     z = post.evidence_probability.reshape((-1,) + (1,) * len(nodes))
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -140,25 +156,36 @@ class WordLikelihoods:
         max over x of ``single`` (-inf for a word never heard in training).
     log_prior : ndarray of shape (*query cardinalities)
         log p(x) under the model.
+    prior : ndarray of shape (*query cardinalities), optional
+        p(x) under the model (the same query as ``log_prior``): kept so that a request's
+        likelihoods need one query, not two. Computed when not given.
     """
 
     vocabulary: tuple[str, ...]
     single: np.ndarray
     best: np.ndarray
     log_prior: np.ndarray
+    prior: np.ndarray | None = None
     _groups: dict = field(default_factory=dict, compare=False, repr=False)
 
     @classmethod
     def of(cls, model) -> WordLikelihoods:
         """Compute them for ``model`` (one batched query of every word alone)."""
         vocab = tuple(model.vocabulary)
-        single = config_log_likelihoods(model, [(w,) for w in vocab])
+        prior = np.array(model.posterior(query_nodes(model.schema_)).probabilities[0])
+        prior.flags.writeable = False
+        single = config_log_likelihoods(model, [(w,) for w in vocab], prior=prior)
         best = single.reshape(len(vocab), -1).max(axis=1)
         with np.errstate(divide="ignore"):
-            log_prior = np.log(model.posterior(query_nodes(model.schema_)).probabilities[0])
+            log_prior = np.log(prior)
         for a in (single, best, log_prior):
             a.flags.writeable = False
-        return cls(vocab, single, best, log_prior)
+        return cls(vocab, single, best, log_prior, prior)
+
+    def _prior(self, model) -> np.ndarray:
+        if self.prior is None:
+            object.__setattr__(self, "prior", _read_only(model.posterior(query_nodes(model.schema_)).probabilities[0]))
+        return self.prior  # type: ignore[return-value]
 
     def index(self, word: str) -> int:
         """The position of ``word`` in the vocabulary."""
@@ -171,13 +198,12 @@ class WordLikelihoods:
             self._groups[key] = self._reading_log_likelihoods(model, (), (key,))
         return self._groups[key]
 
-    @staticmethod
-    def _reading_log_likelihoods(model, words: Sequence[str], groups: Sequence[Sequence[str]]) -> np.ndarray:
+    def _reading_log_likelihoods(self, model, words: Sequence[str], groups: Sequence[Sequence[str]]) -> np.ndarray:
         from langboot.data.reading import Reading
 
         nodes = query_nodes(model.schema_)
         post = model.posterior_words(nodes, Reading(tuple(words), (), tuple(tuple(g) for g in groups)))
-        prior = model.posterior(nodes).probabilities[0]
+        prior = self._prior(model)
         P, z = post.probabilities[0], float(post.evidence_probability[0])
         with np.errstate(divide="ignore", invalid="ignore"):
             return np.where((prior > 0) & (P > 0) & (z > 0), np.log(P) + np.log(z if z > 0 else 1.0) - np.log(prior),
@@ -215,7 +241,7 @@ class WordLikelihoods:
         todo = [i for i, w in enumerate(words) if w]
         if not todo:
             return out
-        L = config_log_likelihoods(model, [words[i] for i in todo])
+        L = config_log_likelihoods(model, [words[i] for i in todo], prior=self._prior(model))
         pos = {w: k for k, w in enumerate(self.vocabulary)}
         for j, i in enumerate(todo):
             norm = float(sum(self.best[pos[w]] for w in words[i]))

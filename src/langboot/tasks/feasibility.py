@@ -93,14 +93,51 @@ class Judgement:
 _CACHE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
-def _likelihoods(model) -> tuple[object, WordLikelihoods, RefusalCalibration]:
+@dataclass(frozen=True, eq=False)
+class _Tables:
+    """What every judgement of one calibrated model needs, computed once.
+
+    ``wl`` and ``affordance_scores`` come from the smoothed twin by the contraction,
+    whatever the inference mode, so they are the library's numbers to the bit; the
+    twin answers a request's own query from the joint of its non-leaf nodes when the
+    model's engine does (``core_joint``, the web service), as the model's eq. 2 query is.
+    """
+
+    twin: object
+    wl: WordLikelihoods
+    cal: RefusalCalibration
+    network: object
+    core_joint: bool
+    #: The effect words of each action's usual effects (:func:`afforded`), S of each alone.
+    affordance_words: dict[str, list[int]]
+    affordance_scores: np.ndarray
+
+
+def _tables(model) -> _Tables:
     cal = model.refusal_
+    core_joint = bool(model.engine.core_joint)
     hit = _CACHE.get(model)
-    if hit is None or hit[2] is not cal or hit[3] is not model.network_:
+    if hit is None or hit.cal is not cal or hit.network is not model.network_ or hit.core_joint != core_joint:
+        from langboot.data.lexicon import EFFECT_PHRASES, USUAL_EFFECT
+
         twin = cal.likelihood_model(model)
-        hit = (twin, WordLikelihoods.of(twin), cal, model.network_)
+        wl = WordLikelihoods.of(twin)
+        vocab = set(model.vocabulary)
+        words = {a: [EFFECT_PHRASES[c][0][-1] for c in sorted(USUAL_EFFECT[a])] for a in USUAL_EFFECT}
+        words = {a: [w for w in ws if w in vocab] for a, ws in words.items()}
+        needed = sorted({w for ws in words.values() for w in ws})
+        S = wl.scores(twin, [(w,) for w in needed]) if needed else np.zeros((0,))
+        S.flags.writeable = False
+        twin.engine.core_joint = core_joint
+        hit = _Tables(twin, wl, cal, model.network_, core_joint,
+                      {a: [needed.index(w) for w in ws] for a, ws in words.items()}, S)
         _CACHE[model] = hit
-    return hit[0], hit[1], hit[2]
+    return hit
+
+
+def _likelihoods(model) -> tuple[object, WordLikelihoods, RefusalCalibration]:
+    t = _tables(model)
+    return t.twin, t.wl, t.cal
 
 
 def is_calibrated(model) -> bool:
@@ -283,21 +320,15 @@ def afforded(model, objects: Sequence[TableObject]) -> tuple[tuple[bool, ...], .
     A grasp of an object that never rose when grasped is not afforded. An action whose
     usual effects have no word in the vocabulary counts as afforded.
     """
-    from langboot.data.lexicon import EFFECT_PHRASES, USUAL_EFFECT
-
     schema = model.schema_
-    _, _, cal = _likelihoods(model)
-    vocab = set(model.vocabulary)
-    words = {a: [EFFECT_PHRASES[c][0][-1] for c in sorted(USUAL_EFFECT[a])] for a in USUAL_EFFECT}
-    words = {a: [w for w in ws if w in vocab] for a, ws in words.items()}
-    needed = sorted({w for ws in words.values() for w in ws})
-    S = request_scores(model, [(w,) for w in needed]) if needed else np.zeros((0,))
+    t = _tables(model)
+    S, thr = t.affordance_scores, t.cal.threshold
     out = []
     for o in objects:
         f = _object_index(schema, o)
         row = []
         for ai, a in enumerate(schema["Action"].values):
-            ws = words.get(a, [])
-            row.append(not ws or max(float(S[(needed.index(w), ai) + f]) for w in ws) >= cal.threshold)
+            ks = t.affordance_words.get(a, [])
+            row.append(not ks or max(float(S[(k, ai) + f]) for k in ks) >= thr)
         out.append(tuple(row))
     return tuple(out)

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import asyncio
 import json
+import math
 import time
 from typing import Annotated, Any
 
@@ -16,7 +17,6 @@ import pydantic_core
 from fastapi import APIRouter, File, Form, Response, UploadFile, WebSocket, WebSocketDisconnect
 
 from langboot._io import parse_json
-from langboot._json import to_jsonable
 from langboot.errors import DataFormatError, ExternalToolError, LimitExceededError
 from langboot.service import schemas as S
 from langboot.service.deps import LimitsDep, ModelName, RecognitionDep, ServiceDep, json_body, upload_body
@@ -43,17 +43,33 @@ def reason(result: InstructionResult) -> str | None:
     return "impossible in this context: no action on any object on the table fits the words"
 
 
+def _number(x: float) -> float | None:
+    """A float as :func:`~langboot._json.to_jsonable` writes it (non-finite: None)."""
+    return float(x) if math.isfinite(x) else None
+
+
 def instruct_response(model: str, text: str, objects: list[TableObject], result: InstructionResult) -> dict[str, Any]:
-    """The fields of :class:`~langboot.service.schemas.InstructResponse` for ``result``, as JSON values."""
-    d = to_jsonable(result)  # the one JSON of an instruction's answer, as the CLI's --json prints it
-    choices = [{"rank": k + 1, **{key: c[key] for key in ("action", "object", "object_index", "p")}}
-               for k, c in enumerate(d["choices"])]
-    shared = ("words", "out_of_vocabulary", "mapped", "ignored", "suggestions", "refusal", "verdict", "impossible")
+    """The fields of :class:`~langboot.service.schemas.InstructResponse` for ``result``, as JSON values.
+
+    The same values as ``to_jsonable(result)`` (the one JSON of an instruction's answer,
+    as the CLI's --json prints it; a test holds the two equal), written directly: the
+    generic conversion of every field of every choice cost a fifth of the request.
+    """
+    names = [str(o) for o in objects]
+    choices = [{"rank": k + 1, "action": c.action,
+                "object": names[c.object_index] if c.object is objects[c.object_index] else str(c.object),
+                "object_index": c.object_index, "p": _number(c.probability)}
+               for k, c in enumerate(result.choices)]
+    best = result.best
     return {
-        "model": model, "instruction": text, **{key: d[key] for key in shared},
-        "reason": reason(result), "evidence_probability": d["evidence_probability"],
-        "objects": [{"name": str(o), "features": dict(o.features)} for o in objects],
-        "choices": choices, "best": None if result.best is None else choices[result.choices.index(result.best)],
+        "model": model, "instruction": text, "words": list(result.words),
+        "out_of_vocabulary": list(result.out_of_vocabulary),
+        "mapped": {str(k): list(v) for k, v in result.mapped.items()}, "ignored": list(result.ignored),
+        "suggestions": {str(k): list(v) for k, v in result.suggestions.items()}, "refusal": result.refusal,
+        "verdict": result.verdict, "impossible": result.impossible,
+        "reason": reason(result), "evidence_probability": _number(result.evidence_probability),
+        "objects": [{"name": n, "features": dict(o.features)} for n, o in zip(names, objects, strict=True)],
+        "choices": choices, "best": None if best is None else choices[result.choices.index(best)],
     }
 
 
