@@ -98,6 +98,20 @@ class Posterior:
         object.__setattr__(self, "evidence_probability", z)
         object.__setattr__(self, "labels", labels)
 
+    @classmethod
+    def _owned(cls, targets: tuple[str, ...], probabilities: np.ndarray, evidence_probability: np.ndarray,
+               labels: tuple[tuple[str, ...], ...]) -> Posterior:
+        """A Posterior of float arrays that nobody else holds, made read-only rather than
+        copied (the engine's own results: their shapes and labels are right by construction)."""
+        out = object.__new__(cls)
+        probabilities.flags.writeable = False
+        evidence_probability.flags.writeable = False
+        object.__setattr__(out, "targets", targets)
+        object.__setattr__(out, "probabilities", probabilities)
+        object.__setattr__(out, "evidence_probability", evidence_probability)
+        object.__setattr__(out, "labels", labels)
+        return out
+
     def __reduce__(self):  # noqa: ANN204 - unpickled arrays come back writable: re-freeze them
         return (type(self), (self.targets, self.probabilities, self.evidence_probability, self.labels))
 
@@ -178,6 +192,8 @@ class InferenceEngine:
         # The joint table of the non-leaf nodes, leaves summed out: built on first use.
         self._core: tuple | None = None
         self._core_factors: dict[tuple[str, int], np.ndarray] = {}
+        # Per targets of a core query: the axes summed out, the order of the kept ones, shape, labels.
+        self._core_plans: dict[tuple[str, ...], tuple] = {}
 
     # -- evidence ---------------------------------------------------------------------
     def _likelihoods(
@@ -370,25 +386,25 @@ class InferenceEngine:
         and whose evidence is integer value indices on leaves only (anything else, e.g.
         value names or an unknown node, goes the general way, which also checks it).
         """
-        evidence = evidence or {}
-        arrays = {}
-        for name, values in evidence.items():
-            if name not in self._leaves:
+        leaves = self._leaves
+        values: dict[str, list[int]] = {}
+        for name, v in (evidence or {}).items():
+            if name not in leaves:
                 return None
-            idx = np.atleast_1d(np.asarray(values))
-            if idx.ndim != 1 or idx.dtype.kind not in "iu":
+            idx = v if type(v) is np.ndarray else np.asarray(v)
+            if idx.ndim > 1 or idx.dtype.kind not in "iu":
                 return None
-            arrays[name] = idx
-        sizes = {len(a) for a in arrays.values()}
+            values[name] = idx.reshape(-1).tolist()
+        sizes = {len(a) for a in values.values()}
         if len(sizes) > 1:
             return None
         B = n_queries if n_queries is not None else (sizes.pop() if sizes else 1)
-        if B > _MAX_CORE_BATCH or any(len(a) not in (1, B) for a in arrays.values()):
+        if B > _MAX_CORE_BATCH or any(len(a) not in (1, B) for a in values.values()):
             return None
-        if any(t in self._leaves for t in targets):
+        if any(t in leaves for t in targets):
             return None
-        for name, idx in arrays.items():
-            if ((idx < -1) | (idx >= self.schema[name].cardinality)).any():
+        for name, vals in values.items():
+            if vals and (min(vals) < -1 or max(vals) >= self.schema[name].cardinality):
                 return None
         core = self._core_joint()
         if core is None:
@@ -398,17 +414,25 @@ class InferenceEngine:
 
         limits.check("max_table_size", joint.size,
                      "entries of the joint of the non-leaf nodes (exact inference from that table)")
-        keep = [axis[t] for t in targets]
-        other = tuple(i for i in range(len(nodes)) if i not in keep)
-        order = [sorted(keep).index(k) for k in keep]
-        probs = np.zeros((B,) + tuple(self.schema[t].cardinality for t in targets))
+        plan = self._core_plans.get(targets)
+        if plan is None:
+            keep = [axis[t] for t in targets]
+            other = tuple(i for i in range(len(nodes)) if i not in keep)
+            order = [sorted(keep).index(k) for k in keep]
+            plan = (other, order, tuple(self.schema[t].cardinality for t in targets),
+                    tuple(self.schema[t].values for t in targets))
+            self._core_plans[targets] = plan
+        other, order, shape, labels = plan
+        factors = self._core_factors
+        probs = np.zeros((B,) + shape)
         z = np.zeros(B)
         for q in range(B):
             f = joint
-            for name, idx in arrays.items():
-                v = int(idx[q] if len(idx) == B else idx[0])
+            for name, vals in values.items():
+                v = vals[q] if len(vals) == B else vals[0]
                 if v >= 0:
-                    f = f * self._leaf_factor(name, v, axis)
+                    factor = factors.get((name, v))
+                    f = f * (self._leaf_factor(name, v, axis) if factor is None else factor)
             if not targets:  # only the evidence probability (the "posterior" is 1 where it is > 0)
                 z[q] = f.sum()
                 probs[q] = 1.0 if z[q] > 0 else 0.0
@@ -417,7 +441,7 @@ class InferenceEngine:
             z[q] = marg.sum()
             if z[q] > 0:
                 probs[q] = marg / z[q]
-        return Posterior(targets, probs, z, tuple(self.schema[t].values for t in targets))
+        return Posterior._owned(targets, probs, z, labels)
 
     def _add_leaf(self, grouped, pids, shape, stacked, liks, B) -> None:
         """Sum leaves (CPTs stacked as (g, q, r)) out against their evidence, into ``grouped``."""

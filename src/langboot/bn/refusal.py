@@ -33,6 +33,7 @@ Only content words are scored (not the agent's names, articles and auxiliaries o
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -191,6 +192,11 @@ class WordLikelihoods:
         """The position of ``word`` in the vocabulary."""
         return self.vocabulary.index(word)
 
+    @functools.cached_property
+    def positions(self) -> dict[str, int]:
+        """Each vocabulary word -> its position (do not change it)."""
+        return {w: k for k, w in enumerate(self.vocabulary)}
+
     def group(self, model, group: Sequence[str]) -> np.ndarray:
         """log p(at least one word of ``group`` | x) for every configuration (cached)."""
         key = tuple(group)
@@ -242,7 +248,7 @@ class WordLikelihoods:
         if not todo:
             return out
         L = config_log_likelihoods(model, [words[i] for i in todo], prior=self._prior(model))
-        pos = {w: k for k, w in enumerate(self.vocabulary)}
+        pos = self.positions
         for j, i in enumerate(todo):
             norm = float(sum(self.best[pos[w]] for w in words[i]))
             out[i] = L[j] - norm if math.isfinite(norm) else -np.inf

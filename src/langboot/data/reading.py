@@ -22,9 +22,13 @@ token that is listed when unknown.
 from __future__ import annotations
 
 import difflib
+import functools
+import heapq
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from types import MappingProxyType
+
+import numpy as np
 
 from langboot.data import lexicon
 from langboot.data.vocabulary import normalize, tokenize
@@ -89,21 +93,71 @@ def tokens_of(text: str | Iterable[str]) -> list[str]:
     return tokenize(text) if isinstance(text, str) else [normalize(w) for w in text]
 
 
+#: The cutoff of :func:`difflib.get_close_matches` (its default).
+_CUTOFF = 0.6
+
+
+@functools.lru_cache(maxsize=64)
+def _candidates(vocabulary: tuple[str, ...]) -> tuple[tuple[str, ...], dict[str, int], np.ndarray, np.ndarray]:
+    """The forms a suggestion may be, their lengths and character counts (one row each), per vocabulary."""
+    vocab = set(vocabulary)
+    known = tuple(vocabulary) + tuple(sorted(
+        f for f, lemma in lexicon.WORD_FORMS.items() if f not in vocab and vocab.intersection(lexicon.FAMILIES[lemma])
+    ))
+    alphabet = {c: k for k, c in enumerate(sorted({c for x in known for c in x}))}
+    counts = np.zeros((len(known), len(alphabet)), dtype=np.int64)
+    for i, x in enumerate(known):
+        for c in x:
+            counts[i, alphabet[c]] += 1
+    lengths = np.array([len(x) for x in known], dtype=np.int64)
+    for a in (counts, lengths):
+        a.flags.writeable = False
+    return known, alphabet, counts, lengths
+
+
 def suggestions_for(token: str, vocabulary: Sequence[str], n: int = N_SUGGESTIONS) -> tuple[str, ...]:
     """Close matches of ``token``: vocabulary words and lexicon forms that map onto the vocabulary.
 
-    :func:`difflib.get_close_matches` with its default cutoff (0.6), best first.
+    :func:`difflib.get_close_matches` with its default cutoff (0.6), best first: the
+    same matches, its two upper bounds on the ratio (lengths, then characters as
+    multisets) computed for every form at once, ``SequenceMatcher.ratio`` only for the
+    forms that pass them.
 
     Examples
     --------
     >>> suggestions_for("grapsed", ("grasped", "taps"))
     ('grasped', 'grasps', 'grabbed')
     """
-    vocab = set(vocabulary)
-    known = list(vocabulary) + sorted(
-        f for f, lemma in lexicon.WORD_FORMS.items() if f not in vocab and vocab.intersection(lexicon.FAMILIES[lemma])
-    )
-    return tuple(difflib.get_close_matches(token, known, n=n))
+    if not n > 0:
+        return tuple(difflib.get_close_matches(token, [], n=n))  # raises as difflib does
+    known, alphabet, counts, lengths = _candidates(tuple(vocabulary))
+    if not known:
+        return ()
+    mine = np.zeros(counts.shape[1], dtype=np.int64)
+    for c in token:
+        k = alphabet.get(c)
+        if k is not None:
+            mine[k] += 1
+    total = lengths + len(token)
+    # difflib's real_quick_ratio and quick_ratio: 2 M / T with M the shorter length, then
+    # the size of the characters' multiset intersection (T = 0 only for two empty strings: 1).
+    with np.errstate(invalid="ignore", divide="ignore"):
+        real_quick = np.where(total > 0, 2.0 * np.minimum(lengths, len(token)) / total, 1.0)
+        quick = np.where(total > 0, 2.0 * np.minimum(counts, mine).sum(axis=1) / total, 1.0)
+    matcher = difflib.SequenceMatcher()
+    matcher.set_seq2(token)
+    result: list[tuple[float, str]] = []
+    passing = np.flatnonzero((real_quick >= _CUTOFF) & (quick >= _CUTOFF))
+    # Highest bound first: once the bound is below the n-th best ratio found, no form
+    # left can enter the n best (a tie on the ratio could, hence the strict test).
+    for i in passing[np.argsort(-quick[passing], kind="stable")].tolist():
+        if len(result) >= n and quick[i] < heapq.nlargest(n, result)[-1][0]:
+            break
+        matcher.set_seq1(known[i])
+        r = matcher.ratio()
+        if r >= _CUTOFF:
+            result.append((r, known[i]))
+    return tuple(x for _, x in heapq.nlargest(n, result))
 
 
 def read_words(text: str | Sequence[str], vocabulary: Sequence[str]) -> Reading:

@@ -111,6 +111,18 @@ class _Tables:
     #: The effect words of each action's usual effects (:func:`afforded`), S of each alone.
     affordance_words: dict[str, list[int]]
     affordance_scores: np.ndarray
+    #: The query nodes, and each feature node's value -> index (the nodes after Action).
+    nodes: tuple[str, ...]
+    codes: tuple[tuple[str, dict[str, int]], ...]
+
+    def object_index(self, schema, obj: TableObject) -> tuple[int, ...]:
+        """:func:`_object_index` from the tables (an unknown value raises as ``schema.encode`` does)."""
+        values = dict(obj.features)
+        out = []
+        for n, code in self.codes:
+            i = code.get(values.get(n))  # type: ignore[arg-type]
+            out.append(schema.encode(n, obj.value(n)) if i is None else i)
+        return tuple(out)
 
 
 def _tables(model) -> _Tables:
@@ -129,8 +141,13 @@ def _tables(model) -> _Tables:
         S = wl.scores(twin, [(w,) for w in needed]) if needed else np.zeros((0,))
         S.flags.writeable = False
         twin.engine.core_joint = core_joint
+        schema = model.schema_
+        nodes = query_nodes(schema)
+        if not nodes or nodes[0] != "Action":
+            raise ValueError("judging (action, object) pairs needs an Action node in the schema")
+        codes = tuple((n, {v: i for i, v in enumerate(schema[n].values)}) for n in nodes[1:])
         hit = _Tables(twin, wl, cal, model.network_, core_joint,
-                      {a: [needed.index(w) for w in ws] for a, ws in words.items()}, S)
+                      {a: [needed.index(w) for w in ws] for a, ws in words.items()}, S, nodes, codes)
         _CACHE[model] = hit
     return hit
 
@@ -241,17 +258,23 @@ def judge(model, words: Sequence[str], objects: Sequence[TableObject] | None = N
     if not is_calibrated(model):
         raise ValueError("this model carries no refusal calibration: call model.calibrate_refusal(dataset) "
                          "with the data it was trained on (langboot learn does)")
-    twin, wl, cal = _likelihoods(model)
+    t = _tables(model)
+    twin, wl, cal = t.twin, t.wl, t.cal
     groups = tuple(tuple(g) for g in groups)
     cw = content_words([w for w in words if not any(w in g for g in groups)])
     thr = cal.threshold
     if not cw and not groups:
         return Judgement(NOT_UNDERSTOOD, "no word of the request names an action, an object or an effect the "
                          "robot knows", math.nan, math.nan, thr, ())
-    # Each item: a word, or a family (said if any of its words was), with its own log p(item | x).
-    items: dict[str, np.ndarray] = {w: wl.single[wl.index(w)] for w in cw}
-    items.update({"/".join(g): wl.group(twin, g) for g in groups})
-    best_of = {k: float(v.max()) for k, v in items.items()}
+    # Each item: a word, or a family (said if any of its words was), with its own log p(item | x)
+    # and its best over x (a word's is kept: the max of its table).
+    pos = wl.positions
+    items: dict[str, np.ndarray] = {w: wl.single[pos[w]] for w in cw}
+    best_of = {w: float(wl.best[pos[w]]) for w in cw}
+    for g in groups:
+        key = "/".join(g)
+        items[key] = wl.group(twin, g)
+        best_of[key] = float(items[key].max())
     never = [k for k, b in best_of.items() if not math.isfinite(b)]
     S = wl.reading_scores(twin, cw, groups)
     flat = int(np.argmax(S))
@@ -271,13 +294,19 @@ def judge(model, words: Sequence[str], objects: Sequence[TableObject] | None = N
         x_told = tuple(int(i) for i in np.unravel_index(int(np.argmax(post)), S.shape))
     else:
         schema = model.schema_
+        n_actions = schema["Action"].cardinality
+        # S and the posterior at (a, f) read from flat lists: the same floats as S[(a,) + f].
+        strides = [math.prod(S.shape[k + 1:]) for k in range(S.ndim)]  # of the C-order flat list
+        flat_S, flat_post = S.ravel().tolist(), post.ravel().tolist()
         rows, told = [], []
         for j, o in enumerate(objects):
-            f = _object_index(schema, o)
-            row = tuple(float(S[(a,) + f]) for a in range(schema["Action"].cardinality))
+            f = t.object_index(schema, o)
+            base = sum(i * st for i, st in zip(f, strides[1:], strict=True))
+            at = [base + a * strides[0] for a in range(n_actions)]
+            row = tuple(flat_S[k] for k in at)
             table += (row,)
             rows += [(v, -j, -a, j) for a, v in enumerate(row)]
-            told += [(float(post[(a,) + f]), -j, -a, (a,) + f) for a in range(len(row))]
+            told += [(flat_post[k], -j, -a, (a,) + f) for a, k in enumerate(at)]
         top = max(rows)
         score = top[0]
         pair = (schema["Action"].values[-top[2]], top[3])
@@ -325,7 +354,7 @@ def afforded(model, objects: Sequence[TableObject]) -> tuple[tuple[bool, ...], .
     S, thr = t.affordance_scores, t.cal.threshold
     out = []
     for o in objects:
-        f = _object_index(schema, o)
+        f = t.object_index(schema, o)
         row = []
         for ai, a in enumerate(schema["Action"].values):
             ks = t.affordance_words.get(a, [])

@@ -169,7 +169,8 @@ def _per_object(model: WordAffordanceModel, objects: Sequence[TableObject], feat
                 post: Posterior) -> np.ndarray:
     schema = model.schema_
     P = post.probabilities
-    idx = tuple(np.array([schema.encode(n, o.value(n)) for o in objects], dtype=np.int64) for n in feats)
+    values = [dict(o.features) for o in objects]
+    idx = tuple(np.array([schema[n].encode(v[n]) for v in values], dtype=np.int64) for n in feats)
     # P[:, :, f1, f2, f3] gathered per object -> (B, n_actions, n_objects)
     sel = P[(slice(None), slice(None)) + idx]
     return np.moveaxis(sel, -1, 1)
