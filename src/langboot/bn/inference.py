@@ -467,22 +467,23 @@ class InferenceEngine:
         return self.query_batch(targets, ev, soft, n_queries=1)
 
     def _contract(self, operands, subscripts, out) -> np.ndarray:
-        letters = {i: oe.get_symbol(k) for k, i in enumerate(sorted({i for s in subscripts for i in s} | set(out)))}
-        eq = ",".join("".join(letters[i] for i in s) for s in subscripts) + "->" + "".join(letters[i] for i in out)
         shapes = tuple(np.shape(o) for o in operands)
-        key = (eq, shapes)
+        key = (tuple(subscripts), out, shapes)
         with _EXPRS_LOCK:
             hit = _EXPRS.get(key)
             if hit is not None:
                 _EXPRS.move_to_end(key)
         if hit is None:
+            ids = {i: oe.get_symbol(k) for k, i in enumerate(sorted({i for s in subscripts for i in s} | set(out)))}
+            eq = ",".join("".join(ids[i] for i in s) for s in subscripts) + "->" + "".join(ids[i] for i in out)
             path, info = oe.contract_path(eq, *shapes, shapes=True, optimize="auto")
-            hit = (oe.contract_expression(eq, *shapes, optimize=path), int(info.largest_intermediate))
+            expr = oe.contract_expression(eq, *shapes, optimize=path)
+            hit = (expr, int(info.largest_intermediate), compile_contraction(expr))
             with _EXPRS_LOCK:
                 _EXPRS[key] = hit
                 while len(_EXPRS) > _MAX_CACHED_CONTRACTIONS:
                     _EXPRS.popitem(last=False)
-        expr, largest = hit
+        expr, largest, steps = hit
         from langboot import limits
 
         # The cost of exact inference is the largest intermediate factor: refuse a
@@ -491,4 +492,60 @@ class InferenceEngine:
             "max_table_size", largest,
             "entries of the largest factor of exact inference (batch x joint configurations)",
         )
-        return np.asarray(expr(*operands))  # type: ignore[operator]
+        if steps is None or not all(type(o) is np.ndarray for o in operands):
+            return np.asarray(expr(*operands))  # type: ignore[operator]
+        return np.asarray(run_contraction(steps, operands))
+
+
+def compile_contraction(expr) -> list[tuple] | None:
+    """The steps of an ``opt_einsum`` contraction expression, as the numpy calls it makes.
+
+    ``opt_einsum`` evaluates an expression (numpy arrays, no constants, no keyword
+    arguments) as a list of pairwise steps: ``numpy.tensordot`` (then a transpose where
+    the result's axes are in another order) for the steps it marks for BLAS, else
+    ``numpy.einsum``, each on operands popped from a list in the path's order. The steps
+    here are those calls with their arguments worked out once (the axes, the transpose,
+    the einsum equation in valid letters), so :func:`run_contraction` gives its result to
+    the bit without the per-call parsing. None for an expression of another kind (it is
+    then called as it is).
+    """
+    from opt_einsum import parser
+
+    if getattr(expr, "kwargs", None) or getattr(expr, "_constants_dict", None):
+        return None
+    steps: list[tuple] = []
+    for inds, idx_rm, einsum_str, _, blas_flag in expr.contraction_list:
+        if blas_flag and "EINSUM" not in blas_flag:
+            input_str, results_index = einsum_str.split("->")
+            left, right = input_str.split(",")
+            tensor_result = "".join(c for c in left + right if c not in idx_rm)
+            if idx_rm:
+                pos = sorted((left.find(c), right.find(c)) for c in idx_rm)
+                axes = (tuple(p for p, _ in pos), tuple(q for _, q in pos))
+            else:
+                axes = ((), ())
+            transpose = tuple(map(tensor_result.index, results_index)) if tensor_result != results_index else None
+            steps.append((tuple(inds), None, axes, transpose))
+        else:
+            eq = einsum_str
+            if not parser.has_valid_einsum_chars_only(eq):
+                if "->" not in eq:
+                    eq += "->" + parser.find_output_str(eq)
+                eq = parser.convert_to_valid_einsum_chars(eq)
+            steps.append((tuple(inds), eq, None, None))
+    return steps
+
+
+def run_contraction(steps: list[tuple], operands) -> np.ndarray:
+    """Evaluate the steps of :func:`compile_contraction` on ``operands``."""
+    ops = list(operands)
+    for inds, eq, axes, transpose in steps:
+        tmp = [ops.pop(x) for x in inds]
+        if eq is None:
+            view = np.tensordot(*tmp, axes=axes)
+            if transpose is not None:
+                view = view.transpose(transpose)
+        else:
+            view = np.einsum(eq, *tmp)
+        ops.append(view)
+    return ops[0]
