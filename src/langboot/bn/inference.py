@@ -189,6 +189,18 @@ class InferenceEngine:
             stacked = np.stack([net.cpts[n].reshape(-1, net.cpts[n].shape[-1]) for n in names])
             rowsum = stacked.sum(axis=-1).prod(axis=0).reshape(shape)
             self._leaf_groups.append((ps, shape, tuple(names), stacked, rowsum))
+        # What every query of the general way starts from: each leaf group with its parents'
+        # axes and whether its row sums are exactly 1 (then it leaves nothing when no member
+        # is observed); each non-leaf node, in schema order, with its factor's axes.
+        self._leaf_plan = [
+            (ps, shape, names, stacked, rowsum, tuple(self._ids[p] for p in ps),
+             bool(rowsum.size and (rowsum == 1.0).all()))
+            for ps, shape, names, stacked, rowsum in self._leaf_groups
+        ]
+        self._inner_plan = [
+            (n, tuple(self._ids[p] for p in self._parents[n]) + (self._ids[n],), self._ids[n])
+            for n in self.schema.names if n not in self._leaves
+        ]
         # The joint table of the non-leaf nodes, leaves summed out: built on first use.
         self._core: tuple | None = None
         self._core_factors: dict[tuple[str, int], np.ndarray] = {}
@@ -293,8 +305,7 @@ class InferenceEngine:
         grouped: dict[tuple[int, ...], np.ndarray] = {}
         cpts = self.net.cpts
         tset = set(targets)
-        for ps, shape, names, stacked, rowsum in self._leaf_groups:
-            pids = tuple(self._ids[p] for p in ps)
+        for ps, shape, names, stacked, rowsum, pids, identity in self._leaf_plan:
             if tset.intersection(names):
                 # A queried leaf keeps its own axis: treat the group's members one by one.
                 for k, node in enumerate(names):
@@ -308,19 +319,17 @@ class InferenceEngine:
                         self._add_leaf(grouped, pids, shape, stacked[k : k + 1], [lik.get(node)], B)
                 continue
             if not any(n in lik for n in names):
-                if rowsum.size and (rowsum == 1.0).all():
+                if identity:
                     continue  # exactly the identity
                 grouped[pids] = grouped[pids] * rowsum if pids in grouped else rowsum
                 continue
             self._add_leaf(grouped, pids, shape, stacked, [lik.get(n) for n in names], B)
-        for node in self.schema.names:
-            if node in self._leaves:
-                continue
+        for node, sub, nid in self._inner_plan:
             operands.append(cpts[node])
-            subscripts.append(tuple(self._ids[p] for p in self._parents[node]) + (self._ids[node],))
+            subscripts.append(sub)
             if node in lik:
                 operands.append(lik[node])
-                subscripts.append((b, self._ids[node]))
+                subscripts.append((b, nid))
         for key, f in grouped.items():
             operands.append(f)
             subscripts.append(key)
@@ -450,7 +459,10 @@ class InferenceEngine:
         r = stacked.shape[-1]
         limits.check("max_table_size", stacked.shape[0] * stacked.shape[1] * max(B, r),
                      "entries of a leaf factor of exact inference (leaves x parent configurations x batch)")
-        L = np.stack([np.ones((B, r)) if x is None else x for x in liks])  # (g, B, r)
+        L = np.ones((len(liks), B, r))  # (g, B, r): all ones for a leaf without evidence
+        for k, x in enumerate(liks):
+            if x is not None:
+                L[k] = x
         f = np.matmul(stacked, L.transpose(0, 2, 1)).prod(axis=0).reshape(shape + (B,))
         key = pids + (self._batch_id,)
         grouped[key] = grouped[key] * f if key in grouped else f
