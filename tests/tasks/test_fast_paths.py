@@ -1,11 +1,10 @@
-"""The refusal judgement's fast paths give the answers of the computations they replace.
+"""The refusal judgement's precomputed tables give the answers of the computations they replace.
 
-``judge`` keeps p(x) and the table lookups per model and, for a model whose engine
-answers from the core joint (the web service's), lets the smoothed twin do so too. On
-requests and tables drawn from a seeded generator: in the library's mode the table's
-scores are, to the bit, S indexed at each pair with p(x) recomputed for the request (the
-computation before); in the service's mode every verdict, reason and chosen pair is the
-library's and the scores agree to rounding.
+``judge`` keeps p(x), the per-word maxima, the feature codes and the affordance scores
+per model, and reads the table's scores from flat lists. On requests and tables drawn
+from a seeded generator, the table's scores are, to the bit, S indexed at each pair with
+p(x) recomputed for the request (the computation before), and a model that answers
+eq. 2 from the core joint (the web service's) gets the library's judgements to the bit.
 """
 
 from __future__ import annotations
@@ -84,36 +83,28 @@ def test_the_table_scores_are_S_indexed_at_each_pair_to_the_bit(model):
     assert checked >= 30
 
 
-def test_the_services_answers_are_the_librarys(model, served, monkeypatch):
-    from langboot.tasks import feasibility
-
-    kept = []
-    robust = feasibility._robust
-    monkeypatch.setattr(feasibility, "_robust", lambda *a: kept.append(robust(*a)) or kept[-1])
+def test_the_services_judgements_are_the_librarys_to_the_bit(model, served):
+    """A model answering eq. 2 from the core joint (the web service's) is judged by the
+    same smoothed twin, by the contraction: every field of every judgement is equal."""
     verdicts = set()
-    tied = 0
     for objs, text in cases(model, 120, seed=12):
         a, b = follow_instruction(model, objs, text), follow_instruction(served, objs, text)
-        ja, jb = a.judgement, b.judgement
-        assert (ja.verdict, ja.reason, ja.weakest_word, ja.words, ja.threshold) == \
-            (jb.verdict, jb.reason, jb.weakest_word, jb.words, jb.threshold), text
-        for x, y in ((ja.score, jb.score), (ja.best_score, jb.best_score)):
-            assert x == pytest.approx(y, rel=1e-9, abs=1e-12) or (math.isnan(x) and math.isnan(y)) or x == y
-        assert np.allclose(ja.table_scores, jb.table_scores, rtol=1e-9, atol=1e-12) if ja.table_scores else True
-        if ja.verdict != "possible" or (ja.best_pair, ja.best_anywhere) == (jb.best_pair, jb.best_anywhere):
-            assert (ja.best_pair, ja.best_anywhere) == (jb.best_pair, jb.best_anywhere), text
-        else:
-            # A possible request's best configuration and pair (in no answer) may be another
-            # of those that score the same to within rounding.
-            tied += 1
-            k, o = jb.best_pair[1], model.schema_["Action"].values.index(jb.best_pair[0])
-            assert ja.table_scores[k][o] == pytest.approx(ja.score, rel=1e-9)
+        assert dataclasses_equal_but_nan(a.judgement, b.judgement), text
         assert [(c.action, c.object_index, c.feasible, c.afforded) for c in a.choices] == \
             [(c.action, c.object_index, c.feasible, c.afforded) for c in b.choices], text
         assert [c.probability for c in a.choices] == pytest.approx([c.probability for c in b.choices], rel=1e-9)
         assert (a.verdict, a.impossible, a.reason) == (b.verdict, b.impossible, b.reason)
         verdicts.add(a.verdict)
-    # The generator reaches every verdict, so each branch is compared; most possible
-    # requests keep the core joint's answer (the rest, near a tie, the contraction's).
+    # The generator reaches every verdict, so each branch is compared.
     assert verdicts == {"possible", "impossible here", "impossible", "not understood"}
-    assert sum(kept) >= 10 and not all(kept) and tied < sum(kept)
+
+
+def dataclasses_equal_but_nan(x, y) -> bool:
+    """Equal field by field, NaN equal to NaN (a request with nothing to judge scores NaN)."""
+    import dataclasses
+
+    for f in dataclasses.fields(x):
+        u, v = getattr(x, f.name), getattr(y, f.name)
+        if not (u == v or (isinstance(u, float) and math.isnan(u) and math.isnan(v))):
+            return False
+    return True

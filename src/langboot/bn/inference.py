@@ -29,6 +29,7 @@ import threading
 from collections import OrderedDict
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import opt_einsum as oe
@@ -40,7 +41,7 @@ from langboot.errors import UnknownValueError
 #: batch shape), shared by every engine: retraining on the same kind of data gives the
 #: same structure, hence the same contraction, whose path need not be searched again.
 _MAX_CACHED_CONTRACTIONS = 512
-_EXPRS: OrderedDict[tuple, tuple[object, int]] = OrderedDict()
+_EXPRS: OrderedDict[tuple, tuple[Any, int, list[tuple] | None]] = OrderedDict()
 _EXPRS_LOCK = threading.Lock()
 #: Largest joint table of the non-leaf nodes answered directly (see the module docstring).
 _MAX_CORE_JOINT = 1 << 16
@@ -305,7 +306,7 @@ class InferenceEngine:
         grouped: dict[tuple[int, ...], np.ndarray] = {}
         cpts = self.net.cpts
         tset = set(targets)
-        for ps, shape, names, stacked, rowsum, pids, identity in self._leaf_plan:
+        for _ps, shape, names, stacked, rowsum, pids, identity in self._leaf_plan:
             if tset.intersection(names):
                 # A queried leaf keeps its own axis: treat the group's members one by one.
                 for k, node in enumerate(names):
@@ -554,7 +555,7 @@ def run_contraction(steps: list[tuple], operands) -> np.ndarray:
     for inds, eq, axes, transpose in steps:
         tmp = [ops.pop(x) for x in inds]
         if eq is None:
-            view = np.tensordot(*tmp, axes=axes)
+            view = np.tensordot(tmp[0], tmp[1], axes=axes)
             if transpose is not None:
                 view = view.transpose(transpose)
         else:

@@ -17,13 +17,11 @@ fits worst and how often it was said of such objects ("grasps of big balls: 'ris
 
 from __future__ import annotations
 
-import dataclasses
 import itertools
 import math
 import weakref
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import cast
 
 import numpy as np
 
@@ -99,26 +97,22 @@ _CACHE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 class _Tables:
     """What every judgement of one calibrated model needs, computed once.
 
-    ``twin`` (the smoothed model, :func:`~langboot.bn.refusal.smoothed_model`), ``wl``
-    and ``affordance_scores`` answer by the contraction: the library's numbers to the
-    bit. When the model's engine answers from the joint of its non-leaf nodes
-    (``core_joint``, the web service's models), ``fast`` is a second twin that does too,
-    with its own ``WordLikelihoods`` (the same tables; its families' own cache):
-    :func:`judge` keeps its answer only where rounding in the last bits cannot change it.
+    ``twin`` is the smoothed model (:func:`~langboot.bn.refusal.smoothed_model`); ``wl``
+    and ``affordance_scores`` come from it. It answers by the contraction whatever the
+    model's engine does (the web service's answer eq. 2 from the core joint): a
+    request's scores are the library's to the bit.
     """
 
     twin: object
     wl: WordLikelihoods
     cal: RefusalCalibration
     network: object
-    core_joint: bool
     #: The effect words of each action's usual effects (:func:`afforded`), S of each alone.
     affordance_words: dict[str, list[int]]
     affordance_scores: np.ndarray
     #: The query nodes, and each feature node's value -> index (the nodes after Action).
     nodes: tuple[str, ...]
     codes: tuple[tuple[str, dict[str, int]], ...]
-    fast: tuple[object, WordLikelihoods] | None = None
 
     def object_index(self, schema, obj: TableObject) -> tuple[int, ...]:
         """:func:`_object_index` from the tables (an unknown value raises as ``schema.encode`` does)."""
@@ -134,9 +128,8 @@ class _Tables:
 
 def _tables(model) -> _Tables:
     cal = model.refusal_
-    core_joint = bool(model.engine.core_joint)
     hit = _CACHE.get(model)
-    if hit is None or hit.cal is not cal or hit.network is not model.network_ or hit.core_joint != core_joint:
+    if hit is None or hit.cal is not cal or hit.network is not model.network_:
         from langboot.data.lexicon import EFFECT_PHRASES, USUAL_EFFECT
 
         twin = cal.likelihood_model(model)
@@ -147,16 +140,11 @@ def _tables(model) -> _Tables:
         needed = sorted({w for ws in words.values() for w in ws})
         S = wl.scores(twin, [(w,) for w in needed]) if needed else np.zeros((0,))
         S.flags.writeable = False
-        fast = None
-        if core_joint:
-            fast_twin = cal.likelihood_model(model)
-            fast_twin.engine.core_joint = True
-            fast = (fast_twin, dataclasses.replace(wl, _groups={}))
         schema = model.schema_
         nodes = query_nodes(schema)
         codes = tuple((n, {v: i for i, v in enumerate(schema[n].values)}) for n in nodes[1:])
-        hit = _Tables(twin, wl, cal, model.network_, core_joint,
-                      {a: [needed.index(w) for w in ws] for a, ws in words.items()}, S, nodes, codes, fast)
+        hit = _Tables(twin, wl, cal, model.network_,
+                      {a: [needed.index(w) for w in ws] for a, ws in words.items()}, S, nodes, codes)
         _CACHE[model] = hit
     return hit
 
@@ -244,35 +232,6 @@ def _reason_counts(cal: RefusalCalibration, names: Sequence[str], x: Sequence[in
     return best[2], best[3], best[4]
 
 
-#: How far apart (relative) two scores must be for rounding in their last bits not to
-#: order them differently: the contraction and the core joint agree to about 1e-15.
-_ROBUST = 1e-9
-
-
-def _apart(a: float, b: float) -> bool:
-    return abs(a - b) > _ROBUST * max(1.0, abs(a), abs(b))
-
-
-def _robust(thr: float, score: float, best_score: float, rows: list) -> bool:
-    """Whether a judgement from S computed another way (equal up to rounding) is the same answer.
-
-    Only a possible verdict qualifies (the other verdicts' reasons name the most
-    probable pair and the weakest word: the exact computation answers them), and only
-    when no score on the table, nor the best, is within rounding of the threshold (the
-    verdict and every pair's ``feasible`` stay), and the score's two decimals in the
-    reason cannot round differently (nor its sign, about 0, differ). The best configuration and pair (``best_anywhere``,
-    ``best_pair``, in no answer of a possible request) are the exact ones but among
-    configurations whose scores agree to within rounding, where either may be named.
-    """
-    if not (math.isfinite(best_score) and score >= thr and _apart(score, thr) and _apart(best_score, thr)):
-        return False
-    if any(math.isfinite(v) and not _apart(v, thr) for v, *_ in rows):
-        return False
-    hundredths = score * 100
-    # Two decimals: not at a half-hundredth, nor at 0 (whose sign "-0.00" shows).
-    return abs(hundredths - math.floor(hundredths) - 0.5) > 1e-6 and _apart(score, 0.0)
-
-
 def judge(model, words: Sequence[str], objects: Sequence[TableObject] | None = None, *,
           groups: Sequence[Sequence[str]] = ()) -> Judgement:
     """Judge a request on a table, or anywhere when ``objects`` is None.
@@ -297,19 +256,8 @@ def judge(model, words: Sequence[str], objects: Sequence[TableObject] | None = N
         raise ValueError("this model carries no refusal calibration: call model.calibrate_refusal(dataset) "
                          "with the data it was trained on (langboot learn does)")
     t = _tables(model)
+    twin, wl, cal = t.twin, t.wl, t.cal
     groups = tuple(tuple(g) for g in groups)
-    if t.fast is not None:
-        j = _judge(model, t, *t.fast, words, objects, groups, robust_only=True)
-        if j is not None:
-            return j
-    return cast(Judgement, _judge(model, t, t.twin, t.wl, words, objects, groups))
-
-
-def _judge(model, t: _Tables, twin, wl: WordLikelihoods, words: Sequence[str], objects: Sequence[TableObject] | None,
-           groups: tuple[tuple[str, ...], ...], robust_only: bool = False) -> Judgement | None:
-    """:func:`judge` with ``twin`` and ``wl``; with ``robust_only``, None unless rounding
-    in the last bits of S could not change the answer (:func:`_robust`)."""
-    cal = t.cal
     cw = content_words([w for w in words if not any(w in g for g in groups)])
     thr = cal.threshold
     if not cw and not groups:
@@ -331,8 +279,6 @@ def _judge(model, t: _Tables, twin, wl: WordLikelihoods, words: Sequence[str], o
     best_score = float(S[x_best])
     anywhere = tuple(_values(model, x_best).items())
     if never:
-        if robust_only and np.isfinite(S).any():
-            return None
         n_actions = model.schema_["Action"].cardinality
         return Judgement(IMPOSSIBLE, f"the robot never heard {', '.join(repr(w) for w in never)} in its experience",
                          -math.inf, -math.inf, thr, tuple(items), never[0], anywhere,
@@ -363,8 +309,6 @@ def _judge(model, t: _Tables, twin, wl: WordLikelihoods, words: Sequence[str], o
         score = top[0]
         pair = (schema["Action"].values[-top[2]], top[3])
         x_told = max(told)[3]
-    if robust_only and not _robust(thr, score, best_score, rows):
-        return None
     v_told = _values(model, x_told)
 
     order = list(items)
