@@ -343,7 +343,9 @@ class InferenceEngine:
         shape = (B,) + tuple(1 for _ in targets)
         with np.errstate(invalid="ignore", divide="ignore"):
             probs = np.where(z.reshape(shape) > 0, unnorm / np.where(z > 0, z, 1.0).reshape(shape), 0.0)
-        return Posterior(targets, probs, z, tuple(self.schema[t].values for t in targets))
+        # probs and z are new arrays (np.where, a sum): no copy needed to own them.
+        return Posterior._owned(tuple(str(t) for t in targets), np.asarray(probs, dtype=np.float64),
+                                np.asarray(z, dtype=np.float64), tuple(self.schema[t].values for t in targets))
 
     # -- small batches of hard evidence on leaves: from the joint of the non-leaf nodes --
     def _core_joint(self) -> tuple | None:
