@@ -99,8 +99,8 @@ class _Tables:
 
     ``twin`` is the smoothed model (:func:`~langboot.bn.refusal.smoothed_model`); ``wl``
     and ``affordance_scores`` come from it. It answers by the contraction whatever the
-    model's engine does (the web service's answer eq. 2 from the core joint): a
-    request's scores are the library's to the bit.
+    model's engine does (the web service's models answer eq. 2 from the core joint):
+    a request's scores are the library's to the bit.
     """
 
     twin: object
