@@ -29,6 +29,7 @@ import threading
 from collections import OrderedDict
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import opt_einsum as oe
@@ -40,7 +41,7 @@ from langboot.errors import UnknownValueError
 #: batch shape), shared by every engine: retraining on the same kind of data gives the
 #: same structure, hence the same contraction, whose path need not be searched again.
 _MAX_CACHED_CONTRACTIONS = 512
-_EXPRS: OrderedDict[tuple, tuple[object, int]] = OrderedDict()
+_EXPRS: OrderedDict[tuple, tuple[Any, int, list[tuple] | None]] = OrderedDict()
 _EXPRS_LOCK = threading.Lock()
 #: Largest joint table of the non-leaf nodes answered directly (see the module docstring).
 _MAX_CORE_JOINT = 1 << 16
@@ -97,6 +98,20 @@ class Posterior:
         object.__setattr__(self, "probabilities", probs)
         object.__setattr__(self, "evidence_probability", z)
         object.__setattr__(self, "labels", labels)
+
+    @classmethod
+    def _owned(cls, targets: tuple[str, ...], probabilities: np.ndarray, evidence_probability: np.ndarray,
+               labels: tuple[tuple[str, ...], ...]) -> Posterior:
+        """A Posterior of float arrays that nobody else holds, made read-only rather than
+        copied (the engine's own results: their shapes and labels are right by construction)."""
+        out = object.__new__(cls)
+        probabilities.flags.writeable = False
+        evidence_probability.flags.writeable = False
+        object.__setattr__(out, "targets", targets)
+        object.__setattr__(out, "probabilities", probabilities)
+        object.__setattr__(out, "evidence_probability", evidence_probability)
+        object.__setattr__(out, "labels", labels)
+        return out
 
     def __reduce__(self):  # noqa: ANN204 - unpickled arrays come back writable: re-freeze them
         return (type(self), (self.targets, self.probabilities, self.evidence_probability, self.labels))
@@ -175,9 +190,23 @@ class InferenceEngine:
             stacked = np.stack([net.cpts[n].reshape(-1, net.cpts[n].shape[-1]) for n in names])
             rowsum = stacked.sum(axis=-1).prod(axis=0).reshape(shape)
             self._leaf_groups.append((ps, shape, tuple(names), stacked, rowsum))
+        # What every query of the general way starts from: each leaf group with its parents'
+        # axes and whether its row sums are exactly 1 (then it leaves nothing when no member
+        # is observed); each non-leaf node, in schema order, with its factor's axes.
+        self._leaf_plan = [
+            (ps, shape, names, stacked, rowsum, tuple(self._ids[p] for p in ps),
+             bool(rowsum.size and (rowsum == 1.0).all()))
+            for ps, shape, names, stacked, rowsum in self._leaf_groups
+        ]
+        self._inner_plan = [
+            (n, tuple(self._ids[p] for p in self._parents[n]) + (self._ids[n],), self._ids[n])
+            for n in self.schema.names if n not in self._leaves
+        ]
         # The joint table of the non-leaf nodes, leaves summed out: built on first use.
         self._core: tuple | None = None
         self._core_factors: dict[tuple[str, int], np.ndarray] = {}
+        # Per targets of a core query: the axes summed out, the order of the kept ones, shape, labels.
+        self._core_plans: dict[tuple[str, ...], tuple] = {}
 
     # -- evidence ---------------------------------------------------------------------
     def _likelihoods(
@@ -277,8 +306,7 @@ class InferenceEngine:
         grouped: dict[tuple[int, ...], np.ndarray] = {}
         cpts = self.net.cpts
         tset = set(targets)
-        for ps, shape, names, stacked, rowsum in self._leaf_groups:
-            pids = tuple(self._ids[p] for p in ps)
+        for _ps, shape, names, stacked, rowsum, pids, identity in self._leaf_plan:
             if tset.intersection(names):
                 # A queried leaf keeps its own axis: treat the group's members one by one.
                 for k, node in enumerate(names):
@@ -292,19 +320,17 @@ class InferenceEngine:
                         self._add_leaf(grouped, pids, shape, stacked[k : k + 1], [lik.get(node)], B)
                 continue
             if not any(n in lik for n in names):
-                if rowsum.size and (rowsum == 1.0).all():
+                if identity:
                     continue  # exactly the identity
                 grouped[pids] = grouped[pids] * rowsum if pids in grouped else rowsum
                 continue
             self._add_leaf(grouped, pids, shape, stacked, [lik.get(n) for n in names], B)
-        for node in self.schema.names:
-            if node in self._leaves:
-                continue
+        for node, sub, nid in self._inner_plan:
             operands.append(cpts[node])
-            subscripts.append(tuple(self._ids[p] for p in self._parents[node]) + (self._ids[node],))
+            subscripts.append(sub)
             if node in lik:
                 operands.append(lik[node])
-                subscripts.append((b, self._ids[node]))
+                subscripts.append((b, nid))
         for key, f in grouped.items():
             operands.append(f)
             subscripts.append(key)
@@ -317,7 +343,9 @@ class InferenceEngine:
         shape = (B,) + tuple(1 for _ in targets)
         with np.errstate(invalid="ignore", divide="ignore"):
             probs = np.where(z.reshape(shape) > 0, unnorm / np.where(z > 0, z, 1.0).reshape(shape), 0.0)
-        return Posterior(targets, probs, z, tuple(self.schema[t].values for t in targets))
+        # probs and z are new arrays (np.where, a sum): no copy needed to own them.
+        return Posterior._owned(tuple(str(t) for t in targets), np.asarray(probs, dtype=np.float64),
+                                np.asarray(z, dtype=np.float64), tuple(self.schema[t].values for t in targets))
 
     # -- small batches of hard evidence on leaves: from the joint of the non-leaf nodes --
     def _core_joint(self) -> tuple | None:
@@ -370,25 +398,25 @@ class InferenceEngine:
         and whose evidence is integer value indices on leaves only (anything else, e.g.
         value names or an unknown node, goes the general way, which also checks it).
         """
-        evidence = evidence or {}
-        arrays = {}
-        for name, values in evidence.items():
-            if name not in self._leaves:
+        leaves = self._leaves
+        values: dict[str, list[int]] = {}
+        for name, v in (evidence or {}).items():
+            if name not in leaves:
                 return None
-            idx = np.atleast_1d(np.asarray(values))
-            if idx.ndim != 1 or idx.dtype.kind not in "iu":
+            idx = v if type(v) is np.ndarray else np.asarray(v)
+            if idx.ndim > 1 or idx.dtype.kind not in "iu":
                 return None
-            arrays[name] = idx
-        sizes = {len(a) for a in arrays.values()}
+            values[name] = idx.reshape(-1).tolist()
+        sizes = {len(a) for a in values.values()}
         if len(sizes) > 1:
             return None
         B = n_queries if n_queries is not None else (sizes.pop() if sizes else 1)
-        if B > _MAX_CORE_BATCH or any(len(a) not in (1, B) for a in arrays.values()):
+        if B > _MAX_CORE_BATCH or any(len(a) not in (1, B) for a in values.values()):
             return None
-        if any(t in self._leaves for t in targets):
+        if any(t in leaves for t in targets):
             return None
-        for name, idx in arrays.items():
-            if ((idx < -1) | (idx >= self.schema[name].cardinality)).any():
+        for name, vals in values.items():
+            if vals and (min(vals) < -1 or max(vals) >= self.schema[name].cardinality):
                 return None
         core = self._core_joint()
         if core is None:
@@ -398,17 +426,25 @@ class InferenceEngine:
 
         limits.check("max_table_size", joint.size,
                      "entries of the joint of the non-leaf nodes (exact inference from that table)")
-        keep = [axis[t] for t in targets]
-        other = tuple(i for i in range(len(nodes)) if i not in keep)
-        order = [sorted(keep).index(k) for k in keep]
-        probs = np.zeros((B,) + tuple(self.schema[t].cardinality for t in targets))
+        plan = self._core_plans.get(targets)
+        if plan is None:
+            keep = [axis[t] for t in targets]
+            other = tuple(i for i in range(len(nodes)) if i not in keep)
+            order = [sorted(keep).index(k) for k in keep]
+            plan = (other, order, tuple(self.schema[t].cardinality for t in targets),
+                    tuple(self.schema[t].values for t in targets))
+            self._core_plans[targets] = plan
+        other, order, shape, labels = plan
+        factors = self._core_factors
+        probs = np.zeros((B,) + shape)
         z = np.zeros(B)
         for q in range(B):
             f = joint
-            for name, idx in arrays.items():
-                v = int(idx[q] if len(idx) == B else idx[0])
+            for name, vals in values.items():
+                v = vals[q] if len(vals) == B else vals[0]
                 if v >= 0:
-                    f = f * self._leaf_factor(name, v, axis)
+                    factor = factors.get((name, v))
+                    f = f * (self._leaf_factor(name, v, axis) if factor is None else factor)
             if not targets:  # only the evidence probability (the "posterior" is 1 where it is > 0)
                 z[q] = f.sum()
                 probs[q] = 1.0 if z[q] > 0 else 0.0
@@ -417,7 +453,7 @@ class InferenceEngine:
             z[q] = marg.sum()
             if z[q] > 0:
                 probs[q] = marg / z[q]
-        return Posterior(targets, probs, z, tuple(self.schema[t].values for t in targets))
+        return Posterior._owned(targets, probs, z, labels)
 
     def _add_leaf(self, grouped, pids, shape, stacked, liks, B) -> None:
         """Sum leaves (CPTs stacked as (g, q, r)) out against their evidence, into ``grouped``."""
@@ -426,7 +462,10 @@ class InferenceEngine:
         r = stacked.shape[-1]
         limits.check("max_table_size", stacked.shape[0] * stacked.shape[1] * max(B, r),
                      "entries of a leaf factor of exact inference (leaves x parent configurations x batch)")
-        L = np.stack([np.ones((B, r)) if x is None else x for x in liks])  # (g, B, r)
+        L = np.ones((len(liks), B, r))  # (g, B, r): all ones for a leaf without evidence
+        for k, x in enumerate(liks):
+            if x is not None:
+                L[k] = x
         f = np.matmul(stacked, L.transpose(0, 2, 1)).prod(axis=0).reshape(shape + (B,))
         key = pids + (self._batch_id,)
         grouped[key] = grouped[key] * f if key in grouped else f
@@ -443,22 +482,23 @@ class InferenceEngine:
         return self.query_batch(targets, ev, soft, n_queries=1)
 
     def _contract(self, operands, subscripts, out) -> np.ndarray:
-        letters = {i: oe.get_symbol(k) for k, i in enumerate(sorted({i for s in subscripts for i in s} | set(out)))}
-        eq = ",".join("".join(letters[i] for i in s) for s in subscripts) + "->" + "".join(letters[i] for i in out)
         shapes = tuple(np.shape(o) for o in operands)
-        key = (eq, shapes)
+        key = (tuple(subscripts), out, shapes)
         with _EXPRS_LOCK:
             hit = _EXPRS.get(key)
             if hit is not None:
                 _EXPRS.move_to_end(key)
         if hit is None:
+            ids = {i: oe.get_symbol(k) for k, i in enumerate(sorted({i for s in subscripts for i in s} | set(out)))}
+            eq = ",".join("".join(ids[i] for i in s) for s in subscripts) + "->" + "".join(ids[i] for i in out)
             path, info = oe.contract_path(eq, *shapes, shapes=True, optimize="auto")
-            hit = (oe.contract_expression(eq, *shapes, optimize=path), int(info.largest_intermediate))
+            expr = oe.contract_expression(eq, *shapes, optimize=path)
+            hit = (expr, int(info.largest_intermediate), compile_contraction(expr))
             with _EXPRS_LOCK:
                 _EXPRS[key] = hit
                 while len(_EXPRS) > _MAX_CACHED_CONTRACTIONS:
                     _EXPRS.popitem(last=False)
-        expr, largest = hit
+        expr, largest, steps = hit
         from langboot import limits
 
         # The cost of exact inference is the largest intermediate factor: refuse a
@@ -467,4 +507,60 @@ class InferenceEngine:
             "max_table_size", largest,
             "entries of the largest factor of exact inference (batch x joint configurations)",
         )
-        return np.asarray(expr(*operands))  # type: ignore[operator]
+        if steps is None or not all(type(o) is np.ndarray for o in operands):
+            return np.asarray(expr(*operands))  # type: ignore[operator]
+        return np.asarray(run_contraction(steps, operands))
+
+
+def compile_contraction(expr) -> list[tuple] | None:
+    """The steps of an ``opt_einsum`` contraction expression, as the numpy calls it makes.
+
+    ``opt_einsum`` evaluates an expression (numpy arrays, no constants, no keyword
+    arguments) as a list of pairwise steps: ``numpy.tensordot`` (then a transpose where
+    the result's axes are in another order) for the steps it marks for BLAS, else
+    ``numpy.einsum``, each on operands popped from a list in the path's order. The steps
+    here are those calls with their arguments worked out once (the axes, the transpose,
+    the einsum equation in valid letters), so :func:`run_contraction` gives its result to
+    the bit without the per-call parsing. None for an expression of another kind (it is
+    then called as it is).
+    """
+    from opt_einsum import parser
+
+    if getattr(expr, "kwargs", None) or getattr(expr, "_constants_dict", None):
+        return None
+    steps: list[tuple] = []
+    for inds, idx_rm, einsum_str, _, blas_flag in expr.contraction_list:
+        if blas_flag and "EINSUM" not in blas_flag:
+            input_str, results_index = einsum_str.split("->")
+            left, right = input_str.split(",")
+            tensor_result = "".join(c for c in left + right if c not in idx_rm)
+            if idx_rm:
+                pos = sorted((left.find(c), right.find(c)) for c in idx_rm)
+                axes = (tuple(p for p, _ in pos), tuple(q for _, q in pos))
+            else:
+                axes = ((), ())
+            transpose = tuple(map(tensor_result.index, results_index)) if tensor_result != results_index else None
+            steps.append((tuple(inds), None, axes, transpose))
+        else:
+            eq = einsum_str
+            if not parser.has_valid_einsum_chars_only(eq):
+                if "->" not in eq:
+                    eq += "->" + parser.find_output_str(eq)
+                eq = parser.convert_to_valid_einsum_chars(eq)
+            steps.append((tuple(inds), eq, None, None))
+    return steps
+
+
+def run_contraction(steps: list[tuple], operands) -> np.ndarray:
+    """Evaluate the steps of :func:`compile_contraction` on ``operands``."""
+    ops = list(operands)
+    for inds, eq, axes, transpose in steps:
+        tmp = [ops.pop(x) for x in inds]
+        if eq is None:
+            view = np.tensordot(tmp[0], tmp[1], axes=axes)
+            if transpose is not None:
+                view = view.transpose(transpose)
+        else:
+            view = np.einsum(eq, *tmp)
+        ops.append(view)
+    return ops[0]

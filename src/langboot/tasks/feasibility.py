@@ -93,14 +93,65 @@ class Judgement:
 _CACHE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
-def _likelihoods(model) -> tuple[object, WordLikelihoods, RefusalCalibration]:
+@dataclass(frozen=True, eq=False)
+class _Tables:
+    """What every judgement of one calibrated model needs, computed once.
+
+    ``twin`` is the smoothed model (:func:`~langboot.bn.refusal.smoothed_model`); ``wl``
+    and ``affordance_scores`` come from it. It answers by the contraction whatever the
+    model's engine does (the web service's models answer eq. 2 from the core joint):
+    a request's scores are the library's to the bit.
+    """
+
+    twin: object
+    wl: WordLikelihoods
+    cal: RefusalCalibration
+    network: object
+    #: The effect words of each action's usual effects (:func:`afforded`), S of each alone.
+    affordance_words: dict[str, list[int]]
+    affordance_scores: np.ndarray
+    #: The query nodes, and each feature node's value -> index (the nodes after Action).
+    nodes: tuple[str, ...]
+    codes: tuple[tuple[str, dict[str, int]], ...]
+
+    def object_index(self, schema, obj: TableObject) -> tuple[int, ...]:
+        """:func:`_object_index` from the tables (an unknown value raises as ``schema.encode`` does)."""
+        if not self.nodes or self.nodes[0] != "Action":
+            return _object_index(schema, obj)  # raises
+        values = dict(obj.features)
+        out = []
+        for n, code in self.codes:
+            i = code.get(values.get(n))  # type: ignore[arg-type]
+            out.append(schema.encode(n, obj.value(n)) if i is None else i)
+        return tuple(out)
+
+
+def _tables(model) -> _Tables:
     cal = model.refusal_
     hit = _CACHE.get(model)
-    if hit is None or hit[2] is not cal or hit[3] is not model.network_:
+    if hit is None or hit.cal is not cal or hit.network is not model.network_:
+        from langboot.data.lexicon import EFFECT_PHRASES, USUAL_EFFECT
+
         twin = cal.likelihood_model(model)
-        hit = (twin, WordLikelihoods.of(twin), cal, model.network_)
+        wl = WordLikelihoods.of(twin)
+        vocab = set(model.vocabulary)
+        words = {a: [EFFECT_PHRASES[c][0][-1] for c in sorted(USUAL_EFFECT[a])] for a in USUAL_EFFECT}
+        words = {a: [w for w in ws if w in vocab] for a, ws in words.items()}
+        needed = sorted({w for ws in words.values() for w in ws})
+        S = wl.scores(twin, [(w,) for w in needed]) if needed else np.zeros((0,))
+        S.flags.writeable = False
+        schema = model.schema_
+        nodes = query_nodes(schema)
+        codes = tuple((n, {v: i for i, v in enumerate(schema[n].values)}) for n in nodes[1:])
+        hit = _Tables(twin, wl, cal, model.network_,
+                      {a: [needed.index(w) for w in ws] for a, ws in words.items()}, S, nodes, codes)
         _CACHE[model] = hit
-    return hit[0], hit[1], hit[2]
+    return hit
+
+
+def _likelihoods(model) -> tuple[object, WordLikelihoods, RefusalCalibration]:
+    t = _tables(model)
+    return t.twin, t.wl, t.cal
 
 
 def is_calibrated(model) -> bool:
@@ -204,17 +255,23 @@ def judge(model, words: Sequence[str], objects: Sequence[TableObject] | None = N
     if not is_calibrated(model):
         raise ValueError("this model carries no refusal calibration: call model.calibrate_refusal(dataset) "
                          "with the data it was trained on (langboot learn does)")
-    twin, wl, cal = _likelihoods(model)
+    t = _tables(model)
+    twin, wl, cal = t.twin, t.wl, t.cal
     groups = tuple(tuple(g) for g in groups)
     cw = content_words([w for w in words if not any(w in g for g in groups)])
     thr = cal.threshold
     if not cw and not groups:
         return Judgement(NOT_UNDERSTOOD, "no word of the request names an action, an object or an effect the "
                          "robot knows", math.nan, math.nan, thr, ())
-    # Each item: a word, or a family (said if any of its words was), with its own log p(item | x).
-    items: dict[str, np.ndarray] = {w: wl.single[wl.index(w)] for w in cw}
-    items.update({"/".join(g): wl.group(twin, g) for g in groups})
-    best_of = {k: float(v.max()) for k, v in items.items()}
+    # Each item: a word, or a family (said if any of its words was), with its own log p(item | x)
+    # and its best over x (a word's is kept: the max of its table).
+    pos = wl.positions
+    items: dict[str, np.ndarray] = {w: wl.single[pos[w]] for w in cw}
+    best_of = {w: float(wl.best[pos[w]]) for w in cw}
+    for g in groups:
+        key = "/".join(g)
+        items[key] = wl.group(twin, g)
+        best_of[key] = float(items[key].max())
     never = [k for k, b in best_of.items() if not math.isfinite(b)]
     S = wl.reading_scores(twin, cw, groups)
     flat = int(np.argmax(S))
@@ -227,6 +284,7 @@ def judge(model, words: Sequence[str], objects: Sequence[TableObject] | None = N
                          -math.inf, -math.inf, thr, tuple(items), never[0], anywhere,
                          table_scores=tuple((-math.inf,) * n_actions for _ in objects or ()))
     table: tuple[tuple[float, ...], ...] = ()
+    rows: list[tuple[float, int, int, int]] = []
     # The pair a reason speaks of: the most probable one, p(x | W) ~ exp(S) p(x).
     post = S + wl.log_prior
     if objects is None:
@@ -234,13 +292,19 @@ def judge(model, words: Sequence[str], objects: Sequence[TableObject] | None = N
         x_told = tuple(int(i) for i in np.unravel_index(int(np.argmax(post)), S.shape))
     else:
         schema = model.schema_
-        rows, told = [], []
+        n_actions = schema["Action"].cardinality
+        # S and the posterior at (a, f) read from flat lists: the same floats as S[(a,) + f].
+        strides = [math.prod(S.shape[k + 1:]) for k in range(S.ndim)]  # of the C-order flat list
+        flat_S, flat_post = S.ravel().tolist(), post.ravel().tolist()
+        told = []
         for j, o in enumerate(objects):
-            f = _object_index(schema, o)
-            row = tuple(float(S[(a,) + f]) for a in range(schema["Action"].cardinality))
+            f = t.object_index(schema, o)
+            base = sum(i * st for i, st in zip(f, strides[1:], strict=True))
+            at = [base + a * strides[0] for a in range(n_actions)]
+            row = tuple(flat_S[k] for k in at)
             table += (row,)
             rows += [(v, -j, -a, j) for a, v in enumerate(row)]
-            told += [(float(post[(a,) + f]), -j, -a, (a,) + f) for a in range(len(row))]
+            told += [(flat_post[k], -j, -a, (a,) + f) for a, k in enumerate(at)]
         top = max(rows)
         score = top[0]
         pair = (schema["Action"].values[-top[2]], top[3])
@@ -283,21 +347,15 @@ def afforded(model, objects: Sequence[TableObject]) -> tuple[tuple[bool, ...], .
     A grasp of an object that never rose when grasped is not afforded. An action whose
     usual effects have no word in the vocabulary counts as afforded.
     """
-    from langboot.data.lexicon import EFFECT_PHRASES, USUAL_EFFECT
-
     schema = model.schema_
-    _, _, cal = _likelihoods(model)
-    vocab = set(model.vocabulary)
-    words = {a: [EFFECT_PHRASES[c][0][-1] for c in sorted(USUAL_EFFECT[a])] for a in USUAL_EFFECT}
-    words = {a: [w for w in ws if w in vocab] for a, ws in words.items()}
-    needed = sorted({w for ws in words.values() for w in ws})
-    S = request_scores(model, [(w,) for w in needed]) if needed else np.zeros((0,))
+    t = _tables(model)
+    S, thr = t.affordance_scores, t.cal.threshold
     out = []
     for o in objects:
-        f = _object_index(schema, o)
+        f = t.object_index(schema, o)
         row = []
         for ai, a in enumerate(schema["Action"].values):
-            ws = words.get(a, [])
-            row.append(not ws or max(float(S[(needed.index(w), ai) + f]) for w in ws) >= cal.threshold)
+            ks = t.affordance_words.get(a, [])
+            row.append(not ks or max(float(S[(k, ai) + f]) for k in ks) >= thr)
         out.append(tuple(row))
     return tuple(out)
