@@ -81,7 +81,10 @@ class OffscreenCamera:
         size = q.shadowsize
         q.shadowsize = size if shadows else 0
         try:
-            ctx = mj.MjrContext(self._model, mj.mjtFontScale.mjFONTSCALE_150.value)
+            # The smallest font: no text is ever drawn on these images, and the font
+            # textures of mujoco.Renderer's 150 % scale are most of a context's set-up
+            # (about 0.1 s of 0.11 s here); the pixels are the same (tests/world/physics).
+            ctx = mj.MjrContext(self._model, mj.mjtFontScale.mjFONTSCALE_50.value)
         finally:
             q.shadowsize = size
         mj.mjr_setBuffer(mj.mjtFramebuffer.mjFB_OFFSCREEN.value, ctx)
