@@ -78,7 +78,7 @@ def test_the_exported_words_are_the_active_descriptions(store, tmp_path):
     assert corpus.labeled.records()[0][8:] == ["zorp", "rolls", "the", "ball"]
 
 
-def test_langboot_learn_runs_on_an_exported_learner(tmp_path):
+def test_langboot_learn_and_report_run_on_an_exported_learner(tmp_path):
     with TeachStore.open(tmp_path / "t.sqlite") as store:
         _taught(store)
         root = export_learner(store, "robby", tmp_path / "export")
@@ -88,6 +88,11 @@ def test_langboot_learn_runs_on_an_exported_learner(tmp_path):
 
     result = json.loads(r.stdout)["result"]
     assert result["n_examples"] == 120 and result["n_arcs"] > 0
+    # The HTML report runs on it too (no instructions file: the sections that need one are left out).
+    r = run_cli("report", "--data", str(root), "-o", str(tmp_path / "report"))
+    assert r.exit_code == 0, r.stderr
+    page = (tmp_path / "report" / "index.html").read_text(encoding="utf-8")
+    assert "rolls" in page and "120" in page
 
 
 @pytest.mark.shared
