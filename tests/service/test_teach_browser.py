@@ -268,3 +268,38 @@ def test_teach_an_empty_learner(server, browser, microphone):
     assert page.locator("#error").is_hidden(), page.locator("#error").text_content()
     page.close()
     print(f"taught 40 experiences x 3 descriptions through the page in {taught:.1f} s")
+
+
+def test_undo_and_correct_through_the_page(server, browser):
+    # A person's two descriptions of one clip; the second undone, the first corrected, all
+    # by clicking: the page's list and the stored learner say the same.
+    page = browser.new_page()
+    problems: list[str] = []
+    page.on("pageerror", lambda e: problems.append(f"page error: {e}"))
+    page.goto(f"{server.url}/teach", wait_until="load")
+    page.wait_for_function("() => !document.getElementById('next').textContent.startsWith('Loading')")
+    if not page.get_by_label("Name").is_visible():  # closed once a learner exists (the test above)
+        page.get_by_text("Start a new learner").click()
+    page.get_by_label("Name").fill("fixer")
+    page.get_by_role("button", name="Create").click()
+    page.wait_for_function("() => document.getElementById('next').textContent.includes('Put one or more objects')")
+    _act(page, "blue", "small", "circle", "tap", 1)
+    _teach(page, "the robot taps the blue ball", 0)
+    _teach(page, "the robot taps the ball and it flibbers", 1)
+    assert "flibbers" in page.locator("#changes").inner_text()
+    page.get_by_role("button", name="Undo the last description").click()
+    page.wait_for_selector("body[data-shown='3']")
+    assert page.locator("#descriptions li").count() == 1
+    assert "flibbers" not in page.locator("#descriptions").inner_text()
+    page.get_by_role("button", name='Correct "the robot taps the blue ball"').click()
+    page.get_by_label("Corrected text").fill("the robot taps the blue ball and the ball rolls")
+    page.get_by_role("button", name="Save").click()
+    page.wait_for_selector("body[data-shown='4']")
+    assert page.locator("#descriptions li").count() == 1
+    assert "the ball rolls" in page.locator("#descriptions").inner_text()
+    info = httpx.get(f"{server.url}/api/teach/learners/fixer", timeout=30).json()
+    assert [d["text"] for d in info["descriptions"]] == ["the robot taps the blue ball and the ball rolls"]
+    assert info["version"] == 4 and info["n_descriptions"] == 1
+    assert problems == []
+    assert page.locator("#error").is_hidden(), page.locator("#error").text_content()
+    page.close()

@@ -136,6 +136,7 @@ async function loadLearner() {
   $("instruct-link").href = link.href;
   fillWords(info.words);
   showDescriptions(info.descriptions);
+  document.body.dataset.shown = info.version; // the list on the page is this version's (what tests wait for)
   const last = info.experiences[info.experiences.length - 1];
   if (last && (!state.experience || state.experience.learner !== info.name)) showExperience(last);
   if (!last) {
