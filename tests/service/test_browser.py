@@ -269,7 +269,7 @@ def test_recording_shows_the_level_and_the_status_and_streams(page, spoken_instr
     page.get_by_role("button", name="Record instruction").click()
     page.wait_for_function("document.getElementById('record').getAttribute('aria-pressed') === 'true'")
     page.wait_for_selector("#record-level:not([hidden])")
-    page.wait_for_timeout(int((duration + 0.3) * 1000))
+    page.wait_for_timeout(int((duration + 0.8) * 1000))  # the whole utterance, however late capture starts
     page.get_by_role("button", name="Stop and send").click()
     page.wait_for_selector("#speech-result:not([hidden])", timeout=60000)
     levels = page.evaluate("window.__levels")
@@ -298,7 +298,7 @@ def test_push_to_talk_on_the_space_bar(page, spoken_instruction):
     page.locator("h1").click()
     page.keyboard.down("Space")
     page.wait_for_function("document.getElementById('record').getAttribute('aria-pressed') === 'true'")
-    page.wait_for_timeout(int((duration + 0.3) * 1000))
+    page.wait_for_timeout(int((duration + 0.8) * 1000))  # the whole utterance, however late capture starts
     assert page.locator("#record").get_attribute("aria-pressed") == "true"  # key repeats do not stop it
     page.keyboard.up("Space")
     page.wait_for_selector("#speech-result:not([hidden])", timeout=60000)
