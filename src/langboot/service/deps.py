@@ -106,3 +106,21 @@ __all__ = [
     "content_type", "get_actor", "get_limits", "get_recognition", "get_registry", "get_renderer", "get_service",
     "json_body", "upload_body",
 ]
+
+
+async def read_recording(audio, limits: ServiceLimits) -> tuple[bytes, float]:
+    """An uploaded recording's bytes and duration (s), checked before any recognition: a
+    file that is not audio (422 ``bad_audio``) or longer than ``max_audio_seconds`` (422
+    ``audio_too_long``)."""
+    from langboot.service.recognition import audio_info
+    from langboot.speech.audio import AudioError
+
+    data = await audio.read()
+    try:
+        duration, _ = audio_info(data)
+    except AudioError as exc:
+        raise ApiError(422, "bad_audio", f"audio: {exc}", "audio") from None
+    if duration > limits.max_audio_seconds:
+        raise ApiError(422, "audio_too_long",
+                       f"audio: {duration:.1f} s of audio; the limit is {limits.max_audio_seconds:g} s", "audio")
+    return data, duration

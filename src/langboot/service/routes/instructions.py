@@ -19,9 +19,16 @@ from fastapi import APIRouter, File, Form, Response, UploadFile, WebSocket, WebS
 from langboot._io import parse_json
 from langboot.errors import DataFormatError, ExternalToolError, LimitExceededError
 from langboot.service import schemas as S
-from langboot.service.deps import LimitsDep, ModelName, RecognitionDep, ServiceDep, json_body, upload_body
+from langboot.service.deps import (
+    LimitsDep,
+    ModelName,
+    RecognitionDep,
+    ServiceDep,
+    json_body,
+    read_recording,
+    upload_body,
+)
 from langboot.service.errors import ERRORS, ApiError
-from langboot.service.recognition import audio_info
 from langboot.service.registry import ServedModel
 from langboot.service.state import Service
 from langboot.tasks import TableObject, follow_instruction, rescore
@@ -121,16 +128,9 @@ async def speech(
         raise ApiError(422, "invalid_field", "objects: must be a JSON list of object names or mappings",
                        "objects")
     table = service.objects(served, listed)
-    data = await audio.read()
+    data, _ = await read_recording(audio, limits)
     from langboot.speech.audio import AudioError
 
-    try:
-        duration, _ = audio_info(data)
-    except AudioError as exc:
-        raise ApiError(422, "bad_audio", f"audio: {exc}", "audio") from None
-    if duration > limits.max_audio_seconds:
-        raise ApiError(422, "audio_too_long",
-                       f"audio: {duration:.1f} s of audio; the limit is {limits.max_audio_seconds:g} s", "audio")
     if service.pending_audio >= limits.max_pending_audio:
         raise ApiError(503, "busy", f"{service.pending_audio} recordings are waiting for the recognizer (the "
                        f"limit is {limits.max_pending_audio}); try again in a few seconds")

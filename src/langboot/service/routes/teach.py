@@ -24,7 +24,7 @@ from fastapi.responses import FileResponse, JSONResponse, Response
 from pydantic import BaseModel, ConfigDict, Field
 
 from langboot._json import to_jsonable
-from langboot.service.deps import LimitsDep, RecognitionDep, ServiceDep, json_body, upload_body
+from langboot.service.deps import LimitsDep, RecognitionDep, ServiceDep, json_body, read_recording, upload_body
 from langboot.service.errors import ERRORS, ApiError
 from langboot.service.teach import TeachDep, TeachService, TeachWriterDep, model_name
 
@@ -267,17 +267,9 @@ async def describe_spoken(
 ) -> dict:
     """Say what happened (spoken): recognized, the hypothesis chosen in context, stored with audio and N-best."""
     from langboot.data.vocabulary import PAPER_VOCABULARY
-    from langboot.service.recognition import audio_info
+    data, _ = await read_recording(audio, limits)
     from langboot.speech.audio import AudioError
 
-    data = await audio.read()
-    try:
-        duration, _ = audio_info(data)
-    except AudioError as exc:
-        raise ApiError(422, "bad_audio", f"audio: {exc}", "audio") from None
-    if duration > limits.max_audio_seconds:
-        raise ApiError(422, "audio_too_long",
-                       f"audio: {duration:.1f} s of audio; the limit is {limits.max_audio_seconds:g} s", "audio")
     await _thread(teach.teacher.store.experience, learner, experience)  # 404 before recognizing
     if service.pending_audio >= limits.max_pending_audio:
         raise ApiError(503, "busy", f"{service.pending_audio} recordings are waiting for the recognizer; try "

@@ -349,62 +349,25 @@ async function showWord() {
   showTables(word, d.before, d.after);
 }
 
-// -- speaking: WebAudio samples -> 16-bit PCM WAV ---------------------------------------------
-const recorder = { context: null, stream: null, node: null, chunks: [], timer: null };
-
-function encodeWav(chunks, rate) {
-  const n = chunks.reduce((s, c) => s + c.length, 0);
-  const buffer = new ArrayBuffer(44 + 2 * n);
-  const v = new DataView(buffer);
-  const text = (o, s) => { for (let i = 0; i < s.length; i++) v.setUint8(o + i, s.charCodeAt(i)); };
-  text(0, "RIFF"); v.setUint32(4, 36 + 2 * n, true); text(8, "WAVE");
-  text(12, "fmt "); v.setUint32(16, 16, true); v.setUint16(20, 1, true); v.setUint16(22, 1, true);
-  v.setUint32(24, rate, true); v.setUint32(28, 2 * rate, true); v.setUint16(32, 2, true); v.setUint16(34, 16, true);
-  text(36, "data"); v.setUint32(40, 2 * n, true);
-  let o = 44;
-  for (const c of chunks) {
-    for (let i = 0; i < c.length; i++, o += 2) {
-      const s = Math.max(-1, Math.min(1, c[i]));
-      v.setInt16(o, s < 0 ? s * 0x8000 : s * 0x7fff, true);
-    }
-  }
-  return new Blob([buffer], { type: "audio/wav" });
-}
+// -- speaking: the shared recorder (static/voice.js) records a WAV, uploaded with the write ----
+const recorder = LangbootVoice.createRecorder({ maxSeconds: 14, onAutoStop: () => run(stopRecording) });
 
 async function startRecording() {
   if (!state.experience) { showError("Let the robot act first (2): there is nothing to describe yet."); return; }
-  const stream = await navigator.mediaDevices.getUserMedia({
-    audio: { channelCount: 1, echoCancellation: false, noiseSuppression: false, autoGainControl: false },
-  });
-  const context = new AudioContext();
-  await context.audioWorklet.addModule("/static/recorder-worklet.js");
-  const source = context.createMediaStreamSource(stream);
-  const node = new AudioWorkletNode(context, "recorder-processor");
-  const mute = context.createGain();
-  mute.gain.value = 0;
-  Object.assign(recorder, { context, stream, node, chunks: [] });
-  node.port.onmessage = (e) => recorder.chunks.push(e.data);
-  source.connect(node).connect(mute).connect(context.destination);
+  await recorder.start();
   $("record").setAttribute("aria-pressed", "true");
   $("record").textContent = "Stop and send";
   $("record-status").textContent = "Recording… say what happened, then press Stop and send.";
-  recorder.timer = setTimeout(() => run(stopRecording), 14000);
 }
 
 async function stopRecording() {
-  if (!recorder.context) return;
-  clearTimeout(recorder.timer);
-  const { context, stream, node, chunks } = recorder;
-  Object.assign(recorder, { context: null, stream: null, node: null, chunks: [] });
-  node.port.onmessage = null;
-  stream.getTracks().forEach((t) => t.stop());
-  const rate = context.sampleRate;
-  await context.close();
+  const recording = await recorder.stop();
+  if (!recording) return;
   $("record").setAttribute("aria-pressed", "false");
   $("record").textContent = "Say it instead";
   $("record-status").textContent = "Recognizing…";
   const form = new FormData();
-  form.append("audio", encodeWav(chunks, rate), "description.wav");
+  form.append("audio", recording.wav, "description.wav");
   form.append("version", String(state.version));
   form.append("request_id", newRequestId());
   try {
@@ -436,7 +399,7 @@ function showHeard(r) {
   $("nbest").querySelector("tbody").replaceChildren(...rows);
 }
 
-function toggleRecording() { return recorder.context ? stopRecording() : startRecording(); }
+function toggleRecording() { return recorder.recording ? stopRecording() : startRecording(); }
 
 // -- start ---------------------------------------------------------------------------------
 document.addEventListener("DOMContentLoaded", () => {
