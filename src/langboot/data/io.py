@@ -142,32 +142,33 @@ def _read_table(path: Path, schema: Schema, names: Sequence[str], lead: int) -> 
     limits.check("max_table_size", (len(lines) - 1) * len(names), "cells of the table (rows x columns)", path=path)
     variables = [schema[n] for n in names]
     lookup = [{value: i for i, value in enumerate(v.values)} for v in variables]
-    data = np.empty((len(lines) - 1, len(names)), dtype=np.int64)
+    rows: list[list[int]] = []
     leads = []
     for i, line in enumerate(lines[1:]):
-        n = i + 2
         f = [x.strip() for x in _fields(line)]
         if len(f) != expected:
             what = "truncated row" if len(f) < expected else "too many columns"
             raise DataFormatError(
                 f"{what}: {len(f)} columns, expected {expected}",
                 path=path,
-                line=n,
+                line=i + 2,
                 column=min(len(f), expected) + 1 if len(f) < expected else expected + 1,
             )
         leads.append("\t".join(f[:lead]))
-        for j, (value, table) in enumerate(zip(f[lead:], lookup, strict=True)):
-            try:
-                data[i, j] = table[value]
-            except KeyError:
-                v = variables[j]
-                raise DataFormatError(
-                    f"unknown value {_short(value)} of node {v.name!r} (known: {', '.join(v.values[:12])}"
-                    f"{', ...' if len(v.values) > 12 else ''})",
-                    path=path,
-                    line=n,
-                    column=lead + j + 1,
-                ) from None
+        try:  # one list per row, one array at the end: a cell at a time is 3x slower
+            rows.append([table[value] for value, table in zip(f[lead:], lookup, strict=True)])
+        except KeyError:
+            j, value = next((j, value) for j, (value, table) in enumerate(zip(f[lead:], lookup, strict=True))
+                            if value not in table)
+            v = variables[j]
+            raise DataFormatError(
+                f"unknown value {_short(value)} of node {v.name!r} (known: {', '.join(v.values[:12])}"
+                f"{', ...' if len(v.values) > 12 else ''})",
+                path=path,
+                line=i + 2,
+                column=lead + j + 1,
+            ) from None
+    data = np.array(rows, dtype=np.int64).reshape(len(rows), len(names))
     return leads, data
 
 

@@ -163,11 +163,63 @@ def test_segmentation_and_depth_first_then_colour_as_mujocos_renderer():
         shape = world.camera_settings.track
         rgb, depth, ids = _renderer_images(world, shape)
         seg2, depth2 = world.render_segmentation_and_depth(shape)
-        assert not world._view._shadows  # no shadow map was made for these
+        assert not world._view._full  # no shadow map nor multisampling was made for these
         np.testing.assert_array_equal(seg2, ids)
         np.testing.assert_array_equal(depth2, depth)
         np.testing.assert_array_equal(world.render(shape), rgb)
-        assert world._view._shadows
+        assert world._view._full
+
+
+def test_the_plain_context_segments_random_tables_as_mujocos_multisampled_renderer():
+    # Segmentation and depth are drawn with a plain render context (no shadow map, no
+    # multisampling); on random tables, with the hand moved and the objects in motion,
+    # they are mujoco.Renderer's pixel for pixel, although its context is multisampled.
+    import mujoco
+
+    from langboot.world.physics import ALL_OBJECTS
+    from langboot.world.physics.world import PhysicsWorld
+
+    rng = np.random.default_rng(20261218)
+    with contextlib.closing(PhysicsWorld(camera=True)) as world:
+        m = world.model
+        assert m.vis.quality.offsamples > 0 and m.vis.quality.shadowsize > 0  # the reference uses both
+        cam = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_CAMERA, "eye")
+        shapes = (world.camera_settings.track, world.camera_settings.still)
+        renderers = {shape: mujoco.Renderer(m, *shape) for shape in shapes}
+        compared = 0
+        try:
+            for _ in range(8):
+                kinds = rng.choice(len(ALL_OBJECTS), size=int(rng.integers(1, 3)), replace=False)
+                # the table is x -0.3..0.3, y -0.05..0.25; two objects stand on either side
+                world.reset([Placement(ALL_OBJECTS[int(k)], float(rng.uniform(-0.25, -0.05) + 0.3 * i),
+                                       float(rng.uniform(0.0, 0.2)), float(rng.uniform(0, 3)))
+                             for i, k in enumerate(kinds)], rng)
+                world.data.qpos[world._jnt["hand_x"]] += rng.uniform(-0.1, 0.1)
+                world.data.qpos[world._jnt["hand_z"]] += rng.uniform(-0.2, 0.0)
+                for _ in range(int(rng.integers(0, 60))):
+                    mujoco.mj_step(m, world.data)
+                mujoco.mj_forward(m, world.data)
+                for shape, r in renderers.items():
+                    r.enable_depth_rendering()
+                    r.update_scene(world.data, camera=cam)
+                    depth = r.render()
+                    r.disable_depth_rendering()
+                    r.enable_segmentation_rendering()
+                    r.update_scene(world.data, camera=cam)
+                    r.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = False
+                    r.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = False
+                    seg = r.render()
+                    r.disable_segmentation_rendering()
+                    ids = seg[:, :, 0].astype(np.int64)
+                    ids[seg[:, :, 1] != int(mujoco.mjtObj.mjOBJ_GEOM)] = -1
+                    got_ids, got_depth = world.render_segmentation_and_depth(shape)
+                    np.testing.assert_array_equal(got_ids, ids)
+                    np.testing.assert_array_equal(got_depth, depth)
+                    compared += 1
+        finally:
+            for r in renderers.values():
+                r.close()
+        assert compared == 16 and not world._view._full
 
 
 def test_one_camera_renders_every_size_as_mujocos_renderer_does(camera_world):

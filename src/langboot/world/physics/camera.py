@@ -7,9 +7,12 @@ and its tracking frames at 60 x 80 paid for two. :class:`OffscreenCamera` keeps 
 each and renders any size that fits its offscreen framebuffer into a viewport of that
 size, with the steps of ``mujoco.Renderer`` (MuJoCo 3-4: the same scene update, the
 same segmentation and depth conversions), so the images are the same pixels. The render
-context is first made without the model's shadow map (4096 x 4096, most of the context's
-cost), which segmentation and depth do not draw, and made again with it at the first
-colour image.
+context is first made *plain*: without the model's shadow map (4096 x 4096, most of the
+context's cost) and without multisampling, neither of which a segmentation drawing uses
+(it draws flat id colours with multisampling off, so every sample of a pixel is the
+pixel's), and made again with both at the first colour or depth-only image. A plain
+context saves the resolve of the multisampled buffer at every read, about a third of a
+tracking frame's cost with llvmpipe.
 """
 
 from __future__ import annotations
@@ -43,7 +46,7 @@ class OffscreenCamera:
         self._model = model
         self._gl: Any = None
         self._ctx: Any = None
-        self._shadows = False
+        self._full = False  # the context has the shadow map and multisampling
         self._size = (0, 0)
         self._scene = mj.MjvScene(model=model, maxgeom=max_geom)
         self._option = mj.MjvOption()
@@ -58,7 +61,7 @@ class OffscreenCamera:
             raise RuntimeError("mujoco found no OpenGL backend (set MUJOCO_GL to egl or osmesa)")
         self._gl = gl_context.GLContext(g.offwidth, g.offheight)
         self._gl.make_current()
-        self._context(g.offheight, g.offwidth, shadows=False)  # fails here when there is no OpenGL
+        self._context(g.offheight, g.offwidth, full=False)  # fails here when there is no OpenGL
 
     @property
     def scene(self):
@@ -66,30 +69,32 @@ class OffscreenCamera:
         :meth:`render`)."""
         return self._scene
 
-    def _context(self, h: int, w: int, shadows: bool) -> Any:
-        """The render context, made when first needed: with the model's shadow map only
-        once a colour image is asked for (segmentation and depth draw no shadows, and the
-        4096-pixel map is most of the context's cost), larger when the image is."""
+    def _context(self, h: int, w: int, full: bool) -> Any:
+        """The render context, made when first needed: with the model's shadow map and
+        multisampling (``full``) only once an image that uses them is asked for (a
+        segmentation drawing uses neither, and the 4096-pixel map is most of the
+        context's cost), larger when the image is."""
         if self._gl is None:
             raise RuntimeError("the camera was closed")
-        if self._ctx is not None and h <= self._size[0] and w <= self._size[1] and (self._shadows or not shadows):
+        if self._ctx is not None and h <= self._size[0] and w <= self._size[1] and (self._full or not full):
             return self._ctx
         mj, g, q = self._mj, self._model.vis.global_, self._model.vis.quality
         self._free_context()
         g.offwidth, g.offheight = max(w, g.offwidth), max(h, g.offheight)
         self._gl.make_current()
-        size = q.shadowsize
-        q.shadowsize = size if shadows else 0
+        size, samples = q.shadowsize, q.offsamples
+        if not full:
+            q.shadowsize = q.offsamples = 0
         try:
             # The smallest font: no text is ever drawn on these images, and the font
             # textures of mujoco.Renderer's 150 % scale are most of a context's set-up
             # (about 0.1 s of 0.11 s here); the pixels are the same (tests/world/physics).
             ctx = mj.MjrContext(self._model, mj.mjtFontScale.mjFONTSCALE_50.value)
         finally:
-            q.shadowsize = size
+            q.shadowsize, q.offsamples = size, samples
         mj.mjr_setBuffer(mj.mjtFramebuffer.mjFB_OFFSCREEN.value, ctx)
         ctx.readDepthMap = mj.mjtDepthMap.mjDEPTH_ZEROFAR
-        self._ctx, self._shadows, self._size = ctx, shadows, (g.offheight, g.offwidth)
+        self._ctx, self._full, self._size = ctx, full, (g.offheight, g.offwidth)
         return ctx
 
     def update(self, data: Any) -> None:
@@ -126,7 +131,7 @@ class OffscreenCamera:
     def _draw(self, shape: tuple[int, int], *, ids: bool, rgb: bool, depth: bool):
         mj = self._mj
         h, w = int(shape[0]), int(shape[1])
-        ctx = self._context(h, w, shadows=not ids)
+        ctx = self._context(h, w, full=not ids)
         flags = self._scene.flags.copy()
         try:
             if ids:  # as mujoco.Renderer draws segmentation and depth
