@@ -170,19 +170,31 @@ def test_segmentation_and_depth_first_then_colour_as_mujocos_renderer():
         assert world._view._full
 
 
-def test_the_plain_context_segments_random_tables_as_mujocos_multisampled_renderer():
+@pytest.mark.parametrize("textures", ["the scene's own", "a skybox and a checked floor as well"])
+def test_the_plain_context_segments_random_tables_as_mujocos_multisampled_renderer(textures, tmp_path):
     # Segmentation and depth are drawn with a plain render context (no shadow map, no
-    # multisampling); on random tables, with the hand moved and the objects in motion,
-    # they are mujoco.Renderer's pixel for pixel, although its context is multisampled.
+    # multisampling, set up from the scene compiled without its textures); on random
+    # tables, with the hand moved and the objects in motion, they are mujoco.Renderer's
+    # pixel for pixel, although its context is multisampled and has every texture.
     import mujoco
 
     from langboot.world.physics import ALL_OBJECTS
+    from langboot.world.physics.scene import DEFAULT_SCENE
     from langboot.world.physics.world import PhysicsWorld
 
+    scene = DEFAULT_SCENE
+    if textures != "the scene's own":
+        scene = tmp_path / "scene.xml"
+        scene.write_text(DEFAULT_SCENE.read_text().replace("<asset>", """<asset>
+    <texture name="sky" type="skybox" builtin="gradient" rgb1="0.3 0.5 0.7" rgb2="0 0 0" width="64" height="64"/>
+    <texture name="checks" type="2d" builtin="checker" rgb1="0.2 0.2 0.2" rgb2="0.6 0.6 0.6" width="64" height="64"/>
+""").replace('<material name="floor" rgba="0.25 0.25 0.27 1"/>',
+             '<material name="floor" texture="checks" texrepeat="8 8" rgba="0.25 0.25 0.27 1"/>'))
     rng = np.random.default_rng(20261218)
-    with contextlib.closing(PhysicsWorld(camera=True)) as world:
+    with contextlib.closing(PhysicsWorld(scene, camera=True)) as world:
         m = world.model
         assert m.vis.quality.offsamples > 0 and m.vis.quality.shadowsize > 0  # the reference uses both
+        assert m.ntex == (1 if scene == DEFAULT_SCENE else 3) and world.scene.untextured.ntex == 0
         cam = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_CAMERA, "eye")
         shapes = (world.camera_settings.track, world.camera_settings.still)
         renderers = {shape: mujoco.Renderer(m, *shape) for shape in shapes}

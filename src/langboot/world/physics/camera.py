@@ -12,7 +12,10 @@ context's cost) and without multisampling, neither of which a segmentation drawi
 (it draws flat id colours with multisampling off, so every sample of a pixel is the
 pixel's), and made again with both at the first colour or depth-only image. A plain
 context saves the resolve of the multisampled buffer at every read, about a third of a
-tracking frame's cost with llvmpipe.
+tracking frame's cost with llvmpipe. It is made from the model compiled without its
+textures when one is given (``plain_model``): a segmentation drawing samples no texture,
+and the first texture a process uploads costs about 0.09 s with llvmpipe (it compiles the
+shader that makes the texture's mipmaps), most of a first context's cost.
 """
 
 from __future__ import annotations
@@ -39,11 +42,16 @@ class OffscreenCamera:
         render context.
     max_geom : int
         Geoms the scene can hold (``mujoco.Renderer``'s default).
+    plain_model : mujoco.MjModel, optional
+        ``model`` compiled without its textures, for the plain context of segmentation
+        drawings (default: ``model`` itself).
     """
 
-    def __init__(self, mj: Any, model: Any, camera_id: int, shape: tuple[int, int], max_geom: int = 10000) -> None:
+    def __init__(self, mj: Any, model: Any, camera_id: int, shape: tuple[int, int], max_geom: int = 10000,
+                 plain_model: Any = None) -> None:
         self._mj = mj
         self._model = model
+        self._plain_model = model if plain_model is None else plain_model
         self._gl: Any = None
         self._ctx: Any = None
         self._full = False  # the context has the shadow map and multisampling
@@ -82,16 +90,21 @@ class OffscreenCamera:
         self._free_context()
         g.offwidth, g.offheight = max(w, g.offwidth), max(h, g.offheight)
         self._gl.make_current()
+        source = self._model if full else self._plain_model
+        if source is not self._model:  # the same buffers as the model's own
+            source.vis.global_.offwidth, source.vis.global_.offheight = g.offwidth, g.offheight
+        qs = source.vis.quality
         size, samples = q.shadowsize, q.offsamples
-        if not full:
-            q.shadowsize = q.offsamples = 0
+        qs.shadowsize, qs.offsamples = (size, samples) if full else (0, 0)
         try:
             # The smallest font: no text is ever drawn on these images, and the font
-            # textures of mujoco.Renderer's 150 % scale are most of a context's set-up
-            # (about 0.1 s of 0.11 s here); the pixels are the same (tests/world/physics).
-            ctx = mj.MjrContext(self._model, mj.mjtFontScale.mjFONTSCALE_50.value)
+            # textures of mujoco.Renderer's 150 % scale cost more than the rest of a
+            # context's set-up but its texture; the pixels are the same (tests/world/physics).
+            ctx = mj.MjrContext(source, mj.mjtFontScale.mjFONTSCALE_50.value)
         finally:
             q.shadowsize, q.offsamples = size, samples
+            if source is not self._model:
+                qs.shadowsize, qs.offsamples = size, samples
         mj.mjr_setBuffer(mj.mjtFramebuffer.mjFB_OFFSCREEN.value, ctx)
         ctx.readDepthMap = mj.mjtDepthMap.mjDEPTH_ZEROFAR
         self._ctx, self._full, self._size = ctx, full, (g.offheight, g.offwidth)

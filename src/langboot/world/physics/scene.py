@@ -54,6 +54,10 @@ class SceneModel:
     Attributes
     ----------
     model : mujoco.MjModel
+    untextured : mujoco.MjModel or None
+        The same model compiled without its textures (None when it has none): what the
+        camera's segmentation drawings are set up from, since they sample no texture
+        (:mod:`langboot.world.physics.camera`).
     path : Path
         The scene file.
     objects : tuple of PhysicalObject
@@ -75,6 +79,7 @@ class SceneModel:
     nominal_inertia: dict
     nominal_friction: dict
     nominal_light: np.ndarray
+    untextured: Any = None
 
 
 def load_scene(path: str | Path | None = None) -> SceneModel:
@@ -119,6 +124,13 @@ def load_scene(path: str | Path | None = None) -> SceneModel:
         model = spec.compile()
     except Exception as exc:
         raise SceneError(f"{path}: the MJCF model fails to compile: {exc}") from None
+    untextured = None
+    if model.ntex:  # the same model without its textures (the camera's segmentation set-up)
+        for texture in list(spec.textures):
+            spec.delete(texture)
+        for material in spec.materials:
+            material.textures = [""] * len(material.textures)
+        untextured = spec.compile()
     kinds = {"joint": mujoco.mjtObj.mjOBJ_JOINT, "actuator": mujoco.mjtObj.mjOBJ_ACTUATOR,
              "sensor": mujoco.mjtObj.mjOBJ_SENSOR, "camera": mujoco.mjtObj.mjOBJ_CAMERA,
              "body": mujoco.mjtObj.mjOBJ_BODY}
@@ -138,4 +150,4 @@ def load_scene(path: str | Path | None = None) -> SceneModel:
         inertia[obj] = model.body_inertia[b].copy()
         friction[obj] = model.geom_friction[g].copy()
     return SceneModel(model, path, ALL_OBJECTS, body_ids, geom_ids, qadr, dadr, parked, mass, inertia, friction,
-                      model.light_diffuse.copy())
+                      model.light_diffuse.copy(), untextured)

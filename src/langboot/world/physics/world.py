@@ -221,7 +221,8 @@ class PhysicsWorld:
             cs = self.camera_settings
             largest = (max(cs.still[0], cs.track[0], cs.video[0]), max(cs.still[1], cs.track[1], cs.video[1]))
             try:
-                self._view = OffscreenCamera(self._mj, self.model, self._cam, largest)
+                self._view = OffscreenCamera(self._mj, self.model, self._cam, largest,
+                                             plain_model=self.scene.untextured)
             except Exception as exc:  # no GL context: EGL/OSMesa missing or broken
                 raise RenderingUnavailableError(f"{type(exc).__name__}: {exc}") from None
         return self._view
