@@ -122,3 +122,27 @@ def test_node_clusters_bad_inputs():
         nc.predict(np.ones((1, 4)))
     with pytest.raises(ValueError, match="the Contact descriptors have 2 columns; the clusters were fitted on 3"):
         NodeClusters("Contact", centers, ("a", "b")).predict(np.ones((1, 2)))
+
+
+@pytest.mark.parametrize("bad, message, where", [
+    ("x1", "not a number: 'x1'", (3, 3)),
+    ("nan", "not a finite number: 'nan'", (3, 3)),
+    ("-inf", "not a finite number: '-inf'", (3, 3)),
+])
+def test_a_bad_descriptor_is_named_by_line_and_column_the_first_in_row_order(tmp_path, simulation, bad, message,
+                                                                              where):
+    from langboot.errors import DataFormatError
+
+    path = tmp_path / "descriptors.txt"
+    write_descriptors(simulation.descriptors, simulation.ids, path)
+    lines = path.read_text().splitlines()
+    cells = lines[2].split("\t")
+    cells[2] = bad  # line 3, column 3 (the id is column 1)
+    lines[2] = "\t".join(cells)
+    later = lines[5].split("\t")
+    later[1] = "oops"  # a later row's fault is not the one reported
+    lines[5] = "\t".join(later)
+    path.write_text("\n".join(lines) + "\n")
+    with pytest.raises(DataFormatError, match=message) as err:
+        read_descriptors(path)
+    assert (err.value.line, err.value.column) == where

@@ -7,6 +7,7 @@ One matrix per perceived node (the paper's section IV-A; the columns are
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -156,6 +157,14 @@ def write_descriptors(descriptors: Descriptors, ids: Sequence[str], path: str | 
             fh.write("\t".join([eid] + [f"{x:.6g}" for x in row]) + "\n")
 
 
+def _is_float(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
 def read_descriptors(path: str | Path) -> tuple[tuple[str, ...], Descriptors]:
     """Read a table written by :func:`write_descriptors`; returns (ids, descriptors)."""
     from langboot import limits
@@ -182,16 +191,16 @@ def read_descriptors(path: str | Path) -> tuple[tuple[str, ...], Descriptors]:
         f = line.split("\t")
         if len(f) != len(expected):
             raise DataFormatError(f"{len(f)} columns, expected {len(expected)}", path=path, line=n)
-        row = []
-        for j, x in enumerate(f[1:], start=2):
-            try:
-                v = float(x)
-            except ValueError:
-                shown = repr(x) if len(x) <= 40 else repr(x[:40]) + f"... ({len(x)} characters)"
-                raise DataFormatError(f"not a number: {shown}", path=path, line=n, column=j) from None
-            if not np.isfinite(v):
-                raise DataFormatError(f"not a finite number: {x!r}", path=path, line=n, column=j)
-            row.append(v)
+        try:  # a row at a time; the cell at fault is looked for only when there is one
+            row = list(map(float, f[1:]))
+        except ValueError:
+            j, x = next((j, x) for j, x in enumerate(f[1:], start=2) if not _is_float(x))
+            shown = repr(x) if len(x) <= 40 else repr(x[:40]) + f"... ({len(x)} characters)"
+            raise DataFormatError(f"not a number: {shown}", path=path, line=n, column=j) from None
+        if not all(map(math.isfinite, row)):
+            j, x = next((j, x) for j, (x, v) in enumerate(zip(f[1:], row, strict=True), start=2)
+                        if not math.isfinite(v))
+            raise DataFormatError(f"not a finite number: {x!r}", path=path, line=n, column=j)
         rows.append(row)
         ids.append(f[0])
     m = np.asarray(rows, dtype=float).reshape(len(rows), len(expected) - 1)

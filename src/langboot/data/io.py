@@ -16,6 +16,7 @@ from __future__ import annotations
 import os
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
+from operator import getitem
 from pathlib import Path
 
 import numpy as np
@@ -145,7 +146,7 @@ def _read_table(path: Path, schema: Schema, names: Sequence[str], lead: int) -> 
     rows: list[list[int]] = []
     leads = []
     for i, line in enumerate(lines[1:]):
-        f = [x.strip() for x in _fields(line)]
+        f = list(map(str.strip, _fields(line)))
         if len(f) != expected:
             what = "truncated row" if len(f) < expected else "too many columns"
             raise DataFormatError(
@@ -155,8 +156,8 @@ def _read_table(path: Path, schema: Schema, names: Sequence[str], lead: int) -> 
                 column=min(len(f), expected) + 1 if len(f) < expected else expected + 1,
             )
         leads.append("\t".join(f[:lead]))
-        try:  # one list per row, one array at the end: a cell at a time is 3x slower
-            rows.append([table[value] for value, table in zip(f[lead:], lookup, strict=True)])
+        try:  # one list per row (the lengths agree), one array at the end: 3x faster than a cell at a time
+            rows.append(list(map(getitem, lookup, f[lead:])))
         except KeyError:
             j, value = next((j, value) for j, (value, table) in enumerate(zip(f[lead:], lookup, strict=True))
                             if value not in table)
