@@ -163,19 +163,22 @@ def test_segmentation_and_depth_first_then_colour_as_mujocos_renderer():
         shape = world.camera_settings.track
         rgb, depth, ids = _renderer_images(world, shape)
         seg2, depth2 = world.render_segmentation_and_depth(shape)
-        assert not world._view._full  # no shadow map nor multisampling was made for these
+        assert set(world._view._contexts) == {"plain"}  # no shadow map nor multisampling was made for these
         np.testing.assert_array_equal(seg2, ids)
         np.testing.assert_array_equal(depth2, depth)
         np.testing.assert_array_equal(world.render(shape), rgb)
-        assert world._view._full
+        assert set(world._view._contexts) == {"plain", "full"}
+        # and segmentation is drawn with the plain one again, after the colour image
+        np.testing.assert_array_equal(world.render_segmentation_and_depth(shape)[0], ids)
 
 
 @pytest.mark.parametrize("textures", ["the scene's own", "a skybox and a checked floor as well"])
 def test_the_plain_context_segments_random_tables_as_mujocos_multisampled_renderer(textures, tmp_path):
     # Segmentation and depth are drawn with a plain render context (no shadow map, no
-    # multisampling, set up from the scene compiled without its textures); on random
-    # tables, with the hand moved and the objects in motion, they are mujoco.Renderer's
-    # pixel for pixel, although its context is multisampled and has every texture.
+    # multisampling, set up from the scene compiled without its textures), colour with the
+    # full one, turn about; on random tables, with the hand moved and the objects in
+    # motion, every image is mujoco.Renderer's pixel for pixel, although its context is
+    # multisampled and has every texture.
     import mujoco
 
     from langboot.world.physics import ALL_OBJECTS
@@ -212,6 +215,8 @@ def test_the_plain_context_segments_random_tables_as_mujocos_multisampled_render
                     mujoco.mj_step(m, world.data)
                 mujoco.mj_forward(m, world.data)
                 for shape, r in renderers.items():
+                    r.update_scene(world.data, camera=cam)
+                    np.testing.assert_array_equal(world.render(shape), r.render())  # colour: the full context
                     r.enable_depth_rendering()
                     r.update_scene(world.data, camera=cam)
                     depth = r.render()
@@ -231,7 +236,7 @@ def test_the_plain_context_segments_random_tables_as_mujocos_multisampled_render
         finally:
             for r in renderers.values():
                 r.close()
-        assert compared == 16 and not world._view._full
+        assert compared == 16 and set(world._view._contexts) == {"plain", "full"}
 
 
 def test_one_camera_renders_every_size_as_mujocos_renderer_does(camera_world):

@@ -6,16 +6,18 @@
 and its tracking frames at 60 x 80 paid for two. :class:`OffscreenCamera` keeps one of
 each and renders any size that fits its offscreen framebuffer into a viewport of that
 size, with the steps of ``mujoco.Renderer`` (MuJoCo 3-4: the same scene update, the
-same segmentation and depth conversions), so the images are the same pixels. The render
-context is first made *plain*: without the model's shadow map (4096 x 4096, most of the
-context's cost) and without multisampling, neither of which a segmentation drawing uses
-(it draws flat id colours with multisampling off, so every sample of a pixel is the
-pixel's), and made again with both at the first colour or depth-only image. A plain
-context saves the resolve of the multisampled buffer at every read, about a third of a
-tracking frame's cost with llvmpipe. It is made from the model compiled without its
-textures when one is given (``plain_model``): a segmentation drawing samples no texture,
-and the first texture a process uploads costs about 0.09 s with llvmpipe (it compiles the
-shader that makes the texture's mipmaps), most of a first context's cost.
+same segmentation and depth conversions), so the images are the same pixels.
+
+Segmentation drawings have a render context of their own, a *plain* one: without the
+model's shadow map (4096 x 4096) and without multisampling, neither of which such a
+drawing uses (it draws flat id colours with multisampling off, so every sample of a pixel
+is the pixel's), set up from the model compiled without its textures when one is given
+(``plain_model``: it samples no texture either). Colour and depth-only images have the
+*full* context, made at the first one. With llvmpipe (software OpenGL) the plain context
+saves the resolve of the multisampled buffer at every read, about a third of a tracking
+frame's cost, and a command that only segments never pays for the full one: the first
+texture a process uploads costs about 0.09 s (llvmpipe compiles the shader that makes its
+mipmaps), the shadow map most of the rest.
 """
 
 from __future__ import annotations
@@ -53,9 +55,9 @@ class OffscreenCamera:
         self._model = model
         self._plain_model = model if plain_model is None else plain_model
         self._gl: Any = None
-        self._ctx: Any = None
-        self._full = False  # the context has the shadow map and multisampling
-        self._size = (0, 0)
+        # "plain" (segmentation) and "full" (colour, depth): context and (height, width)
+        self._contexts: dict[str, tuple[Any, tuple[int, int]]] = {}
+        self._current = ""  # the context that drew last
         self._scene = mj.MjvScene(model=model, maxgeom=max_geom)
         self._option = mj.MjvOption()
         self._camera = mj.MjvCamera()
@@ -78,16 +80,21 @@ class OffscreenCamera:
         return self._scene
 
     def _context(self, h: int, w: int, full: bool) -> Any:
-        """The render context, made when first needed: with the model's shadow map and
-        multisampling (``full``) only once an image that uses them is asked for (a
-        segmentation drawing uses neither, and the 4096-pixel map is most of the
-        context's cost), larger when the image is."""
+        """The full or the plain render context for an image of (``h``, ``w``), made when
+        first needed and again, larger, when the image does not fit."""
         if self._gl is None:
             raise RuntimeError("the camera was closed")
-        if self._ctx is not None and h <= self._size[0] and w <= self._size[1] and (self._full or not full):
-            return self._ctx
-        mj, g, q = self._mj, self._model.vis.global_, self._model.vis.quality
-        self._free_context()
+        mj = self._mj
+        kind = "full" if full else "plain"
+        have = self._contexts.get(kind)
+        if have is not None and h <= have[1][0] and w <= have[1][1]:
+            if self._current != kind:  # the other context drew last: draw into this one's buffer
+                self._gl.make_current()
+                mj.mjr_setBuffer(mj.mjtFramebuffer.mjFB_OFFSCREEN.value, have[0])
+                self._current = kind
+            return have[0]
+        g, q = self._model.vis.global_, self._model.vis.quality
+        self._free_context(kind)
         g.offwidth, g.offheight = max(w, g.offwidth), max(h, g.offheight)
         self._gl.make_current()
         source = self._model if full else self._plain_model
@@ -107,7 +114,8 @@ class OffscreenCamera:
                 qs.shadowsize, qs.offsamples = size, samples
         mj.mjr_setBuffer(mj.mjtFramebuffer.mjFB_OFFSCREEN.value, ctx)
         ctx.readDepthMap = mj.mjtDepthMap.mjDEPTH_ZEROFAR
-        self._ctx, self._full, self._size = ctx, full, (g.offheight, g.offwidth)
+        self._contexts[kind] = (ctx, (g.offheight, g.offwidth))
+        self._current = kind
         return ctx
 
     def update(self, data: Any) -> None:
@@ -190,14 +198,18 @@ class OffscreenCamera:
         table[ids, 1] = np.array([g.objtype for g in visible], np.int32)
         return table[segid]
 
-    def _free_context(self) -> None:
-        if self._ctx is not None:
-            self._gl.make_current()
-            self._ctx.free()
-            self._ctx = None
+    def _free_context(self, kind: str | None = None) -> None:
+        """Free the render context of ``kind`` ("plain" or "full"; None: both)."""
+        for k in [kind] if kind is not None else list(self._contexts):
+            have = self._contexts.pop(k, None)
+            if have is not None:
+                self._gl.make_current()
+                have[0].free()
+                if self._current == k:
+                    self._current = ""
 
     def close(self) -> None:
-        """Free the render context, then the OpenGL context (on this thread)."""
+        """Free the render contexts, then the OpenGL context (on this thread)."""
         if self._gl is not None:
             self._free_context()
             self._gl.free()
