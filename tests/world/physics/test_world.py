@@ -131,22 +131,27 @@ def test_rendering_unavailable_says_how_to_enable_egl():
     assert "NOCAM OK False" in out
 
 
-def _renderer_images(world, shape):
-    """colour, depth and segmentation ids of ``world`` now, by mujoco.Renderer."""
+def _renderer_images(world, shape, renderer=None):
+    """colour, depth and segmentation ids of ``world`` now, by mujoco.Renderer (``renderer``,
+    one of ``shape``, or a new one)."""
     import mujoco
 
+    if renderer is None:
+        with mujoco.Renderer(world.model, *shape) as r:
+            return _renderer_images(world, shape, r)
+    r = renderer
     cam = mujoco.mj_name2id(world.model, mujoco.mjtObj.mjOBJ_CAMERA, "eye")
-    with mujoco.Renderer(world.model, *shape) as r:
-        r.update_scene(world.data, camera=cam)
-        rgb = r.render()
-        r.enable_depth_rendering()
-        depth = r.render()
-        r.disable_depth_rendering()
-        r.enable_segmentation_rendering()
-        r.update_scene(world.data, camera=cam)
-        r.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = False
-        r.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = False
-        seg = r.render()
+    r.update_scene(world.data, camera=cam)
+    rgb = r.render()
+    r.enable_depth_rendering()
+    depth = r.render()
+    r.disable_depth_rendering()
+    r.enable_segmentation_rendering()
+    r.update_scene(world.data, camera=cam)
+    r.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = False
+    r.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = False
+    seg = r.render()
+    r.disable_segmentation_rendering()
     ids = seg[:, :, 0].astype(np.int64)
     ids[seg[:, :, 1] != int(mujoco.mjtObj.mjOBJ_GEOM)] = -1
     return rgb, depth, ids
@@ -198,7 +203,6 @@ def test_the_plain_context_segments_random_tables_as_mujocos_multisampled_render
         m = world.model
         assert m.vis.quality.offsamples > 0 and m.vis.quality.shadowsize > 0  # the reference uses both
         assert m.ntex == (1 if scene == DEFAULT_SCENE else 3) and world.scene.untextured.ntex == 0
-        cam = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_CAMERA, "eye")
         shapes = (world.camera_settings.track, world.camera_settings.still)
         renderers = {shape: mujoco.Renderer(m, *shape) for shape in shapes}
         compared = 0
@@ -215,20 +219,8 @@ def test_the_plain_context_segments_random_tables_as_mujocos_multisampled_render
                     mujoco.mj_step(m, world.data)
                 mujoco.mj_forward(m, world.data)
                 for shape, r in renderers.items():
-                    r.update_scene(world.data, camera=cam)
-                    np.testing.assert_array_equal(world.render(shape), r.render())  # colour: the full context
-                    r.enable_depth_rendering()
-                    r.update_scene(world.data, camera=cam)
-                    depth = r.render()
-                    r.disable_depth_rendering()
-                    r.enable_segmentation_rendering()
-                    r.update_scene(world.data, camera=cam)
-                    r.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = False
-                    r.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = False
-                    seg = r.render()
-                    r.disable_segmentation_rendering()
-                    ids = seg[:, :, 0].astype(np.int64)
-                    ids[seg[:, :, 1] != int(mujoco.mjtObj.mjOBJ_GEOM)] = -1
+                    rgb, depth, ids = _renderer_images(world, shape, r)
+                    np.testing.assert_array_equal(world.render(shape), rgb)  # colour: the full context
                     got_ids, got_depth = world.render_segmentation_and_depth(shape)
                     np.testing.assert_array_equal(got_ids, ids)
                     np.testing.assert_array_equal(got_depth, depth)
@@ -242,26 +234,12 @@ def test_the_plain_context_segments_random_tables_as_mujocos_multisampled_render
 def test_one_camera_renders_every_size_as_mujocos_renderer_does(camera_world):
     # The world keeps one OpenGL and one MuJoCo render context for all its image sizes;
     # its colour, depth and segmentation images are mujoco.Renderer's, pixel for pixel.
-    import mujoco
 
     obj = PhysicalObject("yellow", "circle", "small")
     camera_world.reset([Placement(obj, 0.0, 0.0), Placement(PhysicalObject("green1", "box", "medium"), 0.2, 0.0)],
                        np.random.default_rng(3))
-    cam = mujoco.mj_name2id(camera_world.model, mujoco.mjtObj.mjOBJ_CAMERA, "eye")
     for shape in (camera_world.camera_settings.track, camera_world.camera_settings.still):
-        with mujoco.Renderer(camera_world.model, *shape) as r:
-            r.update_scene(camera_world.data, camera=cam)
-            rgb = r.render()
-            r.enable_depth_rendering()
-            depth = r.render()
-            r.disable_depth_rendering()
-            r.enable_segmentation_rendering()
-            r.update_scene(camera_world.data, camera=cam)
-            r.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = False
-            r.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = False
-            seg = r.render()
-        ids = seg[:, :, 0].astype(np.int64)
-        ids[seg[:, :, 1] != int(mujoco.mjtObj.mjOBJ_GEOM)] = -1
+        rgb, depth, ids = _renderer_images(camera_world, shape)
         np.testing.assert_array_equal(camera_world.render(shape), rgb)
         np.testing.assert_array_equal(camera_world.render(shape, depth=True), depth)
         np.testing.assert_array_equal(camera_world.render(shape, segmentation=True), ids)
