@@ -1,6 +1,6 @@
 """The closed-loop benchmark: generated tables and requests, carried out in MuJoCo.
 
-    python benchmarks/closed_loop.py [--seeds 0,1,2] [--requests 70] [--json] [--only after]
+    python benchmarks/closed_loop.py [--seeds 0,1,2 | 0-2] [--requests 70] [--json] [--only after]
 
 The robot is the one ``langboot demo --world physics`` trains (seed 0, 254 experiments,
 read from the physics cache when there). For each seed, ``--requests`` requests on
@@ -38,9 +38,23 @@ def _rates_dict(r) -> dict:
             "refused_possible": [r.refused_possible, r.n_possible], "perception": [r.perception_agrees, r.n_executed]}
 
 
+def seed_list(text: str) -> list[int]:
+    """``"0,1,2"``, ``"0-2"`` or a mix (``"0-2,9"``) as a list of seeds."""
+    seeds: list[int] = []
+    try:
+        for part in filter(None, (p.strip() for p in text.split(","))):
+            lo, _, hi = part.partition("-")
+            seeds += range(int(lo), int(hi) + 1) if hi else [int(lo)]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"seeds are integers or ranges such as 0,1,2 or 0-2; got {text!r}") from None
+    if not seeds:
+        raise argparse.ArgumentTypeError(f"no seed in {text!r}")
+    return seeds
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--seeds", default="0,1,2")
+    ap.add_argument("--seeds", type=seed_list, default="0,1,2", help="0,1,2 or 0-2 (default 0,1,2)")
     ap.add_argument("--requests", type=int, default=70, help="requests per seed")
     ap.add_argument("--only", choices=("before", "after"), default=None)
     ap.add_argument("--jobs", type=int, default=2, help="processes for the training run's simulation")
@@ -63,7 +77,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.only:
         setups = {args.only: setups[args.only]}
     world = _world(None, True, 1.0)
-    seeds = [int(s) for s in args.seeds.split(",") if s]
+    seeds = args.seeds
     out: dict = {"seeds": seeds, "requests_per_seed": args.requests, "runs": {}}
     pooled: dict[str, list] = {m: [] for m in setups}
     for seed in seeds:
