@@ -105,8 +105,8 @@ class OffscreenCamera:
         qs.shadowsize, qs.offsamples = (size, samples) if full else (0, 0)
         try:
             # The smallest font: no text is ever drawn on these images, and the font
-            # textures of mujoco.Renderer's 150 % scale cost more than the rest of a
-            # context's set-up but its texture; the pixels are the same (tests/world/physics).
+            # textures of mujoco.Renderer's 150 % scale are the largest part of a context's
+            # set-up after the model's own textures; the pixels are the same (tests/world/physics).
             ctx = mj.MjrContext(source, mj.mjtFontScale.mjFONTSCALE_50.value)
         finally:
             q.shadowsize, q.offsamples = size, samples
