@@ -11,7 +11,6 @@ from __future__ import annotations
 import glob
 import os
 import shutil
-import socket
 import subprocess
 import tempfile
 from dataclasses import dataclass
@@ -19,18 +18,12 @@ from pathlib import Path
 
 import pytest
 
-from tests.helpers import IN_CI
+from tests.helpers import IN_CI, free_port
 
 
 def _bindir() -> Path | None:
     found = sorted(glob.glob("/usr/lib/postgresql/*/bin/initdb"), key=lambda p: int(Path(p).parts[4]))
     return Path(found[-1]).parent if found else None
-
-
-def _free_port() -> int:
-    with socket.socket() as s:  # the port only names the socket file (.s.PGSQL.PORT)
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
 
 
 @dataclass
@@ -87,7 +80,7 @@ def start() -> Server:
     root = Path(tempfile.mkdtemp(prefix="langboot-pg-"))
     if os.geteuid() == 0:
         shutil.chown(root, "postgres", "postgres")
-    port = _free_port()
+    port = free_port()  # it only names the socket file (.s.PGSQL.PORT)
     server = Server(bindir, root, port)
     try:
         _run(bindir / "initdb", "-D", root / "data", "-A", "trust", "-U", "postgres", "-E", "UTF8",

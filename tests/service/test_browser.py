@@ -9,107 +9,14 @@ must have an accessible name (from Chromium's own accessibility tree).
 
 from __future__ import annotations
 
-import os
-import shutil
-import socket
-import subprocess
-import sys
-import time
-from pathlib import Path
-
-import httpx
 import pytest
 
-from tests.helpers import IN_CI
-from tests.service.conftest import require
+from tests.service.live import browser, server, set_table, spoken_instruction
 
 pytestmark = pytest.mark.slow
+__all__ = ["browser", "server", "spoken_instruction"]  # the fixtures (tests.service.live)
 
-CHROMIUM = "/usr/bin/chromium"
-# Flags that work in this sandbox (no GPU, no network but loopback, no first-run UI).
-FLAGS = [
-    "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run", "--disable-background-networking",
-    "--disable-component-update", "--disable-sync", "--autoplay-policy=no-user-gesture-required",
-]
-LANGBOOT = str(Path(sys.executable).with_name("langboot"))
-SENTENCE = "the robot picks the small ball"
 CONTROL_ROLES = {"button", "textbox", "combobox", "spinbutton", "checkbox", "radio", "slider", "listbox", "link"}
-
-
-def _chromium() -> str:
-    path = CHROMIUM if Path(CHROMIUM).exists() else shutil.which("chromium")
-    if path is None:
-        msg = "Debian's chromium is needed for the browser tests: apt-get install chromium"
-        if IN_CI:
-            pytest.fail(msg)
-        pytest.skip(msg)
-    return path
-
-
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-@pytest.fixture(scope="module")
-def server(web_extra, tmp_path_factory):
-    """``langboot serve`` on a free loopback port (the embedded demo world)."""
-    port = _free_port()
-    log = tmp_path_factory.mktemp("serve") / "serve.log"
-    with open(log, "wb") as out:
-        proc = subprocess.Popen([LANGBOOT, "serve", "--port", str(port)], stdout=out, stderr=subprocess.STDOUT,
-                                env={**os.environ, "COLUMNS": "200"})
-    url = f"http://127.0.0.1:{port}"
-    try:
-        deadline = time.monotonic() + 90
-        while True:
-            if proc.poll() is not None:
-                pytest.fail(f"langboot serve exited with {proc.returncode}:\n{log.read_text()}")
-            try:
-                if httpx.get(f"{url}/api/health", timeout=2).status_code == 200:
-                    break
-            except httpx.TransportError:
-                pass
-            if time.monotonic() > deadline:
-                pytest.fail(f"langboot serve did not start in 90 s:\n{log.read_text()}")
-            time.sleep(0.3)
-        yield url
-    finally:
-        proc.terminate()
-        proc.wait(timeout=30)
-
-
-@pytest.fixture(scope="module")
-def spoken_instruction(tmp_path_factory) -> tuple[Path, float]:
-    """The WAV the fake microphone plays, written by ``langboot speech say``."""
-    require(shutil.which("espeak-ng") is not None, "espeak-ng", "apt-get install espeak-ng")
-    path = tmp_path_factory.mktemp("mic") / "instruction.wav"
-    subprocess.run([LANGBOOT, "speech", "say", SENTENCE, "-o", str(path)], check=True, capture_output=True)
-    import soundfile as sf
-
-    return path, sf.info(str(path)).duration
-
-
-@pytest.fixture(scope="module")
-def browser(tmp_path_factory, spoken_instruction):
-    try:
-        from playwright.sync_api import sync_playwright
-    except ImportError:
-        if IN_CI:
-            pytest.fail("CI needs playwright (pip install playwright)")
-        pytest.skip("playwright is not installed")
-    wav, _ = spoken_instruction
-    flags = FLAGS + ["--use-fake-device-for-media-stream", "--use-fake-ui-for-media-stream",
-                     f"--use-file-for-fake-audio-capture={wav}"]
-    with sync_playwright() as p:
-        # A fresh profile (user data dir) for every run.
-        context = p.chromium.launch_persistent_context(
-            str(tmp_path_factory.mktemp("profile")), executable_path=_chromium(), headless=True, args=flags,
-            viewport={"width": 1400, "height": 1000},
-        )
-        yield context
-        context.close()
 
 
 @pytest.fixture
@@ -127,16 +34,6 @@ def page(browser, server):
     page.close()
 
 
-def _set_table(page, objects: list[tuple[str, str, str]]) -> None:
-    page.get_by_role("button", name="Clear table").click()
-    for color, size, shape in objects:
-        page.get_by_label("Colour").select_option(color)
-        page.get_by_label("Size").select_option(size)
-        page.get_by_label("Shape").select_option(shape)
-        page.get_by_role("button", name="Add object").click()
-    page.wait_for_function(f"() => document.querySelectorAll('#objects li').length === {len(objects)}")
-
-
 def _unnamed_controls(page) -> tuple[list[dict], int]:
     """Controls without an accessible name in Chromium's accessibility tree, and the number checked."""
     cdp = page.context.new_cdp_session(page)
@@ -148,7 +45,7 @@ def _unnamed_controls(page) -> tuple[list[dict], int]:
 
 
 def test_type_an_instruction_impossible_words_network_compare(page):
-    _set_table(page, [("yellow", "small", "circle"), ("green2", "small", "box"), ("blue", "big", "box")])
+    set_table(page, [("yellow", "small", "circle"), ("green2", "small", "box"), ("blue", "big", "box")])
     page.get_by_label("Instruction").fill("the robot picks the ball please")
     page.get_by_role("button", name="Follow").click()
     page.wait_for_selector("#ranking tbody tr")
@@ -169,7 +66,7 @@ def test_type_an_instruction_impossible_words_network_compare(page):
     assert page.locator("#physics-verdict").text_content().startswith("The robot did grasp the yellow small circle")
 
     # Impossible in this context: a ball is asked for and only boxes are on the table.
-    _set_table(page, [("green2", "small", "box"), ("blue", "big", "box")])
+    set_table(page, [("green2", "small", "box"), ("blue", "big", "box")])
     page.get_by_label("Instruction").fill("grasps the ball")
     page.get_by_role("button", name="Follow").click()
     page.wait_for_function("() => document.getElementById('verdict').textContent.startsWith('Impossible')")
@@ -211,7 +108,7 @@ def test_type_an_instruction_impossible_words_network_compare(page):
 
 def test_speak_through_the_microphone(page, spoken_instruction):
     _, duration = spoken_instruction
-    _set_table(page, [("yellow", "small", "circle"), ("green1", "medium", "box"), ("blue", "big", "box")])
+    set_table(page, [("yellow", "small", "circle"), ("green1", "medium", "box"), ("blue", "big", "box")])
     record = page.get_by_role("button", name="Record instruction")
     record.click()
     page.wait_for_function("() => document.getElementById('record').getAttribute('aria-pressed') === 'true'")
@@ -232,7 +129,7 @@ def test_speak_through_the_microphone(page, spoken_instruction):
 
 
 def test_page_lists_mapped_ignored_and_refused_words(page):
-    _set_table(page, [("yellow", "small", "circle"), ("blue", "big", "box")])
+    set_table(page, [("yellow", "small", "circle"), ("blue", "big", "box")])
     page.get_by_label("Instruction").fill("please tap the red ball")
     page.get_by_role("button", name="Follow").click()
     page.wait_for_selector("#ranking tbody tr")
@@ -262,7 +159,7 @@ def _watch_voice(page) -> None:
 
 def test_recording_shows_the_level_and_the_status_and_streams(page, spoken_instruction):
     _, duration = spoken_instruction
-    _set_table(page, [("yellow", "small", "circle"), ("blue", "big", "box")])
+    set_table(page, [("yellow", "small", "circle"), ("blue", "big", "box")])
     _watch_voice(page)
     streams = []
     page.on("websocket", lambda ws: streams.append(ws.url))
@@ -287,7 +184,7 @@ def test_recording_shows_the_level_and_the_status_and_streams(page, spoken_instr
 
 def test_push_to_talk_on_the_space_bar(page, spoken_instruction):
     _, duration = spoken_instruction
-    _set_table(page, [("yellow", "small", "circle"), ("blue", "big", "box")])
+    set_table(page, [("yellow", "small", "circle"), ("blue", "big", "box")])
     # In a text field the space bar types a space and records nothing.
     field = page.get_by_label("Instruction")
     field.fill("the")

@@ -10,21 +10,18 @@ JSON for an espeak-ng recording, shown through ``window.langboot.showSpokenResul
 
 from __future__ import annotations
 
-import os
 import re
-import subprocess
 import sys
-import time
 from pathlib import Path
 
 import httpx
 import pytest
 
 from tests.helpers import IN_CI
-from tests.service.test_browser import LANGBOOT, _free_port, _set_table, browser, server, spoken_instruction
+from tests.service.live import browser, server, serving, set_table, spoken_instruction
 
 pytestmark = pytest.mark.slow
-__all__ = ["browser", "server", "spoken_instruction"]  # fixtures shared with test_browser
+__all__ = ["browser", "server", "spoken_instruction"]  # the fixtures (tests.service.live)
 
 #: axe-core, installed by `make install` (npm) into the virtual environment.
 AXE = Path(sys.executable).parent.parent / "node_modules" / "axe-core" / "axe.min.js"
@@ -53,30 +50,9 @@ def _axe_problems(page) -> list[str]:
 @pytest.fixture(scope="module")
 def svg_server(web_extra, tmp_path_factory):
     """``langboot serve --scene svg --access-log``: a server without the physics world, logging requests."""
-    port = _free_port()
     log = tmp_path_factory.mktemp("serve-svg") / "serve.log"
-    with open(log, "wb") as out:
-        proc = subprocess.Popen([LANGBOOT, "serve", "--port", str(port), "--scene", "svg", "--seed", "1",
-                                 "--access-log"], stdout=out, stderr=subprocess.STDOUT,
-                                env={**os.environ, "COLUMNS": "200"})
-    url = f"http://127.0.0.1:{port}"
-    try:
-        deadline = time.monotonic() + 90
-        while True:
-            if proc.poll() is not None:
-                pytest.fail(f"langboot serve exited with {proc.returncode}:\n{log.read_text()}")
-            try:
-                if httpx.get(f"{url}/api/health", timeout=2).status_code == 200:
-                    break
-            except httpx.TransportError:
-                pass
-            if time.monotonic() > deadline:
-                pytest.fail(f"langboot serve did not start in 90 s:\n{log.read_text()}")
-            time.sleep(0.3)
+    with serving(["--scene", "svg", "--seed", "1", "--access-log"], log) as url:
         yield url, log
-    finally:
-        proc.terminate()
-        proc.wait(timeout=30)
 
 
 def _open(browser, url: str, *, width: int = 1280, height: int = 900):
@@ -123,7 +99,7 @@ def test_api_docs_render_the_operations(browser, server):
 
 def test_typed_result_explained_then_stale(browser, server):
     page, problems = _ready(browser, server)
-    _set_table(page, [("yellow", "small", "circle"), ("green2", "small", "box"), ("blue", "big", "box")])
+    set_table(page, [("yellow", "small", "circle"), ("green2", "small", "box"), ("blue", "big", "box")])
     # Examples for this table, each made of words of the vocabulary.
     page.wait_for_selector("#examples button")
     vocabulary = set(page.locator("#vocabulary").text_content().split())
@@ -161,7 +137,7 @@ def test_typed_result_explained_then_stale(browser, server):
     assert page.locator("#stale-note").is_visible() and not execute.is_visible()
 
     # An impossible verdict: no "Do it" (the [hidden] attribute wins over .row's display).
-    _set_table(page, [("green2", "small", "box"), ("blue", "big", "box")])
+    set_table(page, [("green2", "small", "box"), ("blue", "big", "box")])
     _follow(page, "grasps the ball")
     assert page.locator("#verdict").text_content().startswith("Impossible")
     assert not execute.is_visible()
@@ -176,7 +152,7 @@ def test_no_physics_no_do_it_button(browser, svg_server):
     svg_server, log = svg_server
     page, problems = _ready(browser, svg_server)
     assert httpx.get(f"{svg_server}/api/health").json()["physics"] is False
-    _set_table(page, [("yellow", "small", "circle"), ("blue", "big", "box")])
+    set_table(page, [("yellow", "small", "circle"), ("blue", "big", "box")])
     _follow(page, "the robot picks the ball")
     assert page.locator("#verdict").text_content().startswith("The robot will grasp")
     assert not page.get_by_role("button", name="Do it in the physics world").is_visible()
@@ -202,7 +178,7 @@ def test_spoken_result_explained(browser, server, spoken_instruction):
         answer = httpx.post(f"{server}/api/models/demo/speech", files={"audio": ("i.wav", f, "audio/wav")},
                             data={"objects": __import__("json").dumps(objects)}, timeout=60).json()
     page, problems = _ready(browser, server)
-    _set_table(page, [("yellow", "small", "circle"), ("green1", "medium", "box"), ("blue", "big", "box")])
+    set_table(page, [("yellow", "small", "circle"), ("green1", "medium", "box"), ("blue", "big", "box")])
     page.evaluate("json => window.langboot.showSpokenResult(json)", answer)
     page.wait_for_selector("#speech-result:not([hidden])")
     steps = page.locator("#voice-steps li").all_text_contents()
@@ -222,7 +198,7 @@ def test_spoken_result_explained(browser, server, spoken_instruction):
 def test_layout_and_accessibility(browser, server, width):
     """One column and nothing wider than a 390 px phone; axe-core finds no contrast or serious problem."""
     page, problems = _ready(browser, server, width=width, height=800)
-    _set_table(page, [("yellow", "small", "circle"), ("green2", "small", "box"), ("blue", "big", "box"),
+    set_table(page, [("yellow", "small", "circle"), ("green2", "small", "box"), ("blue", "big", "box"),
                       ("green1", "medium", "circle")])
     _follow(page, "the robot taps the ball please")
     page.get_by_label("Word", exact=True).select_option("ball")

@@ -9,7 +9,8 @@ import pytest
 from typer.testing import CliRunner
 
 from langboot.cli import app
-from tests.service.test_browser import LANGBOOT, _free_port
+from tests.helpers import free_port
+from tests.service.live import LANGBOOT
 
 
 def test_serve_help_and_bad_model_file(tmp_path):
@@ -26,7 +27,7 @@ def test_serve_help_and_bad_model_file(tmp_path):
 @pytest.mark.shared
 def test_serve_models_from_data_and_files(shared_data, registry, tmp_path):
     registry["demo"].model.save(tmp_path / "demo.json")
-    port = _free_port()
+    port = free_port()
     proc = subprocess.Popen([LANGBOOT, "serve", "--data", str(shared_data), "--model", f"mine={tmp_path / 'demo.json'}",
                              "--host", "127.0.0.1", "--port", str(port)], stdout=subprocess.PIPE,
                             stderr=subprocess.STDOUT)

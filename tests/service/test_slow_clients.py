@@ -17,7 +17,7 @@ import time
 import pytest
 from typer.testing import CliRunner
 
-from tests.service.test_browser import _free_port
+from tests.helpers import free_port
 
 SERVER = textwrap.dedent("""
     import resource, sys
@@ -52,7 +52,7 @@ def test_231_slow_clients_do_not_shut_out_a_new_one(web_extra):
     soft, hard = resource.getrlimit(resource.RLIMIT_NOFILE)
     if soft < 600:
         resource.setrlimit(resource.RLIMIT_NOFILE, (min(1024, hard), hard))
-    port, timeout = _free_port(), 3.0
+    port, timeout = free_port(), 3.0
     env = {**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)}
     proc = subprocess.Popen([sys.executable, "-c", SERVER, str(port), str(timeout)], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, env=env)

@@ -17,7 +17,6 @@ With ``LANGBOOT_SCREENSHOTS=DIR`` the test saves the page's states as PNG files 
 from __future__ import annotations
 
 import os
-import shutil
 import subprocess
 import time
 from pathlib import Path
@@ -26,9 +25,7 @@ import httpx
 import numpy as np
 import pytest
 
-from tests.helpers import IN_CI
-from tests.service.conftest import require
-from tests.service.test_browser import FLAGS, LANGBOOT, _chromium, _free_port
+from tests.service.live import chromium_with_microphone, say, start_serve, stop_serve
 
 pytestmark = pytest.mark.slow
 pytest.importorskip("sqlalchemy")
@@ -51,30 +48,13 @@ class Server:
         self.url = ""
 
     def start(self) -> None:
-        port = _free_port()
-        with open(self.log, "ab") as out:
-            self.proc = subprocess.Popen(
-                [LANGBOOT, "serve", "--model", f"demo={self.model_file}", "--scene", "physics", "--database",
-                 str(self.db), "--physics-cache", str(self.tmp / "physics"), "--port", str(port)],
-                stdout=out, stderr=subprocess.STDOUT, env={**os.environ, "COLUMNS": "200"})
-        self.url = f"http://127.0.0.1:{port}"
-        deadline = time.monotonic() + 120
-        while True:
-            if self.proc.poll() is not None:
-                pytest.fail(f"langboot serve exited with {self.proc.returncode}:\n{self.log.read_text()}")
-            try:
-                if httpx.get(f"{self.url}/api/teach", timeout=2).status_code == 200:
-                    return
-            except httpx.TransportError:
-                pass
-            if time.monotonic() > deadline:
-                pytest.fail(f"langboot serve did not start:\n{self.log.read_text()}")
-            time.sleep(0.3)
+        self.proc, self.url = start_serve(
+            ["--model", f"demo={self.model_file}", "--scene", "physics", "--database", str(self.db),
+             "--physics-cache", str(self.tmp / "physics")], self.log, probe="/api/teach", timeout=120)
 
     def stop(self) -> None:
         if self.proc is not None:
-            self.proc.terminate()
-            self.proc.wait(timeout=60)
+            stop_serve(self.proc, timeout=60)
             self.proc = None
 
 
@@ -92,31 +72,15 @@ def server(web_extra, registry, tmp_path_factory):
 @pytest.fixture(scope="module")
 def microphone(tmp_path_factory) -> tuple[Path, float]:
     """The WAV Chromium's fake microphone plays: a description spoken by espeak-ng."""
-    require(shutil.which("espeak-ng") is not None, "espeak-ng", "apt-get install espeak-ng")
     path = tmp_path_factory.mktemp("mic") / "description.wav"
-    subprocess.run([LANGBOOT, "speech", "say", SPOKEN, "-o", str(path)], check=True, capture_output=True)
-    import soundfile as sf
-
-    return path, sf.info(str(path)).duration
+    return path, say(SPOKEN, path)
 
 
 @pytest.fixture(scope="module")
 def browser(tmp_path_factory, microphone):
-    try:
-        from playwright.sync_api import sync_playwright
-    except ImportError:
-        if IN_CI:
-            pytest.fail("CI needs playwright (pip install playwright)")
-        pytest.skip("playwright is not installed")
     wav, _ = microphone
-    flags = FLAGS + ["--use-fake-device-for-media-stream", "--use-fake-ui-for-media-stream",
-                     f"--use-file-for-fake-audio-capture={wav}"]
-    with sync_playwright() as p:
-        context = p.chromium.launch_persistent_context(
-            str(tmp_path_factory.mktemp("profile")), executable_path=_chromium(), headless=True, args=flags,
-            viewport={"width": 1100, "height": 1000})
+    with chromium_with_microphone(tmp_path_factory.mktemp("profile"), wav, {"width": 1100, "height": 1000}) as context:
         yield context
-        context.close()
 
 
 # Text whose colour has a contrast below 4.5:1 with the background it is drawn on (WCAG 2

@@ -13,12 +13,11 @@ import os
 import signal
 import subprocess
 import threading
-import time
 
 import httpx
 import pytest
 
-from tests.service.test_browser import LANGBOOT, _free_port
+from tests.service.live import start_serve
 
 pytest.importorskip("sqlalchemy")
 pytestmark = pytest.mark.slow
@@ -28,25 +27,8 @@ TEXTS = ("the robot taps the ball and the ball rolls", "the robot grasps the big
 
 
 def _start(db, model_file, log) -> tuple[subprocess.Popen, str]:
-    port = _free_port()
-    with open(log, "ab") as out:
-        proc = subprocess.Popen([LANGBOOT, "serve", "--model", f"demo={model_file}", "--scene", "svg", "--database",
-                                 str(db), "--port", str(port)], stdout=out, stderr=subprocess.STDOUT,
-                                env={**os.environ, "COLUMNS": "200"})
-    url = f"http://127.0.0.1:{port}"
-    deadline = time.monotonic() + 60
-    while True:
-        if proc.poll() is not None:
-            pytest.fail(f"langboot serve exited with {proc.returncode}:\n{log.read_text()}")
-        try:
-            if httpx.get(f"{url}/api/teach", timeout=2).status_code == 200:
-                return proc, url
-        except httpx.TransportError:
-            pass
-        if time.monotonic() > deadline:
-            proc.kill()
-            pytest.fail(f"langboot serve did not start:\n{log.read_text()}")
-        time.sleep(0.2)
+    return start_serve(["--model", f"demo={model_file}", "--scene", "svg", "--database", str(db)], log,
+                       probe="/api/teach", timeout=60)
 
 
 @pytest.fixture

@@ -42,7 +42,6 @@ Where a learner starts (``origin``):
 
 from __future__ import annotations
 
-import io
 import json
 import threading
 import time
@@ -85,8 +84,10 @@ def vocabulary_of(texts: Sequence[str]) -> tuple[str, ...]:
     return tuple(seen)
 
 
-def learner_schema(texts: Sequence[str]) -> Schema:
-    """The paper's affordance nodes and one word node per word ``texts`` use."""
+def descriptions_schema(texts: Sequence[str]) -> Schema:
+    """The paper's affordance nodes and one word node per word ``texts`` use (what a
+    learner's model is learned over; :func:`langboot.store.learner_schema` is the
+    affordance schema its experiences are stored in)."""
     return Schema.paper(vocabulary_of(texts))
 
 
@@ -115,7 +116,7 @@ def learn(records: Sequence[Mapping[str, str]], texts: Sequence[str], *,
         return None
     from langboot.data import Dataset
 
-    schema = learner_schema(texts)
+    schema = descriptions_schema(texts)
     data = Dataset.from_experiences(schema, [dict(r) for r in records], list(texts))
     params = estimator.get_params() if estimator is not None else {}
     return WordAffordanceModel(**params).fit(data)
@@ -130,8 +131,10 @@ class TableRow:
 
 
 @dataclass(frozen=True)
-class Hypothesis:
-    """A recognizer hypothesis of a spoken description, scored in context (eq. 3)."""
+class DescriptionCandidate:
+    """One recognizer hypothesis of a spoken description, scored in context (eq. 3): its
+    text, the recognizer's probability and p(W) times the word probabilities of the
+    experience's object (:class:`langboot.tasks.ScoredHypothesis`'s score; 0 without a model)."""
 
     text: str
     asr_p: float
@@ -257,21 +260,6 @@ class Performed:
     clip: bytes
 
 
-def _png(image: np.ndarray) -> bytes:
-    import imageio.v3 as iio
-
-    return bytes(iio.imwrite("<bytes>", np.asarray(image, dtype=np.uint8), extension=".png"))
-
-
-def _gif(frames: np.ndarray, frame_dt: float) -> bytes:
-    import imageio.v3 as iio
-
-    buf = io.BytesIO()
-    iio.imwrite(buf, np.asarray(frames, dtype=np.uint8), extension=".gif",
-                duration=max(20, int(round(1000 * frame_dt))), loop=0)
-    return buf.getvalue()
-
-
 def perform(world, senses: RobotSenses, table: Sequence[Any], action: str, target: int,
             rng: np.random.Generator) -> Performed:
     """Carry out ``action`` on ``table[target]`` in ``world`` and perceive it.
@@ -294,6 +282,7 @@ def perform(world, senses: RobotSenses, table: Sequence[Any], action: str, targe
     """
     from langboot.experiments.act import placements
     from langboot.experiments.physics import run_one_on_table
+    from langboot.world.physics.media import GIF_MIN_DELAY, gif_bytes, still_bytes
 
     if action not in ACTIONS:
         raise ValueError(f"action {action!r} is not one of {', '.join(ACTIONS)}")
@@ -307,9 +296,11 @@ def perform(world, senses: RobotSenses, table: Sequence[Any], action: str, targe
     record = {"Action": action, **obj.features(), **senses.readings(desc)}
     truth = {"Action": action, **obj.features(), **dict(out.readings)}
     frames = ep.video[::CLIP_FRAME_STEP] if ep.video is not None and len(ep.video) else ep.still_image[None]
-    clip = _gif(frames, ep.video_dt * CLIP_FRAME_STEP)
+    # a lone still (no video) has no frame time of its own: the shortest delay
+    clip = gif_bytes(np.asarray(frames, dtype=np.uint8), frame_dt=max(GIF_MIN_DELAY, ep.video_dt * CLIP_FRAME_STEP))
     return Performed(action, str(obj), record, truth, str(out.event), {k: float(v) for k, v in ep.params.items()},
-                     {n: tuple(float(x) for x in np.ravel(v)) for n, v in desc.items()}, _png(ep.still_image), clip)
+                     {n: tuple(float(x) for x in np.ravel(v)) for n, v in desc.items()}, still_bytes(ep.still_image),
+                     clip)
 
 
 def choose_trial(records: Sequence[Mapping[str, str]], table: Sequence[Any], rng: np.random.Generator,
@@ -366,7 +357,7 @@ class Relearned:
     before: WordTable | None
     after: WordTable | None
     seconds: float
-    rescored: tuple[Hypothesis, ...] = ()
+    rescored: tuple[DescriptionCandidate, ...] = ()
 
 
 @dataclass
@@ -591,11 +582,11 @@ class Teacher:
             return self._after_write(name, before, d, word, started)
 
     def choose_hypothesis(self, name: str, experience_id: int,
-                          nbest: Sequence[tuple[str, float]]) -> tuple[str, tuple[Hypothesis, ...]]:
+                          nbest: Sequence[tuple[str, float]]) -> tuple[str, tuple[DescriptionCandidate, ...]]:
         """The hypothesis of the N-best list the learner's current model finds likeliest for
         the experience's object (paper eq. 3, :func:`langboot.tasks.rescore`), and every
-        hypothesis (:class:`Hypothesis`: text, recognizer p, score). Without a model, or when no hypothesis has a
-        word the model knows, the recognizer's first."""
+        hypothesis (:class:`DescriptionCandidate`: text, recognizer p, score). Without a
+        model, or when no hypothesis has a word the model knows, the recognizer's first."""
         if not nbest:
             raise ValueError("the recognizer heard nothing: no hypothesis to describe with")
         model = self.model(name)
@@ -605,12 +596,13 @@ class Teacher:
 
             obj = TableObject.from_mapping({n: exp.record[n] for n in OBJECT_FEATURES}, OBJECT_FEATURES)
             result = rescore(model, [obj], list(nbest))
-            scored = tuple(Hypothesis(h.hypothesis.text, h.hypothesis.probability, h.score) for h in result.hypotheses)
+            scored = tuple(DescriptionCandidate(h.hypothesis.text, h.hypothesis.probability, h.score)
+                           for h in result.hypotheses)
             best = result.best_by_score
             if best is not None and best.score > 0:
                 return best.hypothesis.text, scored
             return nbest[0][0], scored
-        return nbest[0][0], tuple(Hypothesis(t, p, 0.0) for t, p in nbest)
+        return nbest[0][0], tuple(DescriptionCandidate(t, p, 0.0) for t, p in nbest)
 
     def describe_spoken(self, name: str, experience_id: int, nbest: Sequence[tuple[str, float]], *,
                         audio: bytes | None = None, audio_type: str | None = None,
@@ -673,6 +665,6 @@ def witnessed_record(truth: Mapping[str, str], event: str) -> dict[str, str]:
 
 __all__ = [
     "ACTIONS", "EFFECT_NODES", "Performed", "Relearned", "RobotSenses", "Teacher", "WordChange", "WordTable",
-    "choose_trial", "learn", "learner_schema", "linked_words", "model_changes", "model_summary", "perform",
+    "choose_trial", "descriptions_schema", "learn", "linked_words", "model_changes", "model_summary", "perform",
     "vocabulary_of", "witnessed_record", "word_table",
 ]

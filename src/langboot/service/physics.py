@@ -15,7 +15,6 @@ picture takes about half a second, an executed action a few seconds.
 from __future__ import annotations
 
 import contextvars
-import io
 import threading
 from collections import OrderedDict
 from collections.abc import Callable, Mapping, Sequence
@@ -46,21 +45,6 @@ def physics_available() -> bool:
     except ImportError:  # including the physics package's PhysicsUnavailableError
         return False
     return True
-
-
-def _png(image: np.ndarray) -> bytes:
-    import imageio.v3 as iio
-
-    return bytes(iio.imwrite("<bytes>", np.asarray(image, dtype=np.uint8), extension=".png"))
-
-
-def _gif(frames: np.ndarray, frame_dt: float) -> bytes:
-    import imageio.v3 as iio
-
-    buf = io.BytesIO()
-    iio.imwrite(buf, np.asarray(frames, dtype=np.uint8), extension=".gif",
-                duration=max(20, int(round(1000 * frame_dt))), loop=0)
-    return buf.getvalue()
 
 
 class SharedWorld:
@@ -163,7 +147,9 @@ class PhysicsSceneRenderer:
             if key in self._cache:
                 self._cache.move_to_end(key)
                 return SceneImage("image/png", self._cache[key], alt)
-        png = _png(self.world.run(self._picture, table, highlight))
+        from langboot.world.physics.media import still_bytes
+
+        png = still_bytes(self.world.run(self._picture, table, highlight))
         with self._lock:
             self._cache[key] = png
             if len(self._cache) > self._cache_size:
@@ -228,4 +214,7 @@ class PhysicsActor:
         if video is None or len(video) == 0:
             return Executed(result, None, 0)
         frames = video[:: self.frame_step]
-        return Executed(result, _gif(frames, result.video_dt * self.frame_step), len(frames))
+        from langboot.world.physics.media import gif_bytes
+
+        clip = gif_bytes(np.asarray(frames, dtype=np.uint8), frame_dt=result.video_dt * self.frame_step)
+        return Executed(result, clip, len(frames))

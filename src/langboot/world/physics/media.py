@@ -27,13 +27,17 @@ def _imageio():
     return iio
 
 
+def still_bytes(image: np.ndarray, extension: str = ".png") -> bytes:
+    """Encode one (h, w, 3) uint8 image (PNG, or JPEG with ``extension=".jpg"``)."""
+    buf = io.BytesIO()
+    _imageio().imwrite(buf, np.asarray(image, dtype=np.uint8), extension=extension)
+    return buf.getvalue()
+
+
 def write_still(image: np.ndarray, path: str | Path) -> Path:
     """Write one (h, w, 3) uint8 image as PNG (or JPEG by the file's suffix)."""
-    iio = _imageio()
     path = Path(path)
-    buf = io.BytesIO()
-    iio.imwrite(buf, np.asarray(image, dtype=np.uint8), extension=path.suffix or ".png")
-    write_bytes_atomic(path, buf.getvalue(), tag="image")
+    write_bytes_atomic(path, still_bytes(image, path.suffix or ".png"), tag="image")
     return path
 
 
